@@ -1,0 +1,178 @@
+//! The CPU twin: the same frame as the GPU renderer, made by casting one ray per pixel centre
+//! through a BVH (obvhs' compressed wide BVH), shaded with `crate::shading`. It is the ground
+//! truth later shadow techniques are measured against.
+
+use std::collections::BTreeMap;
+use std::time::Duration;
+
+use glam::{Vec3, Vec3A};
+use obvhs::cwbvh::builder::build_cwbvh_from_tris;
+use obvhs::cwbvh::CwBvh;
+use obvhs::ray::{Ray, RayHit};
+use obvhs::triangle::Triangle;
+use obvhs::BvhBuildParams;
+use rayon::prelude::*;
+
+use crate::frame::FrameImages;
+use crate::profile::Profiler;
+use crate::scene::{Aov, Scene};
+use crate::shading;
+
+/// What a primary ray found: the CPU counterpart of the GPU's G-buffer texel.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SurfaceSample {
+    pub hit: bool,
+    pub position: Vec3,
+    pub normal: Vec3,
+    pub albedo: Vec3,
+    pub depth: f32,
+}
+
+pub struct CpuRenderer {
+    triangles: Vec<Triangle>,
+    bvh: CwBvh,
+}
+
+/// Möller-Trumbore returning (t, u, v) with u, v the weights of vertices 1 and 2.
+fn intersect(tri: &Triangle, origin: Vec3A, dir: Vec3A) -> Option<(f32, f32, f32)> {
+    let e1 = tri.v1 - tri.v0;
+    let e2 = tri.v2 - tri.v0;
+    let p = dir.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-20 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = origin - tri.v0;
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = dir.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = e2.dot(q) * inv;
+    (t > 0.0).then_some((t, u, v))
+}
+
+impl CpuRenderer {
+    pub fn new(scene: &Scene) -> Self {
+        let g = &scene.geometry;
+        let pos = |i: u32| Vec3A::from(g.vertices[i as usize].position);
+        let triangles: Vec<Triangle> = g
+            .indices
+            .chunks_exact(3)
+            .map(|t| Triangle { v0: pos(t[0]), v1: pos(t[1]), v2: pos(t[2]) })
+            .collect();
+        let bvh = build_cwbvh_from_tris(&triangles, BvhBuildParams::medium_build(), &mut Duration::default());
+        Self { triangles, bvh }
+    }
+
+    /// Closest hit along a ray: (triangle index, t, u, v).
+    pub fn closest_hit(&self, origin: Vec3, dir: Vec3) -> Option<(usize, f32, f32, f32)> {
+        let (o, d) = (Vec3A::from(origin), Vec3A::from(dir));
+        let ray = Ray::new_inf(o, d);
+        let mut hit = RayHit::none();
+        let tris = &self.triangles;
+        let ids = &self.bvh.primitive_indices;
+        if self.bvh.ray_traverse(ray, &mut hit, |r, id| {
+            let tri = &tris[ids[id] as usize];
+            match intersect(tri, r.origin, r.direction) {
+                Some((t, _, _)) if t >= r.tmin && t <= r.tmax => t,
+                _ => f32::INFINITY,
+            }
+        }) {
+            let index = ids[hit.primitive_id as usize] as usize;
+            let (t, u, v) = intersect(&self.triangles[index], o, d)?;
+            return Some((index, t, u, v));
+        }
+        None
+    }
+
+    fn sample(&self, scene: &Scene, px: u32, py: u32) -> SurfaceSample {
+        let cam = &scene.camera;
+        let dir = cam.primary_ray(px, py);
+        let origin = cam.position.as_vec3();
+        let Some((tri, t, u, v)) = self.closest_hit(origin, dir) else {
+            return SurfaceSample::default();
+        };
+        let g = &scene.geometry;
+        let idx = &g.indices[tri * 3..tri * 3 + 3];
+        let vert = |k: usize| &g.vertices[idx[k] as usize];
+        let w = 1.0 - u - v;
+        let lerp = |f: fn(&crate::scene::Vertex) -> [f32; 3]| {
+            Vec3::from(f(vert(0))) * w + Vec3::from(f(vert(1))) * u + Vec3::from(f(vert(2))) * v
+        };
+        let position = origin + dir * t;
+        let mut normal = lerp(|v| v.normal).normalize_or(Vec3::Y);
+        // Two-sided surfaces: shade the side the camera sees, decided by the face, as the
+        // rasteriser's gl_FrontFacing does.
+        let t = &self.triangles[tri];
+        let face = Vec3::from((t.v1 - t.v0).cross(t.v2 - t.v0));
+        if face.dot(dir) > 0.0 {
+            normal = -normal;
+        }
+        SurfaceSample {
+            hit: true,
+            position,
+            normal,
+            albedo: lerp(|v| v.albedo),
+            depth: cam.view_depth(position),
+        }
+    }
+
+    /// Renders the scene's frame. `aovs` says which AOV planes to fill.
+    pub fn render(&self, scene: &Scene, aovs: &[Aov], profiler: &mut Profiler) -> FrameImages {
+        let (w, h) = (scene.camera.width, scene.camera.height);
+        let samples: Vec<SurfaceSample> = profiler.cpu("cpu primary rays", |_| {
+            (0..h)
+                .into_par_iter()
+                .flat_map_iter(|y| (0..w).map(move |x| (x, y)))
+                .map(|(x, y)| self.sample(scene, x, y))
+                .collect()
+        });
+        let l = &scene.lighting;
+        let sun_on = l.sun_above_horizon();
+        let hdr: Vec<[f32; 4]> = profiler.cpu("cpu shading", |_| {
+            samples
+                .par_iter()
+                .map(|s| {
+                    if !s.hit {
+                        return l.background.extend(1.0).to_array();
+                    }
+                    let mut c = shading::ambient_term(s.albedo, l.ambient);
+                    if sun_on {
+                        c += shading::sun_term(s.albedo, s.normal, l.sun_direction.0, l.sun_colour, 1.0);
+                    }
+                    c.extend(1.0).to_array()
+                })
+                .collect()
+        });
+        let ldr: Vec<[u8; 4]> = profiler.cpu("cpu tonemap", |_| {
+            hdr.par_iter()
+                .map(|p| {
+                    let [r, g, b] = shading::tonemap(Vec3::new(p[0], p[1], p[2]), l.exposure_ev);
+                    [r, g, b, 255]
+                })
+                .collect()
+        });
+        let mut planes = BTreeMap::new();
+        for &aov in aovs {
+            let plane: Vec<f32> = samples
+                .iter()
+                .flat_map(|s| -> Vec<f32> {
+                    match aov {
+                        Aov::Depth => vec![if s.hit { s.depth } else { 0.0 }],
+                        Aov::Normal => s.normal.to_array().to_vec(),
+                        Aov::Albedo => s.albedo.to_array().to_vec(),
+                        Aov::Visibility => vec![1.0],
+                    }
+                })
+                .collect();
+            planes.insert(aov, plane);
+        }
+        FrameImages { width: w, height: h, hdr, ldr, aovs: planes }
+    }
+}

@@ -1,0 +1,35 @@
+//! The images one frame produces, whichever backend made them.
+
+use std::collections::BTreeMap;
+
+use crate::scene::Aov;
+
+#[derive(Debug, Clone)]
+pub struct FrameImages {
+    pub width: u32,
+    pub height: u32,
+    /// Linear HDR radiance, RGBA, row 0 at the top.
+    pub hdr: Vec<[f32; 4]>,
+    /// Tone-mapped sRGB, RGBA8.
+    pub ldr: Vec<[u8; 4]>,
+    /// Requested AOVs, `Aov::channels()` floats per pixel, interleaved.
+    pub aovs: BTreeMap<Aov, Vec<f32>>,
+}
+
+impl FrameImages {
+    /// The first non-finite value, as (what, pixel x, pixel y), if any.
+    pub fn find_non_finite(&self) -> Option<(String, u32, u32)> {
+        let at = |i: usize| ((i as u32) % self.width, (i as u32) / self.width);
+        if let Some(i) = self.hdr.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+            let (x, y) = at(i);
+            return Some(("colour".into(), x, y));
+        }
+        for (aov, data) in &self.aovs {
+            if let Some(i) = data.iter().position(|c| !c.is_finite()) {
+                let (x, y) = at(i / aov.channels());
+                return Some((aov.name().into(), x, y));
+            }
+        }
+        None
+    }
+}

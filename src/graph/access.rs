@@ -1,0 +1,108 @@
+//! How a pass touches a resource, and what that means in Vulkan synchronization2 terms. The
+//! table is plain data: the graph derives barriers from it without a device.
+
+use ash::vk;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Access {
+    ColorAttachmentWrite,
+    DepthAttachmentReadWrite,
+    /// Storage image or buffer read by a compute shader.
+    ComputeRead,
+    /// Storage image or buffer written (every texel) by a compute shader.
+    ComputeWrite,
+    /// Storage image or buffer read and written by a compute shader (accumulation).
+    ComputeReadWrite,
+    /// Sampled image read by a fragment shader.
+    FragmentSampled,
+    TransferRead,
+    TransferWrite,
+    VertexBuffer,
+    IndexBuffer,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AccessInfo {
+    pub stage: vk::PipelineStageFlags2,
+    pub access: vk::AccessFlags2,
+    /// Layout an image must be in for this access (ignored for buffers).
+    pub layout: vk::ImageLayout,
+    pub reads: bool,
+    pub writes: bool,
+}
+
+impl Access {
+    pub fn info(self) -> AccessInfo {
+        use vk::{AccessFlags2 as A, ImageLayout as L, PipelineStageFlags2 as S};
+        let (stage, access, layout, reads, writes) = match self {
+            Access::ColorAttachmentWrite => (
+                S::COLOR_ATTACHMENT_OUTPUT,
+                A::COLOR_ATTACHMENT_WRITE,
+                L::COLOR_ATTACHMENT_OPTIMAL,
+                false,
+                true,
+            ),
+            Access::DepthAttachmentReadWrite => (
+                S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS,
+                A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE,
+                L::DEPTH_ATTACHMENT_OPTIMAL,
+                true,
+                true,
+            ),
+            Access::ComputeRead => (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ, L::GENERAL, true, false),
+            Access::ComputeWrite => (S::COMPUTE_SHADER, A::SHADER_STORAGE_WRITE, L::GENERAL, false, true),
+            Access::ComputeReadWrite => (
+                S::COMPUTE_SHADER,
+                A::SHADER_STORAGE_READ | A::SHADER_STORAGE_WRITE,
+                L::GENERAL,
+                true,
+                true,
+            ),
+            Access::FragmentSampled => (
+                S::FRAGMENT_SHADER,
+                A::SHADER_SAMPLED_READ,
+                L::SHADER_READ_ONLY_OPTIMAL,
+                true,
+                false,
+            ),
+            Access::TransferRead => (S::COPY, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL, true, false),
+            Access::TransferWrite => (S::COPY, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL, false, true),
+            Access::VertexBuffer => (
+                S::VERTEX_ATTRIBUTE_INPUT,
+                A::VERTEX_ATTRIBUTE_READ,
+                L::UNDEFINED,
+                true,
+                false,
+            ),
+            Access::IndexBuffer => (S::INDEX_INPUT, A::INDEX_READ, L::UNDEFINED, true, false),
+        };
+        AccessInfo { stage, access, layout, reads, writes }
+    }
+
+    /// Image usage this access requires.
+    pub fn image_usage(self) -> vk::ImageUsageFlags {
+        use vk::ImageUsageFlags as U;
+        match self {
+            Access::ColorAttachmentWrite => U::COLOR_ATTACHMENT,
+            Access::DepthAttachmentReadWrite => U::DEPTH_STENCIL_ATTACHMENT,
+            Access::ComputeRead | Access::ComputeWrite | Access::ComputeReadWrite => U::STORAGE,
+            Access::FragmentSampled => U::SAMPLED,
+            Access::TransferRead => U::TRANSFER_SRC,
+            Access::TransferWrite => U::TRANSFER_DST,
+            Access::VertexBuffer | Access::IndexBuffer => U::empty(),
+        }
+    }
+
+    /// Buffer usage this access requires.
+    pub fn buffer_usage(self) -> vk::BufferUsageFlags {
+        use vk::BufferUsageFlags as U;
+        match self {
+            Access::ComputeRead | Access::ComputeWrite | Access::ComputeReadWrite => U::STORAGE_BUFFER,
+            Access::TransferRead => U::TRANSFER_SRC,
+            Access::TransferWrite => U::TRANSFER_DST,
+            Access::VertexBuffer => U::VERTEX_BUFFER,
+            Access::IndexBuffer => U::INDEX_BUFFER,
+            _ => U::empty(),
+        }
+    }
+}

@@ -1,0 +1,127 @@
+//! Barrier placement from declared accesses: read-after-write, write-after-read,
+//! write-after-write and layout transitions, in synchronization2 terms.
+
+use std::collections::BTreeMap;
+
+use ash::vk;
+
+use super::{Access, ResourceDecl, ResourceDesc, ResourceId};
+
+/// One barrier before a pass. For buffers the layouts are `UNDEFINED` and ignored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Barrier {
+    pub resource: ResourceId,
+    pub is_image: bool,
+    pub src_stage: vk::PipelineStageFlags2,
+    pub src_access: vk::AccessFlags2,
+    pub dst_stage: vk::PipelineStageFlags2,
+    pub dst_access: vk::AccessFlags2,
+    pub old_layout: vk::ImageLayout,
+    pub new_layout: vk::ImageLayout,
+}
+
+#[derive(Clone, Copy)]
+struct State {
+    layout: vk::ImageLayout,
+    touched: bool,
+    write_stage: vk::PipelineStageFlags2,
+    write_access: vk::AccessFlags2,
+    /// Stages that read since the last write (a later write must wait for them).
+    read_stages: vk::PipelineStageFlags2,
+    /// Stages and accesses the last write has already been made visible to.
+    visible_stages: vk::PipelineStageFlags2,
+    visible_access: vk::AccessFlags2,
+}
+
+type Usage = (
+    Vec<Vec<Barrier>>,
+    BTreeMap<ResourceId, vk::ImageUsageFlags>,
+    BTreeMap<ResourceId, vk::BufferUsageFlags>,
+);
+
+/// `passes[k]` are the accesses of the k-th scheduled pass. Returns the barriers to record
+/// before each, and the usage flags each resource needs.
+pub(super) fn place(resources: &[ResourceDecl], imported: &[bool], passes: &[Vec<(ResourceId, Access)>]) -> Usage {
+    let none = vk::PipelineStageFlags2::NONE;
+    let mut states: Vec<State> = resources
+        .iter()
+        .map(|_| State {
+            layout: vk::ImageLayout::UNDEFINED,
+            touched: false,
+            write_stage: none,
+            write_access: vk::AccessFlags2::NONE,
+            read_stages: none,
+            visible_stages: none,
+            visible_access: vk::AccessFlags2::NONE,
+        })
+        .collect();
+    let mut image_usage = BTreeMap::new();
+    let mut buffer_usage = BTreeMap::new();
+    let mut out = Vec::with_capacity(passes.len());
+    for accesses in passes {
+        let mut barriers = Vec::new();
+        for &(r, a) in accesses {
+            let info = a.info();
+            let is_image = matches!(resources[r.0 as usize].desc, ResourceDesc::Image { .. });
+            if is_image {
+                *image_usage.entry(r).or_insert(vk::ImageUsageFlags::empty()) |= a.image_usage();
+            } else {
+                *buffer_usage.entry(r).or_insert(vk::BufferUsageFlags::empty()) |= a.buffer_usage();
+            }
+            let s = &mut states[r.0 as usize];
+            let layout = if is_image { info.layout } else { vk::ImageLayout::UNDEFINED };
+            let transition = is_image && s.layout != layout;
+            let barrier = |src_stage, src_access, old_layout| Barrier {
+                resource: r,
+                is_image,
+                src_stage,
+                src_access,
+                dst_stage: info.stage,
+                dst_access: info.access,
+                old_layout,
+                new_layout: layout,
+            };
+            if info.writes {
+                if !s.touched {
+                    // First use: previous contents are discarded (transient) or already visible
+                    // (imported), so only a layout transition is needed.
+                    if transition {
+                        barriers.push(barrier(none, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED));
+                    }
+                } else {
+                    barriers.push(barrier(s.write_stage | s.read_stages, s.write_access, s.layout));
+                }
+                s.write_stage = info.stage;
+                s.write_access = info.access & write_bits();
+                s.read_stages = none;
+                s.visible_stages = if info.reads { info.stage } else { none };
+                s.visible_access = if info.reads { info.access & !write_bits() } else { vk::AccessFlags2::NONE };
+            } else {
+                let covered = s.visible_stages.contains(info.stage) && s.visible_access.contains(info.access);
+                let imported_untouched = imported[r.0 as usize] && !s.touched;
+                if transition || (!covered && !imported_untouched) {
+                    let src_stage = if transition { s.write_stage | s.read_stages } else { s.write_stage };
+                    barriers.push(barrier(src_stage, s.write_access, s.layout));
+                    if transition {
+                        s.visible_stages = none;
+                        s.visible_access = vk::AccessFlags2::NONE;
+                    }
+                }
+                s.read_stages |= info.stage;
+                s.visible_stages |= info.stage;
+                s.visible_access |= info.access;
+            }
+            s.layout = layout;
+            s.touched = true;
+        }
+        out.push(barriers);
+    }
+    (out, image_usage, buffer_usage)
+}
+
+fn write_bits() -> vk::AccessFlags2 {
+    vk::AccessFlags2::SHADER_STORAGE_WRITE
+        | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE
+        | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
+        | vk::AccessFlags2::TRANSFER_WRITE
+}

@@ -1,0 +1,30 @@
+//! `--explain`: each pass as scheduled or skipped, with the reason.
+
+use std::fmt::Write as _;
+
+use super::CompiledGraph;
+
+pub fn explain<C>(graph: &CompiledGraph<C>) -> String {
+    let mut rows: Vec<(u32, String)> = Vec::new();
+    let name = |r: &super::ResourceId| graph.resources[r.0 as usize].name.clone();
+    for p in &graph.scheduled {
+        let reads: Vec<String> = p.accesses.iter().filter(|(_, a)| a.info().reads && !a.info().writes).map(|(r, _)| name(r)).collect();
+        let writes: Vec<String> = p.accesses.iter().filter(|(_, a)| a.info().writes).map(|(r, _)| name(r)).collect();
+        let mut line = format!("scheduled {:<24} [{}]", p.name, p.effect.name());
+        if !reads.is_empty() {
+            write!(line, " reads {}", reads.join(", ")).unwrap();
+        }
+        if !writes.is_empty() {
+            write!(line, "; writes {}", writes.join(", ")).unwrap();
+        }
+        if !p.barriers.is_empty() {
+            write!(line, "; {} barrier(s)", p.barriers.len()).unwrap();
+        }
+        rows.push((p.id.0, line));
+    }
+    for p in &graph.skipped {
+        rows.push((p.id.0, format!("skipped   {:<24} [{}] {}", p.name, p.effect.name(), p.reason)));
+    }
+    rows.sort_by_key(|(id, _)| *id);
+    rows.into_iter().map(|(_, l)| l + "\n").collect()
+}

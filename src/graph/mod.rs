@@ -1,0 +1,292 @@
+//! The frame graph. Passes declare what they read and write and which effect they serve; the
+//! graph is built from the scene every frame and compiled: passes whose effect the scene does
+//! not call for are dropped with the reason, then (as in Granite's bake) everything that does
+//! not contribute to a requested output is dropped, the rest keep declaration order (which is
+//! already a valid order, since a pass can only depend on passes declared before it), and
+//! barriers are derived from the declared accesses. No device is needed to compile a graph;
+//! the renderer executes the result.
+
+pub mod access;
+mod barriers;
+mod explain;
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use ash::vk;
+
+pub use access::{Access, AccessInfo};
+pub use barriers::Barrier;
+pub use explain::explain;
+
+/// What a pass is for. The scene decides which effects it calls for (`EffectPolicy`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Effect {
+    /// Visible geometry: the G-buffer.
+    Surfaces,
+    /// The sky (or background) behind the geometry.
+    Sky,
+    /// Light from the whole sky on surfaces (constant ambient until sky irradiance lands).
+    SkyLight,
+    /// Direct sunlight on surfaces.
+    SunShading,
+    /// Anything that computes shadows from the sun.
+    Shadows,
+    /// Tone mapping and compositing into the displayable image.
+    Composition,
+    /// Extra output channels.
+    Aov,
+    /// Copies of outputs to host memory.
+    Readback,
+}
+
+impl Effect {
+    pub fn name(self) -> &'static str {
+        match self {
+            Effect::Surfaces => "surfaces",
+            Effect::Sky => "sky",
+            Effect::SkyLight => "sky light",
+            Effect::SunShading => "sun shading",
+            Effect::Shadows => "shadows",
+            Effect::Composition => "composition",
+            Effect::Aov => "aov",
+            Effect::Readback => "readback",
+        }
+    }
+}
+
+/// Effects the scene does not call for, each with the reason why.
+#[derive(Debug, Clone, Default)]
+pub struct EffectPolicy {
+    pub disabled: BTreeMap<Effect, String>,
+}
+
+impl EffectPolicy {
+    pub fn disable(&mut self, effect: Effect, reason: impl Into<String>) {
+        self.disabled.entry(effect).or_insert_with(|| reason.into());
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ResourceId(pub u32);
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct PassId(pub u32);
+
+/// A transient image the graph creates, or a buffer the caller owns (imported).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ResourceDesc {
+    Image { width: u32, height: u32, format: vk::Format },
+    /// A buffer that lives outside the graph (vertex data, readback targets). Its contents are
+    /// taken as already visible to the device when the frame starts.
+    ImportedBuffer { size: u64 },
+}
+
+#[derive(Debug, Clone)]
+pub struct ResourceDecl {
+    pub name: String,
+    pub desc: ResourceDesc,
+}
+
+pub struct PassDecl<C> {
+    pub name: String,
+    pub effect: Effect,
+    pub accesses: Vec<(ResourceId, Access)>,
+    pub record: Option<Box<dyn FnOnce(&mut C)>>,
+}
+
+/// A graph under construction.
+pub struct GraphBuilder<C> {
+    pub resources: Vec<ResourceDecl>,
+    pub passes: Vec<PassDecl<C>>,
+    pub outputs: Vec<ResourceId>,
+}
+
+impl<C> Default for GraphBuilder<C> {
+    fn default() -> Self {
+        Self { resources: Vec::new(), passes: Vec::new(), outputs: Vec::new() }
+    }
+}
+
+/// Adds accesses to a pass just declared.
+pub struct PassBuilder<'g, C> {
+    pass: &'g mut PassDecl<C>,
+}
+
+impl<C> PassBuilder<'_, C> {
+    pub fn reads(self, r: ResourceId, access: Access) -> Self {
+        debug_assert!(access.info().reads && !access.info().writes);
+        self.pass.accesses.push((r, access));
+        self
+    }
+    pub fn writes(self, r: ResourceId, access: Access) -> Self {
+        self.pass.accesses.push((r, access));
+        self
+    }
+    pub fn record(self, f: impl FnOnce(&mut C) + 'static) {
+        self.pass.record = Some(Box::new(f));
+    }
+}
+
+impl<C> GraphBuilder<C> {
+    pub fn image(&mut self, name: &str, width: u32, height: u32, format: vk::Format) -> ResourceId {
+        self.resource(name, ResourceDesc::Image { width, height, format })
+    }
+
+    pub fn import_buffer(&mut self, name: &str, size: u64) -> ResourceId {
+        self.resource(name, ResourceDesc::ImportedBuffer { size })
+    }
+
+    fn resource(&mut self, name: &str, desc: ResourceDesc) -> ResourceId {
+        self.resources.push(ResourceDecl { name: name.to_string(), desc });
+        ResourceId(self.resources.len() as u32 - 1)
+    }
+
+    pub fn pass(&mut self, name: &str, effect: Effect) -> PassBuilder<'_, C> {
+        self.passes.push(PassDecl { name: name.to_string(), effect, accesses: Vec::new(), record: None });
+        PassBuilder { pass: self.passes.last_mut().unwrap() }
+    }
+
+    /// Marks a resource as wanted at the end of the frame.
+    pub fn request(&mut self, r: ResourceId) {
+        self.outputs.push(r);
+    }
+
+    /// Culls, orders and places barriers.
+    pub fn compile(mut self, policy: &EffectPolicy) -> CompiledGraph<C> {
+        let n = self.passes.len();
+        let mut skip: Vec<Option<String>> = vec![None; n];
+        for (i, p) in self.passes.iter().enumerate() {
+            if let Some(reason) = policy.disabled.get(&p.effect) {
+                skip[i] = Some(reason.clone());
+            }
+        }
+
+        // Which earlier scheduled pass last wrote each resource, as seen by pass i. A pass that
+        // reads something no scheduled pass produced cannot run, and is dropped before its own
+        // writes count, so the loss propagates to everything downstream.
+        let mut deps: Vec<BTreeSet<usize>> = vec![BTreeSet::new(); n];
+        let mut last_writer: BTreeMap<ResourceId, usize> = BTreeMap::new();
+        for (i, p) in self.passes.iter().enumerate() {
+            if skip[i].is_some() {
+                continue;
+            }
+            for &(r, a) in &p.accesses {
+                if a.info().reads {
+                    match last_writer.get(&r) {
+                        Some(&w) => {
+                            deps[i].insert(w);
+                        }
+                        None if self.is_imported(r) => {}
+                        None => {
+                            let name = &self.resources[r.0 as usize].name;
+                            skip[i] = Some(format!("its input '{name}' is produced by no scheduled pass"));
+                            break;
+                        }
+                    }
+                }
+            }
+            if skip[i].is_some() {
+                continue;
+            }
+            for &(r, a) in &p.accesses {
+                if a.info().writes {
+                    last_writer.insert(r, i);
+                }
+            }
+        }
+
+        // Walk back from the final writers of the requested outputs.
+        let mut live = vec![false; n];
+        let mut stack: Vec<usize> = self.outputs.iter().filter_map(|r| last_writer.get(r).copied()).collect();
+        while let Some(i) = stack.pop() {
+            if live[i] || skip[i].is_some() {
+                continue;
+            }
+            live[i] = true;
+            stack.extend(deps[i].iter().copied());
+        }
+        for i in 0..n {
+            if skip[i].is_none() && !live[i] {
+                let writes: Vec<&str> = self.passes[i]
+                    .accesses
+                    .iter()
+                    .filter(|(_, a)| a.info().writes)
+                    .map(|(r, _)| self.resources[r.0 as usize].name.as_str())
+                    .collect();
+                skip[i] = Some(format!("nothing requested needs its output ({})", writes.join(", ")));
+            }
+        }
+
+        let order: Vec<usize> = (0..n).filter(|&i| skip[i].is_none()).collect();
+        let accesses: Vec<Vec<(ResourceId, Access)>> =
+            order.iter().map(|&i| self.passes[i].accesses.clone()).collect();
+        let imported: Vec<bool> = (0..self.resources.len()).map(|r| self.is_imported(ResourceId(r as u32))).collect();
+        let (barriers, image_usage, buffer_usage) = barriers::place(&self.resources, &imported, &accesses);
+
+        let mut scheduled = Vec::new();
+        let mut skipped = Vec::new();
+        let mut records: Vec<Option<Box<dyn FnOnce(&mut C)>>> = self.passes.iter_mut().map(|p| p.record.take()).collect();
+        for (k, &i) in order.iter().enumerate() {
+            let p = &self.passes[i];
+            scheduled.push(ScheduledPass {
+                id: PassId(i as u32),
+                name: p.name.clone(),
+                effect: p.effect,
+                accesses: p.accesses.clone(),
+                barriers: barriers[k].clone(),
+                record: records[i].take(),
+            });
+        }
+        for i in 0..n {
+            if let Some(reason) = skip[i].take() {
+                let p = &self.passes[i];
+                skipped.push(SkippedPass { id: PassId(i as u32), name: p.name.clone(), effect: p.effect, reason });
+            }
+        }
+        CompiledGraph { resources: self.resources, outputs: self.outputs, scheduled, skipped, image_usage, buffer_usage }
+    }
+
+    fn is_imported(&self, r: ResourceId) -> bool {
+        matches!(self.resources[r.0 as usize].desc, ResourceDesc::ImportedBuffer { .. })
+    }
+}
+
+pub struct ScheduledPass<C> {
+    pub id: PassId,
+    pub name: String,
+    pub effect: Effect,
+    pub accesses: Vec<(ResourceId, Access)>,
+    /// Barriers to record before the pass.
+    pub barriers: Vec<Barrier>,
+    pub record: Option<Box<dyn FnOnce(&mut C)>>,
+}
+
+#[derive(Debug, Clone)]
+pub struct SkippedPass {
+    pub id: PassId,
+    pub name: String,
+    pub effect: Effect,
+    pub reason: String,
+}
+
+pub struct CompiledGraph<C> {
+    pub resources: Vec<ResourceDecl>,
+    pub outputs: Vec<ResourceId>,
+    pub scheduled: Vec<ScheduledPass<C>>,
+    pub skipped: Vec<SkippedPass>,
+    /// Usage each resource needs, inferred from every scheduled access to it.
+    pub image_usage: BTreeMap<ResourceId, vk::ImageUsageFlags>,
+    pub buffer_usage: BTreeMap<ResourceId, vk::BufferUsageFlags>,
+}
+
+impl<C> CompiledGraph<C> {
+    pub fn is_scheduled(&self, name: &str) -> bool {
+        self.scheduled.iter().any(|p| p.name == name)
+    }
+    pub fn skip_reason(&self, name: &str) -> Option<&str> {
+        self.skipped.iter().find(|p| p.name == name).map(|p| p.reason.as_str())
+    }
+}
+
+#[cfg(test)]
+mod tests;

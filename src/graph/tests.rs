@@ -1,0 +1,134 @@
+use ash::vk;
+
+use super::*;
+
+fn rgba(g: &mut GraphBuilder<()>, name: &str) -> ResourceId {
+    g.image(name, 8, 8, vk::Format::R32G32B32A32_SFLOAT)
+}
+
+/// gbuffer -> shade -> tonemap -> readback, plus a shadow pass and an AOV pass.
+fn frame() -> (GraphBuilder<()>, ResourceId, ResourceId) {
+    let mut g = GraphBuilder::<()>::default();
+    let normal = rgba(&mut g, "normal");
+    let shadow = rgba(&mut g, "visibility");
+    let hdr = rgba(&mut g, "hdr");
+    let ldr = rgba(&mut g, "ldr");
+    let out = g.import_buffer("ldr-host", 256);
+    let aov_out = g.import_buffer("normal-host", 256);
+    g.pass("gbuffer", Effect::Surfaces).writes(normal, Access::ColorAttachmentWrite);
+    g.pass("shadow-map", Effect::Shadows).reads(normal, Access::ComputeRead).writes(shadow, Access::ComputeWrite);
+    g.pass("sun-shading", Effect::SunShading)
+        .reads(normal, Access::ComputeRead)
+        .reads(shadow, Access::ComputeRead)
+        .writes(hdr, Access::ComputeWrite);
+    g.pass("tonemap", Effect::Composition).reads(hdr, Access::ComputeRead).writes(ldr, Access::ComputeWrite);
+    g.pass("readback-ldr", Effect::Readback).reads(ldr, Access::TransferRead).writes(out, Access::TransferWrite);
+    g.pass("readback-normal", Effect::Readback).reads(normal, Access::TransferRead).writes(aov_out, Access::TransferWrite);
+    (g, out, aov_out)
+}
+
+#[test]
+fn pass_whose_output_nobody_requested_is_skipped_with_reason() {
+    let (mut g, out, _) = frame();
+    g.request(out);
+    let c = g.compile(&EffectPolicy::default());
+    assert!(c.is_scheduled("tonemap"));
+    let reason = c.skip_reason("readback-normal").expect("AOV readback culled");
+    assert!(reason.contains("normal-host"), "{reason}");
+}
+
+#[test]
+fn requesting_an_aov_schedules_its_readback() {
+    let (mut g, out, aov) = frame();
+    g.request(out);
+    g.request(aov);
+    let c = g.compile(&EffectPolicy::default());
+    assert!(c.is_scheduled("readback-normal"));
+}
+
+#[test]
+fn disabled_effect_skips_pass_and_everything_that_needs_it() {
+    let (mut g, out, _) = frame();
+    g.request(out);
+    let mut policy = EffectPolicy::default();
+    policy.disable(Effect::Shadows, "sun 4.2 deg below the horizon");
+    let c = g.compile(&policy);
+    assert_eq!(c.skip_reason("shadow-map"), Some("sun 4.2 deg below the horizon"));
+    // sun-shading reads the visibility nobody produced now; it cannot run, nor can tonemap.
+    assert!(c.skip_reason("sun-shading").unwrap().contains("visibility"));
+    assert!(!c.is_scheduled("tonemap"));
+    assert!(explain(&c).contains("skipped   shadow-map"));
+}
+
+#[test]
+fn read_after_write_gets_one_barrier_and_second_reader_none() {
+    let mut g = GraphBuilder::<()>::default();
+    let a = rgba(&mut g, "a");
+    let b = rgba(&mut g, "b");
+    let c = rgba(&mut g, "c");
+    g.pass("write", Effect::Surfaces).writes(a, Access::ComputeWrite);
+    g.pass("read1", Effect::SunShading).reads(a, Access::ComputeRead).writes(b, Access::ComputeWrite);
+    g.pass("read2", Effect::SunShading).reads(a, Access::ComputeRead).reads(b, Access::ComputeRead).writes(c, Access::ComputeWrite);
+    g.request(c);
+    let cg = g.compile(&EffectPolicy::default());
+    let first = &cg.scheduled[1].barriers;
+    let on_a: Vec<_> = first.iter().filter(|b| b.resource == a).collect();
+    assert_eq!(on_a.len(), 1);
+    assert_eq!(on_a[0].src_access, vk::AccessFlags2::SHADER_STORAGE_WRITE);
+    assert_eq!(on_a[0].dst_access, vk::AccessFlags2::SHADER_STORAGE_READ);
+    assert_eq!(on_a[0].old_layout, vk::ImageLayout::GENERAL);
+    let second = &cg.scheduled[2].barriers;
+    assert!(second.iter().all(|b| b.resource != a), "a is already visible to compute reads: {second:?}");
+    assert!(second.iter().any(|b| b.resource == b_id(b)), "b was written by read1");
+    fn b_id(b: &Barrier) -> ResourceId {
+        b.resource
+    }
+}
+
+#[test]
+fn attachment_then_compute_read_transitions_layout() {
+    let mut g = GraphBuilder::<()>::default();
+    let a = rgba(&mut g, "a");
+    let b = rgba(&mut g, "b");
+    g.pass("raster", Effect::Surfaces).writes(a, Access::ColorAttachmentWrite);
+    g.pass("compute", Effect::SunShading).reads(a, Access::ComputeRead).writes(b, Access::ComputeWrite);
+    g.request(b);
+    let cg = g.compile(&EffectPolicy::default());
+    let first = cg.scheduled[0].barriers[0];
+    assert_eq!((first.old_layout, first.new_layout), (vk::ImageLayout::UNDEFINED, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL));
+    let t = cg.scheduled[1].barriers.iter().find(|x| x.resource == a).unwrap();
+    assert_eq!(t.old_layout, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+    assert_eq!(t.new_layout, vk::ImageLayout::GENERAL);
+    assert_eq!(t.src_stage, vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT);
+    assert_eq!(t.dst_stage, vk::PipelineStageFlags2::COMPUTE_SHADER);
+    assert!(cg.image_usage[&a].contains(vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE));
+}
+
+#[test]
+fn write_after_read_waits_for_the_reader() {
+    let mut g = GraphBuilder::<()>::default();
+    let a = rgba(&mut g, "a");
+    let b = rgba(&mut g, "b");
+    g.pass("w1", Effect::Surfaces).writes(a, Access::ComputeWrite);
+    g.pass("r", Effect::Sky).reads(a, Access::ComputeRead).writes(b, Access::ComputeWrite);
+    g.pass("w2", Effect::SunShading).reads(b, Access::ComputeRead).writes(a, Access::ComputeReadWrite);
+    g.request(a);
+    let cg = g.compile(&EffectPolicy::default());
+    let war = cg.scheduled[2].barriers.iter().find(|x| x.resource == a).unwrap();
+    assert!(war.src_stage.contains(vk::PipelineStageFlags2::COMPUTE_SHADER));
+    assert!(war.dst_access.contains(vk::AccessFlags2::SHADER_STORAGE_WRITE));
+}
+
+#[test]
+fn overwritten_result_makes_earlier_writer_dead() {
+    let mut g = GraphBuilder::<()>::default();
+    let a = rgba(&mut g, "a");
+    g.pass("first", Effect::Surfaces).writes(a, Access::ComputeWrite);
+    g.pass("second", Effect::Sky).writes(a, Access::ComputeWrite);
+    g.request(a);
+    let cg = g.compile(&EffectPolicy::default());
+    assert!(cg.skip_reason("first").is_some());
+    assert!(cg.is_scheduled("second"));
+    // A first write needs only the layout transition from UNDEFINED.
+    assert_eq!(cg.scheduled[0].barriers[0].src_stage, vk::PipelineStageFlags2::NONE);
+}

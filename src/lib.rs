@@ -1,0 +1,15 @@
+//! daylit: a renderer on raw Vulkan for outdoor scenes and outdoor AR.
+//!
+//! Layers, from the bottom: plain math (`sun`, `scene::camera`, `shading`) that knows nothing
+//! of Vulkan; `scene` (the description and its geometry); `graph` (the device-free frame
+//! graph); `gpu` (a small explicit Vulkan layer that knows nothing of scenes); `renderer` (the
+//! passes, one file each, built into a graph per frame); `cpu` (the CPU twin); and the CLI.
+
+pub mod cpu;
+pub mod frame;
+pub mod graph;
+pub mod output;
+pub mod profile;
+pub mod scene;
+pub mod shading;
+pub mod sun;

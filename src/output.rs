@@ -1,0 +1,52 @@
+//! Writes a frame: linear HDR (plus AOV channels) as OpenEXR, tone-mapped sRGB as PNG.
+
+use std::path::Path;
+
+use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, WritableImage};
+
+use crate::frame::FrameImages;
+
+/// Refuses to write an image with NaN or Inf in it: a renderer that produced one has a bug, and
+/// writing it would hide that.
+pub fn write_exr(frame: &FrameImages, path: &Path) -> Result<(), String> {
+    if let Some((what, x, y)) = frame.find_non_finite() {
+        return Err(format!("refusing to write {}: {what} is not finite at pixel ({x}, {y})", path.display()));
+    }
+    let n = (frame.width * frame.height) as usize;
+    let plane = |f: &dyn Fn(usize) -> f32| FlatSamples::F32((0..n).map(f).collect());
+    let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
+    for (c, name) in ["R", "G", "B", "A"].iter().enumerate() {
+        channels.push(AnyChannel::new(*name, plane(&|i| frame.hdr[i][c])));
+    }
+    let suffix = [["Z", "", ""], ["X", "Y", "Z"], ["R", "G", "B"], ["Y", "", ""]];
+    for (aov, data) in &frame.aovs {
+        let k = aov.channels();
+        let names = match aov {
+            crate::scene::Aov::Depth => suffix[0],
+            crate::scene::Aov::Normal => suffix[1],
+            crate::scene::Aov::Albedo => suffix[2],
+            crate::scene::Aov::Visibility => suffix[3],
+        };
+        for (c, s) in names.iter().take(k).enumerate() {
+            let name = format!("{}.{}", aov.name(), s);
+            channels.push(AnyChannel::new(name.as_str(), plane(&|i| data[i * k + c])));
+        }
+    }
+    let layer = Layer::new(
+        (frame.width as usize, frame.height as usize),
+        LayerAttributes::default(),
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(channels.into()),
+    );
+    Image::from_layer(layer)
+        .write()
+        .to_file(path)
+        .map_err(|e| format!("{}: cannot write EXR: {e}", path.display()))
+}
+
+pub fn write_png(frame: &FrameImages, path: &Path) -> Result<(), String> {
+    let bytes: Vec<u8> = frame.ldr.iter().flat_map(|p| *p).collect();
+    let img = image::RgbaImage::from_raw(frame.width, frame.height, bytes)
+        .ok_or_else(|| format!("{}: image buffer has the wrong size", path.display()))?;
+    img.save(path).map_err(|e| format!("{}: cannot write PNG: {e}", path.display()))
+}

@@ -1,0 +1,134 @@
+//! A pinhole camera shared by both backends: the GPU draws with `view_projection`, the CPU twin
+//! casts `primary_ray` through the same pixel centres, so their images line up pixel for pixel.
+
+use glam::{DMat4, DVec3, Mat4, Vec3};
+
+use super::description::CameraDesc;
+
+#[derive(Debug, Clone, Copy)]
+pub struct Camera {
+    pub position: DVec3,
+    /// Unit vectors of the camera frame in scene space; the camera looks along `forward`.
+    pub forward: DVec3,
+    pub right: DVec3,
+    pub up: DVec3,
+    /// Pinhole intrinsics in pixels: focal lengths and principal point (y measured downwards).
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    pub near: f64,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Camera {
+    pub fn from_desc(desc: &CameraDesc, width: u32, height: u32) -> Result<Self, String> {
+        let position = DVec3::from_array(desc.position);
+        let target = DVec3::from_array(desc.target);
+        let forward = (target - position)
+            .try_normalize()
+            .ok_or("camera.target must differ from camera.position")?;
+        // A camera looking straight up or down has no horizon to align with; use scene -Z as up.
+        let world_up = if forward.y.abs() > 0.999 { DVec3::NEG_Z } else { DVec3::Y };
+        let right = forward.cross(world_up).normalize();
+        let up = right.cross(forward);
+        let (fx, fy, cx, cy) = match desc.intrinsics {
+            Some(k) => (k.fx, k.fy, k.cx, k.cy),
+            None => {
+                let fy = 0.5 * height as f64 / (0.5 * desc.vfov_deg.to_radians()).tan();
+                (fy, fy, 0.5 * width as f64, 0.5 * height as f64)
+            }
+        };
+        Ok(Self {
+            position,
+            forward,
+            right,
+            up,
+            fx,
+            fy,
+            cx,
+            cy,
+            near: desc.near_m.unwrap_or(0.05),
+            width,
+            height,
+        })
+    }
+
+    pub fn view(&self) -> DMat4 {
+        // Rows are the camera axes (right, up, back); the camera looks down -Z of view space.
+        let (r, u, b) = (self.right, self.up, -self.forward);
+        let p = self.position;
+        DMat4::from_cols_array(&[
+            r.x, u.x, b.x, 0.0,
+            r.y, u.y, b.y, 0.0,
+            r.z, u.z, b.z, 0.0,
+            -r.dot(p), -u.dot(p), -b.dot(p), 1.0,
+        ])
+    }
+
+    /// Vulkan clip space (y down) with reversed Z and an infinite far plane: depth = near / view
+    /// distance, so precision is spread evenly in log depth and no far plane clips the ground.
+    pub fn projection(&self) -> DMat4 {
+        let (w, h) = (self.width as f64, self.height as f64);
+        DMat4::from_cols_array(&[
+            2.0 * self.fx / w, 0.0, 0.0, 0.0,
+            0.0, -2.0 * self.fy / h, 0.0, 0.0,
+            1.0 - 2.0 * self.cx / w, 1.0 - 2.0 * self.cy / h, 0.0, -1.0,
+            0.0, 0.0, self.near, 0.0,
+        ])
+    }
+
+    pub fn view_projection(&self) -> Mat4 {
+        (self.projection() * self.view()).as_mat4()
+    }
+
+    /// Unit direction through the centre of pixel (px, py), row 0 at the top.
+    pub fn primary_ray(&self, px: u32, py: u32) -> Vec3 {
+        let u = px as f64 + 0.5;
+        let v = py as f64 + 0.5;
+        let x = (u - self.cx) / self.fx;
+        let y = -(v - self.cy) / self.fy;
+        (self.forward + x * self.right + y * self.up).normalize().as_vec3()
+    }
+
+    /// Distance along the optical axis: the `depth` AOV.
+    pub fn view_depth(&self, point: Vec3) -> f32 {
+        (point.as_dvec3() - self.position).dot(self.forward) as f32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn camera() -> Camera {
+        let desc = CameraDesc {
+            position: [1.0, 2.0, 3.0],
+            target: [4.0, 1.0, -2.0],
+            vfov_deg: 60.0,
+            intrinsics: None,
+            near_m: Some(0.1),
+        };
+        Camera::from_desc(&desc, 64, 48).unwrap()
+    }
+
+    #[test]
+    fn projection_maps_primary_ray_back_to_its_pixel_centre() {
+        let cam = camera();
+        let vp = cam.projection() * cam.view();
+        for (px, py) in [(0, 0), (63, 47), (10, 30)] {
+            let dir = cam.primary_ray(px, py).as_dvec3();
+            let p = cam.position + dir * 7.5;
+            let clip = vp * p.extend(1.0);
+            let ndc = clip.truncate() / clip.w;
+            let u = (ndc.x + 1.0) * 0.5 * 64.0;
+            let v = (ndc.y + 1.0) * 0.5 * 48.0;
+            assert!((u - (px as f64 + 0.5)).abs() < 1e-5, "u {u} for px {px}");
+            assert!((v - (py as f64 + 0.5)).abs() < 1e-5, "v {v} for py {py}");
+            // The ray is f32, so pixel positions agree to ~1e-6 px. Reversed Z: depth is near / view distance.
+            let expect = cam.near / (p - cam.position).dot(cam.forward);
+            assert!((ndc.z - expect).abs() < 1e-9);
+        }
+    }
+}

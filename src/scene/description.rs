@@ -1,0 +1,311 @@
+//! The scene file as written by a person: a TOML document, deserialised with serde, every
+//! number range-checked while it is read so that an error carries the file, line and key.
+//! Nothing here loads meshes or touches Vulkan; `scene::load` turns this into a `Scene`.
+
+use serde::{Deserialize, Deserializer};
+
+/// Reads an `f64` and rejects values outside `[lo, hi]` (and NaN) with a message naming the range.
+fn ranged<'de, D: Deserializer<'de>>(d: D, lo: f64, hi: f64, what: &str) -> Result<f64, D::Error> {
+    let v = f64::deserialize(d)?;
+    if !(lo..=hi).contains(&v) {
+        return Err(serde::de::Error::custom(format!(
+            "{what} {v} is outside {lo}..{hi}"
+        )));
+    }
+    Ok(v)
+}
+
+fn latitude<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    ranged(d, -90.0, 90.0, "latitude")
+}
+fn longitude<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    ranged(d, -180.0, 180.0, "longitude")
+}
+fn elevation_m<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    ranged(d, -500.0, 9000.0, "site elevation (m)")
+}
+fn heading<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    ranged(d, -360.0, 360.0, "north heading (deg)")
+}
+fn fov<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    ranged(d, 1.0, 170.0, "vertical field of view (deg)")
+}
+fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let v = f64::deserialize(d)?;
+    if !(v > 0.0 && v.is_finite()) {
+        return Err(serde::de::Error::custom(format!(
+            "expected a positive finite number, got {v}"
+        )));
+    }
+    Ok(v)
+}
+fn opt_positive<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    positive(d).map(Some)
+}
+fn colour<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
+    let v = <[f32; 3]>::deserialize(d)?;
+    if v.iter().any(|c| !(c.is_finite() && *c >= 0.0)) {
+        return Err(serde::de::Error::custom(format!(
+            "colour {v:?} must have finite, non-negative components"
+        )));
+    }
+    Ok(v)
+}
+fn albedo<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
+    let v = colour(d)?;
+    if v.iter().any(|c| *c > 1.0) {
+        return Err(serde::de::Error::custom(format!(
+            "albedo {v:?} must lie in 0..1 (a surface cannot reflect more than it receives)"
+        )));
+    }
+    Ok(v)
+}
+fn finite3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v = <[f64; 3]>::deserialize(d)?;
+    if v.iter().any(|c| !c.is_finite()) {
+        return Err(serde::de::Error::custom(format!("{v:?} must be finite")));
+    }
+    Ok(v)
+}
+fn image_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    let v = u32::deserialize(d)?;
+    if !(1..=16384).contains(&v) {
+        return Err(serde::de::Error::custom(format!(
+            "image size {v} is outside 1..16384"
+        )));
+    }
+    Ok(v)
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub site: SiteDesc,
+    pub time: TimeDesc,
+    #[serde(default)]
+    pub sun: SunDesc,
+    #[serde(default)]
+    pub sky: SkyDesc,
+    #[serde(default)]
+    pub shadows: ShadowsDesc,
+    pub ground: Option<GroundDesc>,
+    #[serde(default, rename = "object")]
+    pub objects: Vec<ObjectDesc>,
+    pub camera: CameraDesc,
+    #[serde(default)]
+    pub output: OutputDesc,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SiteDesc {
+    #[serde(deserialize_with = "latitude")]
+    pub latitude: f64,
+    #[serde(deserialize_with = "longitude")]
+    pub longitude: f64,
+    #[serde(default, deserialize_with = "elevation_m")]
+    pub elevation_m: f64,
+    /// Angle from the scene's -Z axis to true north, clockwise seen from above (towards +X).
+    #[serde(default, deserialize_with = "heading")]
+    pub north_heading_deg: f64,
+}
+
+/// Either `local` + `tz` (an IANA zone) or `utc`. Checked in `scene::time`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeDesc {
+    pub local: Option<String>,
+    pub tz: Option<String>,
+    pub utc: Option<String>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SunDesc {
+    /// Radiance scale of direct sun on a surface facing it (linear RGB).
+    #[serde(default = "default_sun_colour", deserialize_with = "colour")]
+    pub colour: [f32; 3],
+    #[serde(default = "default_pressure")]
+    pub pressure_hpa: f64,
+    #[serde(default = "default_temperature")]
+    pub temperature_c: f64,
+    /// TT - UT1 in seconds; estimated from the date when absent.
+    pub delta_t_s: Option<f64>,
+    /// Overrides the computed sun (degrees above the horizon, and east of north).
+    pub fixed_elevation_deg: Option<f64>,
+    pub fixed_azimuth_deg: Option<f64>,
+}
+
+fn default_sun_colour() -> [f32; 3] {
+    [3.0, 2.85, 2.6]
+}
+fn default_pressure() -> f64 {
+    1013.25
+}
+fn default_temperature() -> f64 {
+    20.0
+}
+
+impl Default for SunDesc {
+    fn default() -> Self {
+        Self {
+            colour: default_sun_colour(),
+            pressure_hpa: default_pressure(),
+            temperature_c: default_temperature(),
+            delta_t_s: None,
+            fixed_elevation_deg: None,
+            fixed_azimuth_deg: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SkyDesc {
+    /// Radiance of the background where no surface is hit (until the sky model lands).
+    #[serde(default = "default_background", deserialize_with = "colour")]
+    pub background: [f32; 3],
+    /// Constant ambient radiance scale lighting every surface.
+    #[serde(default = "default_ambient", deserialize_with = "colour")]
+    pub ambient: [f32; 3],
+    /// Exposure in stops applied before tone mapping: the image is scaled by 2^exposure_ev.
+    #[serde(default)]
+    pub exposure_ev: f32,
+}
+
+fn default_background() -> [f32; 3] {
+    [0.45, 0.62, 0.95]
+}
+fn default_ambient() -> [f32; 3] {
+    [0.35, 0.42, 0.55]
+}
+
+impl Default for SkyDesc {
+    fn default() -> Self {
+        Self {
+            background: default_background(),
+            ambient: default_ambient(),
+            exposure_ev: 0.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShadowTechnique {
+    /// No shadow pass: visibility is 1 everywhere.
+    #[default]
+    None,
+}
+
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ShadowsDesc {
+    #[serde(default)]
+    pub technique: ShadowTechnique,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroundDesc {
+    #[serde(default = "default_ground_size", deserialize_with = "positive")]
+    pub size_m: f64,
+    #[serde(default = "default_ground_albedo", deserialize_with = "albedo")]
+    pub albedo: [f32; 3],
+    #[serde(default = "yes")]
+    pub receives_shadows: bool,
+}
+
+fn default_ground_size() -> f64 {
+    200.0
+}
+fn default_ground_albedo() -> [f32; 3] {
+    [0.32, 0.3, 0.27]
+}
+fn yes() -> bool {
+    true
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDesc {
+    pub name: Option<String>,
+    /// Path to a glTF 2.0 file, relative to the scene file.
+    pub gltf: String,
+    #[serde(default, deserialize_with = "finite3")]
+    pub translation: [f64; 3],
+    /// Rotation about the vertical axis, degrees, counter-clockwise seen from above.
+    #[serde(default)]
+    pub yaw_deg: f64,
+    #[serde(default = "one", deserialize_with = "positive")]
+    pub scale: f64,
+    #[serde(default = "yes")]
+    pub casts_shadows: bool,
+    #[serde(default = "yes")]
+    pub receives_shadows: bool,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntrinsicsDesc {
+    #[serde(deserialize_with = "positive")]
+    pub fx: f64,
+    #[serde(deserialize_with = "positive")]
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    #[serde(deserialize_with = "finite3")]
+    pub position: [f64; 3],
+    #[serde(deserialize_with = "finite3")]
+    pub target: [f64; 3],
+    #[serde(default = "default_fov", deserialize_with = "fov")]
+    pub vfov_deg: f64,
+    /// Pinhole intrinsics in pixels of the output size; override `vfov_deg` when present.
+    pub intrinsics: Option<IntrinsicsDesc>,
+    #[serde(default = "default_near", deserialize_with = "opt_positive")]
+    pub near_m: Option<f64>,
+}
+
+fn default_fov() -> f64 {
+    50.0
+}
+fn default_near() -> Option<f64> {
+    Some(0.05)
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputDesc {
+    #[serde(default = "default_width", deserialize_with = "image_size")]
+    pub width: u32,
+    #[serde(default = "default_height", deserialize_with = "image_size")]
+    pub height: u32,
+    #[serde(default)]
+    pub aovs: Vec<String>,
+}
+
+fn default_width() -> u32 {
+    1280
+}
+fn default_height() -> u32 {
+    720
+}
+
+impl Default for OutputDesc {
+    fn default() -> Self {
+        Self {
+            width: default_width(),
+            height: default_height(),
+            aovs: Vec::new(),
+        }
+    }
+}

@@ -1,0 +1,129 @@
+//! Scene geometry flattened into world space: one vertex and index array for everything, with
+//! per-object ranges kept so that later passes (shadow casters, receivers) can select objects.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat3, Mat4, Vec3};
+
+/// The vertex layout the GPU reads (location 0, 1, 2) and the CPU twin interpolates.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct Vertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub albedo: [f32; 3],
+}
+
+#[derive(Debug, Clone)]
+pub struct ObjectRange {
+    pub name: String,
+    pub first_index: u32,
+    pub index_count: u32,
+    pub casts_shadows: bool,
+    pub receives_shadows: bool,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct SceneGeometry {
+    pub vertices: Vec<Vertex>,
+    pub indices: Vec<u32>,
+    pub objects: Vec<ObjectRange>,
+}
+
+/// One mesh in its own space, before placement.
+#[derive(Debug, Clone, Default)]
+pub struct MeshData {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub albedo: Vec<Vec3>,
+    pub indices: Vec<u32>,
+}
+
+impl SceneGeometry {
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// Appends `mesh` transformed by `transform`. Normals go through the inverse transpose and
+    /// are renormalised; a normal that cannot be (zero, or NaN from a degenerate file) is
+    /// replaced by the face normal, or straight up for a zero-area face, so that no shading
+    /// input is ever NaN.
+    pub fn push_object(
+        &mut self,
+        name: &str,
+        mesh: &MeshData,
+        transform: Mat4,
+        casts_shadows: bool,
+        receives_shadows: bool,
+    ) {
+        let base = self.vertices.len() as u32;
+        let normal_matrix = Mat3::from_mat4(transform).inverse().transpose();
+        let first_index = self.indices.len() as u32;
+        for i in 0..mesh.positions.len() {
+            let p = transform.transform_point3(mesh.positions[i]);
+            let n = (normal_matrix * mesh.normals[i]).normalize_or_zero();
+            self.vertices.push(Vertex {
+                position: p.to_array(),
+                normal: n.to_array(),
+                albedo: mesh.albedo[i].to_array(),
+            });
+        }
+        self.indices.extend(mesh.indices.iter().map(|i| i + base));
+        // Repair normals that did not survive the transform.
+        for tri in self.indices[first_index as usize..].chunks_exact(3) {
+            let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| Vec3::from(self.vertices[i as usize].position));
+            let face = (b - a).cross(c - a).normalize_or(Vec3::Y);
+            for &i in tri {
+                let v = &mut self.vertices[i as usize];
+                if Vec3::from(v.normal).length_squared() < 0.5 {
+                    v.normal = face.to_array();
+                }
+            }
+        }
+        self.objects.push(ObjectRange {
+            name: name.to_string(),
+            first_index,
+            index_count: mesh.indices.len() as u32,
+            casts_shadows,
+            receives_shadows,
+        });
+    }
+
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let mut lo = Vec3::splat(f32::MAX);
+        let mut hi = Vec3::splat(f32::MIN);
+        for v in &self.vertices {
+            lo = lo.min(v.position.into());
+            hi = hi.max(v.position.into());
+        }
+        (lo, hi)
+    }
+}
+
+/// A square on y = 0 centred at the origin, facing up.
+pub fn ground_plane(size: f32, albedo: Vec3) -> MeshData {
+    let h = 0.5 * size;
+    MeshData {
+        positions: vec![
+            Vec3::new(-h, 0.0, -h),
+            Vec3::new(-h, 0.0, h),
+            Vec3::new(h, 0.0, h),
+            Vec3::new(h, 0.0, -h),
+        ],
+        normals: vec![Vec3::Y; 4],
+        albedo: vec![albedo; 4],
+        indices: vec![0, 1, 2, 0, 2, 3],
+    }
+}
+
+/// Area-weighted vertex normals, for meshes that ship without them.
+pub fn smooth_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
+    let mut normals = vec![Vec3::ZERO; positions.len()];
+    for tri in indices.chunks_exact(3) {
+        let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| positions[i as usize]);
+        let n = (b - a).cross(c - a);
+        for &i in tri {
+            normals[i as usize] += n;
+        }
+    }
+    normals.iter().map(|n| n.normalize_or_zero()).collect()
+}

@@ -1,0 +1,192 @@
+//! A scene ready to render: the TOML description checked and resolved (time, sun, camera),
+//! its glTF objects loaded and flattened into world space. Backend-neutral.
+
+pub mod camera;
+pub mod description;
+pub mod geometry;
+pub mod gltf_load;
+pub mod time;
+
+use std::path::{Path, PathBuf};
+
+use chrono::{DateTime, Utc};
+use glam::{Mat4, Quat, Vec3};
+
+pub use camera::Camera;
+pub use description::{SceneFile, ShadowTechnique};
+pub use geometry::{SceneGeometry, Vertex};
+
+use crate::sun::{self, Atmosphere, SunDirection, SunPosition};
+
+/// Extra output channels. Each is written to the EXR next to RGBA.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Aov {
+    /// Distance along the camera's optical axis, metres; 0 where no surface was hit.
+    Depth,
+    /// World-space shading normal, facing the camera side of its face; 0 where no surface.
+    Normal,
+    /// Surface base colour; 0 where no surface.
+    Albedo,
+    /// Fraction of the sun visible from the surface point; 1 where no shadow technique runs.
+    Visibility,
+}
+
+impl Aov {
+    pub const ALL: [Aov; 4] = [Aov::Depth, Aov::Normal, Aov::Albedo, Aov::Visibility];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Aov::Depth => "depth",
+            Aov::Normal => "normal",
+            Aov::Albedo => "albedo",
+            Aov::Visibility => "visibility",
+        }
+    }
+
+    pub fn channels(self) -> usize {
+        match self {
+            Aov::Depth | Aov::Visibility => 1,
+            Aov::Normal | Aov::Albedo => 3,
+        }
+    }
+
+    pub fn parse(name: &str) -> Result<Aov, String> {
+        Aov::ALL
+            .into_iter()
+            .find(|a| a.name() == name)
+            .ok_or_else(|| format!("unknown AOV '{name}' (expected one of depth, normal, albedo, visibility)"))
+    }
+}
+
+/// The light of the scene, derived from the sun and sky settings: the same values drive the
+/// GPU passes and the CPU twin.
+#[derive(Debug, Clone, Copy)]
+pub struct Lighting {
+    pub sun: SunPosition,
+    pub sun_direction: SunDirection,
+    pub sun_colour: Vec3,
+    pub ambient: Vec3,
+    pub background: Vec3,
+    pub exposure_ev: f32,
+}
+
+impl Lighting {
+    pub fn sun_above_horizon(&self) -> bool {
+        self.sun.apparent_elevation_deg() > 0.0
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub path: PathBuf,
+    pub file: SceneFile,
+    pub instant: DateTime<Utc>,
+    pub lighting: Lighting,
+    pub camera: Camera,
+    pub geometry: SceneGeometry,
+    pub aovs: Vec<Aov>,
+}
+
+/// A scene that could not be loaded; the message names the file and what was wrong.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct SceneError(pub String);
+
+impl Scene {
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SceneError(format!("{}: cannot read scene: {e}", path.display())))?;
+        Self::from_toml(path, &text)
+    }
+
+    /// `path` names the file in messages and anchors relative glTF paths.
+    pub fn from_toml(path: &Path, text: &str) -> Result<Scene, SceneError> {
+        let at = |msg: String| SceneError(format!("{}: {msg}", path.display()));
+        let file: SceneFile = toml::from_str(text).map_err(|e| at(e.to_string()))?;
+        let instant = time::resolve(&file.time).map_err(at)?;
+        let sun = resolve_sun(&file, &instant).map_err(at)?;
+        let lighting = Lighting {
+            sun,
+            sun_direction: SunDirection::in_scene(&sun, file.site.north_heading_deg),
+            sun_colour: Vec3::from(file.sun.colour),
+            ambient: Vec3::from(file.sky.ambient),
+            background: Vec3::from(file.sky.background),
+            exposure_ev: file.sky.exposure_ev,
+        };
+        let camera = Camera::from_desc(&file.camera, file.output.width, file.output.height)
+            .map_err(|e| at(format!("camera: {e}")))?;
+        let aovs = file
+            .output
+            .aovs
+            .iter()
+            .map(|a| Aov::parse(a).map_err(|e| at(format!("output.aovs: {e}"))))
+            .collect::<Result<Vec<_>, _>>()?;
+        let geometry = load_geometry(path, &file)?;
+        Ok(Scene { path: path.to_path_buf(), file, instant, lighting, camera, geometry, aovs })
+    }
+
+    /// Changes the output size, keeping the field of view (intrinsics scale with the image).
+    pub fn set_output_size(&mut self, width: u32, height: u32) {
+        let sx = width as f64 / self.camera.width as f64;
+        let sy = height as f64 / self.camera.height as f64;
+        let c = &mut self.camera;
+        c.fx *= sx;
+        c.cx *= sx;
+        c.fy *= sy;
+        c.cy *= sy;
+        c.width = width;
+        c.height = height;
+    }
+
+    /// Replaces the sun (for sweeps and tests), keeping the scene's heading of north.
+    pub fn set_sun(&mut self, sun: SunPosition) {
+        self.lighting.sun = sun;
+        self.lighting.sun_direction = SunDirection::in_scene(&sun, self.file.site.north_heading_deg);
+    }
+}
+
+fn resolve_sun(file: &SceneFile, instant: &DateTime<Utc>) -> Result<SunPosition, String> {
+    match (file.sun.fixed_elevation_deg, file.sun.fixed_azimuth_deg) {
+        (Some(el), Some(az)) => {
+            if !(-90.0..=90.0).contains(&el) || !az.is_finite() {
+                return Err(format!("sun.fixed_elevation_deg {el} must lie in -90..90"));
+            }
+            Ok(SunPosition::from_elevation_azimuth(el, az))
+        }
+        (None, None) => {
+            let s = &file.site;
+            let atm = Atmosphere {
+                pressure_hpa: file.sun.pressure_hpa,
+                temperature_c: file.sun.temperature_c,
+                delta_t_s: file.sun.delta_t_s.unwrap_or_else(|| sun::estimate_delta_t(instant)),
+            };
+            sun::spa_position(s.latitude, s.longitude, s.elevation_m, instant, atm)
+        }
+        _ => Err("sun.fixed_elevation_deg and sun.fixed_azimuth_deg go together".into()),
+    }
+}
+
+fn load_geometry(path: &Path, file: &SceneFile) -> Result<SceneGeometry, SceneError> {
+    let mut geometry = SceneGeometry::default();
+    if let Some(g) = &file.ground {
+        let plane = geometry::ground_plane(g.size_m as f32, Vec3::from(g.albedo));
+        geometry.push_object("ground", &plane, Mat4::IDENTITY, false, g.receives_shadows);
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    for (i, obj) in file.objects.iter().enumerate() {
+        let mesh_path = dir.join(&obj.gltf);
+        let mesh = gltf_load::load_gltf(&mesh_path)
+            .map_err(|e| SceneError(format!("{}: object {} ({}): {e}", path.display(), i + 1, obj.gltf)))?;
+        let transform = Mat4::from_scale_rotation_translation(
+            Vec3::splat(obj.scale as f32),
+            Quat::from_rotation_y((obj.yaw_deg as f32).to_radians()),
+            Vec3::new(obj.translation[0] as f32, obj.translation[1] as f32, obj.translation[2] as f32),
+        );
+        let name = obj.name.clone().unwrap_or_else(|| format!("object{}", i + 1));
+        geometry.push_object(&name, &mesh, transform, obj.casts_shadows, obj.receives_shadows);
+    }
+    if geometry.indices.is_empty() {
+        return Err(SceneError(format!("{}: the scene has no geometry (no ground and no objects)", path.display())));
+    }
+    Ok(geometry)
+}
