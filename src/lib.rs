@@ -13,3 +13,6 @@ pub mod profile;
 pub mod scene;
 pub mod shading;
 pub mod sun;
+pub mod gpu;
+pub mod renderer;
+pub mod cli;

@@ -158,6 +158,11 @@ impl CpuRenderer {
                 })
                 .collect()
         });
+        let planes = profiler.cpu("cpu aov planes", |_| Self::aov_planes(&samples, aovs));
+        FrameImages { width: w, height: h, hdr, ldr, aovs: planes }
+    }
+
+    fn aov_planes(samples: &[SurfaceSample], aovs: &[Aov]) -> BTreeMap<Aov, Vec<f32>> {
         let mut planes = BTreeMap::new();
         for &aov in aovs {
             let plane: Vec<f32> = samples
@@ -173,6 +178,6 @@ impl CpuRenderer {
                 .collect();
             planes.insert(aov, plane);
         }
-        FrameImages { width: w, height: h, hdr, ldr, aovs: planes }
+        planes
     }
 }

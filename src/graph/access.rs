@@ -5,8 +5,13 @@ use ash::vk;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Access {
+    /// Colour attachment, cleared or fully overwritten by the pass.
     ColorAttachmentWrite,
-    DepthAttachmentReadWrite,
+    /// Depth attachment cleared at the start of the pass: tested and written, but the pass
+    /// does not depend on what an earlier pass left in it.
+    DepthAttachmentCleared,
+    /// Depth attachment loaded from an earlier pass, tested and written.
+    DepthAttachmentLoaded,
     /// Storage image or buffer read by a compute shader.
     ComputeRead,
     /// Storage image or buffer written (every texel) by a compute shader.
@@ -42,11 +47,11 @@ impl Access {
                 false,
                 true,
             ),
-            Access::DepthAttachmentReadWrite => (
+            Access::DepthAttachmentCleared | Access::DepthAttachmentLoaded => (
                 S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS,
                 A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE,
                 L::DEPTH_ATTACHMENT_OPTIMAL,
-                true,
+                self == Access::DepthAttachmentLoaded,
                 true,
             ),
             Access::ComputeRead => (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ, L::GENERAL, true, false),
@@ -84,7 +89,7 @@ impl Access {
         use vk::ImageUsageFlags as U;
         match self {
             Access::ColorAttachmentWrite => U::COLOR_ATTACHMENT,
-            Access::DepthAttachmentReadWrite => U::DEPTH_STENCIL_ATTACHMENT,
+            Access::DepthAttachmentCleared | Access::DepthAttachmentLoaded => U::DEPTH_STENCIL_ATTACHMENT,
             Access::ComputeRead | Access::ComputeWrite | Access::ComputeReadWrite => U::STORAGE,
             Access::FragmentSampled => U::SAMPLED,
             Access::TransferRead => U::TRANSFER_SRC,

@@ -94,8 +94,9 @@ pub(super) fn place(resources: &[ResourceDecl], imported: &[bool], passes: &[Vec
                 s.write_stage = info.stage;
                 s.write_access = info.access & write_bits();
                 s.read_stages = none;
-                s.visible_stages = if info.reads { info.stage } else { none };
-                s.visible_access = if info.reads { info.access & !write_bits() } else { vk::AccessFlags2::NONE };
+                // This pass's own reads saw the previous contents; its write is visible to nobody yet.
+                s.visible_stages = none;
+                s.visible_access = vk::AccessFlags2::NONE;
             } else {
                 let covered = s.visible_stages.contains(info.stage) && s.visible_access.contains(info.access);
                 let imported_untouched = imported[r.0 as usize] && !s.touched;

@@ -132,3 +132,18 @@ fn overwritten_result_makes_earlier_writer_dead() {
     // A first write needs only the layout transition from UNDEFINED.
     assert_eq!(cg.scheduled[0].barriers[0].src_stage, vk::PipelineStageFlags2::NONE);
 }
+
+#[test]
+fn read_after_accumulating_write_needs_a_barrier() {
+    // An accumulation pass reads the old value and writes a new one; a later reader must wait.
+    let mut g = GraphBuilder::<()>::default();
+    let hdr = rgba(&mut g, "hdr");
+    let ldr = rgba(&mut g, "ldr");
+    g.pass("init", Effect::Sky).writes(hdr, Access::ComputeWrite);
+    g.pass("accumulate", Effect::SunShading).writes(hdr, Access::ComputeReadWrite);
+    g.pass("tonemap", Effect::Composition).reads(hdr, Access::ComputeRead).writes(ldr, Access::ComputeWrite);
+    g.request(ldr);
+    let cg = g.compile(&EffectPolicy::default());
+    let b = cg.scheduled[2].barriers.iter().find(|b| b.resource == hdr).expect("barrier on hdr before tonemap");
+    assert!(b.src_access.contains(vk::AccessFlags2::SHADER_STORAGE_WRITE));
+}

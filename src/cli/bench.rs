@@ -1,0 +1,141 @@
+//! `daylit bench`: a scene for N frames on each chosen backend, per-pass medians written as
+//! CSV, JSON and a Markdown table. Later techniques add their sweeps here.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::render::{load_scene, open_gpu, render_cpu};
+use super::{parse_aovs, report, scene_path, Backend, DeviceArgs};
+use crate::profile::{Profiler, Track};
+
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    pub scene: Option<PathBuf>,
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100000))]
+    pub frames: u32,
+    /// Backends to time, comma separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "gpu,cpu")]
+    pub backends: Vec<Backend>,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    #[arg(long, value_delimiter = ',')]
+    pub aov: Vec<String>,
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: Option<u32>,
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: Option<u32>,
+    /// Directory for bench.csv, bench.json and bench.md.
+    #[arg(long, default_value = "out/bench")]
+    pub output: PathBuf,
+}
+
+pub fn progress(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} {elapsed}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    bar.set_message(what.to_string());
+    bar
+}
+
+#[derive(serde::Serialize)]
+struct Row {
+    backend: String,
+    track: String,
+    span: String,
+    min_ms: f64,
+    median_ms: f64,
+    max_ms: f64,
+    samples: usize,
+}
+
+pub fn run(args: BenchArgs) -> Result<(), String> {
+    let path = scene_path(args.scene.clone());
+    let scene = load_scene(&path, args.width, args.height)?;
+    let aovs = parse_aovs(&args.aov)?;
+    let mut rows = Vec::new();
+    let mut device_name = String::from("-");
+    for &backend in &args.backends {
+        let mut profiler = Profiler::default();
+        let name = match backend {
+            Backend::Gpu => {
+                let (_instance, mut renderer) = open_gpu(&args.device, &scene)?;
+                device_name = renderer.device.info.name.clone();
+                // One warm-up frame creates the transient images and pipelines' first use.
+                renderer.render(&scene, &aovs, 1, &mut Profiler::default()).map_err(|e| e.to_string())?;
+                let bar = progress(args.frames as u64, "gpu frames");
+                for _ in 0..args.frames {
+                    renderer.render(&scene, &aovs, 1, &mut profiler).map_err(|e| e.to_string())?;
+                    bar.inc(1);
+                }
+                bar.finish_and_clear();
+                add_gpu_frame_totals(&mut profiler);
+                "gpu"
+            }
+            Backend::Cpu => {
+                render_cpu(&scene, &aovs, args.frames, &mut profiler);
+                "cpu"
+            }
+        };
+        for (track, span, s) in report::timing_rows(&profiler) {
+            let track = match track {
+                Track::Cpu => "cpu",
+                Track::Gpu => "gpu",
+            };
+            rows.push(Row { backend: name.into(), track: track.into(), span, min_ms: s.min, median_ms: s.median, max_ms: s.max, samples: s.count });
+        }
+    }
+    write_files(&args, &path, &scene, &device_name, &rows)
+}
+
+/// Sum of the GPU pass times of each frame, as one more span.
+fn add_gpu_frame_totals(profiler: &mut Profiler) {
+    let mut per_frame: std::collections::BTreeMap<u32, (u64, u64)> = Default::default();
+    for s in profiler.spans.iter().filter(|s| s.track == Track::Gpu) {
+        let e = per_frame.entry(s.frame).or_insert((u64::MAX, 0));
+        e.0 = e.0.min(s.start_ns);
+        e.1 = e.1.max(s.start_ns + s.duration_ns);
+    }
+    for (frame, (start, end)) in per_frame {
+        profiler.frame = frame;
+        profiler.record("gpu frame (all passes)", Track::Gpu, start, end - start);
+    }
+}
+
+fn write_files(args: &BenchArgs, path: &std::path::Path, scene: &crate::scene::Scene, device: &str, rows: &[Row]) -> Result<(), String> {
+    let dir = &args.output;
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let err = |p: &PathBuf, e: std::io::Error| format!("{}: {e}", p.display());
+    let mut csv = String::from("backend,track,span,min_ms,median_ms,max_ms,samples\n");
+    for r in rows {
+        writeln!(csv, "{},{},{},{:.4},{:.4},{:.4},{}", r.backend, r.track, r.span, r.min_ms, r.median_ms, r.max_ms, r.samples).unwrap();
+    }
+    let csv_path = dir.join("bench.csv");
+    std::fs::write(&csv_path, csv).map_err(|e| err(&csv_path, e))?;
+    let json = serde_json::json!({
+        "scene": path.display().to_string(),
+        "width": scene.camera.width,
+        "height": scene.camera.height,
+        "frames": args.frames,
+        "device": device,
+        "rows": rows,
+    });
+    let json_path = dir.join("bench.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&json).unwrap()).map_err(|e| err(&json_path, e))?;
+    let mut md = format!(
+        "# daylit bench\n\nScene `{}` at {}x{}, {} frames, GPU device: {}.\n\n| backend | track | span | min ms | median ms | max ms |\n|---|---|---|---:|---:|---:|\n",
+        path.display(),
+        scene.camera.width,
+        scene.camera.height,
+        args.frames,
+        device
+    );
+    for r in rows {
+        writeln!(md, "| {} | {} | {} | {:.3} | {:.3} | {:.3} |", r.backend, r.track, r.span, r.min_ms, r.median_ms, r.max_ms).unwrap();
+    }
+    let md_path = dir.join("bench.md");
+    std::fs::write(&md_path, &md).map_err(|e| err(&md_path, e))?;
+    print!("{md}");
+    eprintln!("wrote {}, {}, {}", csv_path.display(), json_path.display(), md_path.display());
+    Ok(())
+}

@@ -1,0 +1,37 @@
+use std::sync::Arc;
+
+use super::DeviceArgs;
+use crate::gpu::{device::list_devices, Instance, ValidationSettings};
+
+pub fn run(args: DeviceArgs) -> Result<(), String> {
+    let settings = ValidationSettings { enabled: args.validate, synchronization: false };
+    let instance = Arc::new(Instance::new(settings).map_err(|e| e.to_string())?);
+    let devices = list_devices(&instance).map_err(|e| e.to_string())?;
+    if devices.is_empty() {
+        return Err(crate::gpu::GpuError::NoDevice.to_string());
+    }
+    for d in &devices {
+        println!("device {}: {} ({:?})", d.index, d.name, d.kind);
+        println!(
+            "  Vulkan {}.{}.{}, driver {}",
+            ash::vk::api_version_major(d.api_version),
+            ash::vk::api_version_minor(d.api_version),
+            ash::vk::api_version_patch(d.api_version),
+            d.driver.trim()
+        );
+        println!("  timestamps: period {} ns, {} valid bits", d.timestamp_period_ns, d.timestamp_valid_bits);
+        println!(
+            "  limits: push constants {} B, compute shared memory {} KiB, 2D images up to {}, storage buffer range {} MiB, subgroup {}",
+            d.max_push_constants,
+            d.max_compute_shared_memory / 1024,
+            d.max_image_dimension_2d,
+            d.max_storage_buffer_range / (1024 * 1024),
+            d.subgroup_size
+        );
+        for (name, ok) in &d.features {
+            println!("  {} {name}", if *ok { "yes" } else { "NO " });
+        }
+        println!("  usable by daylit: {}", if d.usable() { "yes" } else { "no" });
+    }
+    Ok(())
+}

@@ -1,0 +1,71 @@
+//! The command line: `daylit render`, `daylit info`, `daylit bench`.
+
+mod bench;
+mod info;
+mod render;
+pub mod report;
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+pub const DEFAULT_SCENE: &str = "assets/scenes/default.toml";
+
+#[derive(Debug, Parser)]
+#[command(name = "daylit", version, about = "Sun, sky and shadows for outdoor scenes, on Vulkan")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Backend {
+    /// Vulkan (any device; lavapipe without a GPU).
+    Gpu,
+    /// The CPU twin: ray casting through a BVH.
+    Cpu,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct DeviceArgs {
+    /// Vulkan device index (see `daylit info`); default: the best available.
+    #[arg(long)]
+    pub device: Option<usize>,
+    /// Run under the Khronos validation layer (always on in debug builds).
+    #[arg(long)]
+    pub validate: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene to PNG (tone-mapped sRGB) and EXR (linear HDR plus AOVs).
+    Render(render::RenderArgs),
+    /// List Vulkan devices, their limits and the features daylit uses.
+    Info(DeviceArgs),
+    /// Time a scene over many frames on chosen backends; writes CSV, JSON and Markdown.
+    Bench(bench::BenchArgs),
+}
+
+pub fn run(cli: Cli) -> Result<(), String> {
+    match cli.command {
+        Command::Render(a) => render::run(a),
+        Command::Info(a) => info::run(a),
+        Command::Bench(a) => bench::run(a),
+    }
+}
+
+/// Parses `--aov depth,normal`.
+pub fn parse_aovs(list: &[String]) -> Result<Vec<crate::scene::Aov>, String> {
+    let mut out = Vec::new();
+    for item in list.iter().flat_map(|s| s.split(',')).map(str::trim).filter(|s| !s.is_empty()) {
+        let aov = crate::scene::Aov::parse(item).map_err(|e| format!("--aov: {e}"))?;
+        if !out.contains(&aov) {
+            out.push(aov);
+        }
+    }
+    Ok(out)
+}
+
+pub fn scene_path(arg: Option<PathBuf>) -> PathBuf {
+    arg.unwrap_or_else(|| PathBuf::from(DEFAULT_SCENE))
+}

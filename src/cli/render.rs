@@ -1,0 +1,146 @@
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use super::{parse_aovs, report, scene_path, Backend, DeviceArgs};
+use crate::cpu::CpuRenderer;
+use crate::frame::FrameImages;
+use crate::gpu::{Device, GpuError, Instance, ValidationSettings};
+use crate::profile::Profiler;
+use crate::renderer::GpuRenderer;
+use crate::scene::{Aov, Scene};
+
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// Scene file (TOML); default: the bundled default scene.
+    pub scene: Option<PathBuf>,
+    #[arg(long, value_enum, default_value = "gpu")]
+    pub backend: Backend,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    /// Print each pass of the frame graph as scheduled or skipped, with the reason.
+    #[arg(long)]
+    pub explain: bool,
+    /// Render this many frames and report per-pass min/median/max.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100000))]
+    pub frames: u32,
+    /// Write a Chrome trace-event JSON file (open it in Perfetto).
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
+    /// Extra AOVs, comma separated: depth, normal, albedo, visibility.
+    #[arg(long, value_delimiter = ',')]
+    pub aov: Vec<String>,
+    /// Output directory; files are named after the scene.
+    #[arg(long, default_value = "out")]
+    pub output: PathBuf,
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: Option<u32>,
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: Option<u32>,
+}
+
+/// Validation is always on in debug builds and on request in release builds.
+pub fn validation_for(args: &DeviceArgs) -> ValidationSettings {
+    ValidationSettings { enabled: args.validate || cfg!(debug_assertions), synchronization: args.validate }
+}
+
+pub fn load_scene(path: &Path, width: Option<u32>, height: Option<u32>) -> Result<Scene, String> {
+    let mut scene = Scene::load(path).map_err(|e| e.to_string())?;
+    if width.is_some() || height.is_some() {
+        let w = width.unwrap_or(scene.camera.width);
+        let h = height.unwrap_or(scene.camera.height);
+        scene.set_output_size(w, h);
+    }
+    Ok(scene)
+}
+
+/// Opens the GPU: instance (with validation when asked), device, renderer.
+pub fn open_gpu(args: &DeviceArgs, scene: &Scene) -> Result<(Arc<Instance>, GpuRenderer), String> {
+    let settings = validation_for(args);
+    let instance = match Instance::new(settings) {
+        // A debug build without the layer installed still renders, but says so.
+        Err(GpuError::NoValidationLayer) if !args.validate => {
+            eprintln!("warning: {}", GpuError::NoValidationLayer);
+            Instance::new(ValidationSettings::default())
+        }
+        other => other,
+    }
+    .map_err(|e| e.to_string())?;
+    let instance = Arc::new(instance);
+    let device = Device::new(instance.clone(), args.device).map_err(|e| e.to_string())?;
+    eprintln!("device: {} ({})", device.info.name, device.info.driver.trim());
+    let renderer = GpuRenderer::new(device, scene).map_err(|e| e.to_string())?;
+    Ok((instance, renderer))
+}
+
+pub fn run(args: RenderArgs) -> Result<(), String> {
+    let path = scene_path(args.scene.clone());
+    let mut profiler = Profiler::default();
+    let scene = profiler.cpu("load scene", |_| load_scene(&path, args.width, args.height))?;
+    let mut aovs = scene.aovs.clone();
+    for a in parse_aovs(&args.aov)? {
+        if !aovs.contains(&a) {
+            aovs.push(a);
+        }
+    }
+    eprintln!(
+        "scene: {} ({} triangles), {}x{}, sun elevation {:.2} deg, azimuth {:.2} deg",
+        path.display(),
+        scene.geometry.triangle_count(),
+        scene.camera.width,
+        scene.camera.height,
+        scene.lighting.sun.apparent_elevation_deg(),
+        scene.lighting.sun.azimuth_deg
+    );
+    if args.explain {
+        let compiled = crate::renderer::compile_for_explain(&scene, &aovs);
+        print!("{}", crate::graph::explain(&compiled));
+    }
+    let frame = match args.backend {
+        Backend::Gpu => {
+            let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
+            let frame = renderer.render(&scene, &aovs, args.frames, &mut profiler).map_err(|e| e.to_string())?;
+            drop(renderer);
+            if instance.settings.enabled {
+                let n = instance.validation.count();
+                eprintln!("validation: {n} message(s)");
+                if n > 0 {
+                    return Err(format!("the Vulkan validation layer reported {n} message(s); see above"));
+                }
+            }
+            frame
+        }
+        Backend::Cpu => render_cpu(&scene, &aovs, args.frames, &mut profiler),
+    };
+    write_outputs(&frame, &args.output, &path, &mut profiler)?;
+    println!("{}", report::timing_table(&profiler));
+    if let Some(trace) = &args.trace {
+        let json = serde_json::to_string(&profiler.chrome_trace()).map_err(|e| e.to_string())?;
+        std::fs::write(trace, json).map_err(|e| format!("{}: {e}", trace.display()))?;
+        eprintln!("trace: {}", trace.display());
+    }
+    Ok(())
+}
+
+pub fn render_cpu(scene: &Scene, aovs: &[Aov], frames: u32, profiler: &mut Profiler) -> FrameImages {
+    let cpu = profiler.cpu("cpu build bvh", |_| CpuRenderer::new(scene));
+    let bar = super::bench::progress(frames as u64, "cpu frames");
+    let mut frame = None;
+    for i in 0..frames.max(1) {
+        profiler.frame = i;
+        frame = Some(profiler.cpu("cpu frame", |p| cpu.render(scene, aovs, p)));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    frame.expect("at least one frame")
+}
+
+fn write_outputs(frame: &FrameImages, dir: &Path, scene_path: &Path, profiler: &mut Profiler) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let stem = scene_path.file_stem().and_then(|s| s.to_str()).unwrap_or("frame");
+    let png = dir.join(format!("{stem}.png"));
+    let exr = dir.join(format!("{stem}.exr"));
+    profiler.cpu("write exr", |_| crate::output::write_exr(frame, &exr))?;
+    profiler.cpu("write png", |_| crate::output::write_png(frame, &png))?;
+    eprintln!("wrote {} and {}", png.display(), exr.display());
+    Ok(())
+}

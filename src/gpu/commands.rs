@@ -1,0 +1,92 @@
+//! Command recording helpers: one-time submissions, object names and debug labels (so a
+//! RenderDoc capture reads well), and barriers in synchronization2 form.
+
+use std::ffi::CString;
+
+use ash::vk;
+
+use super::device::Device;
+use super::GpuError;
+
+/// Records `f` into a fresh command buffer, submits it and waits for it to finish.
+pub fn one_time_submit(device: &Device, f: impl FnOnce(vk::CommandBuffer)) -> Result<(), GpuError> {
+    let d = &device.raw;
+    // SAFETY: the pool, buffer and fence are created, used and destroyed within this call, and
+    // the wait ensures the GPU is done before destruction.
+    unsafe {
+        let pool = d.create_command_pool(
+            &vk::CommandPoolCreateInfo::default()
+                .queue_family_index(device.queue_family)
+                .flags(vk::CommandPoolCreateFlags::TRANSIENT),
+            None,
+        )?;
+        let result = (|| {
+            let cmd = d.allocate_command_buffers(
+                &vk::CommandBufferAllocateInfo::default().command_pool(pool).command_buffer_count(1),
+            )?[0];
+            d.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))?;
+            f(cmd);
+            d.end_command_buffer(cmd)?;
+            submit_and_wait(device, cmd)
+        })();
+        d.destroy_command_pool(pool, None);
+        result
+    }
+}
+
+/// Submits one command buffer and blocks on a fence until it completes.
+pub fn submit_and_wait(device: &Device, cmd: vk::CommandBuffer) -> Result<(), GpuError> {
+    let d = &device.raw;
+    // SAFETY: `cmd` is a finished command buffer; the fence lives until the wait returns.
+    unsafe {
+        let fence = d.create_fence(&vk::FenceCreateInfo::default(), None)?;
+        let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+        let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
+        let r = d.queue_submit2(device.queue, &submit, fence).and_then(|_| d.wait_for_fences(&[fence], true, u64::MAX));
+        d.destroy_fence(fence, None);
+        r?;
+    }
+    Ok(())
+}
+
+pub fn set_name<H: vk::Handle>(device: &Device, handle: H, name: &str) {
+    if let (Some(du), Ok(name)) = (&device.debug_utils, CString::new(name)) {
+        let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&name);
+        // SAFETY: the handle is a live object of this device.
+        let _ = unsafe { du.set_debug_utils_object_name(&info) };
+    }
+}
+
+pub fn begin_label(device: &Device, cmd: vk::CommandBuffer, name: &str) {
+    if let (Some(du), Ok(name)) = (&device.debug_utils, CString::new(name)) {
+        let label = vk::DebugUtilsLabelEXT::default().label_name(&name);
+        // SAFETY: `cmd` is recording.
+        unsafe { du.cmd_begin_debug_utils_label(cmd, &label) };
+    }
+}
+
+pub fn end_label(device: &Device, cmd: vk::CommandBuffer) {
+    if let Some(du) = &device.debug_utils {
+        // SAFETY: paired with `begin_label` on the same recording command buffer.
+        unsafe { du.cmd_end_debug_utils_label(cmd) };
+    }
+}
+
+/// Records image and buffer barriers in one `vkCmdPipelineBarrier2`.
+pub fn pipeline_barrier(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    images: &[vk::ImageMemoryBarrier2],
+    buffers: &[vk::BufferMemoryBarrier2],
+    memory: &[vk::MemoryBarrier2],
+) {
+    if images.is_empty() && buffers.is_empty() && memory.is_empty() {
+        return;
+    }
+    let info = vk::DependencyInfo::default()
+        .image_memory_barriers(images)
+        .buffer_memory_barriers(buffers)
+        .memory_barriers(memory);
+    // SAFETY: `cmd` is recording outside a render pass instance.
+    unsafe { device.raw.cmd_pipeline_barrier2(cmd, &info) };
+}

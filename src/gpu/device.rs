@@ -1,0 +1,200 @@
+//! Physical device choice and the logical device: one queue that does graphics, compute and
+//! transfer (lavapipe has exactly one), Vulkan 1.3 dynamic rendering and synchronization2,
+//! push descriptors (lavapipe has no descriptor indexing, so no bindless), gpu-allocator.
+
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex};
+
+use ash::{ext, khr, vk};
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use super::instance::Instance;
+use super::GpuError;
+
+/// What `daylit info` prints about one device.
+#[derive(Debug, Clone)]
+pub struct DeviceInfo {
+    pub index: usize,
+    pub name: String,
+    pub kind: vk::PhysicalDeviceType,
+    pub api_version: u32,
+    pub driver: String,
+    pub timestamp_period_ns: f32,
+    pub timestamp_valid_bits: u32,
+    pub max_push_constants: u32,
+    pub max_compute_shared_memory: u32,
+    pub max_image_dimension_2d: u32,
+    pub max_storage_buffer_range: u32,
+    pub subgroup_size: u32,
+    /// Features daylit uses, with whether the device has them.
+    pub features: Vec<(&'static str, bool)>,
+    pub queue_family: Option<u32>,
+}
+
+impl DeviceInfo {
+    pub fn usable(&self) -> bool {
+        self.api_version >= vk::API_VERSION_1_3 && self.queue_family.is_some() && self.features.iter().all(|f| f.1)
+    }
+    pub fn missing(&self) -> Vec<&'static str> {
+        self.features.iter().filter(|f| !f.1).map(|f| f.0).collect()
+    }
+}
+
+fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> DeviceInfo {
+    // SAFETY: `pd` comes from `enumerate_physical_devices` on this instance.
+    unsafe {
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver).push_next(&mut subgroup);
+        instance.get_physical_device_properties2(pd, &mut props2);
+        let props = props2.properties;
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+        let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+        instance.get_physical_device_features2(pd, &mut f2);
+        let exts = instance.enumerate_device_extension_properties(pd).unwrap_or_default();
+        let has_ext = |name: &std::ffi::CStr| exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(name));
+        let families = instance.get_physical_device_queue_family_properties(pd);
+        let wanted = vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE;
+        let family = families.iter().position(|f| f.queue_flags.contains(wanted));
+        let valid_bits = family.map(|f| families[f].timestamp_valid_bits).unwrap_or(0);
+        DeviceInfo {
+            index,
+            name: props.device_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+            kind: props.device_type,
+            api_version: props.api_version,
+            driver: format!(
+                "{} {}",
+                driver.driver_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+                driver.driver_info_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+            ),
+            timestamp_period_ns: props.limits.timestamp_period,
+            timestamp_valid_bits: valid_bits,
+            max_push_constants: props.limits.max_push_constants_size,
+            max_compute_shared_memory: props.limits.max_compute_shared_memory_size,
+            max_image_dimension_2d: props.limits.max_image_dimension2_d,
+            max_storage_buffer_range: props.limits.max_storage_buffer_range,
+            subgroup_size: subgroup.subgroup_size,
+            features: vec![
+                ("Vulkan 1.3", props.api_version >= vk::API_VERSION_1_3),
+                ("dynamicRendering", f13.dynamic_rendering == vk::TRUE),
+                ("synchronization2", f13.synchronization2 == vk::TRUE),
+                ("VK_KHR_push_descriptor", has_ext(khr::push_descriptor::NAME)),
+                ("timestamps on the graphics+compute queue", valid_bits > 0 && props.limits.timestamp_period > 0.0),
+            ],
+            queue_family: family.map(|f| f as u32),
+        }
+    }
+}
+
+/// Lists the devices the loader sees.
+pub fn list_devices(instance: &Instance) -> Result<Vec<DeviceInfo>, GpuError> {
+    let pds = unsafe { instance.raw.enumerate_physical_devices() }?;
+    Ok(pds.iter().enumerate().map(|(i, &pd)| describe(&instance.raw, i, pd)).collect())
+}
+
+fn rank(kind: vk::PhysicalDeviceType) -> u32 {
+    match kind {
+        vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+        vk::PhysicalDeviceType::CPU => 3,
+        _ => 4,
+    }
+}
+
+pub struct Device {
+    pub instance: Arc<Instance>,
+    pub physical: vk::PhysicalDevice,
+    pub raw: ash::Device,
+    pub queue: vk::Queue,
+    pub queue_family: u32,
+    pub info: DeviceInfo,
+    pub push_descriptor: khr::push_descriptor::Device,
+    pub debug_utils: Option<ext::debug_utils::Device>,
+    pub allocator: ManuallyDrop<Mutex<Allocator>>,
+}
+
+impl Device {
+    /// `choice`: a device index from `daylit info`, or `None` for the best one (discrete, then
+    /// integrated GPU, then anything else such as lavapipe).
+    pub fn new(instance: Arc<Instance>, choice: Option<usize>) -> Result<Arc<Self>, GpuError> {
+        let pds = unsafe { instance.raw.enumerate_physical_devices() }?;
+        if pds.is_empty() {
+            return Err(GpuError::NoDevice);
+        }
+        let infos: Vec<DeviceInfo> = pds.iter().enumerate().map(|(i, &pd)| describe(&instance.raw, i, pd)).collect();
+        let info = match choice {
+            Some(i) => {
+                let info = infos.get(i).ok_or(GpuError::BadDeviceIndex(i, infos.len()))?.clone();
+                if !info.usable() {
+                    return Err(GpuError::Unsupported(format!("device {i} ({}) lacks {}", info.name, info.missing().join(", "))));
+                }
+                info
+            }
+            None => infos
+                .iter()
+                .filter(|d| d.usable())
+                .min_by_key(|d| (rank(d.kind), d.index))
+                .cloned()
+                .ok_or_else(|| {
+                    GpuError::Unsupported(
+                        infos.iter().map(|d| format!("{} lacks {}", d.name, d.missing().join(", "))).collect::<Vec<_>>().join("; "),
+                    )
+                })?,
+        };
+        let physical = pds[info.index];
+        let queue_family = info.queue_family.expect("usable device has a queue family");
+        let priorities = [1.0];
+        let queues = [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
+        let extensions = [khr::push_descriptor::NAME.as_ptr()];
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
+        let mut f12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true);
+        let create = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queues)
+            .enabled_extension_names(&extensions)
+            .push_next(&mut f13)
+            .push_next(&mut f12);
+        // SAFETY: the features and extensions were checked in `describe`.
+        let raw = unsafe { instance.raw.create_device(physical, &create, None) }?;
+        let queue = unsafe { raw.get_device_queue(queue_family, 0) };
+        let push_descriptor = khr::push_descriptor::Device::new(&instance.raw, &raw);
+        let debug_utils = instance.debug_utils.as_ref().map(|_| ext::debug_utils::Device::new(&instance.raw, &raw));
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.raw.clone(),
+            device: raw.clone(),
+            physical_device: physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        })
+        .map_err(|e| GpuError::Allocation(e.to_string()))?;
+        Ok(Arc::new(Self {
+            instance,
+            physical,
+            raw,
+            queue,
+            queue_family,
+            info,
+            push_descriptor,
+            debug_utils,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+        }))
+    }
+
+    pub fn wait_idle(&self) {
+        // SAFETY: waiting is always valid on a live device.
+        let _ = unsafe { self.raw.device_wait_idle() };
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        self.wait_idle();
+        // SAFETY: all resources were destroyed by their owners (which hold an `Arc<Device>`),
+        // so the allocator can go, then the device.
+        unsafe {
+            ManuallyDrop::drop(&mut self.allocator);
+            self.raw.destroy_device(None);
+        }
+    }
+}

@@ -1,0 +1,199 @@
+//! Buffers and images with explicit descriptions, memory from gpu-allocator. Uploads and
+//! readbacks always go through a staging buffer, so they also work on devices whose fast
+//! memory is not host-visible (lavapipe's is, real GPUs' often is not).
+
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+use super::commands::one_time_submit;
+use super::device::Device;
+use super::GpuError;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct BufferDesc {
+    pub size: u64,
+    pub usage: vk::BufferUsageFlags,
+    pub location: MemoryLocation,
+}
+
+pub struct Buffer {
+    pub raw: vk::Buffer,
+    pub desc: BufferDesc,
+    allocation: Option<Allocation>,
+    device: Arc<Device>,
+}
+
+impl Buffer {
+    pub fn new(device: &Arc<Device>, name: &str, desc: BufferDesc) -> Result<Self, GpuError> {
+        let info = vk::BufferCreateInfo::default().size(desc.size.max(4)).usage(desc.usage);
+        // SAFETY: valid create info; the buffer is destroyed in Drop.
+        let raw = unsafe { device.raw.create_buffer(&info, None) }?;
+        let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
+        let allocation = device
+            .allocator
+            .lock()
+            .unwrap()
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location: desc.location,
+                linear: true,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|e| GpuError::Allocation(format!("{name}: {e}")))?;
+        unsafe { device.raw.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) }?;
+        Ok(Self { raw, desc, allocation: Some(allocation), device: device.clone() })
+    }
+
+    /// The mapped bytes of a host-visible buffer.
+    pub fn mapped(&self) -> Option<&[u8]> {
+        self.allocation.as_ref()?.mapped_slice().map(|s| &s[..self.desc.size as usize])
+    }
+
+    pub fn mapped_mut(&mut self) -> Option<&mut [u8]> {
+        let size = self.desc.size as usize;
+        self.allocation.as_mut()?.mapped_slice_mut().map(|s| &mut s[..size])
+    }
+
+    /// A device-local buffer filled with `data` through a staging copy.
+    pub fn with_data(device: &Arc<Device>, name: &str, usage: vk::BufferUsageFlags, data: &[u8]) -> Result<Self, GpuError> {
+        let size = data.len() as u64;
+        let buffer = Buffer::new(
+            device,
+            name,
+            BufferDesc { size, usage: usage | vk::BufferUsageFlags::TRANSFER_DST, location: MemoryLocation::GpuOnly },
+        )?;
+        let mut staging = Buffer::new(
+            device,
+            &format!("{name} staging"),
+            BufferDesc { size, usage: vk::BufferUsageFlags::TRANSFER_SRC, location: MemoryLocation::CpuToGpu },
+        )?;
+        staging.mapped_mut().ok_or_else(|| GpuError::Allocation("staging buffer is not mapped".into()))?.copy_from_slice(data);
+        one_time_submit(device, |cmd| unsafe {
+            let region = vk::BufferCopy::default().size(size);
+            device.raw.cmd_copy_buffer(cmd, staging.raw, buffer.raw, &[region]);
+            // Later submissions read it as vertex, index or storage data; make the copy visible
+            // to them (barriers order against everything later in submission order).
+            let barrier = vk::MemoryBarrier2::default()
+                .src_stage_mask(vk::PipelineStageFlags2::COPY)
+                .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+                .dst_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+                .dst_access_mask(vk::AccessFlags2::MEMORY_READ);
+            let barriers = [barrier];
+            device.raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&barriers));
+        })?;
+        Ok(buffer)
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        // SAFETY: owners keep a buffer alive until the GPU is done with it (frames in flight
+        // retire resources only after their fence).
+        unsafe { self.device.raw.destroy_buffer(self.raw, None) };
+        if let Some(a) = self.allocation.take() {
+            let _ = self.device.allocator.lock().map(|mut al| al.free(a));
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ImageDesc {
+    pub width: u32,
+    pub height: u32,
+    pub format: vk::Format,
+    pub usage: vk::ImageUsageFlags,
+}
+
+impl ImageDesc {
+    pub fn aspect(&self) -> vk::ImageAspectFlags {
+        aspect_of(self.format)
+    }
+}
+
+pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
+    match format {
+        vk::Format::D32_SFLOAT | vk::Format::D16_UNORM | vk::Format::X8_D24_UNORM_PACK32 => vk::ImageAspectFlags::DEPTH,
+        vk::Format::D24_UNORM_S8_UINT | vk::Format::D32_SFLOAT_S8_UINT => {
+            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+        }
+        _ => vk::ImageAspectFlags::COLOR,
+    }
+}
+
+/// Bytes per texel of the formats daylit reads back.
+pub fn texel_size(format: vk::Format) -> Option<u64> {
+    Some(match format {
+        vk::Format::R8G8B8A8_UNORM | vk::Format::R32_SFLOAT | vk::Format::D32_SFLOAT => 4,
+        vk::Format::R16G16B16A16_SFLOAT => 8,
+        vk::Format::R32G32B32A32_SFLOAT => 16,
+        _ => return None,
+    })
+}
+
+pub struct Image {
+    pub raw: vk::Image,
+    pub view: vk::ImageView,
+    pub desc: ImageDesc,
+    allocation: Option<Allocation>,
+    device: Arc<Device>,
+}
+
+impl Image {
+    pub fn new(device: &Arc<Device>, name: &str, desc: ImageDesc) -> Result<Self, GpuError> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D { width: desc.width, height: desc.height, depth: 1 })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info; destroyed in Drop.
+        let raw = unsafe { device.raw.create_image(&info, None) }?;
+        let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
+        let allocation = device
+            .allocator
+            .lock()
+            .unwrap()
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location: MemoryLocation::GpuOnly,
+                linear: false,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|e| GpuError::Allocation(format!("{name}: {e}")))?;
+        unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) }?;
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(desc.format)
+            .subresource_range(subresource_range(desc.aspect()));
+        let view = unsafe { device.raw.create_image_view(&view_info, None) }?;
+        super::commands::set_name(device, raw, name);
+        Ok(Self { raw, view, desc, allocation: Some(allocation), device: device.clone() })
+    }
+}
+
+pub fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange::default().aspect_mask(aspect).level_count(1).layer_count(1)
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        // SAFETY: as for Buffer.
+        unsafe {
+            self.device.raw.destroy_image_view(self.view, None);
+            self.device.raw.destroy_image(self.raw, None);
+        }
+        if let Some(a) = self.allocation.take() {
+            let _ = self.device.allocator.lock().map(|mut al| al.free(a));
+        }
+    }
+}

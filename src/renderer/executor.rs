@@ -1,0 +1,267 @@
+//! Runs compiled frame graphs: per frame in flight a command buffer, fence, timestamp pool,
+//! transient images and readback buffers; barriers recorded from the graph; a timestamp scope
+//! and a debug label around every pass (barriers inside the scope, so no pass hides work).
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use super::context::{ImageHandle, RecordCtx};
+use super::readback::{Readback, ReadbackKind};
+use super::{build_frame_graph, effect_policy, GpuRenderer};
+use crate::frame::FrameImages;
+use crate::gpu::commands::{begin_label, end_label, pipeline_barrier};
+use crate::gpu::memory::{aspect_of, subresource_range, Buffer, BufferDesc, Image, ImageDesc};
+use crate::gpu::timing::TimestampPool;
+use crate::gpu::{Device, GpuError};
+use crate::graph::{CompiledGraph, ResourceDesc, ResourceId};
+use crate::profile::{Profiler, Track};
+use crate::scene::{Aov, Scene};
+
+const MAX_PASSES: u32 = 64;
+
+pub struct FrameContext {
+    device: Arc<Device>,
+    pool: vk::CommandPool,
+    cmd: vk::CommandBuffer,
+    fence: vk::Fence,
+    in_flight: bool,
+    timestamps: TimestampPool,
+    /// Transient images, reused from frame to frame while the graph asks for the same ones.
+    transient: Vec<(String, ImageDesc, Image)>,
+    readbacks: Vec<(Readback, Buffer)>,
+    submitted_at_ns: u64,
+    frame_number: u32,
+}
+
+impl FrameContext {
+    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
+        let d = &device.raw;
+        // SAFETY: plain object creation; destroyed in Drop after the fence is waited on.
+        unsafe {
+            let pool = d.create_command_pool(
+                &vk::CommandPoolCreateInfo::default()
+                    .queue_family_index(device.queue_family)
+                    .flags(vk::CommandPoolCreateFlags::TRANSIENT),
+                None,
+            )?;
+            let cmd = d.allocate_command_buffers(&vk::CommandBufferAllocateInfo::default().command_pool(pool).command_buffer_count(1))?[0];
+            let fence = d.create_fence(&vk::FenceCreateInfo::default(), None)?;
+            Ok(Self {
+                device: device.clone(),
+                pool,
+                cmd,
+                fence,
+                in_flight: false,
+                timestamps: TimestampPool::new(device, MAX_PASSES)?,
+                transient: Vec::new(),
+                readbacks: Vec::new(),
+                submitted_at_ns: 0,
+                frame_number: 0,
+            })
+        }
+    }
+
+    /// Waits for this context's last frame, if any, and records its GPU scopes. Resources the
+    /// frame used are only released or reused after this.
+    fn retire(&mut self, profiler: &mut Profiler) -> Result<(), GpuError> {
+        if !self.in_flight {
+            return Ok(());
+        }
+        // SAFETY: the fence was submitted with this context's command buffer.
+        unsafe { self.device.raw.wait_for_fences(&[self.fence], true, u64::MAX) }?;
+        self.in_flight = false;
+        let frame = profiler.frame;
+        profiler.frame = self.frame_number;
+        for s in self.timestamps.read()? {
+            profiler.record(&s.name, Track::Gpu, self.submitted_at_ns + s.begin_ns, s.end_ns - s.begin_ns);
+        }
+        profiler.frame = frame;
+        Ok(())
+    }
+
+    fn image_for(&mut self, name: &str, desc: ImageDesc) -> Result<ImageHandle, GpuError> {
+        let found = self.transient.iter().position(|(n, d, _)| n == name && *d == desc);
+        let index = match found {
+            Some(i) => i,
+            None => {
+                let image = Image::new(&self.device, name, desc)?;
+                self.transient.push((name.to_string(), desc, image));
+                self.transient.len() - 1
+            }
+        };
+        let image = &self.transient[index].2;
+        Ok(ImageHandle { raw: image.raw, view: image.view, desc })
+    }
+}
+
+impl Drop for FrameContext {
+    fn drop(&mut self) {
+        // SAFETY: wait for the GPU before destroying what it may still use.
+        unsafe {
+            if self.in_flight {
+                let _ = self.device.raw.wait_for_fences(&[self.fence], true, u64::MAX);
+            }
+            self.device.raw.destroy_fence(self.fence, None);
+            self.device.raw.destroy_command_pool(self.pool, None);
+        }
+    }
+}
+
+impl GpuRenderer {
+    /// Renders `frames` frames of the scene and returns the last one's images. Every frame is
+    /// built, compiled and recorded afresh, as a changing scene would be.
+    pub fn render(&mut self, scene: &Scene, aovs: &[Aov], frames: u32, profiler: &mut Profiler) -> Result<FrameImages, GpuError> {
+        let mut last = 0;
+        for _ in 0..frames.max(1) {
+            last = self.frame_number as usize % self.frames.len();
+            profiler.frame = self.frame_number;
+            self.frames[last].retire(profiler)?;
+            self.submit_frame(last, scene, aovs, profiler)?;
+            self.frame_number += 1;
+        }
+        for i in 0..self.frames.len() {
+            let ctx = &mut self.frames[i];
+            ctx.retire(profiler)?;
+        }
+        profiler.cpu("readback", |_| read_back(&self.frames[last], scene))
+    }
+
+    /// The compiled graph of the frame, for `--explain` and tests.
+    pub fn compile(&self, scene: &Scene, aovs: &[Aov]) -> CompiledGraph<RecordCtx> {
+        build_frame_graph(scene, aovs, Some(&self.pipes)).graph.compile(&effect_policy(scene))
+    }
+
+    fn submit_frame(&mut self, index: usize, scene: &Scene, aovs: &[Aov], profiler: &mut Profiler) -> Result<(), GpuError> {
+        let (graph, readbacks) = profiler.cpu("build frame graph", |_| {
+            let fg = build_frame_graph(scene, aovs, Some(&self.pipes));
+            let imports = [(fg.geometry.vertices, self.vertices.raw), (fg.geometry.indices, self.indices.raw)];
+            (fg.graph.compile(&effect_policy(scene)), (fg.readbacks, imports))
+        });
+        let (readbacks, imports) = readbacks;
+        let device = self.device.clone();
+        let ctx = &mut self.frames[index];
+
+        // Physical resources for everything the scheduled passes touch.
+        let mut images = BTreeMap::new();
+        for (&id, &usage) in &graph.image_usage {
+            let decl = &graph.resources[id.0 as usize];
+            if let ResourceDesc::Image { width, height, format } = decl.desc {
+                images.insert(id, ctx.image_for(&decl.name, ImageDesc { width, height, format, usage })?);
+            }
+        }
+        let mut buffers: BTreeMap<ResourceId, vk::Buffer> = imports.into_iter().collect();
+        ctx.readbacks.clear();
+        for rb in readbacks.into_iter().filter(|rb| graph.buffer_usage.contains_key(&rb.buffer)) {
+            let desc = BufferDesc { size: rb.size(), usage: vk::BufferUsageFlags::TRANSFER_DST, location: MemoryLocation::GpuToCpu };
+            let buffer = Buffer::new(&device, &format!("readback {:?}", rb.kind), desc)?;
+            buffers.insert(rb.buffer, buffer.raw);
+            ctx.readbacks.push((rb, buffer));
+        }
+
+        let cmd = ctx.cmd;
+        let mut record = RecordCtx { device: device.clone(), cmd, images, buffers, error: None };
+        profiler.cpu("record", |_| -> Result<(), GpuError> {
+            // SAFETY: the context's previous submission has retired, so its pool can be reset.
+            unsafe {
+                device.raw.reset_command_pool(ctx.pool, vk::CommandPoolResetFlags::empty())?;
+                device.raw.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))?;
+            }
+            ctx.timestamps.reset(cmd);
+            for pass in graph.scheduled {
+                begin_label(&device, cmd, &pass.name);
+                let scope = ctx.timestamps.begin(cmd, &pass.name);
+                record_barriers(&device, &record, &pass.barriers);
+                if let Some(f) = pass.record {
+                    f(&mut record);
+                }
+                ctx.timestamps.end(cmd, scope);
+                end_label(&device, cmd);
+                if let Some(e) = record.error.take() {
+                    return Err(GpuError::Shader(format!("pass {}: {e}", pass.name)));
+                }
+            }
+            // Readback copies must be visible to the host once the fence signals.
+            let to_host = vk::MemoryBarrier2::default()
+                .src_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+                .src_access_mask(vk::AccessFlags2::MEMORY_WRITE)
+                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+                .dst_access_mask(vk::AccessFlags2::HOST_READ);
+            pipeline_barrier(&device, cmd, &[], &[], &[to_host]);
+            unsafe { device.raw.end_command_buffer(cmd) }?;
+            Ok(())
+        })?;
+
+        profiler.cpu("submit", |p| -> Result<(), GpuError> {
+            let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+            let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
+            // SAFETY: the command buffer is complete; the fence is unsignalled.
+            unsafe {
+                device.raw.reset_fences(&[ctx.fence])?;
+                ctx.submitted_at_ns = p.now_ns();
+                device.raw.queue_submit2(device.queue, &submit, ctx.fence)?;
+            }
+            Ok(())
+        })?;
+        ctx.in_flight = true;
+        ctx.frame_number = profiler.frame;
+        Ok(())
+    }
+}
+
+fn record_barriers(device: &Device, ctx: &RecordCtx, barriers: &[crate::graph::Barrier]) {
+    let mut images = Vec::new();
+    let mut buffers = Vec::new();
+    for b in barriers {
+        if b.is_image {
+            let img = ctx.image(b.resource);
+            images.push(
+                vk::ImageMemoryBarrier2::default()
+                    .src_stage_mask(b.src_stage)
+                    .src_access_mask(b.src_access)
+                    .dst_stage_mask(b.dst_stage)
+                    .dst_access_mask(b.dst_access)
+                    .old_layout(b.old_layout)
+                    .new_layout(b.new_layout)
+                    .image(img.raw)
+                    .subresource_range(subresource_range(aspect_of(img.desc.format))),
+            );
+        } else if let Some(&buffer) = ctx.buffers.get(&b.resource) {
+            buffers.push(
+                vk::BufferMemoryBarrier2::default()
+                    .src_stage_mask(b.src_stage)
+                    .src_access_mask(b.src_access)
+                    .dst_stage_mask(b.dst_stage)
+                    .dst_access_mask(b.dst_access)
+                    .buffer(buffer)
+                    .size(vk::WHOLE_SIZE),
+            );
+        }
+    }
+    pipeline_barrier(device, ctx.cmd, &images, &buffers, &[]);
+}
+
+fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError> {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let n = (w * h) as usize;
+    let mut frame = FrameImages { width: w, height: h, hdr: vec![[0.0; 4]; n], ldr: vec![[0; 4]; n], aovs: BTreeMap::new() };
+    for (rb, buffer) in &ctx.readbacks {
+        let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;
+        let floats = || -> Vec<f32> { bytemuck::pod_collect_to_vec(bytes) };
+        match rb.kind {
+            ReadbackKind::Hdr => frame.hdr = bytemuck::pod_collect_to_vec(bytes),
+            ReadbackKind::Ldr => frame.ldr = bytemuck::pod_collect_to_vec(bytes),
+            ReadbackKind::Aov(aov) => {
+                let f = floats();
+                let plane = match aov {
+                    Aov::Depth | Aov::Visibility => f,
+                    Aov::Normal | Aov::Albedo => f.chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect(),
+                };
+                frame.aovs.insert(aov, plane);
+            }
+        }
+    }
+    Ok(frame)
+}

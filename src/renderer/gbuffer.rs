@@ -1,0 +1,112 @@
+//! The G-buffer pass: rasterises every object once into normal, albedo and view depth (and a
+//! reversed-Z depth buffer). Everything after it is compute over these images, the same inputs
+//! the CPU twin gets from its primary rays.
+
+use std::sync::Arc;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+
+use super::context::RecordCtx;
+use super::Pipelines;
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::scene::Scene;
+
+/// Mirrors `shaders/include/gbuffer_constants.glsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GbufferConstants {
+    pub view_projection: [[f32; 4]; 4],
+    pub camera_position: [f32; 4],
+    pub camera_forward: [f32; 4],
+}
+
+pub const NORMAL_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+pub const ALBEDO_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+pub const VIEW_DEPTH_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+pub struct Gbuffer {
+    pub normal: ResourceId,
+    pub albedo: ResourceId,
+    pub view_depth: ResourceId,
+    pub depth: ResourceId,
+}
+
+pub struct GeometryIds {
+    pub vertices: ResourceId,
+    pub indices: ResourceId,
+    pub index_count: u32,
+}
+
+pub fn add(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, pipes: Option<&Arc<Pipelines>>, geo: &GeometryIds) -> Gbuffer {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let gb = Gbuffer {
+        normal: g.image("normal", w, h, NORMAL_FORMAT),
+        albedo: g.image("albedo", w, h, ALBEDO_FORMAT),
+        view_depth: g.image("view-depth", w, h, VIEW_DEPTH_FORMAT),
+        depth: g.image("depth-buffer", w, h, DEPTH_FORMAT),
+    };
+    let cam = &scene.camera;
+    let constants = GbufferConstants {
+        view_projection: cam.view_projection().to_cols_array_2d(),
+        camera_position: cam.position.as_vec3().extend(1.0).to_array(),
+        camera_forward: cam.forward.as_vec3().extend(0.0).to_array(),
+    };
+    let (normal, albedo, view_depth, depth) = (gb.normal, gb.albedo, gb.view_depth, gb.depth);
+    let (vb, ib, count) = (geo.vertices, geo.indices, geo.index_count);
+    let pass = g
+        .pass("gbuffer", Effect::Surfaces)
+        .reads(vb, Access::VertexBuffer)
+        .reads(ib, Access::IndexBuffer)
+        .writes(normal, Access::ColorAttachmentWrite)
+        .writes(albedo, Access::ColorAttachmentWrite)
+        .writes(view_depth, Access::ColorAttachmentWrite)
+        .writes(depth, Access::DepthAttachmentCleared);
+    let Some(pipes) = pipes.cloned() else { return gb };
+    pass.record(move |ctx| {
+            let d = ctx.device.clone();
+            let cmd = ctx.cmd;
+            let extent = vk::Extent2D { width: w, height: h };
+            let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } };
+            let colour = |id| {
+                vk::RenderingAttachmentInfo::default()
+                    .image_view(ctx.image(id).view)
+                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .clear_value(clear)
+            };
+            let colours = [colour(normal), colour(albedo), colour(view_depth)];
+            // Reversed Z: clear to 0 (infinitely far), keep the greater depth.
+            let depth_attachment = vk::RenderingAttachmentInfo::default()
+                .image_view(ctx.image(depth).view)
+                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } });
+            let info = vk::RenderingInfo::default()
+                .render_area(extent.into())
+                .layer_count(1)
+                .color_attachments(&colours)
+                .depth_attachment(&depth_attachment);
+            let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
+            // SAFETY: attachments are in the layouts the graph's barriers put them in; the
+            // vertex and index buffers live as long as the renderer.
+            unsafe {
+                d.raw.cmd_begin_rendering(cmd, &info);
+                let viewport = vk::Viewport { x: 0.0, y: 0.0, width: w as f32, height: h as f32, min_depth: 0.0, max_depth: 1.0 };
+                d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
+                d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
+            }
+            let bound = pipes.gbuffer.bind(cmd, &[], &constants);
+            ctx.fail(bound);
+            unsafe {
+                d.raw.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
+                d.raw.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
+                d.raw.cmd_draw_indexed(cmd, count, 1, 0, 0, 0);
+                d.raw.cmd_end_rendering(cmd);
+            }
+        });
+    gb
+}

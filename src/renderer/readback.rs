@@ -1,0 +1,63 @@
+//! Copies of output images into host-visible buffers: ordinary graph passes, so they are
+//! timed and synchronised like any other work.
+
+use ash::vk;
+
+use super::context::RecordCtx;
+use crate::gpu::memory::{aspect_of, texel_size};
+use crate::graph::{Access, Effect, GraphBuilder, ResourceDesc, ResourceId};
+
+/// What a readback buffer holds once the frame is done.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum ReadbackKind {
+    Hdr,
+    Ldr,
+    Aov(crate::scene::Aov),
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct Readback {
+    pub kind: ReadbackKind,
+    pub buffer: ResourceId,
+    pub format: vk::Format,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Readback {
+    pub fn size(&self) -> u64 {
+        self.width as u64 * self.height as u64 * texel_size(self.format).unwrap_or(16)
+    }
+}
+
+/// Declares a host buffer for `image`, the pass that fills it, and requests it.
+pub fn add(g: &mut GraphBuilder<RecordCtx>, kind: ReadbackKind, image: ResourceId) -> Readback {
+    let decl = g.resources[image.0 as usize].clone();
+    let ResourceDesc::Image { width, height, format } = decl.desc else {
+        panic!("readback of a non-image resource {}", decl.name);
+    };
+    let texel = texel_size(format).expect("readback format has a known texel size");
+    let size = width as u64 * height as u64 * texel;
+    let buffer = g.import_buffer(&format!("{}-host", decl.name), size);
+    g.pass(&format!("readback-{}", decl.name), Effect::Readback)
+        .reads(image, Access::TransferRead)
+        .writes(buffer, Access::TransferWrite)
+        .record(move |ctx| {
+            let img = ctx.image(image);
+            let region = vk::BufferImageCopy::default()
+                .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(aspect_of(format)).layer_count(1))
+                .image_extent(vk::Extent3D { width, height, depth: 1 });
+            // SAFETY: the graph put the image in TRANSFER_SRC_OPTIMAL; the buffer holds the image.
+            unsafe {
+                ctx.device.raw.cmd_copy_image_to_buffer(
+                    ctx.cmd,
+                    img.raw,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    ctx.buffer(buffer),
+                    &[region],
+                )
+            };
+        });
+    g.request(buffer);
+    Readback { kind, buffer, format, width, height }
+}

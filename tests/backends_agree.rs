@@ -1,0 +1,73 @@
+//! The GPU renderer and its CPU twin render the default scene, and agree pixel by pixel except
+//! on silhouette and crease pixels, where the rasteriser's tie-breaking and the ray caster's
+//! f32 triangle tests may pick different triangles.
+
+mod common;
+
+use daylit::cpu::CpuRenderer;
+use daylit::frame::FrameImages;
+use daylit::profile::Profiler;
+use daylit::renderer::GpuRenderer;
+use daylit::scene::Aov;
+
+/// At most this fraction of pixels may disagree beyond a channel's tolerance. At 320x180 the
+/// default scene's silhouettes and creases cover about 2% of the image; a wrong camera, normal
+/// or shading term moves far more than that.
+const MAX_DISAGREEING: f64 = 0.01;
+
+fn fraction_beyond(a: &[f32], b: &[f32], channels: usize, within: impl Fn(f32, f32) -> bool) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let pixels = a.len() / channels;
+    let bad = (0..pixels)
+        .filter(|&p| (0..channels).any(|c| !within(a[p * channels + c], b[p * channels + c])))
+        .count();
+    bad as f64 / pixels as f64
+}
+
+fn render_both() -> (FrameImages, FrameImages) {
+    let scene = common::default_scene(320, 180);
+    let aovs = Aov::ALL.to_vec();
+    let (instance, device) = common::gpu();
+    let gpu_frame = {
+        let mut r = GpuRenderer::new(device, &scene).unwrap();
+        r.render(&scene, &aovs, 1, &mut Profiler::default()).unwrap()
+    };
+    common::assert_no_validation_messages(&instance);
+    let cpu_frame = CpuRenderer::new(&scene).render(&scene, &aovs, &mut Profiler::default());
+    (gpu_frame, cpu_frame)
+}
+
+#[test]
+fn gpu_and_cpu_twin_agree_on_the_default_scene() {
+    let (g, c) = render_both();
+    assert!(g.find_non_finite().is_none() && c.find_non_finite().is_none());
+
+    // Depth: both compute the distance along the optical axis in f32 from interpolated or
+    // ray-cast positions; 1e-4 relative is ~100x their rounding at 30 m.
+    let depth = fraction_beyond(&g.aovs[&Aov::Depth], &c.aovs[&Aov::Depth], 1, |a, b| (a - b).abs() <= 1e-4 * b.abs().max(1.0));
+    // Normals and albedo are interpolated with barycentrics from two different rounding paths:
+    // 2e-3 absolute is about 0.1 degree of normal.
+    let normal = fraction_beyond(&g.aovs[&Aov::Normal], &c.aovs[&Aov::Normal], 3, |a, b| (a - b).abs() <= 2e-3);
+    let albedo = fraction_beyond(&g.aovs[&Aov::Albedo], &c.aovs[&Aov::Albedo], 3, |a, b| (a - b).abs() <= 2e-3);
+    // No shadow technique runs: visibility is exactly 1 everywhere on both.
+    let visibility = fraction_beyond(&g.aovs[&Aov::Visibility], &c.aovs[&Aov::Visibility], 1, |a, b| a == 1.0 && b == 1.0);
+    // HDR colour is linear in normal and albedo: 0.5% relative covers their tolerances.
+    let hdr_g: Vec<f32> = g.hdr.iter().flatten().copied().collect();
+    let hdr_c: Vec<f32> = c.hdr.iter().flatten().copied().collect();
+    let hdr = fraction_beyond(&hdr_g, &hdr_c, 4, |a, b| (a - b).abs() <= 5e-3 * b.abs().max(0.05));
+    // 8-bit sRGB: one code value for rounding at a half-way point.
+    let ldr_g: Vec<f32> = g.ldr.iter().flatten().map(|&v| v as f32).collect();
+    let ldr_c: Vec<f32> = c.ldr.iter().flatten().map(|&v| v as f32).collect();
+    let ldr = fraction_beyond(&ldr_g, &ldr_c, 4, |a, b| (a - b).abs() <= 1.0);
+
+    eprintln!("disagreeing pixels: depth {depth:.4} normal {normal:.4} albedo {albedo:.4} hdr {hdr:.4} ldr {ldr:.4}");
+    for (name, f) in [("depth", depth), ("normal", normal), ("albedo", albedo), ("hdr", hdr), ("ldr", ldr)] {
+        assert!(f <= MAX_DISAGREEING, "{name}: {:.2}% of pixels disagree", f * 100.0);
+    }
+    assert_eq!(visibility, 0.0);
+
+    // Coverage must match almost everywhere, and the sky must be the scene's background.
+    let covered = |f: &FrameImages| f.aovs[&Aov::Depth].iter().filter(|&&d| d > 0.0).count();
+    let (cg, cc) = (covered(&g), covered(&c));
+    assert!(cg > 0 && (cg as f64 - cc as f64).abs() / cc as f64 <= MAX_DISAGREEING, "coverage gpu {cg} cpu {cc}");
+}
