@@ -1,0 +1,101 @@
+//! The `daylit` binary as a user runs it.
+
+mod common;
+
+use std::process::Command;
+
+fn daylit() -> Command {
+    common::pin_driver();
+    let mut c = Command::new(env!("CARGO_BIN_EXE_daylit"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn run(cmd: &mut Command) -> (bool, String, String) {
+    let out = cmd.output().expect("daylit runs");
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+#[test]
+fn render_writes_png_and_exr_explains_the_graph_and_traces_both_tracks() {
+    let dir = common::temp_dir("render");
+    let trace = dir.join("trace.json");
+    let (ok, stdout, stderr) = run(daylit()
+        .args(["render", "--validate", "--explain", "--frames", "2", "--width", "128", "--height", "72", "--output"])
+        .arg(&dir)
+        .arg("--trace")
+        .arg(&trace));
+    assert!(ok, "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    assert!(stdout.contains("scheduled gbuffer"), "{stdout}");
+    assert!(stdout.contains("gpu    sun-shading"), "{stdout}");
+    let png = image::open(dir.join("default.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (128, 72));
+    assert!(std::fs::metadata(dir.join("default.exr")).unwrap().len() > 0);
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&trace).unwrap()).unwrap();
+    let events = json["traceEvents"].as_array().unwrap();
+    let has = |cat: &str| events.iter().any(|e| e["cat"] == cat && e["ph"] == "X" && e["dur"].as_f64().unwrap() > 0.0);
+    assert!(has("gpu") && has("cpu"));
+}
+
+#[test]
+fn exr_holds_colour_and_every_requested_aov_without_nan() {
+    let dir = common::temp_dir("exr");
+    let (ok, _, stderr) = run(daylit()
+        .args(["render", "--backend", "cpu", "--aov", "depth,normal", "--width", "64", "--height", "36", "--output"])
+        .arg(&dir));
+    assert!(ok, "{stderr}");
+    let image = exr::prelude::read_all_flat_layers_from_file(dir.join("default.exr")).unwrap();
+    let names: Vec<String> = image.layer_data[0].channel_data.list.iter().map(|c| c.name.to_string()).collect();
+    for want in ["R", "G", "B", "A", "depth.Z", "normal.X", "normal.Y", "normal.Z", "albedo.R", "visibility.Y"] {
+        assert!(names.iter().any(|n| n == want), "missing channel {want} in {names:?}");
+    }
+    for c in &image.layer_data[0].channel_data.list {
+        assert!(c.sample_data.values_as_f32().all(f32::is_finite), "channel {} has NaN/Inf", c.name);
+    }
+}
+
+#[test]
+fn bench_writes_csv_json_and_markdown_for_both_backends() {
+    let dir = common::temp_dir("bench");
+    let (ok, stdout, stderr) = run(daylit()
+        .args(["bench", "--frames", "2", "--backends", "gpu,cpu", "--width", "64", "--height", "36", "--output"])
+        .arg(&dir));
+    assert!(ok, "{stderr}");
+    let csv = std::fs::read_to_string(dir.join("bench.csv")).unwrap();
+    assert!(csv.lines().any(|l| l.starts_with("gpu,gpu,gbuffer,")), "{csv}");
+    assert!(csv.lines().any(|l| l.starts_with("cpu,cpu,cpu frame,")), "{csv}");
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("bench.json")).unwrap()).unwrap();
+    assert_eq!(json["frames"], 2);
+    assert!(std::fs::read_to_string(dir.join("bench.md")).unwrap().contains("| gpu | gpu | gbuffer |"));
+    assert!(stdout.contains("# daylit bench"));
+}
+
+#[test]
+fn info_lists_a_usable_device() {
+    let (ok, stdout, stderr) = run(daylit().args(["info"]));
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("usable by daylit: yes"), "{stdout}");
+    assert!(stdout.contains("timestamps: period"), "{stdout}");
+}
+
+#[test]
+fn missing_driver_is_reported_plainly_with_the_package_and_the_cpu_backend() {
+    let (ok, _, stderr) = run(daylit()
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .args(["render", "--width", "32", "--height", "18", "--output"])
+        .arg(common::temp_dir("nodriver")));
+    assert!(!ok);
+    assert!(stderr.contains("mesa-vulkan-drivers") && stderr.contains("--backend cpu"), "{stderr}");
+}
+
+#[test]
+fn bad_arguments_get_one_clear_error() {
+    let (ok, _, stderr) = run(daylit().args(["render", "--aov", "motion"]));
+    assert!(!ok);
+    assert!(stderr.contains("unknown AOV 'motion'"), "{stderr}");
+    let (ok, _, stderr) = run(daylit().args(["render", "no/such/scene.toml"]));
+    assert!(!ok);
+    assert!(stderr.contains("no/such/scene.toml") && stderr.contains("cannot read scene"), "{stderr}");
+}

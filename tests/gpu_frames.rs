@@ -1,0 +1,95 @@
+//! The GPU renderer on lavapipe under full validation: several frames in flight, per-pass
+//! timestamps, the sun below the horizon, and staging transfers.
+
+mod common;
+
+use ash::vk;
+use daylit::gpu::memory::{Buffer, BufferDesc};
+use daylit::profile::{Profiler, Track};
+use daylit::renderer::GpuRenderer;
+use daylit::scene::Aov;
+use daylit::sun::SunPosition;
+use gpu_allocator::MemoryLocation;
+
+#[test]
+fn frames_in_flight_time_every_scheduled_pass_without_validation_messages() {
+    let scene = common::default_scene(160, 90);
+    let (instance, device) = common::gpu();
+    let mut profiler = Profiler::default();
+    {
+        let mut r = GpuRenderer::new(device, &scene).unwrap();
+        let compiled = r.compile(&scene, &[Aov::Depth]);
+        let scheduled: Vec<String> = compiled.scheduled.iter().map(|p| p.name.clone()).collect();
+        let frame = r.render(&scene, &[Aov::Depth], 4, &mut profiler).unwrap();
+        assert!(frame.find_non_finite().is_none());
+        for name in &scheduled {
+            let spans: Vec<_> = profiler.spans.iter().filter(|s| s.track == Track::Gpu && &s.name == name).collect();
+            assert_eq!(spans.len(), 4, "pass {name} timed once per frame");
+            assert!(spans.iter().all(|s| s.duration_ns > 0), "pass {name} has a non-zero GPU time");
+        }
+        // Unrequested AOV readbacks are culled, so never timed.
+        assert!(!profiler.spans.iter().any(|s| s.name == "readback-normal"));
+    }
+    common::assert_no_validation_messages(&instance);
+}
+
+#[test]
+fn sun_below_horizon_skips_sun_shading_and_says_why() {
+    let mut scene = common::default_scene(96, 54);
+    scene.set_sun(SunPosition::from_elevation_azimuth(-4.2, 80.0));
+    let explained = daylit::graph::explain(&daylit::renderer::compile_for_explain(&scene, &[]));
+    assert!(explained.contains("skipped   sun-shading"), "{explained}");
+    assert!(explained.contains("sun 4.2 deg below the horizon"), "{explained}");
+
+    // The frame still renders: ambient only, so darker than with the sun up.
+    let (instance, device) = common::gpu();
+    let (night, day) = {
+        let mut r = GpuRenderer::new(device, &scene).unwrap();
+        let night = r.render(&scene, &[], 1, &mut Profiler::default()).unwrap();
+        let mut day_scene = scene.clone();
+        day_scene.set_sun(SunPosition::from_elevation_azimuth(45.0, 80.0));
+        let day = r.render(&day_scene, &[], 1, &mut Profiler::default()).unwrap();
+        (night, day)
+    };
+    common::assert_no_validation_messages(&instance);
+    let sum = |f: &daylit::frame::FrameImages| f.hdr.iter().map(|p| p[0] + p[1] + p[2]).sum::<f32>();
+    assert!(sum(&night) < 0.8 * sum(&day), "night {} day {}", sum(&night), sum(&day));
+    assert!(night.find_non_finite().is_none());
+}
+
+#[test]
+fn staging_upload_and_readback_round_trip_through_device_local_memory() {
+    let (instance, device) = common::gpu();
+    {
+        let data: Vec<u32> = (0..1024u32).map(|i| i.wrapping_mul(2654435761)).collect();
+        let gpu_only = Buffer::with_data(&device, "test data", vk::BufferUsageFlags::TRANSFER_SRC, bytemuck::cast_slice(&data)).unwrap();
+        let host = Buffer::new(
+            &device,
+            "test readback",
+            BufferDesc { size: 4096, usage: vk::BufferUsageFlags::TRANSFER_DST, location: MemoryLocation::GpuToCpu },
+        )
+        .unwrap();
+        daylit::gpu::commands::one_time_submit(&device, |cmd| unsafe {
+            device.raw.cmd_copy_buffer(cmd, gpu_only.raw, host.raw, &[vk::BufferCopy::default().size(4096)]);
+            let to_host = vk::MemoryBarrier2::default()
+                .src_stage_mask(vk::PipelineStageFlags2::COPY)
+                .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+                .dst_access_mask(vk::AccessFlags2::HOST_READ);
+            daylit::gpu::commands::pipeline_barrier(&device, cmd, &[], &[], &[to_host]);
+        })
+        .unwrap();
+        let back: Vec<u32> = bytemuck::pod_collect_to_vec(host.mapped().unwrap());
+        assert_eq!(back, data);
+    }
+    common::assert_no_validation_messages(&instance);
+}
+
+#[test]
+fn timestamp_limits_are_checked_and_usable() {
+    let (_instance, device) = common::gpu();
+    let info = &device.info;
+    assert!(info.timestamp_period_ns > 0.0);
+    assert!(info.timestamp_valid_bits >= 36, "valid bits {}", info.timestamp_valid_bits);
+    assert!(info.usable(), "missing {:?}", info.missing());
+}

@@ -1,0 +1,106 @@
+//! Bad scenes get one clear error naming the file, the line or key, and what was wrong.
+
+use std::path::Path;
+
+use daylit::scene::Scene;
+
+const GOOD: &str = r#"
+[site]
+latitude = 1.56
+longitude = 103.64
+
+[time]
+local = "2011-05-14T10:16:00"
+tz = "Asia/Kuala_Lumpur"
+
+[ground]
+size_m = 50.0
+
+[camera]
+position = [10.0, 5.0, 10.0]
+target = [0.0, 0.0, 0.0]
+"#;
+
+fn load(text: &str) -> Result<Scene, String> {
+    Scene::from_toml(Path::new("scenes/test.toml"), text).map_err(|e| e.to_string())
+}
+
+fn error_of(text: &str) -> String {
+    load(text).expect_err("the scene should be rejected")
+}
+
+#[test]
+fn the_good_scene_loads() {
+    let s = load(GOOD).unwrap();
+    assert!(s.lighting.sun_above_horizon());
+    assert_eq!(s.geometry.triangle_count(), 2);
+}
+
+#[test]
+fn latitude_out_of_range_names_file_line_and_value() {
+    let e = error_of(&GOOD.replace("latitude = 1.56", "latitude = 91"));
+    assert!(e.starts_with("scenes/test.toml"), "{e}");
+    assert!(e.contains("line 3"), "{e}");
+    assert!(e.contains("latitude 91 is outside -90..90"), "{e}");
+}
+
+#[test]
+fn unknown_time_zone_is_named() {
+    let e = error_of(&GOOD.replace("Asia/Kuala_Lumpur", "Mars/Olympus_Mons"));
+    assert!(e.contains("time.tz") && e.contains("Mars/Olympus_Mons"), "{e}");
+}
+
+#[test]
+fn skipped_local_time_is_rejected() {
+    // Clocks in Paris jumped from 02:00 to 03:00 on 2021-03-28.
+    let e = error_of(&GOOD.replace("2011-05-14T10:16:00", "2021-03-28T02:30:00").replace("Asia/Kuala_Lumpur", "Europe/Paris"));
+    assert!(e.contains("does not exist"), "{e}");
+}
+
+#[test]
+fn malformed_date_is_named() {
+    let e = error_of(&GOOD.replace("2011-05-14T10:16:00", "2011-13-45T10:16:00"));
+    assert!(e.contains("time.local") && e.contains("2011-13-45"), "{e}");
+}
+
+#[test]
+fn unknown_key_is_named_with_its_line() {
+    let e = error_of(&GOOD.replace("size_m = 50.0", "size_m = 50.0\ncolour = 3"));
+    assert!(e.contains("unknown field `colour`"), "{e}");
+    assert!(e.contains("line 12"), "{e}");
+}
+
+#[test]
+fn missing_gltf_file_names_the_object_and_path() {
+    let e = error_of(&format!("{GOOD}\n[[object]]\ngltf = \"nowhere.gltf\"\n"));
+    assert!(e.contains("object 1") && e.contains("nowhere.gltf"), "{e}");
+}
+
+#[test]
+fn unknown_aov_is_named() {
+    let e = error_of(&format!("{GOOD}\n[output]\naovs = [\"depth\", \"motion\"]\n"));
+    assert!(e.contains("unknown AOV 'motion'"), "{e}");
+}
+
+#[test]
+fn camera_looking_at_itself_is_rejected() {
+    let e = error_of(&GOOD.replace("target = [0.0, 0.0, 0.0]", "target = [10.0, 5.0, 10.0]"));
+    assert!(e.contains("camera"), "{e}");
+}
+
+#[test]
+fn negative_albedo_is_rejected() {
+    let e = error_of(&GOOD.replace("size_m = 50.0", "size_m = 50.0\nalbedo = [-0.1, 0.2, 0.2]"));
+    assert!(e.contains("albedo"), "{e}");
+}
+
+#[test]
+fn malformed_gltf_is_an_error_not_a_panic() {
+    let dir = std::env::temp_dir().join(format!("daylit-bad-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("broken.gltf"), "{ \"asset\": { \"version\": \"2.0\" }, \"meshes\": [ {").unwrap();
+    let scene = dir.join("scene.toml");
+    let text = format!("{GOOD}\n[[object]]\ngltf = \"broken.gltf\"\n");
+    let e = Scene::from_toml(&scene, &text).map(|_| ()).unwrap_err().to_string();
+    assert!(e.contains("broken.gltf") && e.contains("cannot read glTF"), "{e}");
+}
