@@ -134,6 +134,9 @@ pub struct SunDesc {
     /// Overrides the computed sun (degrees above the horizon, and east of north).
     pub fixed_elevation_deg: Option<f64>,
     pub fixed_azimuth_deg: Option<f64>,
+    /// Sun position algorithm: "spa" (default), "psa" or "preetham".
+    #[serde(default)]
+    pub algorithm: crate::sun::Algorithm,
 }
 
 fn default_sun_colour() -> [f32; 3] {
@@ -155,6 +158,7 @@ impl Default for SunDesc {
             delta_t_s: None,
             fixed_elevation_deg: None,
             fixed_azimuth_deg: None,
+            algorithm: Default::default(),
         }
     }
 }

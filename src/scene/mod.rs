@@ -155,12 +155,13 @@ fn resolve_sun(file: &SceneFile, instant: &DateTime<Utc>) -> Result<SunPosition,
         }
         (None, None) => {
             let s = &file.site;
+            let site = sun::Site::new(s.latitude, s.longitude, s.elevation_m)?;
             let atm = Atmosphere {
                 pressure_hpa: file.sun.pressure_hpa,
                 temperature_c: file.sun.temperature_c,
                 delta_t_s: file.sun.delta_t_s.unwrap_or_else(|| sun::estimate_delta_t(instant)),
             };
-            sun::spa_position(s.latitude, s.longitude, s.elevation_m, instant, atm)
+            sun::position(file.sun.algorithm, &site, instant, &atm)
         }
         _ => Err("sun.fixed_elevation_deg and sun.fixed_azimuth_deg go together".into()),
     }

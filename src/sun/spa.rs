@@ -1,0 +1,41 @@
+//! NREL SPA through the `solar-positioning` crate: a faithful port of Reda & Andreas (2004,
+//! rev. 2008), MIT-licensed, validated by its authors against NREL's reference values, with
+//! prepared time terms for batches. Chosen over writing SPA again: the algorithm is long and a
+//! transcription slip is easy to make and hard to see.
+
+use chrono::{DateTime, Utc};
+use solar_positioning::{Location, SolarPositions};
+
+use super::{Atmosphere, Site, SunPosition};
+
+pub fn position(site: &Site, when: &DateTime<Utc>, atmosphere: &Atmosphere) -> Result<SunPosition, String> {
+    let location = Location { latitude: site.latitude, longitude: site.longitude };
+    let positions = SolarPositions::new();
+    if !(0.0..=2000.0).contains(&atmosphere.pressure_hpa) || !(-100.0..=100.0).contains(&atmosphere.temperature_c) {
+        return Err(format!(
+            "pressure {} hPa or temperature {} C is outside 0..2000 hPa, -100..100 C",
+            atmosphere.pressure_hpa, atmosphere.temperature_c
+        ));
+    }
+    let geometric = positions
+        .at(when, location, site.elevation_m, atmosphere.delta_t_s, None)
+        .map_err(|e| format!("sun position: {e}"))?;
+    // SPA's refraction formula (eq. 42) applied here rather than by the crate, so that a
+    // vacuum (0 hPa) and every algorithm get the same treatment.
+    let zenith = geometric.zenith_angle();
+    Ok(SunPosition {
+        zenith_deg: zenith,
+        apparent_zenith_deg: zenith - super::spa_refraction_deg(90.0 - zenith, atmosphere),
+        azimuth_deg: geometric.azimuth(),
+    })
+}
+
+/// Geometric (unrefracted) topocentric elevation and azimuth, degrees: what the event search
+/// evaluates many times.
+pub fn geometric(site: &Site, when: &DateTime<Utc>, delta_t_s: f64) -> Result<(f64, f64), String> {
+    let location = Location { latitude: site.latitude, longitude: site.longitude };
+    let p = SolarPositions::new()
+        .at(when, location, site.elevation_m, delta_t_s, None)
+        .map_err(|e| format!("sun position: {e}"))?;
+    Ok((90.0 - p.zenith_angle(), p.azimuth()))
+}
