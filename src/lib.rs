@@ -16,3 +16,4 @@ pub mod sun;
 pub mod gpu;
 pub mod renderer;
 pub mod cli;
+pub mod sky;

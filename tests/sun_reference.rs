@@ -81,3 +81,32 @@ fn sun_events_match_the_local_day_root_find_within_2_seconds() {
     }
     assert!(checked >= 15, "checked {checked} events");
 }
+
+#[test]
+fn every_algorithm_is_finite_over_a_dense_grid_of_places_years_and_hours() {
+    use chrono::TimeZone;
+    let atm = Atmosphere::default();
+    let mut n = 0;
+    for lat in (-90..=90).step_by(15) {
+        for lon in (-180..=180).step_by(45) {
+            let site = Site::new(lat as f64, lon as f64, 0.0).unwrap();
+            for year in (1800..=2200).step_by(50) {
+                for hour in 0..24 {
+                    let when = Utc.with_ymd_and_hms(year, 3 + (hour % 10) as u32, 1 + hour as u32, hour as u32, 0, 0).unwrap();
+                    for alg in Algorithm::ALL {
+                        let p = sun::position(alg, &site, &when, &atm).unwrap();
+                        assert!(
+                            p.zenith_deg.is_finite() && p.apparent_zenith_deg.is_finite() && p.azimuth_deg.is_finite(),
+                            "{alg:?} at {lat},{lon} {when}: {p:?}"
+                        );
+                        assert!((0.0..=180.0).contains(&p.zenith_deg) && (0.0..360.0).contains(&p.azimuth_deg), "{p:?}");
+                        let d = sun::SunDirection::in_scene(&p, 0.0).0;
+                        assert!((d.length() - 1.0).abs() < 1e-5);
+                        n += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(n > 50_000, "{n}");
+}
