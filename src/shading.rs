@@ -31,10 +31,10 @@ pub fn srgb_encode(linear: f32) -> f32 {
     }
 }
 
-/// HDR radiance to an 8-bit sRGB value. NaN or negative input maps to black, so a bad pixel can
-/// never poison the PNG.
-pub fn tonemap(hdr: Vec3, exposure_ev: f32) -> [u8; 3] {
-    let scale = exposure_ev.exp2();
+/// HDR radiance times `exposure_scale` to an 8-bit sRGB value. NaN or negative input maps to
+/// black, so a bad pixel can never poison the PNG.
+pub fn tonemap(hdr: Vec3, exposure_scale: f32) -> [u8; 3] {
+    let scale = exposure_scale;
     let px = |v: f32| {
         let v = if v.is_finite() { (v * scale).max(0.0) } else { 0.0 };
         (srgb_encode(aces_fitted(v)) * 255.0 + 0.5).floor().clamp(0.0, 255.0) as u8
@@ -48,7 +48,7 @@ mod tests {
 
     #[test]
     fn tonemap_maps_non_finite_and_negative_to_black() {
-        assert_eq!(tonemap(Vec3::new(f32::NAN, -1.0, f32::INFINITY), 0.0), [0, 0, 0]);
+        assert_eq!(tonemap(Vec3::new(f32::NAN, -1.0, f32::INFINITY), 1.0), [0, 0, 0]);
     }
 
     #[test]

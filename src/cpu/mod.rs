@@ -17,6 +17,7 @@ use crate::frame::FrameImages;
 use crate::profile::Profiler;
 use crate::scene::{Aov, Scene};
 use crate::shading;
+use crate::sky::sh;
 
 /// What a primary ray found: the CPU counterpart of the GPU's G-buffer texel.
 #[derive(Debug, Clone, Copy, Default)]
@@ -138,11 +139,15 @@ impl CpuRenderer {
         let hdr: Vec<[f32; 4]> = profiler.cpu("cpu shading", |_| {
             samples
                 .par_iter()
-                .map(|s| {
+                .enumerate()
+                .map(|(i, s)| {
                     if !s.hit {
-                        return l.background.extend(1.0).to_array();
+                        let ray = scene.camera.primary_ray(i as u32 % w, i as u32 / w);
+                        let v = l.scene_to_enu(ray);
+                        return (l.sky.radiance(v) + l.sky.sun_disc(v)).as_vec3().extend(1.0).to_array();
                     }
-                    let mut c = shading::ambient_term(s.albedo, l.ambient);
+                    let e = sh::irradiance(&l.sky_sh, l.scene_to_enu(s.normal)).as_vec3();
+                    let mut c = shading::ambient_term(s.albedo, e / std::f32::consts::PI);
                     if sun_on {
                         c += shading::sun_term(s.albedo, s.normal, l.sun_direction.0, l.sun_colour, 1.0);
                     }
@@ -153,7 +158,7 @@ impl CpuRenderer {
         let ldr: Vec<[u8; 4]> = profiler.cpu("cpu tonemap", |_| {
             hdr.par_iter()
                 .map(|p| {
-                    let [r, g, b] = shading::tonemap(Vec3::new(p[0], p[1], p[2]), l.exposure_ev);
+                    let [r, g, b] = shading::tonemap(Vec3::new(p[0], p[1], p[2]), l.exposure_scale);
                     [r, g, b, 255]
                 })
                 .collect()

@@ -76,6 +76,8 @@ pub struct PassId(pub u32);
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ResourceDesc {
     Image { width: u32, height: u32, format: vk::Format },
+    /// A transient buffer the graph creates.
+    Buffer { size: u64 },
     /// A buffer that lives outside the graph (vertex data, readback targets). Its contents are
     /// taken as already visible to the device when the frame starts.
     ImportedBuffer { size: u64 },
@@ -130,6 +132,10 @@ impl<C> PassBuilder<'_, C> {
 impl<C> GraphBuilder<C> {
     pub fn image(&mut self, name: &str, width: u32, height: u32, format: vk::Format) -> ResourceId {
         self.resource(name, ResourceDesc::Image { width, height, format })
+    }
+
+    pub fn buffer(&mut self, name: &str, size: u64) -> ResourceId {
+        self.resource(name, ResourceDesc::Buffer { size })
     }
 
     pub fn import_buffer(&mut self, name: &str, size: u64) -> ResourceId {

@@ -31,8 +31,12 @@ impl RecordCtx {
     pub fn image(&self, id: ResourceId) -> ImageHandle {
         self.images[&id]
     }
+    /// The resource as a shader binding: a storage image or a storage buffer.
     pub fn storage(&self, id: ResourceId) -> Bound {
-        Bound::StorageImage(self.images[&id].view)
+        match self.images.get(&id) {
+            Some(img) => Bound::StorageImage(img.view),
+            None => Bound::StorageBuffer(self.buffers[&id]),
+        }
     }
     pub fn buffer(&self, id: ResourceId) -> vk::Buffer {
         self.buffers[&id]

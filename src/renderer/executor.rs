@@ -32,6 +32,10 @@ pub struct FrameContext {
     /// Transient images, reused from frame to frame while the graph asks for the same ones.
     transient: Vec<(String, ImageDesc, Image)>,
     readbacks: Vec<(Readback, Buffer)>,
+    /// Transient buffers, reused like the images.
+    transient_buffers: Vec<(String, BufferDesc, Buffer)>,
+    /// Host-written buffers of this frame (parameters).
+    uploads: Vec<Buffer>,
     submitted_at_ns: u64,
     frame_number: u32,
 }
@@ -58,6 +62,8 @@ impl FrameContext {
                 timestamps: TimestampPool::new(device, MAX_PASSES)?,
                 transient: Vec::new(),
                 readbacks: Vec::new(),
+                transient_buffers: Vec::new(),
+                uploads: Vec::new(),
                 submitted_at_ns: 0,
                 frame_number: 0,
             })
@@ -94,6 +100,16 @@ impl FrameContext {
         };
         let image = &self.transient[index].2;
         Ok(ImageHandle { raw: image.raw, view: image.view, desc })
+    }
+
+    fn buffer_for(&mut self, name: &str, desc: BufferDesc) -> Result<vk::Buffer, GpuError> {
+        if let Some((_, _, b)) = self.transient_buffers.iter().find(|(n, d, _)| n == name && *d == desc) {
+            return Ok(b.raw);
+        }
+        let buffer = Buffer::new(&self.device, name, desc)?;
+        let raw = buffer.raw;
+        self.transient_buffers.push((name.to_string(), desc, buffer));
+        Ok(raw)
     }
 }
 
@@ -135,10 +151,10 @@ impl GpuRenderer {
     }
 
     fn submit_frame(&mut self, index: usize, scene: &Scene, aovs: &[Aov], profiler: &mut Profiler) -> Result<(), GpuError> {
-        let (graph, readbacks) = profiler.cpu("build frame graph", |_| {
+        let (graph, readbacks, uploads) = profiler.cpu("build frame graph", |_| {
             let fg = build_frame_graph(scene, aovs, Some(&self.pipes));
             let imports = [(fg.geometry.vertices, self.vertices.raw), (fg.geometry.indices, self.indices.raw)];
-            (fg.graph.compile(&effect_policy(scene)), (fg.readbacks, imports))
+            (fg.graph.compile(&effect_policy(scene)), (fg.readbacks, imports), fg.uploads)
         });
         let (readbacks, imports) = readbacks;
         let device = self.device.clone();
@@ -153,6 +169,27 @@ impl GpuRenderer {
             }
         }
         let mut buffers: BTreeMap<ResourceId, vk::Buffer> = imports.into_iter().collect();
+        for (&id, &usage) in &graph.buffer_usage {
+            let decl = &graph.resources[id.0 as usize];
+            if let ResourceDesc::Buffer { size } = decl.desc {
+                let desc = BufferDesc { size, usage, location: MemoryLocation::GpuOnly };
+                buffers.insert(id, ctx.buffer_for(&decl.name, desc)?);
+            }
+        }
+        // Parameters written by the host. Host writes before the submission are visible to it
+        // (vkQueueSubmit's implicit host-write ordering), so no barrier is needed.
+        ctx.uploads.clear();
+        for (id, bytes) in uploads.into_iter().filter(|(id, _)| graph.buffer_usage.contains_key(id)) {
+            let desc = BufferDesc {
+                size: bytes.len() as u64,
+                usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                location: MemoryLocation::CpuToGpu,
+            };
+            let mut buffer = Buffer::new(&device, &graph.resources[id.0 as usize].name, desc)?;
+            buffer.mapped_mut().ok_or_else(|| GpuError::Allocation("upload buffer is not mapped".into()))?.copy_from_slice(&bytes);
+            buffers.insert(id, buffer.raw);
+            ctx.uploads.push(buffer);
+        }
         ctx.readbacks.clear();
         for rb in readbacks.into_iter().filter(|rb| graph.buffer_usage.contains_key(&rb.buffer)) {
             let desc = BufferDesc { size: rb.size(), usage: vk::BufferUsageFlags::TRANSFER_DST, location: MemoryLocation::GpuToCpu };

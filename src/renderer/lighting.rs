@@ -1,4 +1,4 @@
-//! Background, ambient and sun passes: each adds one effect to the HDR image, so the graph can
+//! Sky light and sun passes (the sky itself is in `sky.rs`): each adds one effect to the HDR image, so the graph can
 //! drop any of them (the sun below the horizon drops sun shading) and the profile times each.
 
 use super::gbuffer::Gbuffer;
@@ -9,31 +9,34 @@ use crate::scene::Scene;
 
 pub const HDR_FORMAT: ash::vk::Format = ash::vk::Format::R32G32B32A32_SFLOAT;
 
-/// Declares the HDR image and the passes that fill it; returns the HDR image.
-pub fn add(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, pipes: Option<&std::sync::Arc<Pipelines>>, gb: &Gbuffer) -> ResourceId {
+/// Declares the HDR image and the passes that fill it: sky, sky light, sun. Returns the HDR
+/// image and the sky parameters the executor uploads.
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&std::sync::Arc<Pipelines>>,
+    gb: &Gbuffer,
+) -> (ResourceId, super::sky::SkyIds, super::sky::SkyParams) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let l = &scene.lighting;
     let hdr = g.image("hdr", w, h, HDR_FORMAT);
+    let (sky, params) = super::sky::add(g, scene, pipes, gb, hdr);
 
+    let (east, north) = l.east_north();
     let mut c = ImageConstants::new(w, h);
-    c.a = l.background.extend(1.0).to_array();
-    image_pass::add(
-        g,
-        "sky-background",
-        Effect::Sky,
-        pipes.map(|p| p.sky_background.clone()),
-        &[(gb.view_depth, Access::ComputeRead), (hdr, Access::ComputeWrite)],
-        c,
-    );
-
-    let mut c = ImageConstants::new(w, h);
-    c.a = l.ambient.extend(0.0).to_array();
+    c.a = east.extend(0.0).to_array();
+    c.b = north.extend(0.0).to_array();
     image_pass::add(
         g,
         "ambient-light",
         Effect::SkyLight,
         pipes.map(|p| p.ambient_light.clone()),
-        &[(gb.albedo, Access::ComputeRead), (hdr, Access::ComputeReadWrite)],
+        &[
+            (gb.normal, Access::ComputeRead),
+            (gb.albedo, Access::ComputeRead),
+            (hdr, Access::ComputeReadWrite),
+            (sky.sh, Access::ComputeRead),
+        ],
         c,
     );
 
@@ -48,7 +51,7 @@ pub fn add(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, pipes: Option<&std::s
         &[(gb.normal, Access::ComputeRead), (gb.albedo, Access::ComputeRead), (hdr, Access::ComputeReadWrite)],
         c,
     );
-    hdr
+    (hdr, sky, params)
 }
 
 /// Tone mapping into the 8-bit sRGB image.
@@ -56,7 +59,7 @@ pub fn add_tonemap(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, pipes: Option
     let (w, h) = (scene.camera.width, scene.camera.height);
     let ldr = g.image("ldr", w, h, ash::vk::Format::R8G8B8A8_UNORM);
     let mut c = ImageConstants::new(w, h);
-    c.a[0] = scene.lighting.exposure_ev.exp2();
+    c.a[0] = scene.lighting.exposure_scale;
     image_pass::add(
         g,
         "tonemap",

@@ -7,6 +7,7 @@ pub mod gbuffer;
 pub mod image_pass;
 pub mod lighting;
 pub mod readback;
+pub mod sky;
 
 use std::sync::Arc;
 
@@ -23,6 +24,7 @@ use readback::{Readback, ReadbackKind};
 pub struct Pipelines {
     pub gbuffer: Pipeline,
     pub sky_background: Arc<Pipeline>,
+    pub sky_sh: Arc<Pipeline>,
     pub ambient_light: Arc<Pipeline>,
     pub sun_shading: Arc<Pipeline>,
     pub tonemap: Arc<Pipeline>,
@@ -47,6 +49,7 @@ impl Pipelines {
                 },
             )?,
             sky_background: compute("sky-background", shaders::SKY_BACKGROUND_COMP)?,
+            sky_sh: compute("sky-sh", shaders::SKY_SH_COMP)?,
             ambient_light: compute("ambient-light", shaders::AMBIENT_LIGHT_COMP)?,
             sun_shading: compute("sun-shading", shaders::SUN_SHADING_COMP)?,
             tonemap: compute("tonemap", shaders::TONEMAP_COMP)?,
@@ -75,6 +78,8 @@ pub struct FrameGraph {
     pub graph: GraphBuilder<RecordCtx>,
     pub geometry: gbuffer::GeometryIds,
     pub readbacks: Vec<Readback>,
+    /// Imported buffers the executor fills from the host before the frame runs.
+    pub uploads: Vec<(crate::graph::ResourceId, Vec<u8>)>,
 }
 
 /// Declares this frame's passes. With `pipes == None` the passes are declared but record
@@ -88,7 +93,8 @@ pub fn build_frame_graph(scene: &Scene, aovs: &[Aov], pipes: Option<&Arc<Pipelin
         index_count: geo.indices.len() as u32,
     };
     let gb = gbuffer::add(&mut g, scene, pipes, &geometry);
-    let hdr = lighting::add(&mut g, scene, pipes, &gb);
+    let (hdr, sky, sky_params) = lighting::add(&mut g, scene, pipes, &gb);
+    let uploads = vec![(sky.params, bytemuck::bytes_of(&sky_params).to_vec())];
     let ldr = lighting::add_tonemap(&mut g, scene, pipes, hdr);
     let visibility = match scene.file.shadows.technique {
         ShadowTechnique::None => lighting::add_unshadowed_visibility(&mut g, scene, pipes),
@@ -103,7 +109,7 @@ pub fn build_frame_graph(scene: &Scene, aovs: &[Aov], pipes: Option<&Arc<Pipelin
         };
         readbacks.push(readback::add(&mut g, ReadbackKind::Aov(aov), image));
     }
-    FrameGraph { graph: g, geometry, readbacks }
+    FrameGraph { graph: g, geometry, readbacks, uploads }
 }
 
 /// Compiles the scene's graph without a device: what `--explain` prints.

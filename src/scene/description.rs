@@ -122,9 +122,10 @@ pub struct TimeDesc {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SunDesc {
-    /// Radiance scale of direct sun on a surface facing it (linear RGB).
-    #[serde(default = "default_sun_colour", deserialize_with = "colour")]
-    pub colour: [f32; 3],
+    /// Overrides the sun's light on surfaces (linear RGB, as E/π in the renderer's unit). By
+    /// default it comes from the solar model: no hand-placed light.
+    #[serde(default, deserialize_with = "opt_colour")]
+    pub colour: Option<[f32; 3]>,
     #[serde(default = "default_pressure")]
     pub pressure_hpa: f64,
     #[serde(default = "default_temperature")]
@@ -139,8 +140,8 @@ pub struct SunDesc {
     pub algorithm: crate::sun::Algorithm,
 }
 
-fn default_sun_colour() -> [f32; 3] {
-    [3.0, 2.85, 2.6]
+fn opt_colour<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f32; 3]>, D::Error> {
+    colour(d).map(Some)
 }
 fn default_pressure() -> f64 {
     1013.25
@@ -152,7 +153,7 @@ fn default_temperature() -> f64 {
 impl Default for SunDesc {
     fn default() -> Self {
         Self {
-            colour: default_sun_colour(),
+            colour: None,
             pressure_hpa: default_pressure(),
             temperature_c: default_temperature(),
             delta_t_s: None,
@@ -163,33 +164,56 @@ impl Default for SunDesc {
     }
 }
 
+fn turbidity<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    ranged(d, 1.0, 20.0, "turbidity")
+}
+fn unit<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    ranged(d, 0.0, 1.0, "ground albedo")
+}
+fn exposure<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
+    let v = ranged(d, -40.0, 40.0, "exposure (EV)")?;
+    Ok(Some(v as f32))
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SkyDesc {
-    /// Radiance of the background where no surface is hit (until the sky model lands).
+    /// "preetham" (default), "preetham-reference-code", "hosek" or "constant".
+    #[serde(default)]
+    pub model: crate::sky::model::SkyModel,
+    /// Atmospheric turbidity (2 = very clear, 3 = clear, 6 = hazy, 10 = very hazy).
+    #[serde(default = "default_turbidity", deserialize_with = "turbidity")]
+    pub turbidity: f64,
+    /// Ground albedo the Hosek-Wilkie sky is fitted with.
+    #[serde(default = "default_ground_albedo_sky", deserialize_with = "unit")]
+    pub ground_albedo: f64,
+    /// Radiance of the "constant" model's sky (linear RGB).
     #[serde(default = "default_background", deserialize_with = "colour")]
     pub background: [f32; 3],
-    /// Constant ambient radiance scale lighting every surface.
-    #[serde(default = "default_ambient", deserialize_with = "colour")]
-    pub ambient: [f32; 3],
-    /// Exposure in stops applied before tone mapping: the image is scaled by 2^exposure_ev.
-    #[serde(default)]
-    pub exposure_ev: f32,
+    /// Exposure in stops: the image is scaled by 2^exposure_ev before tone mapping. Absent:
+    /// automatic (see `Lighting::exposure_scale`).
+    #[serde(default, deserialize_with = "exposure")]
+    pub exposure_ev: Option<f32>,
 }
 
+fn default_turbidity() -> f64 {
+    3.0
+}
+fn default_ground_albedo_sky() -> f64 {
+    0.3
+}
 fn default_background() -> [f32; 3] {
     [0.45, 0.62, 0.95]
-}
-fn default_ambient() -> [f32; 3] {
-    [0.35, 0.42, 0.55]
 }
 
 impl Default for SkyDesc {
     fn default() -> Self {
         Self {
+            model: Default::default(),
+            turbidity: default_turbidity(),
+            ground_albedo: default_ground_albedo_sky(),
             background: default_background(),
-            ambient: default_ambient(),
-            exposure_ev: 0.0,
+            exposure_ev: None,
         }
     }
 }

@@ -10,12 +10,14 @@ pub mod time;
 use std::path::{Path, PathBuf};
 
 use chrono::{DateTime, Utc};
-use glam::{Mat4, Quat, Vec3};
+use glam::{DVec3, Mat4, Quat, Vec3};
 
 pub use camera::Camera;
 pub use description::{SceneFile, ShadowTechnique};
 pub use geometry::{SceneGeometry, Vertex};
 
+use crate::sky::model::{Sky, SkyModel, SkySettings};
+use crate::sky::{colour, sh};
 use crate::sun::{self, Atmosphere, SunDirection, SunPosition};
 
 /// Extra output channels. Each is written to the EXR next to RGBA.
@@ -58,21 +60,74 @@ impl Aov {
     }
 }
 
-/// The light of the scene, derived from the sun and sky settings: the same values drive the
-/// GPU passes and the CPU twin.
+/// The light of the scene, derived from the sun's position and the sky model (the "coherent
+/// formula": nothing is placed by hand). The same values drive the GPU passes and the CPU twin.
 #[derive(Debug, Clone, Copy)]
 pub struct Lighting {
     pub sun: SunPosition,
     pub sun_direction: SunDirection,
+    pub north_heading_deg: f64,
+    pub sky: Sky,
+    /// The sun term's colour, E_sun/π in the renderer's unit (kcd/m²), E_sun integrated over
+    /// the solar disc; or the scene's `[sun] colour`.
     pub sun_colour: Vec3,
-    pub ambient: Vec3,
-    pub background: Vec3,
-    pub exposure_ev: f32,
+    /// The sky's radiance (east-north-up) projected onto 9 SH coefficients, on the CPU: what
+    /// the CPU twin lights with and auto exposure meters. The GPU projects its own.
+    pub sky_sh: [DVec3; 9],
+    /// The HDR image is multiplied by this before tone mapping.
+    pub exposure_scale: f32,
 }
 
 impl Lighting {
+    pub fn new(file: &SceneFile, sun: SunPosition) -> Self {
+        let settings = SkySettings {
+            model: file.sky.model,
+            turbidity: file.sky.turbidity,
+            ground_albedo: file.sky.ground_albedo,
+            constant: Vec3::from(file.sky.background).as_dvec3(),
+        };
+        let sky = Sky::new(settings, &sun);
+        let sun_colour = match file.sun.colour {
+            Some(c) => Vec3::from(c),
+            None if file.sky.model == SkyModel::Constant => Vec3::new(3.0, 2.85, 2.6),
+            None => (sky.sun_irradiance() / std::f64::consts::PI).as_vec3(),
+        };
+        let sky_sh = sh::project(|d| if d.z > 0.0 { sky.radiance(d) } else { DVec3::ZERO });
+        let above = sun.apparent_elevation_deg() > 0.0;
+        let exposure_scale = match file.sky.exposure_ev {
+            Some(ev) => ev.exp2(),
+            None => {
+                // Auto: a white horizontal Lambertian surface maps to 1 before the tone curve.
+                let sun_on_ground = if above { sun_colour.as_dvec3() * sun.apparent_elevation_deg().to_radians().sin() } else { DVec3::ZERO };
+                let white = sun_on_ground + sh::irradiance(&sky_sh, DVec3::Z) / std::f64::consts::PI;
+                (1.0 / colour::luminance(white).max(1e-9)).min(1e8) as f32
+            }
+        };
+        Self {
+            sun,
+            sun_direction: SunDirection::in_scene(&sun, file.site.north_heading_deg),
+            north_heading_deg: file.site.north_heading_deg,
+            sky,
+            sun_colour,
+            sky_sh,
+            exposure_scale,
+        }
+    }
+
     pub fn sun_above_horizon(&self) -> bool {
         self.sun.apparent_elevation_deg() > 0.0
+    }
+
+    /// Scene-space unit vectors of east and north.
+    pub fn east_north(&self) -> (Vec3, Vec3) {
+        let e = sun::enu_to_scene(DVec3::X, self.north_heading_deg).as_vec3();
+        let n = sun::enu_to_scene(DVec3::Y, self.north_heading_deg).as_vec3();
+        (e, n)
+    }
+
+    pub fn scene_to_enu(&self, v: Vec3) -> DVec3 {
+        let (e, n) = self.east_north();
+        DVec3::new(v.dot(e) as f64, v.dot(n) as f64, v.y as f64)
     }
 }
 
@@ -105,14 +160,7 @@ impl Scene {
         let file: SceneFile = toml::from_str(text).map_err(|e| at(e.to_string()))?;
         let instant = time::resolve(&file.time).map_err(at)?;
         let sun = resolve_sun(&file, &instant).map_err(at)?;
-        let lighting = Lighting {
-            sun,
-            sun_direction: SunDirection::in_scene(&sun, file.site.north_heading_deg),
-            sun_colour: Vec3::from(file.sun.colour),
-            ambient: Vec3::from(file.sky.ambient),
-            background: Vec3::from(file.sky.background),
-            exposure_ev: file.sky.exposure_ev,
-        };
+        let lighting = Lighting::new(&file, sun);
         let camera = Camera::from_desc(&file.camera, file.output.width, file.output.height)
             .map_err(|e| at(format!("camera: {e}")))?;
         let aovs = file
@@ -140,8 +188,7 @@ impl Scene {
 
     /// Replaces the sun (for sweeps and tests), keeping the scene's heading of north.
     pub fn set_sun(&mut self, sun: SunPosition) {
-        self.lighting.sun = sun;
-        self.lighting.sun_direction = SunDirection::in_scene(&sun, self.file.site.north_heading_deg);
+        self.lighting = Lighting::new(&self.file, sun);
     }
 }
 

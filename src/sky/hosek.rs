@@ -135,6 +135,26 @@ impl HosekSky {
     }
 }
 
+/// The 3 x 4 x 6 solar polynomial coefficients of one segment, mixed between turbidity levels
+/// as `solar_radiance` does ([channel][elevation power][cos psi power], flattened).
+pub fn solar_segment(turbidity: f64, segment: usize) -> [f64; 72] {
+    let t = tables();
+    let tt = turbidity.clamp(1.0, 10.0);
+    let t0 = (tt.floor() as usize).min(10);
+    let f = if t0 >= 10 { 0.0 } else { tt - t0 as f64 };
+    let mut out = [0.0; 72];
+    for c in 0..3 {
+        for k in 0..4 {
+            for j in 0..6 {
+                let at = |ti: usize| t.solar[(((c * 10 + ti) * 45 + segment) * 4 + k) * 6 + j];
+                let v = if f == 0.0 { at(t0 - 1) } else { (1.0 - f) * at(t0 - 1) + f * at(t0) };
+                out[(c * 4 + k) * 6 + j] = v;
+            }
+        }
+    }
+    out
+}
+
 /// The solar disc's radiance in the sky tables' unit for a view at elevation `h` (radians)
 /// that is `gamma` from the sun's centre; zero outside the disc.
 pub fn solar_radiance(turbidity: f64, h: f64, gamma: f64) -> DVec3 {
