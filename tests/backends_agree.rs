@@ -25,7 +25,11 @@ fn fraction_beyond(a: &[f32], b: &[f32], channels: usize, within: impl Fn(f32, f
 }
 
 fn render_both() -> (FrameImages, FrameImages) {
-    let scene = common::default_scene(320, 180);
+    render_scene(&common::default_scene(320, 180))
+}
+
+fn render_scene(scene: &daylit::scene::Scene) -> (FrameImages, FrameImages) {
+    let scene = scene.clone();
     let aovs = Aov::ALL.to_vec();
     let (instance, device) = common::gpu();
     let gpu_frame = {
@@ -70,4 +74,30 @@ fn gpu_and_cpu_twin_agree_on_the_default_scene() {
     let covered = |f: &FrameImages| f.aovs[&Aov::Depth].iter().filter(|&&d| d > 0.0).count();
     let (cg, cc) = (covered(&g), covered(&c));
     assert!(cg > 0 && (cg as f64 - cc as f64).abs() / cc as f64 <= MAX_DISAGREEING, "coverage gpu {cg} cpu {cc}");
+}
+
+/// HDR agreement for a scene variant: sky, sky light and sun shading all compared.
+fn hdr_disagreement(scene: &daylit::scene::Scene) -> f64 {
+    let (g, c) = render_scene(scene);
+    assert!(g.find_non_finite().is_none() && c.find_non_finite().is_none());
+    let hdr_g: Vec<f32> = g.hdr.iter().flatten().copied().collect();
+    let hdr_c: Vec<f32> = c.hdr.iter().flatten().copied().collect();
+    // Relative to the pixel's scale with a floor: the night floor is ~1e-6 kcd/m².
+    let floor = hdr_c.iter().fold(0f32, |m, v| m.max(*v)) * 1e-3;
+    fraction_beyond(&hdr_g, &hdr_c, 4, |a, b| (a - b).abs() <= 5e-3 * b.abs().max(floor))
+}
+
+#[test]
+fn every_sky_model_agrees_between_gpu_and_cpu_by_day_at_dusk_and_at_night() {
+    use daylit::sky::model::SkyModel;
+    use daylit::sun::SunPosition;
+    for model in [SkyModel::Preetham, SkyModel::PreethamReferenceCode, SkyModel::Hosek, SkyModel::Constant] {
+        for elevation in [46.0, 3.0, -2.0, -10.0] {
+            let mut scene = common::default_scene(160, 90);
+            scene.file.sky.model = model;
+            scene.set_sun(SunPosition::from_elevation_azimuth(elevation, 100.0));
+            let f = hdr_disagreement(&scene);
+            assert!(f <= MAX_DISAGREEING, "{model:?} at {elevation} deg: {:.2}% of pixels disagree", f * 100.0);
+        }
+    }
 }

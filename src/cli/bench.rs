@@ -11,7 +11,10 @@ use super::{parse_aovs, report, scene_path, Backend, DeviceArgs};
 use crate::profile::{Profiler, Track};
 
 #[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct BenchArgs {
+    #[command(subcommand)]
+    pub what: Option<BenchWhat>,
     pub scene: Option<PathBuf>,
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100000))]
     pub frames: u32,
@@ -29,6 +32,14 @@ pub struct BenchArgs {
     /// Directory for bench.csv, bench.json and bench.md.
     #[arg(long, default_value = "out/bench")]
     pub output: PathBuf,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum BenchWhat {
+    /// Sun algorithms: error against SPA and nanoseconds per evaluation.
+    Sun(super::bench_sun::BenchSunArgs),
+    /// Sky models: GPU and CPU time for a full-frame sky, deviation from CIE clear skies.
+    Sky(super::bench_sky::BenchSkyArgs),
 }
 
 pub fn progress(len: u64, what: &str) -> ProgressBar {
@@ -50,6 +61,11 @@ struct Row {
 }
 
 pub fn run(args: BenchArgs) -> Result<(), String> {
+    match args.what {
+        Some(BenchWhat::Sun(a)) => return super::bench_sun::run(a),
+        Some(BenchWhat::Sky(a)) => return super::bench_sky::run(a),
+        None => {}
+    }
     let path = scene_path(args.scene.clone());
     let scene = load_scene(&path, args.width, args.height)?;
     let aovs = parse_aovs(&args.aov)?;

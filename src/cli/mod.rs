@@ -1,8 +1,13 @@
 //! The command line: `daylit render`, `daylit info`, `daylit bench`.
 
+mod batch;
 mod bench;
+mod bench_sky;
+mod bench_sun;
 mod info;
 mod render;
+mod sky;
+mod sun;
 pub mod report;
 
 use std::path::PathBuf;
@@ -43,7 +48,12 @@ pub enum Command {
     /// List Vulkan devices, their limits and the features daylit uses.
     Info(DeviceArgs),
     /// Time a scene over many frames on chosen backends; writes CSV, JSON and Markdown.
+    /// `bench sun` and `bench sky` time the sun and sky models against their references.
     Bench(bench::BenchArgs),
+    /// Sun position, the day's events and shadow geometry for a place and time (or a batch).
+    Sun(sun::SunArgs),
+    /// Evaluate a sky model over a CSV batch.
+    Sky(sky::SkyArgs),
 }
 
 pub fn run(cli: Cli) -> Result<(), String> {
@@ -51,6 +61,8 @@ pub fn run(cli: Cli) -> Result<(), String> {
         Command::Render(a) => render::run(a),
         Command::Info(a) => info::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Sun(a) => sun::run(a),
+        Command::Sky(a) => sky::run(a),
     }
 }
 

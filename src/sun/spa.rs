@@ -39,3 +39,23 @@ pub fn geometric(site: &Site, when: &DateTime<Utc>, delta_t_s: f64) -> Result<(f
         .map_err(|e| format!("sun position: {e}"))?;
     Ok((90.0 - p.zenith_angle(), p.azimuth()))
 }
+
+/// Many sites at one instant: SPA's time-dependent terms (nutation, the Sun's geocentric
+/// position) are computed once and shared, which is what a renderer placing many sites needs.
+pub fn batch_at_instant(sites: &[Site], when: &DateTime<Utc>, atmosphere: &Atmosphere) -> Result<Vec<SunPosition>, String> {
+    let prepared = SolarPositions::new().for_time(when, atmosphere.delta_t_s).map_err(|e| format!("sun position: {e}"))?;
+    sites
+        .iter()
+        .map(|site| {
+            let p = prepared
+                .at(Location { latitude: site.latitude, longitude: site.longitude }, site.elevation_m, None)
+                .map_err(|e| format!("sun position: {e}"))?;
+            let zenith = p.zenith_angle();
+            Ok(SunPosition {
+                zenith_deg: zenith,
+                apparent_zenith_deg: zenith - super::spa_refraction_deg(90.0 - zenith, atmosphere),
+                azimuth_deg: p.azimuth(),
+            })
+        })
+        .collect()
+}

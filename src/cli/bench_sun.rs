@@ -1,0 +1,115 @@
+//! `daylit bench sun`: each sun algorithm's worst and RMS angular error against NREL SPA values
+//! over the reference rows, beside its cost in nanoseconds per evaluation.
+
+use std::fmt::Write as _;
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use chrono::{DateTime, Datelike, Utc};
+
+use crate::profile::summarise;
+use crate::scene::time::parse_utc;
+use crate::sun::{self, Algorithm, Atmosphere, Site, SunPosition};
+
+#[derive(Debug, clap::Args)]
+pub struct BenchSunArgs {
+    /// SPA reference rows (see ../shared/reference/README.md).
+    #[arg(long, default_value = "../shared/reference/sun/spa_positions.csv")]
+    pub reference: PathBuf,
+    /// Timing repeats over all rows; the median is reported.
+    #[arg(long, default_value_t = 15)]
+    pub repeats: u32,
+    #[arg(long, default_value = "out/bench")]
+    pub output: PathBuf,
+}
+
+struct Row {
+    site: Site,
+    when: DateTime<Utc>,
+    atm: Atmosphere,
+    truth: SunPosition,
+}
+
+fn load(path: &PathBuf) -> Result<Vec<Row>, String> {
+    let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let h = r.headers().map_err(|e| e.to_string())?.clone();
+    let col = |n: &str| h.iter().position(|c| c == n).ok_or_else(|| format!("{}: no column {n}", path.display()));
+    let (la, lo, el, ts, pr, te, dt, ze, az) = (col("latitude")?, col("longitude")?, col("elevation_m")?, col("timestamp_utc")?, col("pressure_hPa")?, col("temperature_C")?, col("delta_t")?, col("zenith")?, col("azimuth")?);
+    let mut rows = Vec::new();
+    for (i, rec) in r.records().enumerate() {
+        let rec = rec.map_err(|e| format!("{} line {}: {e}", path.display(), i + 2))?;
+        let f = |k: usize| rec[k].parse::<f64>().map_err(|_| format!("{} line {}: '{}' is not a number", path.display(), i + 2, &rec[k]));
+        rows.push(Row {
+            site: Site::new(f(la)?, f(lo)?, f(el)?)?,
+            when: parse_utc(&rec[ts])?,
+            atm: Atmosphere { pressure_hpa: f(pr)?, temperature_c: f(te)?, delta_t_s: f(dt)? },
+            truth: SunPosition { zenith_deg: f(ze)?, apparent_zenith_deg: f(ze)?, azimuth_deg: f(az)? },
+        });
+    }
+    Ok(rows)
+}
+
+fn ns_per_eval(repeats: u32, n: usize, mut f: impl FnMut()) -> f64 {
+    let mut samples = Vec::new();
+    for _ in 0..repeats.max(1) {
+        let t = Instant::now();
+        f();
+        samples.push(t.elapsed().as_nanos() as f64 / n as f64);
+    }
+    summarise(&samples).median
+}
+
+pub fn run(args: BenchSunArgs) -> Result<(), String> {
+    let rows = load(&args.reference)?;
+    let modern: Vec<&Row> = rows.iter().filter(|r| (1950..=2050).contains(&r.when.year())).collect();
+    let mut md = format!(
+        "# daylit bench sun\n\n{} reference rows ({} in 1950-2050) from `{}`. Angular error: the angle between the algorithm's and SPA's (unrefracted) sun directions. Time: median over {} runs, ns per evaluation; batched = all rows' sites at one instant.\n\n| algorithm | worst error deg | RMS error deg | worst 1950-2050 | RMS 1950-2050 | ns single | ns batched |\n|---|---:|---:|---:|---:|---:|---:|\n",
+        rows.len(), modern.len(), args.reference.display(), args.repeats
+    );
+    let mut csv = String::from("algorithm,worst_deg,rms_deg,worst_1950_2050_deg,rms_1950_2050_deg,ns_single,ns_batched\n");
+    let sites: Vec<Site> = rows.iter().map(|r| r.site).collect();
+    let instant = rows[0].when;
+    let atm0 = rows[0].atm;
+    for alg in Algorithm::ALL {
+        let err = |set: &[&Row]| -> Result<(f64, f64), String> {
+            let mut worst = 0f64;
+            let mut sq = 0.0;
+            for r in set {
+                let p = sun::position(alg, &r.site, &r.when, &r.atm)?;
+                let e = sun::angular_distance_deg(&p, &r.truth);
+                worst = worst.max(e);
+                sq += e * e;
+            }
+            Ok((worst, (sq / set.len().max(1) as f64).sqrt()))
+        };
+        let all: Vec<&Row> = rows.iter().collect();
+        let (worst, rms) = err(&all)?;
+        let (worst_m, rms_m) = err(&modern)?;
+        let single = ns_per_eval(args.repeats, rows.len(), || {
+            for r in &rows {
+                black_box(sun::position(alg, black_box(&r.site), &r.when, &r.atm).ok());
+            }
+        });
+        let batched = ns_per_eval(args.repeats, sites.len(), || match alg {
+            Algorithm::Spa => {
+                black_box(sun::spa::batch_at_instant(black_box(&sites), &instant, &atm0).ok());
+            }
+            _ => {
+                for s in &sites {
+                    black_box(sun::position(alg, black_box(s), &instant, &atm0).ok());
+                }
+            }
+        });
+        writeln!(md, "| {} | {worst:.6} | {rms:.6} | {worst_m:.6} | {rms_m:.6} | {single:.0} | {batched:.0} |", alg.name()).unwrap();
+        writeln!(csv, "{},{worst},{rms},{worst_m},{rms_m},{single},{batched}", alg.name()).unwrap();
+    }
+    md.push_str("\nPSA and the Preetham formula have no shared time terms, so their batched figure is the same loop at one instant.\n");
+    std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
+    let (c, m) = (args.output.join("bench_sun.csv"), args.output.join("bench_sun.md"));
+    std::fs::write(&c, csv).map_err(|e| format!("{}: {e}", c.display()))?;
+    std::fs::write(&m, &md).map_err(|e| format!("{}: {e}", m.display()))?;
+    print!("{md}");
+    eprintln!("wrote {} and {}", c.display(), m.display());
+    Ok(())
+}

@@ -1,0 +1,158 @@
+//! The command-line contracts of `daylit sun`, `daylit sun events` and `daylit sky`.
+
+mod common;
+
+use std::process::Command;
+
+fn daylit(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_daylit")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+fn read(path: &std::path::Path) -> (csv::StringRecord, Vec<csv::StringRecord>) {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let h = r.headers().unwrap().clone();
+    (h, r.records().map(|x| x.unwrap()).collect())
+}
+
+fn col(h: &csv::StringRecord, name: &str) -> usize {
+    h.iter().position(|c| c == name).unwrap_or_else(|| panic!("column {name} in {h:?}"))
+}
+
+#[test]
+fn sun_batch_reproduces_the_reference_and_keeps_other_columns() {
+    let dir = common::temp_dir("sunbatch");
+    let out = dir.join("out.csv");
+    let input = common::reference("sun/spa_positions.csv");
+    let (ok, _, err) = daylit(&["sun", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let (h, rows) = read(&out);
+    assert!(rows.len() > 800);
+    // The input's own columns come first and unchanged (the reference has zenith too, so the
+    // added ones are the last four).
+    let n = h.len();
+    assert_eq!(&h[n - 4], "zenith");
+    for r in &rows {
+        let want: f64 = r[col(&h, "zenith")].parse().unwrap();
+        let got: f64 = r[n - 4].parse().unwrap();
+        assert!((want - got).abs() <= 1e-5, "{want} vs {got}");
+        assert!(!r[col(&h, "case")].is_empty());
+    }
+}
+
+#[test]
+fn sun_batch_names_the_bad_row_and_keeps_going_when_asked() {
+    let dir = common::temp_dir("sunbad");
+    let input = dir.join("in.csv");
+    std::fs::write(
+        &input,
+        "latitude,longitude,elevation_m,timestamp_utc,pressure_hPa,temperature_C,delta_t\n\
+         1.56,103.64,0,2011-05-14T02:16:00Z,1013.25,20,67\n\
+         91,103.64,0,2011-05-14T02:16:00Z,1013.25,20,67\n\
+         1.56,103.64,0,2011-05-14T02:17:00.5Z,1013.25,20,67\n",
+    )
+    .unwrap();
+    let out = dir.join("out.csv");
+    let (ok, _, err) = daylit(&["sun", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(err.contains("line 3") && err.contains("latitude 91"), "{err}");
+    let (ok, _, err) = daylit(&["sun", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap(), "--keep-going"]);
+    assert!(!ok, "a failed row still fails the run");
+    assert!(err.contains("1 row(s) failed"), "{err}");
+    let (_, rows) = read(&out);
+    assert_eq!(rows.len(), 3, "good rows are written, the bad one with empty results");
+    assert!(rows[1][7].is_empty() && !rows[2][7].is_empty());
+}
+
+#[test]
+fn events_batch_matches_the_root_find_reference() {
+    let dir = common::temp_dir("events");
+    let out = dir.join("out.csv");
+    let input = common::reference("sun/sun_events.csv");
+    let (ok, _, err) = daylit(&["sun", "events", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let (h, rows) = read(&out);
+    let n = h.len();
+    let mut checked = 0;
+    for r in rows.iter().filter(|r| &r[col(&h, "method")] == "spa_rootfind") {
+        assert_eq!(&r[n - 4], &r[col(&h, "status")]);
+        for k in 0..3 {
+            let want = &r[col(&h, ["sunrise_utc", "transit_utc", "sunset_utc"][k])];
+            let got = &r[n - 3 + k];
+            let (w, g) = (daylit::scene::time::parse_utc(want).unwrap(), daylit::scene::time::parse_utc(got).unwrap());
+            assert!((w - g).num_milliseconds().abs() <= 2000, "{want} vs {got}");
+            checked += 1;
+        }
+    }
+    assert!(checked >= 15);
+}
+
+#[test]
+fn sky_batch_reproduces_preetham_reference_values() {
+    let dir = common::temp_dir("skybatch");
+    let input = common::reference("sky/preetham.csv");
+    for (model, variant) in [("preetham", "paper"), ("preetham-reference-code", "utah")] {
+        let out = dir.join(format!("{model}.csv"));
+        let (ok, _, err) = daylit(&["sky", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap(), "--model", model]);
+        assert!(ok, "{err}");
+        let (h, rows) = read(&out);
+        let n = h.len();
+        assert_eq!(&h[n - 1], "flags");
+        let mut compared = 0;
+        for r in rows.iter().filter(|r| &r[col(&h, "variant")] == variant && r[col(&h, "flags")].is_empty()) {
+            assert!(r[n - 1].is_empty(), "no flags where the reference has none");
+            for (k, name) in ["x", "y", "Y_kcd_m2", "X", "Y_XYZ", "Z", "lin_sRGB_R", "lin_sRGB_G", "lin_sRGB_B"].iter().enumerate() {
+                let want: f64 = r[col(&h, name)].parse().unwrap();
+                let got: f64 = r[n - 10 + k].parse().unwrap();
+                assert!((want - got).abs() <= 1e-6 * want.abs().max(1e-9), "{model} {name}: {want} vs {got}");
+            }
+            compared += 1;
+        }
+        assert!(compared > 500);
+    }
+}
+
+#[test]
+fn sky_batch_hosek_matches_mitsuba_with_its_unit_factor() {
+    let dir = common::temp_dir("hosekbatch");
+    let (_, rows) = read(&common::reference("sky/hosek_mitsuba_rgb.csv"));
+    let input = dir.join("in.csv");
+    let mut text = String::from("turbidity,theta_sun_deg,theta_view_deg,dphi_deg,albedo\n");
+    for r in &rows {
+        let e: f64 = r[2].parse().unwrap();
+        text.push_str(&format!("{},{},{},{},{}\n", &r[0], 90.0 - e, &r[3], &r[4], &r[1]));
+    }
+    std::fs::write(&input, text).unwrap();
+    let out = dir.join("out.csv");
+    let (ok, _, err) = daylit(&["sky", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap(), "--model", "hosek"]);
+    assert!(ok, "{err}");
+    let (h, got) = read(&out);
+    let rgb = [col(&h, "lin_sRGB_R"), col(&h, "lin_sRGB_G"), col(&h, "lin_sRGB_B")];
+    for (want, got) in rows.iter().zip(&got) {
+        let w: Vec<f64> = (5..8).map(|k| want[k].parse().unwrap()).collect();
+        let g: Vec<f64> = rgb.iter().map(|&k| got[k].parse::<f64>().unwrap() * 0.009367658735689113).collect();
+        let scale = w.iter().fold(0f64, |m, v| m.max(v.abs()));
+        for k in 0..3 {
+            assert!((w[k] - g[k]).abs() <= 2e-4 * scale, "{w:?} vs {g:?}");
+        }
+    }
+}
+
+#[test]
+fn sun_command_prints_position_events_and_shadow_geometry() {
+    let (ok, out, err) = daylit(&[
+        "sun", "--lat", "1.56", "--lon", "103.64", "--time", "2011-05-14T10:16:00", "--tz", "Asia/Kuala_Lumpur", "--height", "2", "--facade", "90", "--json",
+    ]);
+    assert!(ok, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let el = j["elevation_deg"].as_f64().unwrap();
+    assert!((el - 46.0).abs() < 0.05, "{el}");
+    assert_eq!(j["day"]["status"], "normal");
+    let len = j["shadow"]["length_m"].as_f64().unwrap();
+    assert!((len - 2.0 / el.to_radians().tan()).abs() < 1e-9);
+    assert!(j["facade"]["vsa_deg"].as_f64().is_some());
+    let (ok, _, err) = daylit(&["sun", "--lat", "91", "--lon", "0", "--time", "2011-05-14T10:16:00Z"]);
+    assert!(!ok && err.contains("latitude 91 is outside -90..90"), "{err}");
+    let (ok, _, err) = daylit(&["sun", "--lat", "1", "--lon", "0", "--time", "2011-05-14T10:16:00", "--tz", "Mars/Base"]);
+    assert!(!ok && err.contains("unknown time zone 'Mars/Base'"), "{err}");
+}
