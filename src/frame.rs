@@ -14,6 +14,8 @@ pub struct FrameImages {
     pub ldr: Vec<[u8; 4]>,
     /// Requested AOVs, `Aov::channels()` floats per pixel, interleaved.
     pub aovs: BTreeMap<Aov, Vec<f32>>,
+    /// The sky light the frame used: 9 SH coefficients (east-north-up) of RGB radiance.
+    pub sky_sh: Option<[[f32; 3]; 9]>,
 }
 
 impl FrameImages {

@@ -101,3 +101,22 @@ fn every_sky_model_agrees_between_gpu_and_cpu_by_day_at_dusk_and_at_night() {
         }
     }
 }
+
+#[test]
+fn sky_sh_projection_agrees_between_compute_and_cpu() {
+    use daylit::sky::model::SkyModel;
+    for model in [SkyModel::Preetham, SkyModel::Hosek] {
+        let mut scene = common::default_scene(32, 18);
+        scene.file.sky.model = model;
+        scene.set_sun(scene.lighting.sun);
+        let (g, c) = render_scene(&scene);
+        let (g, c) = (g.sky_sh.expect("GPU SH"), c.sky_sh.expect("CPU SH"));
+        // f32 sums of 8192 samples against f64: 1e-4 of the DC term.
+        let scale = c[0].iter().fold(0f32, |m, v| m.max(v.abs()));
+        for k in 0..9 {
+            for ch in 0..3 {
+                assert!((g[k][ch] - c[k][ch]).abs() <= 1e-4 * scale, "{model:?} coefficient {k}: {:?} vs {:?}", g[k], c[k]);
+            }
+        }
+    }
+}

@@ -99,3 +99,39 @@ fn bad_arguments_get_one_clear_error() {
     assert!(!ok);
     assert!(stderr.contains("no/such/scene.toml") && stderr.contains("cannot read scene"), "{stderr}");
 }
+
+#[test]
+fn bench_sun_reports_error_and_cost_for_every_algorithm() {
+    let dir = common::temp_dir("benchsun");
+    let reference = common::reference("sun/spa_positions.csv");
+    let (ok, stdout, stderr) = run(daylit()
+        .args(["bench", "sun", "--repeats", "1", "--reference"])
+        .arg(&reference)
+        .arg("--output")
+        .arg(&dir));
+    assert!(ok, "{stderr}");
+    let csv = std::fs::read_to_string(dir.join("bench_sun.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').skip(1).map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    // SPA against SPA values: at the f64 Julian-day floor. PSA is ~0.01 deg, Preetham ~1 deg.
+    assert!(rows[0][0] < 1e-5 && rows[1][0] < 0.05 && rows[2][0] < 2.0 && rows[2][0] > rows[1][0], "{csv}");
+    assert!(rows.iter().all(|r| r[4] > 0.0 && r[5] > 0.0), "timings: {csv}");
+    assert!(stdout.contains("| spa |"));
+}
+
+#[test]
+fn bench_sky_reports_gpu_cpu_and_cie_deviation_for_every_model() {
+    let dir = common::temp_dir("benchsky");
+    let (ok, _, stderr) = run(daylit()
+        .args(["bench", "sky", "--frames", "1", "--width", "64", "--height", "36", "--output"])
+        .arg(&dir));
+    assert!(ok, "{stderr}");
+    let csv = std::fs::read_to_string(dir.join("bench_sky.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    for r in rows {
+        let v: Vec<f64> = r.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+        assert!(v[0] > 0.0 && v[1] > 0.0, "times {r}");
+        assert!(v[2..].iter().all(|&e| e > 0.0 && e < 1.0), "CIE deviations {r}");
+    }
+}

@@ -164,7 +164,8 @@ impl CpuRenderer {
                 .collect()
         });
         let planes = profiler.cpu("cpu aov planes", |_| Self::aov_planes(&samples, aovs));
-        FrameImages { width: w, height: h, hdr, ldr, aovs: planes }
+        let sky_sh = Some(l.sky_sh.map(|c| c.as_vec3().to_array()));
+        FrameImages { width: w, height: h, hdr, ldr, aovs: planes, sky_sh }
     }
 
     fn aov_planes(samples: &[SurfaceSample], aovs: &[Aov]) -> BTreeMap<Aov, Vec<f32>> {

@@ -283,13 +283,21 @@ fn record_barriers(device: &Device, ctx: &RecordCtx, barriers: &[crate::graph::B
 fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError> {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let n = (w * h) as usize;
-    let mut frame = FrameImages { width: w, height: h, hdr: vec![[0.0; 4]; n], ldr: vec![[0; 4]; n], aovs: BTreeMap::new() };
+    let mut frame = FrameImages { width: w, height: h, hdr: vec![[0.0; 4]; n], ldr: vec![[0; 4]; n], aovs: BTreeMap::new(), sky_sh: None };
     for (rb, buffer) in &ctx.readbacks {
         let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;
         let floats = || -> Vec<f32> { bytemuck::pod_collect_to_vec(bytes) };
         match rb.kind {
             ReadbackKind::Hdr => frame.hdr = bytemuck::pod_collect_to_vec(bytes),
             ReadbackKind::Ldr => frame.ldr = bytemuck::pod_collect_to_vec(bytes),
+            ReadbackKind::SkySh => {
+                let f = floats();
+                let mut sh = [[0.0; 3]; 9];
+                for (k, c) in sh.iter_mut().enumerate() {
+                    *c = [f[4 * k], f[4 * k + 1], f[4 * k + 2]];
+                }
+                frame.sky_sh = Some(sh);
+            }
             ReadbackKind::Aov(aov) => {
                 let f = floats();
                 let plane = match aov {

@@ -99,7 +99,12 @@ pub fn build_frame_graph(scene: &Scene, aovs: &[Aov], pipes: Option<&Arc<Pipelin
     let visibility = match scene.file.shadows.technique {
         ShadowTechnique::None => lighting::add_unshadowed_visibility(&mut g, scene, pipes),
     };
-    let mut readbacks = vec![readback::add(&mut g, ReadbackKind::Hdr, hdr), readback::add(&mut g, ReadbackKind::Ldr, ldr)];
+    let mut readbacks = vec![
+        readback::add(&mut g, ReadbackKind::Hdr, hdr),
+        readback::add(&mut g, ReadbackKind::Ldr, ldr),
+        // 144 bytes: always read back so the frame reports the sky light it used.
+        readback::add_buffer(&mut g, ReadbackKind::SkySh, sky.sh, sky::SH_BYTES),
+    ];
     for &aov in aovs {
         let image = match aov {
             Aov::Depth => gb.view_depth,

@@ -13,6 +13,8 @@ pub enum ReadbackKind {
     Hdr,
     Ldr,
     Aov(crate::scene::Aov),
+    /// The sky's SH coefficients (9 x vec4).
+    SkySh,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -26,6 +28,9 @@ pub struct Readback {
 
 impl Readback {
     pub fn size(&self) -> u64 {
+        if self.kind == ReadbackKind::SkySh {
+            return super::sky::SH_BYTES;
+        }
         self.width as u64 * self.height as u64 * texel_size(self.format).unwrap_or(16)
     }
 }
@@ -60,4 +65,20 @@ pub fn add(g: &mut GraphBuilder<RecordCtx>, kind: ReadbackKind, image: ResourceI
         });
     g.request(buffer);
     Readback { kind, buffer, format, width, height }
+}
+
+/// Declares a host copy of a device buffer and requests it.
+pub fn add_buffer(g: &mut GraphBuilder<RecordCtx>, kind: ReadbackKind, source: ResourceId, size: u64) -> Readback {
+    let name = g.resources[source.0 as usize].name.clone();
+    let buffer = g.import_buffer(&format!("{name}-host"), size);
+    g.pass(&format!("readback-{name}"), Effect::Readback)
+        .reads(source, Access::TransferRead)
+        .writes(buffer, Access::TransferWrite)
+        .record(move |ctx| {
+            let region = vk::BufferCopy::default().size(size);
+            // SAFETY: both buffers hold `size` bytes; the graph ordered the copy after the writer.
+            unsafe { ctx.device.raw.cmd_copy_buffer(ctx.cmd, ctx.buffer(source), ctx.buffer(buffer), &[region]) };
+        });
+    g.request(buffer);
+    Readback { kind, buffer, format: vk::Format::UNDEFINED, width: 0, height: 0 }
 }
