@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 
 use glslang::{
     include::{IncludeHandler, IncludeResult, IncludeType},
-    Compiler, CompilerOptions, ShaderInput,
-    ShaderSource, ShaderStage, SourceLanguage, SpirvVersion, Target, VulkanVersion,
+    Compiler, CompilerOptions, ShaderInput, ShaderSource, ShaderStage, SourceLanguage, SpirvVersion, Target,
+    VulkanVersion,
 };
 
 struct Includes {
@@ -28,10 +28,7 @@ impl IncludeHandler for Includes {
         let path = self.dir.join(header_name);
         let data = std::fs::read_to_string(&path).ok()?;
         self.seen.push(path.clone());
-        Some(IncludeResult {
-            name: path.display().to_string(),
-            data,
-        })
+        Some(IncludeResult { name: path.display().to_string(), data })
     }
 }
 
@@ -57,33 +54,17 @@ fn compile(compiler: &Compiler, path: &Path, include_dir: &Path) -> Result<Vec<u
     let source = ShaderSource::from(text);
     let options = CompilerOptions {
         source_language: SourceLanguage::GLSL,
-        target: Target::Vulkan {
-            version: VulkanVersion::Vulkan1_3,
-            spirv_version: SpirvVersion::SPIRV1_6,
-        },
+        target: Target::Vulkan { version: VulkanVersion::Vulkan1_3, spirv_version: SpirvVersion::SPIRV1_6 },
         version_profile: None,
         ..Default::default()
     };
-    let mut includes = Includes {
-        dir: include_dir.to_path_buf(),
-        seen: Vec::new(),
-    };
-    let input = ShaderInput::new(
-        &source,
-        stage,
-        &options,
-        None::<&[(&str, Option<&str>)]>,
-        Some(&mut includes),
-    )
-    .map_err(|e| format!("{}: {e}", path.display()))?;
-    let shader = compiler
-        .create_shader(input)
-        .map_err(|e| readable_log(&e.to_string(), path))?;
+    let mut includes = Includes { dir: include_dir.to_path_buf(), seen: Vec::new() };
+    let input = ShaderInput::new(&source, stage, &options, None::<&[(&str, Option<&str>)]>, Some(&mut includes))
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let shader = compiler.create_shader(input).map_err(|e| readable_log(&e.to_string(), path))?;
     let mut program = compiler.create_program();
     program.add_shader(&shader);
-    program
-        .compile(stage)
-        .map_err(|e| readable_log(&e.to_string(), path))
+    program.compile(stage).map_err(|e| readable_log(&e.to_string(), path))
 }
 
 fn main() {
@@ -113,11 +94,8 @@ fn main() {
             Ok(words) => {
                 let name = path.file_name().unwrap().to_str().unwrap();
                 let ident = name.replace(['.', '-'], "_").to_uppercase();
-                writeln!(
-                    generated,
-                    "/// SPIR-V of `shaders/{name}`.\npub const {ident}: &[u32] = &{words:?};"
-                )
-                .unwrap();
+                writeln!(generated, "/// SPIR-V of `shaders/{name}`.\npub const {ident}: &[u32] = &{words:?};")
+                    .unwrap();
             }
             Err(msg) => failures.push(msg),
         }
@@ -131,4 +109,3 @@ fn main() {
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap()).join("shaders.rs");
     std::fs::write(out, generated).unwrap();
 }
-

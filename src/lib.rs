@@ -5,15 +5,15 @@
 //! graph); `gpu` (a small explicit Vulkan layer that knows nothing of scenes); `renderer` (the
 //! passes, one file each, built into a graph per frame); `cpu` (the CPU twin); and the CLI.
 
+pub mod cli;
 pub mod cpu;
 pub mod frame;
+pub mod gpu;
 pub mod graph;
 pub mod output;
 pub mod profile;
+pub mod renderer;
 pub mod scene;
 pub mod shading;
-pub mod sun;
-pub mod gpu;
-pub mod renderer;
-pub mod cli;
 pub mod sky;
+pub mod sun;

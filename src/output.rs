@@ -38,10 +38,7 @@ pub fn write_exr(frame: &FrameImages, path: &Path) -> Result<(), String> {
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(channels.into()),
     );
-    Image::from_layer(layer)
-        .write()
-        .to_file(path)
-        .map_err(|e| format!("{}: cannot write EXR: {e}", path.display()))
+    Image::from_layer(layer).write().to_file(path).map_err(|e| format!("{}: cannot write EXR: {e}", path.display()))
 }
 
 pub fn write_png(frame: &FrameImages, path: &Path) -> Result<(), String> {

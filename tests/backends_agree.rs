@@ -18,9 +18,7 @@ const MAX_DISAGREEING: f64 = 0.01;
 fn fraction_beyond(a: &[f32], b: &[f32], channels: usize, within: impl Fn(f32, f32) -> bool) -> f64 {
     assert_eq!(a.len(), b.len());
     let pixels = a.len() / channels;
-    let bad = (0..pixels)
-        .filter(|&p| (0..channels).any(|c| !within(a[p * channels + c], b[p * channels + c])))
-        .count();
+    let bad = (0..pixels).filter(|&p| (0..channels).any(|c| !within(a[p * channels + c], b[p * channels + c]))).count();
     bad as f64 / pixels as f64
 }
 
@@ -48,13 +46,15 @@ fn gpu_and_cpu_twin_agree_on_the_default_scene() {
 
     // Depth: both compute the distance along the optical axis in f32 from interpolated or
     // ray-cast positions; 1e-4 relative is ~100x their rounding at 30 m.
-    let depth = fraction_beyond(&g.aovs[&Aov::Depth], &c.aovs[&Aov::Depth], 1, |a, b| (a - b).abs() <= 1e-4 * b.abs().max(1.0));
+    let depth =
+        fraction_beyond(&g.aovs[&Aov::Depth], &c.aovs[&Aov::Depth], 1, |a, b| (a - b).abs() <= 1e-4 * b.abs().max(1.0));
     // Normals and albedo are interpolated with barycentrics from two different rounding paths:
     // 2e-3 absolute is about 0.1 degree of normal.
     let normal = fraction_beyond(&g.aovs[&Aov::Normal], &c.aovs[&Aov::Normal], 3, |a, b| (a - b).abs() <= 2e-3);
     let albedo = fraction_beyond(&g.aovs[&Aov::Albedo], &c.aovs[&Aov::Albedo], 3, |a, b| (a - b).abs() <= 2e-3);
     // No shadow technique runs: visibility is exactly 1 everywhere on both.
-    let visibility = fraction_beyond(&g.aovs[&Aov::Visibility], &c.aovs[&Aov::Visibility], 1, |a, b| a == 1.0 && b == 1.0);
+    let visibility =
+        fraction_beyond(&g.aovs[&Aov::Visibility], &c.aovs[&Aov::Visibility], 1, |a, b| a == 1.0 && b == 1.0);
     // HDR colour is linear in normal and albedo: 0.5% relative covers their tolerances.
     let hdr_g: Vec<f32> = g.hdr.iter().flatten().copied().collect();
     let hdr_c: Vec<f32> = c.hdr.iter().flatten().copied().collect();
@@ -115,7 +115,12 @@ fn sky_sh_projection_agrees_between_compute_and_cpu() {
         let scale = c[0].iter().fold(0f32, |m, v| m.max(v.abs()));
         for k in 0..9 {
             for ch in 0..3 {
-                assert!((g[k][ch] - c[k][ch]).abs() <= 1e-4 * scale, "{model:?} coefficient {k}: {:?} vs {:?}", g[k], c[k]);
+                assert!(
+                    (g[k][ch] - c[k][ch]).abs() <= 1e-4 * scale,
+                    "{model:?} coefficient {k}: {:?} vs {:?}",
+                    g[k],
+                    c[k]
+                );
             }
         }
     }

@@ -65,7 +65,8 @@ fn bench_writes_csv_json_and_markdown_for_both_backends() {
     let csv = std::fs::read_to_string(dir.join("bench.csv")).unwrap();
     assert!(csv.lines().any(|l| l.starts_with("gpu,gpu,gbuffer,")), "{csv}");
     assert!(csv.lines().any(|l| l.starts_with("cpu,cpu,cpu frame,")), "{csv}");
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("bench.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("bench.json")).unwrap()).unwrap();
     assert_eq!(json["frames"], 2);
     assert!(std::fs::read_to_string(dir.join("bench.md")).unwrap().contains("| gpu | gpu | gbuffer |"));
     assert!(stdout.contains("# daylit bench"));
@@ -104,14 +105,12 @@ fn bad_arguments_get_one_clear_error() {
 fn bench_sun_reports_error_and_cost_for_every_algorithm() {
     let dir = common::temp_dir("benchsun");
     let reference = common::reference("sun/spa_positions.csv");
-    let (ok, stdout, stderr) = run(daylit()
-        .args(["bench", "sun", "--repeats", "1", "--reference"])
-        .arg(&reference)
-        .arg("--output")
-        .arg(&dir));
+    let (ok, stdout, stderr) =
+        run(daylit().args(["bench", "sun", "--repeats", "1", "--reference"]).arg(&reference).arg("--output").arg(&dir));
     assert!(ok, "{stderr}");
     let csv = std::fs::read_to_string(dir.join("bench_sun.csv")).unwrap();
-    let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').skip(1).map(|v| v.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> =
+        csv.lines().skip(1).map(|l| l.split(',').skip(1).map(|v| v.parse().unwrap()).collect()).collect();
     assert_eq!(rows.len(), 3, "{csv}");
     // SPA against SPA values: at the f64 Julian-day floor. PSA is ~0.01 deg, Preetham ~1 deg.
     assert!(rows[0][0] < 1e-5 && rows[1][0] < 0.05 && rows[2][0] < 2.0 && rows[2][0] > rows[1][0], "{csv}");
@@ -122,9 +121,8 @@ fn bench_sun_reports_error_and_cost_for_every_algorithm() {
 #[test]
 fn bench_sky_reports_gpu_cpu_and_cie_deviation_for_every_model() {
     let dir = common::temp_dir("benchsky");
-    let (ok, _, stderr) = run(daylit()
-        .args(["bench", "sky", "--frames", "1", "--width", "64", "--height", "36", "--output"])
-        .arg(&dir));
+    let (ok, _, stderr) =
+        run(daylit().args(["bench", "sky", "--frames", "1", "--width", "64", "--height", "36", "--output"]).arg(&dir));
     assert!(ok, "{stderr}");
     let csv = std::fs::read_to_string(dir.join("bench_sky.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().skip(1).collect();

@@ -5,7 +5,8 @@ mod common;
 use std::process::Command;
 
 fn daylit(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_daylit")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_daylit")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().unwrap();
     (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
 }
 
@@ -56,7 +57,8 @@ fn sun_batch_names_the_bad_row_and_keeps_going_when_asked() {
     let (ok, _, err) = daylit(&["sun", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap()]);
     assert!(!ok);
     assert!(err.contains("line 3") && err.contains("latitude 91"), "{err}");
-    let (ok, _, err) = daylit(&["sun", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap(), "--keep-going"]);
+    let (ok, _, err) =
+        daylit(&["sun", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap(), "--keep-going"]);
     assert!(!ok, "a failed row still fails the run");
     assert!(err.contains("1 row(s) failed"), "{err}");
     let (_, rows) = read(&out);
@@ -69,7 +71,8 @@ fn events_batch_matches_the_root_find_reference() {
     let dir = common::temp_dir("events");
     let out = dir.join("out.csv");
     let input = common::reference("sun/sun_events.csv");
-    let (ok, _, err) = daylit(&["sun", "events", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap()]);
+    let (ok, _, err) =
+        daylit(&["sun", "events", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap()]);
     assert!(ok, "{err}");
     let (h, rows) = read(&out);
     let n = h.len();
@@ -93,7 +96,8 @@ fn sky_batch_reproduces_preetham_reference_values() {
     let input = common::reference("sky/preetham.csv");
     for (model, variant) in [("preetham", "paper"), ("preetham-reference-code", "utah")] {
         let out = dir.join(format!("{model}.csv"));
-        let (ok, _, err) = daylit(&["sky", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap(), "--model", model]);
+        let (ok, _, err) =
+            daylit(&["sky", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap(), "--model", model]);
         assert!(ok, "{err}");
         let (h, rows) = read(&out);
         let n = h.len();
@@ -101,7 +105,9 @@ fn sky_batch_reproduces_preetham_reference_values() {
         let mut compared = 0;
         for r in rows.iter().filter(|r| &r[col(&h, "variant")] == variant && r[col(&h, "flags")].is_empty()) {
             assert!(r[n - 1].is_empty(), "no flags where the reference has none");
-            for (k, name) in ["x", "y", "Y_kcd_m2", "X", "Y_XYZ", "Z", "lin_sRGB_R", "lin_sRGB_G", "lin_sRGB_B"].iter().enumerate() {
+            for (k, name) in
+                ["x", "y", "Y_kcd_m2", "X", "Y_XYZ", "Z", "lin_sRGB_R", "lin_sRGB_G", "lin_sRGB_B"].iter().enumerate()
+            {
                 let want: f64 = r[col(&h, name)].parse().unwrap();
                 let got: f64 = r[n - 10 + k].parse().unwrap();
                 assert!((want - got).abs() <= 1e-6 * want.abs().max(1e-9), "{model} {name}: {want} vs {got}");
@@ -124,7 +130,8 @@ fn sky_batch_hosek_matches_mitsuba_with_its_unit_factor() {
     }
     std::fs::write(&input, text).unwrap();
     let out = dir.join("out.csv");
-    let (ok, _, err) = daylit(&["sky", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap(), "--model", "hosek"]);
+    let (ok, _, err) =
+        daylit(&["sky", "--batch", input.to_str().unwrap(), "--output", out.to_str().unwrap(), "--model", "hosek"]);
     assert!(ok, "{err}");
     let (h, got) = read(&out);
     let rgb = [col(&h, "lin_sRGB_R"), col(&h, "lin_sRGB_G"), col(&h, "lin_sRGB_B")];
@@ -141,7 +148,20 @@ fn sky_batch_hosek_matches_mitsuba_with_its_unit_factor() {
 #[test]
 fn sun_command_prints_position_events_and_shadow_geometry() {
     let (ok, out, err) = daylit(&[
-        "sun", "--lat", "1.56", "--lon", "103.64", "--time", "2011-05-14T10:16:00", "--tz", "Asia/Kuala_Lumpur", "--height", "2", "--facade", "90", "--json",
+        "sun",
+        "--lat",
+        "1.56",
+        "--lon",
+        "103.64",
+        "--time",
+        "2011-05-14T10:16:00",
+        "--tz",
+        "Asia/Kuala_Lumpur",
+        "--height",
+        "2",
+        "--facade",
+        "90",
+        "--json",
     ]);
     assert!(ok, "{err}");
     let j: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -153,6 +173,7 @@ fn sun_command_prints_position_events_and_shadow_geometry() {
     assert!(j["facade"]["vsa_deg"].as_f64().is_some());
     let (ok, _, err) = daylit(&["sun", "--lat", "91", "--lon", "0", "--time", "2011-05-14T10:16:00Z"]);
     assert!(!ok && err.contains("latitude 91 is outside -90..90"), "{err}");
-    let (ok, _, err) = daylit(&["sun", "--lat", "1", "--lon", "0", "--time", "2011-05-14T10:16:00", "--tz", "Mars/Base"]);
+    let (ok, _, err) =
+        daylit(&["sun", "--lat", "1", "--lon", "0", "--time", "2011-05-14T10:16:00", "--tz", "Mars/Base"]);
     assert!(!ok && err.contains("unknown time zone 'Mars/Base'"), "{err}");
 }

@@ -62,7 +62,9 @@ fn staging_upload_and_readback_round_trip_through_device_local_memory() {
     let (instance, device) = common::gpu();
     {
         let data: Vec<u32> = (0..1024u32).map(|i| i.wrapping_mul(2654435761)).collect();
-        let gpu_only = Buffer::with_data(&device, "test data", vk::BufferUsageFlags::TRANSFER_SRC, bytemuck::cast_slice(&data)).unwrap();
+        let gpu_only =
+            Buffer::with_data(&device, "test data", vk::BufferUsageFlags::TRANSFER_SRC, bytemuck::cast_slice(&data))
+                .unwrap();
         let host = Buffer::new(
             &device,
             "test readback",

@@ -53,7 +53,9 @@ fn unknown_time_zone_is_named() {
 #[test]
 fn skipped_local_time_is_rejected() {
     // Clocks in Paris jumped from 02:00 to 03:00 on 2021-03-28.
-    let e = error_of(&GOOD.replace("2011-05-14T10:16:00", "2021-03-28T02:30:00").replace("Asia/Kuala_Lumpur", "Europe/Paris"));
+    let e = error_of(
+        &GOOD.replace("2011-05-14T10:16:00", "2021-03-28T02:30:00").replace("Asia/Kuala_Lumpur", "Europe/Paris"),
+    );
     assert!(e.contains("does not exist"), "{e}");
 }
 

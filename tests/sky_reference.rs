@@ -26,7 +26,12 @@ fn preetham_matches_reference_for_both_coefficient_sets() {
             "utah" => CoefficientSet::ReferenceCode,
             other => panic!("variant {other}"),
         };
-        let (t, ts, tv, dp) = (get(&r, "turbidity"), get(&r, "theta_sun_deg").to_radians(), get(&r, "theta_view_deg").to_radians(), get(&r, "dphi_deg").to_radians());
+        let (t, ts, tv, dp) = (
+            get(&r, "turbidity"),
+            get(&r, "theta_sun_deg").to_radians(),
+            get(&r, "theta_view_deg").to_radians(),
+            get(&r, "dphi_deg").to_radians(),
+        );
         let sky = PreethamSky::new(t, ts, set);
         let s = sky.evaluate(tv, gamma(tv, ts, dp));
         // The flags are part of the contract: same problems named on every row.
@@ -34,7 +39,14 @@ fn preetham_matches_reference_for_both_coefficient_sets() {
         let mut got = sky.flags(tv, &s);
         want.sort();
         got.sort();
-        assert_eq!(got, want, "flags for T={t} θs={} θ={} Δφ={}", get(&r, "theta_sun_deg"), get(&r, "theta_view_deg"), get(&r, "dphi_deg"));
+        assert_eq!(
+            got,
+            want,
+            "flags for T={t} θs={} θ={} Δφ={}",
+            get(&r, "theta_sun_deg"),
+            get(&r, "theta_view_deg"),
+            get(&r, "dphi_deg")
+        );
         flags_checked += 1;
         if !r[column(&h, "flags")].is_empty() {
             continue;
@@ -104,7 +116,10 @@ fn renderer_sky_is_finite_and_non_negative_over_a_dense_sweep() {
                     for dphi in (0..360).step_by(30) {
                         let v = daylit::sun::enu(90.0 - view_zenith, 135.0 + dphi as f64);
                         let l = sky.radiance(v) + sky.sun_disc(v);
-                        assert!(l.is_finite() && l.min_element() >= 0.0, "{model:?} T={t} sun {sun_zenith} view {view_zenith} dphi {dphi}: {l}");
+                        assert!(
+                            l.is_finite() && l.min_element() >= 0.0,
+                            "{model:?} T={t} sun {sun_zenith} view {view_zenith} dphi {dphi}: {l}"
+                        );
                         checked += 1;
                     }
                 }
@@ -118,7 +133,9 @@ fn renderer_sky_is_finite_and_non_negative_over_a_dense_sweep() {
 fn renderer_sky_is_continuous_as_the_sun_sets() {
     for model in [SkyModel::Preetham, SkyModel::Hosek] {
         let settings = SkySettings { model, turbidity: 3.0, ground_albedo: 0.3, constant: DVec3::ONE };
-        let at = |e: f64| Sky::new(settings, &SunPosition::from_elevation_azimuth(e, 270.0)).radiance(daylit::sun::enu(20.0, 250.0));
+        let at = |e: f64| {
+            Sky::new(settings, &SunPosition::from_elevation_azimuth(e, 270.0)).radiance(daylit::sun::enu(20.0, 250.0))
+        };
         let below = at(-1e-9);
         // Hosek warps elevation by a cube root, so its approach to the horizon is steep but
         // continuous: the jump across the horizon must shrink with the step.

@@ -31,7 +31,10 @@ fn spa_matches_reference_within_1e_5_degrees_on_every_row() {
         };
         let p = sun::position(Algorithm::Spa, &site, &when, &atm).unwrap();
         let case = s(&rec, &h, "case").to_string();
-        assert!(p.zenith_deg.is_finite() && p.apparent_zenith_deg.is_finite() && p.azimuth_deg.is_finite(), "NaN on {case}");
+        assert!(
+            p.zenith_deg.is_finite() && p.apparent_zenith_deg.is_finite() && p.azimuth_deg.is_finite(),
+            "NaN on {case}"
+        );
         let dz = (p.zenith_deg - f(&rec, &h, "zenith")).abs();
         worst_z = worst_z.max(dz);
         assert!(dz <= 1e-5, "{case} {}: zenith off by {dz}", s(&rec, &h, "timestamp_utc"));
@@ -92,14 +95,18 @@ fn every_algorithm_is_finite_over_a_dense_grid_of_places_years_and_hours() {
             let site = Site::new(lat as f64, lon as f64, 0.0).unwrap();
             for year in (1800..=2200).step_by(50) {
                 for hour in 0..24 {
-                    let when = Utc.with_ymd_and_hms(year, 3 + (hour % 10) as u32, 1 + hour as u32, hour as u32, 0, 0).unwrap();
+                    let when =
+                        Utc.with_ymd_and_hms(year, 3 + (hour % 10) as u32, 1 + hour as u32, hour as u32, 0, 0).unwrap();
                     for alg in Algorithm::ALL {
                         let p = sun::position(alg, &site, &when, &atm).unwrap();
                         assert!(
                             p.zenith_deg.is_finite() && p.apparent_zenith_deg.is_finite() && p.azimuth_deg.is_finite(),
                             "{alg:?} at {lat},{lon} {when}: {p:?}"
                         );
-                        assert!((0.0..=180.0).contains(&p.zenith_deg) && (0.0..360.0).contains(&p.azimuth_deg), "{p:?}");
+                        assert!(
+                            (0.0..=180.0).contains(&p.zenith_deg) && (0.0..360.0).contains(&p.azimuth_deg),
+                            "{p:?}"
+                        );
                         let d = sun::SunDirection::in_scene(&p, 0.0).0;
                         assert!((d.length() - 1.0).abs() < 1e-5);
                         n += 1;

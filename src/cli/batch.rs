@@ -13,7 +13,13 @@ pub struct Batch {
 }
 
 impl Batch {
-    pub fn open(input: &Path, output: &Path, required: &[&str], added: &[&str], keep_going: bool) -> Result<Self, String> {
+    pub fn open(
+        input: &Path,
+        output: &Path,
+        required: &[&str],
+        added: &[&str],
+        keep_going: bool,
+    ) -> Result<Self, String> {
         let mut reader = csv::ReaderBuilder::new()
             .flexible(true)
             .from_path(input)
@@ -33,7 +39,11 @@ impl Batch {
     }
 
     /// Calls `row` for every record with a column getter; its fields are appended.
-    pub fn run(&mut self, added: usize, mut row: impl FnMut(&dyn Fn(&str) -> Result<String, String>) -> Result<Vec<String>, String>) -> Result<usize, String> {
+    pub fn run(
+        &mut self,
+        added: usize,
+        mut row: impl FnMut(&dyn Fn(&str) -> Result<String, String>) -> Result<Vec<String>, String>,
+    ) -> Result<usize, String> {
         let mut count = 0;
         let headers = self.headers.clone();
         for (i, rec) in self.reader.records().enumerate() {

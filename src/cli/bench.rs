@@ -44,7 +44,10 @@ pub enum BenchWhat {
 
 pub fn progress(len: u64, what: &str) -> ProgressBar {
     let bar = ProgressBar::new(len);
-    bar.set_style(ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} {elapsed}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
     bar.set_message(what.to_string());
     bar
 }
@@ -98,7 +101,15 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
                 Track::Cpu => "cpu",
                 Track::Gpu => "gpu",
             };
-            rows.push(Row { backend: name.into(), track: track.into(), span, min_ms: s.min, median_ms: s.median, max_ms: s.max, samples: s.count });
+            rows.push(Row {
+                backend: name.into(),
+                track: track.into(),
+                span,
+                min_ms: s.min,
+                median_ms: s.median,
+                max_ms: s.max,
+                samples: s.count,
+            });
         }
     }
     write_files(&args, &path, &scene, &device_name, &rows)
@@ -118,13 +129,24 @@ fn add_gpu_frame_totals(profiler: &mut Profiler) {
     }
 }
 
-fn write_files(args: &BenchArgs, path: &std::path::Path, scene: &crate::scene::Scene, device: &str, rows: &[Row]) -> Result<(), String> {
+fn write_files(
+    args: &BenchArgs,
+    path: &std::path::Path,
+    scene: &crate::scene::Scene,
+    device: &str,
+    rows: &[Row],
+) -> Result<(), String> {
     let dir = &args.output;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let err = |p: &PathBuf, e: std::io::Error| format!("{}: {e}", p.display());
     let mut csv = String::from("backend,track,span,min_ms,median_ms,max_ms,samples\n");
     for r in rows {
-        writeln!(csv, "{},{},{},{:.4},{:.4},{:.4},{}", r.backend, r.track, r.span, r.min_ms, r.median_ms, r.max_ms, r.samples).unwrap();
+        writeln!(
+            csv,
+            "{},{},{},{:.4},{:.4},{:.4},{}",
+            r.backend, r.track, r.span, r.min_ms, r.median_ms, r.max_ms, r.samples
+        )
+        .unwrap();
     }
     let csv_path = dir.join("bench.csv");
     std::fs::write(&csv_path, csv).map_err(|e| err(&csv_path, e))?;
@@ -147,7 +169,12 @@ fn write_files(args: &BenchArgs, path: &std::path::Path, scene: &crate::scene::S
         device
     );
     for r in rows {
-        writeln!(md, "| {} | {} | {} | {:.3} | {:.3} | {:.3} |", r.backend, r.track, r.span, r.min_ms, r.median_ms, r.max_ms).unwrap();
+        writeln!(
+            md,
+            "| {} | {} | {} | {:.3} | {:.3} | {:.3} |",
+            r.backend, r.track, r.span, r.min_ms, r.median_ms, r.max_ms
+        )
+        .unwrap();
     }
     let md_path = dir.join("bench.md");
     std::fs::write(&md_path, &md).map_err(|e| err(&md_path, e))?;

@@ -73,7 +73,13 @@ fn cie_fit(model: SkyModel, sky_type: u32, sun_elevation: f64) -> (f64, f64) {
 pub fn run(args: BenchSkyArgs) -> Result<(), String> {
     let mut scene = load_scene(&scene_path(None), Some(args.width), Some(args.height))?;
     // Look straight up from far away from the objects: every pixel is sky.
-    let desc = CameraDesc { position: [0.0, 1.7, 80.0], target: [0.0, 100.0, 80.001], vfov_deg: 50.0, intrinsics: None, near_m: Some(0.05) };
+    let desc = CameraDesc {
+        position: [0.0, 1.7, 80.0],
+        target: [0.0, 100.0, 80.001],
+        vfov_deg: 50.0,
+        intrinsics: None,
+        near_m: Some(0.05),
+    };
     scene.camera = Camera::from_desc(&desc, args.width, args.height)?;
     let mut md = format!(
         "# daylit bench sky\n\nFull-frame sky at {}x{}, median of {} frames. CIE: RMS relative deviation of L/Lz from the CIE clear skies over views 0-85° from the zenith, at the best-fitting turbidity (2..10) for each sun elevation ({:?} deg); mean over the elevations, with the range of fitted T.\n\n| model | GPU ms | CPU ms | CIE 11 RMS (T) | CIE 12 RMS (T) | CIE 13 RMS (T) |\n|---|---:|---:|---:|---:|---:|\n",
@@ -92,7 +98,12 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
             renderer.render(&scene, &[], 1, &mut Profiler::default()).map_err(|e| e.to_string())?;
             let mut profiler = Profiler::default();
             renderer.render(&scene, &[], args.frames, &mut profiler).map_err(|e| e.to_string())?;
-            let times: Vec<f64> = profiler.spans.iter().filter(|s| s.track == Track::Gpu && s.name == "sky-background").map(|s| s.duration_ns as f64 * 1e-6).collect();
+            let times: Vec<f64> = profiler
+                .spans
+                .iter()
+                .filter(|s| s.track == Track::Gpu && s.name == "sky-background")
+                .map(|s| s.duration_ns as f64 * 1e-6)
+                .collect();
             summarise(&times).median
         };
         let sky = scene.lighting.sky;
@@ -121,10 +132,16 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
             cells.push(format!("{:.1}% ({lo}-{hi})", mean * 100.0));
             values.push(mean);
         }
-        writeln!(md, "| {} | {gpu_ms:.2} | {cpu_ms:.2} | {} | {} | {} |", model.name(), cells[0], cells[1], cells[2]).unwrap();
+        writeln!(md, "| {} | {gpu_ms:.2} | {cpu_ms:.2} | {} | {} | {} |", model.name(), cells[0], cells[1], cells[2])
+            .unwrap();
         writeln!(csv, "{},{gpu_ms},{cpu_ms},{},{},{}", model.name(), values[0], values[1], values[2]).unwrap();
     }
-    writeln!(md, "\nGPU device: {device_name}. CPU: the CPU twin's sky evaluation (rayon, {} threads).", rayon::current_num_threads()).unwrap();
+    writeln!(
+        md,
+        "\nGPU device: {device_name}. CPU: the CPU twin's sky evaluation (rayon, {} threads).",
+        rayon::current_num_threads()
+    )
+    .unwrap();
     std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
     let (c, m) = (args.output.join("bench_sky.csv"), args.output.join("bench_sky.md"));
     std::fs::write(&c, csv).map_err(|e| format!("{}: {e}", c.display()))?;

@@ -35,11 +35,25 @@ fn load(path: &PathBuf) -> Result<Vec<Row>, String> {
     let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let h = r.headers().map_err(|e| e.to_string())?.clone();
     let col = |n: &str| h.iter().position(|c| c == n).ok_or_else(|| format!("{}: no column {n}", path.display()));
-    let (la, lo, el, ts, pr, te, dt, ze, az) = (col("latitude")?, col("longitude")?, col("elevation_m")?, col("timestamp_utc")?, col("pressure_hPa")?, col("temperature_C")?, col("delta_t")?, col("zenith")?, col("azimuth")?);
+    let (la, lo, el, ts, pr, te, dt, ze, az) = (
+        col("latitude")?,
+        col("longitude")?,
+        col("elevation_m")?,
+        col("timestamp_utc")?,
+        col("pressure_hPa")?,
+        col("temperature_C")?,
+        col("delta_t")?,
+        col("zenith")?,
+        col("azimuth")?,
+    );
     let mut rows = Vec::new();
     for (i, rec) in r.records().enumerate() {
         let rec = rec.map_err(|e| format!("{} line {}: {e}", path.display(), i + 2))?;
-        let f = |k: usize| rec[k].parse::<f64>().map_err(|_| format!("{} line {}: '{}' is not a number", path.display(), i + 2, &rec[k]));
+        let f = |k: usize| {
+            rec[k]
+                .parse::<f64>()
+                .map_err(|_| format!("{} line {}: '{}' is not a number", path.display(), i + 2, &rec[k]))
+        };
         rows.push(Row {
             site: Site::new(f(la)?, f(lo)?, f(el)?)?,
             when: parse_utc(&rec[ts])?,
@@ -67,7 +81,8 @@ pub fn run(args: BenchSunArgs) -> Result<(), String> {
         "# daylit bench sun\n\n{} reference rows ({} in 1950-2050) from `{}`. Angular error: the angle between the algorithm's and SPA's (unrefracted) sun directions. Time: median over {} runs, ns per evaluation; batched = all rows' sites at one instant.\n\n| algorithm | worst error deg | RMS error deg | worst 1950-2050 | RMS 1950-2050 | ns single | ns batched |\n|---|---:|---:|---:|---:|---:|---:|\n",
         rows.len(), modern.len(), args.reference.display(), args.repeats
     );
-    let mut csv = String::from("algorithm,worst_deg,rms_deg,worst_1950_2050_deg,rms_1950_2050_deg,ns_single,ns_batched\n");
+    let mut csv =
+        String::from("algorithm,worst_deg,rms_deg,worst_1950_2050_deg,rms_1950_2050_deg,ns_single,ns_batched\n");
     let sites: Vec<Site> = rows.iter().map(|r| r.site).collect();
     let instant = rows[0].when;
     let atm0 = rows[0].atm;
@@ -101,7 +116,12 @@ pub fn run(args: BenchSunArgs) -> Result<(), String> {
                 }
             }
         });
-        writeln!(md, "| {} | {worst:.6} | {rms:.6} | {worst_m:.6} | {rms_m:.6} | {single:.0} | {batched:.0} |", alg.name()).unwrap();
+        writeln!(
+            md,
+            "| {} | {worst:.6} | {rms:.6} | {worst_m:.6} | {rms_m:.6} | {single:.0} | {batched:.0} |",
+            alg.name()
+        )
+        .unwrap();
         writeln!(csv, "{},{worst},{rms},{worst_m},{rms_m},{single},{batched}", alg.name()).unwrap();
     }
     md.push_str("\nPSA and the Preetham formula have no shared time terms, so their batched figure is the same loop at one instant.\n");

@@ -6,9 +6,9 @@ mod bench_sky;
 mod bench_sun;
 mod info;
 mod render;
+pub mod report;
 mod sky;
 mod sun;
-pub mod report;
 
 use std::path::PathBuf;
 

@@ -15,12 +15,23 @@ pub fn timing_rows(profiler: &Profiler) -> Vec<(Track, String, crate::profile::S
         }
     }
     order.sort_by_key(|k| k.0);
-    order.into_iter().map(|k| { let s = summarise(&durations[&k]); (k.0, k.1, s) }).collect()
+    order
+        .into_iter()
+        .map(|k| {
+            let s = summarise(&durations[&k]);
+            (k.0, k.1, s)
+        })
+        .collect()
 }
 
 pub fn timing_table(profiler: &Profiler) -> String {
     let mut out = String::new();
-    writeln!(out, "{:<6} {:<26} {:>10} {:>10} {:>10} {:>7}", "track", "pass / span", "min ms", "median ms", "max ms", "frames").unwrap();
+    writeln!(
+        out,
+        "{:<6} {:<26} {:>10} {:>10} {:>10} {:>7}",
+        "track", "pass / span", "min ms", "median ms", "max ms", "frames"
+    )
+    .unwrap();
     for (track, name, s) in timing_rows(profiler) {
         let t = match track {
             Track::Cpu => "cpu",

@@ -43,7 +43,8 @@ pub fn run(args: SkyArgs) -> Result<(), String> {
         let dphi = number(get, "dphi_deg")?.to_radians();
         let (x, y, big_y, xyz, rgb, flags) = match model {
             BatchModel::Preetham | BatchModel::PreethamReferenceCode => {
-                let set = if model == BatchModel::Preetham { CoefficientSet::Paper } else { CoefficientSet::ReferenceCode };
+                let set =
+                    if model == BatchModel::Preetham { CoefficientSet::Paper } else { CoefficientSet::ReferenceCode };
                 let sky = PreethamSky::new(t, ts, set);
                 let s = sky.evaluate(tv, gamma(tv, ts, dphi));
                 (s.x, s.y, s.luminance, s.xyz, s.rgb, sky.flags(tv, &s))

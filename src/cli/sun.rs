@@ -98,7 +98,8 @@ pub fn run(args: SunArgs) -> Result<(), String> {
     if let Some(input) = &args.batch {
         return run_batch(input, args.output.as_ref().unwrap(), args.algorithm, args.keep_going);
     }
-    let site = Site::new(args.lat.unwrap(), args.lon.unwrap(), args.elevation).map_err(|e| format!("--elevation: {e}"))?;
+    let site =
+        Site::new(args.lat.unwrap(), args.lon.unwrap(), args.elevation).map_err(|e| format!("--elevation: {e}"))?;
     let text = args.time.as_deref().unwrap();
     let (when, zone): (DateTime<Utc>, Option<Tz>) = match &args.tz {
         Some(tz) => {
@@ -117,7 +118,10 @@ pub fn run(args: SunArgs) -> Result<(), String> {
     let zone_for_day = zone.unwrap_or(chrono_tz::UTC);
     let date = when.with_timezone(&zone_for_day).date_naive();
     let ev = events::events_on_local_date(&site, zone_for_day, date, atm.delta_t_s)?;
-    let local = |t: Option<DateTime<Utc>>| t.map(|t| t.with_timezone(&zone_for_day).format("%Y-%m-%d %H:%M:%S%.3f %Z").to_string()).unwrap_or_else(|| "-".into());
+    let local = |t: Option<DateTime<Utc>>| {
+        t.map(|t| t.with_timezone(&zone_for_day).format("%Y-%m-%d %H:%M:%S%.3f %Z").to_string())
+            .unwrap_or_else(|| "-".into())
+    };
     let pole = args.height.map(|h| shadow::pole_shadow(h, &p, 0.0));
     let facade = args.facade.map(|f| shadow::facade_angles(&p, f));
     if args.json {
@@ -144,33 +148,76 @@ pub fn run(args: SunArgs) -> Result<(), String> {
         println!("{}", serde_json::to_string_pretty(&json).unwrap());
         return Ok(());
     }
-    println!("sun ({}) at {:.4}, {:.4} on {} (ΔT {:.1} s)", args.algorithm.name(), site.latitude, site.longitude, when.to_rfc3339(), atm.delta_t_s);
-    println!("  zenith {:.6} deg, apparent zenith {:.6} deg, azimuth {:.6} deg, elevation {:.4} deg", p.zenith_deg, p.apparent_zenith_deg, p.azimuth_deg, p.apparent_elevation_deg());
-    println!("  {} ({}): civil dawn {}, sunrise {}, transit {}, sunset {}, civil dusk {}", date, ev.status.name(), local(ev.civil_dawn), local(ev.sunrise), local(ev.transit), local(ev.sunset), local(ev.civil_dusk));
+    println!(
+        "sun ({}) at {:.4}, {:.4} on {} (ΔT {:.1} s)",
+        args.algorithm.name(),
+        site.latitude,
+        site.longitude,
+        when.to_rfc3339(),
+        atm.delta_t_s
+    );
+    println!(
+        "  zenith {:.6} deg, apparent zenith {:.6} deg, azimuth {:.6} deg, elevation {:.4} deg",
+        p.zenith_deg,
+        p.apparent_zenith_deg,
+        p.azimuth_deg,
+        p.apparent_elevation_deg()
+    );
+    println!(
+        "  {} ({}): civil dawn {}, sunrise {}, transit {}, sunset {}, civil dusk {}",
+        date,
+        ev.status.name(),
+        local(ev.civil_dawn),
+        local(ev.sunrise),
+        local(ev.transit),
+        local(ev.sunset),
+        local(ev.civil_dusk)
+    );
     match pole {
-        Some(Some(s)) => println!("  shadow of a {} m pole: {:.3} m towards {:.2} deg", args.height.unwrap(), s.length_m, s.direction_deg),
-        Some(None) => println!("  shadow of a {} m pole: none (the sun is not above the horizon)", args.height.unwrap()),
+        Some(Some(s)) => println!(
+            "  shadow of a {} m pole: {:.3} m towards {:.2} deg",
+            args.height.unwrap(),
+            s.length_m,
+            s.direction_deg
+        ),
+        Some(None) => {
+            println!("  shadow of a {} m pole: none (the sun is not above the horizon)", args.height.unwrap())
+        }
         None => {}
     }
     if let Some(f) = facade {
         match f.vsa_deg {
-            Some(v) => println!("  façade facing {} deg: HSA {:.3} deg, VSA {:.3} deg", args.facade.unwrap(), f.hsa_deg, v),
-            None => println!("  façade facing {} deg: HSA {:.3} deg, in its own shade", args.facade.unwrap(), f.hsa_deg),
+            Some(v) => {
+                println!("  façade facing {} deg: HSA {:.3} deg, VSA {:.3} deg", args.facade.unwrap(), f.hsa_deg, v)
+            }
+            None => {
+                println!("  façade facing {} deg: HSA {:.3} deg, in its own shade", args.facade.unwrap(), f.hsa_deg)
+            }
         }
     }
     Ok(())
 }
 
 fn run_batch(input: &PathBuf, output: &PathBuf, algorithm: Algorithm, keep_going: bool) -> Result<(), String> {
-    let required = ["latitude", "longitude", "elevation_m", "timestamp_utc", "pressure_hPa", "temperature_C", "delta_t"];
+    let required =
+        ["latitude", "longitude", "elevation_m", "timestamp_utc", "pressure_hPa", "temperature_C", "delta_t"];
     let added = ["zenith", "apparent_zenith", "azimuth", "elevation"];
     let mut batch = Batch::open(input, output, &required, &added, keep_going)?;
     let n = batch.run(added.len(), |get| {
         let site = Site::new(number(get, "latitude")?, number(get, "longitude")?, number(get, "elevation_m")?)?;
         let when = time::parse_utc(&get("timestamp_utc")?).map_err(|e| format!("timestamp_utc: {e}"))?;
-        let atm = Atmosphere { pressure_hpa: number(get, "pressure_hPa")?, temperature_c: number(get, "temperature_C")?, delta_t_s: number(get, "delta_t")? };
+        let atm = Atmosphere {
+            pressure_hpa: number(get, "pressure_hPa")?,
+            temperature_c: number(get, "temperature_C")?,
+            delta_t_s: number(get, "delta_t")?,
+        };
         let p = sun::position(algorithm, &site, &when, &atm)?;
-        Ok(vec![p.zenith_deg.to_string(), p.apparent_zenith_deg.to_string(), p.azimuth_deg.to_string(), p.apparent_elevation_deg().to_string()])
+        Ok(vec![
+            p.zenith_deg.to_string(),
+            p.apparent_zenith_deg.to_string(),
+            p.azimuth_deg.to_string(),
+            p.apparent_elevation_deg().to_string(),
+        ])
     })?;
     eprintln!("wrote {n} rows to {}", output.display());
     Ok(())
@@ -184,7 +231,8 @@ fn run_events_batch(args: EventsArgs) -> Result<(), String> {
         let site = Site::new(number(get, "latitude")?, number(get, "longitude")?, number(get, "elevation_m")?)?;
         let zone = time::parse_zone(&get("tz")?)?;
         let d = get("local_date")?;
-        let date = chrono::NaiveDate::parse_from_str(&d, "%Y-%m-%d").map_err(|_| format!("local_date '{d}' is not YYYY-MM-DD"))?;
+        let date = chrono::NaiveDate::parse_from_str(&d, "%Y-%m-%d")
+            .map_err(|_| format!("local_date '{d}' is not YYYY-MM-DD"))?;
         let e = events::events_on_local_date(&site, zone, date, number(get, "delta_t")?)?;
         Ok(vec![e.status.name().to_string(), fmt_time(e.sunrise), fmt_time(e.transit), fmt_time(e.sunset)])
     })?;

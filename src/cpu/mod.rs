@@ -62,11 +62,8 @@ impl CpuRenderer {
     pub fn new(scene: &Scene) -> Self {
         let g = &scene.geometry;
         let pos = |i: u32| Vec3A::from(g.vertices[i as usize].position);
-        let triangles: Vec<Triangle> = g
-            .indices
-            .chunks_exact(3)
-            .map(|t| Triangle { v0: pos(t[0]), v1: pos(t[1]), v2: pos(t[2]) })
-            .collect();
+        let triangles: Vec<Triangle> =
+            g.indices.chunks_exact(3).map(|t| Triangle { v0: pos(t[0]), v1: pos(t[1]), v2: pos(t[2]) }).collect();
         let bvh = build_cwbvh_from_tris(&triangles, BvhBuildParams::medium_build(), &mut Duration::default());
         Self { triangles, bvh }
     }
@@ -115,13 +112,7 @@ impl CpuRenderer {
         if face.dot(dir) > 0.0 {
             normal = -normal;
         }
-        SurfaceSample {
-            hit: true,
-            position,
-            normal,
-            albedo: lerp(|v| v.albedo),
-            depth: cam.view_depth(position),
-        }
+        SurfaceSample { hit: true, position, normal, albedo: lerp(|v| v.albedo), depth: cam.view_depth(position) }
     }
 
     /// Renders the scene's frame. `aovs` says which AOV planes to fill.

@@ -24,7 +24,10 @@ pub fn one_time_submit(device: &Device, f: impl FnOnce(vk::CommandBuffer)) -> Re
             let cmd = d.allocate_command_buffers(
                 &vk::CommandBufferAllocateInfo::default().command_pool(pool).command_buffer_count(1),
             )?[0];
-            d.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))?;
+            d.begin_command_buffer(
+                cmd,
+                &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+            )?;
             f(cmd);
             d.end_command_buffer(cmd)?;
             submit_and_wait(device, cmd)

@@ -127,25 +127,31 @@ impl Device {
             Some(i) => {
                 let info = infos.get(i).ok_or(GpuError::BadDeviceIndex(i, infos.len()))?.clone();
                 if !info.usable() {
-                    return Err(GpuError::Unsupported(format!("device {i} ({}) lacks {}", info.name, info.missing().join(", "))));
+                    return Err(GpuError::Unsupported(format!(
+                        "device {i} ({}) lacks {}",
+                        info.name,
+                        info.missing().join(", ")
+                    )));
                 }
                 info
             }
-            None => infos
-                .iter()
-                .filter(|d| d.usable())
-                .min_by_key(|d| (rank(d.kind), d.index))
-                .cloned()
-                .ok_or_else(|| {
+            None => infos.iter().filter(|d| d.usable()).min_by_key(|d| (rank(d.kind), d.index)).cloned().ok_or_else(
+                || {
                     GpuError::Unsupported(
-                        infos.iter().map(|d| format!("{} lacks {}", d.name, d.missing().join(", "))).collect::<Vec<_>>().join("; "),
+                        infos
+                            .iter()
+                            .map(|d| format!("{} lacks {}", d.name, d.missing().join(", ")))
+                            .collect::<Vec<_>>()
+                            .join("; "),
                     )
-                })?,
+                },
+            )?,
         };
         let physical = pds[info.index];
         let queue_family = info.queue_family.expect("usable device has a queue family");
         let priorities = [1.0];
-        let queues = [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
+        let queues =
+            [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
         let extensions = [khr::push_descriptor::NAME.as_ptr()];
         let mut f13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true);

@@ -59,7 +59,12 @@ impl Buffer {
     }
 
     /// A device-local buffer filled with `data` through a staging copy.
-    pub fn with_data(device: &Arc<Device>, name: &str, usage: vk::BufferUsageFlags, data: &[u8]) -> Result<Self, GpuError> {
+    pub fn with_data(
+        device: &Arc<Device>,
+        name: &str,
+        usage: vk::BufferUsageFlags,
+        data: &[u8],
+    ) -> Result<Self, GpuError> {
         let size = data.len() as u64;
         let buffer = Buffer::new(
             device,
@@ -71,7 +76,10 @@ impl Buffer {
             &format!("{name} staging"),
             BufferDesc { size, usage: vk::BufferUsageFlags::TRANSFER_SRC, location: MemoryLocation::CpuToGpu },
         )?;
-        staging.mapped_mut().ok_or_else(|| GpuError::Allocation("staging buffer is not mapped".into()))?.copy_from_slice(data);
+        staging
+            .mapped_mut()
+            .ok_or_else(|| GpuError::Allocation("staging buffer is not mapped".into()))?
+            .copy_from_slice(data);
         one_time_submit(device, |cmd| unsafe {
             let region = vk::BufferCopy::default().size(size);
             device.raw.cmd_copy_buffer(cmd, staging.raw, buffer.raw, &[region]);

@@ -32,11 +32,16 @@ fn create_layout(device: &Device, name: &str, stages: &[Reflection]) -> Result<L
     for r in stages {
         for (&(set, binding), &(ty, count)) in &r.bindings {
             if set != 0 {
-                return Err(GpuError::Shader(format!("{name}: binding set {set}; daylit binds everything in set 0 with push descriptors")));
+                return Err(GpuError::Shader(format!(
+                    "{name}: binding set {set}; daylit binds everything in set 0 with push descriptors"
+                )));
             }
             let e = merged.entry(binding).or_insert((ty, count, vk::ShaderStageFlags::empty()));
             if e.0 != ty {
-                return Err(GpuError::Shader(format!("{name}: binding {binding} is {:?} in one stage, {ty:?} in another", e.0)));
+                return Err(GpuError::Shader(format!(
+                    "{name}: binding {binding} is {:?} in one stage, {ty:?} in another",
+                    e.0
+                )));
             }
             e.2 |= r.stage;
         }
@@ -48,13 +53,20 @@ fn create_layout(device: &Device, name: &str, stages: &[Reflection]) -> Result<L
     }
     if let Some((_, size)) = push {
         if size > device.info.max_push_constants {
-            return Err(GpuError::Shader(format!("{name}: {size} bytes of push constants, device allows {}", device.info.max_push_constants)));
+            return Err(GpuError::Shader(format!(
+                "{name}: {size} bytes of push constants, device allows {}",
+                device.info.max_push_constants
+            )));
         }
     }
     let vk_bindings: Vec<vk::DescriptorSetLayoutBinding> = merged
         .iter()
         .map(|(&b, &(ty, count, stages))| {
-            vk::DescriptorSetLayoutBinding::default().binding(b).descriptor_type(ty).descriptor_count(count).stage_flags(stages)
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(b)
+                .descriptor_type(ty)
+                .descriptor_count(count)
+                .stage_flags(stages)
         })
         .collect();
     let info = vk::DescriptorSetLayoutCreateInfo::default()
@@ -111,17 +123,33 @@ impl Pipeline {
         let layout = create_layout(device, name, std::slice::from_ref(&r))?;
         let module = shader_module(device, spirv)?;
         let entry = std::ffi::CString::new(r.entry_point.clone()).unwrap();
-        let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(module).name(&entry);
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module)
+            .name(&entry);
         let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout.raw);
         // SAFETY: module and layout are valid; the module is destroyed after creation.
         let result = unsafe { device.raw.create_compute_pipelines(vk::PipelineCache::null(), &[info], None) };
         unsafe { device.raw.destroy_shader_module(module, None) };
         let raw = result.map_err(|(_, e)| GpuError::Vulkan(e))?[0];
         super::commands::set_name(device, raw, name);
-        Ok(Self { name: name.into(), raw, bind_point: vk::PipelineBindPoint::COMPUTE, workgroup_size: r.workgroup_size, layout, device: device.clone() })
+        Ok(Self {
+            name: name.into(),
+            raw,
+            bind_point: vk::PipelineBindPoint::COMPUTE,
+            workgroup_size: r.workgroup_size,
+            layout,
+            device: device.clone(),
+        })
     }
 
-    pub fn graphics(device: &Arc<Device>, name: &str, vertex: &[u32], fragment: &[u32], desc: &GraphicsDesc) -> Result<Self, GpuError> {
+    pub fn graphics(
+        device: &Arc<Device>,
+        name: &str,
+        vertex: &[u32],
+        fragment: &[u32],
+        desc: &GraphicsDesc,
+    ) -> Result<Self, GpuError> {
         let rv = reflect(vertex).map_err(|e| GpuError::Shader(format!("{name} (vertex): {e}")))?;
         let rf = reflect(fragment).map_err(|e| GpuError::Shader(format!("{name} (fragment): {e}")))?;
         if rf.colour_outputs as usize != desc.colour_formats.len() {
@@ -134,16 +162,26 @@ impl Pipeline {
         let mut offset = 0;
         let mut attributes = Vec::new();
         for &(location, format, size) in &rv.vertex_inputs {
-            attributes.push(vk::VertexInputAttributeDescription::default().location(location).binding(0).format(format).offset(offset));
+            attributes.push(
+                vk::VertexInputAttributeDescription::default()
+                    .location(location)
+                    .binding(0)
+                    .format(format)
+                    .offset(offset),
+            );
             offset += size;
         }
         if !rv.vertex_inputs.is_empty() && offset != desc.vertex_stride {
-            return Err(GpuError::Shader(format!("{name}: vertex inputs take {offset} bytes, the vertex is {} bytes", desc.vertex_stride)));
+            return Err(GpuError::Shader(format!(
+                "{name}: vertex inputs take {offset} bytes, the vertex is {} bytes",
+                desc.vertex_stride
+            )));
         }
         let layout = create_layout(device, name, &[rv.clone(), rf.clone()])?;
         let vm = shader_module(device, vertex)?;
         let fm = shader_module(device, fragment)?;
-        let (ve, fe) = (std::ffi::CString::new(rv.entry_point).unwrap(), std::ffi::CString::new(rf.entry_point).unwrap());
+        let (ve, fe) =
+            (std::ffi::CString::new(rv.entry_point).unwrap(), std::ffi::CString::new(rf.entry_point).unwrap());
         let stages = [
             vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vm).name(&ve),
             vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fm).name(&fe),
@@ -156,14 +194,16 @@ impl Pipeline {
                 .vertex_binding_descriptions(&vertex_bindings)
                 .vertex_attribute_descriptions(&attributes)
         };
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let assembly =
+            vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
         let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(desc.cull_mode)
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let multisample =
+            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(desc.depth_format.is_some())
             .depth_write_enable(desc.depth_format.is_some())
@@ -199,29 +239,46 @@ impl Pipeline {
         }
         let raw = result.map_err(|(_, e)| GpuError::Vulkan(e))?[0];
         super::commands::set_name(device, raw, name);
-        Ok(Self { name: name.into(), raw, bind_point: vk::PipelineBindPoint::GRAPHICS, workgroup_size: [1, 1, 1], layout, device: device.clone() })
+        Ok(Self {
+            name: name.into(),
+            raw,
+            bind_point: vk::PipelineBindPoint::GRAPHICS,
+            workgroup_size: [1, 1, 1],
+            layout,
+            device: device.clone(),
+        })
     }
 
     /// Binds the pipeline, its resources and its push constants. Every binding the shaders
     /// declare must be given, with the declared type, and the constants must be the size of
     /// the shader's push-constant block.
-    pub fn bind<T: Pod>(&self, cmd: vk::CommandBuffer, resources: &[(u32, Bound)], constants: &T) -> Result<(), GpuError> {
+    pub fn bind<T: Pod>(
+        &self,
+        cmd: vk::CommandBuffer,
+        resources: &[(u32, Bound)],
+        constants: &T,
+    ) -> Result<(), GpuError> {
         let d = &self.device;
         let mut image_infos = Vec::new();
         let mut buffer_infos = Vec::new();
         for &(binding, res) in resources {
-            let (ty, _) = self.layout.bindings.get(&binding).ok_or_else(|| {
-                GpuError::Shader(format!("{}: the shaders declare no binding {binding}", self.name))
-            })?;
+            let (ty, _) =
+                self.layout.bindings.get(&binding).ok_or_else(|| {
+                    GpuError::Shader(format!("{}: the shaders declare no binding {binding}", self.name))
+                })?;
             match (res, *ty) {
-                (Bound::StorageImage(view), vk::DescriptorType::STORAGE_IMAGE) => {
-                    image_infos.push((binding, vk::DescriptorImageInfo::default().image_view(view).image_layout(vk::ImageLayout::GENERAL)))
-                }
+                (Bound::StorageImage(view), vk::DescriptorType::STORAGE_IMAGE) => image_infos.push((
+                    binding,
+                    vk::DescriptorImageInfo::default().image_view(view).image_layout(vk::ImageLayout::GENERAL),
+                )),
                 (Bound::StorageBuffer(buf), vk::DescriptorType::STORAGE_BUFFER) => {
                     buffer_infos.push((binding, vk::DescriptorBufferInfo::default().buffer(buf).range(vk::WHOLE_SIZE)))
                 }
                 (res, ty) => {
-                    return Err(GpuError::Shader(format!("{}: binding {binding} is {ty:?} in the shader, got {res:?}", self.name)))
+                    return Err(GpuError::Shader(format!(
+                        "{}: binding {binding} is {ty:?} in the shader, got {res:?}",
+                        self.name
+                    )))
                 }
             }
         }
@@ -231,7 +288,10 @@ impl Pipeline {
         let size = std::mem::size_of::<T>() as u32;
         let expected = self.layout.push_constants.map_or(0, |p| p.1);
         if size != expected && !(expected == 0 && size == 0) {
-            return Err(GpuError::Shader(format!("{}: push constants are {size} bytes, the shader declares {expected}", self.name)));
+            return Err(GpuError::Shader(format!(
+                "{}: push constants are {size} bytes, the shader declares {expected}",
+                self.name
+            )));
         }
         let mut writes = Vec::new();
         for (b, info) in &image_infos {

@@ -25,9 +25,7 @@ pub struct GpuScope {
 
 impl TimestampPool {
     pub fn new(device: &Arc<Device>, max_scopes: u32) -> Result<Self, GpuError> {
-        let info = vk::QueryPoolCreateInfo::default()
-            .query_type(vk::QueryType::TIMESTAMP)
-            .query_count(max_scopes * 2);
+        let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(max_scopes * 2);
         // SAFETY: valid create info; destroyed in Drop.
         let pool = unsafe { device.raw.create_query_pool(&info, None) }?;
         Ok(Self { pool, capacity: max_scopes, names: Vec::new(), device: device.clone() })
@@ -55,7 +53,9 @@ impl TimestampPool {
     pub fn end(&mut self, cmd: vk::CommandBuffer, scope: Option<u32>) {
         if let Some(i) = scope {
             // SAFETY: as in `begin`.
-            unsafe { self.device.raw.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, self.pool, 2 * i + 1) };
+            unsafe {
+                self.device.raw.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, self.pool, 2 * i + 1)
+            };
         }
     }
 

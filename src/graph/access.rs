@@ -40,13 +40,9 @@ impl Access {
     pub fn info(self) -> AccessInfo {
         use vk::{AccessFlags2 as A, ImageLayout as L, PipelineStageFlags2 as S};
         let (stage, access, layout, reads, writes) = match self {
-            Access::ColorAttachmentWrite => (
-                S::COLOR_ATTACHMENT_OUTPUT,
-                A::COLOR_ATTACHMENT_WRITE,
-                L::COLOR_ATTACHMENT_OPTIMAL,
-                false,
-                true,
-            ),
+            Access::ColorAttachmentWrite => {
+                (S::COLOR_ATTACHMENT_OUTPUT, A::COLOR_ATTACHMENT_WRITE, L::COLOR_ATTACHMENT_OPTIMAL, false, true)
+            }
             Access::DepthAttachmentCleared | Access::DepthAttachmentLoaded => (
                 S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS,
                 A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE,
@@ -56,29 +52,15 @@ impl Access {
             ),
             Access::ComputeRead => (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ, L::GENERAL, true, false),
             Access::ComputeWrite => (S::COMPUTE_SHADER, A::SHADER_STORAGE_WRITE, L::GENERAL, false, true),
-            Access::ComputeReadWrite => (
-                S::COMPUTE_SHADER,
-                A::SHADER_STORAGE_READ | A::SHADER_STORAGE_WRITE,
-                L::GENERAL,
-                true,
-                true,
-            ),
-            Access::FragmentSampled => (
-                S::FRAGMENT_SHADER,
-                A::SHADER_SAMPLED_READ,
-                L::SHADER_READ_ONLY_OPTIMAL,
-                true,
-                false,
-            ),
+            Access::ComputeReadWrite => {
+                (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ | A::SHADER_STORAGE_WRITE, L::GENERAL, true, true)
+            }
+            Access::FragmentSampled => {
+                (S::FRAGMENT_SHADER, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL, true, false)
+            }
             Access::TransferRead => (S::COPY, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL, true, false),
             Access::TransferWrite => (S::COPY, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL, false, true),
-            Access::VertexBuffer => (
-                S::VERTEX_ATTRIBUTE_INPUT,
-                A::VERTEX_ATTRIBUTE_READ,
-                L::UNDEFINED,
-                true,
-                false,
-            ),
+            Access::VertexBuffer => (S::VERTEX_ATTRIBUTE_INPUT, A::VERTEX_ATTRIBUTE_READ, L::UNDEFINED, true, false),
             Access::IndexBuffer => (S::INDEX_INPUT, A::INDEX_READ, L::UNDEFINED, true, false),
         };
         AccessInfo { stage, access, layout, reads, writes }

@@ -33,11 +33,7 @@ struct State {
     visible_access: vk::AccessFlags2,
 }
 
-type Usage = (
-    Vec<Vec<Barrier>>,
-    BTreeMap<ResourceId, vk::ImageUsageFlags>,
-    BTreeMap<ResourceId, vk::BufferUsageFlags>,
-);
+type Usage = (Vec<Vec<Barrier>>, BTreeMap<ResourceId, vk::ImageUsageFlags>, BTreeMap<ResourceId, vk::BufferUsageFlags>);
 
 /// `passes[k]` are the accesses of the k-th scheduled pass. Returns the barriers to record
 /// before each, and the usage flags each resource needs.

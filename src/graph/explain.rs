@@ -8,7 +8,8 @@ pub fn explain<C>(graph: &CompiledGraph<C>) -> String {
     let mut rows: Vec<(u32, String)> = Vec::new();
     let name = |r: &super::ResourceId| graph.resources[r.0 as usize].name.clone();
     for p in &graph.scheduled {
-        let reads: Vec<String> = p.accesses.iter().filter(|(_, a)| a.info().reads && !a.info().writes).map(|(r, _)| name(r)).collect();
+        let reads: Vec<String> =
+            p.accesses.iter().filter(|(_, a)| a.info().reads && !a.info().writes).map(|(r, _)| name(r)).collect();
         let writes: Vec<String> = p.accesses.iter().filter(|(_, a)| a.info().writes).map(|(r, _)| name(r)).collect();
         let mut line = format!("scheduled {:<24} [{}]", p.name, p.effect.name());
         if !reads.is_empty() {

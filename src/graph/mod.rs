@@ -75,12 +75,20 @@ pub struct PassId(pub u32);
 /// A transient image the graph creates, or a buffer the caller owns (imported).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ResourceDesc {
-    Image { width: u32, height: u32, format: vk::Format },
+    Image {
+        width: u32,
+        height: u32,
+        format: vk::Format,
+    },
     /// A transient buffer the graph creates.
-    Buffer { size: u64 },
+    Buffer {
+        size: u64,
+    },
     /// A buffer that lives outside the graph (vertex data, readback targets). Its contents are
     /// taken as already visible to the device when the frame starts.
-    ImportedBuffer { size: u64 },
+    ImportedBuffer {
+        size: u64,
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -224,14 +232,14 @@ impl<C> GraphBuilder<C> {
         }
 
         let order: Vec<usize> = (0..n).filter(|&i| skip[i].is_none()).collect();
-        let accesses: Vec<Vec<(ResourceId, Access)>> =
-            order.iter().map(|&i| self.passes[i].accesses.clone()).collect();
+        let accesses: Vec<Vec<(ResourceId, Access)>> = order.iter().map(|&i| self.passes[i].accesses.clone()).collect();
         let imported: Vec<bool> = (0..self.resources.len()).map(|r| self.is_imported(ResourceId(r as u32))).collect();
         let (barriers, image_usage, buffer_usage) = barriers::place(&self.resources, &imported, &accesses);
 
         let mut scheduled = Vec::new();
         let mut skipped = Vec::new();
-        let mut records: Vec<Option<Box<dyn FnOnce(&mut C)>>> = self.passes.iter_mut().map(|p| p.record.take()).collect();
+        let mut records: Vec<Option<Box<dyn FnOnce(&mut C)>>> =
+            self.passes.iter_mut().map(|p| p.record.take()).collect();
         for (k, &i) in order.iter().enumerate() {
             let p = &self.passes[i];
             scheduled.push(ScheduledPass {
@@ -249,7 +257,14 @@ impl<C> GraphBuilder<C> {
                 skipped.push(SkippedPass { id: PassId(i as u32), name: p.name.clone(), effect: p.effect, reason });
             }
         }
-        CompiledGraph { resources: self.resources, outputs: self.outputs, scheduled, skipped, image_usage, buffer_usage }
+        CompiledGraph {
+            resources: self.resources,
+            outputs: self.outputs,
+            scheduled,
+            skipped,
+            image_usage,
+            buffer_usage,
+        }
     }
 
     fn is_imported(&self, r: ResourceId) -> bool {

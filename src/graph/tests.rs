@@ -23,7 +23,9 @@ fn frame() -> (GraphBuilder<()>, ResourceId, ResourceId) {
         .writes(hdr, Access::ComputeWrite);
     g.pass("tonemap", Effect::Composition).reads(hdr, Access::ComputeRead).writes(ldr, Access::ComputeWrite);
     g.pass("readback-ldr", Effect::Readback).reads(ldr, Access::TransferRead).writes(out, Access::TransferWrite);
-    g.pass("readback-normal", Effect::Readback).reads(normal, Access::TransferRead).writes(aov_out, Access::TransferWrite);
+    g.pass("readback-normal", Effect::Readback)
+        .reads(normal, Access::TransferRead)
+        .writes(aov_out, Access::TransferWrite);
     (g, out, aov_out)
 }
 
@@ -68,7 +70,10 @@ fn read_after_write_gets_one_barrier_and_second_reader_none() {
     let c = rgba(&mut g, "c");
     g.pass("write", Effect::Surfaces).writes(a, Access::ComputeWrite);
     g.pass("read1", Effect::SunShading).reads(a, Access::ComputeRead).writes(b, Access::ComputeWrite);
-    g.pass("read2", Effect::SunShading).reads(a, Access::ComputeRead).reads(b, Access::ComputeRead).writes(c, Access::ComputeWrite);
+    g.pass("read2", Effect::SunShading)
+        .reads(a, Access::ComputeRead)
+        .reads(b, Access::ComputeRead)
+        .writes(c, Access::ComputeWrite);
     g.request(c);
     let cg = g.compile(&EffectPolicy::default());
     let first = &cg.scheduled[1].barriers;
@@ -95,7 +100,10 @@ fn attachment_then_compute_read_transitions_layout() {
     g.request(b);
     let cg = g.compile(&EffectPolicy::default());
     let first = cg.scheduled[0].barriers[0];
-    assert_eq!((first.old_layout, first.new_layout), (vk::ImageLayout::UNDEFINED, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL));
+    assert_eq!(
+        (first.old_layout, first.new_layout),
+        (vk::ImageLayout::UNDEFINED, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+    );
     let t = cg.scheduled[1].barriers.iter().find(|x| x.resource == a).unwrap();
     assert_eq!(t.old_layout, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
     assert_eq!(t.new_layout, vk::ImageLayout::GENERAL);

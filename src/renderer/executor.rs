@@ -51,7 +51,9 @@ impl FrameContext {
                     .flags(vk::CommandPoolCreateFlags::TRANSIENT),
                 None,
             )?;
-            let cmd = d.allocate_command_buffers(&vk::CommandBufferAllocateInfo::default().command_pool(pool).command_buffer_count(1))?[0];
+            let cmd = d.allocate_command_buffers(
+                &vk::CommandBufferAllocateInfo::default().command_pool(pool).command_buffer_count(1),
+            )?[0];
             let fence = d.create_fence(&vk::FenceCreateInfo::default(), None)?;
             Ok(Self {
                 device: device.clone(),
@@ -129,7 +131,13 @@ impl Drop for FrameContext {
 impl GpuRenderer {
     /// Renders `frames` frames of the scene and returns the last one's images. Every frame is
     /// built, compiled and recorded afresh, as a changing scene would be.
-    pub fn render(&mut self, scene: &Scene, aovs: &[Aov], frames: u32, profiler: &mut Profiler) -> Result<FrameImages, GpuError> {
+    pub fn render(
+        &mut self,
+        scene: &Scene,
+        aovs: &[Aov],
+        frames: u32,
+        profiler: &mut Profiler,
+    ) -> Result<FrameImages, GpuError> {
         let mut last = 0;
         for _ in 0..frames.max(1) {
             last = self.frame_number as usize % self.frames.len();
@@ -150,7 +158,13 @@ impl GpuRenderer {
         build_frame_graph(scene, aovs, Some(&self.pipes)).graph.compile(&effect_policy(scene))
     }
 
-    fn submit_frame(&mut self, index: usize, scene: &Scene, aovs: &[Aov], profiler: &mut Profiler) -> Result<(), GpuError> {
+    fn submit_frame(
+        &mut self,
+        index: usize,
+        scene: &Scene,
+        aovs: &[Aov],
+        profiler: &mut Profiler,
+    ) -> Result<(), GpuError> {
         let (graph, readbacks, uploads) = profiler.cpu("build frame graph", |_| {
             let fg = build_frame_graph(scene, aovs, Some(&self.pipes));
             let imports = [(fg.geometry.vertices, self.vertices.raw), (fg.geometry.indices, self.indices.raw)];
@@ -186,13 +200,20 @@ impl GpuRenderer {
                 location: MemoryLocation::CpuToGpu,
             };
             let mut buffer = Buffer::new(&device, &graph.resources[id.0 as usize].name, desc)?;
-            buffer.mapped_mut().ok_or_else(|| GpuError::Allocation("upload buffer is not mapped".into()))?.copy_from_slice(&bytes);
+            buffer
+                .mapped_mut()
+                .ok_or_else(|| GpuError::Allocation("upload buffer is not mapped".into()))?
+                .copy_from_slice(&bytes);
             buffers.insert(id, buffer.raw);
             ctx.uploads.push(buffer);
         }
         ctx.readbacks.clear();
         for rb in readbacks.into_iter().filter(|rb| graph.buffer_usage.contains_key(&rb.buffer)) {
-            let desc = BufferDesc { size: rb.size(), usage: vk::BufferUsageFlags::TRANSFER_DST, location: MemoryLocation::GpuToCpu };
+            let desc = BufferDesc {
+                size: rb.size(),
+                usage: vk::BufferUsageFlags::TRANSFER_DST,
+                location: MemoryLocation::GpuToCpu,
+            };
             let buffer = Buffer::new(&device, &format!("readback {:?}", rb.kind), desc)?;
             buffers.insert(rb.buffer, buffer.raw);
             ctx.readbacks.push((rb, buffer));
@@ -204,7 +225,10 @@ impl GpuRenderer {
             // SAFETY: the context's previous submission has retired, so its pool can be reset.
             unsafe {
                 device.raw.reset_command_pool(ctx.pool, vk::CommandPoolResetFlags::empty())?;
-                device.raw.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))?;
+                device.raw.begin_command_buffer(
+                    cmd,
+                    &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                )?;
             }
             ctx.timestamps.reset(cmd);
             for pass in graph.scheduled {
@@ -283,7 +307,14 @@ fn record_barriers(device: &Device, ctx: &RecordCtx, barriers: &[crate::graph::B
 fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError> {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let n = (w * h) as usize;
-    let mut frame = FrameImages { width: w, height: h, hdr: vec![[0.0; 4]; n], ldr: vec![[0; 4]; n], aovs: BTreeMap::new(), sky_sh: None };
+    let mut frame = FrameImages {
+        width: w,
+        height: h,
+        hdr: vec![[0.0; 4]; n],
+        ldr: vec![[0; 4]; n],
+        aovs: BTreeMap::new(),
+        sky_sh: None,
+    };
     for (rb, buffer) in &ctx.readbacks {
         let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;
         let floats = || -> Vec<f32> { bytemuck::pod_collect_to_vec(bytes) };

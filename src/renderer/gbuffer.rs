@@ -39,7 +39,12 @@ pub struct GeometryIds {
     pub index_count: u32,
 }
 
-pub fn add(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, pipes: Option<&Arc<Pipelines>>, geo: &GeometryIds) -> Gbuffer {
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    geo: &GeometryIds,
+) -> Gbuffer {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let gb = Gbuffer {
         normal: g.image("normal", w, h, NORMAL_FORMAT),
@@ -65,48 +70,49 @@ pub fn add(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, pipes: Option<&Arc<Pi
         .writes(depth, Access::DepthAttachmentCleared);
     let Some(pipes) = pipes.cloned() else { return gb };
     pass.record(move |ctx| {
-            let d = ctx.device.clone();
-            let cmd = ctx.cmd;
-            let extent = vk::Extent2D { width: w, height: h };
-            let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } };
-            let colour = |id| {
-                vk::RenderingAttachmentInfo::default()
-                    .image_view(ctx.image(id).view)
-                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(clear)
-            };
-            let colours = [colour(normal), colour(albedo), colour(view_depth)];
-            // Reversed Z: clear to 0 (infinitely far), keep the greater depth.
-            let depth_attachment = vk::RenderingAttachmentInfo::default()
-                .image_view(ctx.image(depth).view)
-                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+        let d = ctx.device.clone();
+        let cmd = ctx.cmd;
+        let extent = vk::Extent2D { width: w, height: h };
+        let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } };
+        let colour = |id| {
+            vk::RenderingAttachmentInfo::default()
+                .image_view(ctx.image(id).view)
+                .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
                 .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(vk::AttachmentStoreOp::DONT_CARE)
-                .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } });
-            let info = vk::RenderingInfo::default()
-                .render_area(extent.into())
-                .layer_count(1)
-                .color_attachments(&colours)
-                .depth_attachment(&depth_attachment);
-            let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
-            // SAFETY: attachments are in the layouts the graph's barriers put them in; the
-            // vertex and index buffers live as long as the renderer.
-            unsafe {
-                d.raw.cmd_begin_rendering(cmd, &info);
-                let viewport = vk::Viewport { x: 0.0, y: 0.0, width: w as f32, height: h as f32, min_depth: 0.0, max_depth: 1.0 };
-                d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
-                d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
-            }
-            let bound = pipes.gbuffer.bind(cmd, &[], &constants);
-            ctx.fail(bound);
-            unsafe {
-                d.raw.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
-                d.raw.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
-                d.raw.cmd_draw_indexed(cmd, count, 1, 0, 0, 0);
-                d.raw.cmd_end_rendering(cmd);
-            }
-        });
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .clear_value(clear)
+        };
+        let colours = [colour(normal), colour(albedo), colour(view_depth)];
+        // Reversed Z: clear to 0 (infinitely far), keep the greater depth.
+        let depth_attachment = vk::RenderingAttachmentInfo::default()
+            .image_view(ctx.image(depth).view)
+            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } });
+        let info = vk::RenderingInfo::default()
+            .render_area(extent.into())
+            .layer_count(1)
+            .color_attachments(&colours)
+            .depth_attachment(&depth_attachment);
+        let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
+        // SAFETY: attachments are in the layouts the graph's barriers put them in; the
+        // vertex and index buffers live as long as the renderer.
+        unsafe {
+            d.raw.cmd_begin_rendering(cmd, &info);
+            let viewport =
+                vk::Viewport { x: 0.0, y: 0.0, width: w as f32, height: h as f32, min_depth: 0.0, max_depth: 1.0 };
+            d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
+            d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
+        }
+        let bound = pipes.gbuffer.bind(cmd, &[], &constants);
+        ctx.fail(bound);
+        unsafe {
+            d.raw.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
+            d.raw.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
+            d.raw.cmd_draw_indexed(cmd, count, 1, 0, 0, 0);
+            d.raw.cmd_end_rendering(cmd);
+        }
+    });
     gb
 }

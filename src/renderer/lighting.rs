@@ -55,7 +55,12 @@ pub fn add(
 }
 
 /// Tone mapping into the 8-bit sRGB image.
-pub fn add_tonemap(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, pipes: Option<&std::sync::Arc<Pipelines>>, hdr: ResourceId) -> ResourceId {
+pub fn add_tonemap(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&std::sync::Arc<Pipelines>>,
+    hdr: ResourceId,
+) -> ResourceId {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let ldr = g.image("ldr", w, h, ash::vk::Format::R8G8B8A8_UNORM);
     let mut c = ImageConstants::new(w, h);
@@ -72,7 +77,11 @@ pub fn add_tonemap(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, pipes: Option
 }
 
 /// The visibility AOV when no shadow technique runs.
-pub fn add_unshadowed_visibility(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, pipes: Option<&std::sync::Arc<Pipelines>>) -> ResourceId {
+pub fn add_unshadowed_visibility(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&std::sync::Arc<Pipelines>>,
+) -> ResourceId {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let vis = g.image("visibility", w, h, ash::vk::Format::R32_SFLOAT);
     image_pass::add(

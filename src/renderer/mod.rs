@@ -140,7 +140,12 @@ impl GpuRenderer {
         let geo = &scene.geometry;
         let usage = ash::vk::BufferUsageFlags::VERTEX_BUFFER;
         let vertices = Buffer::with_data(&device, "vertices", usage, bytemuck::cast_slice(&geo.vertices))?;
-        let indices = Buffer::with_data(&device, "indices", ash::vk::BufferUsageFlags::INDEX_BUFFER, bytemuck::cast_slice(&geo.indices))?;
+        let indices = Buffer::with_data(
+            &device,
+            "indices",
+            ash::vk::BufferUsageFlags::INDEX_BUFFER,
+            bytemuck::cast_slice(&geo.indices),
+        )?;
         let frames = (0..FRAMES_IN_FLIGHT).map(|_| FrameContext::new(&device)).collect::<Result<_, _>>()?;
         Ok(Self { device, pipes, vertices, indices, frames, frame_number: 0 })
     }

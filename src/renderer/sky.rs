@@ -123,14 +123,21 @@ pub struct SkyIds {
 }
 
 /// Declares the sky parameter upload, the background pass and the SH projection.
-pub fn add(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, pipes: Option<&Arc<Pipelines>>, gb: &Gbuffer, hdr: ResourceId) -> (SkyIds, SkyParams) {
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    gb: &Gbuffer,
+    hdr: ResourceId,
+) -> (SkyIds, SkyParams) {
     let params = SkyParams::new(&scene.lighting.sky);
     let ids = SkyIds {
         params: g.import_buffer("sky-params", std::mem::size_of::<SkyParams>() as u64),
         sh: g.buffer("sky-sh", SH_BYTES),
     };
     let view = ViewConstants::new(scene);
-    let bindings = [(gb.view_depth, Access::ComputeRead), (hdr, Access::ComputeWrite), (ids.params, Access::ComputeRead)];
+    let bindings =
+        [(gb.view_depth, Access::ComputeRead), (hdr, Access::ComputeWrite), (ids.params, Access::ComputeRead)];
     let mut pass = g.pass("sky-background", Effect::Sky);
     for &(r, a) in &bindings {
         pass = if a.info().writes { pass.writes(r, a) } else { pass.reads(r, a) };

@@ -26,9 +26,7 @@ impl Camera {
     pub fn from_desc(desc: &CameraDesc, width: u32, height: u32) -> Result<Self, String> {
         let position = DVec3::from_array(desc.position);
         let target = DVec3::from_array(desc.target);
-        let forward = (target - position)
-            .try_normalize()
-            .ok_or("camera.target must differ from camera.position")?;
+        let forward = (target - position).try_normalize().ok_or("camera.target must differ from camera.position")?;
         // A camera looking straight up or down has no horizon to align with; use scene -Z as up.
         let world_up = if forward.y.abs() > 0.999 { DVec3::NEG_Z } else { DVec3::Y };
         let right = forward.cross(world_up).normalize();
@@ -40,21 +38,10 @@ impl Camera {
                 (fy, fy, 0.5 * width as f64, 0.5 * height as f64)
             }
         };
-        Ok(Self {
-            position,
-            forward,
-            right,
-            up,
-            fx,
-            fy,
-            cx,
-            cy,
-            near: desc.near_m.unwrap_or(0.05),
-            width,
-            height,
-        })
+        Ok(Self { position, forward, right, up, fx, fy, cx, cy, near: desc.near_m.unwrap_or(0.05), width, height })
     }
 
+    #[rustfmt::skip]
     pub fn view(&self) -> DMat4 {
         // Rows are the camera axes (right, up, back); the camera looks down -Z of view space.
         let (r, u, b) = (self.right, self.up, -self.forward);
@@ -69,6 +56,7 @@ impl Camera {
 
     /// Vulkan clip space (y down) with reversed Z and an infinite far plane: depth = near / view
     /// distance, so precision is spread evenly in log depth and no far plane clips the ground.
+    #[rustfmt::skip]
     pub fn projection(&self) -> DMat4 {
         let (w, h) = (self.width as f64, self.height as f64);
         DMat4::from_cols_array(&[

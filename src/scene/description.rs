@@ -8,9 +8,7 @@ use serde::{Deserialize, Deserializer};
 fn ranged<'de, D: Deserializer<'de>>(d: D, lo: f64, hi: f64, what: &str) -> Result<f64, D::Error> {
     let v = f64::deserialize(d)?;
     if !(lo..=hi).contains(&v) {
-        return Err(serde::de::Error::custom(format!(
-            "{what} {v} is outside {lo}..{hi}"
-        )));
+        return Err(serde::de::Error::custom(format!("{what} {v} is outside {lo}..{hi}")));
     }
     Ok(v)
 }
@@ -33,9 +31,7 @@ fn fov<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
 fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     let v = f64::deserialize(d)?;
     if !(v > 0.0 && v.is_finite()) {
-        return Err(serde::de::Error::custom(format!(
-            "expected a positive finite number, got {v}"
-        )));
+        return Err(serde::de::Error::custom(format!("expected a positive finite number, got {v}")));
     }
     Ok(v)
 }
@@ -45,9 +41,7 @@ fn opt_positive<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error
 fn colour<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
     let v = <[f32; 3]>::deserialize(d)?;
     if v.iter().any(|c| !(c.is_finite() && *c >= 0.0)) {
-        return Err(serde::de::Error::custom(format!(
-            "colour {v:?} must have finite, non-negative components"
-        )));
+        return Err(serde::de::Error::custom(format!("colour {v:?} must have finite, non-negative components")));
     }
     Ok(v)
 }
@@ -70,9 +64,7 @@ fn finite3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
 fn image_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
     let v = u32::deserialize(d)?;
     if !(1..=16384).contains(&v) {
-        return Err(serde::de::Error::custom(format!(
-            "image size {v} is outside 1..16384"
-        )));
+        return Err(serde::de::Error::custom(format!("image size {v} is outside 1..16384")));
     }
     Ok(v)
 }
@@ -330,10 +322,6 @@ fn default_height() -> u32 {
 
 impl Default for OutputDesc {
     fn default() -> Self {
-        Self {
-            width: default_width(),
-            height: default_height(),
-            aovs: Vec::new(),
-        }
+        Self { width: default_width(), height: default_height(), aovs: Vec::new() }
     }
 }

@@ -103,12 +103,7 @@ impl SceneGeometry {
 pub fn ground_plane(size: f32, albedo: Vec3) -> MeshData {
     let h = 0.5 * size;
     MeshData {
-        positions: vec![
-            Vec3::new(-h, 0.0, -h),
-            Vec3::new(-h, 0.0, h),
-            Vec3::new(h, 0.0, h),
-            Vec3::new(h, 0.0, -h),
-        ],
+        positions: vec![Vec3::new(-h, 0.0, -h), Vec3::new(-h, 0.0, h), Vec3::new(h, 0.0, h), Vec3::new(h, 0.0, -h)],
         normals: vec![Vec3::Y; 4],
         albedo: vec![albedo; 4],
         indices: vec![0, 1, 2, 0, 2, 3],

@@ -74,9 +74,7 @@ fn visit(
                 *warned_texture = true;
             }
             let factor = Vec3::from_slice(&pbr.base_color_factor()[..3]);
-            let colours: Option<Vec<Vec3>> = reader
-                .read_colors(0)
-                .map(|c| c.into_rgb_f32().map(Vec3::from).collect());
+            let colours: Option<Vec<Vec3>> = reader.read_colors(0).map(|c| c.into_rgb_f32().map(Vec3::from).collect());
             let base = out.positions.len() as u32;
             for i in 0..positions.len() {
                 out.positions.push(world.transform_point3(positions[i]));

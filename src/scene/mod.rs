@@ -98,7 +98,11 @@ impl Lighting {
             Some(ev) => ev.exp2(),
             None => {
                 // Auto: a white horizontal Lambertian surface maps to 1 before the tone curve.
-                let sun_on_ground = if above { sun_colour.as_dvec3() * sun.apparent_elevation_deg().to_radians().sin() } else { DVec3::ZERO };
+                let sun_on_ground = if above {
+                    sun_colour.as_dvec3() * sun.apparent_elevation_deg().to_radians().sin()
+                } else {
+                    DVec3::ZERO
+                };
                 let white = sun_on_ground + sh::irradiance(&sky_sh, DVec3::Z) / std::f64::consts::PI;
                 (1.0 / colour::luminance(white).max(1e-9)).min(1e8) as f32
             }

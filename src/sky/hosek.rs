@@ -42,7 +42,8 @@ fn parse(csv: &str, dims: &[usize], first_is_channel: bool) -> Vec<f64> {
         let (idx, value) = cells.split_at(cells.len() - 1);
         let mut flat = 0;
         for (k, cell) in idx.iter().enumerate() {
-            let i = if k == 0 && first_is_channel { channel(cell) } else { cell.parse::<usize>().expect("table index") };
+            let i =
+                if k == 0 && first_is_channel { channel(cell) } else { cell.parse::<usize>().expect("table index") };
             flat = flat * dims[k] + i;
         }
         out[flat] = value[0].parse().expect("table value");
@@ -65,9 +66,7 @@ fn interpolate(table: &[f64], offset_of: impl Fn(usize, usize) -> usize, turbidi
     let x = (elevation / std::f64::consts::FRAC_PI_2).clamp(0.0, 1.0).cbrt();
     let binom = [1.0, 5.0, 10.0, 10.0, 5.0, 1.0];
     let bezier = |t_index: usize| -> f64 {
-        (0..6)
-            .map(|j| binom[j] * x.powi(j as i32) * (1.0 - x).powi(5 - j as i32) * table[offset_of(t_index, j)])
-            .sum()
+        (0..6).map(|j| binom[j] * x.powi(j as i32) * (1.0 - x).powi(5 - j as i32) * table[offset_of(t_index, j)]).sum()
     };
     let t = turbidity.clamp(1.0, 10.0);
     let t0 = (t.floor() as usize).min(10);
@@ -171,7 +170,9 @@ pub fn solar_radiance(turbidity: f64, h: f64, gamma: f64) -> DVec3 {
         let mut sum = 0.0;
         for k in 0..4 {
             for j in 0..6 {
-                sum += t.solar[(((c * 10 + ti) * 45 + segment) * 4 + k) * 6 + j] * x.powi(k as i32) * cos_psi.powi(j as i32);
+                sum += t.solar[(((c * 10 + ti) * 45 + segment) * 4 + k) * 6 + j]
+                    * x.powi(k as i32)
+                    * cos_psi.powi(j as i32);
             }
         }
         sum

@@ -92,7 +92,11 @@ impl Sky {
         let theta_s = (90.0 - true_elevation.max(0.0)).to_radians();
         let evaluator = match settings.model {
             SkyModel::Preetham | SkyModel::PreethamReferenceCode => {
-                let set = if settings.model == SkyModel::Preetham { CoefficientSet::Paper } else { CoefficientSet::ReferenceCode };
+                let set = if settings.model == SkyModel::Preetham {
+                    CoefficientSet::Paper
+                } else {
+                    CoefficientSet::ReferenceCode
+                };
                 Evaluator::Preetham(PreethamSky::new(settings.turbidity.clamp(2.0, 10.0), theta_s, set))
             }
             SkyModel::Hosek => {
@@ -123,7 +127,11 @@ impl Sky {
         let model = match &self.evaluator {
             Evaluator::Preetham(p) => {
                 let s = p.evaluate(theta.min(std::f64::consts::FRAC_PI_2 - 1e-6), gamma);
-                if s.luminance.is_finite() && s.rgb.is_finite() { s.rgb } else { DVec3::ZERO }
+                if s.luminance.is_finite() && s.rgb.is_finite() {
+                    s.rgb
+                } else {
+                    DVec3::ZERO
+                }
             }
             Evaluator::Hosek(h) => h.radiance(theta, gamma) * HOSEK_TO_KCD,
             Evaluator::Constant(c) => return *c,

@@ -67,7 +67,12 @@ fn start_of_local_date(zone: Tz, date: NaiveDate) -> Option<DateTime<Utc>> {
 const STEP_S: i64 = 600;
 
 /// Bisection to 1 ms of a sign change of `f` between `a` and `b`.
-fn bisect(mut a: DateTime<Utc>, mut b: DateTime<Utc>, fa: f64, f: &dyn Fn(DateTime<Utc>) -> Result<f64, String>) -> Result<DateTime<Utc>, String> {
+fn bisect(
+    mut a: DateTime<Utc>,
+    mut b: DateTime<Utc>,
+    fa: f64,
+    f: &dyn Fn(DateTime<Utc>) -> Result<f64, String>,
+) -> Result<DateTime<Utc>, String> {
     let mut fa = fa;
     while (b - a) > Duration::milliseconds(1) {
         let m = a + (b - a) / 2;

@@ -119,7 +119,12 @@ impl Algorithm {
 
 /// The sun's position by the chosen algorithm. The cheap algorithms get SPA's refraction
 /// formula for their apparent zenith, so all three are compared on the same terms.
-pub fn position(algorithm: Algorithm, site: &Site, when: &DateTime<Utc>, atmosphere: &Atmosphere) -> Result<SunPosition, String> {
+pub fn position(
+    algorithm: Algorithm,
+    site: &Site,
+    when: &DateTime<Utc>,
+    atmosphere: &Atmosphere,
+) -> Result<SunPosition, String> {
     match algorithm {
         Algorithm::Spa => spa::position(site, when, atmosphere),
         Algorithm::Psa => Ok(with_refraction(psa::position(site, when), atmosphere)),

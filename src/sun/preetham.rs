@@ -14,7 +14,9 @@ use super::{Site, SunPosition};
 fn solar_time(site: &Site, when: &DateTime<Utc>) -> (f64, f64) {
     let mean_solar = *when + Duration::milliseconds((site.longitude / 15.0 * 3_600_000.0) as i64);
     let j = mean_solar.ordinal() as f64;
-    let t = mean_solar.hour() as f64 + mean_solar.minute() as f64 / 60.0 + (mean_solar.second() as f64 + mean_solar.nanosecond() as f64 * 1e-9) / 3600.0;
+    let t = mean_solar.hour() as f64
+        + mean_solar.minute() as f64 / 60.0
+        + (mean_solar.second() as f64 + mean_solar.nanosecond() as f64 * 1e-9) / 3600.0;
     let pi = std::f64::consts::PI;
     let equation_of_time = 0.170 * (4.0 * pi * (j - 80.0) / 373.0).sin() - 0.129 * (2.0 * pi * (j - 8.0) / 355.0).sin();
     (t + equation_of_time, j)

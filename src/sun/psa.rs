@@ -9,7 +9,8 @@ const EARTH_MEAN_RADIUS_KM: f64 = 6371.01;
 const ASTRONOMICAL_UNIT_KM: f64 = 149_597_890.0;
 
 pub fn position(site: &Site, when: &DateTime<Utc>) -> SunPosition {
-    let hours = when.hour() as f64 + (when.minute() as f64 + (when.second() as f64 + when.nanosecond() as f64 * 1e-9) / 60.0) / 60.0;
+    let hours = when.hour() as f64
+        + (when.minute() as f64 + (when.second() as f64 + when.nanosecond() as f64 * 1e-9) / 60.0) / 60.0;
     let (year, month, day) = (when.year() as i64, when.month() as i64, when.day() as i64);
     // Julian day number by the integer formula the paper uses (integer division truncates).
     let aux1 = (month - 14) / 12;
@@ -39,7 +40,8 @@ pub fn position(site: &Site, when: &DateTime<Utc>) -> SunPosition {
     let lmst = (gmst * 15.0 + site.longitude).to_radians();
     let hour_angle = lmst - right_ascension;
     let lat = site.latitude.to_radians();
-    let cos_zenith = (lat.cos() * hour_angle.cos() * declination.cos() + declination.sin() * lat.sin()).clamp(-1.0, 1.0);
+    let cos_zenith =
+        (lat.cos() * hour_angle.cos() * declination.cos() + declination.sin() * lat.sin()).clamp(-1.0, 1.0);
     let mut zenith = cos_zenith.acos();
     let azimuth = (-hour_angle.sin())
         .atan2(declination.tan() * lat.cos() - lat.sin() * hour_angle.cos())

@@ -42,8 +42,13 @@ pub fn geometric(site: &Site, when: &DateTime<Utc>, delta_t_s: f64) -> Result<(f
 
 /// Many sites at one instant: SPA's time-dependent terms (nutation, the Sun's geocentric
 /// position) are computed once and shared, which is what a renderer placing many sites needs.
-pub fn batch_at_instant(sites: &[Site], when: &DateTime<Utc>, atmosphere: &Atmosphere) -> Result<Vec<SunPosition>, String> {
-    let prepared = SolarPositions::new().for_time(when, atmosphere.delta_t_s).map_err(|e| format!("sun position: {e}"))?;
+pub fn batch_at_instant(
+    sites: &[Site],
+    when: &DateTime<Utc>,
+    atmosphere: &Atmosphere,
+) -> Result<Vec<SunPosition>, String> {
+    let prepared =
+        SolarPositions::new().for_time(when, atmosphere.delta_t_s).map_err(|e| format!("sun position: {e}"))?;
     sites
         .iter()
         .map(|site| {

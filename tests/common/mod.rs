@@ -30,7 +30,8 @@ pub fn pin_driver() {
 /// is a failure, not a skip.
 pub fn gpu() -> (Arc<Instance>, Arc<Device>) {
     pin_driver();
-    let instance = Arc::new(Instance::new(ValidationSettings::full()).unwrap_or_else(|e| panic!("Vulkan instance: {e}")));
+    let instance =
+        Arc::new(Instance::new(ValidationSettings::full()).unwrap_or_else(|e| panic!("Vulkan instance: {e}")));
     let device = Device::new(instance.clone(), None).unwrap_or_else(|e| panic!("Vulkan device: {e}"));
     (instance, device)
 }
