@@ -51,12 +51,7 @@ impl Batch {
             let rec = match rec {
                 Ok(r) => r,
                 Err(e) => {
-                    let msg = format!("{} line {line}: {e}", self.input);
-                    if !self.keep_going {
-                        return Err(msg);
-                    }
-                    eprintln!("error: {msg}");
-                    self.failures += 1;
+                    fail(&self.input, self.keep_going, &mut self.failures, line, &e.to_string())?;
                     continue;
                 }
             };
@@ -67,12 +62,7 @@ impl Batch {
             let fields = match row(&get) {
                 Ok(f) => f,
                 Err(e) => {
-                    let msg = format!("{} line {line}: {e}", self.input);
-                    if !self.keep_going {
-                        return Err(msg);
-                    }
-                    eprintln!("error: {msg}");
-                    self.failures += 1;
+                    fail(&self.input, self.keep_going, &mut self.failures, line, &e)?;
                     vec![String::new(); added]
                 }
             };
@@ -89,6 +79,17 @@ impl Batch {
         }
         Ok(count)
     }
+}
+
+/// A bad row: an error that stops the run, or a report and a count with --keep-going.
+fn fail(input: &str, keep_going: bool, failures: &mut usize, line: usize, what: &str) -> Result<(), String> {
+    let msg = format!("{input} line {line}: {what}");
+    if !keep_going {
+        return Err(msg);
+    }
+    eprintln!("error: {msg}");
+    *failures += 1;
+    Ok(())
 }
 
 pub fn number(get: &dyn Fn(&str) -> Result<String, String>, name: &str) -> Result<f64, String> {

@@ -8,11 +8,10 @@ use ash::vk;
 use super::device::Device;
 use super::GpuError;
 
-/// Records `f` into a fresh command buffer, submits it and waits for it to finish.
-pub fn one_time_submit(device: &Device, f: impl FnOnce(vk::CommandBuffer)) -> Result<(), GpuError> {
+/// A transient command pool on the device's queue family, with one primary command buffer.
+pub fn command_pool_with_buffer(device: &Device) -> Result<(vk::CommandPool, vk::CommandBuffer), GpuError> {
     let d = &device.raw;
-    // SAFETY: the pool, buffer and fence are created, used and destroyed within this call, and
-    // the wait ensures the GPU is done before destruction.
+    // SAFETY: plain object creation; the caller destroys the pool (and with it the buffer).
     unsafe {
         let pool = d.create_command_pool(
             &vk::CommandPoolCreateInfo::default()
@@ -20,10 +19,26 @@ pub fn one_time_submit(device: &Device, f: impl FnOnce(vk::CommandBuffer)) -> Re
                 .flags(vk::CommandPoolCreateFlags::TRANSIENT),
             None,
         )?;
+        match d.allocate_command_buffers(
+            &vk::CommandBufferAllocateInfo::default().command_pool(pool).command_buffer_count(1),
+        ) {
+            Ok(cmds) => Ok((pool, cmds[0])),
+            Err(e) => {
+                d.destroy_command_pool(pool, None);
+                Err(e.into())
+            }
+        }
+    }
+}
+
+/// Records `f` into a fresh command buffer, submits it and waits for it to finish.
+pub fn one_time_submit(device: &Device, f: impl FnOnce(vk::CommandBuffer)) -> Result<(), GpuError> {
+    let d = &device.raw;
+    let (pool, cmd) = command_pool_with_buffer(device)?;
+    // SAFETY: the pool and buffer are used and destroyed within this call, and the wait ensures
+    // the GPU is done before destruction.
+    unsafe {
         let result = (|| {
-            let cmd = d.allocate_command_buffers(
-                &vk::CommandBufferAllocateInfo::default().command_pool(pool).command_buffer_count(1),
-            )?[0];
             d.begin_command_buffer(
                 cmd,
                 &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),

@@ -26,24 +26,32 @@ pub struct Buffer {
     device: Arc<Device>,
 }
 
+/// Memory for a buffer or image, from gpu-allocator.
+fn allocate(
+    device: &Device,
+    name: &str,
+    requirements: vk::MemoryRequirements,
+    location: MemoryLocation,
+    linear: bool,
+) -> Result<Allocation, GpuError> {
+    let desc = AllocationCreateDesc {
+        name,
+        requirements,
+        location,
+        linear,
+        allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+    };
+    let mut allocator = device.allocator.lock().map_err(|_| GpuError::Allocation("allocator lock poisoned".into()))?;
+    allocator.allocate(&desc).map_err(|e| GpuError::Allocation(format!("{name}: {e}")))
+}
+
 impl Buffer {
     pub fn new(device: &Arc<Device>, name: &str, desc: BufferDesc) -> Result<Self, GpuError> {
         let info = vk::BufferCreateInfo::default().size(desc.size.max(4)).usage(desc.usage);
         // SAFETY: valid create info; the buffer is destroyed in Drop.
         let raw = unsafe { device.raw.create_buffer(&info, None) }?;
         let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
-        let allocation = device
-            .allocator
-            .lock()
-            .unwrap()
-            .allocate(&AllocationCreateDesc {
-                name,
-                requirements,
-                location: desc.location,
-                linear: true,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            })
-            .map_err(|e| GpuError::Allocation(format!("{name}: {e}")))?;
+        let allocation = allocate(device, name, requirements, desc.location, true)?;
         unsafe { device.raw.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) }?;
         Ok(Self { raw, desc, allocation: Some(allocation), device: device.clone() })
     }
@@ -165,18 +173,7 @@ impl Image {
         // SAFETY: valid create info; destroyed in Drop.
         let raw = unsafe { device.raw.create_image(&info, None) }?;
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
-        let allocation = device
-            .allocator
-            .lock()
-            .unwrap()
-            .allocate(&AllocationCreateDesc {
-                name,
-                requirements,
-                location: MemoryLocation::GpuOnly,
-                linear: false,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            })
-            .map_err(|e| GpuError::Allocation(format!("{name}: {e}")))?;
+        let allocation = allocate(device, name, requirements, MemoryLocation::GpuOnly, false)?;
         unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) }?;
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)

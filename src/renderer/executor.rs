@@ -12,7 +12,7 @@ use super::context::{ImageHandle, RecordCtx};
 use super::readback::{Readback, ReadbackKind};
 use super::{build_frame_graph, effect_policy, GpuRenderer};
 use crate::frame::FrameImages;
-use crate::gpu::commands::{begin_label, end_label, pipeline_barrier};
+use crate::gpu::commands::{begin_label, command_pool_with_buffer, end_label, pipeline_barrier};
 use crate::gpu::memory::{aspect_of, subresource_range, Buffer, BufferDesc, Image, ImageDesc};
 use crate::gpu::timing::TimestampPool;
 use crate::gpu::{Device, GpuError};
@@ -43,17 +43,9 @@ pub struct FrameContext {
 impl FrameContext {
     pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
         let d = &device.raw;
+        let (pool, cmd) = command_pool_with_buffer(device)?;
         // SAFETY: plain object creation; destroyed in Drop after the fence is waited on.
         unsafe {
-            let pool = d.create_command_pool(
-                &vk::CommandPoolCreateInfo::default()
-                    .queue_family_index(device.queue_family)
-                    .flags(vk::CommandPoolCreateFlags::TRANSIENT),
-                None,
-            )?;
-            let cmd = d.allocate_command_buffers(
-                &vk::CommandBufferAllocateInfo::default().command_pool(pool).command_buffer_count(1),
-            )?[0];
             let fence = d.create_fence(&vk::FenceCreateInfo::default(), None)?;
             Ok(Self {
                 device: device.clone(),

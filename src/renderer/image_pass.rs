@@ -33,6 +33,20 @@ pub fn add(
     bindings: &[(ResourceId, Access)],
     constants: ImageConstants,
 ) {
+    let size = (constants.size[0], constants.size[1]);
+    add_with(g, name, effect, pipeline, bindings, constants, size)
+}
+
+/// As `add`, with any push-constant block; `size` is the invocation grid.
+pub fn add_with<T: Pod + 'static>(
+    g: &mut GraphBuilder<RecordCtx>,
+    name: &str,
+    effect: Effect,
+    pipeline: Option<Arc<Pipeline>>,
+    bindings: &[(ResourceId, Access)],
+    constants: T,
+    size: (u32, u32),
+) {
     let mut pass = g.pass(name, effect);
     for &(r, a) in bindings {
         pass = if a.info().writes { pass.writes(r, a) } else { pass.reads(r, a) };
@@ -43,6 +57,6 @@ pub fn add(
         let resources: Vec<_> = ids.iter().enumerate().map(|(i, &r)| (i as u32, ctx.storage(r))).collect();
         let bound = pipeline.bind(ctx.cmd, &resources, &constants);
         ctx.fail(bound);
-        pipeline.dispatch_2d(ctx.cmd, constants.size[0], constants.size[1]);
+        pipeline.dispatch_2d(ctx.cmd, size.0, size.1);
     });
 }

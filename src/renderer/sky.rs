@@ -136,24 +136,16 @@ pub fn add(
         sh: g.buffer("sky-sh", SH_BYTES),
     };
     let view = ViewConstants::new(scene);
-    let bindings =
-        [(gb.view_depth, Access::ComputeRead), (hdr, Access::ComputeWrite), (ids.params, Access::ComputeRead)];
-    let mut pass = g.pass("sky-background", Effect::Sky);
-    for &(r, a) in &bindings {
-        pass = if a.info().writes { pass.writes(r, a) } else { pass.reads(r, a) };
-    }
-    if let Some(pipes) = pipes {
-        let pipeline = pipes.sky_background.clone();
-        let ids_b: Vec<ResourceId> = bindings.iter().map(|b| b.0).collect();
-        pass.record(move |ctx| {
-            let resources: Vec<_> = ids_b.iter().enumerate().map(|(i, &r)| (i as u32, ctx.storage(r))).collect();
-            let bound = pipeline.bind(ctx.cmd, &resources, &view);
-            ctx.fail(bound);
-            pipeline.dispatch_2d(ctx.cmd, view.size[0], view.size[1]);
-        });
-    }
-    let mut c = ImageConstants::new(SH_THREADS, 1);
-    c.size[2] = 0;
+    image_pass::add_with(
+        g,
+        "sky-background",
+        Effect::Sky,
+        pipes.map(|p| p.sky_background.clone()),
+        &[(gb.view_depth, Access::ComputeRead), (hdr, Access::ComputeWrite), (ids.params, Access::ComputeRead)],
+        view,
+        (view.size[0], view.size[1]),
+    );
+    let c = ImageConstants::new(SH_THREADS, 1);
     image_pass::add(
         g,
         "sky-sh",

@@ -20,14 +20,18 @@ pub fn position(site: &Site, when: &DateTime<Utc>, atmosphere: &Atmosphere) -> R
     let geometric = positions
         .at(when, location, site.elevation_m, atmosphere.delta_t_s, None)
         .map_err(|e| format!("sun position: {e}"))?;
-    // SPA's refraction formula (eq. 42) applied here rather than by the crate, so that a
-    // vacuum (0 hPa) and every algorithm get the same treatment.
+    Ok(refracted(&geometric, atmosphere))
+}
+
+/// SPA's refraction formula (eq. 42) applied here rather than by the crate, so that a vacuum
+/// (0 hPa) and every algorithm get the same treatment.
+fn refracted(geometric: &solar_positioning::SolarPosition, atmosphere: &Atmosphere) -> SunPosition {
     let zenith = geometric.zenith_angle();
-    Ok(SunPosition {
+    SunPosition {
         zenith_deg: zenith,
         apparent_zenith_deg: zenith - super::spa_refraction_deg(90.0 - zenith, atmosphere),
         azimuth_deg: geometric.azimuth(),
-    })
+    }
 }
 
 /// Geometric (unrefracted) topocentric elevation and azimuth, degrees: what the event search
@@ -55,12 +59,7 @@ pub fn batch_at_instant(
             let p = prepared
                 .at(Location { latitude: site.latitude, longitude: site.longitude }, site.elevation_m, None)
                 .map_err(|e| format!("sun position: {e}"))?;
-            let zenith = p.zenith_angle();
-            Ok(SunPosition {
-                zenith_deg: zenith,
-                apparent_zenith_deg: zenith - super::spa_refraction_deg(90.0 - zenith, atmosphere),
-                azimuth_deg: p.azimuth(),
-            })
+            Ok(refracted(&p, atmosphere))
         })
         .collect()
 }
