@@ -112,7 +112,7 @@ fn write_gltf(dir: &Path, name: &str, mesh: &Mesh, colour: [f32; 3]) {
             bin.extend(i.to_le_bytes());
         }
     }
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let mut lo = [f32::MAX; 3];

@@ -198,7 +198,12 @@ pub fn run(args: SunArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn run_batch(input: &PathBuf, output: &PathBuf, algorithm: Algorithm, keep_going: bool) -> Result<(), String> {
+fn run_batch(
+    input: &std::path::Path,
+    output: &std::path::Path,
+    algorithm: Algorithm,
+    keep_going: bool,
+) -> Result<(), String> {
     let required =
         ["latitude", "longitude", "elevation_m", "timestamp_utc", "pressure_hPa", "temperature_C", "delta_t"];
     let added = ["zenith", "apparent_zenith", "azimuth", "elevation"];

@@ -97,11 +97,14 @@ pub struct ResourceDecl {
     pub desc: ResourceDesc,
 }
 
+/// What a pass records when the graph runs it.
+pub type RecordFn<C> = Box<dyn FnOnce(&mut C)>;
+
 pub struct PassDecl<C> {
     pub name: String,
     pub effect: Effect,
     pub accesses: Vec<(ResourceId, Access)>,
-    pub record: Option<Box<dyn FnOnce(&mut C)>>,
+    pub record: Option<RecordFn<C>>,
 }
 
 /// A graph under construction.
@@ -238,8 +241,7 @@ impl<C> GraphBuilder<C> {
 
         let mut scheduled = Vec::new();
         let mut skipped = Vec::new();
-        let mut records: Vec<Option<Box<dyn FnOnce(&mut C)>>> =
-            self.passes.iter_mut().map(|p| p.record.take()).collect();
+        let mut records: Vec<Option<RecordFn<C>>> = self.passes.iter_mut().map(|p| p.record.take()).collect();
         for (k, &i) in order.iter().enumerate() {
             let p = &self.passes[i];
             scheduled.push(ScheduledPass {
@@ -251,8 +253,8 @@ impl<C> GraphBuilder<C> {
                 record: records[i].take(),
             });
         }
-        for i in 0..n {
-            if let Some(reason) = skip[i].take() {
+        for (i, reason) in skip.iter_mut().enumerate() {
+            if let Some(reason) = reason.take() {
                 let p = &self.passes[i];
                 skipped.push(SkippedPass { id: PassId(i as u32), name: p.name.clone(), effect: p.effect, reason });
             }
@@ -279,7 +281,7 @@ pub struct ScheduledPass<C> {
     pub accesses: Vec<(ResourceId, Access)>,
     /// Barriers to record before the pass.
     pub barriers: Vec<Barrier>,
-    pub record: Option<Box<dyn FnOnce(&mut C)>>,
+    pub record: Option<RecordFn<C>>,
 }
 
 #[derive(Debug, Clone)]

@@ -57,7 +57,7 @@ fn visit(
                 Some(ix) => ix.into_u32().collect(),
                 None => (0..positions.len() as u32).collect(),
             };
-            if indices.len() % 3 != 0 {
+            if !indices.len().is_multiple_of(3) {
                 return Err(format!("{}: {} indices is not a whole number of triangles", what(), indices.len()));
             }
             if let Some(bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {

@@ -123,10 +123,10 @@ impl HosekSky {
         let ct = theta.cos();
         let cg = gamma.cos();
         let mut out = [0.0; 3];
-        for c in 0..3 {
+        for (c, o) in out.iter_mut().enumerate() {
             let [a, b, cc, d, e, f, g, h, i] = self.params[c];
             let chi = (1.0 + cg * cg) / (1.0 + h * h - 2.0 * h * cg).powf(1.5);
-            out[c] = self.radiance[c]
+            *o = self.radiance[c]
                 * (1.0 + a * (b / (ct + 0.01)).exp())
                 * (cc + d * (e * gamma).exp() + f * cg * cg + g * chi + i * ct.max(0.0).sqrt());
         }
