@@ -95,3 +95,50 @@ fn timestamp_limits_are_checked_and_usable() {
     assert!(info.timestamp_valid_bits >= 36, "valid bits {}", info.timestamp_valid_bits);
     assert!(info.usable(), "missing {:?}", info.missing());
 }
+
+#[test]
+fn transient_images_no_longer_asked_for_are_released() {
+    let scene = common::default_scene(64, 36);
+    let (instance, device) = common::gpu();
+    {
+        let mut r = GpuRenderer::new(device, &scene).unwrap();
+        // Four frames: both contexts hold the images of a frame with every AOV.
+        r.render(&scene, &Aov::ALL, 4, &mut Profiler::default()).unwrap();
+        let with_aovs = r.transient_images();
+        r.render(&scene, &[], 4, &mut Profiler::default()).unwrap();
+        let without = r.transient_images();
+        // The visibility image is only made for its AOV.
+        assert!(without < with_aovs, "{without} vs {with_aovs}");
+    }
+    common::assert_no_validation_messages(&instance);
+}
+
+#[test]
+fn sun_disc_has_the_solar_model_angular_size_on_both_backends() {
+    use daylit::scene::camera::Camera;
+    use daylit::scene::description::CameraDesc;
+    let mut scene = common::default_scene(200, 200);
+    scene.set_sun(SunPosition::from_elevation_azimuth(40.0, 135.0));
+    // A 2-degree field of view centred on the sun, far from every object.
+    let d = daylit::sun::enu_to_scene(scene.lighting.sun.enu(), 0.0);
+    let pos = glam::DVec3::new(0.0, 1.7, 90.0);
+    let target = pos + d * 100.0;
+    let desc = CameraDesc { position: pos.to_array(), target: target.to_array(), vfov_deg: 2.0, intrinsics: None, near_m: Some(0.05) };
+    scene.camera = Camera::from_desc(&desc, 200, 200).unwrap();
+    let (instance, device) = common::gpu();
+    let gpu = {
+        let mut r = GpuRenderer::new(device, &scene).unwrap();
+        r.render(&scene, &[], 1, &mut Profiler::default()).unwrap()
+    };
+    common::assert_no_validation_messages(&instance);
+    let cpu = daylit::cpu::CpuRenderer::new(&scene).render(&scene, &[], &mut Profiler::default());
+    // Disc pixels are orders of magnitude brighter than the sky around them.
+    let sky = gpu.hdr[0][1];
+    let disc = |f: &daylit::frame::FrameImages| f.hdr.iter().filter(|p| p[1] > 100.0 * sky).count();
+    let pixel_deg = 2.0 / 200.0;
+    let expect = std::f64::consts::PI * (daylit::sky::hosek::SUN_ANGULAR_RADIUS_DEG / pixel_deg).powi(2);
+    for (name, n) in [("gpu", disc(&gpu)), ("cpu", disc(&cpu))] {
+        // Pixel-centre sampling of a ~1700-pixel disc: within 3%.
+        assert!((n as f64 - expect).abs() < 0.03 * expect, "{name}: {n} disc pixels, expected {expect:.0}");
+    }
+}

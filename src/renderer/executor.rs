@@ -145,6 +145,11 @@ impl GpuRenderer {
         profiler.cpu("readback", |_| read_back(&self.frames[last], scene))
     }
 
+    /// Transient images alive in all frame contexts (what the pool holds between frames).
+    pub fn transient_images(&self) -> usize {
+        self.frames.iter().map(|f| f.transient.len()).sum()
+    }
+
     /// The compiled graph of the frame, for `--explain` and tests.
     pub fn compile(&self, scene: &Scene, aovs: &[Aov]) -> CompiledGraph<RecordCtx> {
         build_frame_graph(scene, aovs, Some(&self.pipes)).graph.compile(&effect_policy(scene))
@@ -157,34 +162,60 @@ impl GpuRenderer {
         aovs: &[Aov],
         profiler: &mut Profiler,
     ) -> Result<(), GpuError> {
-        let (graph, readbacks, uploads) = profiler.cpu("build frame graph", |_| {
+        let (graph, readbacks, uploads, imports) = profiler.cpu("build frame graph", |_| {
             let fg = build_frame_graph(scene, aovs, Some(&self.pipes));
-            let imports = [(fg.geometry.vertices, self.vertices.raw), (fg.geometry.indices, self.indices.raw)];
-            (fg.graph.compile(&effect_policy(scene)), (fg.readbacks, imports), fg.uploads)
+            let imports =
+                BTreeMap::from([(fg.geometry.vertices, self.vertices.raw), (fg.geometry.indices, self.indices.raw)]);
+            (fg.graph.compile(&effect_policy(scene)), fg.readbacks, fg.uploads, imports)
         });
-        let (readbacks, imports) = readbacks;
-        let device = self.device.clone();
         let ctx = &mut self.frames[index];
+        let mut record = ctx.bind(&graph, imports, readbacks, uploads)?;
+        profiler.cpu("record", |_| ctx.record(graph, &mut record))?;
+        profiler.cpu("submit", |p| ctx.submit(p))?;
+        ctx.frame_number = profiler.frame;
+        Ok(())
+    }
+}
 
-        // Physical resources for everything the scheduled passes touch.
+impl FrameContext {
+    /// Physical resources for everything the scheduled passes touch: transient images and
+    /// buffers from this context's pool (ones no longer asked for are released: the context's
+    /// last frame has retired, so nothing still uses them), host-written parameters, readback
+    /// buffers.
+    fn bind(
+        &mut self,
+        graph: &CompiledGraph<RecordCtx>,
+        imports: BTreeMap<ResourceId, vk::Buffer>,
+        readbacks: Vec<Readback>,
+        uploads: Vec<(ResourceId, Vec<u8>)>,
+    ) -> Result<RecordCtx, GpuError> {
+        let device = self.device.clone();
         let mut images = BTreeMap::new();
+        let mut buffers = imports;
+        let mut used_images = Vec::new();
+        let mut used_buffers = Vec::new();
         for (&id, &usage) in &graph.image_usage {
             let decl = &graph.resources[id.0 as usize];
             if let ResourceDesc::Image { width, height, format } = decl.desc {
-                images.insert(id, ctx.image_for(&decl.name, ImageDesc { width, height, format, usage })?);
+                let desc = ImageDesc { width, height, format, usage };
+                images.insert(id, self.image_for(&decl.name, desc)?);
+                used_images.push((decl.name.clone(), desc));
             }
         }
-        let mut buffers: BTreeMap<ResourceId, vk::Buffer> = imports.into_iter().collect();
         for (&id, &usage) in &graph.buffer_usage {
             let decl = &graph.resources[id.0 as usize];
             if let ResourceDesc::Buffer { size } = decl.desc {
                 let desc = BufferDesc { size, usage, location: MemoryLocation::GpuOnly };
-                buffers.insert(id, ctx.buffer_for(&decl.name, desc)?);
+                buffers.insert(id, self.buffer_for(&decl.name, desc)?);
+                used_buffers.push((decl.name.clone(), desc));
             }
         }
+        self.transient.retain(|(n, d, _)| used_images.iter().any(|(un, ud)| un == n && ud == d));
+        self.transient_buffers.retain(|(n, d, _)| used_buffers.iter().any(|(un, ud)| un == n && ud == d));
+
         // Parameters written by the host. Host writes before the submission are visible to it
         // (vkQueueSubmit's implicit host-write ordering), so no barrier is needed.
-        ctx.uploads.clear();
+        self.uploads.clear();
         for (id, bytes) in uploads.into_iter().filter(|(id, _)| graph.buffer_usage.contains_key(id)) {
             let desc = BufferDesc {
                 size: bytes.len() as u64,
@@ -197,9 +228,9 @@ impl GpuRenderer {
                 .ok_or_else(|| GpuError::Allocation("upload buffer is not mapped".into()))?
                 .copy_from_slice(&bytes);
             buffers.insert(id, buffer.raw);
-            ctx.uploads.push(buffer);
+            self.uploads.push(buffer);
         }
-        ctx.readbacks.clear();
+        self.readbacks.clear();
         for rb in readbacks.into_iter().filter(|rb| graph.buffer_usage.contains_key(&rb.buffer)) {
             let desc = BufferDesc {
                 size: rb.size(),
@@ -208,58 +239,61 @@ impl GpuRenderer {
             };
             let buffer = Buffer::new(&device, &format!("readback {:?}", rb.kind), desc)?;
             buffers.insert(rb.buffer, buffer.raw);
-            ctx.readbacks.push((rb, buffer));
+            self.readbacks.push((rb, buffer));
         }
+        Ok(RecordCtx { device, cmd: self.cmd, images, buffers, error: None })
+    }
 
-        let cmd = ctx.cmd;
-        let mut record = RecordCtx { device: device.clone(), cmd, images, buffers, error: None };
-        profiler.cpu("record", |_| -> Result<(), GpuError> {
-            // SAFETY: the context's previous submission has retired, so its pool can be reset.
-            unsafe {
-                device.raw.reset_command_pool(ctx.pool, vk::CommandPoolResetFlags::empty())?;
-                device.raw.begin_command_buffer(
-                    cmd,
-                    &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-                )?;
+    /// Records every scheduled pass: a debug label, a timestamp scope with the pass's barriers
+    /// inside it, the pass itself.
+    fn record(&mut self, graph: CompiledGraph<RecordCtx>, record: &mut RecordCtx) -> Result<(), GpuError> {
+        let device = self.device.clone();
+        let cmd = self.cmd;
+        // SAFETY: the context's previous submission has retired, so its pool can be reset.
+        unsafe {
+            device.raw.reset_command_pool(self.pool, vk::CommandPoolResetFlags::empty())?;
+            device.raw.begin_command_buffer(
+                cmd,
+                &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+            )?;
+        }
+        self.timestamps.reset(cmd);
+        for pass in graph.scheduled {
+            begin_label(&device, cmd, &pass.name);
+            let scope = self.timestamps.begin(cmd, &pass.name);
+            record_barriers(&device, record, &pass.barriers);
+            if let Some(f) = pass.record {
+                f(record);
             }
-            ctx.timestamps.reset(cmd);
-            for pass in graph.scheduled {
-                begin_label(&device, cmd, &pass.name);
-                let scope = ctx.timestamps.begin(cmd, &pass.name);
-                record_barriers(&device, &record, &pass.barriers);
-                if let Some(f) = pass.record {
-                    f(&mut record);
-                }
-                ctx.timestamps.end(cmd, scope);
-                end_label(&device, cmd);
-                if let Some(e) = record.error.take() {
-                    return Err(GpuError::Shader(format!("pass {}: {e}", pass.name)));
-                }
+            self.timestamps.end(cmd, scope);
+            end_label(&device, cmd);
+            if let Some(e) = record.error.take() {
+                return Err(GpuError::Shader(format!("pass {}: {e}", pass.name)));
             }
-            // Readback copies must be visible to the host once the fence signals.
-            let to_host = vk::MemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
-                .src_access_mask(vk::AccessFlags2::MEMORY_WRITE)
-                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-                .dst_access_mask(vk::AccessFlags2::HOST_READ);
-            pipeline_barrier(&device, cmd, &[], &[], &[to_host]);
-            unsafe { device.raw.end_command_buffer(cmd) }?;
-            Ok(())
-        })?;
+        }
+        // Readback copies must be visible to the host once the fence signals.
+        let to_host = vk::MemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+            .src_access_mask(vk::AccessFlags2::MEMORY_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+            .dst_access_mask(vk::AccessFlags2::HOST_READ);
+        pipeline_barrier(&device, cmd, &[], &[], &[to_host]);
+        // SAFETY: recording began above.
+        unsafe { device.raw.end_command_buffer(cmd) }?;
+        Ok(())
+    }
 
-        profiler.cpu("submit", |p| -> Result<(), GpuError> {
-            let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
-            let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
-            // SAFETY: the command buffer is complete; the fence is unsignalled.
-            unsafe {
-                device.raw.reset_fences(&[ctx.fence])?;
-                ctx.submitted_at_ns = p.now_ns();
-                device.raw.queue_submit2(device.queue, &submit, ctx.fence)?;
-            }
-            Ok(())
-        })?;
-        ctx.in_flight = true;
-        ctx.frame_number = profiler.frame;
+    fn submit(&mut self, profiler: &Profiler) -> Result<(), GpuError> {
+        let device = &self.device;
+        let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(self.cmd)];
+        let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
+        // SAFETY: the command buffer is complete; the fence is unsignalled after the reset.
+        unsafe {
+            device.raw.reset_fences(&[self.fence])?;
+            self.submitted_at_ns = profiler.now_ns();
+            device.raw.queue_submit2(device.queue, &submit, self.fence)?;
+        }
+        self.in_flight = true;
         Ok(())
     }
 }
