@@ -91,6 +91,16 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
         scene.lighting.sun.apparent_elevation_deg(),
         scene.lighting.sun.azimuth_deg
     );
+    let l = &scene.lighting;
+    let e_sky = crate::sky::colour::luminance(crate::sky::sh::irradiance(&l.sky_sh, glam::DVec3::Z));
+    eprintln!(
+        "light: {} sky (T {}), sun {:.1} klux at normal incidence, sky {:.1} klux on the ground, exposure x{:.4}",
+        scene.file.sky.model.name(),
+        scene.file.sky.turbidity,
+        crate::sky::colour::luminance(l.sun_colour.as_dvec3()) * std::f64::consts::PI,
+        e_sky,
+        l.exposure_scale
+    );
     if args.explain {
         let compiled = crate::renderer::compile_for_explain(&scene, &aovs);
         print!("{}", crate::graph::explain(&compiled));
