@@ -123,7 +123,13 @@ fn sun_disc_has_the_solar_model_angular_size_on_both_backends() {
     let d = daylit::sun::enu_to_scene(scene.lighting.sun.enu(), 0.0);
     let pos = glam::DVec3::new(0.0, 1.7, 90.0);
     let target = pos + d * 100.0;
-    let desc = CameraDesc { position: pos.to_array(), target: target.to_array(), vfov_deg: 2.0, intrinsics: None, near_m: Some(0.05) };
+    let desc = CameraDesc {
+        position: pos.to_array(),
+        target: target.to_array(),
+        vfov_deg: 2.0,
+        intrinsics: None,
+        near_m: Some(0.05),
+    };
     scene.camera = Camera::from_desc(&desc, 200, 200).unwrap();
     let (instance, device) = common::gpu();
     let gpu = {

@@ -74,6 +74,7 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
     let aovs = parse_aovs(&args.aov)?;
     let mut rows = Vec::new();
     let mut device_name = String::from("-");
+    let mut last_frames = Vec::new();
     for &backend in &args.backends {
         let mut profiler = Profiler::default();
         let name = match backend {
@@ -82,17 +83,21 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
                 device_name = renderer.device.info.name.clone();
                 // One warm-up frame creates the transient images and pipelines' first use.
                 renderer.render(&scene, &aovs, 1, &mut Profiler::default()).map_err(|e| e.to_string())?;
+                // One frame at a time: on lavapipe the "GPU" is the CPU, and overlapping the next
+                // frame's recording with this one's execution would blur the per-pass times.
                 let bar = progress(args.frames as u64, "gpu frames");
+                let mut frame = None;
                 for _ in 0..args.frames {
-                    renderer.render(&scene, &aovs, 1, &mut profiler).map_err(|e| e.to_string())?;
+                    frame = Some(renderer.render(&scene, &aovs, 1, &mut profiler).map_err(|e| e.to_string())?);
                     bar.inc(1);
                 }
+                last_frames.extend(frame.map(|f| ("gpu", f)));
                 bar.finish_and_clear();
                 add_gpu_frame_totals(&mut profiler);
                 "gpu"
             }
             Backend::Cpu => {
-                render_cpu(&scene, &aovs, args.frames, &mut profiler);
+                last_frames.push(("cpu", render_cpu(&scene, &aovs, args.frames, &mut profiler)));
                 "cpu"
             }
         };
@@ -112,7 +117,28 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
             });
         }
     }
-    write_files(&args, &path, &scene, &device_name, &rows)
+    let accuracy = compare_with_twin(&last_frames);
+    write_files(&args, &path, &scene, &device_name, &rows, accuracy)
+}
+
+/// The GPU frame against the CPU twin's (the ground truth): RMS relative HDR error and the
+/// fraction of pixels off by more than 0.5%, so the time figures come with their accuracy.
+fn compare_with_twin(frames: &[(&str, crate::frame::FrameImages)]) -> Option<(f64, f64)> {
+    let gpu = &frames.iter().find(|f| f.0 == "gpu")?.1;
+    let cpu = &frames.iter().find(|f| f.0 == "cpu")?.1;
+    let peak = cpu.hdr.iter().flat_map(|p| p[..3].iter()).fold(0f32, |m, v| m.max(*v)) as f64;
+    let (mut sq, mut off, mut n) = (0.0, 0usize, 0usize);
+    for (g, c) in gpu.hdr.iter().zip(&cpu.hdr) {
+        let mut worst = 0f64;
+        for k in 0..3 {
+            let e = (g[k] as f64 - c[k] as f64).abs() / (c[k] as f64).abs().max(1e-3 * peak);
+            sq += e * e;
+            worst = worst.max(e);
+            n += 1;
+        }
+        off += (worst > 5e-3) as usize;
+    }
+    Some(((sq / n.max(1) as f64).sqrt(), off as f64 / gpu.hdr.len().max(1) as f64))
 }
 
 /// Sum of the GPU pass times of each frame, as one more span.
@@ -135,6 +161,7 @@ fn write_files(
     scene: &crate::scene::Scene,
     device: &str,
     rows: &[Row],
+    accuracy: Option<(f64, f64)>,
 ) -> Result<(), String> {
     let dir = &args.output;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -157,6 +184,7 @@ fn write_files(
         "frames": args.frames,
         "device": device,
         "rows": rows,
+        "gpu_vs_cpu_twin": accuracy.map(|(rms, off)| serde_json::json!({"rms_relative_error": rms, "fraction_of_pixels_beyond_0.5_percent": off})),
     });
     let json_path = dir.join("bench.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&json).unwrap()).map_err(|e| err(&json_path, e))?;
@@ -173,6 +201,14 @@ fn write_files(
             md,
             "| {} | {} | {} | {:.3} | {:.3} | {:.3} |",
             r.backend, r.track, r.span, r.min_ms, r.median_ms, r.max_ms
+        )
+        .unwrap();
+    }
+    if let Some((rms, off)) = accuracy {
+        writeln!(
+            md,
+            "\nGPU against the CPU twin (ground truth), HDR colour: RMS relative error {rms:.2e}, {:.3}% of pixels off by more than 0.5%.",
+            off * 100.0
         )
         .unwrap();
     }
