@@ -68,8 +68,8 @@ fn bench_writes_csv_json_and_markdown_for_both_backends() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("bench.json")).unwrap()).unwrap();
     assert_eq!(json["frames"], 2);
-    let rms = json["gpu_vs_cpu_twin"]["rms_relative_error"].as_f64().expect("accuracy beside the times");
-    assert!(rms < 1e-2, "GPU vs CPU twin RMS relative error {rms}");
+    let median = json["gpu_vs_cpu_twin"]["median"].as_f64().expect("accuracy beside the times");
+    assert!(median < 1e-3, "GPU vs CPU twin median relative error {median}");
     assert!(std::fs::read_to_string(dir.join("bench.md")).unwrap().contains("| gpu | gpu | gbuffer |"));
     assert!(stdout.contains("# daylit bench"));
 }

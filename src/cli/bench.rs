@@ -121,24 +121,39 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
     write_files(&args, &path, &scene, &device_name, &rows, accuracy)
 }
 
-/// The GPU frame against the CPU twin's (the ground truth): RMS relative HDR error and the
-/// fraction of pixels off by more than 0.5%, so the time figures come with their accuracy.
-fn compare_with_twin(frames: &[(&str, crate::frame::FrameImages)]) -> Option<(f64, f64)> {
+/// How far the GPU frame is from the CPU twin's (the ground truth), per pixel: the largest
+/// relative error of its three HDR channels (relative to the channel, floored at 1e-3 of the
+/// frame's peak so black pixels do not divide by zero).
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+struct TwinError {
+    median: f64,
+    p999: f64,
+    max: f64,
+    pixels_beyond_half_percent: usize,
+    pixels: usize,
+}
+
+fn compare_with_twin(frames: &[(&str, crate::frame::FrameImages)]) -> Option<TwinError> {
     let gpu = &frames.iter().find(|f| f.0 == "gpu")?.1;
     let cpu = &frames.iter().find(|f| f.0 == "cpu")?.1;
     let peak = cpu.hdr.iter().flat_map(|p| p[..3].iter()).fold(0f32, |m, v| m.max(*v)) as f64;
-    let (mut sq, mut off, mut n) = (0.0, 0usize, 0usize);
-    for (g, c) in gpu.hdr.iter().zip(&cpu.hdr) {
-        let mut worst = 0f64;
-        for k in 0..3 {
-            let e = (g[k] as f64 - c[k] as f64).abs() / (c[k] as f64).abs().max(1e-3 * peak);
-            sq += e * e;
-            worst = worst.max(e);
-            n += 1;
-        }
-        off += (worst > 5e-3) as usize;
-    }
-    Some(((sq / n.max(1) as f64).sqrt(), off as f64 / gpu.hdr.len().max(1) as f64))
+    let mut errors: Vec<f64> = gpu
+        .hdr
+        .iter()
+        .zip(&cpu.hdr)
+        .map(|(g, c)| {
+            (0..3).map(|k| (g[k] as f64 - c[k] as f64).abs() / (c[k] as f64).abs().max(1e-3 * peak)).fold(0.0, f64::max)
+        })
+        .collect();
+    errors.sort_by(|a, b| a.total_cmp(b));
+    let at = |q: f64| errors[((errors.len() - 1) as f64 * q) as usize];
+    Some(TwinError {
+        median: at(0.5),
+        p999: at(0.999),
+        max: at(1.0),
+        pixels_beyond_half_percent: errors.iter().filter(|&&e| e > 5e-3).count(),
+        pixels: errors.len(),
+    })
 }
 
 /// Sum of the GPU pass times of each frame, as one more span.
@@ -161,7 +176,7 @@ fn write_files(
     scene: &crate::scene::Scene,
     device: &str,
     rows: &[Row],
-    accuracy: Option<(f64, f64)>,
+    accuracy: Option<TwinError>,
 ) -> Result<(), String> {
     let dir = &args.output;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -184,7 +199,7 @@ fn write_files(
         "frames": args.frames,
         "device": device,
         "rows": rows,
-        "gpu_vs_cpu_twin": accuracy.map(|(rms, off)| serde_json::json!({"rms_relative_error": rms, "fraction_of_pixels_beyond_0.5_percent": off})),
+        "gpu_vs_cpu_twin": accuracy,
     });
     let json_path = dir.join("bench.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&json).unwrap()).map_err(|e| err(&json_path, e))?;
@@ -204,11 +219,11 @@ fn write_files(
         )
         .unwrap();
     }
-    if let Some((rms, off)) = accuracy {
+    if let Some(e) = accuracy {
         writeln!(
             md,
-            "\nGPU against the CPU twin (ground truth), HDR colour: RMS relative error {rms:.2e}, {:.3}% of pixels off by more than 0.5%.",
-            off * 100.0
+            "\nGPU against the CPU twin (ground truth), HDR colour, per-pixel relative error: median {:.1e}, 99.9th percentile {:.1e}, max {:.2} ({} of {} pixels beyond 0.5%: silhouette pixels where the rasteriser and the ray caster pick different triangles).",
+            e.median, e.p999, e.max, e.pixels_beyond_half_percent, e.pixels
         )
         .unwrap();
     }
