@@ -118,7 +118,7 @@ pub fn run(args: BenchSunArgs) -> Result<(), String> {
         });
         writeln!(
             md,
-            "| {} | {worst:.6} | {rms:.6} | {worst_m:.6} | {rms_m:.6} | {single:.0} | {batched:.0} |",
+            "| {} | {worst:.2e} | {rms:.2e} | {worst_m:.2e} | {rms_m:.2e} | {single:.0} | {batched:.0} |",
             alg.name()
         )
         .unwrap();
