@@ -142,11 +142,5 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
         rayon::current_num_threads()
     )
     .unwrap();
-    std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
-    let (c, m) = (args.output.join("bench_sky.csv"), args.output.join("bench_sky.md"));
-    std::fs::write(&c, csv).map_err(|e| format!("{}: {e}", c.display()))?;
-    std::fs::write(&m, &md).map_err(|e| format!("{}: {e}", m.display()))?;
-    print!("{md}");
-    eprintln!("wrote {} and {}", c.display(), m.display());
-    Ok(())
+    super::report::write_report(&args.output, "bench_sky", &csv, &md)
 }

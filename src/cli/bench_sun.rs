@@ -125,11 +125,5 @@ pub fn run(args: BenchSunArgs) -> Result<(), String> {
         writeln!(csv, "{},{worst},{rms},{worst_m},{rms_m},{single},{batched}", alg.name()).unwrap();
     }
     md.push_str("\nPSA and the Preetham formula have no shared time terms, so their batched figure is the same loop at one instant.\n");
-    std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
-    let (c, m) = (args.output.join("bench_sun.csv"), args.output.join("bench_sun.md"));
-    std::fs::write(&c, csv).map_err(|e| format!("{}: {e}", c.display()))?;
-    std::fs::write(&m, &md).map_err(|e| format!("{}: {e}", m.display()))?;
-    print!("{md}");
-    eprintln!("wrote {} and {}", c.display(), m.display());
-    Ok(())
+    super::report::write_report(&args.output, "bench_sun", &csv, &md)
 }

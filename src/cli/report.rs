@@ -41,3 +41,14 @@ pub fn timing_table(profiler: &Profiler) -> String {
     }
     out
 }
+
+/// Writes `DIR/STEM.csv` and `DIR/STEM.md` and prints the Markdown.
+pub fn write_report(dir: &std::path::Path, stem: &str, csv: &str, md: &str) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let (c, m) = (dir.join(format!("{stem}.csv")), dir.join(format!("{stem}.md")));
+    std::fs::write(&c, csv).map_err(|e| format!("{}: {e}", c.display()))?;
+    std::fs::write(&m, md).map_err(|e| format!("{}: {e}", m.display()))?;
+    print!("{md}");
+    eprintln!("wrote {} and {}", c.display(), m.display());
+    Ok(())
+}
