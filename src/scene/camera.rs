@@ -120,3 +120,21 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod straight_up_and_down {
+    use super::*;
+
+    #[test]
+    fn camera_looking_straight_down_or_up_has_a_finite_orthonormal_frame() {
+        for target in [[0.0, -10.0, 0.0], [0.0, 10.0, 0.0]] {
+            let desc = CameraDesc { position: [0.0, 0.0, 0.0], target, vfov_deg: 40.0, intrinsics: None, near_m: None };
+            let c = Camera::from_desc(&desc, 32, 32).unwrap();
+            for v in [c.forward, c.right, c.up] {
+                assert!(v.is_finite() && (v.length() - 1.0).abs() < 1e-12);
+            }
+            assert!(c.forward.dot(c.right).abs() < 1e-12 && c.forward.dot(c.up).abs() < 1e-12);
+            assert!(c.view_projection().is_finite());
+        }
+    }
+}

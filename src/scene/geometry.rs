@@ -122,3 +122,25 @@ pub fn smooth_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
     }
     normals.iter().map(|n| n.normalize_or_zero()).collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn degenerate_triangles_and_bad_normals_never_give_nan_normals() {
+        let mesh = MeshData {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0, Vec3::Y],
+            // A zero normal, a NaN normal and two fine ones.
+            normals: vec![Vec3::ZERO, Vec3::NAN, Vec3::Z, Vec3::Z],
+            albedo: vec![Vec3::ONE; 4],
+            indices: vec![0, 1, 2, 0, 1, 3],
+        };
+        let mut g = SceneGeometry::default();
+        g.push_object("degenerate", &mesh, Mat4::from_scale(Vec3::new(1.0, 2.0, 3.0)), true, true);
+        for v in &g.vertices {
+            let n = Vec3::from(v.normal);
+            assert!(n.is_finite() && (n.length() - 1.0).abs() < 1e-5, "{n}");
+        }
+    }
+}
