@@ -110,8 +110,14 @@ impl Instance {
                 return Err(GpuError::NoValidationLayer);
             }
             layers.push(VALIDATION_LAYER.as_ptr());
-            extensions.push(ext::debug_utils::NAME.as_ptr());
             extensions.push(ext::validation_features::NAME.as_ptr());
+        }
+        // Debug utils (object names and pass labels) whenever the loader offers it, so a
+        // RenderDoc capture of a release build reads as well as one of a debug build.
+        let offered = unsafe { entry.enumerate_instance_extension_properties(None) }?;
+        let has_debug_utils = offered.iter().any(|e| e.extension_name_as_c_str().ok() == Some(ext::debug_utils::NAME));
+        if settings.enabled || has_debug_utils {
+            extensions.push(ext::debug_utils::NAME.as_ptr());
         }
         let app = vk::ApplicationInfo::default()
             .application_name(c"daylit")
@@ -138,12 +144,10 @@ impl Instance {
             Err(vk::Result::ERROR_INCOMPATIBLE_DRIVER) => return Err(GpuError::NoDevice),
             Err(e) => return Err(e.into()),
         };
-        let (debug_utils, messenger) = if settings.enabled {
-            let du = ext::debug_utils::Instance::new(&entry, &raw);
-            let m = unsafe { du.create_debug_utils_messenger(&messenger_info(&validation), None) }?;
-            (Some(du), m)
-        } else {
-            (None, vk::DebugUtilsMessengerEXT::null())
+        let debug_utils = (settings.enabled || has_debug_utils).then(|| ext::debug_utils::Instance::new(&entry, &raw));
+        let messenger = match (&debug_utils, settings.enabled) {
+            (Some(du), true) => unsafe { du.create_debug_utils_messenger(&messenger_info(&validation), None) }?,
+            _ => vk::DebugUtilsMessengerEXT::null(),
         };
         Ok(Self { entry, raw, debug_utils, messenger, validation, settings })
     }
@@ -154,7 +158,7 @@ impl Drop for Instance {
         // SAFETY: the device and everything created from this instance is gone by now (the
         // `Device` holds an `Arc<Instance>`), so the instance can be destroyed.
         unsafe {
-            if let Some(du) = &self.debug_utils {
+            if let (Some(du), false) = (&self.debug_utils, self.messenger == vk::DebugUtilsMessengerEXT::null()) {
                 du.destroy_debug_utils_messenger(self.messenger, None);
             }
             self.raw.destroy_instance(None);
