@@ -79,7 +79,7 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
         let mut profiler = Profiler::default();
         let name = match backend {
             Backend::Gpu => {
-                let (_instance, mut renderer) = open_gpu(&args.device, &scene)?;
+                let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
                 device_name = renderer.device.info.name.clone();
                 // One warm-up frame creates the transient images and pipelines' first use.
                 renderer.render(&scene, &aovs, 1, &mut Profiler::default()).map_err(|e| e.to_string())?;
@@ -93,6 +93,8 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
                 }
                 last_frames.extend(frame.map(|f| ("gpu", f)));
                 bar.finish_and_clear();
+                drop(renderer);
+                super::render::check_validation(&instance)?;
                 add_gpu_frame_totals(&mut profiler);
                 "gpu"
             }

@@ -93,7 +93,7 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
         let gpu_ms = if args.no_gpu {
             f64::NAN
         } else {
-            let (_instance, mut renderer) = open_gpu(&args.device, &scene)?;
+            let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
             device_name = renderer.device.info.name.clone();
             renderer.render(&scene, &[], 1, &mut Profiler::default()).map_err(|e| e.to_string())?;
             let mut profiler = Profiler::default();
@@ -104,6 +104,8 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
                 .filter(|s| s.track == Track::Gpu && s.name == "sky-background")
                 .map(|s| s.duration_ns as f64 * 1e-6)
                 .collect();
+            drop(renderer);
+            super::render::check_validation(&instance)?;
             summarise(&times).median
         };
         let sky = scene.lighting.sky;

@@ -72,6 +72,20 @@ pub fn open_gpu(args: &DeviceArgs, scene: &Scene) -> Result<(Arc<Instance>, GpuR
     Ok((instance, renderer))
 }
 
+/// Under validation, any message the layer reported fails the command (after the GPU objects
+/// are gone, so their destruction is covered too).
+pub fn check_validation(instance: &Instance) -> Result<(), String> {
+    if !instance.settings.enabled {
+        return Ok(());
+    }
+    let n = instance.validation.count();
+    eprintln!("validation: {n} message(s)");
+    if n > 0 {
+        return Err(format!("the Vulkan validation layer reported {n} message(s); see above"));
+    }
+    Ok(())
+}
+
 pub fn run(args: RenderArgs) -> Result<(), String> {
     let path = scene_path(args.scene.clone());
     let mut profiler = Profiler::default();
@@ -110,13 +124,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
             let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
             let frame = renderer.render(&scene, &aovs, args.frames, &mut profiler).map_err(|e| e.to_string())?;
             drop(renderer);
-            if instance.settings.enabled {
-                let n = instance.validation.count();
-                eprintln!("validation: {n} message(s)");
-                if n > 0 {
-                    return Err(format!("the Vulkan validation layer reported {n} message(s); see above"));
-                }
-            }
+            check_validation(&instance)?;
             frame
         }
         Backend::Cpu => render_cpu(&scene, &aovs, args.frames, &mut profiler),
