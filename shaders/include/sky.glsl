@@ -32,15 +32,15 @@ vec3 gamut_map_constant_luminance(vec3 rgb) {
     return max(rgb + t * (vec3(y) - rgb), vec3(0.0));
 }
 
-float perez_f(vec4 abcd, float e, float cos_theta, float gamma) {
-    float cg = cos(gamma);
+float perez_f(vec4 abcd, float e, float cos_theta, float gamma, float cg) {
     return (1.0 + abcd.x * exp(abcd.y / cos_theta)) * (1.0 + abcd.z * exp(abcd.w * gamma) + e * cg * cg);
 }
 
 vec3 preetham_rgb(float cos_theta, float gamma) {
-    float x = sky.zenith.y * perez_f(sky.perez[2], sky.perez[3].x, cos_theta, gamma) / sky.perez[3].y;
-    float y = sky.zenith.z * perez_f(sky.perez[4], sky.perez[5].x, cos_theta, gamma) / sky.perez[5].y;
-    float Y = sky.zenith.x * perez_f(sky.perez[0], sky.perez[1].x, cos_theta, gamma) / sky.perez[1].y;
+    float cg = cos(gamma);  // shared by the three distributions
+    float x = sky.zenith.y * perez_f(sky.perez[2], sky.perez[3].x, cos_theta, gamma, cg) / sky.perez[3].y;
+    float y = sky.zenith.z * perez_f(sky.perez[4], sky.perez[5].x, cos_theta, gamma, cg) / sky.perez[5].y;
+    float Y = sky.zenith.x * perez_f(sky.perez[0], sky.perez[1].x, cos_theta, gamma, cg) / sky.perez[1].y;
     vec3 xyz = vec3(x * Y / y, Y, (1.0 - x - y) * Y / y);
     vec3 rgb = vec3(
         3.2406 * xyz.x - 1.5372 * xyz.y - 0.4986 * xyz.z,
