@@ -76,6 +76,9 @@ fn ns_per_eval(repeats: u32, n: usize, mut f: impl FnMut()) -> f64 {
 
 pub fn run(args: BenchSunArgs) -> Result<(), String> {
     let rows = load(&args.reference)?;
+    if rows.is_empty() {
+        return Err(format!("{}: no reference rows", args.reference.display()));
+    }
     let modern: Vec<&Row> = rows.iter().filter(|r| (1950..=2050).contains(&r.when.year())).collect();
     let mut md = format!(
         "# daylit bench sun\n\n{} reference rows ({} in 1950-2050) from `{}`. Angular error: the angle between the algorithm's and SPA's (unrefracted) sun directions. Time: median over {} runs, ns per evaluation; batched = all rows' sites at one instant.\n\n| algorithm | worst error deg | RMS error deg | worst 1950-2050 | RMS 1950-2050 | ns single | ns batched |\n|---|---:|---:|---:|---:|---:|---:|\n",

@@ -26,6 +26,14 @@ fn longitude(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
+fn positive_height(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if !(v > 0.0 && v.is_finite()) {
+        return Err(format!("height {v} must be a positive number of metres"));
+    }
+    Ok(v)
+}
+
 #[derive(Debug, clap::Args)]
 #[command(args_conflicts_with_subcommands = true)]
 pub struct SunArgs {
@@ -53,7 +61,7 @@ pub struct SunArgs {
     #[arg(long, value_enum, default_value = "spa")]
     pub algorithm: Algorithm,
     /// Height of a pole, metres: prints its shadow's length and direction.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = positive_height)]
     pub height: Option<f64>,
     /// Azimuth a façade faces, degrees east of north: prints HSA and VSA.
     #[arg(long, allow_negative_numbers = true)]

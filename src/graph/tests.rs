@@ -84,10 +84,8 @@ fn read_after_write_gets_one_barrier_and_second_reader_none() {
     assert_eq!(on_a[0].old_layout, vk::ImageLayout::GENERAL);
     let second = &cg.scheduled[2].barriers;
     assert!(second.iter().all(|b| b.resource != a), "a is already visible to compute reads: {second:?}");
-    assert!(second.iter().any(|b| b.resource == b_id(b)), "b was written by read1");
-    fn b_id(b: &Barrier) -> ResourceId {
-        b.resource
-    }
+    let on_b = second.iter().find(|x| x.resource == b).expect("b was written by read1, so read2 waits for it");
+    assert_eq!(on_b.src_access, vk::AccessFlags2::SHADER_STORAGE_WRITE);
 }
 
 #[test]
