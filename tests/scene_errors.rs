@@ -104,5 +104,5 @@ fn malformed_gltf_is_an_error_not_a_panic() {
     let scene = dir.join("scene.toml");
     let text = format!("{GOOD}\n[[object]]\ngltf = \"broken.gltf\"\n");
     let e = Scene::from_toml(&scene, &text).map(|_| ()).unwrap_err().to_string();
-    assert!(e.contains("broken.gltf") && e.contains("cannot read glTF"), "{e}");
+    assert!(e.contains("broken.gltf") && e.contains("invalid glTF JSON") && e.contains("line 1 column 46"), "{e}");
 }

@@ -1,4 +1,4 @@
-//! Sky models against independent implementations (../shared/reference/sky), and a dense sweep
+//! Sky models against independent implementations (tests/data/reference/sky), and a dense sweep
 //! of what the renderer uses.
 
 mod common;

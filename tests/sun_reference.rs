@@ -1,5 +1,5 @@
 //! Sun positions and events against NREL SPA values computed by an independent implementation
-//! (pvlib 0.16.1; see ../shared/reference/README.md).
+//! (pvlib 0.16.1; see tests/data/reference/README.md).
 
 mod common;
 

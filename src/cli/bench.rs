@@ -182,7 +182,6 @@ fn write_files(
 ) -> Result<(), String> {
     let dir = &args.output;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let err = |p: &PathBuf, e: std::io::Error| format!("{}: {e}", p.display());
     let mut csv = String::from("backend,track,span,min_ms,median_ms,max_ms,samples\n");
     for r in rows {
         writeln!(
@@ -193,7 +192,7 @@ fn write_files(
         .unwrap();
     }
     let csv_path = dir.join("bench.csv");
-    std::fs::write(&csv_path, csv).map_err(|e| err(&csv_path, e))?;
+    crate::output::atomic::write(&csv_path, csv.as_bytes())?;
     let json = serde_json::json!({
         "scene": path.display().to_string(),
         "width": scene.camera.width,
@@ -204,7 +203,7 @@ fn write_files(
         "gpu_vs_cpu_twin": accuracy,
     });
     let json_path = dir.join("bench.json");
-    std::fs::write(&json_path, serde_json::to_string_pretty(&json).unwrap()).map_err(|e| err(&json_path, e))?;
+    crate::output::atomic::write(&json_path, serde_json::to_string_pretty(&json).unwrap_or_default().as_bytes())?;
     let mut md = format!(
         "# daylit bench\n\nScene `{}` at {}x{}, {} frames, GPU device: {}.\n\n| backend | track | span | min ms | median ms | max ms |\n|---|---|---|---:|---:|---:|\n",
         path.display(),
@@ -230,7 +229,7 @@ fn write_files(
         .unwrap();
     }
     let md_path = dir.join("bench.md");
-    std::fs::write(&md_path, &md).map_err(|e| err(&md_path, e))?;
+    crate::output::atomic::write(&md_path, md.as_bytes())?;
     print!("{md}");
     eprintln!("wrote {}, {}, {}", csv_path.display(), json_path.display(), md_path.display());
     Ok(())

@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use chrono::{DateTime, Datelike, Utc};
@@ -14,9 +14,10 @@ use crate::sun::{self, Algorithm, Atmosphere, Site, SunPosition};
 
 #[derive(Debug, clap::Args)]
 pub struct BenchSunArgs {
-    /// SPA reference rows (see ../shared/reference/README.md).
-    #[arg(long, default_value = "../shared/reference/sun/spa_positions.csv")]
-    pub reference: PathBuf,
+    /// SPA reference rows (columns as in `tests/data/reference/README.md`); default: the
+    /// repository's copy of the NREL SPA reference, embedded in the binary.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
     /// Timing repeats over all rows; the median is reported.
     #[arg(long, default_value_t = 15)]
     pub repeats: u32,
@@ -31,10 +32,25 @@ struct Row {
     truth: SunPosition,
 }
 
-fn load(path: &PathBuf) -> Result<Vec<Row>, String> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let h = r.headers().map_err(|e| e.to_string())?.clone();
-    let col = |n: &str| h.iter().position(|c| c == n).ok_or_else(|| format!("{}: no column {n}", path.display()));
+/// The default reference: `tests/data/reference/sun/spa_positions.csv`, so `bench sun` works
+/// from any directory and in a clone with nothing beside it.
+const EMBEDDED_REFERENCE: &str = include_str!("../../tests/data/reference/sun/spa_positions.csv");
+const EMBEDDED_NAME: &str = "tests/data/reference/sun/spa_positions.csv (embedded)";
+
+fn load_reference(path: Option<&Path>) -> Result<(Vec<Row>, String), String> {
+    match path {
+        None => Ok((load(EMBEDDED_REFERENCE.as_bytes(), EMBEDDED_NAME)?, EMBEDDED_NAME.to_string())),
+        Some(p) => {
+            let file = std::fs::File::open(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            Ok((load(std::io::BufReader::new(file), &p.display().to_string())?, p.display().to_string()))
+        }
+    }
+}
+
+fn load(input: impl std::io::Read, name: &str) -> Result<Vec<Row>, String> {
+    let mut r = csv::Reader::from_reader(input);
+    let h = r.headers().map_err(|e| format!("{name}: {e}"))?.clone();
+    let col = |n: &str| h.iter().position(|c| c == n).ok_or_else(|| format!("{name}: no column {n}"));
     let (la, lo, el, ts, pr, te, dt, ze, az) = (
         col("latitude")?,
         col("longitude")?,
@@ -48,15 +64,18 @@ fn load(path: &PathBuf) -> Result<Vec<Row>, String> {
     );
     let mut rows = Vec::new();
     for (i, rec) in r.records().enumerate() {
-        let rec = rec.map_err(|e| format!("{} line {}: {e}", path.display(), i + 2))?;
+        let rec = rec.map_err(|e| format!("{name} line {}: {e}", i + 2))?;
+        let field = |k: usize| rec.get(k).unwrap_or("");
         let f = |k: usize| {
-            rec[k]
-                .parse::<f64>()
-                .map_err(|_| format!("{} line {}: '{}' is not a number", path.display(), i + 2, &rec[k]))
+            let v = field(k);
+            v.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("{name} line {}: '{v}' is not a finite number", i + 2))
         };
         rows.push(Row {
-            site: Site::new(f(la)?, f(lo)?, f(el)?)?,
-            when: parse_utc(&rec[ts])?,
+            site: Site::new(f(la)?, f(lo)?, f(el)?).map_err(|e| format!("{name} line {}: {e}", i + 2))?,
+            when: parse_utc(field(ts)).map_err(|e| format!("{name} line {}: {e}", i + 2))?,
             atm: Atmosphere { pressure_hpa: f(pr)?, temperature_c: f(te)?, delta_t_s: f(dt)? },
             truth: SunPosition { zenith_deg: f(ze)?, apparent_zenith_deg: f(ze)?, azimuth_deg: f(az)? },
         });
@@ -75,14 +94,14 @@ fn ns_per_eval(repeats: u32, n: usize, mut f: impl FnMut()) -> f64 {
 }
 
 pub fn run(args: BenchSunArgs) -> Result<(), String> {
-    let rows = load(&args.reference)?;
+    let (rows, reference) = load_reference(args.reference.as_deref())?;
     if rows.is_empty() {
-        return Err(format!("{}: no reference rows", args.reference.display()));
+        return Err(format!("{reference}: no reference rows"));
     }
     let modern: Vec<&Row> = rows.iter().filter(|r| (1950..=2050).contains(&r.when.year())).collect();
     let mut md = format!(
         "# daylit bench sun\n\n{} reference rows ({} in 1950-2050) from `{}`. Angular error: the angle between the algorithm's and SPA's (unrefracted) sun directions. Time: median over {} runs, ns per evaluation; batched = all rows' sites at one instant.\n\n| algorithm | worst error deg | RMS error deg | worst 1950-2050 | RMS 1950-2050 | ns single | ns batched |\n|---|---:|---:|---:|---:|---:|---:|\n",
-        rows.len(), modern.len(), args.reference.display(), args.repeats
+        rows.len(), modern.len(), reference, args.repeats
     );
     let mut csv =
         String::from("algorithm,worst_deg,rms_deg,worst_1950_2050_deg,rms_1950_2050_deg,ns_single,ns_batched\n");

@@ -133,7 +133,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     println!("{}", report::timing_table(&profiler));
     if let Some(trace) = &args.trace {
         let json = serde_json::to_string(&profiler.chrome_trace()).map_err(|e| e.to_string())?;
-        std::fs::write(trace, json).map_err(|e| format!("{}: {e}", trace.display()))?;
+        crate::output::atomic::write(trace, json.as_bytes())?;
         eprintln!("trace: {}", trace.display());
     }
     Ok(())

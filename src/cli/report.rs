@@ -46,8 +46,8 @@ pub fn timing_table(profiler: &Profiler) -> String {
 pub fn write_report(dir: &std::path::Path, stem: &str, csv: &str, md: &str) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let (c, m) = (dir.join(format!("{stem}.csv")), dir.join(format!("{stem}.md")));
-    std::fs::write(&c, csv).map_err(|e| format!("{}: {e}", c.display()))?;
-    std::fs::write(&m, md).map_err(|e| format!("{}: {e}", m.display()))?;
+    crate::output::atomic::write(&c, csv.as_bytes())?;
+    crate::output::atomic::write(&m, md.as_bytes())?;
     print!("{md}");
     eprintln!("wrote {} and {}", c.display(), m.display());
     Ok(())

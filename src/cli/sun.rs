@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use chrono::{DateTime, Utc};
 use chrono_tz::Tz;
 
-use super::batch::{number, Batch};
+use super::batch::{self, number, Columns, Get};
 use crate::scene::time;
 use crate::sun::{self, events, shadow, Algorithm, Atmosphere, Site};
 
@@ -206,49 +206,60 @@ pub fn run(args: SunArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// `sun --batch`: positions.
+pub const POSITION_COLUMNS: Columns = Columns {
+    required: &["latitude", "longitude", "elevation_m", "timestamp_utc", "pressure_hPa", "temperature_C", "delta_t"],
+    added: &["zenith", "apparent_zenith", "azimuth", "elevation"],
+};
+
+/// `sun events --batch`: the local day's events.
+pub const EVENT_COLUMNS: Columns = Columns {
+    required: &["latitude", "longitude", "elevation_m", "tz", "local_date", "delta_t"],
+    added: &["status", "sunrise_utc", "transit_utc", "sunset_utc"],
+};
+
+/// One row of `sun --batch`.
+pub fn position_row(algorithm: Algorithm, get: &Get) -> Result<Vec<String>, String> {
+    let site = Site::new(number(get, "latitude")?, number(get, "longitude")?, number(get, "elevation_m")?)?;
+    let when = time::parse_utc(&get("timestamp_utc")?).map_err(|e| format!("timestamp_utc: {e}"))?;
+    let atm = Atmosphere {
+        pressure_hpa: number(get, "pressure_hPa")?,
+        temperature_c: number(get, "temperature_C")?,
+        delta_t_s: number(get, "delta_t")?,
+    };
+    let p = sun::position(algorithm, &site, &when, &atm)?;
+    Ok(vec![
+        p.zenith_deg.to_string(),
+        p.apparent_zenith_deg.to_string(),
+        p.azimuth_deg.to_string(),
+        p.apparent_elevation_deg().to_string(),
+    ])
+}
+
+/// One row of `sun events --batch`.
+pub fn events_row(get: &Get) -> Result<Vec<String>, String> {
+    let site = Site::new(number(get, "latitude")?, number(get, "longitude")?, number(get, "elevation_m")?)?;
+    let zone = time::parse_zone(&get("tz")?)?;
+    let d = get("local_date")?;
+    let date =
+        chrono::NaiveDate::parse_from_str(&d, "%Y-%m-%d").map_err(|_| format!("local_date '{d}' is not YYYY-MM-DD"))?;
+    let e = events::events_on_local_date(&site, zone, date, number(get, "delta_t")?)?;
+    Ok(vec![e.status.name().to_string(), fmt_time(e.sunrise), fmt_time(e.transit), fmt_time(e.sunset)])
+}
+
 fn run_batch(
     input: &std::path::Path,
     output: &std::path::Path,
     algorithm: Algorithm,
     keep_going: bool,
 ) -> Result<(), String> {
-    let required =
-        ["latitude", "longitude", "elevation_m", "timestamp_utc", "pressure_hPa", "temperature_C", "delta_t"];
-    let added = ["zenith", "apparent_zenith", "azimuth", "elevation"];
-    let mut batch = Batch::open(input, output, &required, &added, keep_going)?;
-    let n = batch.run(added.len(), |get| {
-        let site = Site::new(number(get, "latitude")?, number(get, "longitude")?, number(get, "elevation_m")?)?;
-        let when = time::parse_utc(&get("timestamp_utc")?).map_err(|e| format!("timestamp_utc: {e}"))?;
-        let atm = Atmosphere {
-            pressure_hpa: number(get, "pressure_hPa")?,
-            temperature_c: number(get, "temperature_C")?,
-            delta_t_s: number(get, "delta_t")?,
-        };
-        let p = sun::position(algorithm, &site, &when, &atm)?;
-        Ok(vec![
-            p.zenith_deg.to_string(),
-            p.apparent_zenith_deg.to_string(),
-            p.azimuth_deg.to_string(),
-            p.apparent_elevation_deg().to_string(),
-        ])
-    })?;
+    let n = batch::run_files(input, output, &POSITION_COLUMNS, keep_going, |get| position_row(algorithm, get))?;
     eprintln!("wrote {n} rows to {}", output.display());
     Ok(())
 }
 
 fn run_events_batch(args: EventsArgs) -> Result<(), String> {
-    let required = ["latitude", "longitude", "elevation_m", "tz", "local_date", "delta_t"];
-    let added = ["status", "sunrise_utc", "transit_utc", "sunset_utc"];
-    let mut batch = Batch::open(&args.batch, &args.output, &required, &added, args.keep_going)?;
-    let n = batch.run(added.len(), |get| {
-        let site = Site::new(number(get, "latitude")?, number(get, "longitude")?, number(get, "elevation_m")?)?;
-        let zone = time::parse_zone(&get("tz")?)?;
-        let d = get("local_date")?;
-        let date = chrono::NaiveDate::parse_from_str(&d, "%Y-%m-%d")
-            .map_err(|_| format!("local_date '{d}' is not YYYY-MM-DD"))?;
-        let e = events::events_on_local_date(&site, zone, date, number(get, "delta_t")?)?;
-        Ok(vec![e.status.name().to_string(), fmt_time(e.sunrise), fmt_time(e.transit), fmt_time(e.sunset)])
-    })?;
+    let n = batch::run_files(&args.batch, &args.output, &EVENT_COLUMNS, args.keep_going, events_row)?;
     eprintln!("wrote {n} rows to {}", args.output.display());
     Ok(())
 }

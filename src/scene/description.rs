@@ -35,9 +35,6 @@ fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     }
     Ok(v)
 }
-fn opt_positive<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    positive(d).map(Some)
-}
 fn colour<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
     let v = <[f32; 3]>::deserialize(d)?;
     if v.iter().any(|c| !(c.is_finite() && *c >= 0.0)) {
@@ -53,6 +50,33 @@ fn albedo<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
         )));
     }
     Ok(v)
+}
+fn finite<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let v = f64::deserialize(d)?;
+    if !v.is_finite() {
+        return Err(serde::de::Error::custom(format!("expected a finite number, got {v}")));
+    }
+    Ok(v)
+}
+fn pressure<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    ranged(d, 0.0, 2000.0, "pressure (hPa)")
+}
+fn temperature<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    ranged(d, -100.0, 100.0, "temperature (C)")
+}
+fn delta_t<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    ranged(d, -8000.0, 8000.0, "delta T (s)").map(Some)
+}
+fn opt_elevation_deg<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    ranged(d, -90.0, 90.0, "sun elevation (deg)").map(Some)
+}
+fn opt_finite<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    finite(d).map(Some)
+}
+fn near_plane<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    // Below 0.1 mm the reversed-Z depth of everything in an outdoor scene rounds to nothing
+    // useful in f32; above 1 km nothing near the camera is drawn.
+    ranged(d, 1e-4, 1e3, "near plane (m)").map(Some)
 }
 fn finite3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
     let v = <[f64; 3]>::deserialize(d)?;
@@ -118,14 +142,17 @@ pub struct SunDesc {
     /// default it comes from the solar model: no hand-placed light.
     #[serde(default, deserialize_with = "opt_colour")]
     pub colour: Option<[f32; 3]>,
-    #[serde(default = "default_pressure")]
+    #[serde(default = "default_pressure", deserialize_with = "pressure")]
     pub pressure_hpa: f64,
-    #[serde(default = "default_temperature")]
+    #[serde(default = "default_temperature", deserialize_with = "temperature")]
     pub temperature_c: f64,
     /// TT - UT1 in seconds; estimated from the date when absent.
+    #[serde(default, deserialize_with = "delta_t")]
     pub delta_t_s: Option<f64>,
     /// Overrides the computed sun (degrees above the horizon, and east of north).
+    #[serde(default, deserialize_with = "opt_elevation_deg")]
     pub fixed_elevation_deg: Option<f64>,
+    #[serde(default, deserialize_with = "opt_finite")]
     pub fixed_azimuth_deg: Option<f64>,
     /// Sun position algorithm: "spa" (default), "psa" or "preetham".
     #[serde(default)]
@@ -255,7 +282,7 @@ pub struct ObjectDesc {
     #[serde(default, deserialize_with = "finite3")]
     pub translation: [f64; 3],
     /// Rotation about the vertical axis, degrees, counter-clockwise seen from above.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "finite")]
     pub yaw_deg: f64,
     #[serde(default = "one", deserialize_with = "positive")]
     pub scale: f64,
@@ -276,7 +303,9 @@ pub struct IntrinsicsDesc {
     pub fx: f64,
     #[serde(deserialize_with = "positive")]
     pub fy: f64,
+    #[serde(deserialize_with = "finite")]
     pub cx: f64,
+    #[serde(deserialize_with = "finite")]
     pub cy: f64,
 }
 
@@ -291,7 +320,7 @@ pub struct CameraDesc {
     pub vfov_deg: f64,
     /// Pinhole intrinsics in pixels of the output size; override `vfov_deg` when present.
     pub intrinsics: Option<IntrinsicsDesc>,
-    #[serde(default = "default_near", deserialize_with = "opt_positive")]
+    #[serde(default = "default_near", deserialize_with = "near_plane")]
     pub near_m: Option<f64>,
 }
 

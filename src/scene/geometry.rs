@@ -4,6 +4,10 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec3};
 
+/// The farthest a vertex may lie from the scene origin on any axis, metres. f32 spacing there
+/// is 6 cm; outdoor scenes (and the 10 km hard case) fit easily.
+pub const MAX_COORDINATE_M: f32 = 1e6;
+
 /// The vertex layout the GPU reads (location 0, 1, 2) and the CPU twin interpolates.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
@@ -86,6 +90,24 @@ impl SceneGeometry {
             casts_shadows,
             receives_shadows,
         });
+    }
+
+    /// Every vertex finite and within `MAX_COORDINATE_M` of the origin, so that no later sum or
+    /// square in f32 overflows; the message names the object and the vertex.
+    pub fn check_extent(&self) -> Result<(), String> {
+        for o in &self.objects {
+            let range = o.first_index as usize..(o.first_index + o.index_count) as usize;
+            for &i in &self.indices[range] {
+                let p = Vec3::from(self.vertices[i as usize].position);
+                if !p.is_finite() || p.abs().max_element() > MAX_COORDINATE_M {
+                    return Err(format!(
+                        "object '{}': a vertex lies at {p} after placement; daylit draws scenes within {MAX_COORDINATE_M:e} m of the origin",
+                        o.name
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     pub fn bounds(&self) -> (Vec3, Vec3) {

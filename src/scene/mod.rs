@@ -4,7 +4,7 @@
 pub mod camera;
 pub mod description;
 pub mod geometry;
-pub mod gltf_load;
+pub mod gltf;
 pub mod time;
 
 use std::path::{Path, PathBuf};
@@ -198,12 +198,8 @@ impl Scene {
 
 fn resolve_sun(file: &SceneFile, instant: &DateTime<Utc>) -> Result<SunPosition, String> {
     match (file.sun.fixed_elevation_deg, file.sun.fixed_azimuth_deg) {
-        (Some(el), Some(az)) => {
-            if !(-90.0..=90.0).contains(&el) || !az.is_finite() {
-                return Err(format!("sun.fixed_elevation_deg {el} must lie in -90..90"));
-            }
-            Ok(SunPosition::from_elevation_azimuth(el, az))
-        }
+        // Both are range-checked as they are read.
+        (Some(el), Some(az)) => Ok(SunPosition::from_elevation_azimuth(el, az)),
         (None, None) => {
             let s = &file.site;
             let site = sun::Site::new(s.latitude, s.longitude, s.elevation_m)?;
@@ -227,7 +223,7 @@ fn load_geometry(path: &Path, file: &SceneFile) -> Result<SceneGeometry, SceneEr
     let dir = path.parent().unwrap_or(Path::new("."));
     for (i, obj) in file.objects.iter().enumerate() {
         let mesh_path = dir.join(&obj.gltf);
-        let mesh = gltf_load::load_gltf(&mesh_path)
+        let mesh = gltf::load_gltf(&mesh_path)
             .map_err(|e| SceneError(format!("{}: object {} ({}): {e}", path.display(), i + 1, obj.gltf)))?;
         let transform = Mat4::from_scale_rotation_translation(
             Vec3::splat(obj.scale as f32),
@@ -240,5 +236,6 @@ fn load_geometry(path: &Path, file: &SceneFile) -> Result<SceneGeometry, SceneEr
     if geometry.indices.is_empty() {
         return Err(SceneError(format!("{}: the scene has no geometry (no ground and no objects)", path.display())));
     }
+    geometry.check_extent().map_err(|e| SceneError(format!("{}: {e}", path.display())))?;
     Ok(geometry)
 }

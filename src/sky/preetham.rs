@@ -146,7 +146,7 @@ impl PreethamSky {
         SkySample { x, y, luminance, xyz, rgb: xyz_to_linear_srgb(xyz) }
     }
 
-    /// The model's validity problems at a point, named as in ../shared/reference/sky.
+    /// The model's validity problems at a point, named as in tests/data/reference/sky.
     pub fn flags(&self, theta: f64, sample: &SkySample) -> Vec<&'static str> {
         let mut f = Vec::new();
         if !(1.7..=10.0).contains(&self.turbidity) {

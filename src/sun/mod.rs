@@ -69,6 +69,23 @@ impl Default for Atmosphere {
     }
 }
 
+impl Atmosphere {
+    /// The ranges SPA is stated for (Reda & Andreas 2004, table A4.1; ΔT -8000..8000 s), with
+    /// the temperature narrowed to weather a person could stand in. NaN fails every check.
+    pub fn check(&self) -> Result<(), String> {
+        if !(0.0..=2000.0).contains(&self.pressure_hpa) {
+            return Err(format!("pressure {} hPa is outside 0..2000", self.pressure_hpa));
+        }
+        if !(-100.0..=100.0).contains(&self.temperature_c) {
+            return Err(format!("temperature {} C is outside -100..100", self.temperature_c));
+        }
+        if !(-8000.0..=8000.0).contains(&self.delta_t_s) {
+            return Err(format!("delta T {} s is outside -8000..8000", self.delta_t_s));
+        }
+        Ok(())
+    }
+}
+
 /// A place on the Earth.
 #[derive(Debug, Clone, Copy)]
 pub struct Site {
@@ -125,6 +142,7 @@ pub fn position(
     when: &DateTime<Utc>,
     atmosphere: &Atmosphere,
 ) -> Result<SunPosition, String> {
+    atmosphere.check()?;
     match algorithm {
         Algorithm::Spa => spa::position(site, when, atmosphere),
         Algorithm::Psa => Ok(with_refraction(psa::position(site, when), atmosphere)),

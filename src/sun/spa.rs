@@ -11,12 +11,7 @@ use super::{Atmosphere, Site, SunPosition};
 pub fn position(site: &Site, when: &DateTime<Utc>, atmosphere: &Atmosphere) -> Result<SunPosition, String> {
     let location = Location { latitude: site.latitude, longitude: site.longitude };
     let positions = SolarPositions::new();
-    if !(0.0..=2000.0).contains(&atmosphere.pressure_hpa) || !(-100.0..=100.0).contains(&atmosphere.temperature_c) {
-        return Err(format!(
-            "pressure {} hPa or temperature {} C is outside 0..2000 hPa, -100..100 C",
-            atmosphere.pressure_hpa, atmosphere.temperature_c
-        ));
-    }
+    atmosphere.check()?;
     let geometric = positions
         .at(when, location, site.elevation_m, atmosphere.delta_t_s, None)
         .map_err(|e| format!("sun position: {e}"))?;
@@ -37,6 +32,7 @@ fn refracted(geometric: &solar_positioning::SolarPosition, atmosphere: &Atmosphe
 /// Geometric (unrefracted) topocentric elevation and azimuth, degrees: what the event search
 /// evaluates many times.
 pub fn geometric(site: &Site, when: &DateTime<Utc>, delta_t_s: f64) -> Result<(f64, f64), String> {
+    Atmosphere { delta_t_s, ..Default::default() }.check()?;
     let location = Location { latitude: site.latitude, longitude: site.longitude };
     let p = SolarPositions::new()
         .at(when, location, site.elevation_m, delta_t_s, None)
@@ -51,6 +47,7 @@ pub fn batch_at_instant(
     when: &DateTime<Utc>,
     atmosphere: &Atmosphere,
 ) -> Result<Vec<SunPosition>, String> {
+    atmosphere.check()?;
     let prepared =
         SolarPositions::new().for_time(when, atmosphere.delta_t_s).map_err(|e| format!("sun position: {e}"))?;
     sites

@@ -46,9 +46,10 @@ pub fn repo_path(rel: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
-/// `../shared/reference/<rel>`, the reference data beside the checkout.
+/// `tests/data/reference/<rel>`: independent reference data, copied unaltered with its
+/// provenance (see `tests/data/reference/PROVENANCE.md`).
 pub fn reference(rel: &str) -> PathBuf {
-    repo_path("../shared/reference").join(rel)
+    repo_path("tests/data/reference").join(rel)
 }
 
 /// The bundled default scene at a test-sized resolution (the intrinsics scale with it).

@@ -1,4 +1,7 @@
-//! Writes a frame: linear HDR (plus AOV channels) as OpenEXR, tone-mapped sRGB as PNG.
+//! Writes a frame: linear HDR (plus AOV channels) as OpenEXR, tone-mapped sRGB as PNG. Every
+//! file daylit writes goes through `atomic`, so none is ever left half-written.
+
+pub mod atomic;
 
 use std::path::Path;
 
@@ -38,12 +41,14 @@ pub fn write_exr(frame: &FrameImages, path: &Path) -> Result<(), String> {
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(channels.into()),
     );
-    Image::from_layer(layer).write().to_file(path).map_err(|e| format!("{}: cannot write EXR: {e}", path.display()))
+    atomic::write_with(path, |w| {
+        Image::from_layer(layer).write().to_buffered(w).map_err(|e| format!("cannot write EXR: {e}"))
+    })
 }
 
 pub fn write_png(frame: &FrameImages, path: &Path) -> Result<(), String> {
     let bytes: Vec<u8> = frame.ldr.iter().flat_map(|p| *p).collect();
     let img = image::RgbaImage::from_raw(frame.width, frame.height, bytes)
         .ok_or_else(|| format!("{}: image buffer has the wrong size", path.display()))?;
-    img.save(path).map_err(|e| format!("{}: cannot write PNG: {e}", path.display()))
+    atomic::write_with(path, |w| img.write_to(w, image::ImageFormat::Png).map_err(|e| format!("cannot write PNG: {e}")))
 }

@@ -1,0 +1,251 @@
+//! glTF 2.0 meshes (`.gltf` with its buffers, or `.glb`): node transforms, triangle primitives
+//! (lists, strips and fans), base colour factor times COLOR_0. Textures are not sampled yet; a
+//! textured material is used with its factor and a warning.
+//!
+//! The document is read with `gltf-json` but *not* through the `gltf` crate's validated
+//! document, whose validation indexes arrays with numbers taken from the file and panics on a
+//! bad one. Every index, offset, length and count is checked here instead (`accessor`,
+//! `container`), node graphs are walked without recursion and with cycle detection, and the
+//! size of what is built is bounded before it is allocated. Any file ends in a mesh or in an
+//! error that says where in the file the problem is.
+
+pub mod accessor;
+pub mod container;
+
+use std::path::Path;
+
+use ::gltf::json::accessor::{ComponentType, Type};
+use ::gltf::json::mesh::{Mode, Semantic};
+use ::gltf::json::validation::Checked;
+use ::gltf::json::Root;
+use glam::{Mat4, Quat, Vec3};
+
+use super::geometry::{smooth_normals, MeshData};
+use accessor::Expect;
+use container::ExternalFiles;
+
+/// The most triangles daylit builds from one file (all instances of all meshes).
+pub const MAX_TRIANGLES: usize = 1 << 26;
+/// Deepest node hierarchy daylit walks.
+const MAX_NODE_DEPTH: usize = 256;
+/// Most node visits: a node reached along many paths (the spec forbids it, files do it) is
+/// instanced once per path, so a small file could otherwise ask for exponentially many.
+const MAX_NODE_VISITS: usize = 1 << 20;
+
+/// Extensions that change how geometry is stored; a file that requires one cannot be read
+/// correctly without it.
+const SUPPORTED_REQUIRED: &[&str] = &["KHR_materials_emissive_strength", "KHR_texture_transform"];
+
+/// Loads `path` (`.gltf` or `.glb`) with external buffers from its folder.
+pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
+    let at = |e: String| format!("{}: {e}", path.display());
+    let bytes = container::read_limited(path).map_err(|e| format!("cannot read glTF: {e}"))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    load_gltf_bytes(&bytes, &container::Beside(dir), &mut |w| eprintln!("warning: {}: {w}", path.display())).map_err(at)
+}
+
+/// Loads a glTF from memory. `files` supplies external buffers; `warn` hears what was skipped.
+pub fn load_gltf_bytes(
+    bytes: &[u8],
+    files: &dyn ExternalFiles,
+    warn: &mut dyn FnMut(String),
+) -> Result<MeshData, String> {
+    let c = container::split(bytes)?;
+    let root = Root::from_slice(c.json).map_err(|e| format!("invalid glTF JSON: {e}"))?;
+    if let Some(ext) = root.extensions_required.iter().find(|e| !SUPPORTED_REQUIRED.contains(&e.as_str())) {
+        return Err(format!("extensionsRequired names '{ext}', which daylit does not support"));
+    }
+    let mut buffers = Vec::with_capacity(root.buffers.len());
+    for (i, b) in root.buffers.iter().enumerate() {
+        buffers.push(container::buffer_bytes(i, b.uri.as_deref(), b.byte_length.0, c.bin, files)?);
+    }
+    let scene_index = root.scene.map(|s| s.value()).unwrap_or(0);
+    let scene = root.scenes.get(scene_index).ok_or_else(|| match root.scene {
+        Some(_) => format!("scene {scene_index} does not exist (the file has {} scenes)", root.scenes.len()),
+        None => "the file has no scene".to_string(),
+    })?;
+    let mut out = MeshData::default();
+    let mut textured_warned = false;
+    let mut visits = 0usize;
+    for (k, &node) in scene.nodes.iter().enumerate() {
+        let mut stack = vec![(node.value(), Mat4::IDENTITY, vec![])];
+        while let Some((n, parent, path)) = stack.pop() {
+            visits += 1;
+            if visits > MAX_NODE_VISITS {
+                return Err(format!("the node hierarchy instances more than {MAX_NODE_VISITS} nodes"));
+            }
+            let at = format!("scenes[{scene_index}].nodes[{k}] -> nodes[{n}]");
+            let node = root
+                .nodes
+                .get(n)
+                .ok_or_else(|| format!("{at}: node {n} does not exist (the file has {} nodes)", root.nodes.len()))?;
+            if path.contains(&n) {
+                return Err(format!("nodes[{n}] is its own ancestor (the node hierarchy has a cycle)"));
+            }
+            if path.len() >= MAX_NODE_DEPTH {
+                return Err(format!("{at}: the node hierarchy is deeper than {MAX_NODE_DEPTH}"));
+            }
+            let world = parent * node_transform(node).map_err(|e| format!("nodes[{n}]: {e}"))?;
+            if let Some(mesh) = node.mesh {
+                add_mesh(&root, &buffers, mesh.value(), world, &mut out, warn, &mut textured_warned)
+                    .map_err(|e| format!("nodes[{n}] -> {e}"))?;
+            }
+            let mut child_path = path.clone();
+            child_path.push(n);
+            for child in node.children.iter().flatten() {
+                stack.push((child.value(), world, child_path.clone()));
+            }
+        }
+    }
+    if out.indices.is_empty() {
+        return Err("the scene has no triangles".to_string());
+    }
+    Ok(out)
+}
+
+fn node_transform(node: &::gltf::json::Node) -> Result<Mat4, String> {
+    let m = if let Some(m) = node.matrix {
+        Mat4::from_cols_array(&m)
+    } else {
+        let t = Vec3::from(node.translation.unwrap_or([0.0; 3]));
+        let r = node.rotation.map(|q| Quat::from_array(q.0)).unwrap_or(Quat::IDENTITY);
+        let s = Vec3::from(node.scale.unwrap_or([1.0; 3]));
+        if !r.is_finite() || r.length_squared() < 1e-12 {
+            return Err(format!("rotation {:?} is not a unit quaternion", r.to_array()));
+        }
+        Mat4::from_scale_rotation_translation(s, r.normalize(), t)
+    };
+    if !m.is_finite() {
+        return Err("the transform has a non-finite entry".to_string());
+    }
+    Ok(m)
+}
+
+const POSITION: Expect = Expect { types: &[Type::Vec3], components: &[ComponentType::F32] };
+const NORMAL: Expect = Expect { types: &[Type::Vec3], components: &[ComponentType::F32] };
+const COLOUR: Expect = Expect {
+    types: &[Type::Vec3, Type::Vec4],
+    components: &[ComponentType::F32, ComponentType::U8, ComponentType::U16],
+};
+
+fn add_mesh(
+    root: &Root,
+    buffers: &[Vec<u8>],
+    mesh_index: usize,
+    world: Mat4,
+    out: &mut MeshData,
+    warn: &mut dyn FnMut(String),
+    textured_warned: &mut bool,
+) -> Result<(), String> {
+    let mesh = root
+        .meshes
+        .get(mesh_index)
+        .ok_or_else(|| format!("mesh {mesh_index} does not exist (the file has {} meshes)", root.meshes.len()))?;
+    for (pi, prim) in mesh.primitives.iter().enumerate() {
+        let at = format!("meshes[{mesh_index}].primitives[{pi}]");
+        let mode = match prim.mode {
+            Checked::Valid(m) => m,
+            Checked::Invalid => return Err(format!("{at}.mode is not a glTF primitive mode")),
+        };
+        if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+            warn(format!("{at}: mode {mode:?} is not triangles, skipped"));
+            continue;
+        }
+        let attribute = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|i| i.value() as u32);
+        let pos_index = attribute(Semantic::Positions).ok_or_else(|| format!("{at}: has no POSITION attribute"))?;
+        let positions: Vec<[f32; 3]> = accessor::read_vectors(root, buffers, pos_index, &POSITION)
+            .map_err(|e| format!("{at}.attributes.POSITION: {e}"))?;
+        if let Some(bad) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+            return Err(format!("{at}: vertex {bad} has a non-finite position {:?}", positions[bad]));
+        }
+        let raw_indices = match prim.indices {
+            Some(ix) => {
+                accessor::read_indices(root, buffers, ix.value() as u32).map_err(|e| format!("{at}.indices: {e}"))?
+            }
+            None => (0..positions.len() as u32).collect(),
+        };
+        let indices = triangle_list(mode, &raw_indices).map_err(|e| format!("{at}: {e}"))?;
+        if let Some(bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+            return Err(format!("{at}.indices: index {bad} is past the {} vertices", positions.len()));
+        }
+        let vertex_count = positions.len();
+        let same_count = |what: &str, n: usize| {
+            if n == vertex_count {
+                Ok(())
+            } else {
+                Err(format!("{at}.attributes.{what}: {n} elements, POSITION has {vertex_count}"))
+            }
+        };
+        let positions: Vec<Vec3> = positions.into_iter().map(Vec3::from).collect();
+        let normals: Vec<Vec3> = match attribute(Semantic::Normals) {
+            Some(i) => {
+                let n: Vec<[f32; 3]> = accessor::read_vectors(root, buffers, i, &NORMAL)
+                    .map_err(|e| format!("{at}.attributes.NORMAL: {e}"))?;
+                same_count("NORMAL", n.len())?;
+                n.into_iter().map(Vec3::from).collect()
+            }
+            None => smooth_normals(&positions, &indices),
+        };
+        let colours: Option<Vec<[f32; 4]>> = match attribute(Semantic::Colors(0)) {
+            Some(i) => {
+                let c = accessor::read_vectors(root, buffers, i, &COLOUR)
+                    .map_err(|e| format!("{at}.attributes.COLOR_0: {e}"))?;
+                same_count("COLOR_0", c.len())?;
+                Some(c)
+            }
+            None => None,
+        };
+        let factor = match prim.material {
+            None => Vec3::ONE,
+            Some(m) => {
+                let material = root.materials.get(m.value()).ok_or_else(|| {
+                    format!(
+                        "{at}.material {} does not exist (the file has {} materials)",
+                        m.value(),
+                        root.materials.len()
+                    )
+                })?;
+                let pbr = &material.pbr_metallic_roughness;
+                if pbr.base_color_texture.is_some() && !*textured_warned {
+                    warn(format!("{at}: base colour textures are not sampled yet; using the factor"));
+                    *textured_warned = true;
+                }
+                Vec3::from_slice(&pbr.base_color_factor.0[..3])
+            }
+        };
+        let triangles_after = out.indices.len() / 3 + indices.len() / 3;
+        if triangles_after > MAX_TRIANGLES {
+            return Err(format!(
+                "{at}: the file has more than the {MAX_TRIANGLES} triangles daylit loads (counting every instance)"
+            ));
+        }
+        let base = out.positions.len() as u32;
+        let normal_matrix = world.inverse().transpose();
+        for i in 0..positions.len() {
+            out.positions.push(world.transform_point3(positions[i]));
+            out.normals.push(normal_matrix.transform_vector3(normals[i]).normalize_or_zero());
+            let c = colours.as_ref().map_or(Vec3::ONE, |c| Vec3::from_slice(&c[i][..3]));
+            let albedo = (factor * c).clamp(Vec3::ZERO, Vec3::ONE);
+            out.albedo.push(if albedo.is_finite() { albedo } else { Vec3::ONE });
+        }
+        out.indices.extend(indices.iter().map(|i| i + base));
+    }
+    Ok(())
+}
+
+/// Triangle list indices for a list, strip or fan (glTF 2.0, 3.7.2.1).
+fn triangle_list(mode: Mode, ix: &[u32]) -> Result<Vec<u32>, String> {
+    match mode {
+        Mode::Triangles => {
+            if !ix.len().is_multiple_of(3) {
+                return Err(format!("{} indices is not a whole number of triangles", ix.len()));
+            }
+            Ok(ix.to_vec())
+        }
+        Mode::TriangleStrip => Ok((2..ix.len())
+            .flat_map(|i| if i % 2 == 0 { [ix[i - 2], ix[i - 1], ix[i]] } else { [ix[i - 1], ix[i - 2], ix[i]] })
+            .collect()),
+        Mode::TriangleFan => Ok((2..ix.len()).flat_map(|i| [ix[i - 1], ix[i], ix[0]]).collect()),
+        _ => Ok(Vec::new()),
+    }
+}
