@@ -8,6 +8,7 @@
 pub mod cli;
 pub mod cpu;
 pub mod frame;
+pub mod fuzzing;
 pub mod gpu;
 pub mod graph;
 pub mod output;

@@ -177,3 +177,92 @@ fn sun_command_prints_position_events_and_shadow_geometry() {
         daylit(&["sun", "--lat", "1", "--lon", "0", "--time", "2011-05-14T10:16:00", "--tz", "Mars/Base"]);
     assert!(!ok && err.contains("unknown time zone 'Mars/Base'"), "{err}");
 }
+
+fn write_input(dir: &std::path::Path, name: &str, bytes: &[u8]) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+const SUN_HEADER: &str = "latitude,longitude,elevation_m,timestamp_utc,pressure_hPa,temperature_C,delta_t\n";
+
+#[test]
+fn wrong_columns_and_non_numbers_are_named_with_file_and_line() {
+    let dir = common::temp_dir("csvbad");
+    let out = dir.join("out.csv");
+    let out = out.to_str().unwrap();
+    let input = write_input(&dir, "cols.csv", b"lat,lon,when\n1,2,3\n");
+    let (ok, _, err) = daylit(&["sun", "--batch", &input, "--output", out]);
+    assert!(!ok && err.contains("cols.csv") && err.contains("missing column(s) latitude, longitude"), "{err}");
+    let input =
+        write_input(&dir, "nan.csv", format!("{SUN_HEADER}1.5,103,0,2011-05-14T02:16:00Z,abc,20,67\n").as_bytes());
+    let (ok, _, err) = daylit(&["sun", "--batch", &input, "--output", out]);
+    assert!(!ok && err.contains("nan.csv line 2") && err.contains("pressure_hPa 'abc' is not a number"), "{err}");
+    let input =
+        write_input(&dir, "inf.csv", format!("{SUN_HEADER}1.5,103,0,2011-05-14T02:16:00Z,1000,inf,67\n").as_bytes());
+    let (ok, _, err) = daylit(&["sun", "--batch", &input, "--output", out]);
+    assert!(!ok && err.contains("temperature_C 'inf' is not finite"), "{err}");
+    let input = write_input(&dir, "short.csv", format!("{SUN_HEADER}1.5,103,0\n").as_bytes());
+    let (ok, _, err) = daylit(&["sun", "--batch", &input, "--output", out]);
+    assert!(!ok && err.contains("short.csv line 2") && err.contains("column timestamp_utc is missing"), "{err}");
+    let mut bad_utf8 = SUN_HEADER.as_bytes().to_vec();
+    bad_utf8.extend(b"1.5,103,0,\xff\xfe,1000,20,67\n");
+    let input = write_input(&dir, "utf8.csv", &bad_utf8);
+    let (ok, _, err) = daylit(&["sun", "--batch", &input, "--output", out]);
+    assert!(!ok && err.contains("utf8.csv line 2") && err.contains("UTF-8"), "{err}");
+    let input = write_input(&dir, "empty.csv", b"");
+    let (ok, _, err) = daylit(&["sky", "--batch", &input, "--output", out, "--model", "hosek"]);
+    assert!(!ok && err.contains("empty.csv") && err.contains("missing column(s) turbidity"), "{err}");
+    let input = write_input(
+        &dir,
+        "date.csv",
+        b"latitude,longitude,elevation_m,tz,local_date,delta_t\n1,2,0,UTC,2011-02-30,67\n",
+    );
+    let (ok, _, err) = daylit(&["sun", "events", "--batch", &input, "--output", out]);
+    assert!(!ok && err.contains("date.csv line 2") && err.contains("local_date '2011-02-30'"), "{err}");
+}
+
+#[test]
+fn a_stopped_batch_leaves_the_previous_output_untouched() {
+    let dir = common::temp_dir("csvatomic");
+    let out = dir.join("out.csv");
+    std::fs::write(&out, "previous results\n").unwrap();
+    let input = write_input(
+        &dir,
+        "in.csv",
+        format!("{SUN_HEADER}1.5,103,0,2011-05-14T02:16:00Z,1013,20,67\n91,0,0,2011-05-14T02:16:00Z,1013,20,67\n")
+            .as_bytes(),
+    );
+    let (ok, _, _) = daylit(&["sun", "--batch", &input, "--output", out.to_str().unwrap()]);
+    assert!(!ok);
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "previous results\n");
+    let leftovers = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().contains(".partial-"))
+        .count();
+    assert_eq!(leftovers, 0, "no temporary file is left behind");
+}
+
+#[test]
+fn a_large_batch_streams_through_without_error() {
+    // 100k rows (about 8 MB) in and out: rows are read and written one at a time.
+    let dir = common::temp_dir("csvlarge");
+    let mut text = String::from(SUN_HEADER);
+    for i in 0..100_000 {
+        text.push_str(&format!(
+            "{},{},0,2011-05-14T02:{:02}:{:02}Z,1013.25,20,67\n",
+            (i % 170) as f64 - 85.0,
+            (i % 350) as f64 - 175.0,
+            (i / 60) % 60,
+            i % 60
+        ));
+    }
+    let input = write_input(&dir, "large.csv", text.as_bytes());
+    let out = dir.join("out.csv");
+    let (ok, _, err) = daylit(&["sun", "--batch", &input, "--output", out.to_str().unwrap(), "--algorithm", "psa"]);
+    assert!(ok, "{err}");
+    let (_, rows) = read(&out);
+    assert_eq!(rows.len(), 100_000);
+    assert!(rows.iter().all(|r| r[7].parse::<f64>().is_ok_and(f64::is_finite)));
+}

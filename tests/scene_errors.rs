@@ -106,3 +106,53 @@ fn malformed_gltf_is_an_error_not_a_panic() {
     let e = Scene::from_toml(&scene, &text).map(|_| ()).unwrap_err().to_string();
     assert!(e.contains("broken.gltf") && e.contains("invalid glTF JSON") && e.contains("line 1 column 46"), "{e}");
 }
+
+#[test]
+fn non_finite_numbers_are_named_with_their_key() {
+    // TOML has nan and inf literals; every number that reaches a transform, the camera or the
+    // sun must be finite.
+    let cases = [
+        ("size_m = 50.0", "size_m = inf", "expected a positive finite number"),
+        ("target = [0.0, 0.0, 0.0]", "target = [0.0, nan, 0.0]", "must be finite"),
+        ("latitude = 1.56", "latitude = nan", "latitude NaN is outside"),
+    ];
+    for (from, to, want) in cases {
+        let e = error_of(&GOOD.replace(from, to));
+        assert!(e.starts_with("scenes/test.toml") && e.contains(want), "{to}: {e}");
+    }
+    let e = error_of(&format!("{GOOD}\n[[object]]\ngltf = \"x.gltf\"\nyaw_deg = nan\n"));
+    assert!(e.contains("yaw_deg") && e.contains("expected a finite number, got NaN"), "{e}");
+    let e = error_of(&GOOD.replace(
+        "target = [0.0, 0.0, 0.0]",
+        "target = [0.0, 0.0, 0.0]\nintrinsics = { fx = 500.0, fy = 500.0, cx = nan, cy = 240.0 }",
+    ));
+    assert!(e.contains("cx") && e.contains("finite"), "{e}");
+}
+
+#[test]
+fn sun_and_camera_values_outside_their_ranges_are_named() {
+    let sun = |line: &str| error_of(&format!("{GOOD}\n[sun]\n{line}\n"));
+    assert!(sun("pressure_hpa = -5.0").contains("pressure (hPa) -5 is outside 0..2000"));
+    assert!(sun("temperature_c = 500.0").contains("temperature (C) 500 is outside"));
+    assert!(sun("delta_t_s = 1e9").contains("delta T (s)"));
+    assert!(sun("fixed_elevation_deg = 95.0\nfixed_azimuth_deg = 0.0").contains("sun elevation (deg) 95"));
+    assert!(sun("fixed_elevation_deg = 45.0").contains("go together"));
+    let e = error_of(&GOOD.replace("target = [0.0, 0.0, 0.0]", "target = [0.0, 0.0, 0.0]\nnear_m = 0.0"));
+    assert!(e.contains("near plane (m) 0 is outside"), "{e}");
+}
+
+#[test]
+fn a_ground_beyond_the_coordinate_limit_is_refused() {
+    let e = error_of(&GOOD.replace("size_m = 50.0", "size_m = 1e9"));
+    assert!(e.contains("object 'ground'") && e.contains("of the origin"), "{e}");
+}
+
+#[test]
+fn malformed_toml_names_the_line() {
+    let e = error_of(&GOOD.replace("[camera]", "[camera"));
+    assert!(e.starts_with("scenes/test.toml") && e.contains("line 13"), "{e}");
+    let e = error_of("");
+    assert!(e.contains("missing field `site`"), "{e}");
+    let e = error_of(&GOOD.replace("latitude = 1.56", "latitude = \"north\""));
+    assert!(e.contains("line 3") && e.contains("expected f64"), "{e}");
+}

@@ -1,14 +1,14 @@
 //! The command line: `daylit render`, `daylit info`, `daylit bench`.
 
-mod batch;
+pub(crate) mod batch;
 mod bench;
 mod bench_sky;
 mod bench_sun;
 mod info;
 mod render;
 pub mod report;
-mod sky;
-mod sun;
+pub(crate) mod sky;
+pub(crate) mod sun;
 
 use std::path::PathBuf;
 

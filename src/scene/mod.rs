@@ -160,6 +160,12 @@ impl Scene {
 
     /// `path` names the file in messages and anchors relative glTF paths.
     pub fn from_toml(path: &Path, text: &str) -> Result<Scene, SceneError> {
+        Self::from_toml_with(path, text, &gltf::load_gltf)
+    }
+
+    /// As `from_toml`, with `load_mesh` reading each object's glTF (the fuzzer supplies one
+    /// that never touches the disk).
+    pub fn from_toml_with(path: &Path, text: &str, load_mesh: &MeshLoader) -> Result<Scene, SceneError> {
         let at = |msg: String| SceneError(format!("{}: {msg}", path.display()));
         let file: SceneFile = toml::from_str(text).map_err(|e| at(e.to_string()))?;
         let instant = time::resolve(&file.time).map_err(at)?;
@@ -173,7 +179,7 @@ impl Scene {
             .iter()
             .map(|a| Aov::parse(a).map_err(|e| at(format!("output.aovs: {e}"))))
             .collect::<Result<Vec<_>, _>>()?;
-        let geometry = load_geometry(path, &file)?;
+        let geometry = load_geometry(path, &file, load_mesh)?;
         Ok(Scene { path: path.to_path_buf(), file, instant, lighting, camera, geometry, aovs })
     }
 
@@ -214,7 +220,10 @@ fn resolve_sun(file: &SceneFile, instant: &DateTime<Utc>) -> Result<SunPosition,
     }
 }
 
-fn load_geometry(path: &Path, file: &SceneFile) -> Result<SceneGeometry, SceneError> {
+/// Reads the mesh of one `[[object]]` from its path.
+pub type MeshLoader = dyn Fn(&Path) -> Result<geometry::MeshData, String>;
+
+fn load_geometry(path: &Path, file: &SceneFile, load_mesh: &MeshLoader) -> Result<SceneGeometry, SceneError> {
     let mut geometry = SceneGeometry::default();
     if let Some(g) = &file.ground {
         let plane = geometry::ground_plane(g.size_m as f32, Vec3::from(g.albedo));
@@ -223,7 +232,7 @@ fn load_geometry(path: &Path, file: &SceneFile) -> Result<SceneGeometry, SceneEr
     let dir = path.parent().unwrap_or(Path::new("."));
     for (i, obj) in file.objects.iter().enumerate() {
         let mesh_path = dir.join(&obj.gltf);
-        let mesh = gltf::load_gltf(&mesh_path)
+        let mesh = load_mesh(&mesh_path)
             .map_err(|e| SceneError(format!("{}: object {} ({}): {e}", path.display(), i + 1, obj.gltf)))?;
         let transform = Mat4::from_scale_rotation_translation(
             Vec3::splat(obj.scale as f32),
