@@ -11,6 +11,7 @@ pub mod frame;
 pub mod fuzzing;
 pub mod gpu;
 pub mod graph;
+pub mod interrupt;
 pub mod output;
 pub mod profile;
 pub mod renderer;

@@ -135,3 +135,34 @@ fn bench_sky_reports_gpu_cpu_and_cie_deviation_for_every_model() {
         assert!(v[2..].iter().all(|&e| e > 0.0 && e < 1.0), "CIE deviations {r}");
     }
 }
+
+#[test]
+fn loader_notices_are_shown_but_not_counted_as_validation_messages() {
+    // Common in CI: the loader forces the layer on and says so through the messenger.
+    let dir = common::temp_dir("loaderenv");
+    let (ok, _, stderr) = run(daylit()
+        .env("VK_LOADER_LAYERS_ENABLE", "*validation")
+        .args(["render", "--validate", "--width", "32", "--height", "18", "--output"])
+        .arg(&dir));
+    assert!(ok, "{stderr}");
+    assert!(stderr.contains("vulkan loader:") && stderr.contains("forced enabled"), "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+}
+
+#[test]
+fn bad_command_line_values_name_the_option() {
+    let cases: [(&[&str], &str); 6] = [
+        (&["render", "--width", "0"], "--width"),
+        (&["render", "--frames", "0"], "--frames"),
+        (&["render", "--backend", "quantum"], "--backend"),
+        (&["sun", "--lat", "nan", "--lon", "0", "--time", "2011-05-14T10:00"], "latitude NaN"),
+        (&["sun", "--lat", "10", "--lon", "0", "--time", "yesterday"], "yesterday"),
+        (&["sun", "--lat", "10", "--lon", "0", "--time", "2011-05-14T10:00", "--pressure", "-3"], "pressure -3"),
+    ];
+    for (args, want) in cases {
+        let (ok, _, stderr) = run(daylit().args(args));
+        assert!(!ok, "{args:?} should fail");
+        assert!(stderr.contains(want), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+}

@@ -81,25 +81,31 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
             Backend::Gpu => {
                 let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
                 device_name = renderer.device.info.name.clone();
-                // One warm-up frame creates the transient images and pipelines' first use.
-                renderer.render(&scene, &aovs, 1, &mut Profiler::default()).map_err(|e| e.to_string())?;
-                // One frame at a time: on lavapipe the "GPU" is the CPU, and overlapping the next
+                // One warm-up frame creates the transient images and pipelines' first use, then
+                // one frame at a time: on lavapipe the "GPU" is the CPU, and overlapping the next
                 // frame's recording with this one's execution would blur the per-pass times.
                 let bar = progress(args.frames as u64, "gpu frames");
-                let mut frame = None;
-                for _ in 0..args.frames {
-                    frame = Some(renderer.render(&scene, &aovs, 1, &mut profiler).map_err(|e| e.to_string())?);
-                    bar.inc(1);
-                }
-                last_frames.extend(frame.map(|f| ("gpu", f)));
+                let frames = renderer.render(&scene, &aovs, 1, &mut Profiler::default()).and_then(|_| {
+                    let mut frame = None;
+                    for _ in 0..args.frames {
+                        if crate::interrupt::requested() {
+                            return Err(crate::gpu::GpuError::Interrupted);
+                        }
+                        frame = Some(renderer.render(&scene, &aovs, 1, &mut profiler)?);
+                        bar.inc(1);
+                    }
+                    Ok(frame)
+                });
                 bar.finish_and_clear();
+                // On success, error or Ctrl-C alike: every object destroyed, validation checked.
                 drop(renderer);
                 super::render::check_validation(&instance)?;
+                last_frames.extend(frames.map_err(|e| e.to_string())?.map(|f| ("gpu", f)));
                 add_gpu_frame_totals(&mut profiler);
                 "gpu"
             }
             Backend::Cpu => {
-                last_frames.push(("cpu", render_cpu(&scene, &aovs, args.frames, &mut profiler)));
+                last_frames.push(("cpu", render_cpu(&scene, &aovs, args.frames, &mut profiler)?));
                 "cpu"
             }
         };

@@ -95,17 +95,19 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
         } else {
             let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
             device_name = renderer.device.info.name.clone();
-            renderer.render(&scene, &[], 1, &mut Profiler::default()).map_err(|e| e.to_string())?;
             let mut profiler = Profiler::default();
-            renderer.render(&scene, &[], args.frames, &mut profiler).map_err(|e| e.to_string())?;
+            let rendered = renderer
+                .render(&scene, &[], 1, &mut Profiler::default())
+                .and_then(|_| renderer.render(&scene, &[], args.frames, &mut profiler));
+            drop(renderer);
+            super::render::check_validation(&instance)?;
+            rendered.map_err(|e| e.to_string())?;
             let times: Vec<f64> = profiler
                 .spans
                 .iter()
                 .filter(|s| s.track == Track::Gpu && s.name == "sky-background")
                 .map(|s| s.duration_ns as f64 * 1e-6)
                 .collect();
-            drop(renderer);
-            super::render::check_validation(&instance)?;
             summarise(&times).median
         };
         let sky = scene.lighting.sky;
@@ -113,6 +115,9 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
         let cam = scene.camera;
         let mut cpu = Vec::new();
         for _ in 0..args.frames {
+            if crate::interrupt::requested() {
+                return Err(crate::interrupt::MESSAGE.into());
+            }
             let t = Instant::now();
             let px: Vec<DVec3> = (0..cam.width * cam.height)
                 .into_par_iter()

@@ -28,6 +28,12 @@ pub fn run(args: DeviceArgs) -> Result<(), String> {
             d.max_storage_buffer_range / (1024 * 1024),
             d.subgroup_size
         );
+        println!(
+            "  memory: largest allocation {} MiB, device-local heap {} MiB; compute work groups up to {:?}",
+            d.max_memory_allocation_size >> 20,
+            d.device_local_heap >> 20,
+            d.max_compute_work_group_count
+        );
         for (name, ok) in &d.features {
             println!("  {} {name}", if *ok { "yes" } else { "NO " });
         }

@@ -122,12 +122,13 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     let frame = match args.backend {
         Backend::Gpu => {
             let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
-            let frame = renderer.render(&scene, &aovs, args.frames, &mut profiler).map_err(|e| e.to_string())?;
+            let frame = renderer.render(&scene, &aovs, args.frames, &mut profiler);
+            // Whatever the frame's outcome, every object goes and validation has its say.
             drop(renderer);
             check_validation(&instance)?;
-            frame
+            frame.map_err(|e| e.to_string())?
         }
-        Backend::Cpu => render_cpu(&scene, &aovs, args.frames, &mut profiler),
+        Backend::Cpu => render_cpu(&scene, &aovs, args.frames, &mut profiler)?,
     };
     write_outputs(&frame, &args.output, &path, &mut profiler)?;
     println!("{}", report::timing_table(&profiler));
@@ -139,17 +140,22 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     Ok(())
 }
 
-pub fn render_cpu(scene: &Scene, aovs: &[Aov], frames: u32, profiler: &mut Profiler) -> FrameImages {
+/// Renders `frames` frames on the CPU twin; Ctrl-C stops between frames.
+pub fn render_cpu(scene: &Scene, aovs: &[Aov], frames: u32, profiler: &mut Profiler) -> Result<FrameImages, String> {
     let cpu = profiler.cpu("cpu build bvh", |_| CpuRenderer::new(scene));
     let bar = super::bench::progress(frames as u64, "cpu frames");
-    let mut frame = None;
-    for i in 0..frames.max(1) {
+    let mut frame = profiler.cpu("cpu frame", |p| cpu.render(scene, aovs, p));
+    bar.inc(1);
+    for i in 1..frames {
+        if crate::interrupt::requested() {
+            return Err(crate::interrupt::MESSAGE.into());
+        }
         profiler.frame = i;
-        frame = Some(profiler.cpu("cpu frame", |p| cpu.render(scene, aovs, p)));
+        frame = profiler.cpu("cpu frame", |p| cpu.render(scene, aovs, p));
         bar.inc(1);
     }
     bar.finish_and_clear();
-    frame.expect("at least one frame")
+    Ok(frame)
 }
 
 fn write_outputs(frame: &FrameImages, dir: &Path, scene_path: &Path, profiler: &mut Profiler) -> Result<(), String> {

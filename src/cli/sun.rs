@@ -10,6 +10,14 @@ use super::batch::{self, number, Columns, Get};
 use crate::scene::time;
 use crate::sun::{self, events, shadow, Algorithm, Atmosphere, Site};
 
+fn finite(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!("'{s}' is not finite"));
+    }
+    Ok(v)
+}
+
 fn latitude(s: &str) -> Result<f64, String> {
     let v: f64 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
     if !(-90.0..=90.0).contains(&v) {
@@ -51,7 +59,7 @@ pub struct SunArgs {
     pub tz: Option<String>,
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub elevation: f64,
-    #[arg(long, default_value_t = 1013.25)]
+    #[arg(long, default_value_t = 1013.25, allow_negative_numbers = true)]
     pub pressure: f64,
     #[arg(long, default_value_t = 12.0, allow_negative_numbers = true)]
     pub temperature: f64,
@@ -64,7 +72,7 @@ pub struct SunArgs {
     #[arg(long, allow_negative_numbers = true, value_parser = positive_height)]
     pub height: Option<f64>,
     /// Azimuth a façade faces, degrees east of north: prints HSA and VSA.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = finite)]
     pub facade: Option<f64>,
     #[arg(long)]
     pub json: bool,

@@ -60,11 +60,25 @@ pub fn submit_and_wait(device: &Device, cmd: vk::CommandBuffer) -> Result<(), Gp
         let fence = d.create_fence(&vk::FenceCreateInfo::default(), None)?;
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
         let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
-        let r = d.queue_submit2(device.queue, &submit, fence).and_then(|_| d.wait_for_fences(&[fence], true, u64::MAX));
+        let r = d
+            .queue_submit2(device.queue, &submit, fence)
+            .map_err(GpuError::from)
+            .and_then(|_| wait_fence(device, fence, "a transfer"));
         d.destroy_fence(fence, None);
         r?;
     }
     Ok(())
+}
+
+/// Waits for `fence`, but not forever: a lost or hung device ends in an error naming `what`.
+pub fn wait_fence(device: &Device, fence: vk::Fence, what: &str) -> Result<(), GpuError> {
+    let timeout_s = super::limits::fence_timeout_s();
+    // SAFETY: the fence belongs to this device and was submitted.
+    match unsafe { device.raw.wait_for_fences(&[fence], true, timeout_s.saturating_mul(1_000_000_000)) } {
+        Ok(()) => Ok(()),
+        Err(vk::Result::TIMEOUT) => Err(GpuError::Timeout(what.to_string(), timeout_s)),
+        Err(e) => Err(e.into()),
+    }
 }
 
 pub fn set_name<H: vk::Handle>(device: &Device, handle: H, name: &str) {

@@ -25,6 +25,13 @@ pub struct DeviceInfo {
     pub max_compute_shared_memory: u32,
     pub max_image_dimension_2d: u32,
     pub max_storage_buffer_range: u32,
+    pub max_compute_work_group_count: [u32; 3],
+    pub max_compute_work_group_invocations: u32,
+    /// The largest single allocation (Vulkan 1.1 `maxMemoryAllocationSize`).
+    pub max_memory_allocation_size: u64,
+    /// The largest device-local heap, bytes.
+    pub device_local_heap: u64,
+    pub max_draw_indirect_count: u32,
     pub subgroup_size: u32,
     /// Features daylit uses, with whether the device has them.
     pub features: Vec<(&'static str, bool)>,
@@ -45,9 +52,20 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
     unsafe {
         let mut driver = vk::PhysicalDeviceDriverProperties::default();
         let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
-        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver).push_next(&mut subgroup);
+        let mut maintenance3 = vk::PhysicalDeviceMaintenance3Properties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default()
+            .push_next(&mut driver)
+            .push_next(&mut subgroup)
+            .push_next(&mut maintenance3);
         instance.get_physical_device_properties2(pd, &mut props2);
         let props = props2.properties;
+        let memory = instance.get_physical_device_memory_properties(pd);
+        let device_local_heap = memory.memory_heaps[..memory.memory_heap_count as usize]
+            .iter()
+            .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+            .map(|h| h.size)
+            .max()
+            .unwrap_or(0);
         let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
         let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
         instance.get_physical_device_features2(pd, &mut f2);
@@ -73,6 +91,11 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             max_compute_shared_memory: props.limits.max_compute_shared_memory_size,
             max_image_dimension_2d: props.limits.max_image_dimension2_d,
             max_storage_buffer_range: props.limits.max_storage_buffer_range,
+            max_compute_work_group_count: props.limits.max_compute_work_group_count,
+            max_compute_work_group_invocations: props.limits.max_compute_work_group_invocations,
+            max_memory_allocation_size: maintenance3.max_memory_allocation_size,
+            device_local_heap,
+            max_draw_indirect_count: props.limits.max_draw_indirect_count,
             subgroup_size: subgroup.subgroup_size,
             features: vec![
                 ("Vulkan 1.3", props.api_version >= vk::API_VERSION_1_3),
@@ -185,6 +208,18 @@ impl Device {
             debug_utils,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
         }))
+    }
+
+    /// Device memory in use: (bytes in live allocations, bytes of the blocks holding them,
+    /// number of live allocations), from the allocator's report.
+    pub fn memory_in_use(&self) -> (u64, u64, usize) {
+        match self.allocator.lock() {
+            Ok(a) => {
+                let r = a.generate_report();
+                (r.total_allocated_bytes, r.total_capacity_bytes, r.allocations.len())
+            }
+            Err(_) => (0, 0, 0),
+        }
     }
 
     pub fn wait_idle(&self) {

@@ -25,7 +25,7 @@ impl ValidationSettings {
     }
 }
 
-/// Every warning or error the validation layer (or loader) reported.
+/// Every warning or error the validation layer reported (the loader's notices are not counted).
 #[derive(Debug, Default)]
 pub struct ValidationLog {
     count: AtomicUsize,
@@ -41,6 +41,25 @@ impl ValidationLog {
     }
 }
 
+/// Who said it. The loader reports through the same messenger (for example that an
+/// environment variable forced a layer on); that is news for the user, not a validation
+/// finding, so it is shown and not counted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MessageSource {
+    Loader,
+    Layer,
+}
+
+/// Classifies a message: the loader names its messages "Loader Message" (Vulkan-Loader's
+/// `loader_log`), and only ever as GENERAL; everything else comes from a layer.
+pub fn message_source(id_name: &str, kind: vk::DebugUtilsMessageTypeFlagsEXT) -> MessageSource {
+    if id_name == "Loader Message" && kind == vk::DebugUtilsMessageTypeFlagsEXT::GENERAL {
+        MessageSource::Loader
+    } else {
+        MessageSource::Layer
+    }
+}
+
 unsafe extern "system" fn on_message(
     severity: vk::DebugUtilsMessageSeverityFlagsEXT,
     kind: vk::DebugUtilsMessageTypeFlagsEXT,
@@ -50,15 +69,19 @@ unsafe extern "system" fn on_message(
     // SAFETY: `user` is the `ValidationLog` kept alive by the `Instance` that owns the messenger,
     // and `data` is valid for the duration of the callback per the Vulkan spec.
     let log = unsafe { &*(user as *const ValidationLog) };
-    let text = unsafe {
-        let d = &*data;
-        if d.p_message.is_null() {
-            String::from("<no message>")
+    let text = |p: *const std::ffi::c_char| unsafe {
+        if p.is_null() {
+            String::new()
         } else {
-            CStr::from_ptr(d.p_message).to_string_lossy().into_owned()
+            CStr::from_ptr(p).to_string_lossy().into_owned()
         }
     };
-    let line = format!("vulkan {severity:?} {kind:?}: {text}");
+    let (id_name, message) = unsafe { (text((*data).p_message_id_name), text((*data).p_message)) };
+    if message_source(&id_name, kind) == MessageSource::Loader {
+        eprintln!("vulkan loader: {message}");
+        return vk::FALSE;
+    }
+    let line = format!("vulkan {severity:?} {kind:?}: {message}");
     eprintln!("{line}");
     log.count.fetch_add(1, Ordering::SeqCst);
     if let Ok(mut m) = log.messages.lock() {

@@ -42,18 +42,31 @@ fn allocate(
         allocation_scheme: AllocationScheme::GpuAllocatorManaged,
     };
     let mut allocator = device.allocator.lock().map_err(|_| GpuError::Allocation("allocator lock poisoned".into()))?;
-    allocator.allocate(&desc).map_err(|e| GpuError::Allocation(format!("{name}: {e}")))
+    allocator.allocate(&desc).map_err(|e| match e {
+        gpu_allocator::AllocationError::OutOfMemory => {
+            GpuError::OutOfMemory(format!("{name}: {} bytes did not fit", requirements.size))
+        }
+        other => GpuError::Allocation(format!("{name}: {other}")),
+    })
 }
 
 impl Buffer {
+    /// Checks the size against the device's limits first; on any failure, nothing created is
+    /// left behind.
     pub fn new(device: &Arc<Device>, name: &str, desc: BufferDesc) -> Result<Self, GpuError> {
+        super::limits::check_buffer(device, name, desc.size, desc.usage)?;
         let info = vk::BufferCreateInfo::default().size(desc.size.max(4)).usage(desc.usage);
-        // SAFETY: valid create info; the buffer is destroyed in Drop.
+        // SAFETY: valid create info; the buffer is destroyed in Drop (or below on failure).
         let raw = unsafe { device.raw.create_buffer(&info, None) }?;
+        // From here on the struct owns the handle, so an early return destroys it.
+        let mut buffer = Self { raw, desc, allocation: None, device: device.clone() };
         let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
         let allocation = allocate(device, name, requirements, desc.location, true)?;
-        unsafe { device.raw.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) }?;
-        Ok(Self { raw, desc, allocation: Some(allocation), device: device.clone() })
+        let bound = unsafe { device.raw.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) };
+        buffer.allocation = Some(allocation);
+        bound?;
+        super::commands::set_name(device, raw, name);
+        Ok(buffer)
     }
 
     /// The mapped bytes of a host-visible buffer.
@@ -159,7 +172,12 @@ pub struct Image {
 }
 
 impl Image {
+    /// Checks the size against the device's limits first; on any failure, nothing created is
+    /// left behind.
     pub fn new(device: &Arc<Device>, name: &str, desc: ImageDesc) -> Result<Self, GpuError> {
+        let texel = texel_size(desc.format).unwrap_or(16);
+        let bytes = desc.width as u64 * desc.height as u64 * texel;
+        super::limits::check_image(device, name, desc.width, desc.height, bytes)?;
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(desc.format)
@@ -170,19 +188,23 @@ impl Image {
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
             .initial_layout(vk::ImageLayout::UNDEFINED);
-        // SAFETY: valid create info; destroyed in Drop.
+        // SAFETY: valid create info; destroyed in Drop (the struct owns it from the next line).
         let raw = unsafe { device.raw.create_image(&info, None) }?;
+        let mut image = Self { raw, view: vk::ImageView::null(), desc, allocation: None, device: device.clone() };
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
+        super::limits::check_allocation(device, &format!("image '{name}'"), requirements.size)?;
         let allocation = allocate(device, name, requirements, MemoryLocation::GpuOnly, false)?;
-        unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) }?;
+        let bound = unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) };
+        image.allocation = Some(allocation);
+        bound?;
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(desc.format)
             .subresource_range(subresource_range(desc.aspect()));
-        let view = unsafe { device.raw.create_image_view(&view_info, None) }?;
+        image.view = unsafe { device.raw.create_image_view(&view_info, None) }?;
         super::commands::set_name(device, raw, name);
-        Ok(Self { raw, view, desc, allocation: Some(allocation), device: device.clone() })
+        Ok(image)
     }
 }
 
@@ -192,7 +214,7 @@ pub fn subresource_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRa
 
 impl Drop for Image {
     fn drop(&mut self) {
-        // SAFETY: as for Buffer.
+        // SAFETY: as for Buffer. A null view (creation failed) is a valid no-op to destroy.
         unsafe {
             self.device.raw.destroy_image_view(self.view, None);
             self.device.raw.destroy_image(self.raw, None);

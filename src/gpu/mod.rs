@@ -4,6 +4,7 @@
 pub mod commands;
 pub mod device;
 pub mod instance;
+pub mod limits;
 pub mod memory;
 pub mod pipeline;
 pub mod reflect;
@@ -11,6 +12,17 @@ pub mod timing;
 
 pub use device::{Device, DeviceInfo};
 pub use instance::{Instance, ValidationSettings};
+
+impl From<ash::vk::Result> for GpuError {
+    fn from(r: ash::vk::Result) -> Self {
+        use ash::vk::Result as R;
+        match r {
+            R::ERROR_DEVICE_LOST => GpuError::DeviceLost(format!("{r:?}")),
+            R::ERROR_OUT_OF_DEVICE_MEMORY | R::ERROR_OUT_OF_HOST_MEMORY => GpuError::OutOfMemory(format!("{r:?}")),
+            other => GpuError::Vulkan(other),
+        }
+    }
+}
 
 /// SPIR-V compiled from `shaders/` by build.rs.
 pub mod shaders {
@@ -36,7 +48,21 @@ pub enum GpuError {
     #[error("no usable Vulkan device: {0}")]
     Unsupported(String),
     #[error("Vulkan call failed: {0}")]
-    Vulkan(#[from] ash::vk::Result),
+    Vulkan(ash::vk::Result),
+    /// A size the device cannot take, found before anything was submitted.
+    #[error("{what} is {value}; the device allows at most {limit} ({limit_name})")]
+    Limit { what: String, value: u64, limit: u64, limit_name: &'static str },
+    #[error(
+        "the GPU was lost ({0}): the driver reset or the device crashed. The run stops; rendering again \
+         (or with --backend cpu) starts afresh"
+    )]
+    DeviceLost(String),
+    #[error("the GPU ran out of memory ({0}); render smaller (--width, --height) or with fewer AOVs")]
+    OutOfMemory(String),
+    #[error("the GPU did not finish {0} within {1} s; the device may be hung (DAYLIT_GPU_TIMEOUT_S sets the wait)")]
+    Timeout(String, u64),
+    #[error("interrupted")]
+    Interrupted,
     #[error("GPU memory: {0}")]
     Allocation(String),
     #[error("shader: {0}")]

@@ -24,9 +24,21 @@ struct Layout {
     raw: vk::PipelineLayout,
     bindings: BTreeMap<u32, (vk::DescriptorType, u32)>,
     push_constants: Option<(vk::ShaderStageFlags, u32)>,
+    device: Arc<Device>,
 }
 
-fn create_layout(device: &Device, name: &str, stages: &[Reflection]) -> Result<Layout, GpuError> {
+impl Drop for Layout {
+    fn drop(&mut self) {
+        // SAFETY: the pipeline using the layout is destroyed first (`Pipeline::drop` runs
+        // before its fields drop); a null handle (creation failed) is a no-op to destroy.
+        unsafe {
+            self.device.raw.destroy_pipeline_layout(self.raw, None);
+            self.device.raw.destroy_descriptor_set_layout(self.set_layout, None);
+        }
+    }
+}
+
+fn create_layout(device: &Arc<Device>, name: &str, stages: &[Reflection]) -> Result<Layout, GpuError> {
     let mut merged: BTreeMap<u32, (vk::DescriptorType, u32, vk::ShaderStageFlags)> = BTreeMap::new();
     let mut push: Option<(vk::ShaderStageFlags, u32)> = None;
     for r in stages {
@@ -72,23 +84,25 @@ fn create_layout(device: &Device, name: &str, stages: &[Reflection]) -> Result<L
     let info = vk::DescriptorSetLayoutCreateInfo::default()
         .flags(vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR)
         .bindings(&vk_bindings);
-    // SAFETY: valid create infos; destroyed with the pipeline.
+    // SAFETY: valid create infos; the `Layout` destroys both (also when the second fails).
     let set_layout = unsafe { device.raw.create_descriptor_set_layout(&info, None) }?;
+    let mut layout = Layout {
+        set_layout,
+        raw: vk::PipelineLayout::null(),
+        bindings: merged.into_iter().map(|(b, (t, c, _))| (b, (t, c))).collect(),
+        push_constants: push,
+        device: device.clone(),
+    };
     let ranges: Vec<vk::PushConstantRange> =
         push.iter().map(|&(stages, size)| vk::PushConstantRange::default().stage_flags(stages).size(size)).collect();
     let set_layouts = [set_layout];
-    let raw = unsafe {
+    layout.raw = unsafe {
         device.raw.create_pipeline_layout(
             &vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts).push_constant_ranges(&ranges),
             None,
         )
     }?;
-    Ok(Layout {
-        set_layout,
-        raw,
-        bindings: merged.into_iter().map(|(b, (t, c, _))| (b, (t, c))).collect(),
-        push_constants: push,
-    })
+    Ok(layout)
 }
 
 fn shader_module(device: &Device, spirv: &[u32]) -> Result<vk::ShaderModule, GpuError> {
@@ -179,7 +193,14 @@ impl Pipeline {
         }
         let layout = create_layout(device, name, &[rv.clone(), rf.clone()])?;
         let vm = shader_module(device, vertex)?;
-        let fm = shader_module(device, fragment)?;
+        let fm = match shader_module(device, fragment) {
+            Ok(m) => m,
+            Err(e) => {
+                // SAFETY: the vertex module was created above and is not used by anything.
+                unsafe { device.raw.destroy_shader_module(vm, None) };
+                return Err(e);
+            }
+        };
         let (ve, fe) =
             (std::ffi::CString::new(rv.entry_point).unwrap(), std::ffi::CString::new(rf.entry_point).unwrap());
         let stages = [
@@ -323,21 +344,26 @@ impl Pipeline {
         Ok(())
     }
 
-    /// Dispatches enough workgroups to cover `width` x `height` invocations.
-    pub fn dispatch_2d(&self, cmd: vk::CommandBuffer, width: u32, height: u32) {
+    /// Dispatches enough workgroups to cover `width` x `height` invocations; a grid beyond the
+    /// device's work-group counts is an error, and nothing is recorded.
+    pub fn dispatch_2d(&self, cmd: vk::CommandBuffer, width: u32, height: u32) -> Result<(), GpuError> {
         let [x, y, _] = self.workgroup_size;
+        self.dispatch_groups(cmd, [width.div_ceil(x.max(1)), height.div_ceil(y.max(1)), 1])
+    }
+
+    /// Dispatches `groups` work groups, checked against the device's limits.
+    pub fn dispatch_groups(&self, cmd: vk::CommandBuffer, groups: [u32; 3]) -> Result<(), GpuError> {
+        super::limits::check_dispatch(&self.device, &self.name, groups)?;
         // SAFETY: the pipeline was bound by `bind` on this command buffer.
-        unsafe { self.device.raw.cmd_dispatch(cmd, width.div_ceil(x.max(1)), height.div_ceil(y.max(1)), 1) };
+        unsafe { self.device.raw.cmd_dispatch(cmd, groups[0], groups[1], groups[2]) };
+        Ok(())
     }
 }
 
 impl Drop for Pipeline {
     fn drop(&mut self) {
-        // SAFETY: pipelines are dropped with the renderer, after the device is idle.
-        unsafe {
-            self.device.raw.destroy_pipeline(self.raw, None);
-            self.device.raw.destroy_pipeline_layout(self.layout.raw, None);
-            self.device.raw.destroy_descriptor_set_layout(self.layout.set_layout, None);
-        }
+        // SAFETY: pipelines are dropped with the renderer, after the device is idle. The layout
+        // is a field and is destroyed after this.
+        unsafe { self.device.raw.destroy_pipeline(self.raw, None) };
     }
 }

@@ -42,26 +42,31 @@ pub struct FrameContext {
 
 impl FrameContext {
     pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
-        let d = &device.raw;
+        // The timestamp pool first: it cleans up after itself, so a failure below leaks nothing.
+        let timestamps = TimestampPool::new(device, MAX_PASSES)?;
         let (pool, cmd) = command_pool_with_buffer(device)?;
         // SAFETY: plain object creation; destroyed in Drop after the fence is waited on.
-        unsafe {
-            let fence = d.create_fence(&vk::FenceCreateInfo::default(), None)?;
-            Ok(Self {
-                device: device.clone(),
-                pool,
-                cmd,
-                fence,
-                in_flight: false,
-                timestamps: TimestampPool::new(device, MAX_PASSES)?,
-                transient: Vec::new(),
-                readbacks: Vec::new(),
-                transient_buffers: Vec::new(),
-                uploads: Vec::new(),
-                submitted_at_ns: 0,
-                frame_number: 0,
-            })
-        }
+        let fence = match unsafe { device.raw.create_fence(&vk::FenceCreateInfo::default(), None) } {
+            Ok(f) => f,
+            Err(e) => {
+                unsafe { device.raw.destroy_command_pool(pool, None) };
+                return Err(e.into());
+            }
+        };
+        Ok(Self {
+            device: device.clone(),
+            pool,
+            cmd,
+            fence,
+            in_flight: false,
+            timestamps,
+            transient: Vec::new(),
+            readbacks: Vec::new(),
+            transient_buffers: Vec::new(),
+            uploads: Vec::new(),
+            submitted_at_ns: 0,
+            frame_number: 0,
+        })
     }
 
     /// Waits for this context's last frame, if any, and records its GPU scopes. Resources the
@@ -70,9 +75,11 @@ impl FrameContext {
         if !self.in_flight {
             return Ok(());
         }
-        // SAFETY: the fence was submitted with this context's command buffer.
-        unsafe { self.device.raw.wait_for_fences(&[self.fence], true, u64::MAX) }?;
+        let waited =
+            crate::gpu::commands::wait_fence(&self.device, self.fence, &format!("frame {}", self.frame_number));
+        // Whatever happened, this frame is over: a lost device will not signal it later.
         self.in_flight = false;
+        waited?;
         let frame = profiler.frame;
         profiler.frame = self.frame_number;
         for s in self.timestamps.read()? {
@@ -109,11 +116,13 @@ impl FrameContext {
 
 impl Drop for FrameContext {
     fn drop(&mut self) {
-        // SAFETY: wait for the GPU before destroying what it may still use.
+        // Wait for the GPU before destroying what it may still use (bounded: a lost device
+        // must not hang the exit).
+        if self.in_flight {
+            let _ = crate::gpu::commands::wait_fence(&self.device, self.fence, "the last frame");
+        }
+        // SAFETY: the frame has retired (or the device is lost, when nothing runs any more).
         unsafe {
-            if self.in_flight {
-                let _ = self.device.raw.wait_for_fences(&[self.fence], true, u64::MAX);
-            }
             self.device.raw.destroy_fence(self.fence, None);
             self.device.raw.destroy_command_pool(self.pool, None);
         }
@@ -131,7 +140,12 @@ impl GpuRenderer {
         profiler: &mut Profiler,
     ) -> Result<FrameImages, GpuError> {
         let mut last = 0;
-        for _ in 0..frames.max(1) {
+        for i in 0..frames.max(1) {
+            // Ctrl-C: stop between frames; the caller drops the renderer, which waits for the
+            // frames in flight and destroys everything.
+            if i > 0 && crate::interrupt::requested() {
+                return Err(GpuError::Interrupted);
+            }
             last = self.frame_number as usize % self.frames.len();
             profiler.frame = self.frame_number;
             self.frames[last].retire(profiler)?;

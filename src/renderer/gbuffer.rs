@@ -106,13 +106,16 @@ pub fn add(
             d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
         }
         let bound = pipes.gbuffer.bind(cmd, &[], &constants);
-        ctx.fail(bound);
+        // SAFETY: rendering began above; nothing is drawn if binding failed.
         unsafe {
-            d.raw.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
-            d.raw.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
-            d.raw.cmd_draw_indexed(cmd, count, 1, 0, 0, 0);
+            if bound.is_ok() {
+                d.raw.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
+                d.raw.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
+                d.raw.cmd_draw_indexed(cmd, count, 1, 0, 0, 0);
+            }
             d.raw.cmd_end_rendering(cmd);
         }
+        ctx.fail(bound);
     });
     gb
 }

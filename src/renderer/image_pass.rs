@@ -55,8 +55,9 @@ pub fn add_with<T: Pod + 'static>(
     let ids: Vec<ResourceId> = bindings.iter().map(|b| b.0).collect();
     pass.record(move |ctx| {
         let resources: Vec<_> = ids.iter().enumerate().map(|(i, &r)| (i as u32, ctx.storage(r))).collect();
-        let bound = pipeline.bind(ctx.cmd, &resources, &constants);
-        ctx.fail(bound);
-        pipeline.dispatch_2d(ctx.cmd, size.0, size.1);
+        // Nothing is dispatched if binding failed; the executor reports the first error.
+        let done =
+            pipeline.bind(ctx.cmd, &resources, &constants).and_then(|_| pipeline.dispatch_2d(ctx.cmd, size.0, size.1));
+        ctx.fail(done);
     });
 }
