@@ -72,11 +72,21 @@ fn main() {
     let shader_dir = root.join("shaders");
     let include_dir = shader_dir.join("include");
     println!("cargo:rerun-if-changed=shaders");
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(&shader_dir)
-        .expect("shaders/ exists")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| stage_of(p).is_some())
-        .collect();
+    // Shaders live in shaders/ and its folders (one per group of passes: shadows/, ...), all but
+    // include/, which holds only headers.
+    let mut entries = Vec::new();
+    let mut dirs = vec![shader_dir.clone()];
+    while let Some(dir) = dirs.pop() {
+        println!("cargo:rerun-if-changed={}", dir.display());
+        for e in std::fs::read_dir(&dir).expect("shaders/ exists").flatten() {
+            let p = e.path();
+            if p.is_dir() && p != include_dir {
+                dirs.push(p);
+            } else if stage_of(&p).is_some() {
+                entries.push(p);
+            }
+        }
+    }
     entries.sort();
     for inc in std::fs::read_dir(&include_dir).into_iter().flatten().flatten() {
         println!("cargo:rerun-if-changed={}", inc.path().display());
@@ -92,8 +102,9 @@ fn main() {
         let rel = path.strip_prefix(&root).unwrap_or(path);
         match compile(compiler, rel, &include_dir) {
             Ok(words) => {
-                let name = path.file_name().unwrap().to_str().unwrap();
-                let ident = name.replace(['.', '-'], "_").to_uppercase();
+                // shaders/shadows/silhouette.comp -> SHADOWS_SILHOUETTE_COMP
+                let name = path.strip_prefix(&shader_dir).unwrap().to_str().unwrap().replace('\\', "/");
+                let ident = name.replace(['.', '-', '/'], "_").to_uppercase();
                 writeln!(generated, "/// SPIR-V of `shaders/{name}`.\npub const {ident}: &[u32] = &{words:?};")
                     .unwrap();
             }

@@ -1,8 +1,13 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Adds sky light on surfaces: irradiance from the sky's 9 SH coefficients at the normal
-// (Ramamoorthi & Hanrahan 2001), Lambertian. pc.a.xyz / pc.b.xyz: scene east / north.
-#include "image_constants.glsl"
+// (Ramamoorthi & Hanrahan 2001), Lambertian.
+layout(push_constant, std430) uniform AmbientLightConstants {
+    vec4 east;   // xyz: scene-space east, to turn normals into the SH's east-north-up frame
+    vec4 north;  // xyz: scene-space north
+    uvec4 size;
+} pc;
+#include "pixel.glsl"
 #include "shading.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(binding = 0, rgba32f) uniform readonly image2D normal;
@@ -25,7 +30,7 @@ void main() {
     vec4 a = imageLoad(albedo, p);
     if (a.w == 0.0) return;  // background
     vec3 n = imageLoad(normal, p).xyz;
-    vec3 n_enu = vec3(dot(n, pc.a.xyz), dot(n, pc.b.xyz), n.y);
+    vec3 n_enu = vec3(dot(n, pc.east.xyz), dot(n, pc.north.xyz), n.y);
     vec4 c = imageLoad(hdr, p);
     imageStore(hdr, p, vec4(c.rgb + ambient_term(a.rgb, sh_irradiance(n_enu) / 3.14159265358979), 1.0));
 }

@@ -10,9 +10,14 @@ layout(location = 0) out vec3 world_position;
 layout(location = 1) out vec3 world_normal;
 layout(location = 2) out vec3 albedo;
 
+
 void main() {
     world_position = in_position;
     world_normal = in_normal;
     albedo = in_albedo;
-    gl_Position = pc.view_projection * vec4(in_position, 1.0);
+    // Shadow-volume caps are the same triangles drawn again by shaders/shadows/volume.vert with
+    // this same `precise` expression, so both draws compute bit-identical depths and a cap never
+    // fights the surface it lies on.
+    precise vec4 clip = pc.view_projection * vec4(in_position, 1.0);
+    gl_Position = clip;
 }

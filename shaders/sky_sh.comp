@@ -4,7 +4,6 @@
 // grid of src/sky/sh.rs (SH_ROWS x SH_COLUMNS equal-area cells). One workgroup; each
 // invocation sums a strided share of the cells, then a tree reduction in shared memory, so the
 // result does not depend on scheduling.
-#include "image_constants.glsl"
 #define SKY_BINDING 0
 #include "sky.glsl"
 #define THREADS 128

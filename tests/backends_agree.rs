@@ -52,9 +52,10 @@ fn gpu_and_cpu_twin_agree_on_the_default_scene() {
     // 2e-3 absolute is about 0.1 degree of normal.
     let normal = fraction_beyond(&g.aovs[&Aov::Normal], &c.aovs[&Aov::Normal], 3, |a, b| (a - b).abs() <= 2e-3);
     let albedo = fraction_beyond(&g.aovs[&Aov::Albedo], &c.aovs[&Aov::Albedo], 3, |a, b| (a - b).abs() <= 2e-3);
-    // No shadow technique runs: visibility is exactly 1 everywhere on both.
-    let visibility =
-        fraction_beyond(&g.aovs[&Aov::Visibility], &c.aovs[&Aov::Visibility], 1, |a, b| a == 1.0 && b == 1.0);
+    // No shadow technique runs: visibility is the facing test alone, 0 or 1, computed from the
+    // same f32 face normal with the same operations, so equal wherever both hit one triangle.
+    assert!(g.aovs[&Aov::Visibility].iter().chain(&c.aovs[&Aov::Visibility]).all(|&v| v == 0.0 || v == 1.0));
+    let visibility = fraction_beyond(&g.aovs[&Aov::Visibility], &c.aovs[&Aov::Visibility], 1, |a, b| a == b);
     // HDR colour is linear in normal and albedo: 0.5% relative covers their tolerances.
     let hdr_g: Vec<f32> = g.hdr.iter().flatten().copied().collect();
     let hdr_c: Vec<f32> = c.hdr.iter().flatten().copied().collect();
@@ -64,11 +65,18 @@ fn gpu_and_cpu_twin_agree_on_the_default_scene() {
     let ldr_c: Vec<f32> = c.ldr.iter().flatten().map(|&v| v as f32).collect();
     let ldr = fraction_beyond(&ldr_g, &ldr_c, 4, |a, b| (a - b).abs() <= 1.0);
 
-    eprintln!("disagreeing pixels: depth {depth:.4} normal {normal:.4} albedo {albedo:.4} hdr {hdr:.4} ldr {ldr:.4}");
-    for (name, f) in [("depth", depth), ("normal", normal), ("albedo", albedo), ("hdr", hdr), ("ldr", ldr)] {
+    eprintln!("disagreeing pixels: depth {depth:.4} normal {normal:.4} albedo {albedo:.4} hdr {hdr:.4} ldr {ldr:.4} visibility {visibility:.4}");
+    let all = [
+        ("depth", depth),
+        ("normal", normal),
+        ("albedo", albedo),
+        ("hdr", hdr),
+        ("ldr", ldr),
+        ("visibility", visibility),
+    ];
+    for (name, f) in all {
         assert!(f <= MAX_DISAGREEING, "{name}: {:.2}% of pixels disagree", f * 100.0);
     }
-    assert_eq!(visibility, 0.0);
 
     // Coverage must match almost everywhere, and the sky must be the scene's background.
     let covered = |f: &FrameImages| f.aovs[&Aov::Depth].iter().filter(|&&d| d > 0.0).count();

@@ -99,16 +99,18 @@ fn timestamp_limits_are_checked_and_usable() {
 #[test]
 fn transient_images_no_longer_asked_for_are_released() {
     let scene = common::default_scene(64, 36);
+    let mut night = scene.clone();
+    night.set_sun(SunPosition::from_elevation_azimuth(-10.0, 80.0));
     let (instance, device) = common::gpu();
     {
         let mut r = GpuRenderer::new(device, &scene).unwrap();
-        // Four frames: both contexts hold the images of a frame with every AOV.
-        r.render(&scene, &Aov::ALL, 4, &mut Profiler::default()).unwrap();
-        let with_aovs = r.transient_images();
+        // Four frames: both contexts hold the images of a daytime frame.
         r.render(&scene, &[], 4, &mut Profiler::default()).unwrap();
-        let without = r.transient_images();
-        // The visibility image is only made for its AOV.
-        assert!(without < with_aovs, "{without} vs {with_aovs}");
+        let by_day = r.transient_images();
+        r.render(&night, &[], 4, &mut Profiler::default()).unwrap();
+        let at_night = r.transient_images();
+        // At night no sun shading runs, so nothing asks for the visibility image.
+        assert!(at_night < by_day, "{at_night} vs {by_day}");
     }
     common::assert_no_validation_messages(&instance);
 }

@@ -1,6 +1,8 @@
 //! The CPU twin: the same frame as the GPU renderer, made by casting one ray per pixel centre
-//! through a BVH (obvhs' compressed wide BVH), shaded with `crate::shading`. It is the ground
-//! truth later shadow techniques are measured against.
+//! through a BVH (obvhs' compressed wide BVH), shaded with `crate::shading`. Its visibility is
+//! ray traced (`shadow`): the ground truth every shadow technique is measured against.
+
+pub mod shadow;
 
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -25,6 +27,10 @@ pub struct SurfaceSample {
     pub hit: bool,
     pub position: Vec3,
     pub normal: Vec3,
+    /// The triangle's geometric normal on the camera's side (the scene's f32 face normal).
+    pub geometric_normal: Vec3,
+    /// Whether the surface's object receives shadows.
+    pub receives: bool,
     pub albedo: Vec3,
     pub depth: f32,
 }
@@ -32,6 +38,10 @@ pub struct SurfaceSample {
 pub struct CpuRenderer {
     triangles: Vec<Triangle>,
     bvh: CwBvh,
+    /// Per triangle: whether it occludes the sun (its object casts shadows).
+    casts: Vec<bool>,
+    /// Shadow-ray origin offset: see `shadow::ray_offset`.
+    scene_diagonal: f32,
 }
 
 /// Möller-Trumbore returning (t, u, v) with u, v the weights of vertices 1 and 2.
@@ -65,7 +75,28 @@ impl CpuRenderer {
         let triangles: Vec<Triangle> =
             g.indices.chunks_exact(3).map(|t| Triangle { v0: pos(t[0]), v1: pos(t[1]), v2: pos(t[2]) }).collect();
         let bvh = build_cwbvh_from_tris(&triangles, BvhBuildParams::medium_build(), &mut Duration::default());
-        Self { triangles, bvh }
+        let casts = g.triangle_object.iter().map(|&o| g.objects[o as usize].casts_shadows).collect();
+        let (lo, hi) = g.bounds();
+        Self { triangles, bvh, casts, scene_diagonal: (hi - lo).length() }
+    }
+
+    /// Whether anything that casts shadows lies along the ray within `t_max`.
+    pub fn occluded(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
+        let (o, d) = (Vec3A::from(origin), Vec3A::from(dir));
+        let ray = Ray::new(o, d, 0.0, t_max);
+        let tris = &self.triangles;
+        let ids = &self.bvh.primitive_indices;
+        let casts = &self.casts;
+        !self.bvh.ray_traverse_miss(ray, |r, id| {
+            let index = ids[id] as usize;
+            if !casts[index] {
+                return f32::INFINITY;
+            }
+            match intersect(&tris[index], r.origin, r.direction) {
+                Some((t, _, _)) if t >= r.tmin && t <= r.tmax => t,
+                _ => f32::INFINITY,
+            }
+        })
     }
 
     /// Closest hit along a ray: (triangle index, t, u, v).
@@ -109,14 +140,37 @@ impl CpuRenderer {
         // rasteriser's gl_FrontFacing does.
         let t = &self.triangles[tri];
         let face = Vec3::from((t.v1 - t.v0).cross(t.v2 - t.v0));
+        let [gx, gy, gz, receives] = g.face_normals[tri];
+        let mut geometric_normal = Vec3::new(gx, gy, gz);
         if face.dot(dir) > 0.0 {
             normal = -normal;
+            geometric_normal = -geometric_normal;
         }
-        SurfaceSample { hit: true, position, normal, albedo: lerp(|v| v.albedo), depth: cam.view_depth(position) }
+        SurfaceSample {
+            hit: true,
+            position,
+            normal,
+            geometric_normal,
+            receives: receives > 0.5,
+            albedo: lerp(|v| v.albedo),
+            depth: cam.view_depth(position),
+        }
     }
 
-    /// Renders the scene's frame. `aovs` says which AOV planes to fill.
+    /// Renders the scene's frame with the point sun's shadow truth. `aovs` says which AOV
+    /// planes to fill.
     pub fn render(&self, scene: &Scene, aovs: &[Aov], profiler: &mut Profiler) -> FrameImages {
+        self.render_with(scene, aovs, shadow::SunSampling::Point, profiler)
+    }
+
+    /// Renders with the chosen sun model for the visibility truth.
+    pub fn render_with(
+        &self,
+        scene: &Scene,
+        aovs: &[Aov],
+        sun: shadow::SunSampling,
+        profiler: &mut Profiler,
+    ) -> FrameImages {
         let (w, h) = (scene.camera.width, scene.camera.height);
         let samples: Vec<SurfaceSample> = profiler.cpu("cpu primary rays", |_| {
             (0..h)
@@ -127,11 +181,16 @@ impl CpuRenderer {
         });
         let l = &scene.lighting;
         let sun_on = l.sun_above_horizon();
+        let visibility: Vec<f32> = profiler.cpu("cpu shadow rays", |_| {
+            let tracer = shadow::ShadowTracer::new(self, scene, sun);
+            samples.par_iter().enumerate().map(|(i, s)| tracer.visibility(s, i as u64)).collect()
+        });
         let hdr: Vec<[f32; 4]> = profiler.cpu("cpu shading", |_| {
             samples
                 .par_iter()
+                .zip(&visibility)
                 .enumerate()
-                .map(|(i, s)| {
+                .map(|(i, (s, &v))| {
                     if !s.hit {
                         let ray = scene.camera.primary_ray(i as u32 % w, i as u32 / w);
                         let v = l.scene_to_enu(ray);
@@ -140,7 +199,7 @@ impl CpuRenderer {
                     let e = sh::irradiance(&l.sky_sh, l.scene_to_enu(s.normal)).as_vec3();
                     let mut c = shading::ambient_term(s.albedo, e / std::f32::consts::PI);
                     if sun_on {
-                        c += shading::sun_term(s.albedo, s.normal, l.sun_direction.0, l.sun_colour, 1.0);
+                        c += shading::sun_term(s.albedo, s.normal, l.sun_direction.0, l.sun_colour, v);
                     }
                     c.extend(1.0).to_array()
                 })
@@ -154,22 +213,23 @@ impl CpuRenderer {
                 })
                 .collect()
         });
-        let planes = profiler.cpu("cpu aov planes", |_| Self::aov_planes(&samples, aovs));
+        let planes = profiler.cpu("cpu aov planes", |_| Self::aov_planes(&samples, &visibility, aovs));
         let sky_sh = Some(l.sky_sh.map(|c| c.as_vec3().to_array()));
         FrameImages { width: w, height: h, hdr, ldr, aovs: planes, sky_sh }
     }
 
-    fn aov_planes(samples: &[SurfaceSample], aovs: &[Aov]) -> BTreeMap<Aov, Vec<f32>> {
+    fn aov_planes(samples: &[SurfaceSample], visibility: &[f32], aovs: &[Aov]) -> BTreeMap<Aov, Vec<f32>> {
         let mut planes = BTreeMap::new();
         for &aov in aovs {
             let plane: Vec<f32> = samples
                 .iter()
-                .flat_map(|s| -> Vec<f32> {
+                .zip(visibility)
+                .flat_map(|(s, &v)| -> Vec<f32> {
                     match aov {
                         Aov::Depth => vec![if s.hit { s.depth } else { 0.0 }],
                         Aov::Normal => s.normal.to_array().to_vec(),
                         Aov::Albedo => s.albedo.to_array().to_vec(),
-                        Aov::Visibility => vec![1.0],
+                        Aov::Visibility => vec![v],
                     }
                 })
                 .collect();

@@ -124,11 +124,22 @@ pub struct Pipeline {
 /// Fixed-function state of a graphics pipeline that reflection cannot know.
 pub struct GraphicsDesc<'a> {
     pub colour_formats: &'a [vk::Format],
+    /// The depth (or depth-stencil) attachment's format; a format with stencil is also the
+    /// stencil attachment's.
     pub depth_format: Option<vk::Format>,
     pub depth_compare: vk::CompareOp,
+    pub depth_write: bool,
+    /// Two-sided stencil state (front faces, back faces); `None` leaves the stencil test off.
+    pub stencil: Option<(vk::StencilOpState, vk::StencilOpState)>,
     pub cull_mode: vk::CullModeFlags,
     /// Bytes per vertex in the single interleaved vertex buffer.
     pub vertex_stride: u32,
+}
+
+impl GraphicsDesc<'_> {
+    fn has_stencil(&self) -> bool {
+        matches!(self.depth_format, Some(vk::Format::D32_SFLOAT_S8_UINT | vk::Format::D24_UNORM_S8_UINT))
+    }
 }
 
 impl Pipeline {
@@ -225,10 +236,13 @@ impl Pipeline {
             .line_width(1.0);
         let multisample =
             vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
-        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+        let mut depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(desc.depth_format.is_some())
-            .depth_write_enable(desc.depth_format.is_some())
+            .depth_write_enable(desc.depth_format.is_some() && desc.depth_write)
             .depth_compare_op(desc.depth_compare);
+        if let Some((front, back)) = desc.stencil {
+            depth = depth.stencil_test_enable(true).front(front).back(back);
+        }
         let blend_attachments: Vec<_> = desc
             .colour_formats
             .iter()
@@ -237,9 +251,11 @@ impl Pipeline {
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let stencil_format = if desc.has_stencil() { desc.depth_format } else { None };
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(desc.colour_formats)
-            .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED));
+            .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED))
+            .stencil_attachment_format(stencil_format.unwrap_or(vk::Format::UNDEFINED));
         let info = vk::GraphicsPipelineCreateInfo::default()
             .stages(&stages)
             .vertex_input_state(&vertex_input)

@@ -133,7 +133,8 @@ mod tests {
             vec![
                 ((0, 0), vk::DescriptorType::STORAGE_IMAGE),
                 ((0, 1), vk::DescriptorType::STORAGE_IMAGE),
-                ((0, 2), vk::DescriptorType::STORAGE_IMAGE)
+                ((0, 2), vk::DescriptorType::STORAGE_IMAGE),
+                ((0, 3), vk::DescriptorType::STORAGE_IMAGE)
             ]
         );
     }
@@ -146,6 +147,8 @@ mod tests {
         assert!(v.vertex_inputs.iter().all(|x| x.1 == vk::Format::R32G32B32_SFLOAT));
         assert_eq!(v.push_constant_size, 96);
         let f = reflect(shaders::GBUFFER_FRAG).unwrap();
-        assert_eq!(f.colour_outputs, 3);
+        assert_eq!(f.colour_outputs, 4);
+        let faces: Vec<_> = f.bindings.iter().map(|(k, v)| (*k, v.0)).collect();
+        assert_eq!(faces, vec![((0, 0), vk::DescriptorType::STORAGE_BUFFER)]);
     }
 }

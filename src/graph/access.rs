@@ -12,6 +12,13 @@ pub enum Access {
     DepthAttachmentCleared,
     /// Depth attachment loaded from an earlier pass, tested and written.
     DepthAttachmentLoaded,
+    /// Depth-stencil attachment loaded from an earlier pass: depth tested (not written), stencil
+    /// read and written (shadow volumes counting into the stencil).
+    StencilCount,
+    /// Depth-stencil attachment tested read-only (a pass masked by the stencil).
+    StencilTest,
+    /// Buffer of indirect draw or dispatch arguments.
+    IndirectArgs,
     /// Storage image or buffer read by a compute shader.
     ComputeRead,
     /// Storage image or buffer written (every texel) by a compute shader.
@@ -20,6 +27,8 @@ pub enum Access {
     ComputeReadWrite,
     /// Sampled image read by a fragment shader.
     FragmentSampled,
+    /// Storage buffer or image read by a fragment shader.
+    FragmentStorageRead,
     TransferRead,
     TransferWrite,
     VertexBuffer,
@@ -43,13 +52,23 @@ impl Access {
             Access::ColorAttachmentWrite => {
                 (S::COLOR_ATTACHMENT_OUTPUT, A::COLOR_ATTACHMENT_WRITE, L::COLOR_ATTACHMENT_OPTIMAL, false, true)
             }
-            Access::DepthAttachmentCleared | Access::DepthAttachmentLoaded => (
+            // One layout for depth with or without stencil, so the graph never has to split
+            // the aspects of a combined depth-stencil image.
+            Access::DepthAttachmentCleared | Access::DepthAttachmentLoaded | Access::StencilCount => (
                 S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS,
                 A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE,
-                L::DEPTH_ATTACHMENT_OPTIMAL,
-                self == Access::DepthAttachmentLoaded,
+                L::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
+                self != Access::DepthAttachmentCleared,
                 true,
             ),
+            Access::StencilTest => (
+                S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS,
+                A::DEPTH_STENCIL_ATTACHMENT_READ,
+                L::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
+                true,
+                false,
+            ),
+            Access::IndirectArgs => (S::DRAW_INDIRECT, A::INDIRECT_COMMAND_READ, L::UNDEFINED, true, false),
             Access::ComputeRead => (S::COMPUTE_SHADER, A::SHADER_STORAGE_READ, L::GENERAL, true, false),
             Access::ComputeWrite => (S::COMPUTE_SHADER, A::SHADER_STORAGE_WRITE, L::GENERAL, false, true),
             Access::ComputeReadWrite => {
@@ -58,6 +77,7 @@ impl Access {
             Access::FragmentSampled => {
                 (S::FRAGMENT_SHADER, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL, true, false)
             }
+            Access::FragmentStorageRead => (S::FRAGMENT_SHADER, A::SHADER_STORAGE_READ, L::GENERAL, true, false),
             Access::TransferRead => (S::COPY, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL, true, false),
             Access::TransferWrite => (S::COPY, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL, false, true),
             Access::VertexBuffer => (S::VERTEX_ATTRIBUTE_INPUT, A::VERTEX_ATTRIBUTE_READ, L::UNDEFINED, true, false),
@@ -71,12 +91,16 @@ impl Access {
         use vk::ImageUsageFlags as U;
         match self {
             Access::ColorAttachmentWrite => U::COLOR_ATTACHMENT,
-            Access::DepthAttachmentCleared | Access::DepthAttachmentLoaded => U::DEPTH_STENCIL_ATTACHMENT,
+            Access::DepthAttachmentCleared
+            | Access::DepthAttachmentLoaded
+            | Access::StencilCount
+            | Access::StencilTest => U::DEPTH_STENCIL_ATTACHMENT,
             Access::ComputeRead | Access::ComputeWrite | Access::ComputeReadWrite => U::STORAGE,
+            Access::FragmentStorageRead => U::STORAGE,
             Access::FragmentSampled => U::SAMPLED,
             Access::TransferRead => U::TRANSFER_SRC,
             Access::TransferWrite => U::TRANSFER_DST,
-            Access::VertexBuffer | Access::IndexBuffer => U::empty(),
+            Access::VertexBuffer | Access::IndexBuffer | Access::IndirectArgs => U::empty(),
         }
     }
 
@@ -85,10 +109,12 @@ impl Access {
         use vk::BufferUsageFlags as U;
         match self {
             Access::ComputeRead | Access::ComputeWrite | Access::ComputeReadWrite => U::STORAGE_BUFFER,
+            Access::FragmentStorageRead => U::STORAGE_BUFFER,
             Access::TransferRead => U::TRANSFER_SRC,
             Access::TransferWrite => U::TRANSFER_DST,
             Access::VertexBuffer => U::VERTEX_BUFFER,
             Access::IndexBuffer => U::INDEX_BUFFER,
+            Access::IndirectArgs => U::INDIRECT_BUFFER,
             _ => U::empty(),
         }
     }

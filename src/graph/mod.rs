@@ -29,6 +29,9 @@ pub enum Effect {
     SkyLight,
     /// Direct sunlight on surfaces.
     SunShading,
+    /// The visibility image: the sun's facing test on every surface (what the frame uses when
+    /// no shadow pass runs; shadow techniques then add occlusion).
+    Visibility,
     /// Anything that computes shadows from the sun.
     Shadows,
     /// Tone mapping and compositing into the displayable image.
@@ -46,6 +49,7 @@ impl Effect {
             Effect::Sky => "sky",
             Effect::SkyLight => "sky light",
             Effect::SunShading => "sun shading",
+            Effect::Visibility => "visibility",
             Effect::Shadows => "shadows",
             Effect::Composition => "composition",
             Effect::Aov => "aov",
@@ -224,13 +228,22 @@ impl<C> GraphBuilder<C> {
         }
         for i in 0..n {
             if skip[i].is_none() && !live[i] {
-                let writes: Vec<&str> = self.passes[i]
-                    .accesses
-                    .iter()
-                    .filter(|(_, a)| a.info().writes)
-                    .map(|(r, _)| self.resources[r.0 as usize].name.as_str())
-                    .collect();
-                skip[i] = Some(format!("nothing requested needs its output ({})", writes.join(", ")));
+                let writes: Vec<ResourceId> =
+                    self.passes[i].accesses.iter().filter(|(_, a)| a.info().writes).map(|(r, _)| *r).collect();
+                let name = |r: &ResourceId| self.resources[r.0 as usize].name.clone();
+                // A fallback that a later pass replaces (the unoccluded visibility when a shadow
+                // technique runs) says so, rather than that nobody wanted its output.
+                let overwritten = writes.iter().find_map(|r| {
+                    let w = *last_writer.get(r)?;
+                    (w != i && live[w]).then(|| (name(r), self.passes[w].name.clone()))
+                });
+                skip[i] = Some(match overwritten {
+                    Some((r, by)) => format!("its output '{r}' is replaced by {by} before anything reads it"),
+                    None => format!(
+                        "nothing requested needs its output ({})",
+                        writes.iter().map(name).collect::<Vec<_>>().join(", ")
+                    ),
+                });
             }
         }
 

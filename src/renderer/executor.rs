@@ -178,8 +178,8 @@ impl GpuRenderer {
     ) -> Result<(), GpuError> {
         let (graph, readbacks, uploads, imports) = profiler.cpu("build frame graph", |_| {
             let fg = build_frame_graph(scene, aovs, Some(&self.pipes));
-            let imports =
-                BTreeMap::from([(fg.geometry.vertices, self.vertices.raw), (fg.geometry.indices, self.indices.raw)]);
+            let imports: BTreeMap<ResourceId, vk::Buffer> =
+                fg.imports.iter().filter_map(|(id, which)| Some((*id, self.scene_buffers.get(which)?.raw))).collect();
             (fg.graph.compile(&effect_policy(scene)), fg.readbacks, fg.uploads, imports)
         });
         let ctx = &mut self.frames[index];

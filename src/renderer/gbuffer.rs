@@ -24,18 +24,25 @@ pub struct GbufferConstants {
 pub const NORMAL_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 pub const ALBEDO_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 pub const VIEW_DEPTH_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
-pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+/// Geometric normal on the camera's side, exactly the scene's f32 face normal (so sign tests
+/// against the sun match the CPU twin bit for bit); w: 1 if the surface receives shadows.
+pub const GEOMETRIC_NORMAL_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// Reversed-Z depth with a stencil for shadow volumes to count into.
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT_S8_UINT;
 
 pub struct Gbuffer {
     pub normal: ResourceId,
     pub albedo: ResourceId,
     pub view_depth: ResourceId,
+    pub geometric_normal: ResourceId,
     pub depth: ResourceId,
 }
 
 pub struct GeometryIds {
     pub vertices: ResourceId,
     pub indices: ResourceId,
+    /// Per-triangle face normals (`SceneGeometry::face_normals`).
+    pub face_normals: ResourceId,
     pub index_count: u32,
 }
 
@@ -50,6 +57,7 @@ pub fn add(
         normal: g.image("normal", w, h, NORMAL_FORMAT),
         albedo: g.image("albedo", w, h, ALBEDO_FORMAT),
         view_depth: g.image("view-depth", w, h, VIEW_DEPTH_FORMAT),
+        geometric_normal: g.image("geometric-normal", w, h, GEOMETRIC_NORMAL_FORMAT),
         depth: g.image("depth-buffer", w, h, DEPTH_FORMAT),
     };
     let cam = &scene.camera;
@@ -58,15 +66,18 @@ pub fn add(
         camera_position: cam.position.as_vec3().extend(1.0).to_array(),
         camera_forward: cam.forward.as_vec3().extend(0.0).to_array(),
     };
-    let (normal, albedo, view_depth, depth) = (gb.normal, gb.albedo, gb.view_depth, gb.depth);
-    let (vb, ib, count) = (geo.vertices, geo.indices, geo.index_count);
+    let (normal, albedo, view_depth, geometric, depth) =
+        (gb.normal, gb.albedo, gb.view_depth, gb.geometric_normal, gb.depth);
+    let (vb, ib, faces, count) = (geo.vertices, geo.indices, geo.face_normals, geo.index_count);
     let pass = g
         .pass("gbuffer", Effect::Surfaces)
         .reads(vb, Access::VertexBuffer)
         .reads(ib, Access::IndexBuffer)
+        .reads(faces, Access::FragmentStorageRead)
         .writes(normal, Access::ColorAttachmentWrite)
         .writes(albedo, Access::ColorAttachmentWrite)
         .writes(view_depth, Access::ColorAttachmentWrite)
+        .writes(geometric, Access::ColorAttachmentWrite)
         .writes(depth, Access::DepthAttachmentCleared);
     let Some(pipes) = pipes.cloned() else { return gb };
     pass.record(move |ctx| {
@@ -82,19 +93,21 @@ pub fn add(
                 .store_op(vk::AttachmentStoreOp::STORE)
                 .clear_value(clear)
         };
-        let colours = [colour(normal), colour(albedo), colour(view_depth)];
-        // Reversed Z: clear to 0 (infinitely far), keep the greater depth.
+        let colours = [colour(normal), colour(albedo), colour(view_depth), colour(geometric)];
+        // Reversed Z: clear to 0 (infinitely far), keep the greater depth. The stencil is
+        // cleared to 0 for shadow volumes; both are kept for the passes after this one.
         let depth_attachment = vk::RenderingAttachmentInfo::default()
             .image_view(ctx.image(depth).view)
-            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .store_op(vk::AttachmentStoreOp::STORE)
             .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } });
         let info = vk::RenderingInfo::default()
             .render_area(extent.into())
             .layer_count(1)
             .color_attachments(&colours)
-            .depth_attachment(&depth_attachment);
+            .depth_attachment(&depth_attachment)
+            .stencil_attachment(&depth_attachment);
         let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
         // SAFETY: attachments are in the layouts the graph's barriers put them in; the
         // vertex and index buffers live as long as the renderer.
@@ -105,7 +118,7 @@ pub fn add(
             d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
             d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
         }
-        let bound = pipes.gbuffer.bind(cmd, &[], &constants);
+        let bound = pipes.gbuffer.bind(cmd, &[(0, ctx.storage(faces))], &constants);
         // SAFETY: rendering began above; nothing is drawn if binding failed.
         unsafe {
             if bound.is_ok() {

@@ -4,41 +4,15 @@
 
 use std::sync::Arc;
 
-use bytemuck::{Pod, Zeroable};
+use bytemuck::Pod;
 
 use super::context::RecordCtx;
 use crate::gpu::pipeline::Pipeline;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 
-/// Mirrors `shaders/include/image_constants.glsl`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable, Default)]
-pub struct ImageConstants {
-    pub a: [f32; 4],
-    pub b: [f32; 4],
-    pub size: [u32; 4],
-}
-
-impl ImageConstants {
-    pub fn new(width: u32, height: u32) -> Self {
-        Self { size: [width, height, 0, 0], ..Default::default() }
-    }
-}
-
-pub fn add(
-    g: &mut GraphBuilder<RecordCtx>,
-    name: &str,
-    effect: Effect,
-    pipeline: Option<Arc<Pipeline>>,
-    bindings: &[(ResourceId, Access)],
-    constants: ImageConstants,
-) {
-    let size = (constants.size[0], constants.size[1]);
-    add_with(g, name, effect, pipeline, bindings, constants, size)
-}
-
-/// As `add`, with any push-constant block; `size` is the invocation grid.
-pub fn add_with<T: Pod + 'static>(
+/// Declares a compute pass over `size` (width, height) invocations with the pass's own typed
+/// push constants.
+pub fn add<T: Pod + 'static>(
     g: &mut GraphBuilder<RecordCtx>,
     name: &str,
     effect: Effect,

@@ -1,21 +1,57 @@
-//! Sky light and sun passes (the sky itself is in `sky.rs`): each adds one effect to the HDR image, so the graph can
-//! drop any of them (the sun below the horizon drops sun shading) and the profile times each.
+//! Sky light and sun passes (the sky itself is in `sky.rs`): each adds one effect to the HDR
+//! image, so the graph can drop any of them (the sun below the horizon drops sun shading) and
+//! the profile times each. Each has its own typed push constants.
+
+use std::sync::Arc;
+
+use bytemuck::{Pod, Zeroable};
 
 use super::gbuffer::Gbuffer;
-use super::image_pass::{self, ImageConstants};
+use super::image_pass;
 use super::{context::RecordCtx, Pipelines};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 
 pub const HDR_FORMAT: ash::vk::Format = ash::vk::Format::R32G32B32A32_SFLOAT;
 
-/// Declares the HDR image and the passes that fill it: sky, sky light, sun. Returns the HDR
-/// image and the sky parameters the executor uploads.
+/// Mirrors the push constants of `shaders/ambient_light.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct AmbientLightConstants {
+    /// Scene-space east and north (xyz): normals go into the SH's east-north-up frame.
+    pub east: [f32; 4],
+    pub north: [f32; 4],
+    pub size: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/sun_shading.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct SunShadingConstants {
+    /// Unit vector towards the sun, scene space (xyz).
+    pub sun_direction: [f32; 4],
+    /// E_sun / pi in the renderer's unit (rgb).
+    pub sun_colour: [f32; 4],
+    pub size: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/tonemap.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct TonemapConstants {
+    /// x: the scale applied to HDR radiance before the tone curve.
+    pub exposure: [f32; 4],
+    pub size: [u32; 4],
+}
+
+/// Declares the HDR image and the passes that fill it: sky, sky light, sun (through
+/// `visibility`). Returns the HDR image and the sky parameters the executor uploads.
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&std::sync::Arc<Pipelines>>,
+    pipes: Option<&Arc<Pipelines>>,
     gb: &Gbuffer,
+    visibility: ResourceId,
 ) -> (ResourceId, super::sky::SkyIds, super::sky::SkyParams) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let l = &scene.lighting;
@@ -23,9 +59,11 @@ pub fn add(
     let (sky, params) = super::sky::add(g, scene, pipes, gb, hdr);
 
     let (east, north) = l.east_north();
-    let mut c = ImageConstants::new(w, h);
-    c.a = east.extend(0.0).to_array();
-    c.b = north.extend(0.0).to_array();
+    let ambient = AmbientLightConstants {
+        east: east.extend(0.0).to_array(),
+        north: north.extend(0.0).to_array(),
+        size: [w, h, 0, 0],
+    };
     image_pass::add(
         g,
         "ambient-light",
@@ -37,19 +75,28 @@ pub fn add(
             (hdr, Access::ComputeReadWrite),
             (sky.sh, Access::ComputeRead),
         ],
-        c,
+        ambient,
+        (w, h),
     );
 
-    let mut c = ImageConstants::new(w, h);
-    c.a = l.sun_direction.0.extend(0.0).to_array();
-    c.b = l.sun_colour.extend(0.0).to_array();
+    let sun = SunShadingConstants {
+        sun_direction: l.sun_direction.0.extend(0.0).to_array(),
+        sun_colour: l.sun_colour.extend(0.0).to_array(),
+        size: [w, h, 0, 0],
+    };
     image_pass::add(
         g,
         "sun-shading",
         Effect::SunShading,
         pipes.map(|p| p.sun_shading.clone()),
-        &[(gb.normal, Access::ComputeRead), (gb.albedo, Access::ComputeRead), (hdr, Access::ComputeReadWrite)],
-        c,
+        &[
+            (gb.normal, Access::ComputeRead),
+            (gb.albedo, Access::ComputeRead),
+            (hdr, Access::ComputeReadWrite),
+            (visibility, Access::ComputeRead),
+        ],
+        sun,
+        (w, h),
     );
     (hdr, sky, params)
 }
@@ -58,39 +105,20 @@ pub fn add(
 pub fn add_tonemap(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&std::sync::Arc<Pipelines>>,
+    pipes: Option<&Arc<Pipelines>>,
     hdr: ResourceId,
 ) -> ResourceId {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let ldr = g.image("ldr", w, h, ash::vk::Format::R8G8B8A8_UNORM);
-    let mut c = ImageConstants::new(w, h);
-    c.a[0] = scene.lighting.exposure_scale;
+    let constants = TonemapConstants { exposure: [scene.lighting.exposure_scale, 0.0, 0.0, 0.0], size: [w, h, 0, 0] };
     image_pass::add(
         g,
         "tonemap",
         Effect::Composition,
         pipes.map(|p| p.tonemap.clone()),
         &[(hdr, Access::ComputeRead), (ldr, Access::ComputeWrite)],
-        c,
+        constants,
+        (w, h),
     );
     ldr
-}
-
-/// The visibility AOV when no shadow technique runs.
-pub fn add_unshadowed_visibility(
-    g: &mut GraphBuilder<RecordCtx>,
-    scene: &Scene,
-    pipes: Option<&std::sync::Arc<Pipelines>>,
-) -> ResourceId {
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    let vis = g.image("visibility", w, h, ash::vk::Format::R32_SFLOAT);
-    image_pass::add(
-        g,
-        "visibility-unshadowed",
-        Effect::Aov,
-        pipes.map(|p| p.visibility_unshadowed.clone()),
-        &[(vis, Access::ComputeWrite)],
-        ImageConstants::new(w, h),
-    );
-    vis
 }

@@ -10,7 +10,7 @@ use glam::Vec3;
 
 use super::context::RecordCtx;
 use super::gbuffer::Gbuffer;
-use super::image_pass::{self, ImageConstants};
+use super::image_pass;
 use super::Pipelines;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
@@ -116,6 +116,11 @@ impl ViewConstants {
 
 pub const SH_BYTES: u64 = 9 * 16;
 
+/// For passes whose shader declares no push constants.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct NoConstants;
+
 pub struct SkyIds {
     /// Host-written per-frame parameters.
     pub params: ResourceId,
@@ -136,7 +141,7 @@ pub fn add(
         sh: g.buffer("sky-sh", SH_BYTES),
     };
     let view = ViewConstants::new(scene);
-    image_pass::add_with(
+    image_pass::add(
         g,
         "sky-background",
         Effect::Sky,
@@ -145,14 +150,14 @@ pub fn add(
         view,
         (view.size[0], view.size[1]),
     );
-    let c = ImageConstants::new(SH_THREADS, 1);
     image_pass::add(
         g,
         "sky-sh",
         Effect::SkyLight,
         pipes.map(|p| p.sky_sh.clone()),
         &[(ids.params, Access::ComputeRead), (ids.sh, Access::ComputeWrite)],
-        c,
+        NoConstants,
+        (SH_THREADS, 1),
     );
     (ids, params)
 }

@@ -80,9 +80,66 @@ impl Camera {
         (self.forward + x * self.right + y * self.up).normalize().as_vec3()
     }
 
+    /// The view volume: the near plane and the four sides through the image's edges (no far
+    /// plane: the projection's far plane is at infinity).
+    pub fn frustum(&self) -> Frustum {
+        let (w, h) = (self.width as f64, self.height as f64);
+        // Rays through the image corners, as `primary_ray` makes them (unnormalised).
+        let ray =
+            |u: f64, v: f64| self.forward + (u - self.cx) / self.fx * self.right - (v - self.cy) / self.fy * self.up;
+        let (tl, tr, bl, br) = (ray(0.0, 0.0), ray(w, 0.0), ray(0.0, h), ray(w, h));
+        let centre = ray(0.5 * w, 0.5 * h);
+        let inward = |a: DVec3, b: DVec3| {
+            let n = a.cross(b).normalize();
+            // Orient towards the ray through the image centre (always inside the frustum, even
+            // with the principal point off the image).
+            if n.dot(centre) < 0.0 {
+                -n
+            } else {
+                n
+            }
+        };
+        let p = self.position;
+        let side = |n: DVec3| (n, -n.dot(p));
+        Frustum {
+            planes: [
+                (self.forward, -self.forward.dot(p + self.forward * self.near)),
+                side(inward(tl, bl)),
+                side(inward(br, tr)),
+                side(inward(tr, tl)),
+                side(inward(bl, br)),
+            ],
+        }
+    }
+
     /// Distance along the optical axis: the `depth` AOV.
     pub fn view_depth(&self, point: Vec3) -> f32 {
         (point.as_dvec3() - self.position).dot(self.forward) as f32
+    }
+}
+
+/// Half-spaces `n · x + d >= 0` whose intersection is the view volume.
+#[derive(Debug, Clone, Copy)]
+pub struct Frustum {
+    pub planes: [(DVec3, f64); 5],
+}
+
+impl Frustum {
+    /// Conservative: false only if the box lies wholly outside one plane.
+    pub fn intersects_box(&self, lo: DVec3, hi: DVec3) -> bool {
+        self.planes.iter().all(|&(n, d)| {
+            // The box corner furthest along the plane's normal.
+            let corner = DVec3::new(
+                if n.x >= 0.0 { hi.x } else { lo.x },
+                if n.y >= 0.0 { hi.y } else { lo.y },
+                if n.z >= 0.0 { hi.z } else { lo.z },
+            );
+            n.dot(corner) + d >= 0.0
+        })
+    }
+
+    pub fn contains(&self, p: DVec3) -> bool {
+        self.planes.iter().all(|&(n, d)| n.dot(p) + d >= 0.0)
     }
 }
 
@@ -118,6 +175,41 @@ mod tests {
             let expect = cam.near / (p - cam.position).dot(cam.forward);
             assert!((ndc.z - expect).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn frustum_holds_what_the_camera_sees_and_nothing_behind_it() {
+        let cam = camera();
+        let f = cam.frustum();
+        for (px, py) in [(0, 0), (63, 47), (10, 30), (32, 24)] {
+            let p = cam.position + cam.primary_ray(px, py).as_dvec3() * 50.0;
+            assert!(f.contains(p), "pixel ({px}, {py})");
+        }
+        assert!(!f.contains(cam.position - cam.forward * 5.0));
+        let behind = cam.position - cam.forward * 10.0;
+        assert!(!f.intersects_box(behind - DVec3::ONE, behind + DVec3::ONE));
+        let ahead = cam.position + cam.forward * 10.0;
+        assert!(f.intersects_box(ahead - DVec3::ONE, ahead + DVec3::ONE));
+    }
+
+    #[test]
+    fn points_at_infinity_project_to_depth_zero_and_are_not_clipped() {
+        // Shadow volumes extrude to w = 0. With reversed Z and an infinite far plane the clip
+        // z of such a point is exactly 0 whatever its direction, so 0 <= z <= w holds for every
+        // direction in front of the camera: nothing is clipped, no epsilon is needed.
+        let cam = camera();
+        let vp = cam.projection() * cam.view();
+        for d in [DVec3::new(0.3, -1.0, 0.2), cam.forward, cam.forward + cam.right * 0.4] {
+            let clip = vp * d.extend(0.0);
+            assert_eq!(clip.z, 0.0, "direction {d}");
+            if d.dot(cam.forward) > 0.0 {
+                assert!(clip.w > 0.0 && clip.z <= clip.w);
+            }
+        }
+        // In f32, as the GPU computes it, too.
+        let vp32 = cam.view_projection();
+        let clip = vp32 * glam::Vec4::new(0.3, -1.0, 0.2, 0.0);
+        assert_eq!(clip.z, 0.0);
     }
 }
 

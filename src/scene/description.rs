@@ -73,6 +73,9 @@ fn opt_elevation_deg<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::
 fn opt_finite<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
     finite(d).map(Some)
 }
+fn opt_finite3<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
+    finite3(d).map(Some)
+}
 fn near_plane<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
     // Below 0.1 mm the reversed-Z depth of everything in an outdoor scene rounds to nothing
     // useful in f32; above 1 km nothing near the camera is drawn.
@@ -157,6 +160,28 @@ pub struct SunDesc {
     /// Sun position algorithm: "spa" (default), "psa" or "preetham".
     #[serde(default)]
     pub algorithm: crate::sun::Algorithm,
+    /// Scene-space vector towards the sun, overriding the computed position (normalised; the
+    /// sky follows its elevation and azimuth). For exact hard cases: a face plane, grazing.
+    #[serde(default, deserialize_with = "opt_direction")]
+    pub direction: Option<[f64; 3]>,
+    /// The sun's angular diameter for soft shadows and the CPU twin's disc truth; default: the
+    /// apparent diameter on the scene's date.
+    #[serde(default, deserialize_with = "angular_diameter")]
+    pub angular_diameter_deg: Option<f64>,
+}
+
+fn opt_direction<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
+    let v = finite3(d)?;
+    let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    if !(len > 1e-12) {
+        return Err(serde::de::Error::custom(format!("sun direction {v:?} has no length")));
+    }
+    Ok(Some(v))
+}
+
+fn angular_diameter<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    // Zero is a point sun; past 10 degrees the disc stops being a small-angle source.
+    ranged(d, 0.0, 10.0, "sun angular diameter (deg)").map(Some)
 }
 
 fn opt_colour<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f32; 3]>, D::Error> {
@@ -179,6 +204,8 @@ impl Default for SunDesc {
             fixed_elevation_deg: None,
             fixed_azimuth_deg: None,
             algorithm: Default::default(),
+            direction: None,
+            angular_diameter_deg: None,
         }
     }
 }
@@ -281,9 +308,14 @@ pub struct ObjectDesc {
     pub gltf: String,
     #[serde(default, deserialize_with = "finite3")]
     pub translation: [f64; 3],
-    /// Rotation about the vertical axis, degrees, counter-clockwise seen from above.
-    #[serde(default, deserialize_with = "finite")]
-    pub yaw_deg: f64,
+    /// Rotation about the vertical axis, degrees, counter-clockwise seen from above: the same
+    /// as `rotation_deg = [0, yaw, 0]` (give one or the other).
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub yaw_deg: Option<f64>,
+    /// Rotations about the fixed world X, Y and Z axes, degrees, right-handed, X applied first:
+    /// R = Rz Ry Rx on column vectors.
+    #[serde(default, deserialize_with = "opt_finite3")]
+    pub rotation_deg: Option<[f64; 3]>,
     #[serde(default = "one", deserialize_with = "positive")]
     pub scale: f64,
     #[serde(default = "yes")]

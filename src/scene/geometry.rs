@@ -31,6 +31,19 @@ pub struct SceneGeometry {
     pub vertices: Vec<Vertex>,
     pub indices: Vec<u32>,
     pub objects: Vec<ObjectRange>,
+    /// Per triangle: its geometric normal (unit, from the winding; straight up for a
+    /// zero-area triangle) and, in w, 1.0 if its object receives shadows. Both backends read
+    /// these same values, so their "facing the sun" tests agree bit for bit.
+    pub face_normals: Vec<[f32; 4]>,
+    /// Per triangle: the index of its object in `objects`.
+    pub triangle_object: Vec<u32>,
+}
+
+/// The unit normal of triangle (a, b, c) by its winding, computed in f64 so that long thin
+/// triangles keep an accurate direction; `None` for a zero-area triangle.
+pub fn face_normal(a: Vec3, b: Vec3, c: Vec3) -> Option<Vec3> {
+    let (a, b, c) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+    (b - a).cross(c - a).try_normalize().map(|n| n.as_vec3())
 }
 
 /// One mesh in its own space, before placement.
@@ -83,6 +96,14 @@ impl SceneGeometry {
                 }
             }
         }
+        let object = self.objects.len() as u32;
+        let receives = if receives_shadows { 1.0 } else { 0.0 };
+        for tri in self.indices[first_index as usize..].chunks_exact(3) {
+            let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| Vec3::from(self.vertices[i as usize].position));
+            let n = face_normal(a, b, c).unwrap_or(Vec3::Y);
+            self.face_normals.push(n.extend(receives).to_array());
+            self.triangle_object.push(object);
+        }
         self.objects.push(ObjectRange {
             name: name.to_string(),
             first_index,
@@ -108,6 +129,19 @@ impl SceneGeometry {
             }
         }
         Ok(())
+    }
+
+    /// Bounding box of one object's vertices.
+    pub fn object_bounds(&self, object: &ObjectRange) -> (Vec3, Vec3) {
+        let range = object.first_index as usize..(object.first_index + object.index_count) as usize;
+        let mut lo = Vec3::splat(f32::MAX);
+        let mut hi = Vec3::splat(f32::MIN);
+        for &i in &self.indices[range] {
+            let p = Vec3::from(self.vertices[i as usize].position);
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        (lo, hi)
     }
 
     pub fn bounds(&self) -> (Vec3, Vec3) {

@@ -10,7 +10,7 @@ pub mod time;
 use std::path::{Path, PathBuf};
 
 use chrono::{DateTime, Utc};
-use glam::{DVec3, Mat4, Quat, Vec3};
+use glam::{DMat4, DQuat, DVec3, Mat4, Vec3};
 
 pub use camera::Camera;
 pub use description::{SceneFile, ShadowTechnique};
@@ -76,10 +76,13 @@ pub struct Lighting {
     pub sky_sh: [DVec3; 9],
     /// The HDR image is multiplied by this before tone mapping.
     pub exposure_scale: f32,
+    /// The sun's angular diameter, degrees: the disc of soft shadows and the CPU twin's
+    /// `--sun disc` truth (`[sun] angular_diameter_deg`, else the apparent one on the date).
+    pub sun_angular_diameter_deg: f64,
 }
 
 impl Lighting {
-    pub fn new(file: &SceneFile, sun: SunPosition) -> Self {
+    pub fn new(file: &SceneFile, sun: SunPosition, instant: &DateTime<Utc>) -> Self {
         let settings = SkySettings {
             model: file.sky.model,
             turbidity: file.sky.turbidity,
@@ -107,9 +110,19 @@ impl Lighting {
                 (1.0 / colour::luminance(white).max(1e-9)).min(1e8) as f32
             }
         };
+        // An explicit direction is used as given (normalised), not rebuilt through angles: a
+        // sun exactly in the plane of a face must stay exactly there.
+        let sun_direction = match file.sun.direction {
+            Some(d) => SunDirection(DVec3::from_array(d).normalize().as_vec3()),
+            None => SunDirection::in_scene(&sun, file.site.north_heading_deg),
+        };
         Self {
             sun,
-            sun_direction: SunDirection::in_scene(&sun, file.site.north_heading_deg),
+            sun_direction,
+            sun_angular_diameter_deg: file
+                .sun
+                .angular_diameter_deg
+                .unwrap_or_else(|| sun::apparent_diameter_deg(instant)),
             north_heading_deg: file.site.north_heading_deg,
             sky,
             sun_colour,
@@ -170,7 +183,7 @@ impl Scene {
         let file: SceneFile = toml::from_str(text).map_err(|e| at(e.to_string()))?;
         let instant = time::resolve(&file.time).map_err(at)?;
         let sun = resolve_sun(&file, &instant).map_err(at)?;
-        let lighting = Lighting::new(&file, sun);
+        let lighting = Lighting::new(&file, sun, &instant);
         let camera = Camera::from_desc(&file.camera, file.output.width, file.output.height)
             .map_err(|e| at(format!("camera: {e}")))?;
         let aovs = file
@@ -198,11 +211,35 @@ impl Scene {
 
     /// Replaces the sun (for sweeps and tests), keeping the scene's heading of north.
     pub fn set_sun(&mut self, sun: SunPosition) {
-        self.lighting = Lighting::new(&self.file, sun);
+        self.file.sun.direction = None;
+        self.lighting = Lighting::new(&self.file, sun, &self.instant);
+    }
+
+    /// Puts the sun exactly along `direction` (scene space), as `[sun] direction` does.
+    pub fn set_sun_direction(&mut self, direction: Vec3) {
+        self.file.sun.direction = Some(direction.as_dvec3().to_array());
+        let sun = sun_from_direction(direction.as_dvec3(), self.file.site.north_heading_deg);
+        self.lighting = Lighting::new(&self.file, sun, &self.instant);
     }
 }
 
+/// The sun position (for the sky) of a scene-space direction towards the sun.
+fn sun_from_direction(d: DVec3, north_heading_deg: f64) -> SunPosition {
+    let enu = sun::scene_to_enu(d, north_heading_deg);
+    let elevation = enu.z.clamp(-1.0, 1.0).asin().to_degrees();
+    let azimuth = enu.x.atan2(enu.y).to_degrees();
+    SunPosition::from_elevation_azimuth(elevation, azimuth)
+}
+
 fn resolve_sun(file: &SceneFile, instant: &DateTime<Utc>) -> Result<SunPosition, String> {
+    if let Some(d) = file.sun.direction {
+        if file.sun.fixed_elevation_deg.is_some() || file.sun.fixed_azimuth_deg.is_some() {
+            return Err(
+                "sun.direction and sun.fixed_elevation_deg/fixed_azimuth_deg both place the sun; give one".into()
+            );
+        }
+        return Ok(sun_from_direction(DVec3::from_array(d), file.site.north_heading_deg));
+    }
     match (file.sun.fixed_elevation_deg, file.sun.fixed_azimuth_deg) {
         // Both are range-checked as they are read.
         (Some(el), Some(az)) => Ok(SunPosition::from_elevation_azimuth(el, az)),
@@ -220,6 +257,14 @@ fn resolve_sun(file: &SceneFile, instant: &DateTime<Utc>) -> Result<SunPosition,
     }
 }
 
+/// world = T · R · S with R = Rz · Ry · Rx (column vectors; right-handed rotations about the
+/// fixed world axes, X first). Built in f64 so a large translation keeps its precision.
+pub fn object_transform(translation: [f64; 3], rotation_deg: [f64; 3], scale: f64) -> Mat4 {
+    let [rx, ry, rz] = rotation_deg.map(f64::to_radians);
+    let r = DQuat::from_rotation_z(rz) * DQuat::from_rotation_y(ry) * DQuat::from_rotation_x(rx);
+    DMat4::from_scale_rotation_translation(DVec3::splat(scale), r, DVec3::from_array(translation)).as_mat4()
+}
+
 /// Reads the mesh of one `[[object]]` from its path.
 pub type MeshLoader = dyn Fn(&Path) -> Result<geometry::MeshData, String>;
 
@@ -234,11 +279,14 @@ fn load_geometry(path: &Path, file: &SceneFile, load_mesh: &MeshLoader) -> Resul
         let mesh_path = dir.join(&obj.gltf);
         let mesh = load_mesh(&mesh_path)
             .map_err(|e| SceneError(format!("{}: object {} ({}): {e}", path.display(), i + 1, obj.gltf)))?;
-        let transform = Mat4::from_scale_rotation_translation(
-            Vec3::splat(obj.scale as f32),
-            Quat::from_rotation_y((obj.yaw_deg as f32).to_radians()),
-            Vec3::new(obj.translation[0] as f32, obj.translation[1] as f32, obj.translation[2] as f32),
-        );
+        let at = |msg: &str| SceneError(format!("{}: object {} ({}): {msg}", path.display(), i + 1, obj.gltf));
+        let rotation = match (obj.yaw_deg, obj.rotation_deg) {
+            (Some(_), Some(_)) => return Err(at("give yaw_deg or rotation_deg, not both")),
+            (Some(yaw), None) => [0.0, yaw, 0.0],
+            (None, Some(r)) => r,
+            (None, None) => [0.0; 3],
+        };
+        let transform = object_transform(obj.translation, rotation, obj.scale);
         let name = obj.name.clone().unwrap_or_else(|| format!("object{}", i + 1));
         geometry.push_object(&name, &mesh, transform, obj.casts_shadows, obj.receives_shadows);
     }

@@ -184,6 +184,27 @@ impl SunDirection {
     }
 }
 
+/// Scene space (Y up) to east-north-up for a heading of north: the inverse of `enu_to_scene`.
+pub fn scene_to_enu(v: DVec3, north_heading_deg: f64) -> DVec3 {
+    let h = north_heading_deg.to_radians();
+    let north = DVec3::new(h.sin(), 0.0, -h.cos());
+    let east = DVec3::new(h.cos(), 0.0, h.sin());
+    DVec3::new(v.dot(east), v.dot(north), v.y).normalize()
+}
+
+/// The sun's apparent angular diameter in degrees on a date: 2 atan(R_sun / r) with the
+/// Earth-Sun distance r from the low-precision formula of the Astronomical Almanac (good to
+/// ~1e-4 AU, a few 1e-6 degrees of diameter). 0.5242 deg in early July, 0.5419 deg in early
+/// January.
+pub fn apparent_diameter_deg(when: &DateTime<Utc>) -> f64 {
+    const SUN_RADIUS_KM: f64 = 695_700.0;
+    const AU_KM: f64 = 149_597_870.7;
+    let jd = when.timestamp() as f64 / 86_400.0 + 2_440_587.5;
+    let g = (357.529 + 0.985_600_28 * (jd - 2_451_545.0)).to_radians();
+    let r_au = 1.000_14 - 0.016_71 * g.cos() - 0.000_14 * (2.0 * g).cos();
+    2.0 * (SUN_RADIUS_KM / (r_au * AU_KM)).atan().to_degrees()
+}
+
 /// East-north-up to scene space (Y up) for a heading of north.
 pub fn enu_to_scene(v: DVec3, north_heading_deg: f64) -> DVec3 {
     let h = north_heading_deg.to_radians();
@@ -217,6 +238,17 @@ mod tests {
         // Rotate north a quarter turn clockwise: north is +X, so east is +Z.
         let d = SunDirection::in_scene(&p, 90.0).0;
         assert!((d - Vec3::Z).length() < 1e-6, "{d}");
+    }
+
+    #[test]
+    fn apparent_diameter_follows_the_earth_sun_distance() {
+        let jan = Utc.with_ymd_and_hms(2024, 1, 3, 0, 0, 0).unwrap();
+        let jul = Utc.with_ymd_and_hms(2024, 7, 5, 0, 0, 0).unwrap();
+        // Almanac values: 32.53' at perihelion, 31.46' at aphelion.
+        assert!((apparent_diameter_deg(&jan) * 60.0 - 32.53).abs() < 0.02);
+        assert!((apparent_diameter_deg(&jul) * 60.0 - 31.46).abs() < 0.02);
+        let v = DVec3::new(0.3, 0.5, -0.8).normalize();
+        assert!((scene_to_enu(enu_to_scene(v, 37.0), 37.0) - v).length() < 1e-12);
     }
 
     #[test]

@@ -1,0 +1,48 @@
+//! `visibility-facing`: the visibility image before any occlusion (1 where the geometric normal
+//! faces the sun, 0 where it faces away, 1 on the sky). The frame's visibility when no shadow
+//! technique runs; every technique starts from the same test.
+
+use std::sync::Arc;
+
+use bytemuck::{Pod, Zeroable};
+
+use super::super::context::RecordCtx;
+use super::super::gbuffer::Gbuffer;
+use super::super::image_pass;
+use super::super::Pipelines;
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::scene::Scene;
+
+/// Mirrors the push constants of `shaders/shadows/visibility_facing.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct VisibilityFacingConstants {
+    pub sun_direction: [f32; 4],
+    pub size: [u32; 4],
+}
+
+/// The sun as the facing test reads it: xyz towards the sun, w 1 while above the horizon.
+pub fn sun_constant(scene: &Scene) -> [f32; 4] {
+    let up = if scene.lighting.sun_above_horizon() { 1.0 } else { 0.0 };
+    scene.lighting.sun_direction.0.extend(up).to_array()
+}
+
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    gb: &Gbuffer,
+    visibility: ResourceId,
+) {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let constants = VisibilityFacingConstants { sun_direction: sun_constant(scene), size: [w, h, 0, 0] };
+    image_pass::add(
+        g,
+        "visibility-facing",
+        Effect::Visibility,
+        pipes.map(|p| p.visibility_facing.clone()),
+        &[(gb.geometric_normal, Access::ComputeRead), (visibility, Access::ComputeWrite)],
+        constants,
+        (w, h),
+    );
+}

@@ -1,0 +1,53 @@
+//! Shadow techniques: each is a set of passes with effect *shadows* that writes one thing, the
+//! `visibility` image (the fraction of the sun each pixel's surface point sees, 0..1), which
+//! `sun-shading` multiplies in and the `visibility` AOV reads back. One file per technique.
+//!
+//! Every frame first declares `visibility-facing` (the sun-facing test alone, no occluders);
+//! a technique's last pass writes the same image again. When the scene calls for shadows the
+//! graph keeps the technique and drops the facing pass ("replaced by ..."); when it does not
+//! (sun below the horizon, no casters, no visible receivers) it drops the technique's passes
+//! and the facing pass is what the frame uses, so nothing downstream has to know.
+
+pub mod facing;
+
+use std::sync::Arc;
+
+use super::context::RecordCtx;
+use super::gbuffer::Gbuffer;
+use super::Pipelines;
+use crate::graph::{EffectPolicy, GraphBuilder, ResourceId};
+use crate::scene::{Scene, ShadowTechnique};
+
+pub const VISIBILITY_FORMAT: ash::vk::Format = ash::vk::Format::R32_SFLOAT;
+
+/// Declares the visibility image and the passes that fill it; returns the image.
+pub fn add(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, pipes: Option<&Arc<Pipelines>>, gb: &Gbuffer) -> ResourceId {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let visibility = g.image("visibility", w, h, VISIBILITY_FORMAT);
+    facing::add(g, scene, pipes, gb, visibility);
+    match scene.file.shadows.technique {
+        ShadowTechnique::None => {}
+    }
+    visibility
+}
+
+/// Why the scene does not call for shadows, if it does not.
+pub fn policy(scene: &Scene, policy: &mut EffectPolicy) {
+    use crate::graph::Effect;
+    if scene.file.shadows.technique == ShadowTechnique::None {
+        policy.disable(Effect::Shadows, "shadows.technique is \"none\"");
+    }
+    let g = &scene.geometry;
+    if !g.objects.iter().any(|o| o.casts_shadows && o.index_count > 0) {
+        policy.disable(Effect::Shadows, "no object casts shadows");
+    }
+    if !g.objects.iter().any(|o| o.receives_shadows && o.index_count > 0 && visible(scene, o)) {
+        policy.disable(Effect::Shadows, "no object in view receives shadows");
+    }
+}
+
+/// Whether any part of an object's bounding box can be in the camera's view.
+fn visible(scene: &Scene, object: &crate::scene::geometry::ObjectRange) -> bool {
+    let (lo, hi) = scene.geometry.object_bounds(object);
+    scene.camera.frustum().intersects_box(lo.as_dvec3(), hi.as_dvec3())
+}
