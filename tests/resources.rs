@@ -165,7 +165,7 @@ fn sizes_beyond_the_device_limits_are_named_before_anything_is_submitted() {
         let mut scene = common::default_scene(64, 36);
         scene.set_output_size(max + 8, 8);
         let mut r = GpuRenderer::new(device.clone(), &scene).unwrap();
-        let msg = r.render(&scene, &[], 1, &mut Profiler::default()).err().expect("refused").to_string();
+        let msg = r.render(&scene, &[], 1, &mut Profiler::default()).expect_err("refused").to_string();
         assert!(msg.contains("maxImageDimension2D"), "{msg}");
     }
     common::assert_no_validation_messages(&instance);

@@ -173,7 +173,7 @@ pub struct SunDesc {
 fn opt_direction<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
     let v = finite3(d)?;
     let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    if !(len > 1e-12) {
+    if len <= 1e-12 {
         return Err(serde::de::Error::custom(format!("sun direction {v:?} has no length")));
     }
     Ok(Some(v))
