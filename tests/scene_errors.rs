@@ -126,7 +126,19 @@ fn non_finite_numbers_are_named_with_their_key() {
         "target = [0.0, 0.0, 0.0]",
         "target = [0.0, 0.0, 0.0]\nintrinsics = { fx = 500.0, fy = 500.0, cx = nan, cy = 240.0 }",
     ));
-    assert!(e.contains("cx") && e.contains("finite"), "{e}");
+    assert!(e.contains("cx = nan") && e.contains("principal point (px) NaN"), "{e}");
+}
+
+#[test]
+fn numbers_that_overflow_f32_are_refused() {
+    // Found by fuzzing: a finite f64 principal point that becomes inf in the f32 projection.
+    let e = error_of(&GOOD.replace(
+        "target = [0.0, 0.0, 0.0]",
+        "target = [0.0, 0.0, 0.0]\nintrinsics = { fx = 500.0, fy = 500.0, cx = 320.0, cy = 2.4e109 }",
+    ));
+    assert!(e.contains("cy = 2.4e109") && e.contains("principal point (px)") && e.contains("is outside"), "{e}");
+    let e = error_of(&GOOD.replace("position = [10.0, 5.0, 10.0]", "position = [1e300, 5.0, 10.0]"));
+    assert!(e.contains("beyond 1e6 m of the origin"), "{e}");
 }
 
 #[test]

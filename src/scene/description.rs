@@ -73,6 +73,22 @@ fn opt_elevation_deg<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::
 fn opt_finite<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
     finite(d).map(Some)
 }
+/// A point in scene space: finite and within the coordinate limit on every axis.
+fn coordinate3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v = finite3(d)?;
+    let limit = crate::scene::geometry::MAX_COORDINATE_M as f64;
+    if v.iter().any(|c| c.abs() > limit) {
+        return Err(serde::de::Error::custom(format!("{v:?} lies beyond {limit:e} m of the origin")));
+    }
+    Ok(v)
+}
+fn focal_px<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    ranged(d, 1e-2, 1e7, "focal length (px)")
+}
+fn principal_px<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    // The principal point may lie off the image (shifted lenses), not a million pixels off.
+    ranged(d, -1e6, 1e6, "principal point (px)")
+}
 fn opt_finite3<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
     finite3(d).map(Some)
 }
@@ -306,7 +322,7 @@ pub struct ObjectDesc {
     pub name: Option<String>,
     /// Path to a glTF 2.0 file, relative to the scene file.
     pub gltf: String,
-    #[serde(default, deserialize_with = "finite3")]
+    #[serde(default, deserialize_with = "coordinate3")]
     pub translation: [f64; 3],
     /// Rotation about the vertical axis, degrees, counter-clockwise seen from above: the same
     /// as `rotation_deg = [0, yaw, 0]` (give one or the other).
@@ -331,22 +347,22 @@ fn one() -> f64 {
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IntrinsicsDesc {
-    #[serde(deserialize_with = "positive")]
+    #[serde(deserialize_with = "focal_px")]
     pub fx: f64,
-    #[serde(deserialize_with = "positive")]
+    #[serde(deserialize_with = "focal_px")]
     pub fy: f64,
-    #[serde(deserialize_with = "finite")]
+    #[serde(deserialize_with = "principal_px")]
     pub cx: f64,
-    #[serde(deserialize_with = "finite")]
+    #[serde(deserialize_with = "principal_px")]
     pub cy: f64,
 }
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
-    #[serde(deserialize_with = "finite3")]
+    #[serde(deserialize_with = "coordinate3")]
     pub position: [f64; 3],
-    #[serde(deserialize_with = "finite3")]
+    #[serde(deserialize_with = "coordinate3")]
     pub target: [f64; 3],
     #[serde(default = "default_fov", deserialize_with = "fov")]
     pub vfov_deg: f64,
