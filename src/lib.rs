@@ -19,3 +19,4 @@ pub mod scene;
 pub mod shading;
 pub mod sky;
 pub mod sun;
+pub mod volumes;
