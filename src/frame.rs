@@ -16,6 +16,8 @@ pub struct FrameImages {
     pub aovs: BTreeMap<Aov, Vec<f32>>,
     /// The sky light the frame used: 9 SH coefficients (east-north-up) of RGB radiance.
     pub sky_sh: Option<[[f32; 3]; 9]>,
+    /// What the shadow volumes counted (GPU, technique `volumes`).
+    pub volume_stats: Option<crate::renderer::shadows::volumes::VolumeStats>,
 }
 
 impl FrameImages {

@@ -25,10 +25,8 @@ pub struct BenchArgs {
     pub device: DeviceArgs,
     #[arg(long, value_delimiter = ',')]
     pub aov: Vec<String>,
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16384))]
-    pub width: Option<u32>,
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16384))]
-    pub height: Option<u32>,
+    #[command(flatten)]
+    pub scene_overrides: super::render::SceneOverrides,
     /// Directory for bench.csv, bench.json and bench.md.
     #[arg(long, default_value = "out/bench")]
     pub output: PathBuf,
@@ -70,7 +68,7 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
         None => {}
     }
     let path = scene_path(args.scene.clone());
-    let scene = load_scene(&path, args.width, args.height)?;
+    let scene = load_scene(&path, &args.scene_overrides)?;
     let aovs = parse_aovs(&args.aov)?;
     let mut rows = Vec::new();
     let mut device_name = String::from("-");
@@ -105,7 +103,7 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
                 "gpu"
             }
             Backend::Cpu => {
-                last_frames.push(("cpu", render_cpu(&scene, &aovs, args.frames, &mut profiler)?));
+                last_frames.push(("cpu", render_cpu(&scene, &aovs, args.frames, Default::default(), &mut profiler)?));
                 "cpu"
             }
         };

@@ -71,7 +71,12 @@ fn cie_fit(model: SkyModel, sky_type: u32, sun_elevation: f64) -> (f64, f64) {
 }
 
 pub fn run(args: BenchSkyArgs) -> Result<(), String> {
-    let mut scene = load_scene(&scene_path(None), Some(args.width), Some(args.height))?;
+    let overrides = super::render::SceneOverrides {
+        width: Some(args.width),
+        height: Some(args.height),
+        shadows: Some(crate::scene::ShadowTechnique::None),
+    };
+    let mut scene = load_scene(&scene_path(None), &overrides)?;
     // Look straight up from far away from the objects: every pixel is sky.
     let desc = CameraDesc {
         position: [0.0, 1.7, 80.0],

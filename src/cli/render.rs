@@ -2,6 +2,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::{parse_aovs, report, scene_path, Backend, DeviceArgs};
+use crate::cpu::shadow::SunSampling;
 use crate::cpu::CpuRenderer;
 use crate::frame::FrameImages;
 use crate::gpu::{Device, GpuError, Instance, ValidationSettings};
@@ -32,10 +33,30 @@ pub struct RenderArgs {
     /// Output directory; files are named after the scene.
     #[arg(long, default_value = "out")]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub scene_overrides: SceneOverrides,
+    /// The CPU twin's sun for the visibility truth: one ray to its centre (hard shadows) or
+    /// its disc (256 stratified rays; soft shadows). Only with `--backend cpu`.
+    #[arg(long, value_enum)]
+    pub sun: Option<SunModel>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SunModel {
+    Point,
+    Disc,
+}
+
+/// Changes to the scene file that `render` and `bench` take from the command line.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct SceneOverrides {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub width: Option<u32>,
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=16384))]
     pub height: Option<u32>,
+    /// Shadow technique, overriding `[shadows] technique`.
+    #[arg(long, value_enum)]
+    pub shadows: Option<crate::scene::ShadowTechnique>,
 }
 
 /// Validation is always on in debug builds and on request in release builds.
@@ -43,12 +64,20 @@ pub fn validation_for(args: &DeviceArgs) -> ValidationSettings {
     ValidationSettings { enabled: args.validate || cfg!(debug_assertions), synchronization: args.validate }
 }
 
-pub fn load_scene(path: &Path, width: Option<u32>, height: Option<u32>) -> Result<Scene, String> {
+pub fn load_scene(path: &Path, o: &SceneOverrides) -> Result<Scene, String> {
     let mut scene = Scene::load(path).map_err(|e| e.to_string())?;
-    if width.is_some() || height.is_some() {
-        let w = width.unwrap_or(scene.camera.width);
-        let h = height.unwrap_or(scene.camera.height);
+    if o.width.is_some() || o.height.is_some() {
+        let w = o.width.unwrap_or(scene.camera.width);
+        let h = o.height.unwrap_or(scene.camera.height);
         scene.set_output_size(w, h);
+    }
+    if let Some(t) = o.shadows {
+        scene.file.shadows.technique = t;
+    }
+    if scene.file.shadows.technique == crate::scene::ShadowTechnique::Volumes {
+        for line in crate::volumes::mesh::describe(&scene.volume_mesh()) {
+            eprintln!("{line}");
+        }
     }
     Ok(scene)
 }
@@ -89,7 +118,12 @@ pub fn check_validation(instance: &Instance) -> Result<(), String> {
 pub fn run(args: RenderArgs) -> Result<(), String> {
     let path = scene_path(args.scene.clone());
     let mut profiler = Profiler::default();
-    let scene = profiler.cpu("load scene", |_| load_scene(&path, args.width, args.height))?;
+    if args.sun.is_some() && args.backend != Backend::Cpu {
+        return Err(
+            "--sun chooses the CPU twin's shadow truth (--backend cpu); on the GPU the shadow technique decides".into(),
+        );
+    }
+    let scene = profiler.cpu("load scene", |_| load_scene(&path, &args.scene_overrides))?;
     let mut aovs = scene.aovs.clone();
     for a in parse_aovs(&args.aov)? {
         if !aovs.contains(&a) {
@@ -128,7 +162,13 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
             check_validation(&instance)?;
             frame.map_err(|e| e.to_string())?
         }
-        Backend::Cpu => render_cpu(&scene, &aovs, args.frames, &mut profiler)?,
+        Backend::Cpu => {
+            let sun = match args.sun.unwrap_or(SunModel::Point) {
+                SunModel::Point => SunSampling::Point,
+                SunModel::Disc => SunSampling::Disc { strata: crate::cpu::shadow::DISC_STRATA },
+            };
+            render_cpu(&scene, &aovs, args.frames, sun, &mut profiler)?
+        }
     };
     write_outputs(&frame, &args.output, &path, &mut profiler)?;
     println!("{}", report::timing_table(&profiler));
@@ -141,17 +181,23 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
 }
 
 /// Renders `frames` frames on the CPU twin; Ctrl-C stops between frames.
-pub fn render_cpu(scene: &Scene, aovs: &[Aov], frames: u32, profiler: &mut Profiler) -> Result<FrameImages, String> {
+pub fn render_cpu(
+    scene: &Scene,
+    aovs: &[Aov],
+    frames: u32,
+    sun: SunSampling,
+    profiler: &mut Profiler,
+) -> Result<FrameImages, String> {
     let cpu = profiler.cpu("cpu build bvh", |_| CpuRenderer::new(scene));
     let bar = super::bench::progress(frames as u64, "cpu frames");
-    let mut frame = profiler.cpu("cpu frame", |p| cpu.render(scene, aovs, p));
+    let mut frame = profiler.cpu("cpu frame", |p| cpu.render_with(scene, aovs, sun, p));
     bar.inc(1);
     for i in 1..frames {
         if crate::interrupt::requested() {
             return Err(crate::interrupt::MESSAGE.into());
         }
         profiler.frame = i;
-        frame = profiler.cpu("cpu frame", |p| cpu.render(scene, aovs, p));
+        frame = profiler.cpu("cpu frame", |p| cpu.render_with(scene, aovs, sun, p));
         bar.inc(1);
     }
     bar.finish_and_clear();

@@ -215,7 +215,7 @@ impl CpuRenderer {
         });
         let planes = profiler.cpu("cpu aov planes", |_| Self::aov_planes(&samples, &visibility, aovs));
         let sky_sh = Some(l.sky_sh.map(|c| c.as_vec3().to_array()));
-        FrameImages { width: w, height: h, hdr, ldr, aovs: planes, sky_sh }
+        FrameImages { width: w, height: h, hdr, ldr, aovs: planes, sky_sh, volume_stats: None }
     }
 
     fn aov_planes(samples: &[SurfaceSample], visibility: &[f32], aovs: &[Aov]) -> BTreeMap<Aov, Vec<f32>> {

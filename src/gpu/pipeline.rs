@@ -172,15 +172,19 @@ impl Pipeline {
         device: &Arc<Device>,
         name: &str,
         vertex: &[u32],
-        fragment: &[u32],
+        fragment: Option<&[u32]>,
         desc: &GraphicsDesc,
     ) -> Result<Self, GpuError> {
         let rv = reflect(vertex).map_err(|e| GpuError::Shader(format!("{name} (vertex): {e}")))?;
-        let rf = reflect(fragment).map_err(|e| GpuError::Shader(format!("{name} (fragment): {e}")))?;
-        if rf.colour_outputs as usize != desc.colour_formats.len() {
+        let rf = match fragment {
+            Some(f) => Some(reflect(f).map_err(|e| GpuError::Shader(format!("{name} (fragment): {e}")))?),
+            None => None,
+        };
+        let colour_outputs = rf.as_ref().map_or(0, |r| r.colour_outputs);
+        if colour_outputs as usize != desc.colour_formats.len() {
             return Err(GpuError::Shader(format!(
                 "{name}: fragment shader writes {} colour outputs, pipeline has {} attachments",
-                rf.colour_outputs,
+                colour_outputs,
                 desc.colour_formats.len()
             )));
         }
@@ -202,9 +206,11 @@ impl Pipeline {
                 desc.vertex_stride
             )));
         }
-        let layout = create_layout(device, name, &[rv.clone(), rf.clone()])?;
+        let mut reflections = vec![rv.clone()];
+        reflections.extend(rf.clone());
+        let layout = create_layout(device, name, &reflections)?;
         let vm = shader_module(device, vertex)?;
-        let fm = match shader_module(device, fragment) {
+        let fm = match fragment.map(|f| shader_module(device, f)).transpose() {
             Ok(m) => m,
             Err(e) => {
                 // SAFETY: the vertex module was created above and is not used by anything.
@@ -212,12 +218,15 @@ impl Pipeline {
                 return Err(e);
             }
         };
-        let (ve, fe) =
-            (std::ffi::CString::new(rv.entry_point).unwrap(), std::ffi::CString::new(rf.entry_point).unwrap());
-        let stages = [
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vm).name(&ve),
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fm).name(&fe),
-        ];
+        let ve = std::ffi::CString::new(rv.entry_point).unwrap_or_default();
+        let fe = std::ffi::CString::new(rf.map(|r| r.entry_point).unwrap_or_default()).unwrap_or_default();
+        let mut stages =
+            vec![vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vm).name(&ve)];
+        if let Some(fm) = fm {
+            stages.push(
+                vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fm).name(&fe),
+            );
+        }
         let vertex_bindings = [vk::VertexInputBindingDescription::default().binding(0).stride(desc.vertex_stride)];
         let vertex_input = if attributes.is_empty() {
             vk::PipelineVertexInputStateCreateInfo::default()
@@ -272,7 +281,9 @@ impl Pipeline {
         let result = unsafe { device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) };
         unsafe {
             device.raw.destroy_shader_module(vm, None);
-            device.raw.destroy_shader_module(fm, None);
+            if let Some(fm) = fm {
+                device.raw.destroy_shader_module(fm, None);
+            }
         }
         let raw = result.map_err(|(_, e)| GpuError::Vulkan(e))?[0];
         super::commands::set_name(device, raw, name);

@@ -29,6 +29,8 @@ pub enum Access {
     FragmentSampled,
     /// Storage buffer or image read by a fragment shader.
     FragmentStorageRead,
+    /// Storage buffer read by a vertex shader.
+    VertexStorageRead,
     TransferRead,
     TransferWrite,
     VertexBuffer,
@@ -78,6 +80,7 @@ impl Access {
                 (S::FRAGMENT_SHADER, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL, true, false)
             }
             Access::FragmentStorageRead => (S::FRAGMENT_SHADER, A::SHADER_STORAGE_READ, L::GENERAL, true, false),
+            Access::VertexStorageRead => (S::VERTEX_SHADER, A::SHADER_STORAGE_READ, L::GENERAL, true, false),
             Access::TransferRead => (S::COPY, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL, true, false),
             Access::TransferWrite => (S::COPY, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL, false, true),
             Access::VertexBuffer => (S::VERTEX_ATTRIBUTE_INPUT, A::VERTEX_ATTRIBUTE_READ, L::UNDEFINED, true, false),
@@ -96,7 +99,7 @@ impl Access {
             | Access::StencilCount
             | Access::StencilTest => U::DEPTH_STENCIL_ATTACHMENT,
             Access::ComputeRead | Access::ComputeWrite | Access::ComputeReadWrite => U::STORAGE,
-            Access::FragmentStorageRead => U::STORAGE,
+            Access::FragmentStorageRead | Access::VertexStorageRead => U::STORAGE,
             Access::FragmentSampled => U::SAMPLED,
             Access::TransferRead => U::TRANSFER_SRC,
             Access::TransferWrite => U::TRANSFER_DST,
@@ -109,7 +112,7 @@ impl Access {
         use vk::BufferUsageFlags as U;
         match self {
             Access::ComputeRead | Access::ComputeWrite | Access::ComputeReadWrite => U::STORAGE_BUFFER,
-            Access::FragmentStorageRead => U::STORAGE_BUFFER,
+            Access::FragmentStorageRead | Access::VertexStorageRead => U::STORAGE_BUFFER,
             Access::TransferRead => U::TRANSFER_SRC,
             Access::TransferWrite => U::TRANSFER_DST,
             Access::VertexBuffer => U::VERTEX_BUFFER,

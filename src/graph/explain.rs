@@ -21,6 +21,9 @@ pub fn explain<C>(graph: &CompiledGraph<C>) -> String {
         if !p.barriers.is_empty() {
             write!(line, "; {} barrier(s)", p.barriers.len()).unwrap();
         }
+        for note in &p.notes {
+            write!(line, "\n          {:<24} {note}", "").unwrap();
+        }
         rows.push((p.id.0, line));
     }
     for p in &graph.skipped {

@@ -109,6 +109,9 @@ pub struct PassDecl<C> {
     pub effect: Effect,
     pub accesses: Vec<(ResourceId, Access)>,
     pub record: Option<RecordFn<C>>,
+    /// Lines `--explain` prints under the pass when it is scheduled (a technique's per-object
+    /// decisions, for example).
+    pub notes: Vec<String>,
 }
 
 /// A graph under construction.
@@ -142,6 +145,11 @@ impl<C> PassBuilder<'_, C> {
     pub fn record(self, f: impl FnOnce(&mut C) + 'static) {
         self.pass.record = Some(Box::new(f));
     }
+    /// Adds a line for `--explain` to print under the pass.
+    pub fn note(self, text: impl Into<String>) -> Self {
+        self.pass.notes.push(text.into());
+        self
+    }
 }
 
 impl<C> GraphBuilder<C> {
@@ -163,7 +171,13 @@ impl<C> GraphBuilder<C> {
     }
 
     pub fn pass(&mut self, name: &str, effect: Effect) -> PassBuilder<'_, C> {
-        self.passes.push(PassDecl { name: name.to_string(), effect, accesses: Vec::new(), record: None });
+        self.passes.push(PassDecl {
+            name: name.to_string(),
+            effect,
+            accesses: Vec::new(),
+            record: None,
+            notes: Vec::new(),
+        });
         PassBuilder { pass: self.passes.last_mut().unwrap() }
     }
 
@@ -264,6 +278,7 @@ impl<C> GraphBuilder<C> {
                 accesses: p.accesses.clone(),
                 barriers: barriers[k].clone(),
                 record: records[i].take(),
+                notes: p.notes.clone(),
             });
         }
         for (i, reason) in skip.iter_mut().enumerate() {
@@ -295,6 +310,7 @@ pub struct ScheduledPass<C> {
     /// Barriers to record before the pass.
     pub barriers: Vec<Barrier>,
     pub record: Option<RecordFn<C>>,
+    pub notes: Vec<String>,
 }
 
 #[derive(Debug, Clone)]

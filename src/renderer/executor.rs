@@ -176,12 +176,13 @@ impl GpuRenderer {
         aovs: &[Aov],
         profiler: &mut Profiler,
     ) -> Result<(), GpuError> {
-        let (graph, readbacks, uploads, imports) = profiler.cpu("build frame graph", |_| {
-            let fg = build_frame_graph(scene, aovs, Some(&self.pipes));
-            let imports: BTreeMap<ResourceId, vk::Buffer> =
-                fg.imports.iter().filter_map(|(id, which)| Some((*id, self.scene_buffers.get(which)?.raw))).collect();
-            (fg.graph.compile(&effect_policy(scene)), fg.readbacks, fg.uploads, imports)
-        });
+        let fg = profiler.cpu("build frame graph", |_| build_frame_graph(scene, aovs, Some(&self.pipes)));
+        let wanted: Vec<_> = fg.imports.iter().map(|(_, which)| *which).collect();
+        self.ensure_scene_buffers(scene, &wanted)?;
+        let imports: BTreeMap<ResourceId, vk::Buffer> =
+            fg.imports.iter().filter_map(|(id, which)| Some((*id, self.scene_buffers.get(which)?.raw))).collect();
+        let (graph, readbacks, uploads) = profiler
+            .cpu("compile frame graph", |_| (fg.graph.compile(&effect_policy(scene)), fg.readbacks, fg.uploads));
         let ctx = &mut self.frames[index];
         let mut record = ctx.bind(&graph, imports, readbacks, uploads)?;
         profiler.cpu("record", |_| ctx.record(graph, &mut record))?;
@@ -354,6 +355,7 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
         ldr: vec![[0; 4]; n],
         aovs: BTreeMap::new(),
         sky_sh: None,
+        volume_stats: None,
     };
     for (rb, buffer) in &ctx.readbacks {
         let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;
@@ -368,6 +370,23 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
                     *c = [f[4 * k], f[4 * k + 1], f[4 * k + 2]];
                 }
                 frame.sky_sh = Some(sh);
+            }
+            ReadbackKind::VolumeCounters => {
+                let counters: Vec<u32> = bytemuck::pod_collect_to_vec(bytes);
+                let stats = crate::renderer::shadows::volumes::VolumeStats::from_counters(&counters);
+                if stats.overflowed {
+                    return Err(GpuError::Limit {
+                        what: format!(
+                            "shadow volumes: {} side quads and {} cap triangles this frame",
+                            stats.depth_pass_quads + stats.depth_fail_quads,
+                            stats.near_cap_triangles.max(stats.dark_cap_triangles)
+                        ),
+                        value: (stats.depth_pass_quads + stats.depth_fail_quads) as u64,
+                        limit: 0,
+                        limit_name: "the lists one storage buffer holds (maxStorageBufferRange)",
+                    });
+                }
+                frame.volume_stats = Some(stats);
             }
             ReadbackKind::Aov(aov) => {
                 let f = floats();

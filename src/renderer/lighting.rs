@@ -6,8 +6,8 @@ use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
 
+use super::compute_pass::{self, Dispatch};
 use super::gbuffer::Gbuffer;
-use super::image_pass;
 use super::{context::RecordCtx, Pipelines};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
@@ -64,7 +64,7 @@ pub fn add(
         north: north.extend(0.0).to_array(),
         size: [w, h, 0, 0],
     };
-    image_pass::add(
+    compute_pass::add(
         g,
         "ambient-light",
         Effect::SkyLight,
@@ -76,7 +76,7 @@ pub fn add(
             (sky.sh, Access::ComputeRead),
         ],
         ambient,
-        (w, h),
+        Dispatch::Grid(w, h),
     );
 
     let sun = SunShadingConstants {
@@ -84,7 +84,7 @@ pub fn add(
         sun_colour: l.sun_colour.extend(0.0).to_array(),
         size: [w, h, 0, 0],
     };
-    image_pass::add(
+    compute_pass::add(
         g,
         "sun-shading",
         Effect::SunShading,
@@ -96,7 +96,7 @@ pub fn add(
             (visibility, Access::ComputeRead),
         ],
         sun,
-        (w, h),
+        Dispatch::Grid(w, h),
     );
     (hdr, sky, params)
 }
@@ -111,14 +111,14 @@ pub fn add_tonemap(
     let (w, h) = (scene.camera.width, scene.camera.height);
     let ldr = g.image("ldr", w, h, ash::vk::Format::R8G8B8A8_UNORM);
     let constants = TonemapConstants { exposure: [scene.lighting.exposure_scale, 0.0, 0.0, 0.0], size: [w, h, 0, 0] };
-    image_pass::add(
+    compute_pass::add(
         g,
         "tonemap",
         Effect::Composition,
         pipes.map(|p| p.tonemap.clone()),
         &[(hdr, Access::ComputeRead), (ldr, Access::ComputeWrite)],
         constants,
-        (w, h),
+        Dispatch::Grid(w, h),
     );
     ldr
 }

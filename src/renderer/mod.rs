@@ -1,10 +1,10 @@
 //! The GPU renderer: builds the frame graph from the scene each frame (one file per pass),
 //! compiles it, binds physical resources and records it. See `executor` for the frame loop.
 
+pub mod compute_pass;
 pub mod context;
 mod executor;
 pub mod gbuffer;
-pub mod image_pass;
 pub mod lighting;
 pub mod readback;
 pub mod shadows;
@@ -30,6 +30,7 @@ pub struct Pipelines {
     pub sun_shading: Arc<Pipeline>,
     pub tonemap: Arc<Pipeline>,
     pub visibility_facing: Arc<Pipeline>,
+    pub volumes: shadows::volumes::VolumePipelines,
 }
 
 impl Pipelines {
@@ -40,7 +41,7 @@ impl Pipelines {
                 device,
                 "gbuffer",
                 shaders::GBUFFER_VERT,
-                shaders::GBUFFER_FRAG,
+                Some(shaders::GBUFFER_FRAG),
                 &GraphicsDesc {
                     colour_formats: &[
                         gbuffer::NORMAL_FORMAT,
@@ -62,6 +63,7 @@ impl Pipelines {
             sun_shading: compute("sun-shading", shaders::SUN_SHADING_COMP)?,
             tonemap: compute("tonemap", shaders::TONEMAP_COMP)?,
             visibility_facing: compute("visibility-facing", shaders::SHADOWS_VISIBILITY_FACING_COMP)?,
+            volumes: shadows::volumes::VolumePipelines::new(device)?,
         })
     }
 }
@@ -85,6 +87,48 @@ pub enum SceneBuffer {
     Vertices,
     Indices,
     FaceNormals,
+    VolumePositions,
+    VolumeTriangles,
+    VolumeEdges,
+    VolumeTriangleEdges,
+    VolumeEdgeCaster,
+    VolumeCasters,
+}
+
+impl SceneBuffer {
+    /// The buffer's contents and usage, from the scene.
+    fn contents(self, scene: &Scene) -> (Vec<u8>, ash::vk::BufferUsageFlags) {
+        use ash::vk::BufferUsageFlags as U;
+        let g = &scene.geometry;
+        match self {
+            SceneBuffer::Vertices => (bytemuck::cast_slice(&g.vertices).to_vec(), U::VERTEX_BUFFER),
+            SceneBuffer::Indices => (bytemuck::cast_slice(&g.indices).to_vec(), U::INDEX_BUFFER),
+            SceneBuffer::FaceNormals => (bytemuck::cast_slice(&g.face_normals).to_vec(), U::STORAGE_BUFFER),
+            other => {
+                let bytes = shadows::volumes::scene_buffer_bytes(&scene.volume_mesh(), other).unwrap_or_default();
+                let usage = if other == SceneBuffer::VolumePositions {
+                    U::STORAGE_BUFFER | U::VERTEX_BUFFER
+                } else {
+                    U::STORAGE_BUFFER
+                };
+                (bytes, usage)
+            }
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            SceneBuffer::Vertices => "vertices",
+            SceneBuffer::Indices => "indices",
+            SceneBuffer::FaceNormals => "face-normals",
+            SceneBuffer::VolumePositions => "volume-positions",
+            SceneBuffer::VolumeTriangles => "volume-triangles",
+            SceneBuffer::VolumeEdges => "volume-edges",
+            SceneBuffer::VolumeTriangleEdges => "volume-triangle-edges",
+            SceneBuffer::VolumeEdgeCaster => "volume-edge-caster",
+            SceneBuffer::VolumeCasters => "volume-casters",
+        }
+    }
 }
 
 /// A graph and what the executor needs to bind and read it back.
@@ -114,9 +158,10 @@ pub fn build_frame_graph(scene: &Scene, aovs: &[Aov], pipes: Option<&Arc<Pipelin
         (geometry.face_normals, SceneBuffer::FaceNormals),
     ];
     let gb = gbuffer::add(&mut g, scene, pipes, &geometry);
-    let visibility = shadows::add(&mut g, scene, pipes, &gb);
+    let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &mut imports);
     let (hdr, sky, sky_params) = lighting::add(&mut g, scene, pipes, &gb, visibility);
-    let uploads = vec![(sky.params, bytemuck::bytes_of(&sky_params).to_vec())];
+    let mut uploads = vec![(sky.params, bytemuck::bytes_of(&sky_params).to_vec())];
+    uploads.extend(shadow_plan.uploads);
     let ldr = lighting::add_tonemap(&mut g, scene, pipes, hdr);
     let mut readbacks = vec![
         readback::add(&mut g, ReadbackKind::Hdr, hdr),
@@ -124,6 +169,7 @@ pub fn build_frame_graph(scene: &Scene, aovs: &[Aov], pipes: Option<&Arc<Pipelin
         // 144 bytes: always read back so the frame reports the sky light it used.
         readback::add_buffer(&mut g, ReadbackKind::SkySh, sky.sh, sky::SH_BYTES),
     ];
+    readbacks.extend(shadow_plan.readbacks);
     for &aov in aovs {
         let image = match aov {
             Aov::Depth => gb.view_depth,
@@ -156,17 +202,21 @@ pub const FRAMES_IN_FLIGHT: usize = 2;
 impl GpuRenderer {
     pub fn new(device: Arc<Device>, scene: &Scene) -> Result<Self, GpuError> {
         let pipes = Arc::new(Pipelines::new(&device)?);
-        let geo = &scene.geometry;
-        use ash::vk::BufferUsageFlags as U;
-        let mut scene_buffers = std::collections::BTreeMap::new();
-        let mut upload = |which: SceneBuffer, name: &str, usage: U, bytes: &[u8]| -> Result<(), GpuError> {
-            scene_buffers.insert(which, Buffer::with_data(&device, name, usage, bytes)?);
-            Ok(())
-        };
-        upload(SceneBuffer::Vertices, "vertices", U::VERTEX_BUFFER, bytemuck::cast_slice(&geo.vertices))?;
-        upload(SceneBuffer::Indices, "indices", U::INDEX_BUFFER, bytemuck::cast_slice(&geo.indices))?;
-        upload(SceneBuffer::FaceNormals, "face-normals", U::STORAGE_BUFFER, bytemuck::cast_slice(&geo.face_normals))?;
         let frames = (0..FRAMES_IN_FLIGHT).map(|_| FrameContext::new(&device)).collect::<Result<_, _>>()?;
-        Ok(Self { device, pipes, scene_buffers, frames, frame_number: 0 })
+        let mut r = Self { device, pipes, scene_buffers: Default::default(), frames, frame_number: 0 };
+        // The buffers every frame draws; a technique's own are made when a frame first asks.
+        r.ensure_scene_buffers(scene, &[SceneBuffer::Vertices, SceneBuffer::Indices, SceneBuffer::FaceNormals])?;
+        Ok(r)
+    }
+
+    /// Uploads the scene buffers in `which` that do not exist yet (staged, device-local).
+    fn ensure_scene_buffers(&mut self, scene: &Scene, which: &[SceneBuffer]) -> Result<(), GpuError> {
+        for &b in which {
+            if !self.scene_buffers.contains_key(&b) {
+                let (bytes, usage) = b.contents(scene);
+                self.scene_buffers.insert(b, Buffer::with_data(&self.device, b.name(), usage, &bytes)?);
+            }
+        }
+        Ok(())
     }
 }

@@ -15,6 +15,8 @@ pub enum ReadbackKind {
     Aov(crate::scene::Aov),
     /// The sky's SH coefficients (9 x vec4).
     SkySh,
+    /// The shadow volumes' counters.
+    VolumeCounters,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -28,8 +30,10 @@ pub struct Readback {
 
 impl Readback {
     pub fn size(&self) -> u64 {
-        if self.kind == ReadbackKind::SkySh {
-            return super::sky::SH_BYTES;
+        match self.kind {
+            ReadbackKind::SkySh => return super::sky::SH_BYTES,
+            ReadbackKind::VolumeCounters => return (super::shadows::volumes::COUNTERS * 4) as u64,
+            _ => {}
         }
         self.width as u64 * self.height as u64 * texel_size(self.format).unwrap_or(16)
     }

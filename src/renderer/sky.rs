@@ -8,9 +8,9 @@ use std::sync::Arc;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
+use super::compute_pass::{self, Dispatch};
 use super::context::RecordCtx;
 use super::gbuffer::Gbuffer;
-use super::image_pass;
 use super::Pipelines;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
@@ -141,23 +141,23 @@ pub fn add(
         sh: g.buffer("sky-sh", SH_BYTES),
     };
     let view = ViewConstants::new(scene);
-    image_pass::add(
+    compute_pass::add(
         g,
         "sky-background",
         Effect::Sky,
         pipes.map(|p| p.sky_background.clone()),
         &[(gb.view_depth, Access::ComputeRead), (hdr, Access::ComputeWrite), (ids.params, Access::ComputeRead)],
         view,
-        (view.size[0], view.size[1]),
+        Dispatch::Grid(view.size[0], view.size[1]),
     );
-    image_pass::add(
+    compute_pass::add(
         g,
         "sky-sh",
         Effect::SkyLight,
         pipes.map(|p| p.sky_sh.clone()),
         &[(ids.params, Access::ComputeRead), (ids.sh, Access::ComputeWrite)],
         NoConstants,
-        (SH_THREADS, 1),
+        Dispatch::Grid(SH_THREADS, 1),
     );
     (ids, params)
 }

@@ -280,19 +280,54 @@ impl Default for SkyDesc {
     }
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum ShadowTechnique {
-    /// No shadow pass: visibility is 1 everywhere.
+    /// No occlusion: visibility is the sun-facing test alone.
     #[default]
     None,
+    /// Stencil shadow volumes, silhouettes and extrusion in compute: exact hard shadows.
+    Volumes,
 }
 
-#[derive(Debug, Clone, Deserialize, Default)]
+impl ShadowTechnique {
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadowTechnique::None => "none",
+            ShadowTechnique::Volumes => "volumes",
+        }
+    }
+}
+
+/// How silhouette edges are found (the seed research compares the two).
+#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum SilhouetteMethod {
+    /// Each extended edge classifies its own triangles.
+    #[default]
+    PerEdge,
+    /// Classify every triangle once, then compare across each edge.
+    PerTriangle,
+}
+
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShadowsDesc {
     #[serde(default)]
     pub technique: ShadowTechnique,
+    /// Shadow volumes: how silhouettes are found.
+    #[serde(default)]
+    pub silhouette: SilhouetteMethod,
+    /// Shadow volumes: stop each volume where it leaves the receivers' bounds and close it
+    /// with a dark cap (CC shadow volumes), instead of extruding to infinity.
+    #[serde(default = "yes")]
+    pub volume_clamp: bool,
+}
+
+impl Default for ShadowsDesc {
+    fn default() -> Self {
+        Self { technique: ShadowTechnique::None, silhouette: SilhouetteMethod::PerEdge, volume_clamp: true }
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]

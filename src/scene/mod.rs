@@ -13,7 +13,7 @@ use chrono::{DateTime, Utc};
 use glam::{DMat4, DQuat, DVec3, Mat4, Vec3};
 
 pub use camera::Camera;
-pub use description::{SceneFile, ShadowTechnique};
+pub use description::{SceneFile, ShadowTechnique, SilhouetteMethod};
 pub use geometry::{SceneGeometry, Vertex};
 
 use crate::sky::model::{Sky, SkyModel, SkySettings};
@@ -157,6 +157,8 @@ pub struct Scene {
     pub camera: Camera,
     pub geometry: SceneGeometry,
     pub aovs: Vec<Aov>,
+    /// The casters welded with their extended edges, built on first use (shadow volumes).
+    volume_mesh: std::sync::OnceLock<std::sync::Arc<crate::volumes::VolumeMesh>>,
 }
 
 /// A scene that could not be loaded; the message names the file and what was wrong.
@@ -193,7 +195,27 @@ impl Scene {
             .map(|a| Aov::parse(a).map_err(|e| at(format!("output.aovs: {e}"))))
             .collect::<Result<Vec<_>, _>>()?;
         let geometry = load_geometry(path, &file, load_mesh)?;
-        Ok(Scene { path: path.to_path_buf(), file, instant, lighting, camera, geometry, aovs })
+        Ok(Scene {
+            path: path.to_path_buf(),
+            file,
+            instant,
+            lighting,
+            camera,
+            geometry,
+            aovs,
+            volume_mesh: Default::default(),
+        })
+    }
+
+    /// The casters as shadow volumes need them (welded, with extended edges), built once.
+    pub fn volume_mesh(&self) -> std::sync::Arc<crate::volumes::VolumeMesh> {
+        self.volume_mesh.get_or_init(|| std::sync::Arc::new(crate::volumes::VolumeMesh::build(&self.geometry))).clone()
+    }
+
+    /// Replaces the geometry (tests that build meshes in code); the derived meshes follow.
+    pub fn set_geometry(&mut self, geometry: SceneGeometry) {
+        self.geometry = geometry;
+        self.volume_mesh = Default::default();
     }
 
     /// Changes the output size, keeping the field of view (intrinsics scale with the image).

@@ -36,7 +36,9 @@ impl Reason {
             Reason::OutsideFrustum => "its volume misses the view frustum",
             Reason::MissesReceivers => "its volume misses every receiver in view",
             Reason::NearPlaneOutside => "the near-plane rectangle lies outside its volume",
-            Reason::NearPlaneInside => "the near-plane rectangle may lie inside its volume (camera in shadow or the near plane cuts it)",
+            Reason::NearPlaneInside => {
+                "the near-plane rectangle may lie inside its volume (camera in shadow or the near plane cuts it)"
+            }
         }
     }
     pub fn from_code(code: u32) -> Option<Reason> {
@@ -78,7 +80,8 @@ impl FrameVolumes {
         let planes = f.planes.map(|(n, d)| (n.as_vec3(), d as f32));
         let (w, h) = (camera.width as f64, camera.height as f64);
         let corner = |u: f64, v: f64| {
-            let d = camera.forward + (u - camera.cx) / camera.fx * camera.right - (v - camera.cy) / camera.fy * camera.up;
+            let d =
+                camera.forward + (u - camera.cx) / camera.fx * camera.right - (v - camera.cy) / camera.fy * camera.up;
             camera.position + d * camera.near
         };
         let corners = [corner(0.0, 0.0), corner(w, 0.0), corner(0.0, h), corner(w, h)];

@@ -146,7 +146,10 @@ impl VolumeMesh {
         // Triangles, without the degenerate ones.
         for t in indices.chunks_exact(3) {
             let [x, y, z] = [t[0], t[1], t[2]].map(|i| welded_of[&i]);
-            let p = |i: u32| Vec3::new(self.positions[i as usize][0], self.positions[i as usize][1], self.positions[i as usize][2]).as_dvec3();
+            let p = |i: u32| {
+                Vec3::new(self.positions[i as usize][0], self.positions[i as usize][1], self.positions[i as usize][2])
+                    .as_dvec3()
+            };
             let zero_area = (p(y) - p(x)).cross(p(z) - p(x)) == DVec3::ZERO;
             if x == y || y == z || z == x || zero_area {
                 stats.degenerate_triangles += 1;
@@ -188,11 +191,7 @@ impl VolumeMesh {
             let (a, b) = ((key >> 32) as u32, key as u32);
             for pair in group.chunks(2) {
                 let second = pair.get(1);
-                self.edges.push(EdgeRecord {
-                    a,
-                    b,
-                    opposite: [pair[0].1, second.map_or(NO_TRIANGLE, |h| h.1)],
-                });
+                self.edges.push(EdgeRecord { a, b, opposite: [pair[0].1, second.map_or(NO_TRIANGLE, |h| h.1)] });
                 self.triangle_edges.push(TriangleEdgeRecord {
                     a,
                     b,
@@ -251,7 +250,8 @@ impl Welder {
                 for dy in -1..=1 {
                     for dz in -1..=1 {
                         if let Some(list) = self.grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
-                            if let Some(&(_, i)) = list.iter().find(|(q, _)| (*q - p).abs().max_element() <= self.cell) {
+                            if let Some(&(_, i)) = list.iter().find(|(q, _)| (*q - p).abs().max_element() <= self.cell)
+                            {
                                 return i;
                             }
                         }

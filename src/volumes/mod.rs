@@ -90,15 +90,25 @@ mod tests {
         let (p, i) = cube(Vec3::new(0.0, 2.0, 0.0), 1.0);
         mesh.add_caster(0, "closed cube", &p, &i);
         // An open sheet (one triangle pair) higher up, overlapping the cube's shadow.
-        let sheet = vec![Vec3::new(-0.5, 5.0, -0.5), Vec3::new(1.5, 5.0, -0.5), Vec3::new(1.5, 5.0, 1.5), Vec3::new(-0.5, 5.0, 1.5)];
+        let sheet = vec![
+            Vec3::new(-0.5, 5.0, -0.5),
+            Vec3::new(1.5, 5.0, -0.5),
+            Vec3::new(1.5, 5.0, 1.5),
+            Vec3::new(-0.5, 5.0, 1.5),
+        ];
         mesh.add_caster(1, "open sheet", &sheet, &[0, 1, 2, 0, 2, 3]);
         assert!(mesh.casters[0].closed() && !mesh.casters[1].closed());
         let to_sun = Vec3::new(0.1, 1.0, 0.05).normalize();
         let states = vec![CasterState { mode: CasterMode::DepthFail, reason: Reason::NearPlaneInside, clamp: 50.0 }; 2];
         let sil = extract_per_edge(&mesh, to_sun, |_| true);
-        assert_eq!(sil, { let mut s = extract_per_triangle(&mesh, to_sun, |_| true); s.sort(); s });
+        assert_eq!(sil, {
+            let mut s = extract_per_triangle(&mesh, to_sun, |_| true);
+            s.sort();
+            s
+        });
         let g = extrude(&mesh, &sil, &states, to_sun);
-        let pass_states = vec![CasterState { mode: CasterMode::DepthPass, reason: Reason::NearPlaneOutside, clamp: 50.0 }; 2];
+        let pass_states =
+            vec![CasterState { mode: CasterMode::DepthPass, reason: Reason::NearPlaneOutside, clamp: 50.0 }; 2];
         let g_pass = extrude(&mesh, &sil, &pass_states, to_sun);
         assert!(g_pass.near_caps.is_empty() && !g_pass.depth_pass_quads.is_empty());
         let eye = DVec3::new(6.0, 3.0, 7.0);
@@ -108,8 +118,19 @@ mod tests {
                 let p = DVec3::new(-1.013 + x as f64 * 0.1731, 0.0, -1.007 + z as f64 * 0.1627);
                 let l = to_sun.as_dvec3();
                 // The truth: closed cube crossings / 2 + sheet crossings.
-                let cube_hits = i.chunks(3).filter(|t| hit(p, l, p_at(&p_of(&mesh, 0), t[0]), p_at(&p_of(&mesh, 0), t[1]), p_at(&p_of(&mesh, 0), t[2])).is_some()).count();
-                let sheet_hits = [[0, 1, 2], [0, 2, 3]].iter().filter(|t| hit(p, l, sheet[t[0]].as_dvec3(), sheet[t[1]].as_dvec3(), sheet[t[2]].as_dvec3()).is_some()).count();
+                let cube_hits = i
+                    .chunks(3)
+                    .filter(|t| {
+                        hit(p, l, p_at(&p_of(&mesh, 0), t[0]), p_at(&p_of(&mesh, 0), t[1]), p_at(&p_of(&mesh, 0), t[2]))
+                            .is_some()
+                    })
+                    .count();
+                let sheet_hits = [[0, 1, 2], [0, 2, 3]]
+                    .iter()
+                    .filter(|t| {
+                        hit(p, l, sheet[t[0]].as_dvec3(), sheet[t[1]].as_dvec3(), sheet[t[2]].as_dvec3()).is_some()
+                    })
+                    .count();
                 let truth = (cube_hits / 2 + sheet_hits) as i32;
                 let d = (p - eye).normalize();
                 let dist = (p - eye).length();

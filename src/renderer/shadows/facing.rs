@@ -6,9 +6,9 @@ use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
 
+use super::super::compute_pass::{self, Dispatch};
 use super::super::context::RecordCtx;
 use super::super::gbuffer::Gbuffer;
-use super::super::image_pass;
 use super::super::Pipelines;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
@@ -36,13 +36,13 @@ pub fn add(
 ) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let constants = VisibilityFacingConstants { sun_direction: sun_constant(scene), size: [w, h, 0, 0] };
-    image_pass::add(
+    compute_pass::add(
         g,
         "visibility-facing",
         Effect::Visibility,
         pipes.map(|p| p.visibility_facing.clone()),
         &[(gb.geometric_normal, Access::ComputeRead), (visibility, Access::ComputeWrite)],
         constants,
-        (w, h),
+        Dispatch::Grid(w, h),
     );
 }

@@ -9,6 +9,7 @@
 //! and the facing pass is what the frame uses, so nothing downstream has to know.
 
 pub mod facing;
+pub mod volumes;
 
 use std::sync::Arc;
 
@@ -20,15 +21,35 @@ use crate::scene::{Scene, ShadowTechnique};
 
 pub const VISIBILITY_FORMAT: ash::vk::Format = ash::vk::Format::R32_SFLOAT;
 
-/// Declares the visibility image and the passes that fill it; returns the image.
-pub fn add(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, pipes: Option<&Arc<Pipelines>>, gb: &Gbuffer) -> ResourceId {
+/// What the technique adds to the frame beyond its passes.
+#[derive(Default)]
+pub struct ShadowPlan {
+    pub uploads: Vec<(ResourceId, Vec<u8>)>,
+    pub readbacks: Vec<super::readback::Readback>,
+}
+
+/// Declares the visibility image and the passes that fill it; returns the image. Scene
+/// buffers a technique imports are pushed onto `imports`.
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    gb: &Gbuffer,
+    imports: &mut Vec<(ResourceId, super::SceneBuffer)>,
+) -> (ResourceId, ShadowPlan) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let visibility = g.image("visibility", w, h, VISIBILITY_FORMAT);
     facing::add(g, scene, pipes, gb, visibility);
+    let mut plan = ShadowPlan::default();
     match scene.file.shadows.technique {
         ShadowTechnique::None => {}
+        ShadowTechnique::Volumes => {
+            let v = volumes::add(g, scene, pipes, gb, visibility, imports);
+            plan.uploads.push(v.upload);
+            plan.readbacks.push(v.counters);
+        }
     }
-    visibility
+    (visibility, plan)
 }
 
 /// Why the scene does not call for shadows, if it does not.

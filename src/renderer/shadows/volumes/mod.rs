@@ -1,0 +1,458 @@
+//! `volumes`: exact sun shadows from stencil shadow volumes whose costly steps run in compute.
+//!
+//! 1. `volume-cull`: per caster, is its swept bounding box needed (view frustum, receivers in
+//!    view), how far to extrude it (clamped at the receivers' bounds), depth-pass or depth-fail.
+//! 2. `silhouettes` (per edge) or `silhouette-facing` + `silhouette-triangle-edges` (per
+//!    triangle): the silhouette records with their multiplicities, appended through an atomic
+//!    counter.
+//! 3. `volume-extrude-args`, `volume-extrude`: the side quads, through an indirect dispatch.
+//! 4. `volume-caps`: near caps (depth-fail casters) and dark caps (clamped casters).
+//! 5. `volume-draw-args`, `volume-stencil`: indirect draws into the G-buffer's stencil with
+//!    two-sided increment/decrement-and-wrap, against its depth.
+//! 6. `stencil-readout`, `volume-resolve`: stencil to the `visibility` image.
+//!
+//! The CPU twins of every step are in `crate::volumes`; the frame's counters are read back so
+//! a run reports edges tested, silhouettes found and what was drawn.
+
+pub mod stencil;
+
+use std::sync::Arc;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+use super::super::compute_pass::{self, Dispatch};
+use super::super::context::RecordCtx;
+use super::super::gbuffer::{self, Gbuffer};
+use super::super::readback::{self, Readback, ReadbackKind};
+use super::super::sky::NoConstants;
+use super::super::{Pipelines, SceneBuffer};
+use super::facing;
+use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
+use crate::gpu::{shaders, Device, GpuError};
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::scene::{Scene, SilhouetteMethod};
+use crate::volumes::{classify, CasterMode, FrameVolumes, VolumeMesh};
+
+/// Mirrors `VolumeFrame` in `shaders/include/volumes.glsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct VolumeFrameParams {
+    pub to_sun: [f32; 4],
+    pub planes: [[f32; 4]; 5],
+    pub receivers_lo: [f32; 4],
+    pub receivers_hi: [f32; 4],
+    pub near_lo: [f32; 4],
+    pub near_hi: [f32; 4],
+    /// Casters, edge records, triangles, 1 if clamped.
+    pub sizes: [u32; 4],
+    /// Quads, cap triangles per list.
+    pub capacity: [u32; 4],
+}
+
+/// Mirrors `Caster` in `shaders/include/volumes.glsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct CasterInfo {
+    pub lo: [f32; 4],
+    pub hi: [f32; 4],
+    /// Closed (1/0), first edge record, edge records, triangles.
+    pub info: [u32; 4],
+}
+
+/// The frame's counters, as `shaders/include/volumes.glsl` numbers them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Counter {
+    Silhouettes = 0,
+    EdgesTested = 1,
+    DepthPassQuads = 2,
+    DepthFailQuads = 3,
+    NearCaps = 4,
+    DarkCapsPass = 5,
+    DarkCapsFail = 6,
+    Culled = 7,
+    CastersPass = 8,
+    CastersFail = 9,
+    Overflow = 10,
+}
+
+pub const COUNTERS: usize = 16;
+const COUNTER_BYTES: u64 = (COUNTERS * 4) as u64;
+/// `VkDrawIndirectCommand` x 2 then `VkDrawIndexedIndirectCommand` x 3 (volume_draw_args.comp).
+const DRAW_ARGS_BYTES: u64 = 23 * 4;
+/// One side quad: six homogeneous vertices.
+const QUAD_BYTES: u64 = 6 * 16;
+
+/// What the GPU counted in a frame (read back with the frame).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct VolumeStats {
+    pub edges_tested: u32,
+    pub silhouettes: u32,
+    pub depth_pass_quads: u32,
+    pub depth_fail_quads: u32,
+    pub near_cap_triangles: u32,
+    pub dark_cap_triangles: u32,
+    pub casters_culled: u32,
+    pub casters_depth_pass: u32,
+    pub casters_depth_fail: u32,
+    pub overflowed: bool,
+}
+
+impl VolumeStats {
+    pub fn from_counters(c: &[u32]) -> Self {
+        let at = |k: Counter| c.get(k as usize).copied().unwrap_or(0);
+        VolumeStats {
+            edges_tested: at(Counter::EdgesTested),
+            silhouettes: at(Counter::Silhouettes),
+            depth_pass_quads: at(Counter::DepthPassQuads),
+            depth_fail_quads: at(Counter::DepthFailQuads),
+            near_cap_triangles: at(Counter::NearCaps),
+            dark_cap_triangles: at(Counter::DarkCapsPass) + at(Counter::DarkCapsFail),
+            casters_culled: at(Counter::Culled),
+            casters_depth_pass: at(Counter::CastersPass),
+            casters_depth_fail: at(Counter::CastersFail),
+            overflowed: at(Counter::Overflow) != 0,
+        }
+    }
+}
+
+/// The compute and graphics pipelines of the technique.
+pub struct VolumePipelines {
+    pub cull: Arc<Pipeline>,
+    pub silhouette_edges: Arc<Pipeline>,
+    pub silhouette_facing: Arc<Pipeline>,
+    pub silhouette_triangle_edges: Arc<Pipeline>,
+    pub extrude_args: Arc<Pipeline>,
+    pub extrude: Arc<Pipeline>,
+    pub caps: Arc<Pipeline>,
+    pub draw_args: Arc<Pipeline>,
+    pub resolve: Arc<Pipeline>,
+    /// Stencil pipelines: side quads and caps, counted by depth-pass or depth-fail.
+    pub sides_pass: Arc<Pipeline>,
+    pub sides_fail: Arc<Pipeline>,
+    pub caps_pass: Arc<Pipeline>,
+    pub caps_fail: Arc<Pipeline>,
+    /// The device's `maxStorageBufferRange`: the most any one list may hold.
+    pub max_storage_range: u64,
+}
+
+impl VolumePipelines {
+    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
+        let compute = |name, spirv| Pipeline::compute(device, name, spirv).map(Arc::new);
+        let stencil = |name, vertex, (front, back)| {
+            Pipeline::graphics(
+                device,
+                name,
+                vertex,
+                None,
+                &GraphicsDesc {
+                    colour_formats: &[],
+                    depth_format: Some(gbuffer::DEPTH_FORMAT),
+                    depth_compare: vk::CompareOp::GREATER,
+                    depth_write: false,
+                    stencil: Some((front, back)),
+                    cull_mode: vk::CullModeFlags::NONE,
+                    vertex_stride: 16,
+                },
+            )
+            .map(Arc::new)
+        };
+        Ok(Self {
+            cull: compute("volume-cull", shaders::SHADOWS_VOLUME_CULL_COMP)?,
+            silhouette_edges: compute("silhouettes", shaders::SHADOWS_SILHOUETTE_EDGES_COMP)?,
+            silhouette_facing: compute("silhouette-facing", shaders::SHADOWS_SILHOUETTE_FACING_COMP)?,
+            silhouette_triangle_edges: compute(
+                "silhouette-triangle-edges",
+                shaders::SHADOWS_SILHOUETTE_TRIANGLE_EDGES_COMP,
+            )?,
+            extrude_args: compute("volume-extrude-args", shaders::SHADOWS_VOLUME_EXTRUDE_ARGS_COMP)?,
+            extrude: compute("volume-extrude", shaders::SHADOWS_VOLUME_EXTRUDE_COMP)?,
+            caps: compute("volume-caps", shaders::SHADOWS_VOLUME_CAPS_COMP)?,
+            draw_args: compute("volume-draw-args", shaders::SHADOWS_VOLUME_DRAW_ARGS_COMP)?,
+            resolve: compute("volume-resolve", shaders::SHADOWS_VOLUME_RESOLVE_COMP)?,
+            sides_pass: stencil("volume-sides-depth-pass", shaders::SHADOWS_VOLUME_SIDES_VERT, stencil::depth_pass())?,
+            sides_fail: stencil("volume-sides-depth-fail", shaders::SHADOWS_VOLUME_SIDES_VERT, stencil::depth_fail())?,
+            caps_pass: stencil("volume-caps-depth-pass", shaders::SHADOWS_VOLUME_CAPS_VERT, stencil::depth_pass())?,
+            caps_fail: stencil("volume-caps-depth-fail", shaders::SHADOWS_VOLUME_CAPS_VERT, stencil::depth_fail())?,
+            max_storage_range: device.info.max_storage_buffer_range as u64,
+        })
+    }
+}
+
+/// The casters' static buffers (uploaded once with the scene) as bytes.
+pub fn scene_buffer_bytes(mesh: &VolumeMesh, which: SceneBuffer) -> Option<Vec<u8>> {
+    Some(match which {
+        SceneBuffer::VolumePositions => bytemuck::cast_slice(&mesh.positions).to_vec(),
+        SceneBuffer::VolumeTriangles => bytemuck::cast_slice(&mesh.triangles).to_vec(),
+        SceneBuffer::VolumeEdges => bytemuck::cast_slice(&mesh.edges).to_vec(),
+        SceneBuffer::VolumeTriangleEdges => bytemuck::cast_slice(&mesh.triangle_edges).to_vec(),
+        SceneBuffer::VolumeEdgeCaster => bytemuck::cast_slice(&mesh.edge_caster).to_vec(),
+        SceneBuffer::VolumeCasters => bytemuck::cast_slice(&caster_infos(mesh)).to_vec(),
+        _ => return None,
+    })
+}
+
+fn caster_infos(mesh: &VolumeMesh) -> Vec<CasterInfo> {
+    mesh.casters
+        .iter()
+        .map(|c| CasterInfo {
+            lo: c.lo.extend(0.0).to_array(),
+            hi: c.hi.extend(0.0).to_array(),
+            info: [c.closed() as u32, c.first_edge, c.edge_count, c.triangle_count],
+        })
+        .collect()
+}
+
+/// The list capacities: side quads (one per record of a closed caster, two per record of an
+/// open one: |m| <= 2 per record) and cap triangles, each held to what one storage buffer of
+/// the device can address. A frame that needs more fails with the figures, never draws wrong.
+pub fn capacities(mesh: &VolumeMesh, max_storage_range: u64) -> (u32, u32) {
+    let quads: u64 = mesh.casters.iter().map(|c| c.edge_count as u64 * if c.closed() { 1 } else { 2 }).sum();
+    let quads = quads.min(max_storage_range / QUAD_BYTES).max(1);
+    let caps = (mesh.triangles.len() as u64).min(max_storage_range / 12).max(1);
+    (quads as u32, caps as u32)
+}
+
+/// The bounds of every object that receives shadows and may be in view.
+pub fn receivers_in_view(scene: &Scene) -> (Vec3, Vec3) {
+    let g = &scene.geometry;
+    let frustum = scene.camera.frustum();
+    let mut lo = Vec3::splat(f32::MAX);
+    let mut hi = Vec3::splat(f32::MIN);
+    for o in g.objects.iter().filter(|o| o.receives_shadows && o.index_count > 0) {
+        let (a, b) = g.object_bounds(o);
+        if frustum.intersects_box(a.as_dvec3(), b.as_dvec3()) {
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+    }
+    (lo, hi)
+}
+
+/// This frame's parameters for the GPU and the same for the CPU twin.
+pub fn frame_params(scene: &Scene, mesh: &VolumeMesh, capacity: (u32, u32)) -> (VolumeFrameParams, FrameVolumes) {
+    let to_sun = scene.lighting.sun_direction.0;
+    let clamp = scene.file.shadows.volume_clamp;
+    let f = FrameVolumes::new(&scene.camera, to_sun, receivers_in_view(scene), clamp);
+    let v4 = |v: Vec3| v.extend(0.0).to_array();
+    let params = VolumeFrameParams {
+        to_sun: v4(to_sun),
+        planes: f.planes.map(|(n, d)| n.extend(d).to_array()),
+        receivers_lo: v4(f.receivers_lo),
+        receivers_hi: v4(f.receivers_hi),
+        near_lo: v4(f.near_lo),
+        near_hi: v4(f.near_hi),
+        sizes: [mesh.casters.len() as u32, mesh.edges.len() as u32, mesh.triangles.len() as u32, clamp as u32],
+        capacity: [capacity.0, capacity.1, 0, 0],
+    };
+    (params, f)
+}
+
+/// What `add` hands back for the executor: the per-frame upload and the counters' readback.
+pub struct VolumePlan {
+    pub upload: (ResourceId, Vec<u8>),
+    pub counters: Readback,
+}
+
+/// Declares the technique's passes writing `visibility`. The scene buffers it imports are
+/// pushed onto `imports`.
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    gb: &Gbuffer,
+    visibility: ResourceId,
+    imports: &mut Vec<(ResourceId, SceneBuffer)>,
+) -> VolumePlan {
+    let mesh = scene.volume_mesh();
+    let vp = pipes.map(|p| &p.volumes);
+    let range = vp.map_or(128 << 20, |p| p.max_storage_range);
+    let capacity = capacities(&mesh, range);
+    let (params, frame) = frame_params(scene, &mesh, capacity);
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let per_triangle = scene.file.shadows.silhouette == SilhouetteMethod::PerTriangle;
+
+    let mut import = |name: &str, which: SceneBuffer, bytes: usize| {
+        let id = g.import_buffer(name, bytes as u64);
+        imports.push((id, which));
+        id
+    };
+    let positions = import("volume-positions", SceneBuffer::VolumePositions, mesh.positions.len() * 16);
+    let triangles = import("volume-triangles", SceneBuffer::VolumeTriangles, mesh.triangles.len() * 16);
+    let edges = import("volume-edges", SceneBuffer::VolumeEdges, mesh.edges.len() * 16);
+    let edge_caster = import("volume-edge-caster", SceneBuffer::VolumeEdgeCaster, mesh.edge_caster.len() * 4);
+    let casters = import("volume-casters", SceneBuffer::VolumeCasters, mesh.casters.len() * 48);
+    let triangle_edges = per_triangle
+        .then(|| import("volume-triangle-edges", SceneBuffer::VolumeTriangleEdges, mesh.triangle_edges.len() * 16));
+
+    let frame_buf = g.import_buffer("volume-frame", std::mem::size_of::<VolumeFrameParams>() as u64);
+    let states = g.buffer("caster-states", (mesh.casters.len().max(1) * 16) as u64);
+    let counters = g.buffer("volume-counters", COUNTER_BYTES);
+    let silhouettes = g.buffer("silhouettes", (mesh.edges.len().max(1) * 8) as u64);
+    let dispatch_args = g.buffer("volume-dispatch-args", 16);
+    let quads = g.buffer("volume-quads", capacity.0 as u64 * QUAD_BYTES);
+    let near_caps = g.buffer("near-caps", capacity.1 as u64 * 12);
+    let dark_caps = g.buffer("dark-caps", capacity.1 as u64 * 12);
+    let draw_args = g.buffer("volume-draw-args", DRAW_ARGS_BYTES);
+    let stencil_values = g.buffer("stencil-values", (w as u64 * h as u64).div_ceil(4) * 4);
+
+    use Access::{ComputeRead as R, ComputeReadWrite as RW, ComputeWrite as W};
+    let pipe = |f: fn(&VolumePipelines) -> &Arc<Pipeline>| vp.map(|p| f(p).clone());
+    compute_pass::add_clear(g, "volume-reset", Effect::Shadows, counters);
+    compute_pass::add(
+        g,
+        "volume-cull",
+        Effect::Shadows,
+        pipe(|p| &p.cull),
+        &[(frame_buf, R), (casters, R), (states, W), (counters, RW)],
+        NoConstants,
+        Dispatch::Linear(mesh.casters.len() as u64),
+    );
+    // The CPU twin's decision per caster, for --explain (the GPU makes the same one).
+    let notes = caster_notes(&mesh, &frame);
+    if let Some(last) = g.passes.last_mut() {
+        last.notes.extend(notes);
+    }
+    match triangle_edges {
+        None => compute_pass::add(
+            g,
+            "silhouettes",
+            Effect::Shadows,
+            pipe(|p| &p.silhouette_edges),
+            &[
+                (frame_buf, R),
+                (positions, R),
+                (edges, R),
+                (edge_caster, R),
+                (casters, R),
+                (states, R),
+                (counters, RW),
+                (silhouettes, W),
+            ],
+            NoConstants,
+            Dispatch::Linear(mesh.edges.len() as u64),
+        ),
+        Some(triangle_edges) => {
+            let facing = g.buffer("triangle-facing", (mesh.triangles.len().max(1) * 4) as u64);
+            compute_pass::add(
+                g,
+                "silhouette-facing",
+                Effect::Shadows,
+                pipe(|p| &p.silhouette_facing),
+                &[(frame_buf, R), (positions, R), (triangles, R), (states, R), (facing, W)],
+                NoConstants,
+                Dispatch::Linear(mesh.triangles.len() as u64),
+            );
+            compute_pass::add(
+                g,
+                "silhouette-triangle-edges",
+                Effect::Shadows,
+                pipe(|p| &p.silhouette_triangle_edges),
+                &[
+                    (frame_buf, R),
+                    (triangle_edges, R),
+                    (edge_caster, R),
+                    (casters, R),
+                    (states, R),
+                    (facing, R),
+                    (counters, RW),
+                    (silhouettes, W),
+                ],
+                NoConstants,
+                Dispatch::Linear(mesh.triangle_edges.len() as u64),
+            );
+        }
+    }
+    compute_pass::add(
+        g,
+        "volume-extrude-args",
+        Effect::Shadows,
+        pipe(|p| &p.extrude_args),
+        &[(frame_buf, R), (casters, R), (states, R), (counters, RW), (dispatch_args, W)],
+        NoConstants,
+        Dispatch::Linear(1),
+    );
+    compute_pass::add(
+        g,
+        "volume-extrude",
+        Effect::Shadows,
+        pipe(|p| &p.extrude),
+        &[
+            (frame_buf, R),
+            (positions, R),
+            (edges, R),
+            (edge_caster, R),
+            (states, R),
+            (silhouettes, R),
+            (counters, RW),
+            (quads, W),
+        ],
+        NoConstants,
+        Dispatch::Indirect(dispatch_args),
+    );
+    compute_pass::add(
+        g,
+        "volume-caps",
+        Effect::Shadows,
+        pipe(|p| &p.caps),
+        &[
+            (frame_buf, R),
+            (positions, R),
+            (triangles, R),
+            (casters, R),
+            (states, R),
+            (counters, RW),
+            (near_caps, W),
+            (dark_caps, W),
+        ],
+        NoConstants,
+        Dispatch::Linear(mesh.triangles.len() as u64),
+    );
+    compute_pass::add(
+        g,
+        "volume-draw-args",
+        Effect::Shadows,
+        pipe(|p| &p.draw_args),
+        &[(frame_buf, R), (counters, RW), (draw_args, W)],
+        NoConstants,
+        Dispatch::Linear(1),
+    );
+    let lists = stencil::Lists { quads, positions, near_caps, dark_caps, states, draw_args };
+    stencil::add_draws(g, scene, pipes, gb.depth, lists);
+    stencil::add_readout(g, scene, gb.depth, stencil_values);
+    let resolve = stencil::VolumeResolveConstants { sun_direction: facing::sun_constant(scene), size: [w, h, 0, 0] };
+    compute_pass::add(
+        g,
+        "volume-resolve",
+        Effect::Shadows,
+        pipe(|p| &p.resolve),
+        &[(gb.geometric_normal, R), (stencil_values, R), (visibility, W)],
+        resolve,
+        Dispatch::Grid(w, h),
+    );
+    let counters_rb = readback::add_buffer(g, ReadbackKind::VolumeCounters, counters, COUNTER_BYTES);
+    VolumePlan { upload: (frame_buf, bytemuck::bytes_of(&params).to_vec()), counters: counters_rb }
+}
+
+/// One line per caster: culled (and why), or counted by depth-pass or depth-fail (and why),
+/// clamped or to infinity.
+pub fn caster_notes(mesh: &VolumeMesh, frame: &FrameVolumes) -> Vec<String> {
+    mesh.casters
+        .iter()
+        .map(|c| {
+            let s = classify(c.lo, c.hi, frame);
+            let how = match s.mode {
+                CasterMode::Culled => "culled".to_string(),
+                CasterMode::DepthPass => "depth-pass".to_string(),
+                CasterMode::DepthFail => "depth-fail".to_string(),
+            };
+            let extent = match (s.mode, s.clamp.is_finite()) {
+                (CasterMode::Culled, _) => String::new(),
+                (_, true) => format!(", clamped at {:.1} m", s.clamp),
+                (_, false) => ", to infinity".to_string(),
+            };
+            format!("caster '{}': {how}: {}{extent}", c.name, s.reason.text())
+        })
+        .collect()
+}
