@@ -18,6 +18,9 @@ pub struct FrameImages {
     pub sky_sh: Option<[[f32; 3]; 9]>,
     /// What the shadow volumes counted (GPU, technique `volumes`).
     pub volume_stats: Option<crate::renderer::shadows::volumes::VolumeStats>,
+    /// The silhouette records (edge record, multiplicity) in the GPU's append order, when the
+    /// renderer was asked to capture them.
+    pub silhouettes: Option<Vec<(u32, i32)>>,
 }
 
 impl FrameImages {

@@ -32,7 +32,7 @@ struct VolumeFrame {
     vec4 receivers_hi;
     vec4 near_lo;         // box of the camera's near-plane rectangle
     vec4 near_hi;
-    uvec4 sizes;          // casters, edge records, triangles, 1 if volumes are clamped
+    uvec4 sizes;          // casters, edge records, triangles; flags: bit 0 clamped, bits 1-2 forced mode
     uvec4 capacity;       // quads, cap triangles per list
 };
 
@@ -49,5 +49,12 @@ struct CasterState {
     uint pad;
 };
 
+
+// A triangle's weight in its caster's volume; mirrors `volumes::silhouette::weight`: an open
+// caster sums every prism (edge-on: 0), a closed one its light-facing prisms only (edge-on
+// counts as facing away, so every edge carries 0 or +-2 and halves exactly).
+int facing_weight(int f, bool closed) {
+    return closed ? (f > 0 ? 1 : -1) : f;
+}
 
 #endif

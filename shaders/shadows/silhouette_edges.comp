@@ -24,14 +24,16 @@ void main() {
     if (states[c].mode == MODE_CULLED) return;
     uvec4 e = edges[r];
     vec3 l = frame.to_sun.xyz;
+    bool closed = casters[c].info.x != 0u;
     int m = 0;
     for (int k = 0; k < 2; ++k) {
         uint o = e[2 + k];
         if (o == NO_TRIANGLE) continue;
         uint v = o & ~REVERSED;
-        m += (o & REVERSED) == 0u ? triangle_facing(e.x, e.y, v, l) : -triangle_facing(e.y, e.x, v, l);
+        m += (o & REVERSED) == 0u ? facing_weight(triangle_facing(e.x, e.y, v, l), closed)
+                                  : -facing_weight(triangle_facing(e.y, e.x, v, l), closed);
     }
-    if (casters[c].info.x != 0u) m /= 2;
+    if (closed) m /= 2;
     if (m != 0) {
         uint i = atomicAdd(counters[COUNT_SILHOUETTES], 1u);
         silhouettes[i] = uvec2(r, uint(m));

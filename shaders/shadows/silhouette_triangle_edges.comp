@@ -20,14 +20,15 @@ void main() {
     uint c = edge_caster[r];
     if (states[c].mode == MODE_CULLED) return;
     uvec4 e = edges[r];
+    bool closed = casters[c].info.x != 0u;
     int m = 0;
     for (int k = 0; k < 2; ++k) {
         uint t = e[2 + k];
         if (t == NO_TRIANGLE) continue;
-        int f = facing[t & ~REVERSED];
+        int f = facing_weight(facing[t & ~REVERSED], closed);
         m += (t & REVERSED) == 0u ? f : -f;
     }
-    if (casters[c].info.x != 0u) m /= 2;
+    if (closed) m /= 2;
     if (m != 0) {
         uint i = atomicAdd(counters[COUNT_SILHOUETTES], 1u);
         silhouettes[i] = uvec2(r, uint(m));

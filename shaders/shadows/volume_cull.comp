@@ -44,7 +44,7 @@ void main() {
     }
     vec3 extent_box = hi - lo, extent_r = frame.receivers_hi.xyz - frame.receivers_lo.xyz;
     float extent = max(max(extent_box.x, extent_box.y), extent_box.z) + max(max(extent_r.x, extent_r.y), extent_r.z);
-    float clamp_d = frame.sizes.w != 0u ? t1 + 1e-3 * extent + 1e-3 : 1.0 / 0.0;
+    float clamp_d = (frame.sizes.w & 1u) != 0u ? t1 + 1e-3 * extent + 1e-3 : 1.0 / 0.0;
     for (int i = 0; i < 5; ++i) {
         vec3 n = frame.planes[i].xyz;
         vec3 corner = vec3(n.x >= 0.0 ? hi.x : lo.x, n.y >= 0.0 ? hi.y : lo.y, n.z >= 0.0 ? hi.z : lo.z);
@@ -61,6 +61,13 @@ void main() {
     }
     states[c].clamp = clamp_d;
     bool near_inside = sweep_overlap(lo, hi, l, frame.near_lo.xyz, frame.near_hi.xyz, t0, t1) && t0 <= clamp_d;
+    uint forced = (frame.sizes.w >> 1) & 3u;
+    if (forced != 0u) {
+        states[c].mode = forced;
+        states[c].reason = 5u;
+        atomicAdd(counters[forced == MODE_DEPTH_PASS ? COUNT_CASTERS_PASS : COUNT_CASTERS_FAIL], 1u);
+        return;
+    }
     if (near_inside) {
         states[c].mode = MODE_DEPTH_FAIL;
         states[c].reason = 4u;

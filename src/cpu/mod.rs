@@ -101,8 +101,13 @@ impl CpuRenderer {
 
     /// Closest hit along a ray: (triangle index, t, u, v).
     pub fn closest_hit(&self, origin: Vec3, dir: Vec3) -> Option<(usize, f32, f32, f32)> {
+        self.closest_hit_from(origin, dir, 0.0)
+    }
+
+    /// Closest hit at t >= `t_min`.
+    pub fn closest_hit_from(&self, origin: Vec3, dir: Vec3, t_min: f32) -> Option<(usize, f32, f32, f32)> {
         let (o, d) = (Vec3A::from(origin), Vec3A::from(dir));
-        let ray = Ray::new_inf(o, d);
+        let ray = Ray::new(o, d, t_min, f32::INFINITY);
         let mut hit = RayHit::none();
         let tris = &self.triangles;
         let ids = &self.bvh.primitive_indices;
@@ -124,7 +129,10 @@ impl CpuRenderer {
         let cam = &scene.camera;
         let dir = cam.primary_ray(px, py);
         let origin = cam.position.as_vec3();
-        let Some((tri, t, u, v)) = self.closest_hit(origin, dir) else {
+        // The rasteriser clips at the near plane: surfaces closer along the optical axis than
+        // `near` are not seen, so the twin starts its rays there too.
+        let t_near = (cam.near / dir.as_dvec3().dot(cam.forward)) as f32;
+        let Some((tri, t, u, v)) = self.closest_hit_from(origin, dir, t_near) else {
             return SurfaceSample::default();
         };
         let g = &scene.geometry;
@@ -215,7 +223,7 @@ impl CpuRenderer {
         });
         let planes = profiler.cpu("cpu aov planes", |_| Self::aov_planes(&samples, &visibility, aovs));
         let sky_sh = Some(l.sky_sh.map(|c| c.as_vec3().to_array()));
-        FrameImages { width: w, height: h, hdr, ldr, aovs: planes, sky_sh, volume_stats: None }
+        FrameImages { width: w, height: h, hdr, ldr, aovs: planes, sky_sh, volume_stats: None, silhouettes: None }
     }
 
     fn aov_planes(samples: &[SurfaceSample], visibility: &[f32], aovs: &[Aov]) -> BTreeMap<Aov, Vec<f32>> {

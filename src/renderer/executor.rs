@@ -166,7 +166,7 @@ impl GpuRenderer {
 
     /// The compiled graph of the frame, for `--explain` and tests.
     pub fn compile(&self, scene: &Scene, aovs: &[Aov]) -> CompiledGraph<RecordCtx> {
-        build_frame_graph(scene, aovs, Some(&self.pipes)).graph.compile(&effect_policy(scene))
+        build_frame_graph(scene, aovs, Some(&self.pipes), self.captures).graph.compile(&effect_policy(scene))
     }
 
     fn submit_frame(
@@ -176,7 +176,8 @@ impl GpuRenderer {
         aovs: &[Aov],
         profiler: &mut Profiler,
     ) -> Result<(), GpuError> {
-        let fg = profiler.cpu("build frame graph", |_| build_frame_graph(scene, aovs, Some(&self.pipes)));
+        let fg =
+            profiler.cpu("build frame graph", |_| build_frame_graph(scene, aovs, Some(&self.pipes), self.captures));
         let wanted: Vec<_> = fg.imports.iter().map(|(_, which)| *which).collect();
         self.ensure_scene_buffers(scene, &wanted)?;
         let imports: BTreeMap<ResourceId, vk::Buffer> =
@@ -356,6 +357,7 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
         aovs: BTreeMap::new(),
         sky_sh: None,
         volume_stats: None,
+        silhouettes: None,
     };
     for (rb, buffer) in &ctx.readbacks {
         let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;
@@ -388,6 +390,10 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
                 }
                 frame.volume_stats = Some(stats);
             }
+            ReadbackKind::Silhouettes => {
+                let words: Vec<u32> = bytemuck::pod_collect_to_vec(bytes);
+                frame.silhouettes = Some(words.chunks_exact(2).map(|p| (p[0], p[1] as i32)).collect());
+            }
             ReadbackKind::Aov(aov) => {
                 let f = floats();
                 let plane = match aov {
@@ -397,6 +403,10 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
                 frame.aovs.insert(aov, plane);
             }
         }
+    }
+    // The silhouette buffer holds as many records as the counters say were written.
+    if let (Some(s), Some(stats)) = (frame.silhouettes.as_mut(), frame.volume_stats) {
+        s.truncate(stats.silhouettes as usize);
     }
     Ok(frame)
 }

@@ -141,9 +141,22 @@ pub struct FrameGraph {
     pub imports: Vec<(crate::graph::ResourceId, SceneBuffer)>,
 }
 
+/// Intermediate results a frame can also read back, for tests that hold GPU steps to their
+/// CPU twins.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Captures {
+    /// The shadow volumes' silhouette records (with multiplicities).
+    pub silhouettes: bool,
+}
+
 /// Declares this frame's passes. With `pipes == None` the passes are declared but record
 /// nothing: enough to compile, explain and test the graph without a device.
-pub fn build_frame_graph(scene: &Scene, aovs: &[Aov], pipes: Option<&Arc<Pipelines>>) -> FrameGraph {
+pub fn build_frame_graph(
+    scene: &Scene,
+    aovs: &[Aov],
+    pipes: Option<&Arc<Pipelines>>,
+    captures: Captures,
+) -> FrameGraph {
     let mut g = GraphBuilder::<RecordCtx>::default();
     let geo = &scene.geometry;
     let geometry = gbuffer::GeometryIds {
@@ -158,7 +171,7 @@ pub fn build_frame_graph(scene: &Scene, aovs: &[Aov], pipes: Option<&Arc<Pipelin
         (geometry.face_normals, SceneBuffer::FaceNormals),
     ];
     let gb = gbuffer::add(&mut g, scene, pipes, &geometry);
-    let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &mut imports);
+    let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &mut imports, captures);
     let (hdr, sky, sky_params) = lighting::add(&mut g, scene, pipes, &gb, visibility);
     let mut uploads = vec![(sky.params, bytemuck::bytes_of(&sky_params).to_vec())];
     uploads.extend(shadow_plan.uploads);
@@ -185,11 +198,13 @@ pub fn build_frame_graph(scene: &Scene, aovs: &[Aov], pipes: Option<&Arc<Pipelin
 
 /// Compiles the scene's graph without a device: what `--explain` prints.
 pub fn compile_for_explain(scene: &Scene, aovs: &[Aov]) -> CompiledGraph<RecordCtx> {
-    build_frame_graph(scene, aovs, None).graph.compile(&effect_policy(scene))
+    build_frame_graph(scene, aovs, None, Captures::default()).graph.compile(&effect_policy(scene))
 }
 
 pub struct GpuRenderer {
     pub device: Arc<Device>,
+    /// What frames also read back (tests).
+    pub captures: Captures,
     pipes: Arc<Pipelines>,
     scene_buffers: std::collections::BTreeMap<SceneBuffer, Buffer>,
     frames: Vec<FrameContext>,
@@ -203,7 +218,14 @@ impl GpuRenderer {
     pub fn new(device: Arc<Device>, scene: &Scene) -> Result<Self, GpuError> {
         let pipes = Arc::new(Pipelines::new(&device)?);
         let frames = (0..FRAMES_IN_FLIGHT).map(|_| FrameContext::new(&device)).collect::<Result<_, _>>()?;
-        let mut r = Self { device, pipes, scene_buffers: Default::default(), frames, frame_number: 0 };
+        let mut r = Self {
+            device,
+            captures: Captures::default(),
+            pipes,
+            scene_buffers: Default::default(),
+            frames,
+            frame_number: 0,
+        };
         // The buffers every frame draws; a technique's own are made when a frame first asks.
         r.ensure_scene_buffers(scene, &[SceneBuffer::Vertices, SceneBuffer::Indices, SceneBuffer::FaceNormals])?;
         Ok(r)

@@ -17,11 +17,15 @@ pub enum ReadbackKind {
     SkySh,
     /// The shadow volumes' counters.
     VolumeCounters,
+    /// The shadow volumes' silhouette records (2 x u32 each), for tests.
+    Silhouettes,
 }
 
 #[derive(Debug, Clone, Copy)]
 pub struct Readback {
     pub kind: ReadbackKind,
+    /// Bytes of a buffer readback (images: from the format and size).
+    pub bytes: u64,
     pub buffer: ResourceId,
     pub format: vk::Format,
     pub width: u32,
@@ -30,10 +34,8 @@ pub struct Readback {
 
 impl Readback {
     pub fn size(&self) -> u64 {
-        match self.kind {
-            ReadbackKind::SkySh => return super::sky::SH_BYTES,
-            ReadbackKind::VolumeCounters => return (super::shadows::volumes::COUNTERS * 4) as u64,
-            _ => {}
+        if self.bytes > 0 {
+            return self.bytes;
         }
         self.width as u64 * self.height as u64 * texel_size(self.format).unwrap_or(16)
     }
@@ -68,7 +70,7 @@ pub fn add(g: &mut GraphBuilder<RecordCtx>, kind: ReadbackKind, image: ResourceI
             };
         });
     g.request(buffer);
-    Readback { kind, buffer, format, width, height }
+    Readback { kind, bytes: 0, buffer, format, width, height }
 }
 
 /// Declares a host copy of a device buffer and requests it.
@@ -84,5 +86,5 @@ pub fn add_buffer(g: &mut GraphBuilder<RecordCtx>, kind: ReadbackKind, source: R
             unsafe { ctx.device.raw.cmd_copy_buffer(ctx.cmd, ctx.buffer(source), ctx.buffer(buffer), &[region]) };
         });
     g.request(buffer);
-    Readback { kind, buffer, format: vk::Format::UNDEFINED, width: 0, height: 0 }
+    Readback { kind, bytes: size, buffer, format: vk::Format::UNDEFINED, width: 0, height: 0 }
 }

@@ -322,11 +322,30 @@ pub struct ShadowsDesc {
     /// with a dark cap (CC shadow volumes), instead of extruding to infinity.
     #[serde(default = "yes")]
     pub volume_clamp: bool,
+    /// Shadow volumes: how volumes are counted. "auto" chooses per caster (depth-pass when the
+    /// camera is provably outside its volume); the others force one method on every caster,
+    /// to compare them (depth-pass is then wrong where the camera is in shadow).
+    #[serde(default)]
+    pub volume_counting: VolumeCounting,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum VolumeCounting {
+    #[default]
+    Auto,
+    DepthPass,
+    DepthFail,
 }
 
 impl Default for ShadowsDesc {
     fn default() -> Self {
-        Self { technique: ShadowTechnique::None, silhouette: SilhouetteMethod::PerEdge, volume_clamp: true }
+        Self {
+            technique: ShadowTechnique::None,
+            silhouette: SilhouetteMethod::PerEdge,
+            volume_clamp: true,
+            volume_counting: VolumeCounting::Auto,
+        }
     }
 }
 
@@ -355,8 +374,13 @@ fn yes() -> bool {
 #[serde(deny_unknown_fields)]
 pub struct ObjectDesc {
     pub name: Option<String>,
-    /// Path to a glTF 2.0 file, relative to the scene file.
-    pub gltf: String,
+    /// Path to a glTF 2.0 file (`.gltf` or `.glb`), relative to the scene file.
+    pub gltf: Option<String>,
+    /// A mesh made in code instead of a file: `{ shape = "sphere", triangles = 1000000 }`.
+    pub generate: Option<crate::scene::generate::GenerateDesc>,
+    /// Base colour of a generated mesh.
+    #[serde(default = "default_generated_albedo", deserialize_with = "albedo")]
+    pub albedo: [f32; 3],
     #[serde(default, deserialize_with = "coordinate3")]
     pub translation: [f64; 3],
     /// Rotation about the vertical axis, degrees, counter-clockwise seen from above: the same
@@ -377,6 +401,9 @@ pub struct ObjectDesc {
 
 fn one() -> f64 {
     1.0
+}
+fn default_generated_albedo() -> [f32; 3] {
+    [0.7, 0.7, 0.7]
 }
 
 #[derive(Debug, Clone, Copy, Deserialize)]

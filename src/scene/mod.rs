@@ -3,6 +3,7 @@
 
 pub mod camera;
 pub mod description;
+pub mod generate;
 pub mod geometry;
 pub mod gltf;
 pub mod time;
@@ -298,10 +299,14 @@ fn load_geometry(path: &Path, file: &SceneFile, load_mesh: &MeshLoader) -> Resul
     }
     let dir = path.parent().unwrap_or(Path::new("."));
     for (i, obj) in file.objects.iter().enumerate() {
-        let mesh_path = dir.join(&obj.gltf);
-        let mesh = load_mesh(&mesh_path)
-            .map_err(|e| SceneError(format!("{}: object {} ({}): {e}", path.display(), i + 1, obj.gltf)))?;
-        let at = |msg: &str| SceneError(format!("{}: object {} ({}): {msg}", path.display(), i + 1, obj.gltf));
+        let source = obj.gltf.clone().unwrap_or_else(|| "generated".into());
+        let at = |msg: &str| SceneError(format!("{}: object {} ({source}): {msg}", path.display(), i + 1));
+        let mesh = match (&obj.gltf, &obj.generate) {
+            (Some(gltf), None) => load_mesh(&dir.join(gltf)).map_err(|e| at(&e))?,
+            (None, Some(g)) => generate::generate(g, Vec3::from(obj.albedo)),
+            (Some(_), Some(_)) => return Err(at("give gltf or generate, not both")),
+            (None, None) => return Err(at("needs gltf = \"FILE\" or generate = { shape = ..., triangles = N }")),
+        };
         let rotation = match (obj.yaw_deg, obj.rotation_deg) {
             (Some(_), Some(_)) => return Err(at("give yaw_deg or rotation_deg, not both")),
             (Some(yaw), None) => [0.0, yaw, 0.0],

@@ -28,6 +28,7 @@ pub enum Reason {
     MissesReceivers = 2,
     NearPlaneOutside = 3,
     NearPlaneInside = 4,
+    Forced = 5,
 }
 
 impl Reason {
@@ -39,6 +40,7 @@ impl Reason {
             Reason::NearPlaneInside => {
                 "the near-plane rectangle may lie inside its volume (camera in shadow or the near plane cuts it)"
             }
+            Reason::Forced => "forced by shadows.volume_counting",
         }
     }
     pub fn from_code(code: u32) -> Option<Reason> {
@@ -47,6 +49,7 @@ impl Reason {
             2 => Reason::MissesReceivers,
             3 => Reason::NearPlaneOutside,
             4 => Reason::NearPlaneInside,
+            5 => Reason::Forced,
             _ => return None,
         })
     }
@@ -70,6 +73,8 @@ pub struct FrameVolumes {
     pub near_lo: Vec3,
     pub near_hi: Vec3,
     pub clamp: bool,
+    /// Count every caster this way instead of choosing (comparisons); `None`: choose.
+    pub force: Option<CasterMode>,
 }
 
 impl FrameVolumes {
@@ -96,6 +101,7 @@ impl FrameVolumes {
             near_lo: (lo - grow).as_vec3(),
             near_hi: (hi + grow).as_vec3(),
             clamp,
+            force: None,
         }
     }
 }
@@ -147,6 +153,15 @@ pub fn classify(lo: Vec3, hi: Vec3, f: &FrameVolumes) -> CasterState {
         }
     }
     let inside_near = sweep_overlap(lo, hi, l, f.near_lo, f.near_hi).is_some_and(|(t0, _)| t0 <= clamp);
+    match f.force {
+        Some(CasterMode::DepthPass) => {
+            return CasterState { mode: CasterMode::DepthPass, reason: Reason::Forced, clamp }
+        }
+        Some(CasterMode::DepthFail) => {
+            return CasterState { mode: CasterMode::DepthFail, reason: Reason::Forced, clamp }
+        }
+        _ => {}
+    }
     if inside_near {
         CasterState { mode: CasterMode::DepthFail, reason: Reason::NearPlaneInside, clamp }
     } else {

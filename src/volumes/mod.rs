@@ -86,6 +86,15 @@ mod tests {
 
     #[test]
     fn crossings_of_the_volume_count_the_triangles_between_point_and_sun() {
+        // An oblique sun, and one exactly in the plane of the cube's +-z faces (edge-on faces
+        // must not drop the silhouettes around them).
+        let checked = crossings_count_the_triangles_for(Vec3::new(0.1, 1.0, 0.05).normalize());
+        assert!(checked.iter().all(|&c| c > 0), "lit, single and double shadow all occur: {checked:?}");
+        let checked = crossings_count_the_triangles_for(Vec3::new(1.0, 1.0, 0.0).normalize());
+        assert!(checked[0] > 0 && checked[1] > 0, "lit and shadowed points occur: {checked:?}");
+    }
+
+    fn crossings_count_the_triangles_for(to_sun: Vec3) -> [usize; 3] {
         let mut mesh = VolumeMesh::default();
         let (p, i) = cube(Vec3::new(0.0, 2.0, 0.0), 1.0);
         mesh.add_caster(0, "closed cube", &p, &i);
@@ -98,7 +107,6 @@ mod tests {
         ];
         mesh.add_caster(1, "open sheet", &sheet, &[0, 1, 2, 0, 2, 3]);
         assert!(mesh.casters[0].closed() && !mesh.casters[1].closed());
-        let to_sun = Vec3::new(0.1, 1.0, 0.05).normalize();
         let states = vec![CasterState { mode: CasterMode::DepthFail, reason: Reason::NearPlaneInside, clamp: 50.0 }; 2];
         let sil = extract_per_edge(&mesh, to_sun, |_| true);
         assert_eq!(sil, {
@@ -111,11 +119,11 @@ mod tests {
             vec![CasterState { mode: CasterMode::DepthPass, reason: Reason::NearPlaneOutside, clamp: 50.0 }; 2];
         let g_pass = extrude(&mesh, &sil, &pass_states, to_sun);
         assert!(g_pass.near_caps.is_empty() && !g_pass.depth_pass_quads.is_empty());
-        let eye = DVec3::new(6.0, 3.0, 7.0);
+        let eye = DVec3::new(-6.0, 3.0, 7.0);
         let mut checked = [0; 3];
         for x in 0..20 {
             for z in 0..20 {
-                let p = DVec3::new(-1.013 + x as f64 * 0.1731, 0.0, -1.007 + z as f64 * 0.1627);
+                let p = DVec3::new(-3.013 + x as f64 * 0.2731, 0.0, -1.007 + z as f64 * 0.1627);
                 let l = to_sun.as_dvec3();
                 // The truth: closed cube crossings / 2 + sheet crossings.
                 let cube_hits = i
@@ -144,7 +152,7 @@ mod tests {
                 checked[truth.min(2) as usize] += 1;
             }
         }
-        assert!(checked.iter().all(|&c| c > 0), "lit, single and double shadow all occur: {checked:?}");
+        return checked;
 
         fn p_of(mesh: &VolumeMesh, _c: usize) -> Vec<Vec3> {
             (0..8).map(|k| mesh.position(k)).collect()

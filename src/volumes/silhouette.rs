@@ -16,7 +16,7 @@ use glam::Vec3;
 use super::mesh::{VolumeMesh, NO_TRIANGLE, REVERSED};
 
 /// A silhouette record: which edge record, and its multiplicity (already halved for a closed
-/// caster, whose edges always carry 0 or ±2).
+/// caster, whose edges always carry 0 or ±2: see `weight`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Silhouette {
     pub record: u32,
@@ -53,9 +53,25 @@ pub fn triangle_facing(mesh: &VolumeMesh, x: u32, y: u32, z: u32, to_sun: Vec3) 
     sign * parity
 }
 
-/// The raw multiplicity of edge record `r` by the per-edge method.
+/// A triangle's weight in the volume. An open caster's volume is the sum of every triangle's
+/// prism (F as it is, 0 for edge-on). A closed caster's is the sum of the prisms of its
+/// light-facing triangles only, which counts each pass of a sun ray through the object once:
+/// an edge-on triangle then belongs with the ones facing away (F = -1), so that every edge
+/// carries 0 or ±2 and halves exactly. (Halving a sum that held a 0 would drop the silhouettes
+/// of boxes lit exactly along a face.)
+pub fn weight(facing: i32, closed: bool) -> i32 {
+    match (closed, facing > 0) {
+        (false, _) => facing,
+        (true, true) => 1,
+        (true, false) => -1,
+    }
+}
+
+/// The multiplicity of edge record `r` by the per-edge method, as drawn (halved for a closed
+/// caster).
 pub fn edge_multiplicity(mesh: &VolumeMesh, r: usize, to_sun: Vec3) -> i32 {
     let e = mesh.edges[r];
+    let closed = mesh.casters[mesh.edge_caster[r] as usize].closed();
     let mut m = 0;
     for &o in &e.opposite {
         if o == NO_TRIANGLE {
@@ -63,17 +79,12 @@ pub fn edge_multiplicity(mesh: &VolumeMesh, r: usize, to_sun: Vec3) -> i32 {
         }
         let c = o & !REVERSED;
         m += if o & REVERSED == 0 {
-            triangle_facing(mesh, e.a, e.b, c, to_sun)
+            weight(triangle_facing(mesh, e.a, e.b, c, to_sun), closed)
         } else {
-            -triangle_facing(mesh, e.b, e.a, c, to_sun)
+            -weight(triangle_facing(mesh, e.b, e.a, c, to_sun), closed)
         };
     }
-    m
-}
-
-/// Multiplicity as drawn: closed casters count each volume once, so their ±2 becomes ±1.
-fn drawn(mesh: &VolumeMesh, r: usize, m: i32) -> i32 {
-    if mesh.casters[mesh.edge_caster[r] as usize].closed() {
+    if closed {
         m / 2
     } else {
         m
@@ -87,7 +98,7 @@ pub fn extract_per_edge(mesh: &VolumeMesh, to_sun: Vec3, active: impl Fn(u32) ->
         .into_par_iter()
         .filter(|&r| active(mesh.edge_caster[r]))
         .filter_map(|r| {
-            let m = drawn(mesh, r, edge_multiplicity(mesh, r, to_sun));
+            let m = edge_multiplicity(mesh, r, to_sun);
             (m != 0).then_some(Silhouette { record: r as u32, multiplicity: m })
         })
         .collect()
@@ -106,15 +117,16 @@ pub fn extract_per_triangle(mesh: &VolumeMesh, to_sun: Vec3, active: impl Fn(u32
         .filter(|&r| active(mesh.edge_caster[r]))
         .filter_map(|r| {
             let e = mesh.triangle_edges[r];
+            let closed = mesh.casters[mesh.edge_caster[r] as usize].closed();
             let mut m = 0;
             for &t in &e.triangle {
                 if t == NO_TRIANGLE {
                     continue;
                 }
-                let f = facing[(t & !REVERSED) as usize];
+                let f = weight(facing[(t & !REVERSED) as usize], closed);
                 m += if t & REVERSED == 0 { f } else { -f };
             }
-            let m = drawn(mesh, r, m);
+            let m = if closed { m / 2 } else { m };
             (m != 0).then_some(Silhouette { record: r as u32, multiplicity: m })
         })
         .collect()

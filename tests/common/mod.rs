@@ -3,6 +3,9 @@
 
 #![allow(dead_code)]
 
+pub mod cases;
+pub mod shadows;
+
 use std::path::PathBuf;
 use std::sync::{Arc, Once};
 

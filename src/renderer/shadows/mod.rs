@@ -36,6 +36,7 @@ pub fn add(
     pipes: Option<&Arc<Pipelines>>,
     gb: &Gbuffer,
     imports: &mut Vec<(ResourceId, super::SceneBuffer)>,
+    captures: super::Captures,
 ) -> (ResourceId, ShadowPlan) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let visibility = g.image("visibility", w, h, VISIBILITY_FORMAT);
@@ -44,9 +45,9 @@ pub fn add(
     match scene.file.shadows.technique {
         ShadowTechnique::None => {}
         ShadowTechnique::Volumes => {
-            let v = volumes::add(g, scene, pipes, gb, visibility, imports);
+            let v = volumes::add(g, scene, pipes, gb, visibility, imports, captures);
             plan.uploads.push(v.upload);
-            plan.readbacks.push(v.counters);
+            plan.readbacks.extend(v.readbacks);
         }
     }
     (visibility, plan)

@@ -32,6 +32,7 @@ use super::facing;
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::{shaders, Device, GpuError};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::scene::description::VolumeCounting;
 use crate::scene::{Scene, SilhouetteMethod};
 use crate::volumes::{classify, CasterMode, FrameVolumes, VolumeMesh};
 
@@ -45,7 +46,7 @@ pub struct VolumeFrameParams {
     pub receivers_hi: [f32; 4],
     pub near_lo: [f32; 4],
     pub near_hi: [f32; 4],
-    /// Casters, edge records, triangles, 1 if clamped.
+    /// Casters, edge records, triangles, flags (bit 0: clamped; bits 1-2: forced mode).
     pub sizes: [u32; 4],
     /// Quads, cap triangles per list.
     pub capacity: [u32; 4],
@@ -234,7 +235,14 @@ pub fn receivers_in_view(scene: &Scene) -> (Vec3, Vec3) {
 pub fn frame_params(scene: &Scene, mesh: &VolumeMesh, capacity: (u32, u32)) -> (VolumeFrameParams, FrameVolumes) {
     let to_sun = scene.lighting.sun_direction.0;
     let clamp = scene.file.shadows.volume_clamp;
-    let f = FrameVolumes::new(&scene.camera, to_sun, receivers_in_view(scene), clamp);
+    let mut f = FrameVolumes::new(&scene.camera, to_sun, receivers_in_view(scene), clamp);
+    f.force = match scene.file.shadows.volume_counting {
+        VolumeCounting::Auto => None,
+        VolumeCounting::DepthPass => Some(CasterMode::DepthPass),
+        VolumeCounting::DepthFail => Some(CasterMode::DepthFail),
+    };
+    // sizes.w: bit 0 clamps; bits 1-2 force a counting mode (the CasterMode code).
+    let flags = clamp as u32 | f.force.map_or(0, |m| (m as u32) << 1);
     let v4 = |v: Vec3| v.extend(0.0).to_array();
     let params = VolumeFrameParams {
         to_sun: v4(to_sun),
@@ -243,7 +251,7 @@ pub fn frame_params(scene: &Scene, mesh: &VolumeMesh, capacity: (u32, u32)) -> (
         receivers_hi: v4(f.receivers_hi),
         near_lo: v4(f.near_lo),
         near_hi: v4(f.near_hi),
-        sizes: [mesh.casters.len() as u32, mesh.edges.len() as u32, mesh.triangles.len() as u32, clamp as u32],
+        sizes: [mesh.casters.len() as u32, mesh.edges.len() as u32, mesh.triangles.len() as u32, flags],
         capacity: [capacity.0, capacity.1, 0, 0],
     };
     (params, f)
@@ -252,7 +260,7 @@ pub fn frame_params(scene: &Scene, mesh: &VolumeMesh, capacity: (u32, u32)) -> (
 /// What `add` hands back for the executor: the per-frame upload and the counters' readback.
 pub struct VolumePlan {
     pub upload: (ResourceId, Vec<u8>),
-    pub counters: Readback,
+    pub readbacks: Vec<Readback>,
 }
 
 /// Declares the technique's passes writing `visibility`. The scene buffers it imports are
@@ -264,6 +272,7 @@ pub fn add(
     gb: &Gbuffer,
     visibility: ResourceId,
     imports: &mut Vec<(ResourceId, SceneBuffer)>,
+    captures: super::super::Captures,
 ) -> VolumePlan {
     let mesh = scene.volume_mesh();
     let vp = pipes.map(|p| &p.volumes);
@@ -431,8 +440,12 @@ pub fn add(
         resolve,
         Dispatch::Grid(w, h),
     );
-    let counters_rb = readback::add_buffer(g, ReadbackKind::VolumeCounters, counters, COUNTER_BYTES);
-    VolumePlan { upload: (frame_buf, bytemuck::bytes_of(&params).to_vec()), counters: counters_rb }
+    let mut readbacks = vec![readback::add_buffer(g, ReadbackKind::VolumeCounters, counters, COUNTER_BYTES)];
+    if captures.silhouettes {
+        let bytes = (mesh.edges.len().max(1) * 8) as u64;
+        readbacks.push(readback::add_buffer(g, ReadbackKind::Silhouettes, silhouettes, bytes));
+    }
+    VolumePlan { upload: (frame_buf, bytemuck::bytes_of(&params).to_vec()), readbacks }
 }
 
 /// One line per caster: culled (and why), or counted by depth-pass or depth-fail (and why),
