@@ -166,3 +166,37 @@ fn bad_command_line_values_name_the_option() {
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn bench_shadow_volumes_writes_its_tables_and_plot() {
+    let dir = common::temp_dir("benchsv");
+    let (ok, stdout, stderr) = run(daylit()
+        .args([
+            "bench",
+            "shadow-volumes",
+            "--triangles",
+            "200,2000",
+            "--frames",
+            "1",
+            "--width",
+            "64",
+            "--height",
+            "48",
+        ])
+        .arg("--output")
+        .arg(&dir));
+    assert!(ok, "{stderr}");
+    let csv = std::fs::read_to_string(dir.join("bench_shadow_volumes.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 4, "two counts x two methods: {csv}");
+    for r in &rows {
+        let f: Vec<&str> = r.split(',').collect();
+        let (tested, silhouettes): (u64, u64) = (f[3].parse().unwrap(), f[4].parse().unwrap());
+        assert!(tested > 0 && silhouettes > 0 && silhouettes <= tested, "{r}");
+        let agreement: f64 = f[f.len() - 2].parse().unwrap();
+        assert!(agreement > 0.99, "{r}");
+    }
+    assert!(stdout.contains("| per-edge |") && stdout.contains("| per-triangle |"), "{stdout}");
+    let png = image::open(dir.join("bench_shadow_volumes.png")).unwrap();
+    assert!(png.width() > 100);
+}

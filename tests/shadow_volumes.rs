@@ -15,7 +15,7 @@ use daylit::renderer::GpuRenderer;
 use daylit::scene::generate::sphere;
 use daylit::scene::{Aov, Scene, ShadowTechnique, SilhouetteMethod};
 use daylit::volumes::silhouette::{extract_per_edge, Silhouette};
-use daylit::volumes::{classify, CasterMode};
+use daylit::volumes::{classify, cpu_frame, CasterMode};
 use glam::Vec3;
 
 /// The CPU twin's silhouettes for the casters its classification keeps this frame.
@@ -56,6 +56,26 @@ fn check(name: &str, scene: &Scene) -> (f64, usize) {
         let mut got = gpu.silhouettes.clone().expect("silhouettes captured");
         got.sort();
         assert_eq!(got, want, "{name} ({method:?}): GPU and CPU silhouette records differ");
+        // Culling, extrusion and caps: the GPU's counts against the CPU twin's geometry.
+        let twin = cpu_frame(&scene, &scene.volume_mesh());
+        let stats = gpu.volume_stats.expect("counters");
+        let count = |m: CasterMode| twin.states.iter().filter(|s| s.mode == m).count() as u32;
+        assert_eq!(
+            (stats.casters_culled, stats.casters_depth_pass, stats.casters_depth_fail),
+            (count(CasterMode::Culled), count(CasterMode::DepthPass), count(CasterMode::DepthFail)),
+            "{name}: caster modes"
+        );
+        let g = &twin.geometry;
+        assert_eq!(
+            (stats.depth_pass_quads, stats.depth_fail_quads, stats.near_cap_triangles, stats.dark_cap_triangles),
+            (
+                g.depth_pass_quads.len() as u32,
+                g.depth_fail_quads.len() as u32,
+                g.near_caps.len() as u32,
+                g.dark_caps.len() as u32
+            ),
+            "{name} ({method:?}): GPU and CPU volume geometry differ"
+        );
         result = (a.fraction(), a.shadowed);
     }
     result

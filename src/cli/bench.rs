@@ -38,6 +38,8 @@ pub enum BenchWhat {
     Sun(super::bench_sun::BenchSunArgs),
     /// Sky models: GPU and CPU time for a full-frame sky, deviation from CIE clear skies.
     Sky(super::bench_sky::BenchSkyArgs),
+    /// Shadow volumes over triangle counts: pass times, silhouettes, agreement with the truth.
+    ShadowVolumes(super::bench_volumes::BenchVolumesArgs),
 }
 
 pub fn progress(len: u64, what: &str) -> ProgressBar {
@@ -65,6 +67,7 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
     match args.what {
         Some(BenchWhat::Sun(a)) => return super::bench_sun::run(a),
         Some(BenchWhat::Sky(a)) => return super::bench_sky::run(a),
+        Some(BenchWhat::ShadowVolumes(a)) => return super::bench_volumes::run(a),
         None => {}
     }
     let path = scene_path(args.scene.clone());

@@ -4,6 +4,7 @@ pub(crate) mod batch;
 mod bench;
 mod bench_sky;
 mod bench_sun;
+mod bench_volumes;
 mod info;
 mod render;
 pub mod report;

@@ -6,11 +6,67 @@
 
 pub mod casters;
 pub mod extrude;
+pub mod fill;
 pub mod mesh;
 pub mod silhouette;
 
 pub use casters::{classify, CasterMode, CasterState, FrameVolumes};
 pub use mesh::VolumeMesh;
+
+use glam::Vec3;
+
+use crate::scene::description::VolumeCounting;
+use crate::scene::{Scene, SilhouetteMethod};
+
+/// The bounds of every object that receives shadows and may be in view.
+pub fn receivers_in_view(scene: &Scene) -> (Vec3, Vec3) {
+    let g = &scene.geometry;
+    let frustum = scene.camera.frustum();
+    let mut lo = Vec3::splat(f32::MAX);
+    let mut hi = Vec3::splat(f32::MIN);
+    for o in g.objects.iter().filter(|o| o.receives_shadows && o.index_count > 0) {
+        let (a, b) = g.object_bounds(o);
+        if frustum.intersects_box(a.as_dvec3(), b.as_dvec3()) {
+            lo = lo.min(a);
+            hi = hi.max(b);
+        }
+    }
+    (lo, hi)
+}
+
+/// What the frame's culling needs: camera, sun, receivers, the scene's volume settings.
+pub fn frame_volumes(scene: &Scene) -> FrameVolumes {
+    let s = &scene.file.shadows;
+    let mut f =
+        FrameVolumes::new(&scene.camera, scene.lighting.sun_direction.0, receivers_in_view(scene), s.volume_clamp);
+    f.force = match s.volume_counting {
+        VolumeCounting::Auto => None,
+        VolumeCounting::DepthPass => Some(CasterMode::DepthPass),
+        VolumeCounting::DepthFail => Some(CasterMode::DepthFail),
+    };
+    f
+}
+
+/// One frame of shadow volumes on the CPU: every caster's state, the silhouettes (sorted by
+/// record) and the volume geometry. The twin of the GPU passes up to the stencil.
+pub struct CpuVolumes {
+    pub states: Vec<CasterState>,
+    pub silhouettes: Vec<silhouette::Silhouette>,
+    pub geometry: extrude::VolumeGeometry,
+}
+
+pub fn cpu_frame(scene: &Scene, mesh: &VolumeMesh) -> CpuVolumes {
+    let f = frame_volumes(scene);
+    let states: Vec<CasterState> = mesh.casters.iter().map(|c| classify(c.lo, c.hi, &f)).collect();
+    let active = |c: u32| states[c as usize].mode != CasterMode::Culled;
+    let mut silhouettes = match scene.file.shadows.silhouette {
+        SilhouetteMethod::PerEdge => silhouette::extract_per_edge(mesh, f.to_sun, active),
+        SilhouetteMethod::PerTriangle => silhouette::extract_per_triangle(mesh, f.to_sun, active),
+    };
+    silhouettes.sort();
+    let geometry = extrude::extrude(mesh, &silhouettes, &states, f.to_sun);
+    CpuVolumes { states, silhouettes, geometry }
+}
 
 #[cfg(test)]
 mod tests {

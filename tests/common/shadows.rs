@@ -9,53 +9,7 @@ use daylit::profile::Profiler;
 use daylit::renderer::GpuRenderer;
 use daylit::scene::{Aov, Scene};
 
-/// How a technique's visibility compares with the truth, thresholded at 0.5.
-#[derive(Debug, Clone, Copy)]
-pub struct Agreement {
-    pub pixels: usize,
-    pub disagreeing: usize,
-    /// Disagreeing pixels with no visibility change in the truth within one pixel (3 x 3).
-    pub away_from_edges: usize,
-    /// Pixels the truth has in shadow (so a test can check the case has shadows at all).
-    pub shadowed: usize,
-}
-
-impl Agreement {
-    pub fn fraction(&self) -> f64 {
-        1.0 - self.disagreeing as f64 / self.pixels as f64
-    }
-}
-
-pub fn agreement(technique: &[f32], truth: &[f32], width: u32, height: u32) -> Agreement {
-    let (w, h) = (width as i64, height as i64);
-    let lit = |v: &[f32], x: i64, y: i64| v[(y * w + x) as usize] >= 0.5;
-    let mut a = Agreement { pixels: (w * h) as usize, disagreeing: 0, away_from_edges: 0, shadowed: 0 };
-    for y in 0..h {
-        for x in 0..w {
-            let t = lit(truth, x, y);
-            if !t {
-                a.shadowed += 1;
-            }
-            if lit(technique, x, y) == t {
-                continue;
-            }
-            a.disagreeing += 1;
-            let mut near_edge = false;
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    let (nx, ny) = (x + dx, y + dy);
-                    if nx >= 0 && ny >= 0 && nx < w && ny < h && lit(truth, nx, ny) != t {
-                        near_edge = true;
-                    }
-                }
-            }
-            if !near_edge {
-                a.away_from_edges += 1;
-            }
-        }
-    }
-    a
-}
+pub use daylit::metrics::{agreement, Agreement};
 
 /// Renders `scene` on the GPU (under full validation, checked) and the CPU twin's truth.
 pub fn render_with_truth(scene: &Scene, sun: SunSampling) -> (FrameImages, FrameImages) {

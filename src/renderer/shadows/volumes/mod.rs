@@ -32,7 +32,6 @@ use super::facing;
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::{shaders, Device, GpuError};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
-use crate::scene::description::VolumeCounting;
 use crate::scene::{Scene, SilhouetteMethod};
 use crate::volumes::{classify, CasterMode, FrameVolumes, VolumeMesh};
 
@@ -215,32 +214,10 @@ pub fn capacities(mesh: &VolumeMesh, max_storage_range: u64) -> (u32, u32) {
     (quads as u32, caps as u32)
 }
 
-/// The bounds of every object that receives shadows and may be in view.
-pub fn receivers_in_view(scene: &Scene) -> (Vec3, Vec3) {
-    let g = &scene.geometry;
-    let frustum = scene.camera.frustum();
-    let mut lo = Vec3::splat(f32::MAX);
-    let mut hi = Vec3::splat(f32::MIN);
-    for o in g.objects.iter().filter(|o| o.receives_shadows && o.index_count > 0) {
-        let (a, b) = g.object_bounds(o);
-        if frustum.intersects_box(a.as_dvec3(), b.as_dvec3()) {
-            lo = lo.min(a);
-            hi = hi.max(b);
-        }
-    }
-    (lo, hi)
-}
-
 /// This frame's parameters for the GPU and the same for the CPU twin.
 pub fn frame_params(scene: &Scene, mesh: &VolumeMesh, capacity: (u32, u32)) -> (VolumeFrameParams, FrameVolumes) {
-    let to_sun = scene.lighting.sun_direction.0;
-    let clamp = scene.file.shadows.volume_clamp;
-    let mut f = FrameVolumes::new(&scene.camera, to_sun, receivers_in_view(scene), clamp);
-    f.force = match scene.file.shadows.volume_counting {
-        VolumeCounting::Auto => None,
-        VolumeCounting::DepthPass => Some(CasterMode::DepthPass),
-        VolumeCounting::DepthFail => Some(CasterMode::DepthFail),
-    };
+    let f = crate::volumes::frame_volumes(scene);
+    let (to_sun, clamp) = (f.to_sun, f.clamp);
     // sizes.w: bit 0 clamps; bits 1-2 force a counting mode (the CasterMode code).
     let flags = clamp as u32 | f.force.map_or(0, |m| (m as u32) << 1);
     let v4 = |v: Vec3| v.extend(0.0).to_array();
@@ -318,8 +295,13 @@ pub fn add(
         NoConstants,
         Dispatch::Linear(mesh.casters.len() as u64),
     );
-    // The CPU twin's decision per caster, for --explain (the GPU makes the same one).
-    let notes = caster_notes(&mesh, &frame);
+    // The CPU twin's decision per caster, for --explain (the GPU makes the same one). Without
+    // a device the graph is being explained: then also the fill clamping saves, which takes
+    // the CPU twin's whole extrusion and is not worth doing every frame.
+    let mut notes = caster_notes(&mesh, &frame);
+    if pipes.is_none() {
+        notes.push(fill_note(scene, &mesh));
+    }
     if let Some(last) = g.passes.last_mut() {
         last.notes.extend(notes);
     }
@@ -446,6 +428,25 @@ pub fn add(
         readbacks.push(readback::add_buffer(g, ReadbackKind::Silhouettes, silhouettes, bytes));
     }
     VolumePlan { upload: (frame_buf, bytemuck::bytes_of(&params).to_vec()), readbacks }
+}
+
+/// The stencil pass's fill (pixels rasterised, with overdraw) with the volumes clamped to the
+/// receivers and extruded to infinity, from the CPU twin's geometry.
+pub fn fill_note(scene: &Scene, mesh: &VolumeMesh) -> String {
+    let fill = |clamp: bool| {
+        let mut s = scene.clone();
+        s.file.shadows.volume_clamp = clamp;
+        let v = crate::volumes::cpu_frame(&s, mesh);
+        crate::volumes::fill::covered_pixels(&v.geometry, mesh, &v.states, s.lighting.sun_direction.0, &s.camera)
+    };
+    let (clamped, infinite) = (fill(true), fill(false));
+    let saved = if infinite > 0.0 { 100.0 * (1.0 - clamped / infinite) } else { 0.0 };
+    format!(
+        "fill: {:.0} px with volumes clamped to the receivers, {:.0} px extruded to infinity ({saved:.0}% saved; now {})",
+        clamped,
+        infinite,
+        if scene.file.shadows.volume_clamp { "clamped" } else { "to infinity" }
+    )
 }
 
 /// One line per caster: culled (and why), or counted by depth-pass or depth-fail (and why),
