@@ -168,3 +168,48 @@ fn malformed_toml_names_the_line() {
     let e = error_of(&GOOD.replace("latitude = 1.56", "latitude = \"north\""));
     assert!(e.contains("line 3") && e.contains("expected f64"), "{e}");
 }
+
+#[test]
+fn shadow_keys_are_read_and_checked() {
+    let s = load(&format!(
+        "{GOOD}\n[sun]\ndirection = [1.0, 1.0, 0.0]\nangular_diameter_deg = 0.6\n[shadows]\ntechnique = \"volumes\"\nsilhouette = \"per-triangle\"\nvolume_clamp = false\n[[object]]\ngenerate = {{ shape = \"sphere\", triangles = 2000 }}\nrotation_deg = [10.0, 20.0, 30.0]\n"
+    ))
+    .unwrap();
+    let d = s.lighting.sun_direction.0;
+    assert!((d - glam::Vec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-7 && d.z == 0.0);
+    assert!((s.lighting.sun.apparent_elevation_deg() - 45.0).abs() < 1e-9);
+    assert_eq!(s.lighting.sun_angular_diameter_deg, 0.6);
+    assert_eq!(s.file.shadows.technique, daylit::scene::ShadowTechnique::Volumes);
+    assert!(s.geometry.triangle_count() > 1900);
+    // Without the key the disc is the date's apparent diameter (mid-May: about 0.528 deg).
+    let d = load(GOOD).unwrap().lighting.sun_angular_diameter_deg;
+    assert!((d - 0.528).abs() < 0.002, "{d}");
+
+    let e = error_of(&format!("{GOOD}\n[sun]\ndirection = [0.0, 0.0, 0.0]\n"));
+    assert!(e.contains("direction") && e.contains("has no length"), "{e}");
+    let e = error_of(&format!("{GOOD}\n[sun]\ndirection = [0.0, nan, 1.0]\n"));
+    assert!(e.contains("must be finite"), "{e}");
+    let e =
+        error_of(&format!("{GOOD}\n[[object]]\ngltf = \"a.gltf\"\nyaw_deg = 10.0\nrotation_deg = [0.0, 10.0, 0.0]\n"));
+    assert!(e.contains("object 1") && e.contains("yaw_deg or rotation_deg, not both"), "{e}");
+    let e = error_of(&format!("{GOOD}\n[[object]]\nname = \"x\"\n"));
+    assert!(e.contains("needs gltf"), "{e}");
+    let e = error_of(&format!("{GOOD}\n[[object]]\ngenerate = {{ shape = \"sphere\", triangles = 5 }}\n"));
+    assert!(e.contains("generate.triangles 5 is outside"), "{e}");
+    let e = error_of(&format!("{GOOD}\n[[object]]\ngenerate = {{ shape = \"cone\", triangles = 500 }}\n"));
+    assert!(e.contains("cone") && e.contains("sphere"), "{e}");
+}
+
+#[test]
+fn rotation_is_rz_ry_rx_about_fixed_axes_x_first() {
+    // X first, then Z: right-handed, 90 deg about X takes +Y to +Z, which Z then keeps.
+    let m = daylit::scene::object_transform([0.0; 3], [90.0, 0.0, 90.0], 1.0);
+    let y = m.transform_vector3(glam::Vec3::Y);
+    assert!((y - glam::Vec3::Z).length() < 1e-6, "{y}");
+    // +X: unchanged by X, then to +Y by Z.
+    let x = m.transform_vector3(glam::Vec3::X);
+    assert!((x - glam::Vec3::Y).length() < 1e-6, "{x}");
+    // yaw_deg = [0, yaw, 0]: counter-clockwise seen from above takes +X towards -Z.
+    let yaw = daylit::scene::object_transform([0.0; 3], [0.0, 90.0, 0.0], 1.0).transform_vector3(glam::Vec3::X);
+    assert!((yaw - glam::Vec3::NEG_Z).length() < 1e-6, "{yaw}");
+}

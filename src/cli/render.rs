@@ -165,7 +165,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
         Backend::Cpu => {
             let sun = match args.sun.unwrap_or(SunModel::Point) {
                 SunModel::Point => SunSampling::Point,
-                SunModel::Disc => SunSampling::Disc { strata: crate::cpu::shadow::DISC_STRATA },
+                SunModel::Disc => SunSampling::Disc { strata: crate::cpu::shadow::DISC_STRATA, seed: 1 },
             };
             render_cpu(&scene, &aovs, args.frames, sun, &mut profiler)?
         }

@@ -22,14 +22,16 @@ pub enum SunSampling {
     /// One ray towards the sun's centre: hard shadows.
     #[default]
     Point,
-    /// The sun as a uniform disc of its angular diameter, `strata`² stratified jittered rays.
-    Disc { strata: u32 },
+    /// The sun as a uniform disc of its angular diameter, `strata`² stratified rays jittered
+    /// by a generator seeded with `seed` and the pixel (deterministic).
+    Disc { strata: u32, seed: u64 },
 }
 
 /// Strata per side for `--sun disc`: 16 x 16 = 256 rays. Stratified, the estimate of a
-/// straight penumbra edge has a standard error near 0.5 / 256^(3/4) = 0.008, measured as 0.006
-/// RMS between two seeds over the default scene's penumbrae (`tests/shadow_truth.rs`): far below
-/// the 0.5 threshold and the 5% tolerances the shadow tests use.
+/// straight penumbra edge has a standard error near 0.5 / 256^(3/4) = 0.008; `tests/shadow_truth.rs`
+/// measures the RMS difference between two seeds over a penumbra (0.008, so 0.006 per
+/// estimate) and holds it below 0.02: far below the 0.5 threshold and the 5% tolerances the
+/// shadow tests use.
 pub const DISC_STRATA: u32 = 16;
 
 /// The sun-facing test; mirrors `facing_visibility` in `shaders/include/facing.glsl` operation
@@ -105,9 +107,10 @@ impl<'a> ShadowTracer<'a> {
                     1.0
                 }
             }
-            SunSampling::Disc { strata } => {
+            SunSampling::Disc { strata, seed } => {
                 let n = strata.max(1);
-                let mut rng = SplitMix64(pixel.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1B5_4A32_D192_ED03);
+                let mut rng =
+                    SplitMix64(pixel.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ seed.wrapping_mul(0xD1B5_4A32_D192_ED03));
                 let mut lit = 0u32;
                 for i in 0..n * n {
                     let (sx, sy) = ((i % n) as f32, (i / n) as f32);

@@ -48,10 +48,10 @@ pub fn generate(desc: &GenerateDesc, albedo: Vec3) -> MeshData {
     }
 }
 
-/// A UV sphere: `stacks` rings between two pole vertices, `2 stacks` slices, about 4 stacks²
-/// triangles, closed and consistently wound outwards.
+/// A UV sphere: `stacks` bands between two pole vertices, `2 stacks` slices, 4 stacks (stacks
+/// - 1) triangles, closed and consistently wound outwards.
 pub fn sphere(triangles: u32, albedo: Vec3) -> MeshData {
-    let stacks = ((triangles as f64 / 4.0).sqrt().round() as u32).max(2);
+    let stacks = ((0.5 + 0.5 * (1.0 + triangles as f64).sqrt()).round() as u32).max(2);
     let slices = 2 * stacks;
     let mut positions = vec![Vec3::new(0.0, 2.0, 0.0)];
     for i in 1..stacks {
@@ -179,7 +179,7 @@ mod tests {
 
     #[test]
     fn shapes_come_near_the_triangle_count_and_face_outwards() {
-        for n in [1000, 100_000] {
+        for n in [1000, 2000, 100_000] {
             let s = sphere(n, Vec3::ONE);
             let t = s.indices.len() as u32 / 3;
             assert!((t as f64 / n as f64 - 1.0).abs() < 0.05, "sphere {t} for {n}");

@@ -301,17 +301,17 @@ fn load_geometry(path: &Path, file: &SceneFile, load_mesh: &MeshLoader) -> Resul
     for (i, obj) in file.objects.iter().enumerate() {
         let source = obj.gltf.clone().unwrap_or_else(|| "generated".into());
         let at = |msg: &str| SceneError(format!("{}: object {} ({source}): {msg}", path.display(), i + 1));
-        let mesh = match (&obj.gltf, &obj.generate) {
-            (Some(gltf), None) => load_mesh(&dir.join(gltf)).map_err(|e| at(&e))?,
-            (None, Some(g)) => generate::generate(g, Vec3::from(obj.albedo)),
-            (Some(_), Some(_)) => return Err(at("give gltf or generate, not both")),
-            (None, None) => return Err(at("needs gltf = \"FILE\" or generate = { shape = ..., triangles = N }")),
-        };
         let rotation = match (obj.yaw_deg, obj.rotation_deg) {
             (Some(_), Some(_)) => return Err(at("give yaw_deg or rotation_deg, not both")),
             (Some(yaw), None) => [0.0, yaw, 0.0],
             (None, Some(r)) => r,
             (None, None) => [0.0; 3],
+        };
+        let mesh = match (&obj.gltf, &obj.generate) {
+            (Some(gltf), None) => load_mesh(&dir.join(gltf)).map_err(|e| at(&e))?,
+            (None, Some(g)) => generate::generate(g, Vec3::from(obj.albedo)),
+            (Some(_), Some(_)) => return Err(at("give gltf or generate, not both")),
+            (None, None) => return Err(at("needs gltf = \"FILE\" or generate = { shape = ..., triangles = N }")),
         };
         let transform = object_transform(obj.translation, rotation, obj.scale);
         let name = obj.name.clone().unwrap_or_else(|| format!("object{}", i + 1));
