@@ -193,8 +193,10 @@ fn bench_shadow_volumes_writes_its_tables_and_plot() {
         let f: Vec<&str> = r.split(',').collect();
         let (tested, silhouettes): (u64, u64) = (f[3].parse().unwrap(), f[4].parse().unwrap());
         assert!(tested > 0 && silhouettes > 0 && silhouettes <= tested, "{r}");
-        let agreement: f64 = f[f.len() - 2].parse().unwrap();
+        let agreement: f64 = f[f.len() - 4].parse().unwrap();
         assert!(agreement > 0.99, "{r}");
+        let (clamped, infinite): (f64, f64) = (f[f.len() - 2].parse().unwrap(), f[f.len() - 1].parse().unwrap());
+        assert!(clamped > 0.0 && clamped < infinite, "clamping saves fill: {r}");
     }
     assert!(stdout.contains("| per-edge |") && stdout.contains("| per-triangle |"), "{stdout}");
     let png = image::open(dir.join("bench_shadow_volumes.png")).unwrap();

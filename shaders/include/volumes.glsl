@@ -32,6 +32,8 @@ struct VolumeFrame {
     vec4 receivers_hi;
     vec4 near_lo;         // box of the camera's near-plane rectangle
     vec4 near_hi;
+    vec4 view_lo;         // box of the receivers and the near rectangle (depth-pass segments)
+    vec4 view_hi;
     uvec4 sizes;          // casters, edge records, triangles; flags: bit 0 clamped, bits 1-2 forced mode
     uvec4 capacity;       // quads, cap triangles per list
 };
@@ -46,7 +48,7 @@ struct CasterState {
     uint mode;
     float clamp;          // extrusion length along -L (m), or +inf when unclamped
     uint reason;
-    uint pad;
+    uint dark_caps;       // 1 if the clamped volume needs its dark cap
 };
 
 

@@ -37,7 +37,7 @@ void main() {
             near_caps[3u * i] = towards.x; near_caps[3u * i + 1u] = towards.y; near_caps[3u * i + 2u] = towards.z;
         }
     }
-    if (!isinf(clamp_d)) {
+    if (states[tri.w].dark_caps != 0u) {
         uint slot;
         if (mode == MODE_DEPTH_PASS) {
             slot = atomicAdd(counters[COUNT_DARK_CAPS_PASS], 1u);

@@ -33,7 +33,7 @@ void main() {
     vec3 lo = casters[c].lo.xyz, hi = casters[c].hi.xyz, l = frame.to_sun.xyz;
     // Fields are written one by one: naga's SPIR-V reader (used for reflection) does not take
     // the OpCopyLogical a whole-struct store compiles to.
-    states[c].pad = 0u;
+    states[c].dark_caps = 0u;
     float t0, t1;
     if (!sweep_overlap(lo, hi, l, frame.receivers_lo.xyz, frame.receivers_hi.xyz, t0, t1)) {
         states[c].mode = MODE_CULLED;
@@ -62,19 +62,13 @@ void main() {
     states[c].clamp = clamp_d;
     bool near_inside = sweep_overlap(lo, hi, l, frame.near_lo.xyz, frame.near_hi.xyz, t0, t1) && t0 <= clamp_d;
     uint forced = (frame.sizes.w >> 1) & 3u;
-    if (forced != 0u) {
-        states[c].mode = forced;
-        states[c].reason = 5u;
-        atomicAdd(counters[forced == MODE_DEPTH_PASS ? COUNT_CASTERS_PASS : COUNT_CASTERS_FAIL], 1u);
-        return;
-    }
-    if (near_inside) {
-        states[c].mode = MODE_DEPTH_FAIL;
-        states[c].reason = 4u;
-        atomicAdd(counters[COUNT_CASTERS_FAIL], 1u);
-    } else {
-        states[c].mode = MODE_DEPTH_PASS;
-        states[c].reason = 3u;
-        atomicAdd(counters[COUNT_CASTERS_PASS], 1u);
-    }
+    uint mode = forced != 0u ? forced : (near_inside ? MODE_DEPTH_FAIL : MODE_DEPTH_PASS);
+    states[c].mode = mode;
+    states[c].reason = forced != 0u ? 5u : (near_inside ? 4u : 3u);
+    atomicAdd(counters[mode == MODE_DEPTH_PASS ? COUNT_CASTERS_PASS : COUNT_CASTERS_FAIL], 1u);
+    // Dark caps: depth-fail always; depth-pass only if the cap (the box moved by -L clamp) can
+    // meet an eye-to-surface segment. Mirrors `volumes::casters::classify`.
+    vec3 cap_lo = lo - l * clamp_d, cap_hi = hi - l * clamp_d;
+    bool cap_seen = all(lessThanEqual(cap_lo, frame.view_hi.xyz)) && all(greaterThanEqual(cap_hi, frame.view_lo.xyz));
+    states[c].dark_caps = (!isinf(clamp_d) && (mode == MODE_DEPTH_FAIL || cap_seen)) ? 1u : 0u;
 }

@@ -17,6 +17,7 @@ use crate::plot::{fitted_exponent, LineChart, Series};
 use crate::profile::{summarise, Profiler, Track};
 use crate::scene::generate::Shape;
 use crate::scene::{Aov, Scene, SilhouetteMethod};
+use crate::volumes::fill::covered_pixels;
 use crate::volumes::silhouette::{extract_per_edge, extract_per_triangle, operations_per_edge};
 use crate::volumes::{cpu_frame, CasterMode};
 
@@ -68,6 +69,9 @@ struct Row {
     loads_per_edge: f64,
     agreement: f64,
     disagree_away_from_edges: usize,
+    /// Pixels the stencil pass rasterises (with overdraw), clamped and extruded to infinity.
+    fill_clamped_px: f64,
+    fill_infinite_px: f64,
 }
 
 fn scene_text(shape: &str, triangles: u32, width: u32, height: u32) -> String {
@@ -131,6 +135,13 @@ pub fn run(args: BenchVolumesArgs) -> Result<(), String> {
             .map_err(|e| e.to_string())?;
         let mesh = scene.volume_mesh();
         let truth = CpuRenderer::new(&scene).render(&scene, &[Aov::Visibility], &mut Profiler::default());
+        let fill = |clamp: bool| {
+            let mut s = scene.clone();
+            s.file.shadows.volume_clamp = clamp;
+            let v = cpu_frame(&s, &mesh);
+            covered_pixels(&v.geometry, &mesh, &v.states, s.lighting.sun_direction.0, &s.camera)
+        };
+        let (fill_clamped_px, fill_infinite_px) = (fill(true), fill(false));
         for method in [SilhouetteMethod::PerEdge, SilhouetteMethod::PerTriangle] {
             let mut scene = scene.clone();
             scene.file.shadows.silhouette = method;
@@ -199,6 +210,8 @@ pub fn run(args: BenchVolumesArgs) -> Result<(), String> {
                 loads_per_edge: ops.loads_per_edge,
                 agreement: a.fraction(),
                 disagree_away_from_edges: a.away_from_edges,
+                fill_clamped_px,
+                fill_infinite_px,
             });
         }
         bar.inc(1);
@@ -214,7 +227,7 @@ fn write_reports(args: &BenchVolumesArgs, device: &str, rows: &[Row]) -> Result<
     for (g, _) in GROUPS {
         write!(csv, ",gpu_{g}_ms").unwrap();
     }
-    csv.push_str(",gpu_total_ms,cpu_extraction_ms,gpu_edges_per_s,predicates_per_edge,flops_per_edge,loads_per_edge,agreement,disagree_away_from_edges\n");
+    csv.push_str(",gpu_total_ms,cpu_extraction_ms,gpu_edges_per_s,predicates_per_edge,flops_per_edge,loads_per_edge,agreement,disagree_away_from_edges,fill_clamped_px,fill_infinite_px\n");
     for r in rows {
         write!(csv, "{},{},{},{},{}", r.triangles, r.method, r.edge_records, r.edges_tested, r.silhouettes).unwrap();
         for v in &r.gpu_ms {
@@ -222,7 +235,7 @@ fn write_reports(args: &BenchVolumesArgs, device: &str, rows: &[Row]) -> Result<
         }
         writeln!(
             csv,
-            ",{:.4},{:.4},{:.0},{:.3},{:.2},{:.3},{:.6},{}",
+            ",{:.4},{:.4},{:.0},{:.3},{:.2},{:.3},{:.6},{},{:.0},{:.0}",
             r.gpu_total_ms,
             r.cpu_extraction_ms,
             r.gpu_edges_per_s,
@@ -230,12 +243,14 @@ fn write_reports(args: &BenchVolumesArgs, device: &str, rows: &[Row]) -> Result<
             r.flops_per_edge,
             r.loads_per_edge,
             r.agreement,
-            r.disagree_away_from_edges
+            r.disagree_away_from_edges,
+            r.fill_clamped_px,
+            r.fill_infinite_px
         )
         .unwrap();
     }
     let mut md = format!(
-        "# daylit bench shadow-volumes\n\nGenerated {} on a ground plane, {}x{}, median of {} GPU frames after a warm-up, GPU device: {device}. CPU: the twin's extraction, median of 3 (all cores). Agreement: visibility thresholded at 0.5 against the CPU ray-traced truth (point sun).\n\n| triangles | method | edges tested | silhouettes | cull ms | extraction ms | extrusion ms | caps ms | stencil ms | resolve ms | GPU total ms | CPU extraction ms | edges/s (GPU) | agree | off-edge |\n|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "# daylit bench shadow-volumes\n\nGenerated {} on a ground plane, {}x{}, median of {} GPU frames after a warm-up, GPU device: {device}. CPU: the twin's extraction, median of 3 (all cores). Agreement: visibility thresholded at 0.5 against the CPU ray-traced truth (point sun).\n\n| triangles | method | edges tested | silhouettes | cull ms | extraction ms | extrusion ms | caps ms | stencil ms | resolve ms | GPU total ms | CPU extraction ms | edges/s (GPU) | agree | off-edge | fill clamped / infinite px |\n|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         args.shape, args.width, args.height, args.frames
     );
     for r in rows {
@@ -245,12 +260,14 @@ fn write_reports(args: &BenchVolumesArgs, device: &str, rows: &[Row]) -> Result<
         }
         writeln!(
             md,
-            " {:.2} | {:.2} | {:.3e} | {:.4}% | {} |",
+            " {:.2} | {:.2} | {:.3e} | {:.4}% | {} | {:.0} / {:.0} |",
             r.gpu_total_ms,
             r.cpu_extraction_ms,
             r.gpu_edges_per_s,
             100.0 * r.agreement,
-            r.disagree_away_from_edges
+            r.disagree_away_from_edges,
+            r.fill_clamped_px,
+            r.fill_infinite_px
         )
         .unwrap();
     }

@@ -61,6 +61,11 @@ pub struct CasterState {
     pub reason: Reason,
     /// Extrusion length along -L in metres, or infinity (w = 0) when not clamped.
     pub clamp: f32,
+    /// Whether the clamped volume needs its dark cap. Depth-fail always does (rays beyond the
+    /// surface may leave the receivers). Depth-pass counts only between the eye and surfaces
+    /// in the receivers' box, so a dark cap outside the box around those and the near plane
+    /// can never be crossed and is left out (for a dense caster it is as many triangles again).
+    pub dark_caps: bool,
 }
 
 /// What the classification needs of the frame: the same values the GPU pass reads.
@@ -72,6 +77,10 @@ pub struct FrameVolumes {
     pub receivers_hi: Vec3,
     pub near_lo: Vec3,
     pub near_hi: Vec3,
+    /// The box holding every eye-to-surface segment depth-pass counts along: the receivers'
+    /// box and the near-plane rectangle's.
+    pub view_lo: Vec3,
+    pub view_hi: Vec3,
     pub clamp: bool,
     /// Count every caster this way instead of choosing (comparisons); `None`: choose.
     pub force: Option<CasterMode>,
@@ -93,13 +102,16 @@ impl FrameVolumes {
         let lo = corners.iter().fold(DVec3::splat(f64::MAX), |a, b| a.min(*b));
         let hi = corners.iter().fold(DVec3::splat(f64::MIN), |a, b| a.max(*b));
         let grow = DVec3::splat(1e-4 * camera.near + 1e-6 * camera.position.abs().max_element());
+        let (near_lo, near_hi) = ((lo - grow).as_vec3(), (hi + grow).as_vec3());
         FrameVolumes {
             to_sun,
             planes,
             receivers_lo: receivers.0,
             receivers_hi: receivers.1,
-            near_lo: (lo - grow).as_vec3(),
-            near_hi: (hi + grow).as_vec3(),
+            near_lo,
+            near_hi,
+            view_lo: receivers.0.min(near_lo),
+            view_hi: receivers.1.max(near_hi),
             clamp,
             force: None,
         }
@@ -131,7 +143,7 @@ pub fn sweep_overlap(c_lo: Vec3, c_hi: Vec3, l: Vec3, r_lo: Vec3, r_hi: Vec3) ->
 /// Classifies one caster with bounds `lo`..`hi`. Mirrors `volume_cull.comp`.
 pub fn classify(lo: Vec3, hi: Vec3, f: &FrameVolumes) -> CasterState {
     let l = f.to_sun;
-    let culled = |reason| CasterState { mode: CasterMode::Culled, reason, clamp: 0.0 };
+    let culled = |reason| CasterState { mode: CasterMode::Culled, reason, clamp: 0.0, dark_caps: false };
     let Some((_, t_exit)) = sweep_overlap(lo, hi, l, f.receivers_lo, f.receivers_hi) else {
         return culled(Reason::MissesReceivers);
     };
@@ -153,20 +165,17 @@ pub fn classify(lo: Vec3, hi: Vec3, f: &FrameVolumes) -> CasterState {
         }
     }
     let inside_near = sweep_overlap(lo, hi, l, f.near_lo, f.near_hi).is_some_and(|(t0, _)| t0 <= clamp);
-    match f.force {
-        Some(CasterMode::DepthPass) => {
-            return CasterState { mode: CasterMode::DepthPass, reason: Reason::Forced, clamp }
-        }
-        Some(CasterMode::DepthFail) => {
-            return CasterState { mode: CasterMode::DepthFail, reason: Reason::Forced, clamp }
-        }
-        _ => {}
-    }
-    if inside_near {
-        CasterState { mode: CasterMode::DepthFail, reason: Reason::NearPlaneInside, clamp }
-    } else {
-        CasterState { mode: CasterMode::DepthPass, reason: Reason::NearPlaneOutside, clamp }
-    }
+    let (mode, reason) = match f.force {
+        Some(CasterMode::DepthPass) => (CasterMode::DepthPass, Reason::Forced),
+        Some(CasterMode::DepthFail) => (CasterMode::DepthFail, Reason::Forced),
+        _ if inside_near => (CasterMode::DepthFail, Reason::NearPlaneInside),
+        _ => (CasterMode::DepthPass, Reason::NearPlaneOutside),
+    };
+    // The dark cap lies within the caster's box moved by -L times the clamp.
+    let (cap_lo, cap_hi) = (lo - l * clamp, hi - l * clamp);
+    let cap_seen = cap_lo.cmple(f.view_hi).all() && cap_hi.cmpge(f.view_lo).all();
+    let dark_caps = clamp.is_finite() && (mode == CasterMode::DepthFail || cap_seen);
+    CasterState { mode, reason, clamp, dark_caps }
 }
 
 #[cfg(test)]

@@ -11,8 +11,8 @@
 //! Caps: for a closed caster, the light-facing triangles (near cap) and the same triangles
 //! moved by -L·D and reversed (dark cap); for an open one, every triangle that is not edge-on,
 //! turned towards the light (near) and away from it (dark). Near caps are drawn only for
-//! depth-fail casters (depth-pass needs none); dark caps only for clamped ones (at infinity
-//! they collapse to a point).
+//! depth-fail casters (depth-pass needs none); dark caps only for clamped ones that need them
+//! (`CasterState::dark_caps`; at infinity they collapse to a point).
 
 use glam::{Vec3, Vec4};
 
@@ -86,7 +86,7 @@ pub fn extrude(mesh: &VolumeMesh, silhouettes: &[Silhouette], states: &[CasterSt
         if state.mode == CasterMode::DepthFail {
             out.near_caps.push(towards);
         }
-        if state.clamp.is_finite() {
+        if state.dark_caps {
             out.dark_caps.push(away);
         }
     }

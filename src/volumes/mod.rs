@@ -163,7 +163,15 @@ mod tests {
         ];
         mesh.add_caster(1, "open sheet", &sheet, &[0, 1, 2, 0, 2, 3]);
         assert!(mesh.casters[0].closed() && !mesh.casters[1].closed());
-        let states = vec![CasterState { mode: CasterMode::DepthFail, reason: Reason::NearPlaneInside, clamp: 50.0 }; 2];
+        let states = vec![
+            CasterState {
+                mode: CasterMode::DepthFail,
+                reason: Reason::NearPlaneInside,
+                clamp: 50.0,
+                dark_caps: true
+            };
+            2
+        ];
         let sil = extract_per_edge(&mesh, to_sun, |_| true);
         assert_eq!(sil, {
             let mut s = extract_per_triangle(&mesh, to_sun, |_| true);
@@ -171,8 +179,15 @@ mod tests {
             s
         });
         let g = extrude(&mesh, &sil, &states, to_sun);
-        let pass_states =
-            vec![CasterState { mode: CasterMode::DepthPass, reason: Reason::NearPlaneOutside, clamp: 50.0 }; 2];
+        let pass_states = vec![
+            CasterState {
+                mode: CasterMode::DepthPass,
+                reason: Reason::NearPlaneOutside,
+                clamp: 50.0,
+                dark_caps: true
+            };
+            2
+        ];
         let g_pass = extrude(&mesh, &sil, &pass_states, to_sun);
         assert!(g_pass.near_caps.is_empty() && !g_pass.depth_pass_quads.is_empty());
         let eye = DVec3::new(-6.0, 3.0, 7.0);

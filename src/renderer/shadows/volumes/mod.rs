@@ -45,6 +45,8 @@ pub struct VolumeFrameParams {
     pub receivers_hi: [f32; 4],
     pub near_lo: [f32; 4],
     pub near_hi: [f32; 4],
+    pub view_lo: [f32; 4],
+    pub view_hi: [f32; 4],
     /// Casters, edge records, triangles, flags (bit 0: clamped; bits 1-2: forced mode).
     pub sizes: [u32; 4],
     /// Quads, cap triangles per list.
@@ -228,6 +230,8 @@ pub fn frame_params(scene: &Scene, mesh: &VolumeMesh, capacity: (u32, u32)) -> (
         receivers_hi: v4(f.receivers_hi),
         near_lo: v4(f.near_lo),
         near_hi: v4(f.near_hi),
+        view_lo: v4(f.view_lo),
+        view_hi: v4(f.view_hi),
         sizes: [mesh.casters.len() as u32, mesh.edges.len() as u32, mesh.triangles.len() as u32, flags],
         capacity: [capacity.0, capacity.1, 0, 0],
     };
@@ -463,7 +467,10 @@ pub fn caster_notes(mesh: &VolumeMesh, frame: &FrameVolumes) -> Vec<String> {
             };
             let extent = match (s.mode, s.clamp.is_finite()) {
                 (CasterMode::Culled, _) => String::new(),
-                (_, true) => format!(", clamped at {:.1} m", s.clamp),
+                (_, true) if s.dark_caps => format!(", clamped at {:.1} m and closed by a dark cap", s.clamp),
+                (_, true) => {
+                    format!(", clamped at {:.1} m (open there: no eye-to-surface segment reaches it)", s.clamp)
+                }
                 (_, false) => ", to infinity".to_string(),
             };
             format!("caster '{}': {how}: {}{extent}", c.name, s.reason.text())
