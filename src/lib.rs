@@ -19,6 +19,7 @@ pub mod profile;
 pub mod renderer;
 pub mod scene;
 pub mod shading;
+pub mod shadowmap;
 pub mod sky;
 pub mod sun;
 pub mod volumes;

@@ -70,6 +70,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
         instance.get_physical_device_features2(pd, &mut f2);
         let geometry_shader = f2.features.geometry_shader == vk::TRUE;
+        let clip_distance = f2.features.shader_clip_distance == vk::TRUE;
         let exts = instance.enumerate_device_extension_properties(pd).unwrap_or_default();
         let has_ext = |name: &std::ffi::CStr| exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(name));
         let families = instance.get_physical_device_queue_family_properties(pd);
@@ -104,6 +105,8 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
                 ("synchronization2", f13.synchronization2 == vk::TRUE),
                 // gl_PrimitiveID in the G-buffer's fragment shader (the exact face normal).
                 ("geometryShader", geometry_shader),
+                // Projection shadows clip casters below the receiving plane.
+                ("shaderClipDistance", clip_distance),
                 ("VK_KHR_push_descriptor", has_ext(khr::push_descriptor::NAME)),
                 ("timestamps on the graphics+compute queue", valid_bits > 0 && props.limits.timestamp_period > 0.0),
             ],
@@ -181,7 +184,7 @@ impl Device {
         let extensions = [khr::push_descriptor::NAME.as_ptr()];
         let mut f13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true);
-        let core = vk::PhysicalDeviceFeatures::default().geometry_shader(true);
+        let core = vk::PhysicalDeviceFeatures::default().geometry_shader(true).shader_clip_distance(true);
         let create = vk::DeviceCreateInfo::default()
             .enabled_features(&core)
             .queue_create_infos(&queues)

@@ -134,6 +134,10 @@ pub struct GraphicsDesc<'a> {
     pub cull_mode: vk::CullModeFlags,
     /// Bytes per vertex in the single interleaved vertex buffer.
     pub vertex_stride: u32,
+    /// Colour attachments add to what is there (ONE + ONE) instead of replacing it.
+    pub additive: bool,
+    /// The stencil reference is set per draw (`vkCmdSetStencilReference`).
+    pub dynamic_stencil_reference: bool,
 }
 
 impl GraphicsDesc<'_> {
@@ -255,10 +259,26 @@ impl Pipeline {
         let blend_attachments: Vec<_> = desc
             .colour_formats
             .iter()
-            .map(|_| vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA))
+            .map(|_| {
+                let b = vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
+                if desc.additive {
+                    b.blend_enable(true)
+                        .src_color_blend_factor(vk::BlendFactor::ONE)
+                        .dst_color_blend_factor(vk::BlendFactor::ONE)
+                        .color_blend_op(vk::BlendOp::ADD)
+                        .src_alpha_blend_factor(vk::BlendFactor::ONE)
+                        .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+                        .alpha_blend_op(vk::BlendOp::ADD)
+                } else {
+                    b
+                }
+            })
             .collect();
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let mut dynamic_states = vec![vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        if desc.dynamic_stencil_reference {
+            dynamic_states.push(vk::DynamicState::STENCIL_REFERENCE);
+        }
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
         let stencil_format = if desc.has_stencil() { desc.depth_format } else { None };
         let mut rendering = vk::PipelineRenderingCreateInfo::default()

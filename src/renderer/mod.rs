@@ -31,6 +31,8 @@ pub struct Pipelines {
     pub tonemap: Arc<Pipeline>,
     pub visibility_facing: Arc<Pipeline>,
     pub volumes: shadows::volumes::VolumePipelines,
+    pub maps: shadows::maps::MapPipelines,
+    pub projection: shadows::projection::ProjectionPipelines,
 }
 
 impl Pipelines {
@@ -55,6 +57,8 @@ impl Pipelines {
                     stencil: None,
                     cull_mode: ash::vk::CullModeFlags::NONE,
                     vertex_stride: std::mem::size_of::<Vertex>() as u32,
+                    additive: false,
+                    dynamic_stencil_reference: false,
                 },
             )?,
             sky_background: compute("sky-background", shaders::SKY_BACKGROUND_COMP)?,
@@ -64,6 +68,8 @@ impl Pipelines {
             tonemap: compute("tonemap", shaders::TONEMAP_COMP)?,
             visibility_facing: compute("visibility-facing", shaders::SHADOWS_VISIBILITY_FACING_COMP)?,
             volumes: shadows::volumes::VolumePipelines::new(device)?,
+            maps: shadows::maps::MapPipelines::new(device)?,
+            projection: shadows::projection::ProjectionPipelines::new(device)?,
         })
     }
 }
@@ -171,7 +177,7 @@ pub fn build_frame_graph(
         (geometry.face_normals, SceneBuffer::FaceNormals),
     ];
     let gb = gbuffer::add(&mut g, scene, pipes, &geometry);
-    let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &mut imports, captures);
+    let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &geometry, &mut imports, captures);
     let (hdr, sky, sky_params) = lighting::add(&mut g, scene, pipes, &gb, visibility);
     let mut uploads = vec![(sky.params, bytemuck::bytes_of(&sky_params).to_vec())];
     uploads.extend(shadow_plan.uploads);

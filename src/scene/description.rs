@@ -280,74 +280,7 @@ impl Default for SkyDesc {
     }
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum ShadowTechnique {
-    /// No occlusion: visibility is the sun-facing test alone.
-    #[default]
-    None,
-    /// Stencil shadow volumes, silhouettes and extrusion in compute: exact hard shadows.
-    Volumes,
-}
-
-impl ShadowTechnique {
-    pub fn name(self) -> &'static str {
-        match self {
-            ShadowTechnique::None => "none",
-            ShadowTechnique::Volumes => "volumes",
-        }
-    }
-}
-
-/// How silhouette edges are found (the seed research compares the two).
-#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum SilhouetteMethod {
-    /// Each extended edge classifies its own triangles.
-    #[default]
-    PerEdge,
-    /// Classify every triangle once, then compare across each edge.
-    PerTriangle,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ShadowsDesc {
-    #[serde(default)]
-    pub technique: ShadowTechnique,
-    /// Shadow volumes: how silhouettes are found.
-    #[serde(default)]
-    pub silhouette: SilhouetteMethod,
-    /// Shadow volumes: stop each volume where it leaves the receivers' bounds and close it
-    /// with a dark cap (CC shadow volumes), instead of extruding to infinity.
-    #[serde(default = "yes")]
-    pub volume_clamp: bool,
-    /// Shadow volumes: how volumes are counted. "auto" chooses per caster (depth-pass when the
-    /// camera is provably outside its volume); the others force one method on every caster,
-    /// to compare them (depth-pass is then wrong where the camera is in shadow).
-    #[serde(default)]
-    pub volume_counting: VolumeCounting,
-}
-
-#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum VolumeCounting {
-    #[default]
-    Auto,
-    DepthPass,
-    DepthFail,
-}
-
-impl Default for ShadowsDesc {
-    fn default() -> Self {
-        Self {
-            technique: ShadowTechnique::None,
-            silhouette: SilhouetteMethod::PerEdge,
-            volume_clamp: true,
-            volume_counting: VolumeCounting::Auto,
-        }
-    }
-}
+pub use super::shadow_settings::{ShadowTechnique, ShadowsDesc, SilhouetteMethod, VolumeCounting};
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]

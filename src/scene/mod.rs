@@ -5,6 +5,7 @@ pub mod camera;
 pub mod description;
 pub mod generate;
 pub mod geometry;
+pub mod shadow_settings;
 pub mod gltf;
 pub mod time;
 

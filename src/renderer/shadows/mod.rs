@@ -9,6 +9,8 @@
 //! and the facing pass is what the frame uses, so nothing downstream has to know.
 
 pub mod facing;
+pub mod maps;
+pub mod projection;
 pub mod volumes;
 
 use std::sync::Arc;
@@ -35,6 +37,7 @@ pub fn add(
     scene: &Scene,
     pipes: Option<&Arc<Pipelines>>,
     gb: &Gbuffer,
+    geometry: &super::gbuffer::GeometryIds,
     imports: &mut Vec<(ResourceId, super::SceneBuffer)>,
     captures: super::Captures,
 ) -> (ResourceId, ShadowPlan) {
@@ -48,6 +51,14 @@ pub fn add(
             let v = volumes::add(g, scene, pipes, gb, visibility, imports, captures);
             plan.uploads.push(v.upload);
             plan.readbacks.extend(v.readbacks);
+        }
+        ShadowTechnique::Projection | ShadowTechnique::ProjectionSoft => {
+            projection::add(g, scene, pipes, gb, geometry, visibility);
+        }
+        _ => {
+            if let Some(map) = maps::Plan::for_scene(scene) {
+                plan.uploads.extend(maps::add(g, scene, pipes, gb, geometry, visibility, map));
+            }
         }
     }
     (visibility, plan)

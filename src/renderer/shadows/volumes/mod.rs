@@ -156,6 +156,8 @@ impl VolumePipelines {
                     stencil: Some((front, back)),
                     cull_mode: vk::CullModeFlags::NONE,
                     vertex_stride: 16,
+                    additive: false,
+                    dynamic_stencil_reference: false,
                 },
             )
             .map(Arc::new)

@@ -1,0 +1,19 @@
+#version 450
+// Planar projection shadows: the casters flattened onto the receiving plane along the sun with
+// M = (pi . L) I - L pi^T (homogeneous light L = (l, 0)), the plane lifted by a hair so the
+// shadow wins the depth test against the surface it lies on. Casters below the plane are clipped
+// (they would project "anti-shadows" upwards).
+layout(push_constant, std430) uniform ProjectionConstants {
+    mat4 view_projection_m;  // the camera's view-projection times M for the lifted plane
+    vec4 plane;              // the receiving plane: n.xyz, d (n . x + d = 0)
+    vec4 weight;             // x: this sample's weight (soft projection)
+} pc;
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;   // unused: the scene's vertex layout
+layout(location = 2) in vec3 in_albedo;   // unused
+
+void main() {
+    gl_ClipDistance[0] = dot(pc.plane.xyz, in_position) + pc.plane.w;
+    precise vec4 clip = pc.view_projection_m * vec4(in_position, 1.0);
+    gl_Position = clip;
+}

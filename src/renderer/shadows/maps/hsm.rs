@@ -1,0 +1,24 @@
+//! `hsm`: hybrid shadow maps, the seed research's method. Cascades (practical split, stable)
+//! whose slices are each a layered variance map: layer bounds from the slice's own caster-depth
+//! distribution, at its median for two layers ("medium bounding", computed in compute from a
+//! histogram), layers overlapping and blended across their boundaries ("layer overlapping"),
+//! moments Gaussian-filtered in compute.
+
+use super::{LayerBounds, Lookup, Plan};
+use crate::scene::shadow_settings::ShadowsDesc;
+use crate::scene::ShadowTechnique;
+#[allow(unused_imports)]
+use crate::shadowmap::filter::MomentKind;
+
+pub fn plan(s: &ShadowsDesc) -> Plan {
+    let _ = s;
+    Plan {
+        technique: ShadowTechnique::Hsm,
+        cascades: s.cascades,
+        layers: s.layers,
+        moments: Some(MomentKind::Layered),
+        layer_bounds: LayerBounds::Quantiles,
+        blur_radius: s.blur_radius_texels,
+        lookup: Lookup::Layered,
+    }
+}

@@ -1,0 +1,443 @@
+//! The shadow-map family. Every technique is a `Plan` (one file each: `ssm`, `pcf`, `vsm`,
+//! `lvsm`, `csm`, `hsm`, `evsm`, `msm`, `pcss`) that this module turns into passes:
+//!
+//! 1. `shadow-depth`: the casters each cascade needs, rasterised from the sun into a tile of a
+//!    depth atlas (frusta fitted to the casters and the receivers in view: `shadowmap::frusta`).
+//! 2. `layer-bounds` (layered techniques with quantile bounds): the cascades' layer bounds from
+//!    their caster-depth histograms, in compute.
+//! 3. `shadow-moments`: the moments each texel stores (filterable techniques), in compute.
+//! 4. `shadow-blur-x`, `shadow-blur-y`: the separable Gaussian over the moments, in compute.
+//! 5. `shadow-<technique>`: the lookup per pixel, writing the `visibility` image.
+//!
+//! The compute filters' CPU twins are in `shadowmap::filter`.
+
+pub mod csm;
+pub mod evsm;
+pub mod frame;
+pub mod hsm;
+pub mod lvsm;
+pub mod msm;
+pub mod pcf;
+pub mod pcss;
+pub mod ssm;
+pub mod vsm;
+
+use std::sync::Arc;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+
+use super::super::compute_pass::{self, Dispatch};
+use super::super::context::RecordCtx;
+use super::super::gbuffer::{Gbuffer, GeometryIds};
+use super::super::Pipelines;
+use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
+use crate::gpu::{shaders, Device, GpuError};
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::scene::{Scene, ShadowTechnique, Vertex};
+use crate::shadowmap::filter::MomentKind;
+use crate::shadowmap::moments::MomentFormat;
+
+pub const DEPTH_ATLAS_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
+pub const DEPTH_BUFFER_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// Which lookup shader a technique uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lookup {
+    Ssm,
+    Pcf,
+    Pcss,
+    Vsm,
+    Layered,
+    Evsm,
+    Msm,
+}
+
+/// How layer bounds are found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LayerBounds {
+    /// Evenly over the cascade's depth range (LVSM's basic placement).
+    Uniform,
+    /// At the quantiles of the caster depths: the median for two layers (HSM's "medium bounding").
+    Quantiles,
+}
+
+/// A technique as the passes see it.
+#[derive(Debug, Clone, Copy)]
+pub struct Plan {
+    pub technique: ShadowTechnique,
+    pub cascades: u32,
+    pub layers: u32,
+    pub moments: Option<MomentKind>,
+    pub layer_bounds: LayerBounds,
+    pub blur_radius: u32,
+    pub lookup: Lookup,
+}
+
+impl Plan {
+    /// The plan of the scene's technique, if it renders a shadow map.
+    pub fn for_scene(scene: &Scene) -> Option<Plan> {
+        let s = &scene.file.shadows;
+        Some(match s.technique {
+            ShadowTechnique::Ssm => ssm::plan(s),
+            ShadowTechnique::Pcf => pcf::plan(s),
+            ShadowTechnique::Vsm => vsm::plan(s),
+            ShadowTechnique::Lvsm => lvsm::plan(s),
+            ShadowTechnique::Csm => csm::plan(s),
+            ShadowTechnique::Hsm => hsm::plan(s),
+            ShadowTechnique::Evsm => evsm::plan(s),
+            ShadowTechnique::Msm => msm::plan(s),
+            ShadowTechnique::Pcss => pcss::plan(s),
+            _ => return None,
+        })
+    }
+
+    /// Bytes of the shadow resources: depth atlas and its depth buffer, moments (and the blur's
+    /// second copy), per frame.
+    pub fn memory_bytes(&self, resolution: u32, format: MomentFormat) -> u64 {
+        let texels = resolution as u64 * resolution as u64 * self.cascades as u64;
+        let depth = texels * 8;
+        let moments = match self.moments {
+            None => 0,
+            Some(kind) => {
+                let per = if format == MomentFormat::Fp16 { 8 } else { 16 };
+                let layers = if kind == MomentKind::Layered { self.layers as u64 } else { 1 };
+                texels * layers * per * if self.blur_radius > 0 { 2 } else { 1 }
+            }
+        };
+        depth + moments
+    }
+}
+
+/// Push constants of the depth pass (`shaders/shadows/maps/depth.vert`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ShadowDepthConstants {
+    pub world_to_clip: [[f32; 4]; 4],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct MapLookupConstants {
+    pub size: [u32; 4],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct MomentsConstants {
+    /// Atlas width, tile size, layers, kind.
+    pub size: [u32; 4],
+    /// c+, c-, layer overlap.
+    pub params: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct BlurConstants {
+    /// Atlas width, height, tile size, radius.
+    pub size: [u32; 4],
+    /// Direction (x, y), sigma.
+    pub direction: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct LayerBoundsConstants {
+    /// Tile size, layers, mode (0 uniform, 1 quantiles), stride.
+    pub size: [u32; 4],
+}
+
+/// Texels between histogram samples in `layer-bounds` (each way): 1/16 of the tile's texels.
+pub const LAYER_STRIDE: u32 = 4;
+
+/// Pipelines of the family; moment passes in both storage formats ([fp32, fp16]).
+pub struct MapPipelines {
+    pub depth: Arc<Pipeline>,
+    pub layer_bounds: Arc<Pipeline>,
+    pub moments: [Arc<Pipeline>; 2],
+    pub blur: [Arc<Pipeline>; 2],
+    pub ssm: Arc<Pipeline>,
+    pub pcf: Arc<Pipeline>,
+    pub pcss: Arc<Pipeline>,
+    pub vsm: [Arc<Pipeline>; 2],
+    pub layered: [Arc<Pipeline>; 2],
+    pub evsm: [Arc<Pipeline>; 2],
+    pub msm: [Arc<Pipeline>; 2],
+}
+
+impl MapPipelines {
+    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
+        let c = |name, spirv| Pipeline::compute(device, name, spirv).map(Arc::new);
+        let depth = Pipeline::graphics(
+            device,
+            "shadow-depth",
+            shaders::SHADOWS_MAPS_DEPTH_VERT,
+            Some(shaders::SHADOWS_MAPS_DEPTH_FRAG),
+            &GraphicsDesc {
+                colour_formats: &[DEPTH_ATLAS_FORMAT],
+                depth_format: Some(DEPTH_BUFFER_FORMAT),
+                depth_compare: vk::CompareOp::LESS,
+                depth_write: true,
+                stencil: None,
+                cull_mode: vk::CullModeFlags::NONE,
+                vertex_stride: std::mem::size_of::<Vertex>() as u32,
+                additive: false,
+                dynamic_stencil_reference: false,
+            },
+        )?;
+        use shaders as s;
+        Ok(Self {
+            depth: Arc::new(depth),
+            layer_bounds: c("layer-bounds", s::SHADOWS_MAPS_LAYER_BOUNDS_COMP)?,
+            moments: [c("shadow-moments", s::SHADOWS_MAPS_MOMENTS_GEN_COMP)?, c("shadow-moments", s::SHADOWS_MAPS_MOMENTS_GEN_FP16_COMP)?],
+            blur: [c("shadow-blur", s::SHADOWS_MAPS_BLUR_COMP)?, c("shadow-blur", s::SHADOWS_MAPS_BLUR_FP16_COMP)?],
+            ssm: c("shadow-ssm", s::SHADOWS_MAPS_SSM_COMP)?,
+            pcf: c("shadow-pcf", s::SHADOWS_MAPS_PCF_COMP)?,
+            pcss: c("shadow-pcss", s::SHADOWS_MAPS_PCSS_COMP)?,
+            vsm: [c("shadow-vsm", s::SHADOWS_MAPS_VSM_COMP)?, c("shadow-vsm", s::SHADOWS_MAPS_VSM_FP16_COMP)?],
+            layered: [
+                c("shadow-layered-vsm", s::SHADOWS_MAPS_LAYERED_VSM_COMP)?,
+                c("shadow-layered-vsm", s::SHADOWS_MAPS_LAYERED_VSM_FP16_COMP)?,
+            ],
+            evsm: [c("shadow-evsm", s::SHADOWS_MAPS_EVSM_COMP)?, c("shadow-evsm", s::SHADOWS_MAPS_EVSM_FP16_COMP)?],
+            msm: [c("shadow-msm", s::SHADOWS_MAPS_MSM_COMP)?, c("shadow-msm", s::SHADOWS_MAPS_MSM_FP16_COMP)?],
+        })
+    }
+
+    fn lookup(&self, lookup: Lookup, format: MomentFormat) -> Arc<Pipeline> {
+        let f = (format == MomentFormat::Fp16) as usize;
+        match lookup {
+            Lookup::Ssm => self.ssm.clone(),
+            Lookup::Pcf => self.pcf.clone(),
+            Lookup::Pcss => self.pcss.clone(),
+            Lookup::Vsm => self.vsm[f].clone(),
+            Lookup::Layered => self.layered[f].clone(),
+            Lookup::Evsm => self.evsm[f].clone(),
+            Lookup::Msm => self.msm[f].clone(),
+        }
+    }
+}
+
+pub fn moment_format(format: MomentFormat) -> vk::Format {
+    match format {
+        MomentFormat::Fp32 => vk::Format::R32G32B32A32_SFLOAT,
+        MomentFormat::Fp16 => vk::Format::R16G16B16A16_SFLOAT,
+    }
+}
+
+/// Declares the technique's passes writing `visibility`; returns the host uploads.
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    gb: &Gbuffer,
+    geometry: &GeometryIds,
+    visibility: ResourceId,
+    plan: Plan,
+) -> Vec<(ResourceId, Vec<u8>)> {
+    let s = &scene.file.shadows;
+    let fitted = frame::fitted(scene, &plan);
+    let params = frame::params(scene, &plan, &fitted);
+    let res = s.resolution;
+    let (atlas_w, cascades) = (res * plan.cascades, plan.cascades);
+    let mp = pipes.map(|p| &p.maps);
+    let format = s.moment_format;
+    let mut uploads = Vec::new();
+
+    let frame_buf = g.import_buffer("shadow-map-frame", std::mem::size_of::<frame::MapFrameParams>() as u64);
+    uploads.push((frame_buf, bytemuck::bytes_of(&params).to_vec()));
+    let atlas = g.image("shadow-depth-atlas", atlas_w, res, DEPTH_ATLAS_FORMAT);
+    let depth_buffer = g.image("shadow-depth-buffer", atlas_w, res, DEPTH_BUFFER_FORMAT);
+    add_depth_pass(g, scene, pipes, geometry, atlas, depth_buffer, &plan, &fitted);
+
+    // Layer bounds: computed from the histogram, or uniform ones from the host.
+    let bounds = if plan.moments == Some(MomentKind::Layered) && plan.layer_bounds == LayerBounds::Quantiles {
+        let b = g.buffer("layer-bounds", 64);
+        let c = LayerBoundsConstants { size: [res, plan.layers, 1, LAYER_STRIDE] };
+        compute_pass::add(
+            g,
+            "layer-bounds",
+            Effect::Shadows,
+            mp.map(|p| p.layer_bounds.clone()),
+            &[(atlas, Access::ComputeRead), (b, Access::ComputeWrite)],
+            c,
+            Dispatch::Linear(cascades as u64 * 256),
+        );
+        b
+    } else {
+        let b = g.import_buffer("layer-bounds-uniform", 64);
+        let edges: Vec<[f32; 4]> = (0..4)
+            .map(|_| std::array::from_fn(|j| if (j as u32) + 1 < plan.layers { (j + 1) as f32 / plan.layers as f32 } else { 1.0 }))
+            .collect();
+        uploads.push((b, bytemuck::cast_slice(&edges).to_vec()));
+        b
+    };
+
+    let technique_input = match plan.moments {
+        None => atlas,
+        Some(kind) => {
+            let rows = if kind == MomentKind::Layered { res * plan.layers } else { res };
+            let mformat = moment_format(format);
+            let moments = g.image("shadow-moments", atlas_w, rows, mformat);
+            let (c_pos, c_neg) = (params.evsm[0], params.evsm[1]);
+            let c = MomentsConstants { size: [atlas_w, res, plan.layers, kind as u32], params: [c_pos, c_neg, s.layer_overlap as f32, 0.0] };
+            let f = (format == MomentFormat::Fp16) as usize;
+            compute_pass::add(
+                g,
+                "shadow-moments",
+                Effect::Shadows,
+                mp.map(|p| p.moments[f].clone()),
+                &[(atlas, Access::ComputeRead), (moments, Access::ComputeWrite), (bounds, Access::ComputeRead)],
+                c,
+                Dispatch::Grid(atlas_w, res),
+            );
+            if plan.blur_radius > 0 {
+                let temp = g.image("shadow-moments-blurred-x", atlas_w, rows, mformat);
+                let sigma = (plan.blur_radius as f32 * 0.5).max(0.5);
+                for (name, src, dst, dir) in [("shadow-blur-x", moments, temp, [1.0, 0.0]), ("shadow-blur-y", temp, moments, [0.0, 1.0])] {
+                    let c = BlurConstants { size: [atlas_w, rows, res, plan.blur_radius], direction: [dir[0], dir[1], sigma, 0.0] };
+                    compute_pass::add(
+                        g,
+                        name,
+                        Effect::Shadows,
+                        mp.map(|p| p.blur[f].clone()),
+                        &[(src, Access::ComputeRead), (dst, Access::ComputeWrite)],
+                        c,
+                        Dispatch::Grid(atlas_w, rows),
+                    );
+                }
+            }
+            moments
+        }
+    };
+
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let mut bindings = vec![
+        (frame_buf, Access::ComputeRead),
+        (gb.geometric_normal, Access::ComputeRead),
+        (gb.view_depth, Access::ComputeRead),
+        (visibility, Access::ComputeWrite),
+        (technique_input, Access::ComputeRead),
+    ];
+    if plan.lookup == Lookup::Layered {
+        bindings.push((bounds, Access::ComputeRead));
+    }
+    let name = format!("shadow-{}", plan.technique.name());
+    compute_pass::add(
+        g,
+        &name,
+        Effect::Shadows,
+        mp.map(|p| p.lookup(plan.lookup, format)),
+        &bindings,
+        MapLookupConstants { size: [w, h, 0, 0] },
+        Dispatch::Grid(w, h),
+    );
+    if let Some(last) = g.passes.last_mut() {
+        last.notes.push(format!(
+            "{} cascade(s) of {res}x{res}{}, {} of {} casters culled by the light frusta, {:.1} MiB of shadow resources",
+            plan.cascades,
+            if plan.moments == Some(MomentKind::Layered) { format!(", {} layers", plan.layers) } else { String::new() },
+            fitted.culled(),
+            fitted.casters_in.first().map_or(0, |c| c.len()),
+            plan.memory_bytes(res, format) as f64 / (1u64 << 20) as f64
+        ));
+    }
+    uploads
+}
+
+#[allow(clippy::too_many_arguments)]
+fn add_depth_pass(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    geometry: &GeometryIds,
+    atlas: ResourceId,
+    depth_buffer: ResourceId,
+    plan: &Plan,
+    fitted: &crate::shadowmap::frusta::Fitted,
+) {
+    let (vb, ib) = (geometry.vertices, geometry.indices);
+    let pass = g
+        .pass("shadow-depth", Effect::Shadows)
+        .reads(vb, Access::VertexBuffer)
+        .reads(ib, Access::IndexBuffer)
+        .writes(atlas, Access::ColorAttachmentWrite)
+        .writes(depth_buffer, Access::DepthAttachmentCleared);
+    let Some(pipes) = pipes.cloned() else { return };
+    let res = scene.file.shadows.resolution;
+    let width = res * plan.cascades;
+    // Per cascade: its clip transform and the index ranges of the casters it needs.
+    let casters: Vec<(u32, u32)> = scene
+        .geometry
+        .objects
+        .iter()
+        .filter(|o| o.casts_shadows && o.index_count > 0)
+        .map(|o| (o.first_index, o.index_count))
+        .collect();
+    let draws: Vec<([[f32; 4]; 4], Vec<(u32, u32)>)> = fitted
+        .cascades
+        .iter()
+        .enumerate()
+        .map(|(i, k)| {
+            let m = (frame::map_to_clip() * k.world_to_map(&fitted.basis)).as_mat4().to_cols_array_2d();
+            let ranges = casters.iter().zip(&fitted.casters_in[i]).filter(|(_, &inside)| inside).map(|(r, _)| *r).collect();
+            (m, ranges)
+        })
+        .collect();
+    pass.record(move |ctx| {
+        let d = ctx.device.clone();
+        let cmd = ctx.cmd;
+        let colour = [vk::RenderingAttachmentInfo::default()
+            .image_view(ctx.image(atlas).view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [1.0; 4] } })];
+        let depth = vk::RenderingAttachmentInfo::default()
+            .image_view(ctx.image(depth_buffer).view)
+            .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
+        let info = vk::RenderingInfo::default()
+            .render_area(vk::Extent2D { width, height: res }.into())
+            .layer_count(1)
+            .color_attachments(&colour)
+            .depth_attachment(&depth);
+        let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
+        // SAFETY: attachments in the layouts the graph set; buffers live with the renderer.
+        unsafe { d.raw.cmd_begin_rendering(cmd, &info) };
+        let mut result = Ok(());
+        for (i, (m, ranges)) in draws.iter().enumerate() {
+            let viewport = vk::Viewport {
+                x: (i as u32 * res) as f32,
+                y: 0.0,
+                width: res as f32,
+                height: res as f32,
+                min_depth: 0.0,
+                max_depth: 1.0,
+            };
+            let scissor = vk::Rect2D {
+                offset: vk::Offset2D { x: (i as u32 * res) as i32, y: 0 },
+                extent: vk::Extent2D { width: res, height: res },
+            };
+            result = result.and_then(|_| pipes.maps.depth.bind(cmd, &[], &ShadowDepthConstants { world_to_clip: *m }));
+            if result.is_err() {
+                break;
+            }
+            // SAFETY: bound above; the ranges lie within the index buffer.
+            unsafe {
+                d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
+                d.raw.cmd_set_scissor(cmd, 0, &[scissor]);
+                d.raw.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
+                d.raw.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
+                for &(first, count) in ranges {
+                    d.raw.cmd_draw_indexed(cmd, count, 1, first, 0, 0);
+                }
+            }
+        }
+        // SAFETY: rendering began above.
+        unsafe { d.raw.cmd_end_rendering(cmd) };
+        ctx.fail(result);
+    });
+}

@@ -1,0 +1,22 @@
+//! `ssm`: plain shadow mapping. One map fitted to the view, one nearest-texel comparison per
+//! pixel, with the slope-scaled and normal-offset biases in texels. The baseline: aliased,
+//! hard-edged, cheap.
+
+use super::{LayerBounds, Lookup, Plan};
+use crate::scene::shadow_settings::ShadowsDesc;
+use crate::scene::ShadowTechnique;
+#[allow(unused_imports)]
+use crate::shadowmap::filter::MomentKind;
+
+pub fn plan(s: &ShadowsDesc) -> Plan {
+    let _ = s;
+    Plan {
+        technique: ShadowTechnique::Ssm,
+        cascades: 1,
+        layers: 1,
+        moments: None,
+        layer_bounds: LayerBounds::Uniform,
+        blur_radius: 0,
+        lookup: Lookup::Ssm,
+    }
+}
