@@ -21,6 +21,19 @@ pub struct FrameImages {
     /// The silhouette records (edge record, multiplicity) in the GPU's append order, when the
     /// renderer was asked to capture them.
     pub silhouettes: Option<Vec<(u32, i32)>>,
+    /// The shadow maps' intermediate images, when the renderer was asked to capture them.
+    pub shadow_maps: Option<ShadowMapCapture>,
+}
+
+/// A shadow-map frame's intermediate results (tests hold the compute filters to their twins).
+#[derive(Debug, Clone, Default)]
+pub struct ShadowMapCapture {
+    pub depth: Vec<f32>,
+    pub depth_size: (u32, u32),
+    /// RGBA per texel, converted to f32 from the storage format.
+    pub moments: Vec<[f32; 4]>,
+    pub moments_size: (u32, u32),
+    pub layer_bounds: Vec<[f32; 4]>,
 }
 
 impl FrameImages {

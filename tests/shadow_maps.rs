@@ -34,13 +34,20 @@ fn every_technique_agrees_with_the_truth_on_the_default_scene() {
             }
             let mut s = scene.clone();
             s.file.shadows.technique = t;
-            let frame = r.render(&s, &aovs, 1, &mut Profiler::default()).unwrap_or_else(|e| panic!("{}: {e}", t.name()));
+            let frame =
+                r.render(&s, &aovs, 1, &mut Profiler::default()).unwrap_or_else(|e| panic!("{}: {e}", t.name()));
             assert!(frame.find_non_finite().is_none(), "{}: {:?}", t.name(), frame.find_non_finite());
             let truth = if t.soft() { &disc } else { &point };
             let a = agreement(&frame.aovs[&Aov::Visibility], &truth.aovs[&Aov::Visibility], frame.width, frame.height);
             dump(&format!("maps {}", t.name()), &frame, truth);
             let need = if t.soft() { 0.95 } else { 0.97 };
-            eprintln!("{:<16} {:.3}% agree ({} off-edge), need {:.0}%", t.name(), 100.0 * a.fraction(), a.away_from_edges, 100.0 * need);
+            eprintln!(
+                "{:<16} {:.3}% agree ({} off-edge), need {:.0}%",
+                t.name(),
+                100.0 * a.fraction(),
+                a.away_from_edges,
+                100.0 * need
+            );
             if a.fraction() < need {
                 failures.push(format!("{}: {:.3}%", t.name(), 100.0 * a.fraction()));
             }
@@ -48,4 +55,75 @@ fn every_technique_agrees_with_the_truth_on_the_default_scene() {
     }
     common::assert_no_validation_messages(&instance);
     assert!(failures.is_empty(), "below the bar: {failures:?}");
+}
+
+/// The compute filters against their CPU twins on the GPU's own depth atlas: layer bounds
+/// exactly (the same histogram of the same f32 depths), moments and the two blur passes to f32
+/// rounding (fp32) or one half-float step (fp16, rounded where the GPU stores).
+#[test]
+fn moments_blur_and_layer_bounds_agree_with_their_cpu_twins() {
+    use daylit::shadowmap::filter::{blur, layer_bounds, moments, MomentKind};
+    use daylit::shadowmap::moments::{f16_round, max_exponent, MomentFormat};
+    let (instance, device) = common::gpu();
+    {
+        let mut base = common::default_scene(96, 54);
+        base.file.shadows.resolution = 256;
+        let mut r = GpuRenderer::new(device, &base).unwrap();
+        r.captures.shadow_maps = true;
+        let cases = [
+            (ShadowTechnique::Vsm, MomentKind::Vsm, MomentFormat::Fp32),
+            (ShadowTechnique::Evsm, MomentKind::Evsm, MomentFormat::Fp32),
+            (ShadowTechnique::Msm, MomentKind::Msm, MomentFormat::Fp16),
+            (ShadowTechnique::Lvsm, MomentKind::Layered, MomentFormat::Fp32),
+            (ShadowTechnique::Hsm, MomentKind::Layered, MomentFormat::Fp16),
+            (ShadowTechnique::Evsm, MomentKind::Evsm, MomentFormat::Fp16),
+        ];
+        for (technique, kind, format) in cases {
+            let mut s = base.clone();
+            s.file.shadows.technique = technique;
+            s.file.shadows.moment_format = format;
+            let frame = r.render(&s, &[], 1, &mut Profiler::default()).unwrap();
+            let cap = frame.shadow_maps.expect("captured");
+            let sh = &s.file.shadows;
+            let (w, tile) = (cap.depth_size.0 as usize, cap.depth_size.1 as usize);
+            let plan = daylit::renderer::shadows::maps::Plan::for_scene(&s).unwrap();
+            let round = |v: [f32; 4]| if format == MomentFormat::Fp16 { v.map(f16_round) } else { v };
+            // Layer bounds: identical.
+            if technique == ShadowTechnique::Hsm {
+                let want = layer_bounds(
+                    &cap.depth,
+                    w,
+                    tile,
+                    plan.layers,
+                    true,
+                    daylit::renderer::shadows::maps::LAYER_STRIDE as usize,
+                );
+                assert_eq!(&cap.layer_bounds[..want.len()], &want[..], "{technique:?} layer bounds");
+                assert!(want[0][0] > 0.0 && want[0][0] < 1.0);
+            }
+            let c = max_exponent(format);
+            let m = moments(&cap.depth, w, tile, kind, plan.layers, &cap.layer_bounds, c, c, sh.layer_overlap as f32);
+            let m: Vec<[f32; 4]> = m.into_iter().map(round).collect();
+            let rows = m.len() / w;
+            let sigma = (plan.blur_radius as f32 * 0.5).max(0.5);
+            let x: Vec<[f32; 4]> =
+                blur(&m, w, rows, tile, plan.blur_radius, sigma, true).into_iter().map(round).collect();
+            let want: Vec<[f32; 4]> =
+                blur(&x, w, rows, tile, plan.blur_radius, sigma, false).into_iter().map(round).collect();
+            assert_eq!(cap.moments.len(), want.len(), "{technique:?} moments size");
+            let mut worst = 0f32;
+            for (g, c) in cap.moments.iter().zip(&want) {
+                for k in 0..4 {
+                    let scale = c[k].abs().max(1e-3);
+                    worst = worst.max((g[k] - c[k]).abs() / scale);
+                }
+            }
+            // fp32: sums of 5 x 5 taps and exp() in two languages, ~1e-6; fp16: one half ulp
+            // (2^-11 relative) at each of the three stores may land either side.
+            let tolerance = if format == MomentFormat::Fp16 { 4e-3 } else { 1e-5 };
+            eprintln!("{technique:?} {format:?}: worst relative difference {worst:.2e}");
+            assert!(worst <= tolerance, "{technique:?} {format:?}: moments differ by {worst:.2e}");
+        }
+    }
+    common::assert_no_validation_messages(&instance);
 }

@@ -223,7 +223,17 @@ impl CpuRenderer {
         });
         let planes = profiler.cpu("cpu aov planes", |_| Self::aov_planes(&samples, &visibility, aovs));
         let sky_sh = Some(l.sky_sh.map(|c| c.as_vec3().to_array()));
-        FrameImages { width: w, height: h, hdr, ldr, aovs: planes, sky_sh, volume_stats: None, silhouettes: None }
+        FrameImages {
+            width: w,
+            height: h,
+            hdr,
+            ldr,
+            aovs: planes,
+            sky_sh,
+            volume_stats: None,
+            silhouettes: None,
+            shadow_maps: None,
+        }
     }
 
     fn aov_planes(samples: &[SurfaceSample], visibility: &[f32], aovs: &[Aov]) -> BTreeMap<Aov, Vec<f32>> {

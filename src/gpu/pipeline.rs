@@ -260,7 +260,8 @@ impl Pipeline {
             .colour_formats
             .iter()
             .map(|_| {
-                let b = vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
+                let b =
+                    vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
                 if desc.additive {
                     b.blend_enable(true)
                         .src_color_blend_factor(vk::BlendFactor::ONE)

@@ -233,11 +233,9 @@ impl FrameContext {
         // (vkQueueSubmit's implicit host-write ordering), so no barrier is needed.
         self.uploads.clear();
         for (id, bytes) in uploads.into_iter().filter(|(id, _)| graph.buffer_usage.contains_key(id)) {
-            let desc = BufferDesc {
-                size: bytes.len() as u64,
-                usage: vk::BufferUsageFlags::STORAGE_BUFFER,
-                location: MemoryLocation::CpuToGpu,
-            };
+            // Storage, plus whatever else the frame does with it (a test may copy it out).
+            let usage = vk::BufferUsageFlags::STORAGE_BUFFER | graph.buffer_usage.get(&id).copied().unwrap_or_default();
+            let desc = BufferDesc { size: bytes.len() as u64, usage, location: MemoryLocation::CpuToGpu };
             let mut buffer = Buffer::new(&device, &graph.resources[id.0 as usize].name, desc)?;
             buffer
                 .mapped_mut()
@@ -358,6 +356,7 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
         sky_sh: None,
         volume_stats: None,
         silhouettes: None,
+        shadow_maps: None,
     };
     for (rb, buffer) in &ctx.readbacks {
         let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;
@@ -393,6 +392,28 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
             ReadbackKind::Silhouettes => {
                 let words: Vec<u32> = bytemuck::pod_collect_to_vec(bytes);
                 frame.silhouettes = Some(words.chunks_exact(2).map(|p| (p[0], p[1] as i32)).collect());
+            }
+            ReadbackKind::ShadowDepthAtlas => {
+                let c = frame.shadow_maps.get_or_insert_with(Default::default);
+                c.depth = floats();
+                c.depth_size = (rb.width, rb.height);
+            }
+            ReadbackKind::ShadowMoments => {
+                let c = frame.shadow_maps.get_or_insert_with(Default::default);
+                c.moments = if rb.format == vk::Format::R16G16B16A16_SFLOAT {
+                    let halves: Vec<u16> = bytemuck::pod_collect_to_vec(bytes);
+                    halves
+                        .chunks_exact(4)
+                        .map(|h| std::array::from_fn(|k| crate::shadowmap::moments::f16_to_f32(h[k])))
+                        .collect()
+                } else {
+                    floats().chunks_exact(4).map(|v| [v[0], v[1], v[2], v[3]]).collect()
+                };
+                c.moments_size = (rb.width, rb.height);
+            }
+            ReadbackKind::ShadowLayerBounds => {
+                let c = frame.shadow_maps.get_or_insert_with(Default::default);
+                c.layer_bounds = floats().chunks_exact(4).map(|v| [v[0], v[1], v[2], v[3]]).collect();
             }
             ReadbackKind::Aov(aov) => {
                 let f = floats();

@@ -153,6 +153,8 @@ pub struct FrameGraph {
 pub struct Captures {
     /// The shadow volumes' silhouette records (with multiplicities).
     pub silhouettes: bool,
+    /// The shadow maps' depth atlas, moments and layer bounds.
+    pub shadow_maps: bool,
 }
 
 /// Declares this frame's passes. With `pipes == None` the passes are declared but record

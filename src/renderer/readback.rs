@@ -19,6 +19,10 @@ pub enum ReadbackKind {
     VolumeCounters,
     /// The shadow volumes' silhouette records (2 x u32 each), for tests.
     Silhouettes,
+    /// The shadow maps' depth atlas, moments (after any blur) and layer bounds, for tests.
+    ShadowDepthAtlas,
+    ShadowMoments,
+    ShadowLayerBounds,
 }
 
 #[derive(Debug, Clone, Copy)]

@@ -5,8 +5,8 @@ pub mod camera;
 pub mod description;
 pub mod generate;
 pub mod geometry;
-pub mod shadow_settings;
 pub mod gltf;
+pub mod shadow_settings;
 pub mod time;
 
 use std::path::{Path, PathBuf};

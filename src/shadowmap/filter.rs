@@ -76,7 +76,15 @@ pub fn gaussian_weights(radius: u32, sigma: f32) -> Vec<f32> {
 }
 
 /// One direction of the separable blur, clamped inside each `tile` x `tile` square.
-pub fn blur(src: &[[f32; 4]], width: usize, height: usize, tile: usize, radius: u32, sigma: f32, horizontal: bool) -> Vec<[f32; 4]> {
+pub fn blur(
+    src: &[[f32; 4]],
+    width: usize,
+    height: usize,
+    tile: usize,
+    radius: u32,
+    sigma: f32,
+    horizontal: bool,
+) -> Vec<[f32; 4]> {
     let weights = gaussian_weights(radius, sigma);
     let r = radius as i64;
     let mut out = vec![[0.0; 4]; src.len()];
@@ -103,7 +111,14 @@ pub fn blur(src: &[[f32; 4]], width: usize, height: usize, tile: usize, radius: 
 /// Layer bounds per cascade tile from the histogram of its caster depths (every `stride`-th
 /// texel each way; depth 1, no caster, left out): the j/L quantiles, or uniform bounds when
 /// `quantiles` is off or the tile is empty. Unused slots are 1.
-pub fn layer_bounds(depth: &[f32], width: usize, tile: usize, layers: u32, quantiles: bool, stride: usize) -> Vec<[f32; 4]> {
+pub fn layer_bounds(
+    depth: &[f32],
+    width: usize,
+    tile: usize,
+    layers: u32,
+    quantiles: bool,
+    stride: usize,
+) -> Vec<[f32; 4]> {
     const BINS: usize = 256;
     let cascades = width / tile;
     let stride = stride.max(1);
@@ -148,7 +163,8 @@ mod tests {
     #[test]
     fn blur_keeps_a_constant_tile_constant_and_does_not_bleed_between_tiles() {
         let (tile, width, height) = (8, 16, 8);
-        let src: Vec<[f32; 4]> = (0..width * height).map(|i| if i % width < tile { [1.0; 4] } else { [5.0; 4] }).collect();
+        let src: Vec<[f32; 4]> =
+            (0..width * height).map(|i| if i % width < tile { [1.0; 4] } else { [5.0; 4] }).collect();
         for horizontal in [true, false] {
             let out = blur(&src, width, height, tile, 3, 1.5, horizontal);
             for (a, b) in out.iter().zip(&src) {

@@ -89,7 +89,9 @@ pub fn practical_splits(near: f64, far: f64, cascades: u32, lambda: f64) -> Vec<
 /// Corners of the camera's view frustum between distances `d0` and `d1` along the optical axis.
 pub fn slice_corners(camera: &Camera, d0: f64, d1: f64) -> [DVec3; 8] {
     let (w, h) = (camera.width as f64, camera.height as f64);
-    let dir = |u: f64, v: f64| camera.forward + (u - camera.cx) / camera.fx * camera.right - (v - camera.cy) / camera.fy * camera.up;
+    let dir = |u: f64, v: f64| {
+        camera.forward + (u - camera.cx) / camera.fx * camera.right - (v - camera.cy) / camera.fy * camera.up
+    };
     let rays = [dir(0.0, 0.0), dir(w, 0.0), dir(0.0, h), dir(w, h)];
     let mut out = [DVec3::ZERO; 8];
     for (k, r) in rays.iter().enumerate() {
@@ -109,7 +111,13 @@ fn light_bounds(basis: &LightBasis, points: impl IntoIterator<Item = DVec3>) -> 
 }
 
 fn box_corners(lo: DVec3, hi: DVec3) -> [DVec3; 8] {
-    std::array::from_fn(|i| DVec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z }))
+    std::array::from_fn(|i| {
+        DVec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
 }
 
 /// What a frame's shadow frusta are fitted to.

@@ -8,8 +8,8 @@
 /// Largest finite half float.
 pub const F16_MAX: f32 = 65504.0;
 
-/// Rounds to the nearest half float (round to nearest even, with overflow to infinity), as
-/// an RGBA16F store does. Subnormals are flushed to zero (conservative for the tests).
+/// Rounds to the nearest half float (ties to even, overflow to infinity, subnormals kept), as
+/// an RGBA16F store does.
 pub fn f16_round(x: f32) -> f32 {
     if !x.is_finite() {
         return x;
@@ -19,7 +19,11 @@ pub fn f16_round(x: f32) -> f32 {
         return f32::INFINITY.copysign(x);
     }
     if a < 6.103_515_6e-5 {
-        return 0.0f32.copysign(x);
+        // Subnormal halves: multiples of 2^-24.
+        let q = a * 16_777_216.0;
+        let r = q.round();
+        let r = if (q - q.floor() - 0.5).abs() < f32::EPSILON && r % 2.0 == 1.0 { r - 1.0 } else { r };
+        return (r / 16_777_216.0).copysign(x);
     }
     // 10 explicit mantissa bits: round the f32 mantissa (23 bits) to 10.
     let bits = x.to_bits();
@@ -32,6 +36,24 @@ pub fn f16_round(x: f32) -> f32 {
         kept += 1 << drop;
     }
     f32::from_bits(kept)
+}
+
+/// A half float's bits to f32 (for reading fp16 images back).
+pub fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = ((h >> 10) & 0x1F) as i32;
+    let frac = (h & 0x3FF) as f32;
+    match exp {
+        0 => sign * frac * 2f32.powi(-24),
+        31 => {
+            if frac == 0.0 {
+                sign * f32::INFINITY
+            } else {
+                f32::NAN
+            }
+        }
+        _ => sign * (1.0 + frac / 1024.0) * 2f32.powi(exp - 15),
+    }
 }
 
 /// Storage precision of the moments.
@@ -160,12 +182,23 @@ mod tests {
     use super::*;
 
     #[test]
+    fn half_bits_decode() {
+        assert_eq!(f16_to_f32(0x3C00), 1.0);
+        assert_eq!(f16_to_f32(0x7BFF), 65504.0);
+        assert_eq!(f16_to_f32(0xC000), -2.0);
+        assert!(f16_to_f32(0x7C00).is_infinite());
+    }
+
+    #[test]
     fn half_rounding_matches_known_values() {
         assert_eq!(f16_round(1.0), 1.0);
         assert_eq!(f16_round(65504.0), 65504.0);
         assert!(f16_round(70000.0).is_infinite());
         assert_eq!(f16_round(1.0 + 1.0 / 2048.0), 1.0); // ties to even
         assert_eq!(f16_round(1.0 + 3.0 / 2048.0), 1.0 + 2.0 / 1024.0);
+        // Subnormals: multiples of 2^-24.
+        assert_eq!(f16_round(3.0 * 2f32.powi(-24)), 3.0 * 2f32.powi(-24));
+        assert_eq!(f16_round(2.4 * 2f32.powi(-24)), 2.0 * 2f32.powi(-24));
     }
 
     #[test]
@@ -205,7 +238,8 @@ mod tests {
                     // A filtered mix of an occluder at `occ` and one at 1.
                     let (p1, n1) = evsm_warp(occ, c, c);
                     let (p2, n2) = evsm_warp(1.0, c, c);
-                    let m = [0.5 * (p1 + p2), 0.5 * (p1 * p1 + p2 * p2), 0.5 * (n1 + n2), 0.5 * (n1 * n1 + n2 * n2)].map(round);
+                    let m = [0.5 * (p1 + p2), 0.5 * (p1 * p1 + p2 * p2), 0.5 * (n1 + n2), 0.5 * (n1 * n1 + n2 * n2)]
+                        .map(round);
                     let v = evsm(m, t, c, c, 1e-5, 0.2);
                     assert!(v.is_finite() && (0.0..=1.0).contains(&v), "EVSM {format:?} {occ} {t}: {v}");
                     for alpha in [3e-7, 3e-6, 3e-5] {

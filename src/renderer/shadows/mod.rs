@@ -57,7 +57,9 @@ pub fn add(
         }
         _ => {
             if let Some(map) = maps::Plan::for_scene(scene) {
-                plan.uploads.extend(maps::add(g, scene, pipes, gb, geometry, visibility, map));
+                let (uploads, readbacks) = maps::add(g, scene, pipes, gb, geometry, visibility, map, captures);
+                plan.uploads.extend(uploads);
+                plan.readbacks.extend(readbacks);
             }
         }
     }

@@ -92,7 +92,11 @@ impl ProjectionPipelines {
                 Some(shaders::SHADOWS_PROJECTION_SOFT_FRAG),
                 &desc(&[SUM_FORMAT], soft_op, true),
             )?),
-            resolve: Arc::new(Pipeline::compute(device, "projection-resolve", shaders::SHADOWS_PROJECTION_RESOLVE_COMP)?),
+            resolve: Arc::new(Pipeline::compute(
+                device,
+                "projection-resolve",
+                shaders::SHADOWS_PROJECTION_RESOLVE_COMP,
+            )?),
         })
     }
 }
@@ -216,7 +220,8 @@ pub fn add(
             // SAFETY: attachments are in the layouts the graph set; buffers live with the renderer.
             unsafe {
                 d.raw.cmd_begin_rendering(cmd, &info);
-                let viewport = vk::Viewport { x: 0.0, y: 0.0, width: w as f32, height: h as f32, min_depth: 0.0, max_depth: 1.0 };
+                let viewport =
+                    vk::Viewport { x: 0.0, y: 0.0, width: w as f32, height: h as f32, min_depth: 0.0, max_depth: 1.0 };
                 d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
                 d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
             }
@@ -234,12 +239,18 @@ pub fn add(
                             let clear = vk::ClearAttachment {
                                 aspect_mask: vk::ImageAspectFlags::STENCIL,
                                 color_attachment: 0,
-                                clear_value: vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } },
+                                clear_value: vk::ClearValue {
+                                    depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 },
+                                },
                             };
                             let rect = vk::ClearRect { rect: extent.into(), base_array_layer: 0, layer_count: 1 };
                             d.raw.cmd_clear_attachments(cmd, &[clear], &[rect]);
                         }
-                        d.raw.cmd_set_stencil_reference(cmd, vk::StencilFaceFlags::FRONT_AND_BACK, (k % 255) as u32 + 1);
+                        d.raw.cmd_set_stencil_reference(
+                            cmd,
+                            vk::StencilFaceFlags::FRONT_AND_BACK,
+                            (k % 255) as u32 + 1,
+                        );
                     }
                     d.raw.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
                     d.raw.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
@@ -260,7 +271,11 @@ pub fn add(
             "projection-resolve",
             Effect::Shadows,
             pipes.map(|p| p.projection.resolve.clone()),
-            &[(gb.geometric_normal, Access::ComputeRead), (sum, Access::ComputeRead), (visibility, Access::ComputeWrite)],
+            &[
+                (gb.geometric_normal, Access::ComputeRead),
+                (sum, Access::ComputeRead),
+                (visibility, Access::ComputeWrite),
+            ],
             ProjectionResolveConstants { sun_direction: sun, size: [w, h, 0, 0] },
             Dispatch::Grid(w, h),
         ),
@@ -272,7 +287,11 @@ pub fn add(
                 "volume-resolve",
                 Effect::Shadows,
                 pipes.map(|p| p.volumes.resolve.clone()),
-                &[(gb.geometric_normal, Access::ComputeRead), (values, Access::ComputeRead), (visibility, Access::ComputeWrite)],
+                &[
+                    (gb.geometric_normal, Access::ComputeRead),
+                    (values, Access::ComputeRead),
+                    (visibility, Access::ComputeWrite),
+                ],
                 stencil::VolumeResolveConstants { sun_direction: sun, size: [w, h, 0, 0] },
                 Dispatch::Grid(w, h),
             );

@@ -42,7 +42,8 @@ pub struct MapFrameParams {
 /// The casters' and visible receivers' bounds, as the fit takes them.
 pub fn fit_input(scene: &Scene) -> FitInput {
     let g = &scene.geometry;
-    let casters = g.objects.iter().filter(|o| o.casts_shadows && o.index_count > 0).map(|o| g.object_bounds(o)).collect();
+    let casters =
+        g.objects.iter().filter(|o| o.casts_shadows && o.index_count > 0).map(|o| g.object_bounds(o)).collect();
     FitInput { to_sun: scene.lighting.sun_direction.0, casters, receivers: crate::volumes::receivers_in_view(scene) }
 }
 
@@ -115,7 +116,12 @@ pub fn params(scene: &Scene, plan: &Plan, f: &Fitted) -> MapFrameParams {
             s.msm_bias.map_or(msm_bias(format), |b| b as f32),
         ],
         evsm: [c_pos, c_neg, tan_radius, s.layer_overlap as f32],
-        taps: [s.pcf_taps, matches!(s.pcf_kernel, crate::scene::shadow_settings::PcfKernel::Grid) as u32, s.pcss_blocker_taps, s.pcss_filter_taps],
+        taps: [
+            s.pcf_taps,
+            matches!(s.pcf_kernel, crate::scene::shadow_settings::PcfKernel::Grid) as u32,
+            s.pcss_blocker_taps,
+            s.pcss_filter_taps,
+        ],
         cascades,
         poisson,
     }

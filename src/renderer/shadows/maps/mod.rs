@@ -189,7 +189,10 @@ impl MapPipelines {
         Ok(Self {
             depth: Arc::new(depth),
             layer_bounds: c("layer-bounds", s::SHADOWS_MAPS_LAYER_BOUNDS_COMP)?,
-            moments: [c("shadow-moments", s::SHADOWS_MAPS_MOMENTS_GEN_COMP)?, c("shadow-moments", s::SHADOWS_MAPS_MOMENTS_GEN_FP16_COMP)?],
+            moments: [
+                c("shadow-moments", s::SHADOWS_MAPS_MOMENTS_GEN_COMP)?,
+                c("shadow-moments", s::SHADOWS_MAPS_MOMENTS_GEN_FP16_COMP)?,
+            ],
             blur: [c("shadow-blur", s::SHADOWS_MAPS_BLUR_COMP)?, c("shadow-blur", s::SHADOWS_MAPS_BLUR_FP16_COMP)?],
             ssm: c("shadow-ssm", s::SHADOWS_MAPS_SSM_COMP)?,
             pcf: c("shadow-pcf", s::SHADOWS_MAPS_PCF_COMP)?,
@@ -234,7 +237,8 @@ pub fn add(
     geometry: &GeometryIds,
     visibility: ResourceId,
     plan: Plan,
-) -> Vec<(ResourceId, Vec<u8>)> {
+    captures: super::super::Captures,
+) -> (Vec<(ResourceId, Vec<u8>)>, Vec<super::super::readback::Readback>) {
     let s = &scene.file.shadows;
     let fitted = frame::fitted(scene, &plan);
     let params = frame::params(scene, &plan, &fitted);
@@ -267,7 +271,15 @@ pub fn add(
     } else {
         let b = g.import_buffer("layer-bounds-uniform", 64);
         let edges: Vec<[f32; 4]> = (0..4)
-            .map(|_| std::array::from_fn(|j| if (j as u32) + 1 < plan.layers { (j + 1) as f32 / plan.layers as f32 } else { 1.0 }))
+            .map(|_| {
+                std::array::from_fn(|j| {
+                    if (j as u32) + 1 < plan.layers {
+                        (j + 1) as f32 / plan.layers as f32
+                    } else {
+                        1.0
+                    }
+                })
+            })
             .collect();
         uploads.push((b, bytemuck::cast_slice(&edges).to_vec()));
         b
@@ -280,7 +292,10 @@ pub fn add(
             let mformat = moment_format(format);
             let moments = g.image("shadow-moments", atlas_w, rows, mformat);
             let (c_pos, c_neg) = (params.evsm[0], params.evsm[1]);
-            let c = MomentsConstants { size: [atlas_w, res, plan.layers, kind as u32], params: [c_pos, c_neg, s.layer_overlap as f32, 0.0] };
+            let c = MomentsConstants {
+                size: [atlas_w, res, plan.layers, kind as u32],
+                params: [c_pos, c_neg, s.layer_overlap as f32, 0.0],
+            };
             let f = (format == MomentFormat::Fp16) as usize;
             compute_pass::add(
                 g,
@@ -294,8 +309,13 @@ pub fn add(
             if plan.blur_radius > 0 {
                 let temp = g.image("shadow-moments-blurred-x", atlas_w, rows, mformat);
                 let sigma = (plan.blur_radius as f32 * 0.5).max(0.5);
-                for (name, src, dst, dir) in [("shadow-blur-x", moments, temp, [1.0, 0.0]), ("shadow-blur-y", temp, moments, [0.0, 1.0])] {
-                    let c = BlurConstants { size: [atlas_w, rows, res, plan.blur_radius], direction: [dir[0], dir[1], sigma, 0.0] };
+                for (name, src, dst, dir) in
+                    [("shadow-blur-x", moments, temp, [1.0, 0.0]), ("shadow-blur-y", temp, moments, [0.0, 1.0])]
+                {
+                    let c = BlurConstants {
+                        size: [atlas_w, rows, res, plan.blur_radius],
+                        direction: [dir[0], dir[1], sigma, 0.0],
+                    };
                     compute_pass::add(
                         g,
                         name,
@@ -322,6 +342,15 @@ pub fn add(
     if plan.lookup == Lookup::Layered {
         bindings.push((bounds, Access::ComputeRead));
     }
+    let mut readbacks = Vec::new();
+    if captures.shadow_maps {
+        use super::super::readback::{self as rb, ReadbackKind};
+        readbacks.push(rb::add(g, ReadbackKind::ShadowDepthAtlas, atlas));
+        if plan.moments.is_some() {
+            readbacks.push(rb::add(g, ReadbackKind::ShadowMoments, technique_input));
+        }
+        readbacks.push(rb::add_buffer(g, ReadbackKind::ShadowLayerBounds, bounds, 64));
+    }
     let name = format!("shadow-{}", plan.technique.name());
     compute_pass::add(
         g,
@@ -342,7 +371,7 @@ pub fn add(
             plan.memory_bytes(res, format) as f64 / (1u64 << 20) as f64
         ));
     }
-    uploads
+    (uploads, readbacks)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -380,7 +409,8 @@ fn add_depth_pass(
         .enumerate()
         .map(|(i, k)| {
             let m = (frame::map_to_clip() * k.world_to_map(&fitted.basis)).as_mat4().to_cols_array_2d();
-            let ranges = casters.iter().zip(&fitted.casters_in[i]).filter(|(_, &inside)| inside).map(|(r, _)| *r).collect();
+            let ranges =
+                casters.iter().zip(&fitted.casters_in[i]).filter(|(_, &inside)| inside).map(|(r, _)| *r).collect();
             (m, ranges)
         })
         .collect();
