@@ -46,9 +46,149 @@ pub fn agreement(technique: &[f32], truth: &[f32], width: u32, height: u32) -> A
     a
 }
 
+/// A technique's visibility error against the truth: wrongly-lit and wrongly-shadowed pixel
+/// rates (thresholded at 0.5; light leaks, peter-panning and bleeding against acne and
+/// over-darkening), and the RMSE of visibility, each split into the band within `band` pixels
+/// of a shadow edge in the truth (aliasing, softness) and the interior (acne, leaks). Rates
+/// are fractions of all pixels of the split.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct ShadowError {
+    pub wrongly_lit: f64,
+    pub wrongly_shadowed: f64,
+    pub wrongly_lit_edge: f64,
+    pub wrongly_lit_interior: f64,
+    pub wrongly_shadowed_edge: f64,
+    pub wrongly_shadowed_interior: f64,
+    pub rmse: f64,
+    pub rmse_edge: f64,
+    pub rmse_interior: f64,
+    pub edge_pixels: usize,
+    pub interior_pixels: usize,
+}
+
+pub fn shadow_error(technique: &[f32], truth: &[f32], width: u32, height: u32, band: i64) -> ShadowError {
+    let (w, h) = (width as i64, height as i64);
+    let lit = |v: &[f32], x: i64, y: i64| v[(y * w + x) as usize] >= 0.5;
+    // Edge band: a truth change within `band` pixels (Chebyshev distance).
+    let mut edge = vec![false; (w * h) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            let t = lit(truth, x, y);
+            'search: for dy in -band..=band {
+                for dx in -band..=band {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx >= 0 && ny >= 0 && nx < w && ny < h && lit(truth, nx, ny) != t {
+                        edge[(y * w + x) as usize] = true;
+                        break 'search;
+                    }
+                }
+            }
+        }
+    }
+    #[derive(Default)]
+    struct Acc {
+        n: usize,
+        lit: usize,
+        shadowed: usize,
+        sq: f64,
+    }
+    let (mut e, mut i) = (Acc::default(), Acc::default());
+    for k in 0..(w * h) as usize {
+        let a = if edge[k] { &mut e } else { &mut i };
+        a.n += 1;
+        let (tv, gv) = (truth[k], technique[k]);
+        if gv >= 0.5 && tv < 0.5 {
+            a.lit += 1;
+        }
+        if gv < 0.5 && tv >= 0.5 {
+            a.shadowed += 1;
+        }
+        a.sq += ((gv - tv) as f64).powi(2);
+    }
+    let rate = |x: usize, n: usize| x as f64 / n.max(1) as f64;
+    let all = e.n + i.n;
+    ShadowError {
+        wrongly_lit: rate(e.lit + i.lit, all),
+        wrongly_shadowed: rate(e.shadowed + i.shadowed, all),
+        wrongly_lit_edge: rate(e.lit, e.n),
+        wrongly_lit_interior: rate(i.lit, i.n),
+        wrongly_shadowed_edge: rate(e.shadowed, e.n),
+        wrongly_shadowed_interior: rate(i.shadowed, i.n),
+        rmse: ((e.sq + i.sq) / all.max(1) as f64).sqrt(),
+        rmse_edge: (e.sq / e.n.max(1) as f64).sqrt(),
+        rmse_interior: (i.sq / i.n.max(1) as f64).sqrt(),
+        edge_pixels: e.n,
+        interior_pixels: i.n,
+    }
+}
+
+/// One frame of a camera path for `shimmer`: the technique's visibility, the truth's, and
+/// which pixels show the tracked surface (a plane parallel to the image, so that a sideways
+/// step of one pixel's footprint moves its image by exactly one pixel).
+pub struct ShimmerFrame<'a> {
+    pub visibility: &'a [f32],
+    pub truth: &'a [f32],
+    pub tracked: &'a [bool],
+}
+
+/// Temporal instability along a camera path whose frames each step one pixel's footprint to
+/// the right (the tracked surface's image moves one pixel left): the mean |E_t - E_(t-1)| of
+/// the error E = V - T at fixed points of the surface, where frame t's pixel x shows what
+/// frame t-1's pixel x + 1 showed. Comparing fixed points of the world, not fixed pixels,
+/// tells a shadow that crawls over the surface (unstable cascades) from one that merely moves
+/// with the image; no resampling is needed because the step is one whole pixel.
+pub fn shimmer(frames: &[ShimmerFrame], width: u32, height: u32) -> f64 {
+    let (w, h) = (width as usize, height as usize);
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for pair in frames.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        for y in 0..h {
+            for x in 0..w.saturating_sub(1) {
+                let (k1, k0) = (y * w + x, y * w + x + 1);
+                if a.tracked[k0] && b.tracked[k1] {
+                    let (e0, e1) = (a.visibility[k0] - a.truth[k0], b.visibility[k1] - b.truth[k1]);
+                    sum += (e1 - e0).abs() as f64;
+                    n += 1;
+                }
+            }
+        }
+    }
+    sum / n.max(1) as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn errors_split_into_edge_band_and_interior() {
+        // Truth: left half lit (1), right half shadowed (0), 8 x 4.
+        let truth: Vec<f32> = (0..32).map(|i| if i % 8 < 4 { 1.0 } else { 0.0 }).collect();
+        let mut t = truth.clone();
+        t[7] = 1.0; // far from the edge: wrongly lit, interior
+        t[3] = 0.0; // on the edge: wrongly shadowed, edge band
+        let e = shadow_error(&t, &truth, 8, 4, 1);
+        // Columns 3 and 4 lie within a pixel of the edge.
+        assert_eq!((e.edge_pixels, e.interior_pixels), (8, 24));
+        assert!((e.wrongly_lit_interior - 1.0 / 24.0).abs() < 1e-12 && e.wrongly_lit_edge == 0.0);
+        assert!((e.wrongly_shadowed_edge - 1.0 / 8.0).abs() < 1e-12 && e.wrongly_shadowed_interior == 0.0);
+        assert!((e.rmse - (2.0f64 / 32.0).sqrt()).abs() < 1e-12);
+        // An error that moves one pixel left with the image has no shimmer; one that stays on
+        // its pixel while the image moves has.
+        let shifted = |v: &[f32]| -> Vec<f32> { (0..32).map(|i| if i % 8 < 7 { v[i + 1] } else { v[i] }).collect() };
+        let all = vec![true; 32];
+        let (v1, t1) = (shifted(&t), shifted(&truth));
+        let moving = [
+            ShimmerFrame { visibility: &t, truth: &truth, tracked: &all },
+            ShimmerFrame { visibility: &v1, truth: &t1, tracked: &all },
+        ];
+        assert_eq!(shimmer(&moving, 8, 4), 0.0);
+        let crawling = [
+            ShimmerFrame { visibility: &t, truth: &truth, tracked: &all },
+            ShimmerFrame { visibility: &t, truth: &t1, tracked: &all },
+        ];
+        assert!(shimmer(&crawling, 8, 4) > 0.0);
+    }
 
     #[test]
     fn disagreement_on_an_edge_is_told_from_one_inside_a_region() {

@@ -6,6 +6,7 @@ struct MapCascade {
     mat4 world_to_map;  // world -> (u, v, depth), each in 0..1 over the cascade's frustum
     vec4 tile;          // x0, y0 of its tile in the atlas (texels), size, 1 / size
     vec4 scale;         // texel size (m), depth range (m), split near (m), split far (m)
+    vec4 grid;          // xy: the frustum's corner in texels of the light's world-fixed grid
 };
 
 struct MapFrame {

@@ -61,6 +61,15 @@ float pixel_noise(ivec2 p) {
     return fract(52.9829189 * fract(0.06711056 * float(p.x) + 0.00583715 * float(p.y)));
 }
 
+// A tap-pattern rotation locked to the light's grid (cells of a quarter texel of cascade c):
+// with stable cascades a point of the world keeps its rotation as the camera moves, so the
+// kernel's noise does not crawl over the surfaces the way a per-pixel rotation does.
+float map_noise(uint c, vec2 uv) {
+    vec2 cell = floor((uv * frame.cascades[c].tile.z + frame.cascades[c].grid.xy) * 4.0);
+    // Wrapped so the noise's arithmetic keeps its precision 10 km out.
+    return pixel_noise(ivec2(mod(cell, 4096.0)));
+}
+
 // Texel (x, y) of cascade c's tile, clamped inside the tile.
 ivec2 tile_texel(uint c, ivec2 t) {
     int size = int(frame.cascades[c].tile.z);

@@ -33,6 +33,10 @@ pub struct SurfaceSample {
     pub receives: bool,
     pub albedo: Vec3,
     pub depth: f32,
+    /// The primary ray's length to the hit and the hit triangle's longest edge: the scales of
+    /// the hit point's rounding error (see `shadow::ray_offset`).
+    pub ray_length: f32,
+    pub triangle_extent: f32,
 }
 
 pub struct CpuRenderer {
@@ -40,8 +44,6 @@ pub struct CpuRenderer {
     bvh: CwBvh,
     /// Per triangle: whether it occludes the sun (its object casts shadows).
     casts: Vec<bool>,
-    /// Shadow-ray origin offset: see `shadow::ray_offset`.
-    scene_diagonal: f32,
 }
 
 /// Möller-Trumbore returning (t, u, v) with u, v the weights of vertices 1 and 2.
@@ -76,8 +78,7 @@ impl CpuRenderer {
             g.indices.chunks_exact(3).map(|t| Triangle { v0: pos(t[0]), v1: pos(t[1]), v2: pos(t[2]) }).collect();
         let bvh = build_cwbvh_from_tris(&triangles, BvhBuildParams::medium_build(), &mut Duration::default());
         let casts = g.triangle_object.iter().map(|&o| g.objects[o as usize].casts_shadows).collect();
-        let (lo, hi) = g.bounds();
-        Self { triangles, bvh, casts, scene_diagonal: (hi - lo).length() }
+        Self { triangles, bvh, casts }
     }
 
     /// Whether anything that casts shadows lies along the ray within `t_max`.
@@ -142,7 +143,7 @@ impl CpuRenderer {
         let lerp = |f: fn(&crate::scene::Vertex) -> [f32; 3]| {
             Vec3::from(f(vert(0))) * w + Vec3::from(f(vert(1))) * u + Vec3::from(f(vert(2))) * v
         };
-        let position = origin + dir * t;
+        let (t_hit, position) = (t, origin + dir * t);
         let mut normal = lerp(|v| v.normal).normalize_or(Vec3::Y);
         // Two-sided surfaces: shade the side the camera sees, decided by the face, as the
         // rasteriser's gl_FrontFacing does.
@@ -162,6 +163,8 @@ impl CpuRenderer {
             receives: receives > 0.5,
             albedo: lerp(|v| v.albedo),
             depth: cam.view_depth(position),
+            ray_length: t_hit,
+            triangle_extent: (t.v1 - t.v0).length().max((t.v2 - t.v1).length()).max((t.v0 - t.v2).length()),
         }
     }
 

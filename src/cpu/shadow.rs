@@ -52,12 +52,14 @@ pub fn facing_visibility(hit: bool, geometric_normal: Vec3, to_sun: Vec3, sun_up
     }
 }
 
-/// The shadow-ray origin offset along the geometric normal: 1e-5 of the scene's bounding-box
-/// diagonal (2.8 mm in the default scene) plus 5e-7 of the point's distance from the origin
-/// (5 mm at 10 km, ~40 f32 ulps there), so the ray never re-hits its own triangle and misses
-/// only occluders closer to the surface than that.
-pub fn ray_offset(scene_diagonal: f32, p: Vec3) -> f32 {
-    1e-5 * scene_diagonal + 5e-7 * p.abs().max_element()
+/// The shadow-ray origin offset along the geometric normal: 5e-7 of the largest of the point's
+/// distance from the origin, the primary ray's length and the hit triangle's longest edge.
+/// Those bound the f32 error of the hit point and of the triangle's plane (a few ulps each, 40
+/// at most), so the ray never re-hits its own triangle; and being local, the offset stays
+/// sub-millimetre near a small caster however large the rest of the scene (a scene-wide
+/// measure put 17 cm under a crate beside a 12 km ground and shortened its shadow).
+pub fn ray_offset(p: Vec3, ray_length: f32, triangle_extent: f32) -> f32 {
+    5e-7 * p.abs().max_element().max(ray_length).max(triangle_extent).max(1.0)
 }
 
 pub struct ShadowTracer<'a> {
@@ -98,7 +100,7 @@ impl<'a> ShadowTracer<'a> {
             // or a scene that asks for no shadows.
             return facing;
         }
-        let origin = s.position + s.geometric_normal * ray_offset(self.cpu.scene_diagonal, s.position);
+        let origin = s.position + s.geometric_normal * ray_offset(s.position, s.ray_length, s.triangle_extent);
         match self.sampling {
             SunSampling::Point => {
                 if self.cpu.occluded(origin, self.to_sun, f32::INFINITY) {

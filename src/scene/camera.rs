@@ -82,6 +82,15 @@ impl Camera {
 
     /// The view volume: the near plane and the four sides through the image's edges (no far
     /// plane: the projection's far plane is at infinity).
+    /// The near plane's four corners (the view volume's vertices; it has no far plane).
+    pub fn near_corners(&self) -> [DVec3; 4] {
+        let (w, h) = (self.width as f64, self.height as f64);
+        let ray =
+            |u: f64, v: f64| self.forward + (u - self.cx) / self.fx * self.right - (v - self.cy) / self.fy * self.up;
+        // Each ray has unit length along the optical axis.
+        [ray(0.0, 0.0), ray(w, 0.0), ray(0.0, h), ray(w, h)].map(|r| self.position + r * self.near)
+    }
+
     pub fn frustum(&self) -> Frustum {
         let (w, h) = (self.width as f64, self.height as f64);
         // Rays through the image corners, as `primary_ray` makes them (unnormalised).
@@ -141,6 +150,62 @@ impl Frustum {
     pub fn contains(&self, p: DVec3) -> bool {
         self.planes.iter().all(|&(n, d)| n.dot(p) + d >= 0.0)
     }
+
+    /// The range of `depth(x)` (a linear function, such as view depth) over the part of a box
+    /// inside the view volume, or None when none is. Exact: a linear function's extremes over
+    /// the convex intersection lie at its vertices, which are the box's faces clipped by the
+    /// planes, plus the near plane's corners that lie inside the box (`near_corners`).
+    pub fn range_over_box(
+        &self,
+        lo: DVec3,
+        hi: DVec3,
+        near_corners: &[DVec3; 4],
+        depth: impl Fn(DVec3) -> f64,
+    ) -> Option<(f64, f64)> {
+        let c = |i: usize| {
+            DVec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            )
+        };
+        const FACES: [[usize; 4]; 6] =
+            [[0, 2, 6, 4], [1, 3, 7, 5], [0, 1, 5, 4], [2, 3, 7, 6], [0, 1, 3, 2], [4, 5, 7, 6]];
+        let mut range: Option<(f64, f64)> = None;
+        let mut take = |p: DVec3| {
+            let d = depth(p);
+            range = Some(range.map_or((d, d), |(a, b)| (a.min(d), b.max(d))));
+        };
+        for face in FACES {
+            let mut poly: Vec<DVec3> = face.iter().map(|&i| c(i)).collect();
+            for &(n, d) in &self.planes {
+                poly = clip_polygon(&poly, n, d);
+                if poly.is_empty() {
+                    break;
+                }
+            }
+            poly.into_iter().for_each(&mut take);
+        }
+        let inside_box = |p: &DVec3| p.cmpge(lo).all() && p.cmple(hi).all();
+        near_corners.iter().filter(|p| inside_box(p)).for_each(|&p| take(p));
+        range
+    }
+}
+
+/// Sutherland-Hodgman: the part of a convex polygon where `n . x + d >= 0`.
+fn clip_polygon(poly: &[DVec3], n: DVec3, d: f64) -> Vec<DVec3> {
+    let mut out = Vec::with_capacity(poly.len() + 1);
+    for (k, &a) in poly.iter().enumerate() {
+        let b = poly[(k + 1) % poly.len()];
+        let (da, db) = (n.dot(a) + d, n.dot(b) + d);
+        if da >= 0.0 {
+            out.push(a);
+        }
+        if (da >= 0.0) != (db >= 0.0) {
+            out.push(a + (b - a) * (da / (da - db)));
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -156,6 +221,33 @@ mod tests {
             near_m: Some(0.1),
         };
         Camera::from_desc(&desc, 64, 48).unwrap()
+    }
+
+    #[test]
+    fn the_depth_range_of_a_box_covers_only_what_the_view_sees() {
+        // Eye 1.7 m above a 12 km ground box, looking down the -z axis and slightly down.
+        let desc = CameraDesc {
+            position: [0.0, 1.7, 0.0],
+            target: [0.0, 0.0, -6.0],
+            vfov_deg: 60.0,
+            intrinsics: None,
+            near_m: Some(0.1),
+        };
+        let cam = Camera::from_desc(&desc, 160, 120).unwrap();
+        let f = cam.frustum();
+        let near = cam.near_corners();
+        let depth = |p: DVec3| (p - cam.position).dot(cam.forward);
+        let (a, b) = f.range_over_box(DVec3::new(-6e3, -0.01, -6e3), DVec3::new(6e3, 0.0, 6e3), &near, depth).unwrap();
+        // The lowest view ray meets the ground ahead, not under the eye; the horizon is far.
+        let pitch = (1.7f64 / 6.0).atan();
+        let lowest = pitch + 30f64.to_radians();
+        let expected = 1.7 / lowest.sin() * (lowest - pitch).cos();
+        assert!((a - expected).abs() < 0.02 * expected, "{a} vs {expected}");
+        assert!(b > 5e3, "{b}");
+        // A box behind the eye is not seen at all; one around the eye starts at the near plane.
+        assert!(f.range_over_box(DVec3::new(-1.0, 0.0, 1.0), DVec3::new(1.0, 1.0, 2.0), &near, depth).is_none());
+        let (a, _) = f.range_over_box(DVec3::splat(-1.0), DVec3::splat(3.0), &near, depth).unwrap();
+        assert!((a - 0.1).abs() < 1e-9, "{a}");
     }
 
     #[test]

@@ -113,7 +113,8 @@ pub enum VolumeCounting {
 #[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum PcfKernel {
-    /// A Poisson disc of taps, rotated per pixel (noise instead of banding).
+    /// A Poisson disc of taps, rotated per quarter shadow texel (noise instead of banding, and
+    /// locked to the world with stable cascades, so it does not crawl as the camera moves).
     #[default]
     Poisson,
     /// A square grid of taps.
@@ -179,6 +180,10 @@ fn exponents<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Err
     Ok(Some(v))
 }
 
+fn lambda<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    unit(d).map(Some)
+}
+
 fn msm_bias<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
     let v = f64::deserialize(d)?;
     if !(0.0..=0.1).contains(&v) {
@@ -212,9 +217,11 @@ pub struct ShadowsDesc {
     /// Cascades of `csm` and `hsm` (the others use one map).
     #[serde(default = "default_cascades", deserialize_with = "cascades")]
     pub cascades: u32,
-    /// The practical split's blend: 1 logarithmic, 0 uniform.
-    #[serde(default = "default_lambda", deserialize_with = "unit")]
-    pub lambda: f64,
+    /// The practical split's blend: 1 logarithmic, 0 uniform. Default: 0.85, raised towards 1
+    /// where the uniform part would put the first split past twice the logarithmic one (long
+    /// views: 0.1 m to 5 km), see `shadowmap::frusta::auto_lambda`.
+    #[serde(default, deserialize_with = "lambda")]
+    pub lambda: Option<f64>,
     /// Stable cascades: radius quantised, origin snapped to texels (no shimmer).
     #[serde(default = "yes")]
     pub stable: bool,
@@ -278,9 +285,6 @@ fn default_resolution() -> u32 {
 }
 fn default_cascades() -> u32 {
     4
-}
-fn default_lambda() -> f64 {
-    0.85
 }
 fn default_blend() -> f64 {
     0.1

@@ -86,6 +86,22 @@ pub fn practical_splits(near: f64, far: f64, cascades: u32, lambda: f64) -> Vec<
         .collect()
 }
 
+/// The practical split's default blend for a view from `near` to `far`: 0.85, unless the
+/// uniform part would put the first split past twice the logarithmic one; then the largest
+/// uniform weight that keeps it there. Long views want logarithmic splits (0.1 m to 5 km at
+/// 0.85 puts the first split at 189 m, its texels 15 cm wide), short ones keep the 0.85.
+pub fn auto_lambda(near: f64, far: f64, cascades: u32) -> f64 {
+    let m = cascades.max(1) as f64;
+    let log = near * (far / near).powf(1.0 / m);
+    let uniform = near + (far - near) / m;
+    if uniform <= log * 2.0 {
+        return 0.85;
+    }
+    // λ log + (1 - λ) uniform = 2 log.
+    let weight = (log / (uniform - log)).min(0.15);
+    1.0 - weight
+}
+
 /// Corners of the camera's view frustum between distances `d0` and `d1` along the optical axis.
 pub fn slice_corners(camera: &Camera, d0: f64, d1: f64) -> [DVec3; 8] {
     let (w, h) = (camera.width as f64, camera.height as f64);
@@ -128,6 +144,9 @@ pub struct FitInput {
     pub casters: Vec<(Vec3, Vec3)>,
     /// World bounds of the receivers the camera can see.
     pub receivers: (Vec3, Vec3),
+    /// The range of view depths over the parts of those receivers inside the view volume
+    /// (`Frustum::range_over_box` per receiver), where the splits begin and end.
+    pub view_depths: Option<(f64, f64)>,
 }
 
 /// A fitted frame: the frusta (one per cascade), their split distances along the view, and
@@ -154,7 +173,8 @@ impl Fitted {
 #[derive(Debug, Clone, Copy)]
 pub struct FitSettings {
     pub cascades: u32,
-    pub lambda: f64,
+    /// None: `auto_lambda`.
+    pub lambda: Option<f64>,
     pub resolution: u32,
     /// Quantise radii and snap origins to texels (no shimmer as the camera moves).
     pub stable: bool,
@@ -168,11 +188,15 @@ pub struct FitSettings {
 pub fn fit(camera: &Camera, input: &FitInput, settings: &FitSettings) -> Fitted {
     let basis = LightBasis::new(input.to_sun);
     let (r_lo, r_hi) = (input.receivers.0.as_dvec3(), input.receivers.1.as_dvec3());
-    // The view's depth range over the receivers' box (clipped to what the camera can see).
-    let depths = box_corners(r_lo, r_hi).map(|p| (p - camera.position).dot(camera.forward));
-    let near = camera.near.max(1e-3);
-    let far = depths.iter().copied().fold(near * 2.0, f64::max).min(settings.max_distance).max(near * 2.0);
-    let splits = practical_splits(near, far, settings.cascades, settings.lambda);
+    // The splits run over the view depths where visible receivers are: from the nearest one
+    // (not the near plane, which may be far in front of anything) to the farthest, or
+    // `max_distance`.
+    let near_plane = camera.near.max(1e-3);
+    let (nearest, farthest) = input.view_depths.unwrap_or((near_plane, settings.max_distance));
+    let near = nearest.max(near_plane).min(settings.max_distance * 0.5);
+    let far = farthest.min(settings.max_distance).max(near * 2.0);
+    let lambda = settings.lambda.unwrap_or_else(|| auto_lambda(near, far, settings.cascades));
+    let splits = practical_splits(near, far, settings.cascades, lambda);
     let mut cascades = Vec::new();
     let mut casters_in = Vec::new();
     for i in 0..settings.cascades.max(1) as usize {
@@ -191,16 +215,24 @@ pub fn fit(camera: &Camera, input: &FitInput, settings: &FitSettings) -> Fitted 
             let (lo, hi) = light_bounds(&basis, corners);
             (DVec3::new(lo.x, lo.y, f64::MAX), DVec3::new(hi.x, hi.y, f64::MIN))
         };
-        // Depth: the receivers within the cascade's footprint, then every caster above them.
+        // Depth: the receivers this slice can see, then every caster above them. Visible
+        // receivers lie in both the receivers' box and the slice, so their light depths lie in
+        // both ranges; taking the whole box instead would stretch a near cascade's depth over
+        // a 10 km ground and leave the moments and biases of its small casters no precision.
         let (rl, rh) = light_bounds(&basis, box_corners(r_lo, r_hi));
-        lo.z = lo.z.min(rl.z);
-        hi.z = hi.z.max(rh.z);
+        let (sl, sh) = light_bounds(&basis, corners);
+        let (deepest, highest) = match (rl.z.max(sl.z), rh.z.min(sh.z)) {
+            (d, h) if d <= h => (d, h),
+            _ => (rl.z, rh.z),
+        };
+        lo.z = lo.z.min(deepest);
+        hi.z = hi.z.max(highest);
         let mut inside = Vec::with_capacity(input.casters.len());
         for &(c_lo, c_hi) in &input.casters {
             let (cl, ch) = light_bounds(&basis, box_corners(c_lo.as_dvec3(), c_hi.as_dvec3()));
             // It can shadow the cascade if its footprint overlaps and it lies on the sun's side
             // of the receivers' deepest point.
-            let overlaps = cl.x <= hi.x && ch.x >= lo.x && cl.y <= hi.y && ch.y >= lo.y && ch.z >= rl.z;
+            let overlaps = cl.x <= hi.x && ch.x >= lo.x && cl.y <= hi.y && ch.y >= lo.y && ch.z >= deepest;
             if overlaps {
                 hi.z = hi.z.max(ch.z);
             }
@@ -233,6 +265,10 @@ mod tests {
         assert!((s[0] - 0.1).abs() < 1e-12 && (s[4] - 5000.0).abs() < 1e-9);
         assert!(s.windows(2).all(|w| w[1] > w[0]));
         let log = practical_splits(0.1, 5000.0, 4, 1.0);
+        // Long views get nearly logarithmic splits by default, short ones keep 0.85.
+        let auto = practical_splits(0.1, 5000.0, 4, auto_lambda(0.1, 5000.0, 4));
+        assert!((auto[1] - 2.0 * log[1]).abs() < 1e-9, "{auto:?}");
+        assert_eq!(auto_lambda(5.0, 40.0, 4), 0.85);
         let uni = practical_splits(0.1, 5000.0, 4, 0.0);
         assert!(log[1] < s[1] && s[1] < uni[1]);
     }
@@ -255,8 +291,9 @@ mod tests {
             to_sun: Vec3::new(0.4, 0.8, 0.3),
             casters: vec![(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 3.0, 1.0))],
             receivers: (Vec3::new(-50.0, 0.0, -50.0), Vec3::new(50.0, 3.0, 50.0)),
+            view_depths: None,
         };
-        let s = FitSettings { cascades: 3, lambda: 0.8, resolution: 1024, stable: true, max_distance: 1000.0 };
+        let s = FitSettings { cascades: 3, lambda: Some(0.8), resolution: 1024, stable: true, max_distance: 1000.0 };
         let a = fit(&camera([10.0, 4.0, 12.0], [0.0, 1.0, 0.0]), &input, &s);
         let b = fit(&camera([10.013, 4.0, 12.007], [0.013, 1.0, 0.007]), &input, &s);
         for (ca, cb) in a.cascades.iter().zip(&b.cascades) {
@@ -278,8 +315,9 @@ mod tests {
                 (Vec3::new(400.0, 0.0, 400.0), Vec3::new(402.0, 3.0, 402.0)),
             ],
             receivers: (Vec3::new(-20.0, 0.0, -20.0), Vec3::new(20.0, 3.0, 20.0)),
+            view_depths: None,
         };
-        let s = FitSettings { cascades: 2, lambda: 0.8, resolution: 1024, stable: false, max_distance: 1000.0 };
+        let s = FitSettings { cascades: 2, lambda: Some(0.8), resolution: 1024, stable: false, max_distance: 1000.0 };
         let f = fit(&camera([10.0, 4.0, 12.0], [0.0, 1.0, 0.0]), &input, &s);
         assert_eq!(f.culled(), 1);
         assert!(f.casters_in.iter().any(|c| c[0]));

@@ -11,7 +11,7 @@ float technique(uint c, vec3 q, float bias, vec2 grad, ivec2 p) {
     float tan_a = frame.evsm.z, texel = frame.cascades[c].scale.x, range = frame.cascades[c].scale.y;
     float size = frame.cascades[c].tile.z, inv_size = frame.cascades[c].tile.w;
     float z = q.z - bias;
-    float angle = 6.28318530718 * pixel_noise(p);
+    float angle = 6.28318530718 * map_noise(c, q.xy);
     // Search as far as a blocker at the top of the map could reach.
     float search = clamp(z * range * tan_a / texel, 1.0, 32.0);
     float blockers = 0.0, depth_sum = 0.0;

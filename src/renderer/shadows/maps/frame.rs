@@ -18,6 +18,7 @@ pub struct MapCascade {
     pub world_to_map: [[f32; 4]; 4],
     pub tile: [f32; 4],
     pub scale: [f32; 4],
+    pub grid: [f32; 4],
 }
 
 /// Mirrors `MapFrame`.
@@ -44,7 +45,24 @@ pub fn fit_input(scene: &Scene) -> FitInput {
     let g = &scene.geometry;
     let casters =
         g.objects.iter().filter(|o| o.casts_shadows && o.index_count > 0).map(|o| g.object_bounds(o)).collect();
-    FitInput { to_sun: scene.lighting.sun_direction.0, casters, receivers: crate::volumes::receivers_in_view(scene) }
+    let camera = &scene.camera;
+    let (frustum, near_corners) = (camera.frustum(), camera.near_corners());
+    let depth = |p: glam::DVec3| (p - camera.position).dot(camera.forward);
+    let view_depths = g
+        .objects
+        .iter()
+        .filter(|o| o.receives_shadows && o.index_count > 0)
+        .filter_map(|o| {
+            let (lo, hi) = g.object_bounds(o);
+            frustum.range_over_box(lo.as_dvec3(), hi.as_dvec3(), &near_corners, depth)
+        })
+        .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)));
+    FitInput {
+        to_sun: scene.lighting.sun_direction.0,
+        casters,
+        receivers: crate::volumes::receivers_in_view(scene),
+        view_depths,
+    }
 }
 
 pub fn fitted(scene: &Scene, plan: &Plan) -> Fitted {
@@ -86,6 +104,13 @@ pub fn params(scene: &Scene, plan: &Plan, f: &Fitted) -> MapFrameParams {
                 f.splits[i] as f32,
                 f.splits[i + 1] as f32,
             ],
+            grid: {
+                // Whole texels for stable cascades (their corners are snapped), kept to a
+                // period of 4096 so f32 holds them exactly.
+                let t = k.texel_m(s.resolution);
+                let corner = |v: f64| (v / t).rem_euclid(4096.0) as f32;
+                [corner(k.lo.x), corner(k.lo.y), 0.0, 0.0]
+            },
         };
     }
     let mut poisson = [[0.0f32; 4]; 64];
