@@ -156,6 +156,35 @@ pub fn shimmer(frames: &[ShimmerFrame], width: u32, height: u32) -> f64 {
     sum / n.max(1) as f64
 }
 
+/// The mean of FLIP (Andersson et al. 2020, NVIDIA's reference implementation through the
+/// `nv-flip` crate, LDR variant at its default 67 pixels per degree) between two RGBA8 sRGB
+/// images: 0 for identical images, towards 1 where a viewer flipping between them sees them
+/// differ most.
+pub fn flip_mean(reference: &[[u8; 4]], test: &[[u8; 4]], width: u32, height: u32) -> f64 {
+    let rgb = |img: &[[u8; 4]]| -> Vec<u8> { img.iter().flat_map(|p| [p[0], p[1], p[2]]).collect() };
+    let r = nv_flip::FlipImageRgb8::with_data(width, height, &rgb(reference));
+    let t = nv_flip::FlipImageRgb8::with_data(width, height, &rgb(test));
+    let error = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
+    nv_flip::FlipPool::from_image(&error).mean() as f64
+}
+
+/// Indices of the points no other point beats in both coordinates (lower is better in each),
+/// ordered by the first: the Pareto front of (time, error).
+pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
+    let mut order: Vec<usize> =
+        (0..points.len()).filter(|&i| points[i].0.is_finite() && points[i].1.is_finite()).collect();
+    order.sort_by(|&a, &b| points[a].0.total_cmp(&points[b].0).then(points[a].1.total_cmp(&points[b].1)));
+    let mut front = Vec::new();
+    let mut best = f64::INFINITY;
+    for i in order {
+        if points[i].1 < best {
+            best = points[i].1;
+            front.push(i);
+        }
+    }
+    front
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -188,6 +217,24 @@ mod tests {
             ShimmerFrame { visibility: &t, truth: &t1, tracked: &all },
         ];
         assert!(shimmer(&crawling, 8, 4) > 0.0);
+    }
+
+    #[test]
+    fn the_pareto_front_keeps_what_nothing_beats_in_both() {
+        let pts = [(1.0, 0.5), (2.0, 0.2), (2.5, 0.3), (3.0, 0.1), (0.5, 0.9), (4.0, 0.1), (f64::NAN, 0.0)];
+        assert_eq!(pareto_front(&pts), vec![4, 0, 1, 3]);
+    }
+
+    #[test]
+    fn flip_is_zero_for_equal_images_and_grows_with_the_difference() {
+        let (w, h) = (64u32, 48u32);
+        let base: Vec<[u8; 4]> = (0..w * h).map(|i| [(i % 251) as u8, (i / w * 5) as u8, 90, 255]).collect();
+        assert_eq!(flip_mean(&base, &base, w, h), 0.0);
+        let darken = |k: u8| -> Vec<[u8; 4]> {
+            base.iter().map(|p| [p[0].saturating_sub(k), p[1].saturating_sub(k), p[2].saturating_sub(k), 255]).collect()
+        };
+        let (small, large) = (flip_mean(&base, &darken(8), w, h), flip_mean(&base, &darken(64), w, h));
+        assert!(0.0 < small && small < large && large <= 1.0, "{small} {large}");
     }
 
     #[test]

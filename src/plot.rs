@@ -7,7 +7,7 @@ use std::sync::Once;
 use plotters::prelude::*;
 
 const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
-const PALETTE: [RGBColor; 10] = [
+const PALETTE: [RGBColor; 13] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -18,6 +18,9 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(127, 127, 127),
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
+    RGBColor(0, 0, 128),
+    RGBColor(128, 128, 0),
+    RGBColor(0, 0, 0),
 ];
 
 /// 1500 -> "1.5k", 4e6 -> "4M", 0.25 -> "0.25": tick labels that stay short on log axes.
@@ -34,7 +37,8 @@ pub fn compact(v: &f64) -> String {
         a if a >= 1e6 => format!("{}M", trim(format!("{:.2}", v / 1e6))),
         a if a >= 1e3 => format!("{}k", trim(format!("{:.2}", v / 1e3))),
         a if a >= 1.0 || a == 0.0 => trim(format!("{v:.2}")),
-        _ => trim(format!("{:.3}", v)).to_string(),
+        a if a >= 1e-3 => trim(format!("{:.3}", v)).to_string(),
+        _ => format!("{v:.0e}"),
     }
 }
 
@@ -51,13 +55,17 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
 }
 
-/// A chart of lines, on logarithmic axes when `log_log`.
+/// A chart of lines (or, with `points_only`, a scatter), on logarithmic axes when `log_log`,
+/// with an optional front drawn over it as a black line (a Pareto front).
 pub struct LineChart<'a> {
     pub title: &'a str,
     pub x_label: &'a str,
     pub y_label: &'a str,
     pub log_log: bool,
     pub series: Vec<Series>,
+    pub points_only: bool,
+    /// Drawn in black over the series and named "Pareto front" in the legend; empty: none.
+    pub front: Vec<(f64, f64)>,
 }
 
 fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
@@ -104,21 +112,40 @@ impl LineChart<'_> {
                         let colour = PALETTE[k % PALETTE.len()];
                         let pts: Vec<(f64, f64)> =
                             s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+                        let width = if self.points_only { 0 } else { 2 };
                         chart
-                            .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
+                            .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(width)))
                             .map_err(|e| e.to_string())?
                             .label(s.name.clone())
-                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+                            .legend(move |(x, y)| Circle::new((x + 9, y), 4, colour.filled()));
                         chart
-                            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+                            .draw_series(
+                                pts.iter()
+                                    .map(|&p| Circle::new(p, if self.points_only { 4 } else { 3 }, colour.filled())),
+                            )
+                            .map_err(|e| e.to_string())?;
+                    }
+                    if !self.front.is_empty() {
+                        chart
+                            .draw_series(LineSeries::new(self.front.clone(), BLACK.stroke_width(2)))
+                            .map_err(|e| e.to_string())?
+                            .label("Pareto front")
+                            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(2)));
+                        chart
+                            .draw_series(self.front.iter().map(|&p| Circle::new(p, 6, BLACK.stroke_width(2))))
                             .map_err(|e| e.to_string())?;
                     }
                     chart
                         .configure_series_labels()
-                        .background_style(WHITE.mix(0.85))
+                        .background_style(WHITE.mix(0.6))
                         .border_style(BLACK)
                         .label_font(("sans-serif", 13))
-                        .position(SeriesLabelPosition::UpperLeft)
+                        // Scatters of error against cost crowd the lower left (the front).
+                        .position(if self.points_only {
+                            SeriesLabelPosition::UpperRight
+                        } else {
+                            SeriesLabelPosition::UpperLeft
+                        })
                         .draw()
                         .map_err(|e| e.to_string())?;
                 }};
@@ -162,6 +189,7 @@ mod tests {
         assert_eq!(compact(&4e6), "4M");
         assert_eq!(compact(&0.25), "0.25");
         assert_eq!(compact(&10.0), "10");
+        assert_eq!(compact(&1e-4), "1e-4");
     }
 
     #[test]
@@ -181,6 +209,8 @@ mod tests {
             y_label: "ms",
             log_log: true,
             series: vec![Series { name: "a".into(), points: vec![(1e3, 0.1), (1e6, 10.0)] }],
+            points_only: true,
+            front: vec![(1e3, 0.1), (1e6, 10.0)],
         };
         chart.write_png(&path, 320, 240).unwrap();
         let img = image::open(&path).unwrap();

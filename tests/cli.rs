@@ -202,3 +202,44 @@ fn bench_shadow_volumes_writes_its_tables_and_plot() {
     let png = image::open(dir.join("bench_shadow_volumes.png")).unwrap();
     assert!(png.width() > 100);
 }
+
+#[test]
+fn bench_shadows_writes_its_tables_front_and_plot() {
+    let dir = common::temp_dir("benchsh");
+    let (ok, stdout, stderr) = run(daylit()
+        .args([
+            "bench",
+            "shadows",
+            "--quick",
+            "--scenes",
+            "long-view",
+            "--techniques",
+            "volumes,ssm,csm,projection-soft",
+        ])
+        .args(["--frames", "1", "--path-frames", "2", "--width", "64", "--height", "48"])
+        .arg("--output")
+        .arg(&dir));
+    assert!(ok, "{stderr}");
+    let csv = std::fs::read_to_string(dir.join("bench_shadows.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    for r in &rows {
+        let ms: f64 = r[col("gpu_shadow_ms")].parse().unwrap();
+        let rmse: f64 = r[col("rmse")].parse().unwrap();
+        let flip: f64 = r[col("flip_mean")].parse().unwrap();
+        assert!(ms > 0.0 && (0.0..=1.0).contains(&rmse) && (0.0..=1.0).contains(&flip), "{r:?}");
+        let truth = if r[col("technique")] == "projection-soft" { "disc" } else { "point" };
+        assert_eq!(r[col("truth")], truth);
+    }
+    // Exact volumes are on the front; the cascades beat one map over 5 km.
+    let of = |t: &str| rows.iter().find(|r| r[col("technique")] == t).unwrap();
+    assert_eq!(of("volumes")[col("pareto")], "true");
+    let rmse = |t: &str| of(t)[col("rmse")].parse::<f64>().unwrap();
+    assert!(rmse("csm") < rmse("ssm"), "{csv}");
+    assert!(of("ssm")[col("memory_bytes")].parse::<u64>().unwrap() > 0);
+    assert!(stdout.contains("Pareto front"), "{stdout}");
+    let png = image::open(dir.join("bench_shadows_long-view.png")).unwrap();
+    assert!(png.width() > 100);
+}

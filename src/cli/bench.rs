@@ -40,6 +40,9 @@ pub enum BenchWhat {
     Sky(super::bench_sky::BenchSkyArgs),
     /// Shadow volumes over triangle counts: pass times, silhouettes, agreement with the truth.
     ShadowVolumes(super::bench_volumes::BenchVolumesArgs),
+    /// Every shadow technique over a sweep of its parameters: GPU time, memory, error against
+    /// the truth (edge and interior), FLIP, shimmer, and the Pareto front of error against time.
+    Shadows(super::bench_shadows::BenchShadowsArgs),
 }
 
 pub fn progress(len: u64, what: &str) -> ProgressBar {
@@ -68,6 +71,7 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
         Some(BenchWhat::Sun(a)) => return super::bench_sun::run(a),
         Some(BenchWhat::Sky(a)) => return super::bench_sky::run(a),
         Some(BenchWhat::ShadowVolumes(a)) => return super::bench_volumes::run(a),
+        Some(BenchWhat::Shadows(a)) => return super::bench_shadows::run(a),
         None => {}
     }
     let path = scene_path(args.scene.clone());

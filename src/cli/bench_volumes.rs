@@ -311,6 +311,8 @@ fn write_reports(args: &BenchVolumesArgs, device: &str, rows: &[Row]) -> Result<
         y_label: "ms",
         log_log: true,
         series,
+        points_only: false,
+        front: Vec::new(),
     }
     .write_png(&png, 900, 600)?;
     crate::output::atomic::write(

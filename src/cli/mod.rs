@@ -2,6 +2,7 @@
 
 pub(crate) mod batch;
 mod bench;
+mod bench_shadows;
 mod bench_sky;
 mod bench_sun;
 mod bench_volumes;
