@@ -138,6 +138,9 @@ pub struct Row {
     pub error: ShadowError,
     pub flip_mean: f64,
     pub shimmer: f64,
+    /// `projection-soft`: the sample set over the sun's disc and its size.
+    pub sun_sample_set: Option<&'static str>,
+    pub sun_samples: Option<u32>,
 }
 
 /// The path for the shimmer measure: a camera straight above the view's target, as high as
@@ -256,6 +259,12 @@ fn measure(
         error,
         flip_mean: flip,
         shimmer: shimmer(&steps, frame.width, frame.height),
+        sun_sample_set: (config.technique == ShadowTechnique::ProjectionSoft)
+            .then(|| sweep::sample_set_name(sh.projection_soft)),
+        sun_samples: (config.technique == ShadowTechnique::ProjectionSoft).then_some(match sh.projection_soft {
+            crate::scene::shadow_settings::SoftProjection::Uniform => 360,
+            crate::scene::shadow_settings::SoftProjection::Geometric => 255,
+        }),
     })
 }
 

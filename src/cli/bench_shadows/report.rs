@@ -165,18 +165,8 @@ fn comparisons(md: &mut String, rows: &[&Row]) {
     if !soft.is_empty() {
         writeln!(md, "\nSoft projection sample sets (against the disc sun):\n\n| samples | RMSE | RMSE edge | GPU ms | ms per sample |\n|---|---:|---:|---:|---:|").unwrap();
         for r in soft {
-            let n = if r.label.contains("uniform") {
-                360.0
-            } else if r.label.contains("geometric") {
-                255.0
-            } else {
-                255.0
-            };
-            let name = if r.label == "defaults" {
-                "geometric-255 (default)".to_string()
-            } else {
-                r.label.replace("samples=", "")
-            };
+            let n = r.sun_samples.unwrap_or(1) as f64;
+            let name = format!("{} ({})", r.sun_sample_set.unwrap_or("-"), r.label);
             writeln!(
                 md,
                 "| {name} | {:.4} | {:.4} | {:.2} | {:.4} |",

@@ -6,6 +6,9 @@ use crate::scene::shadow_settings::{CsmFilter, PcfKernel, ShadowsDesc, SoftProje
 use crate::scene::ShadowTechnique;
 use crate::shadowmap::moments::MomentFormat;
 
+/// Adds a configuration: its label and how it changes the defaults.
+type AddConfig<'a> = dyn FnMut(&str, &dyn Fn(&mut ShadowsDesc)) + 'a;
+
 /// One configuration: a technique and the settings it runs with, named by what differs from
 /// the defaults.
 #[derive(Debug, Clone)]
@@ -30,7 +33,7 @@ pub fn configurations(base: &ShadowsDesc, techniques: &[ShadowTechnique], quick:
         if quick {
             continue;
         }
-        let resolutions = |at: &mut dyn FnMut(&str, &dyn Fn(&mut ShadowsDesc)), sizes: &[u32]| {
+        let resolutions = |at: &mut AddConfig, sizes: &[u32]| {
             for &r in sizes {
                 at(&format!("resolution={r}"), &move |s| s.resolution = r);
             }

@@ -57,7 +57,8 @@ pub fn add(
         }
         _ => {
             if let Some(map) = maps::Plan::for_scene(scene) {
-                let (uploads, readbacks) = maps::add(g, scene, pipes, gb, geometry, visibility, map, captures);
+                let (uploads, readbacks) =
+                    maps::add(g, scene, pipes, maps::MapTargets { gbuffer: gb, geometry, visibility }, map, captures);
                 plan.uploads.extend(uploads);
                 plan.readbacks.extend(readbacks);
             }

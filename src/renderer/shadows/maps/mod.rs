@@ -228,17 +228,23 @@ pub fn moment_format(format: MomentFormat) -> vk::Format {
     }
 }
 
+/// What the shadow-map passes read from the rest of the frame and the image they write.
+pub struct MapTargets<'a> {
+    pub gbuffer: &'a Gbuffer,
+    pub geometry: &'a GeometryIds,
+    pub visibility: ResourceId,
+}
+
 /// Declares the technique's passes writing `visibility`; returns the host uploads.
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
     pipes: Option<&Arc<Pipelines>>,
-    gb: &Gbuffer,
-    geometry: &GeometryIds,
-    visibility: ResourceId,
+    targets: MapTargets,
     plan: Plan,
     captures: super::super::Captures,
 ) -> (Vec<(ResourceId, Vec<u8>)>, Vec<super::super::readback::Readback>) {
+    let MapTargets { gbuffer: gb, geometry, visibility } = targets;
     let s = &scene.file.shadows;
     let fitted = frame::fitted(scene, &plan);
     let params = frame::params(scene, &plan, &fitted);
@@ -403,7 +409,9 @@ fn add_depth_pass(
         .filter(|o| o.casts_shadows && o.index_count > 0)
         .map(|o| (o.first_index, o.index_count))
         .collect();
-    let draws: Vec<([[f32; 4]; 4], Vec<(u32, u32)>)> = fitted
+    // Per cascade: the world-to-clip matrix and the index ranges to draw.
+    type CascadeDraw = ([[f32; 4]; 4], Vec<(u32, u32)>);
+    let draws: Vec<CascadeDraw> = fitted
         .cascades
         .iter()
         .enumerate()
