@@ -28,8 +28,14 @@ pub fn layer_edges(bounds: [f32; 4], layers: u32) -> Vec<f32> {
     e
 }
 
+/// Rows of `tile`-high blocks a layered map needs: two layers per texel (each layer's two
+/// warped moments take two channels), so layer j lives in block j / 2, channels 2 (j % 2)..
+pub fn layer_blocks(layers: u32) -> u32 {
+    layers.max(1).div_ceil(2)
+}
+
 /// Moments of a depth atlas `width` x `tile` (row-major), into an atlas `width` x (`tile` x
-/// layers) for layered maps, `width` x `tile` otherwise.
+/// `layer_blocks(layers)`) for layered maps, `width` x `tile` otherwise.
 #[allow(clippy::too_many_arguments)]
 pub fn moments(
     depth: &[f32],
@@ -42,7 +48,7 @@ pub fn moments(
     c_neg: f32,
     overlap: f32,
 ) -> Vec<[f32; 4]> {
-    let rows = if kind == MomentKind::Layered { tile * layers.max(1) as usize } else { tile };
+    let rows = if kind == MomentKind::Layered { tile * layer_blocks(layers) as usize } else { tile };
     let mut out = vec![[0.0; 4]; width * rows];
     for y in 0..tile {
         for x in 0..width {
@@ -58,7 +64,9 @@ pub fn moments(
                     let edges = layer_edges(bounds[x / tile], layers);
                     for j in 0..edges.len() - 1 {
                         let w = layer_warp(d, edges[j], edges[j + 1], overlap);
-                        out[(y + j * tile) * width + x] = [w, w * w, 0.0, 0.0];
+                        let texel = &mut out[(y + (j / 2) * tile) * width + x];
+                        texel[2 * (j % 2)] = w;
+                        texel[2 * (j % 2) + 1] = w * w;
                     }
                 }
             }
@@ -184,6 +192,16 @@ mod tests {
         assert!(b[0][0] > 0.2 && b[0][0] < 0.7, "{:?}", b[0]);
         let u = layer_bounds(&depth, tile, tile, 4, false, 1);
         assert_eq!(u[0], [0.25, 0.5, 0.75, 1.0]);
+    }
+
+    #[test]
+    fn two_layers_share_a_texel() {
+        assert_eq!([1, 2, 3, 4].map(layer_blocks), [1, 1, 2, 2]);
+        let bounds = [[0.5, 0.7, 0.9, 1.0]];
+        let m = moments(&[0.6], 1, 1, MomentKind::Layered, 3, &bounds, 0.0, 0.0, 0.0);
+        assert_eq!(m.len(), 2);
+        // Layer 0 (0..0.5) sees 0.6 behind it, layer 1 (0.5..0.7) half way, layer 2 in front.
+        assert_eq!((m[0][0], m[0][2], m[1][0]), (1.0, layer_warp(0.6, 0.5, 0.7, 0.0), 0.0));
     }
 
     #[test]

@@ -13,7 +13,9 @@ layout(binding = 5, std430) readonly buffer LayerBounds { vec4 bounds[4]; };  //
 float layer_lit(uint c, uint j, vec2 uv, float t, float lo, float hi) {
     float overlap = frame.evsm.w;
     float w = layer_warp(t, lo, hi, overlap);
-    vec4 m = moments_at(c, uv, j, vec4(1.0));
+    // Two layers per texel: layer j in block j / 2, channels 2 (j % 2)..
+    vec4 m4 = moments_at(c, uv, j / 2u, vec4(1.0));
+    vec2 m = (j % 2u) == 0u ? m4.xy : m4.zw;
     // The variance floor in the layer's stretched depth.
     float s = 1.0 / max((hi - lo) * (1.0 + 2.0 * overlap), 1e-6);
     return chebyshev(m.x, m.y, w, frame.filtering.y * s * s, frame.filtering.z);

@@ -31,9 +31,11 @@ void main() {
         vec4 b = bounds[p.x / tile];
         float edges[5] = float[5](0.0, b.x, b.y, b.z, 1.0);
         edges[layers] = 1.0;
-        for (uint j = 0u; j < layers; ++j) {
-            float w = layer_warp(d, edges[j], edges[j + 1u], pc.params.z);
-            imageStore(moments_map, p + ivec2(0, int(j) * tile), vec4(w, w * w, 0.0, 0.0));
+        // Two layers per texel: layer j in block j / 2, channels 2 (j % 2) and 2 (j % 2) + 1.
+        for (uint j = 0u; j < layers; j += 2u) {
+            float w0 = layer_warp(d, edges[j], edges[j + 1u], pc.params.z);
+            float w1 = j + 1u < layers ? layer_warp(d, edges[j + 1u], edges[min(j + 2u, 4u)], pc.params.z) : 0.0;
+            imageStore(moments_map, p + ivec2(0, int(j / 2u) * tile), vec4(w0, w0 * w0, w1, w1 * w1));
         }
     }
 }

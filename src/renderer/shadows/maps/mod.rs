@@ -35,7 +35,7 @@ use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::{shaders, Device, GpuError};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::{Scene, ShadowTechnique, Vertex};
-use crate::shadowmap::filter::MomentKind;
+use crate::shadowmap::filter::{layer_blocks, MomentKind};
 use crate::shadowmap::moments::MomentFormat;
 
 pub const DEPTH_ATLAS_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
@@ -101,7 +101,7 @@ impl Plan {
             None => 0,
             Some(kind) => {
                 let per = if format == MomentFormat::Fp16 { 8 } else { 16 };
-                let layers = if kind == MomentKind::Layered { self.layers as u64 } else { 1 };
+                let layers = if kind == MomentKind::Layered { layer_blocks(self.layers) as u64 } else { 1 };
                 texels * layers * per * if self.blur_radius > 0 { 2 } else { 1 }
             }
         };
@@ -294,7 +294,7 @@ pub fn add(
     let technique_input = match plan.moments {
         None => atlas,
         Some(kind) => {
-            let rows = if kind == MomentKind::Layered { res * plan.layers } else { res };
+            let rows = if kind == MomentKind::Layered { res * layer_blocks(plan.layers) } else { res };
             let mformat = moment_format(format);
             let moments = g.image("shadow-moments", atlas_w, rows, mformat);
             let (c_pos, c_neg) = (params.evsm[0], params.evsm[1]);
