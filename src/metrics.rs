@@ -125,6 +125,7 @@ pub fn shadow_error(technique: &[f32], truth: &[f32], width: u32, height: u32, b
 /// One frame of a camera path for `shimmer`: the technique's visibility, the truth's, and
 /// which pixels show the tracked surface (a plane parallel to the image, so that a sideways
 /// step of one pixel's footprint moves its image by exactly one pixel).
+#[derive(Clone, Copy)]
 pub struct ShimmerFrame<'a> {
     pub visibility: &'a [f32],
     pub truth: &'a [f32],
@@ -136,8 +137,9 @@ pub struct ShimmerFrame<'a> {
 /// the error E = V - T at fixed points of the surface, where frame t's pixel x shows what
 /// frame t-1's pixel x + 1 showed. Comparing fixed points of the world, not fixed pixels,
 /// tells a shadow that crawls over the surface (unstable cascades) from one that merely moves
-/// with the image; no resampling is needed because the step is one whole pixel.
-pub fn shimmer(frames: &[ShimmerFrame], width: u32, height: u32) -> f64 {
+/// with the image; no resampling is needed because the step is one whole pixel. None when no
+/// tracked point is seen in two consecutive frames.
+pub fn shimmer(frames: &[ShimmerFrame], width: u32, height: u32) -> Option<f64> {
     let (w, h) = (width as usize, height as usize);
     let (mut sum, mut n) = (0.0f64, 0usize);
     for pair in frames.windows(2) {
@@ -153,7 +155,7 @@ pub fn shimmer(frames: &[ShimmerFrame], width: u32, height: u32) -> f64 {
             }
         }
     }
-    sum / n.max(1) as f64
+    (n > 0).then(|| sum / n as f64)
 }
 
 /// The mean of FLIP (Andersson et al. 2020, NVIDIA's reference implementation through the
@@ -211,12 +213,14 @@ mod tests {
             ShimmerFrame { visibility: &t, truth: &truth, tracked: &all },
             ShimmerFrame { visibility: &v1, truth: &t1, tracked: &all },
         ];
-        assert_eq!(shimmer(&moving, 8, 4), 0.0);
+        assert_eq!(shimmer(&moving, 8, 4), Some(0.0));
         let crawling = [
             ShimmerFrame { visibility: &t, truth: &truth, tracked: &all },
             ShimmerFrame { visibility: &t, truth: &t1, tracked: &all },
         ];
-        assert!(shimmer(&crawling, 8, 4) > 0.0);
+        assert!(shimmer(&crawling, 8, 4) > Some(0.0));
+        let none = vec![false; 32];
+        assert_eq!(shimmer(&[ShimmerFrame { visibility: &t, truth: &truth, tracked: &none }; 2], 8, 4), None);
     }
 
     #[test]

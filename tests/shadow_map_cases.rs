@@ -316,7 +316,7 @@ fn stable_cascades_do_not_shimmer_under_sub_texel_camera_steps() {
                 tracked,
             })
             .collect();
-        let m = shimmer(&path, frames[0].0.width, frames[0].0.height);
+        let m = shimmer(&path, frames[0].0.width, frames[0].0.height).expect("the ground is in view");
         eprintln!("stable {stable}: texel {ratio:.2} pixels, shimmer {m:.6} (mean |dE| at fixed ground points)");
         by_stability.push(m);
     }

@@ -137,14 +137,16 @@ pub struct Row {
     pub agreement: f64,
     pub error: ShadowError,
     pub flip_mean: f64,
-    pub shimmer: f64,
+    /// None when the path saw no ground.
+    pub shimmer: Option<f64>,
     /// `projection-soft`: the sample set over the sun's disc and its size.
     pub sun_sample_set: Option<&'static str>,
     pub sun_samples: Option<u32>,
 }
 
-/// The path for the shimmer measure: a camera straight above the view's target, as high as
-/// the camera is from it, stepping one ground pixel to its right per frame.
+/// The path for the shimmer measure: a camera straight above the ground beside the caster
+/// nearest the view's camera (so its shadow is in view), as high as the camera is from that
+/// caster, stepping one ground pixel to its right per frame.
 struct ShimmerPath {
     scenes: Vec<Scene>,
     truth: Vec<Vec<f32>>,
@@ -153,9 +155,17 @@ struct ShimmerPath {
 
 fn shimmer_path(scene: &Scene, frames: u32) -> Result<ShimmerPath, String> {
     let c = &scene.camera;
-    let target = c.position + c.forward * c.position.y.abs().max(1.0);
-    let ground = glam::DVec3::new(target.x, 0.0, target.z);
-    let height = (c.position - ground).length().max(2.0);
+    let g = &scene.geometry;
+    let nearest = g
+        .objects
+        .iter()
+        .filter(|o| o.casts_shadows && o.index_count > 0)
+        .map(|o| g.object_bounds(o))
+        .map(|(lo, hi)| ((lo + hi).as_dvec3() * 0.5, (hi - lo).length() as f64))
+        .min_by(|a, b| (a.0 - c.position).length().total_cmp(&(b.0 - c.position).length()))
+        .ok_or("the scene has no casters to measure shimmer on")?;
+    let ground = glam::DVec3::new(nearest.0.x, 0.0, nearest.0.z);
+    let height = (c.position - ground).length().max(3.0 * nearest.1).max(2.0);
     let vfov = 2.0 * (0.5 * c.height as f64 / c.fy).atan().to_degrees();
     let desc = |offset: glam::DVec3| CameraDesc {
         position: (ground + glam::DVec3::Y * height + offset).to_array(),

@@ -48,7 +48,7 @@ pub fn write(args: &BenchShadowsArgs, device: &str, rows: &[Row]) -> Result<(), 
             let e = &r.error;
             writeln!(
                 csv,
-                "{},{},{},{},{},{},{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{:.6},{}",
+                "{},{},{},{},{},{},{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.5},{},{}",
                 r.scene,
                 r.technique,
                 r.label,
@@ -69,13 +69,13 @@ pub fn write(args: &BenchShadowsArgs, device: &str, rows: &[Row]) -> Result<(), 
                 e.rmse_edge,
                 e.rmse_interior,
                 r.flip_mean,
-                r.shimmer,
+                r.shimmer.map_or(String::new(), |v| format!("{v:.6}")),
                 on_front
             )
             .unwrap();
             writeln!(
                 md,
-                "| {} | {} | {} | {} | {:.2} | {:.3}% | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} | {:.5} | {} |",
+                "| {} | {} | {} | {} | {:.2} | {:.3}% | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} / {:.4} | {:.4} | {} | {} |",
                 r.technique,
                 r.label,
                 r.truth,
@@ -89,7 +89,7 @@ pub fn write(args: &BenchShadowsArgs, device: &str, rows: &[Row]) -> Result<(), 
                 e.rmse_edge,
                 e.rmse_interior,
                 r.flip_mean,
-                r.shimmer,
+                r.shimmer.map_or("-".into(), |v| format!("{v:.5}")),
                 if on_front { "*" } else { "" }
             )
             .unwrap();
@@ -98,6 +98,23 @@ pub fn write(args: &BenchShadowsArgs, device: &str, rows: &[Row]) -> Result<(), 
         for &i in &front {
             let r = of[i];
             writeln!(md, "- {} {}: {:.2} ms, RMSE {:.4}", r.technique, r.label, r.gpu_shadow_ms, r.error.rmse).unwrap();
+        }
+        // Exact volumes (and, on a flat ground, projection) can leave the family of shadow maps
+        // off the front; their own front is what chooses among them.
+        let maps: Vec<&Row> = of.iter().filter(|r| r.memory_bytes.is_some()).copied().collect();
+        writeln!(md, "\nPareto front of the shadow maps alone:\n").unwrap();
+        for i in front_of(&maps) {
+            let r = maps[i];
+            writeln!(
+                md,
+                "- {} {}: {:.2} ms, RMSE {:.4}, {} MiB",
+                r.technique,
+                r.label,
+                r.gpu_shadow_ms,
+                r.error.rmse,
+                mib(r.memory_bytes)
+            )
+            .unwrap();
         }
         comparisons(&mut md, &of);
         let mut series: Vec<Series> = Vec::new();
