@@ -56,6 +56,26 @@ fn exr_holds_colour_and_every_requested_aov_without_nan() {
 }
 
 #[test]
+fn path_traced_truth_renders_reports_its_noise_and_is_cpu_only() {
+    let dir = common::temp_dir("path");
+    let (ok, _, stderr) = run(daylit()
+        .args(["render", "--backend", "cpu", "--gi", "path", "--spp", "4", "--bounces", "3", "--seed", "9"])
+        .args(["--width", "48", "--height", "27", "--output"])
+        .arg(&dir));
+    assert!(ok, "{stderr}");
+    assert!(stderr.contains("path tracing: 4 samples per pixel, bounces at most 3"), "{stderr}");
+    assert!(stderr.contains("standard error of luminance"), "{stderr}");
+    let image = exr::prelude::read_all_flat_layers_from_file(dir.join("default.exr")).unwrap();
+    for c in &image.layer_data[0].channel_data.list {
+        assert!(c.sample_data.values_as_f32().all(f32::is_finite), "channel {} has NaN/Inf", c.name);
+    }
+    let (ok, _, stderr) = run(daylit().args(["render", "--gi", "path"]));
+    assert!(!ok && stderr.contains("--backend cpu"), "{stderr}");
+    let (ok, _, stderr) = run(daylit().args(["render", "--backend", "cpu", "--gi", "path", "--spp", "0"]));
+    assert!(!ok && stderr.contains("--spp"), "{stderr}");
+}
+
+#[test]
 fn bench_writes_csv_json_and_markdown_for_both_backends() {
     let dir = common::temp_dir("bench");
     let (ok, stdout, stderr) = run(daylit()

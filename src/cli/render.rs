@@ -2,6 +2,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::{parse_aovs, report, scene_path, Backend, DeviceArgs};
+use crate::cpu::path::PathSettings;
 use crate::cpu::shadow::SunSampling;
 use crate::cpu::CpuRenderer;
 use crate::frame::FrameImages;
@@ -39,6 +40,27 @@ pub struct RenderArgs {
     /// its disc (256 stratified rays; soft shadows). Only with `--backend cpu`.
     #[arg(long, value_enum)]
     pub sun: Option<SunModel>,
+    /// The CPU twin's light: `direct` (the sun and the SH sky light, as the GPU) or `path`
+    /// (the path-traced truth: sky, sun and every bounce). Only with `--backend cpu`.
+    #[arg(long, value_enum)]
+    pub gi: Option<GiMode>,
+    /// Path tracing: samples per pixel.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub spp: u32,
+    /// Path tracing: at most this many diffuse interreflections (0: the sun and the sky light
+    /// at the first surface only; default: unlimited, ended by Russian roulette, so the
+    /// estimate is unbiased).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=10_000))]
+    pub bounces: Option<u32>,
+    /// Path tracing: the random seed (a render is deterministic for a seed).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GiMode {
+    Direct,
+    Path,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -123,6 +145,9 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
             "--sun chooses the CPU twin's shadow truth (--backend cpu); on the GPU the shadow technique decides".into(),
         );
     }
+    if args.gi.is_some() && args.backend != Backend::Cpu {
+        return Err("--gi chooses the CPU twin's light (--backend cpu)".into());
+    }
     let scene = profiler.cpu("load scene", |_| load_scene(&path, &args.scene_overrides))?;
     let mut aovs = scene.aovs.clone();
     for a in parse_aovs(&args.aov)? {
@@ -167,7 +192,13 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
                 SunModel::Point => SunSampling::Point,
                 SunModel::Disc => SunSampling::Disc { strata: crate::cpu::shadow::DISC_STRATA, seed: 1 },
             };
-            render_cpu(&scene, &aovs, args.frames, sun, &mut profiler)?
+            if args.gi == Some(GiMode::Path) {
+                let settings =
+                    PathSettings { samples_per_pixel: args.spp, max_bounces: args.bounces, seed: args.seed, sun };
+                path_trace(&scene, &aovs, settings, &mut profiler)?
+            } else {
+                render_cpu(&scene, &aovs, args.frames, sun, &mut profiler)?
+            }
         }
     };
     write_outputs(&frame, &args.output, &path, &mut profiler)?;
@@ -178,6 +209,29 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
         eprintln!("trace: {}", trace.display());
     }
     Ok(())
+}
+
+/// The path-traced truth, with a progress bar over rows and its noise reported.
+fn path_trace(
+    scene: &Scene,
+    aovs: &[Aov],
+    settings: PathSettings,
+    profiler: &mut Profiler,
+) -> Result<FrameImages, String> {
+    let cpu = profiler.cpu("cpu build bvh", |_| CpuRenderer::new(scene));
+    let bar = super::bench::progress(scene.camera.height as u64, "path tracing rows");
+    let tick = || bar.inc(1);
+    let result = cpu.path_trace(scene, aovs, settings, &tick, profiler);
+    bar.finish_and_clear();
+    let (frame, noise) = result.ok_or(crate::interrupt::MESSAGE)?;
+    eprintln!(
+        "path tracing: {} samples per pixel, bounces {}; standard error of luminance {:.4} rms over pixels ({:.2}% of the mean)",
+        settings.samples_per_pixel,
+        settings.max_bounces.map_or("unlimited (Russian roulette)".to_string(), |k| format!("at most {k}")),
+        noise.rms,
+        100.0 * noise.relative
+    );
+    Ok(frame)
 }
 
 /// Renders `frames` frames on the CPU twin; Ctrl-C stops between frames.

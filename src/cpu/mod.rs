@@ -2,6 +2,7 @@
 //! through a BVH (obvhs' compressed wide BVH), shaded with `crate::shading`. Its visibility is
 //! ray traced (`shadow`): the ground truth every shadow technique is measured against.
 
+pub mod path;
 pub mod shadow;
 
 use std::collections::BTreeMap;
@@ -129,11 +130,20 @@ impl CpuRenderer {
     fn sample(&self, scene: &Scene, px: u32, py: u32) -> SurfaceSample {
         let cam = &scene.camera;
         let dir = cam.primary_ray(px, py);
-        let origin = cam.position.as_vec3();
         // The rasteriser clips at the near plane: surfaces closer along the optical axis than
         // `near` are not seen, so the twin starts its rays there too.
         let t_near = (cam.near / dir.as_dvec3().dot(cam.forward)) as f32;
-        let Some((tri, t, u, v)) = self.closest_hit_from(origin, dir, t_near) else {
+        let mut s = self.surface(scene, cam.position.as_vec3(), dir, t_near);
+        if s.hit {
+            s.depth = cam.view_depth(s.position);
+        }
+        s
+    }
+
+    /// The surface a ray meets first at t >= `t_min`: position, normals on the ray's side,
+    /// albedo (`depth` is left 0: a view depth only means something for primary rays).
+    pub fn surface(&self, scene: &Scene, origin: Vec3, dir: Vec3, t_min: f32) -> SurfaceSample {
+        let Some((tri, t, u, v)) = self.closest_hit_from(origin, dir, t_min) else {
             return SurfaceSample::default();
         };
         let g = &scene.geometry;
@@ -145,7 +155,7 @@ impl CpuRenderer {
         };
         let (t_hit, position) = (t, origin + dir * t);
         let mut normal = lerp(|v| v.normal).normalize_or(Vec3::Y);
-        // Two-sided surfaces: shade the side the camera sees, decided by the face, as the
+        // Two-sided surfaces: shade the side the ray sees, decided by the face, as the
         // rasteriser's gl_FrontFacing does.
         let t = &self.triangles[tri];
         let face = Vec3::from((t.v1 - t.v0).cross(t.v2 - t.v0));
@@ -162,7 +172,7 @@ impl CpuRenderer {
             geometric_normal,
             receives: receives > 0.5,
             albedo: lerp(|v| v.albedo),
-            depth: cam.view_depth(position),
+            depth: 0.0,
             ray_length: t_hit,
             triangle_extent: (t.v1 - t.v0).length().max((t.v2 - t.v1).length()).max((t.v0 - t.v2).length()),
         }

@@ -142,11 +142,11 @@ pub fn concentric_disc(a: f32, b: f32) -> (f32, f32) {
     (r * phi.cos(), r * phi.sin())
 }
 
-/// A small, seedable generator: the disc's jitter is the same on every run.
-struct SplitMix64(u64);
+/// A small deterministic generator (SplitMix64): per-pixel streams for the Monte Carlo truths.
+pub(crate) struct SplitMix64(pub(crate) u64);
 
 impl SplitMix64 {
-    fn next_f32(&mut self) -> f32 {
+    pub(crate) fn next_f32(&mut self) -> f32 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
