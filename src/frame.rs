@@ -23,6 +23,9 @@ pub struct FrameImages {
     pub silhouettes: Option<Vec<(u32, i32)>>,
     /// The shadow maps' intermediate images, when the renderer was asked to capture them.
     pub shadow_maps: Option<ShadowMapCapture>,
+    /// The sky occlusion's transfers (9 per element, front sides then back sides), when the
+    /// renderer was asked to capture them.
+    pub sky_transfer: Option<Vec<f32>>,
 }
 
 /// A shadow-map frame's intermediate results (tests hold the compute filters to their twins).

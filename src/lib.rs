@@ -21,5 +21,6 @@ pub mod scene;
 pub mod shading;
 pub mod shadowmap;
 pub mod sky;
+pub mod skylight;
 pub mod sun;
 pub mod volumes;

@@ -75,6 +75,7 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
         width: Some(args.width),
         height: Some(args.height),
         shadows: Some(crate::scene::ShadowTechnique::None),
+        sky_light: None,
     };
     let mut scene = load_scene(&scene_path(None), &overrides)?;
     // Look straight up from far away from the objects: every pixel is sky.

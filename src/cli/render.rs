@@ -79,6 +79,10 @@ pub struct SceneOverrides {
     /// Shadow technique, overriding `[shadows] technique`.
     #[arg(long, value_enum)]
     pub shadows: Option<crate::scene::ShadowTechnique>,
+    /// How sky light reaches surfaces, overriding `[sky_light] mode`: `unoccluded` (the SH
+    /// irradiance at the normal) or `occluded` (only the sky each surface sees).
+    #[arg(long, value_enum)]
+    pub sky_light: Option<crate::scene::description::SkyLightMode>,
 }
 
 /// Validation is always on in debug builds and on request in release builds.
@@ -95,6 +99,9 @@ pub fn load_scene(path: &Path, o: &SceneOverrides) -> Result<Scene, String> {
     }
     if let Some(t) = o.shadows {
         scene.file.shadows.technique = t;
+    }
+    if let Some(m) = o.sky_light {
+        scene.file.sky_light.mode = m;
     }
     if scene.file.shadows.technique == crate::scene::ShadowTechnique::Volumes {
         for line in crate::volumes::mesh::describe(&scene.volume_mesh()) {

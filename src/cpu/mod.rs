@@ -4,6 +4,7 @@
 
 pub mod path;
 pub mod shadow;
+pub mod sky_light;
 
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -18,6 +19,7 @@ use rayon::prelude::*;
 
 use crate::frame::FrameImages;
 use crate::profile::Profiler;
+use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene};
 use crate::shading;
 use crate::sky::sh;
@@ -38,6 +40,11 @@ pub struct SurfaceSample {
     /// the hit point's rounding error (see `shadow::ray_offset`).
     pub ray_length: f32,
     pub triangle_extent: f32,
+    /// The hit triangle, the barycentric weights of its corners 1 and 2, and whether the ray
+    /// sees its back (against its winding): where the sky light's elements are looked up.
+    pub triangle: u32,
+    pub barycentric: [f32; 2],
+    pub back: bool,
 }
 
 pub struct CpuRenderer {
@@ -45,6 +52,17 @@ pub struct CpuRenderer {
     bvh: CwBvh,
     /// Per triangle: whether it occludes the sun (its object casts shadows).
     casts: Vec<bool>,
+    /// Sky occlusion's elements and transfers, when the scene's sky light mode uses them.
+    sky_light: Option<sky_light::CpuSkyLight>,
+}
+
+/// The sky's occluder: every triangle of the twin's BVH.
+struct AnyTriangle<'a>(&'a CpuRenderer);
+
+impl crate::skylight::occlusion::Occluder for AnyTriangle<'_> {
+    fn blocks(&self, origin: Vec3, dir: Vec3) -> bool {
+        self.0.occluded_by_any(origin, dir, f32::INFINITY)
+    }
 }
 
 /// Möller-Trumbore returning (t, u, v) with u, v the weights of vertices 1 and 2.
@@ -79,7 +97,11 @@ impl CpuRenderer {
             g.indices.chunks_exact(3).map(|t| Triangle { v0: pos(t[0]), v1: pos(t[1]), v2: pos(t[2]) }).collect();
         let bvh = build_cwbvh_from_tris(&triangles, BvhBuildParams::medium_build(), &mut Duration::default());
         let casts = g.triangle_object.iter().map(|&o| g.objects[o as usize].casts_shadows).collect();
-        Self { triangles, bvh, casts }
+        let mut twin = Self { triangles, bvh, casts, sky_light: None };
+        if scene.file.sky_light.mode != SkyLightMode::Unoccluded {
+            twin.sky_light = Some(sky_light::CpuSkyLight::new(scene, &AnyTriangle(&twin)));
+        }
+        twin
     }
 
     /// Whether anything that casts shadows lies along the ray within `t_max`.
@@ -98,6 +120,23 @@ impl CpuRenderer {
                 Some((t, _, _)) if t >= r.tmin && t <= r.tmax => t,
                 _ => f32::INFINITY,
             }
+        })
+    }
+
+    /// Sky occlusion's elements and transfers, in the modes that use them.
+    pub fn sky_light(&self) -> Option<&sky_light::CpuSkyLight> {
+        self.sky_light.as_ref()
+    }
+
+    /// Whether any triangle at all (casting shadows or not) lies along the ray.
+    pub fn occluded_by_any(&self, origin: Vec3, dir: Vec3, t_max: f32) -> bool {
+        let (o, d) = (Vec3A::from(origin), Vec3A::from(dir));
+        let ray = Ray::new(o, d, 0.0, t_max);
+        let tris = &self.triangles;
+        let ids = &self.bvh.primitive_indices;
+        !self.bvh.ray_traverse_miss(ray, |r, id| match intersect(&tris[ids[id] as usize], r.origin, r.direction) {
+            Some((t, _, _)) if t >= r.tmin && t <= r.tmax => t,
+            _ => f32::INFINITY,
         })
     }
 
@@ -161,7 +200,8 @@ impl CpuRenderer {
         let face = Vec3::from((t.v1 - t.v0).cross(t.v2 - t.v0));
         let [gx, gy, gz, receives] = g.face_normals[tri];
         let mut geometric_normal = Vec3::new(gx, gy, gz);
-        if face.dot(dir) > 0.0 {
+        let back = face.dot(dir) > 0.0;
+        if back {
             normal = -normal;
             geometric_normal = -geometric_normal;
         }
@@ -175,6 +215,9 @@ impl CpuRenderer {
             depth: 0.0,
             ray_length: t_hit,
             triangle_extent: (t.v1 - t.v0).length().max((t.v2 - t.v1).length()).max((t.v0 - t.v2).length()),
+            triangle: tri as u32,
+            barycentric: [u, v],
+            back,
         }
     }
 
@@ -206,6 +249,8 @@ impl CpuRenderer {
             let tracer = shadow::ShadowTracer::new(self, scene, sun);
             samples.par_iter().enumerate().map(|(i, s)| tracer.visibility(s, i as u64)).collect()
         });
+        let sky_irradiance: Option<Vec<Vec3>> =
+            self.sky_light.as_ref().map(|s| profiler.cpu("cpu sky irradiance", |_| s.irradiance(scene)));
         let hdr: Vec<[f32; 4]> = profiler.cpu("cpu shading", |_| {
             samples
                 .par_iter()
@@ -217,7 +262,10 @@ impl CpuRenderer {
                         let v = l.scene_to_enu(ray);
                         return (l.sky.radiance(v) + l.sky.sun_disc(v)).as_vec3().extend(1.0).to_array();
                     }
-                    let e = sh::irradiance(&l.sky_sh, l.scene_to_enu(s.normal)).as_vec3();
+                    let e = match (&self.sky_light, &sky_irradiance) {
+                        (Some(sky), Some(per_element)) => sky.at(per_element, scene, s),
+                        _ => sh::irradiance(&l.sky_sh, l.scene_to_enu(s.normal)).as_vec3(),
+                    };
                     let mut c = shading::ambient_term(s.albedo, e / std::f32::consts::PI);
                     if sun_on {
                         c += shading::sun_term(s.albedo, s.normal, l.sun_direction.0, l.sun_colour, v);
@@ -246,6 +294,7 @@ impl CpuRenderer {
             volume_stats: None,
             silhouettes: None,
             shadow_maps: None,
+            sky_transfer: None,
         }
     }
 

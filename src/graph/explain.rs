@@ -29,6 +29,9 @@ pub fn explain<C>(graph: &CompiledGraph<C>) -> String {
     for p in &graph.skipped {
         rows.push((p.id.0, format!("skipped   {:<24} [{}] {}", p.name, p.effect.name(), p.reason)));
     }
+    for p in &graph.reused {
+        rows.push((p.id.0, format!("reused    {:<24} [{}] {}", p.name, p.effect.name(), p.reason)));
+    }
     rows.sort_by_key(|(id, _)| *id);
     rows.into_iter().map(|(_, l)| l + "\n").collect()
 }

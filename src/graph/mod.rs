@@ -112,6 +112,9 @@ pub struct PassDecl<C> {
     /// Lines `--explain` prints under the pass when it is scheduled (a technique's per-object
     /// decisions, for example).
     pub notes: Vec<String>,
+    /// Set when an earlier frame's output of this pass still holds (its inputs have not
+    /// changed): the pass is not run, and `--explain` says why.
+    pub reused: Option<String>,
 }
 
 /// A graph under construction.
@@ -150,6 +153,12 @@ impl<C> PassBuilder<'_, C> {
         self.pass.notes.push(text.into());
         self
     }
+    /// Marks the pass as reused: what it wrote (an imported buffer that outlives the frame)
+    /// still holds, for `reason`, so it is not run this frame.
+    pub fn reused(self, reason: impl Into<String>) -> Self {
+        self.pass.reused = Some(reason.into());
+        self
+    }
 }
 
 impl<C> GraphBuilder<C> {
@@ -177,6 +186,7 @@ impl<C> GraphBuilder<C> {
             accesses: Vec::new(),
             record: None,
             notes: Vec::new(),
+            reused: None,
         });
         PassBuilder { pass: self.passes.last_mut().unwrap() }
     }
@@ -192,6 +202,8 @@ impl<C> GraphBuilder<C> {
         let mut skip: Vec<Option<String>> = vec![None; n];
         for (i, p) in self.passes.iter().enumerate() {
             if let Some(reason) = policy.disabled.get(&p.effect) {
+                skip[i] = Some(reason.clone());
+            } else if let Some(reason) = &p.reused {
                 skip[i] = Some(reason.clone());
             }
         }
@@ -281,10 +293,17 @@ impl<C> GraphBuilder<C> {
                 notes: p.notes.clone(),
             });
         }
+        let mut reused = Vec::new();
         for (i, reason) in skip.iter_mut().enumerate() {
             if let Some(reason) = reason.take() {
                 let p = &self.passes[i];
-                skipped.push(SkippedPass { id: PassId(i as u32), name: p.name.clone(), effect: p.effect, reason });
+                let entry = SkippedPass { id: PassId(i as u32), name: p.name.clone(), effect: p.effect, reason };
+                // A pass whose effect the scene does not call for is skipped, reused or not.
+                if p.reused.is_some() && !policy.disabled.contains_key(&p.effect) {
+                    reused.push(entry);
+                } else {
+                    skipped.push(entry);
+                }
             }
         }
         CompiledGraph {
@@ -292,6 +311,7 @@ impl<C> GraphBuilder<C> {
             outputs: self.outputs,
             scheduled,
             skipped,
+            reused,
             image_usage,
             buffer_usage,
         }
@@ -326,6 +346,8 @@ pub struct CompiledGraph<C> {
     pub outputs: Vec<ResourceId>,
     pub scheduled: Vec<ScheduledPass<C>>,
     pub skipped: Vec<SkippedPass>,
+    /// Passes not run because an earlier frame's output still holds, with the reason.
+    pub reused: Vec<SkippedPass>,
     /// Usage each resource needs, inferred from every scheduled access to it.
     pub image_usage: BTreeMap<ResourceId, vk::ImageUsageFlags>,
     pub buffer_usage: BTreeMap<ResourceId, vk::BufferUsageFlags>,

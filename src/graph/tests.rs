@@ -153,3 +153,18 @@ fn read_after_accumulating_write_needs_a_barrier() {
     let b = cg.scheduled[2].barriers.iter().find(|b| b.resource == hdr).expect("barrier on hdr before tonemap");
     assert!(b.src_access.contains(vk::AccessFlags2::SHADER_STORAGE_WRITE));
 }
+
+#[test]
+fn reused_pass_is_not_run_and_its_readers_read_the_imported_result() {
+    let mut g = GraphBuilder::<()>::default();
+    let kept = g.import_buffer("kept", 64);
+    let out = g.buffer("out", 64);
+    g.pass("precompute", Effect::SkyLight).writes(kept, Access::ComputeWrite).reused("unchanged since frame 0");
+    g.pass("use", Effect::SkyLight).reads(kept, Access::ComputeRead).writes(out, Access::ComputeWrite);
+    g.request(out);
+    let c = g.compile(&EffectPolicy::default());
+    assert!(!c.is_scheduled("precompute") && c.is_scheduled("use"));
+    assert_eq!(c.reused.len(), 1);
+    assert!(c.skipped.is_empty());
+    assert!(explain::explain(&c).contains("reused    precompute"));
+}

@@ -9,7 +9,7 @@ use bytemuck::Pod;
 
 use super::context::RecordCtx;
 use crate::gpu::pipeline::Pipeline;
-use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::graph::{Access, Effect, GraphBuilder, PassBuilder, ResourceId};
 
 /// How many invocations a compute pass runs.
 #[derive(Debug, Clone, Copy)]
@@ -43,6 +43,21 @@ pub fn add<T: Pod + 'static>(
     constants: T,
     dispatch: Dispatch,
 ) {
+    add_with(g, name, effect, pipeline, bindings, constants, dispatch, |pass| pass);
+}
+
+/// `add`, with the pass's declaration finished by `configure` (notes for `--explain`, reuse).
+#[allow(clippy::too_many_arguments)]
+pub fn add_with<T: Pod + 'static>(
+    g: &mut GraphBuilder<RecordCtx>,
+    name: &str,
+    effect: Effect,
+    pipeline: Option<Arc<Pipeline>>,
+    bindings: &[(ResourceId, Access)],
+    constants: T,
+    dispatch: Dispatch,
+    configure: impl FnOnce(PassBuilder<'_, RecordCtx>) -> PassBuilder<'_, RecordCtx>,
+) {
     let mut pass = g.pass(name, effect);
     for &(r, a) in bindings {
         pass = if a.info().writes { pass.writes(r, a) } else { pass.reads(r, a) };
@@ -50,6 +65,7 @@ pub fn add<T: Pod + 'static>(
     if let Dispatch::Indirect(args) = dispatch {
         pass = pass.reads(args, Access::IndirectArgs);
     }
+    let pass = configure(pass);
     let Some(pipeline) = pipeline else { return };
     let ids: Vec<ResourceId> = bindings.iter().map(|b| b.0).collect();
     pass.record(move |ctx| {

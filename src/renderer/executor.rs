@@ -166,7 +166,9 @@ impl GpuRenderer {
 
     /// The compiled graph of the frame, for `--explain` and tests.
     pub fn compile(&self, scene: &Scene, aovs: &[Aov]) -> CompiledGraph<RecordCtx> {
-        build_frame_graph(scene, aovs, Some(&self.pipes), self.captures).graph.compile(&effect_policy(scene))
+        build_frame_graph(scene, aovs, Some(&self.pipes), self.captures, self.reuse)
+            .graph
+            .compile(&effect_policy(scene))
     }
 
     fn submit_frame(
@@ -176,19 +178,25 @@ impl GpuRenderer {
         aovs: &[Aov],
         profiler: &mut Profiler,
     ) -> Result<(), GpuError> {
-        let fg =
-            profiler.cpu("build frame graph", |_| build_frame_graph(scene, aovs, Some(&self.pipes), self.captures));
+        let fg = profiler
+            .cpu("build frame graph", |_| build_frame_graph(scene, aovs, Some(&self.pipes), self.captures, self.reuse));
         let wanted: Vec<_> = fg.imports.iter().map(|(_, which)| *which).collect();
         self.ensure_scene_buffers(scene, &wanted)?;
         let imports: BTreeMap<ResourceId, vk::Buffer> =
             fg.imports.iter().filter_map(|(id, which)| Some((*id, self.scene_buffers.get(which)?.raw))).collect();
         let (graph, readbacks, uploads) = profiler
             .cpu("compile frame graph", |_| (fg.graph.compile(&effect_policy(scene)), fg.readbacks, fg.uploads));
+        // What this frame computes that later frames keep (the submission's end-of-frame
+        // barrier makes its writes visible to them).
+        let computes_transfer = graph.is_scheduled("sky-occlusion");
         let ctx = &mut self.frames[index];
         let mut record = ctx.bind(&graph, imports, readbacks, uploads)?;
         profiler.cpu("record", |_| ctx.record(graph, &mut record))?;
         profiler.cpu("submit", |p| ctx.submit(p))?;
         ctx.frame_number = profiler.frame;
+        if computes_transfer {
+            self.reuse.sky_transfer_since = Some(profiler.frame);
+        }
         Ok(())
     }
 }
@@ -291,7 +299,14 @@ impl FrameContext {
             .src_access_mask(vk::AccessFlags2::MEMORY_WRITE)
             .dst_stage_mask(vk::PipelineStageFlags2::HOST)
             .dst_access_mask(vk::AccessFlags2::HOST_READ);
-        pipeline_barrier(&device, cmd, &[], &[], &[to_host]);
+        // Buffers a frame writes and later frames read (the sky transfer): a barrier's second
+        // scope covers everything submitted after it on the queue.
+        let to_later_frames = vk::MemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+            .src_access_mask(vk::AccessFlags2::MEMORY_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+            .dst_access_mask(vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::MEMORY_WRITE);
+        pipeline_barrier(&device, cmd, &[], &[], &[to_host, to_later_frames]);
         // SAFETY: recording began above.
         unsafe { device.raw.end_command_buffer(cmd) }?;
         Ok(())
@@ -357,12 +372,14 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
         volume_stats: None,
         silhouettes: None,
         shadow_maps: None,
+        sky_transfer: None,
     };
     for (rb, buffer) in &ctx.readbacks {
         let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;
         let floats = || -> Vec<f32> { bytemuck::pod_collect_to_vec(bytes) };
         match rb.kind {
             ReadbackKind::Hdr => frame.hdr = bytemuck::pod_collect_to_vec(bytes),
+            ReadbackKind::SkyTransfer => frame.sky_transfer = Some(floats()),
             ReadbackKind::Ldr => frame.ldr = bytemuck::pod_collect_to_vec(bytes),
             ReadbackKind::SkySh => {
                 let f = floats();

@@ -27,6 +27,9 @@ pub const VIEW_DEPTH_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
 /// Geometric normal on the camera's side, exactly the scene's f32 face normal (so sign tests
 /// against the sun match the CPU twin bit for bit); w: 1 if the surface receives shadows.
 pub const GEOMETRIC_NORMAL_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// Which triangle a pixel sees (+1; 0: none), the barycentrics of its corners 1 and 2 (f32
+/// bits) and whether it is the triangle's back: written when the sky light looks up elements.
+pub const SURFACE_FORMAT: vk::Format = vk::Format::R32G32B32A32_UINT;
 /// Reversed-Z depth with a stencil for shadow volumes to count into.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT_S8_UINT;
 
@@ -36,6 +39,8 @@ pub struct Gbuffer {
     pub view_depth: ResourceId,
     pub geometric_normal: ResourceId,
     pub depth: ResourceId,
+    /// The surface attachment, when the frame's sky light needs it.
+    pub surface: Option<ResourceId>,
 }
 
 pub struct GeometryIds {
@@ -46,11 +51,14 @@ pub struct GeometryIds {
     pub index_count: u32,
 }
 
+/// Declares the G-buffer pass; with `sky_triangles` (the sky light's per-triangle records) it
+/// also writes the surface attachment.
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
     pipes: Option<&Arc<Pipelines>>,
     geo: &GeometryIds,
+    sky_triangles: Option<ResourceId>,
 ) -> Gbuffer {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let gb = Gbuffer {
@@ -59,6 +67,7 @@ pub fn add(
         view_depth: g.image("view-depth", w, h, VIEW_DEPTH_FORMAT),
         geometric_normal: g.image("geometric-normal", w, h, GEOMETRIC_NORMAL_FORMAT),
         depth: g.image("depth-buffer", w, h, DEPTH_FORMAT),
+        surface: sky_triangles.map(|_| g.image("surface", w, h, SURFACE_FORMAT)),
     };
     let cam = &scene.camera;
     let constants = GbufferConstants {
@@ -69,7 +78,7 @@ pub fn add(
     let (normal, albedo, view_depth, geometric, depth) =
         (gb.normal, gb.albedo, gb.view_depth, gb.geometric_normal, gb.depth);
     let (vb, ib, faces, count) = (geo.vertices, geo.indices, geo.face_normals, geo.index_count);
-    let pass = g
+    let mut pass = g
         .pass("gbuffer", Effect::Surfaces)
         .reads(vb, Access::VertexBuffer)
         .reads(ib, Access::IndexBuffer)
@@ -79,6 +88,10 @@ pub fn add(
         .writes(view_depth, Access::ColorAttachmentWrite)
         .writes(geometric, Access::ColorAttachmentWrite)
         .writes(depth, Access::DepthAttachmentCleared);
+    let surface = gb.surface.zip(sky_triangles);
+    if let Some((image, triangles)) = surface {
+        pass = pass.reads(triangles, Access::FragmentStorageRead).writes(image, Access::ColorAttachmentWrite);
+    }
     let Some(pipes) = pipes.cloned() else { return gb };
     pass.record(move |ctx| {
         let d = ctx.device.clone();
@@ -93,7 +106,10 @@ pub fn add(
                 .store_op(vk::AttachmentStoreOp::STORE)
                 .clear_value(clear)
         };
-        let colours = [colour(normal), colour(albedo), colour(view_depth), colour(geometric)];
+        let mut colours = vec![colour(normal), colour(albedo), colour(view_depth), colour(geometric)];
+        if let Some((image, _)) = surface {
+            colours.push(colour(image));
+        }
         // Reversed Z: clear to 0 (infinitely far), keep the greater depth. The stencil is
         // cleared to 0 for shadow volumes; both are kept for the passes after this one.
         let depth_attachment = vk::RenderingAttachmentInfo::default()
@@ -118,7 +134,12 @@ pub fn add(
             d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
             d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
         }
-        let bound = pipes.gbuffer.bind(cmd, &[(0, ctx.storage(faces))], &constants);
+        let bound = match surface {
+            Some((_, triangles)) => {
+                pipes.gbuffer_surface.bind(cmd, &[(0, ctx.storage(faces)), (1, ctx.storage(triangles))], &constants)
+            }
+            None => pipes.gbuffer.bind(cmd, &[(0, ctx.storage(faces))], &constants),
+        };
         // SAFETY: rendering began above; nothing is drawn if binding failed.
         unsafe {
             if bound.is_ok() {

@@ -52,32 +52,18 @@ pub fn add(
     pipes: Option<&Arc<Pipelines>>,
     gb: &Gbuffer,
     visibility: ResourceId,
+    sky_light: Option<(&super::sky_light::SkyLightIds, Option<u32>)>,
 ) -> (ResourceId, super::sky::SkyIds, super::sky::SkyParams) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let l = &scene.lighting;
     let hdr = g.image("hdr", w, h, HDR_FORMAT);
     let (sky, params) = super::sky::add(g, scene, pipes, gb, hdr);
 
-    let (east, north) = l.east_north();
-    let ambient = AmbientLightConstants {
-        east: east.extend(0.0).to_array(),
-        north: north.extend(0.0).to_array(),
-        size: [w, h, 0, 0],
-    };
-    compute_pass::add(
-        g,
-        "ambient-light",
-        Effect::SkyLight,
-        pipes.map(|p| p.ambient_light.clone()),
-        &[
-            (gb.normal, Access::ComputeRead),
-            (gb.albedo, Access::ComputeRead),
-            (hdr, Access::ComputeReadWrite),
-            (sky.sh, Access::ComputeRead),
-        ],
-        ambient,
-        Dispatch::Grid(w, h),
-    );
+    if let Some((ids, since)) = sky_light {
+        super::sky_light::add(g, scene, pipes, gb, ids, sky.sh, hdr, since);
+    } else {
+        add_unoccluded(g, scene, pipes, gb, hdr, sky.sh);
+    }
 
     let sun = SunShadingConstants {
         sun_direction: l.sun_direction.0.extend(0.0).to_array(),
@@ -99,6 +85,38 @@ pub fn add(
         Dispatch::Grid(w, h),
     );
     (hdr, sky, params)
+}
+
+/// Sky light from the SH irradiance at each pixel's normal, unoccluded.
+fn add_unoccluded(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    gb: &Gbuffer,
+    hdr: ResourceId,
+    sky_sh: ResourceId,
+) {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let (east, north) = scene.lighting.east_north();
+    let ambient = AmbientLightConstants {
+        east: east.extend(0.0).to_array(),
+        north: north.extend(0.0).to_array(),
+        size: [w, h, 0, 0],
+    };
+    compute_pass::add(
+        g,
+        "ambient-light",
+        Effect::SkyLight,
+        pipes.map(|p| p.ambient_light.clone()),
+        &[
+            (gb.normal, Access::ComputeRead),
+            (gb.albedo, Access::ComputeRead),
+            (hdr, Access::ComputeReadWrite),
+            (sky_sh, Access::ComputeRead),
+        ],
+        ambient,
+        Dispatch::Grid(w, h),
+    );
 }
 
 /// Tone mapping into the 8-bit sRGB image.

@@ -9,6 +9,7 @@ pub mod lighting;
 pub mod readback;
 pub mod shadows;
 pub mod sky;
+pub mod sky_light;
 
 use std::sync::Arc;
 
@@ -16,6 +17,7 @@ use crate::gpu::memory::Buffer;
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::{shaders, Device, GpuError};
 use crate::graph::{CompiledGraph, Effect, EffectPolicy, GraphBuilder};
+use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene, Vertex};
 
 use context::RecordCtx;
@@ -24,6 +26,8 @@ use readback::{Readback, ReadbackKind};
 
 pub struct Pipelines {
     pub gbuffer: Pipeline,
+    /// The G-buffer that also writes the surface attachment (occluded sky light).
+    pub gbuffer_surface: Pipeline,
     pub sky_background: Arc<Pipeline>,
     pub sky_sh: Arc<Pipeline>,
     pub ambient_light: Arc<Pipeline>,
@@ -33,33 +37,44 @@ pub struct Pipelines {
     pub volumes: shadows::volumes::VolumePipelines,
     pub maps: shadows::maps::MapPipelines,
     pub projection: shadows::projection::ProjectionPipelines,
+    pub sky_light: sky_light::SkyLightPipelines,
 }
 
 impl Pipelines {
     pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
         let compute = |name, spirv| Pipeline::compute(device, name, spirv).map(Arc::new);
+        let gbuffer_formats = [
+            gbuffer::NORMAL_FORMAT,
+            gbuffer::ALBEDO_FORMAT,
+            gbuffer::VIEW_DEPTH_FORMAT,
+            gbuffer::GEOMETRIC_NORMAL_FORMAT,
+            gbuffer::SURFACE_FORMAT,
+        ];
+        let gbuffer_desc = |colour_formats| GraphicsDesc {
+            colour_formats,
+            depth_format: Some(gbuffer::DEPTH_FORMAT),
+            depth_compare: ash::vk::CompareOp::GREATER,
+            depth_write: true,
+            stencil: None,
+            cull_mode: ash::vk::CullModeFlags::NONE,
+            vertex_stride: std::mem::size_of::<Vertex>() as u32,
+            additive: false,
+            dynamic_stencil_reference: false,
+        };
         Ok(Self {
             gbuffer: Pipeline::graphics(
                 device,
                 "gbuffer",
                 shaders::GBUFFER_VERT,
                 Some(shaders::GBUFFER_FRAG),
-                &GraphicsDesc {
-                    colour_formats: &[
-                        gbuffer::NORMAL_FORMAT,
-                        gbuffer::ALBEDO_FORMAT,
-                        gbuffer::VIEW_DEPTH_FORMAT,
-                        gbuffer::GEOMETRIC_NORMAL_FORMAT,
-                    ],
-                    depth_format: Some(gbuffer::DEPTH_FORMAT),
-                    depth_compare: ash::vk::CompareOp::GREATER,
-                    depth_write: true,
-                    stencil: None,
-                    cull_mode: ash::vk::CullModeFlags::NONE,
-                    vertex_stride: std::mem::size_of::<Vertex>() as u32,
-                    additive: false,
-                    dynamic_stencil_reference: false,
-                },
+                &gbuffer_desc(&gbuffer_formats[..4]),
+            )?,
+            gbuffer_surface: Pipeline::graphics(
+                device,
+                "gbuffer-surface",
+                shaders::GBUFFER_VERT,
+                Some(shaders::GBUFFER_SURFACE_FRAG),
+                &gbuffer_desc(&gbuffer_formats),
             )?,
             sky_background: compute("sky-background", shaders::SKY_BACKGROUND_COMP)?,
             sky_sh: compute("sky-sh", shaders::SKY_SH_COMP)?,
@@ -70,6 +85,7 @@ impl Pipelines {
             volumes: shadows::volumes::VolumePipelines::new(device)?,
             maps: shadows::maps::MapPipelines::new(device)?,
             projection: shadows::projection::ProjectionPipelines::new(device)?,
+            sky_light: sky_light::SkyLightPipelines::new(device)?,
         })
     }
 }
@@ -99,6 +115,12 @@ pub enum SceneBuffer {
     VolumeTriangleEdges,
     VolumeEdgeCaster,
     VolumeCasters,
+    SkyElements,
+    SkyTriangles,
+    SkyBvhNodes,
+    SkyBvhTriangles,
+    /// Written on the GPU by `sky-occlusion` and kept while the geometry stays.
+    SkyTransfer,
 }
 
 impl SceneBuffer {
@@ -110,6 +132,15 @@ impl SceneBuffer {
             SceneBuffer::Vertices => (bytemuck::cast_slice(&g.vertices).to_vec(), U::VERTEX_BUFFER),
             SceneBuffer::Indices => (bytemuck::cast_slice(&g.indices).to_vec(), U::INDEX_BUFFER),
             SceneBuffer::FaceNormals => (bytemuck::cast_slice(&g.face_normals).to_vec(), U::STORAGE_BUFFER),
+            SceneBuffer::SkyElements
+            | SceneBuffer::SkyTriangles
+            | SceneBuffer::SkyBvhNodes
+            | SceneBuffer::SkyBvhTriangles
+            | SceneBuffer::SkyTransfer => {
+                let bytes = sky_light::scene_buffer_bytes(scene, self).unwrap_or_default();
+                // The transfer is read back by tests (TRANSFER_SRC).
+                (bytes, U::STORAGE_BUFFER | U::TRANSFER_SRC)
+            }
             other => {
                 let bytes = shadows::volumes::scene_buffer_bytes(&scene.volume_mesh(), other).unwrap_or_default();
                 let usage = if other == SceneBuffer::VolumePositions {
@@ -133,6 +164,11 @@ impl SceneBuffer {
             SceneBuffer::VolumeTriangleEdges => "volume-triangle-edges",
             SceneBuffer::VolumeEdgeCaster => "volume-edge-caster",
             SceneBuffer::VolumeCasters => "volume-casters",
+            SceneBuffer::SkyElements => "sky-elements",
+            SceneBuffer::SkyTriangles => "sky-triangles",
+            SceneBuffer::SkyBvhNodes => "sky-bvh-nodes",
+            SceneBuffer::SkyBvhTriangles => "sky-bvh-triangles",
+            SceneBuffer::SkyTransfer => "sky-transfer",
         }
     }
 }
@@ -155,6 +191,15 @@ pub struct Captures {
     pub silhouettes: bool,
     /// The shadow maps' depth atlas, moments and layer bounds.
     pub shadow_maps: bool,
+    /// The sky occlusion's transfer buffer.
+    pub sky_transfer: bool,
+}
+
+/// What earlier frames computed that this one may reuse.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Reuse {
+    /// The frame since which the sky transfer buffer holds this geometry's transfers.
+    pub sky_transfer_since: Option<u32>,
 }
 
 /// Declares this frame's passes. With `pipes == None` the passes are declared but record
@@ -164,6 +209,7 @@ pub fn build_frame_graph(
     aovs: &[Aov],
     pipes: Option<&Arc<Pipelines>>,
     captures: Captures,
+    reuse: Reuse,
 ) -> FrameGraph {
     let mut g = GraphBuilder::<RecordCtx>::default();
     let geo = &scene.geometry;
@@ -178,9 +224,12 @@ pub fn build_frame_graph(
         (geometry.indices, SceneBuffer::Indices),
         (geometry.face_normals, SceneBuffer::FaceNormals),
     ];
-    let gb = gbuffer::add(&mut g, scene, pipes, &geometry);
+    let sky_light =
+        (scene.file.sky_light.mode != SkyLightMode::Unoccluded).then(|| sky_light::import(&mut g, scene, &mut imports));
+    let gb = gbuffer::add(&mut g, scene, pipes, &geometry, sky_light.as_ref().map(|s| s.triangles));
     let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &geometry, &mut imports, captures);
-    let (hdr, sky, sky_params) = lighting::add(&mut g, scene, pipes, &gb, visibility);
+    let (hdr, sky, sky_params) =
+        lighting::add(&mut g, scene, pipes, &gb, visibility, sky_light.as_ref().map(|s| (s, reuse.sky_transfer_since)));
     let mut uploads = vec![(sky.params, bytemuck::bytes_of(&sky_params).to_vec())];
     uploads.extend(shadow_plan.uploads);
     let ldr = lighting::add_tonemap(&mut g, scene, pipes, hdr);
@@ -191,6 +240,10 @@ pub fn build_frame_graph(
         readback::add_buffer(&mut g, ReadbackKind::SkySh, sky.sh, sky::SH_BYTES),
     ];
     readbacks.extend(shadow_plan.readbacks);
+    if let (Some(s), true) = (&sky_light, captures.sky_transfer) {
+        let bytes = 2 * s.element_count as u64 * sky_light::TRANSFER_BYTES_PER_ELEMENT;
+        readbacks.push(readback::add_buffer(&mut g, ReadbackKind::SkyTransfer, s.transfer, bytes.max(16)));
+    }
     for &aov in aovs {
         let image = match aov {
             Aov::Depth => gb.view_depth,
@@ -206,7 +259,7 @@ pub fn build_frame_graph(
 
 /// Compiles the scene's graph without a device: what `--explain` prints.
 pub fn compile_for_explain(scene: &Scene, aovs: &[Aov]) -> CompiledGraph<RecordCtx> {
-    build_frame_graph(scene, aovs, None, Captures::default()).graph.compile(&effect_policy(scene))
+    build_frame_graph(scene, aovs, None, Captures::default(), Reuse::default()).graph.compile(&effect_policy(scene))
 }
 
 pub struct GpuRenderer {
@@ -217,6 +270,8 @@ pub struct GpuRenderer {
     scene_buffers: std::collections::BTreeMap<SceneBuffer, Buffer>,
     frames: Vec<FrameContext>,
     frame_number: u32,
+    /// What earlier frames left that later ones reuse.
+    reuse: Reuse,
 }
 
 /// Two frames in flight: the CPU builds and records one while the GPU runs the other.
@@ -233,6 +288,7 @@ impl GpuRenderer {
             scene_buffers: Default::default(),
             frames,
             frame_number: 0,
+            reuse: Reuse::default(),
         };
         // The buffers every frame draws; a technique's own are made when a frame first asks.
         r.ensure_scene_buffers(scene, &[SceneBuffer::Vertices, SceneBuffer::Indices, SceneBuffer::FaceNormals])?;

@@ -23,6 +23,8 @@ pub enum ReadbackKind {
     ShadowDepthAtlas,
     ShadowMoments,
     ShadowLayerBounds,
+    /// The sky occlusion's transfer buffer (9 floats per element and side), for tests.
+    SkyTransfer,
 }
 
 #[derive(Debug, Clone, Copy)]

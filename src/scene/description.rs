@@ -123,6 +123,8 @@ pub struct SceneFile {
     pub sky: SkyDesc,
     #[serde(default)]
     pub shadows: ShadowsDesc,
+    #[serde(default)]
+    pub sky_light: SkyLightDesc,
     pub ground: Option<GroundDesc>,
     #[serde(default, rename = "object")]
     pub objects: Vec<ObjectDesc>,
@@ -281,6 +283,7 @@ impl Default for SkyDesc {
 }
 
 pub use super::shadow_settings::{ShadowTechnique, ShadowsDesc, SilhouetteMethod, VolumeCounting};
+pub use super::sky_light_settings::{SkyLightDesc, SkyLightMode};
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -24,6 +24,9 @@ pub struct ObjectRange {
     pub index_count: u32,
     pub casts_shadows: bool,
     pub receives_shadows: bool,
+    /// Whether the mesh's vertices are already spaced as finely as the sky light's elements
+    /// need (the graded ground), so its triangles get no element grid of their own.
+    pub vertices_are_elements: bool,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -110,6 +113,7 @@ impl SceneGeometry {
             index_count: mesh.indices.len() as u32,
             casts_shadows,
             receives_shadows,
+            vertices_are_elements: false,
         });
     }
 
@@ -155,15 +159,68 @@ impl SceneGeometry {
     }
 }
 
-/// A square on y = 0 centred at the origin, facing up.
-pub fn ground_plane(size: f32, albedo: Vec3) -> MeshData {
+/// Coordinates along one axis of the ground from `lo` to `hi`: steps of at most `cell` over
+/// `focus` (the objects' extent and a margin), growing by half each step outside it. Every
+/// row and column spans the whole ground, so the grid has no T-junctions.
+fn graded_axis(lo: f32, hi: f32, focus: Option<(f32, f32)>, cell: f32) -> Vec<f32> {
+    let Some((a, b)) = focus.map(|(a, b)| (a.clamp(lo, hi), b.clamp(lo, hi))).filter(|(a, b)| b > a) else {
+        return vec![lo, hi];
+    };
+    // At most 1024 fine cells along an axis: a huge focus gets coarser elements.
+    let n = ((b - a) / cell).ceil().clamp(1.0, 1024.0) as u32;
+    let step = (b - a) / n as f32;
+    let mut xs: Vec<f32> = (0..=n).map(|i| a + step * i as f32).collect();
+    let outward = |from: f32, to: f32, xs: &mut Vec<f32>| {
+        let (mut x, mut s) = (from, step);
+        let dir = (to - from).signum();
+        while (to - x) * dir > 0.0 {
+            s *= 1.5;
+            x += dir * s;
+            // Merge a sliver at the edge into the last step.
+            if (to - x) * dir < 0.5 * s {
+                x = to;
+            }
+            xs.push(x);
+        }
+    };
+    outward(b, hi, &mut xs);
+    outward(a, lo, &mut xs);
+    xs.sort_by(f32::total_cmp);
+    xs.dedup();
+    xs
+}
+
+/// The ground square on y = 0 centred at the origin, facing up, as a grid: cells of at most
+/// `cell` under and around `focus` (the objects' bounds), growing away from it. With no
+/// objects it is the two triangles of the whole square.
+pub fn ground_grid(size: f32, albedo: Vec3, focus: Option<(Vec3, Vec3)>, cell: f32) -> MeshData {
     let h = 0.5 * size;
-    MeshData {
-        positions: vec![Vec3::new(-h, 0.0, -h), Vec3::new(-h, 0.0, h), Vec3::new(h, 0.0, h), Vec3::new(h, 0.0, -h)],
-        normals: vec![Vec3::Y; 4],
-        albedo: vec![albedo; 4],
-        indices: vec![0, 1, 2, 0, 2, 3],
+    // The objects shade the ground out to about twice their height.
+    let around = |lo: f32, hi: f32, height: f32| {
+        let margin = (2.0 * height).clamp(2.0, 0.5 * size);
+        (lo - margin, hi + margin)
+    };
+    let height = focus.map_or(0.0, |(_, hi)| hi.y.max(0.0));
+    let xs = graded_axis(-h, h, focus.map(|(lo, hi)| around(lo.x, hi.x, height)), cell);
+    let zs = graded_axis(-h, h, focus.map(|(lo, hi)| around(lo.z, hi.z, height)), cell);
+    let mut mesh = MeshData::default();
+    for &z in &zs {
+        for &x in &xs {
+            mesh.positions.push(Vec3::new(x, 0.0, z));
+        }
     }
+    let nx = xs.len() as u32;
+    for j in 0..zs.len() as u32 - 1 {
+        for i in 0..nx - 1 {
+            let (a, b, c, d) = (j * nx + i, (j + 1) * nx + i, (j + 1) * nx + i + 1, j * nx + i + 1);
+            // The winding of `ground_plane`: (x0, z0), (x0, z1), (x1, z1) faces +Y.
+            mesh.indices.extend([a, b, c, a, c, d]);
+        }
+    }
+    let n = mesh.positions.len();
+    mesh.normals = vec![Vec3::Y; n];
+    mesh.albedo = vec![albedo; n];
+    mesh
 }
 
 /// Area-weighted vertex normals, for meshes that ship without them.

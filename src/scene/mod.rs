@@ -7,6 +7,7 @@ pub mod generate;
 pub mod geometry;
 pub mod gltf;
 pub mod shadow_settings;
+pub mod sky_light_settings;
 pub mod time;
 
 use std::path::{Path, PathBuf};
@@ -161,6 +162,7 @@ pub struct Scene {
     pub aovs: Vec<Aov>,
     /// The casters welded with their extended edges, built on first use (shadow volumes).
     volume_mesh: std::sync::OnceLock<std::sync::Arc<crate::volumes::VolumeMesh>>,
+    sky_geometry: std::sync::OnceLock<std::sync::Arc<crate::skylight::SkyGeometry>>,
 }
 
 /// A scene that could not be loaded; the message names the file and what was wrong.
@@ -206,6 +208,7 @@ impl Scene {
             geometry,
             aovs,
             volume_mesh: Default::default(),
+            sky_geometry: Default::default(),
         })
     }
 
@@ -218,6 +221,18 @@ impl Scene {
     pub fn set_geometry(&mut self, geometry: SceneGeometry) {
         self.geometry = geometry;
         self.volume_mesh = Default::default();
+        self.sky_geometry = Default::default();
+    }
+
+    /// The sky light's receiver elements and occluder BVH (built on first use, at
+    /// `[sky_light] patch_size_m`).
+    pub fn sky_geometry(&self) -> std::sync::Arc<crate::skylight::SkyGeometry> {
+        self.sky_geometry
+            .get_or_init(|| {
+                let patch = self.file.sky_light.patch_size_m as f32;
+                std::sync::Arc::new(crate::skylight::SkyGeometry::build(&self.geometry, patch))
+            })
+            .clone()
     }
 
     /// Changes the output size, keeping the field of view (intrinsics scale with the image).
@@ -293,12 +308,8 @@ pub fn object_transform(translation: [f64; 3], rotation_deg: [f64; 3], scale: f6
 pub type MeshLoader = dyn Fn(&Path) -> Result<geometry::MeshData, String>;
 
 fn load_geometry(path: &Path, file: &SceneFile, load_mesh: &MeshLoader) -> Result<SceneGeometry, SceneError> {
-    let mut geometry = SceneGeometry::default();
-    if let Some(g) = &file.ground {
-        let plane = geometry::ground_plane(g.size_m as f32, Vec3::from(g.albedo));
-        geometry.push_object("ground", &plane, Mat4::IDENTITY, false, g.receives_shadows);
-    }
     let dir = path.parent().unwrap_or(Path::new("."));
+    let mut objects = Vec::with_capacity(file.objects.len());
     for (i, obj) in file.objects.iter().enumerate() {
         let source = obj.gltf.clone().unwrap_or_else(|| "generated".into());
         let at = |msg: &str| SceneError(format!("{}: object {} ({source}): {msg}", path.display(), i + 1));
@@ -316,7 +327,30 @@ fn load_geometry(path: &Path, file: &SceneFile, load_mesh: &MeshLoader) -> Resul
         };
         let transform = object_transform(obj.translation, rotation, obj.scale);
         let name = obj.name.clone().unwrap_or_else(|| format!("object{}", i + 1));
-        geometry.push_object(&name, &mesh, transform, obj.casts_shadows, obj.receives_shadows);
+        objects.push((name, mesh, transform, obj));
+    }
+    let mut geometry = SceneGeometry::default();
+    if let Some(g) = &file.ground {
+        // The ground is a grid as fine as the sky light's elements near the objects (where
+        // they shade it) and coarser away from them: its vertices are receiver elements.
+        let mut bounds: Option<(Vec3, Vec3)> = None;
+        for (_, mesh, transform, _) in &objects {
+            for p in &mesh.positions {
+                let q = transform.transform_point3(*p);
+                if q.is_finite() {
+                    bounds = Some(bounds.map_or((q, q), |(lo, hi)| (lo.min(q), hi.max(q))));
+                }
+            }
+        }
+        let plane =
+            geometry::ground_grid(g.size_m as f32, Vec3::from(g.albedo), bounds, file.sky_light.patch_size_m as f32);
+        geometry.push_object("ground", &plane, Mat4::IDENTITY, false, g.receives_shadows);
+        if let Some(ground) = geometry.objects.last_mut() {
+            ground.vertices_are_elements = true;
+        }
+    }
+    for (name, mesh, transform, obj) in &objects {
+        geometry.push_object(name, mesh, *transform, obj.casts_shadows, obj.receives_shadows);
     }
     if geometry.indices.is_empty() {
         return Err(SceneError(format!("{}: the scene has no geometry (no ground and no objects)", path.display())));

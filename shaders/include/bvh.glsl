@@ -1,0 +1,71 @@
+// Any-hit traversal of the flat BVH of src/skylight/bvh.rs (mirrors `Bvh::occluded`). The
+// includer defines BVH_NODES_BINDING and BVH_TRIANGLES_BINDING.
+#ifndef DAYLIT_BVH_GLSL
+#define DAYLIT_BVH_GLSL
+
+struct BvhNode {
+    vec3 lo;
+    uint right_or_first;  // interior: the right child (the left follows the node); leaf: first triangle
+    vec3 hi;
+    uint count;           // triangles of a leaf, 0 for an interior node
+};
+layout(binding = BVH_NODES_BINDING, std430) readonly buffer BvhNodes { BvhNode nodes[]; };
+layout(binding = BVH_TRIANGLES_BINDING, std430) readonly buffer BvhTriangles { vec4 corners[]; };
+
+#define BVH_STACK 49
+
+bool slab(vec3 lo, vec3 hi, vec3 origin, vec3 inv, float t_min, float t_max) {
+    vec3 a = (lo - origin) * inv;
+    vec3 b = (hi - origin) * inv;
+    vec3 near = min(a, b);
+    vec3 far = max(a, b);
+    float t0 = max(max(max(near.x, near.y), near.z), t_min);
+    float t1 = min(min(min(far.x, far.y), far.z), t_max);
+    return t0 <= t1 || isnan(t0) || isnan(t1);
+}
+
+// Möller-Trumbore; -1 for a miss.
+float bvh_intersect(uint tri, vec3 origin, vec3 dir) {
+    vec3 v0 = corners[3u * tri].xyz;
+    vec3 e1 = corners[3u * tri + 1u].xyz - v0;
+    vec3 e2 = corners[3u * tri + 2u].xyz - v0;
+    vec3 p = cross(dir, e2);
+    float det = dot(e1, p);
+    if (abs(det) < 1e-20) return -1.0;
+    float inv = 1.0 / det;
+    vec3 s = origin - v0;
+    float u = dot(s, p) * inv;
+    if (u < 0.0 || u > 1.0) return -1.0;
+    vec3 q = cross(s, e1);
+    float v = dot(dir, q) * inv;
+    if (v < 0.0 || u + v > 1.0) return -1.0;
+    return dot(e2, q) * inv;
+}
+
+bool bvh_occluded(vec3 origin, vec3 dir, float t_min, float t_max) {
+    if (nodes.length() == 0) return false;
+    vec3 inv = 1.0 / dir;
+    uint stack[BVH_STACK];
+    uint top = 1u;
+    stack[0] = 0u;
+    while (top > 0u) {
+        top -= 1u;
+        uint index = stack[top];
+        // Fields one by one (a whole-struct copy is an instruction the reflection does not take).
+        if (!slab(nodes[index].lo, nodes[index].hi, origin, inv, t_min, t_max)) continue;
+        uint count = nodes[index].count, link = nodes[index].right_or_first;
+        if (count > 0u) {
+            for (uint k = 0u; k < count; k++) {
+                float t = bvh_intersect(link + k, origin, dir);
+                if (t > t_min && t < t_max) return true;
+            }
+        } else if (top + 2u <= BVH_STACK) {
+            stack[top] = link;
+            stack[top + 1u] = index + 1u;
+            top += 2u;
+        }
+    }
+    return false;
+}
+
+#endif

@@ -1,0 +1,11 @@
+// Per triangle of the scene: where its sky-light elements are (`skylight::SkyTriangle`).
+#ifndef DAYLIT_SKY_TRIANGLE_GLSL
+#define DAYLIT_SKY_TRIANGLE_GLSL
+struct SkyTriangle {
+    vec4 v0;       // xyz: the corners' positions
+    vec4 v1;
+    vec4 v2;
+    uvec4 corners; // xyz: the corners' vertex indices (their elements)
+    uvec4 grid;    // x: the triangle's first own element, y: grid steps
+};
+#endif

@@ -1,0 +1,198 @@
+//! The occluded sky light's GPU passes (`[sky_light] mode = "occluded"`):
+//! - `sky-occlusion`: per element, the visible sky's SH transfer, traced through the flat BVH
+//!   (`skylight::occlusion` is its twin). It depends on the geometry alone, so it runs in the
+//!   renderer's first frame and later frames reuse its buffer (`--explain` says since when);
+//! - `sky-element-irradiance`: each element's irradiance under this frame's sky SH;
+//! - `ambient-occluded`: each pixel interpolates its element cell's irradiance, through the
+//!   G-buffer's `surface` attachment (triangle and barycentrics).
+
+use std::sync::Arc;
+
+use bytemuck::{Pod, Zeroable};
+
+use super::compute_pass::{self, Dispatch};
+use super::context::RecordCtx;
+use super::gbuffer::Gbuffer;
+use super::{Pipelines, SceneBuffer};
+use crate::gpu::pipeline::Pipeline;
+use crate::gpu::{shaders, Device, GpuError};
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::scene::Scene;
+use crate::skylight::occlusion::COEFFICIENTS;
+
+pub struct SkyLightPipelines {
+    pub occlusion: Arc<Pipeline>,
+    pub element_irradiance: Arc<Pipeline>,
+    pub ambient_occluded: Arc<Pipeline>,
+}
+
+impl SkyLightPipelines {
+    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
+        let compute = |name, spirv| Pipeline::compute(device, name, spirv).map(Arc::new);
+        Ok(Self {
+            occlusion: compute("sky-occlusion", shaders::SKY_LIGHT_OCCLUSION_COMP)?,
+            element_irradiance: compute("sky-element-irradiance", shaders::SKY_LIGHT_ELEMENT_IRRADIANCE_COMP)?,
+            ambient_occluded: compute("ambient-occluded", shaders::SKY_LIGHT_AMBIENT_OCCLUDED_COMP)?,
+        })
+    }
+}
+
+/// Mirrors the push constants of `shaders/sky_light/occlusion.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct SkyOcclusionConstants {
+    /// Scene-space east and north (xyz): ray directions into the SH's east-north-up frame.
+    pub east: [f32; 4],
+    pub north: [f32; 4],
+    /// x: elements per side, y: rays per element.
+    pub counts: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/sky_light/element_irradiance.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ElementIrradianceConstants {
+    /// x: elements, both sides.
+    pub counts: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/sky_light/ambient_occluded.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct AmbientOccludedConstants {
+    /// Width, height; z: elements per side.
+    pub size: [u32; 4],
+}
+
+/// The scene buffers the occluded sky light imports into a frame.
+pub struct SkyLightIds {
+    pub elements: ResourceId,
+    pub triangles: ResourceId,
+    pub bvh_nodes: ResourceId,
+    pub bvh_triangles: ResourceId,
+    /// Written by `sky-occlusion`, kept across frames.
+    pub transfer: ResourceId,
+    pub element_count: u32,
+}
+
+pub const TRANSFER_BYTES_PER_ELEMENT: u64 = (COEFFICIENTS * 4) as u64;
+
+/// Bytes of each scene buffer of the sky light.
+pub fn scene_buffer_bytes(scene: &Scene, which: SceneBuffer) -> Option<Vec<u8>> {
+    let sky = scene.sky_geometry();
+    Some(match which {
+        SceneBuffer::SkyElements => bytemuck::cast_slice(&sky.elements.elements).to_vec(),
+        SceneBuffer::SkyTriangles => bytemuck::cast_slice(&sky.triangles).to_vec(),
+        SceneBuffer::SkyBvhNodes => bytemuck::cast_slice(&sky.bvh.nodes).to_vec(),
+        SceneBuffer::SkyBvhTriangles => bytemuck::cast_slice(&sky.bvh.triangles).to_vec(),
+        SceneBuffer::SkyTransfer => vec![0; (2 * sky.elements.count() as u64 * TRANSFER_BYTES_PER_ELEMENT) as usize],
+        _ => return None,
+    })
+}
+
+/// Imports the sky light's scene buffers.
+pub fn import(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    imports: &mut Vec<(ResourceId, SceneBuffer)>,
+) -> SkyLightIds {
+    let sky = scene.sky_geometry();
+    let count = sky.elements.count() as u64;
+    let mut import = |name: &str, which: SceneBuffer, bytes: usize| {
+        let id = g.import_buffer(name, (bytes as u64).max(16));
+        imports.push((id, which));
+        id
+    };
+    SkyLightIds {
+        elements: import(
+            "sky-elements",
+            SceneBuffer::SkyElements,
+            std::mem::size_of_val(sky.elements.elements.as_slice()),
+        ),
+        triangles: import("sky-triangles", SceneBuffer::SkyTriangles, std::mem::size_of_val(sky.triangles.as_slice())),
+        bvh_nodes: import("sky-bvh-nodes", SceneBuffer::SkyBvhNodes, std::mem::size_of_val(sky.bvh.nodes.as_slice())),
+        bvh_triangles: import(
+            "sky-bvh-triangles",
+            SceneBuffer::SkyBvhTriangles,
+            std::mem::size_of_val(sky.bvh.triangles.as_slice()),
+        ),
+        transfer: import("sky-transfer", SceneBuffer::SkyTransfer, (2 * count * TRANSFER_BYTES_PER_ELEMENT) as usize),
+        element_count: count as u32,
+    }
+}
+
+/// Declares the occlusion (or its reuse), the per-element irradiance and the ambient pass.
+#[allow(clippy::too_many_arguments)]
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    gb: &Gbuffer,
+    ids: &SkyLightIds,
+    sky_sh: ResourceId,
+    hdr: ResourceId,
+    transfer_since: Option<u32>,
+) {
+    let surface = gb.surface.expect("the occluded sky light draws the G-buffer with its surface attachment");
+    let count = ids.element_count;
+    let (east, north) = scene.lighting.east_north();
+    let occlusion = SkyOcclusionConstants {
+        east: east.extend(0.0).to_array(),
+        north: north.extend(0.0).to_array(),
+        counts: [count, scene.file.sky_light.rays, 0, 0],
+    };
+    let sky = pipes.map(|p| &p.sky_light);
+    let note = format!(
+        "{} elements x 2 sides x {} rays (patch {:.2} m)",
+        count,
+        scene.file.sky_light.rays,
+        scene.sky_geometry().elements.patch_size
+    );
+    compute_pass::add_with(
+        g,
+        "sky-occlusion",
+        Effect::SkyLight,
+        sky.map(|s| s.occlusion.clone()),
+        &[
+            (ids.elements, Access::ComputeRead),
+            (ids.bvh_nodes, Access::ComputeRead),
+            (ids.bvh_triangles, Access::ComputeRead),
+            (ids.transfer, Access::ComputeWrite),
+        ],
+        occlusion,
+        Dispatch::Linear(2 * count as u64),
+        |pass| {
+            let pass = pass.note(note);
+            match transfer_since {
+                Some(frame) => pass.reused(format!("geometry unchanged since frame {frame}")),
+                None => pass,
+            }
+        },
+    );
+    let irradiance = g.buffer("sky-element-irradiance", (2 * count as u64 * 16).max(16));
+    compute_pass::add(
+        g,
+        "sky-element-irradiance",
+        Effect::SkyLight,
+        sky.map(|s| s.element_irradiance.clone()),
+        &[(ids.transfer, Access::ComputeRead), (sky_sh, Access::ComputeRead), (irradiance, Access::ComputeWrite)],
+        ElementIrradianceConstants { counts: [2 * count, 0, 0, 0] },
+        Dispatch::Linear(2 * count as u64),
+    );
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    compute_pass::add(
+        g,
+        "ambient-occluded",
+        Effect::SkyLight,
+        sky.map(|s| s.ambient_occluded.clone()),
+        &[
+            (surface, Access::ComputeRead),
+            (gb.albedo, Access::ComputeRead),
+            (hdr, Access::ComputeReadWrite),
+            (ids.triangles, Access::ComputeRead),
+            (irradiance, Access::ComputeRead),
+        ],
+        AmbientOccludedConstants { size: [w, h, count, 0] },
+        Dispatch::Grid(w, h),
+    );
+}

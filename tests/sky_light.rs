@@ -1,0 +1,203 @@
+//! Sky light on the objects: sky occlusion against the path-traced truth, its CPU twin's
+//! conventions, and the hard cases.
+
+mod common;
+
+use common::cases::{cuboid, open_box, Case, Object};
+
+use daylit::cpu::path::PathSettings;
+use daylit::cpu::shadow::SunSampling;
+use daylit::cpu::CpuRenderer;
+use daylit::frame::FrameImages;
+use daylit::profile::Profiler;
+use daylit::renderer::GpuRenderer;
+use daylit::scene::description::SkyLightMode;
+use daylit::scene::{Aov, Scene};
+use glam::Vec3;
+
+fn default_scene(width: u32, height: u32, mode: SkyLightMode) -> Scene {
+    let mut scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/default.toml"))
+        .expect("the default scene loads");
+    scene.set_output_size(width, height);
+    scene.file.sky_light.mode = mode;
+    scene
+}
+
+fn direct(scene: &Scene) -> FrameImages {
+    let f = CpuRenderer::new(scene).render(scene, &[Aov::Depth], &mut Profiler::default());
+    assert!(f.find_non_finite().is_none());
+    f
+}
+
+/// The sun and the sky at the first surface, no interreflection: what `occluded` models.
+fn truth(scene: &Scene, spp: u32) -> (FrameImages, f64) {
+    let settings =
+        PathSettings { samples_per_pixel: spp, max_bounces: Some(0), seed: spp as u64, sun: SunSampling::Point };
+    let (f, noise) = CpuRenderer::new(scene)
+        .path_trace(scene, &[Aov::Depth], settings, &|| {}, &mut Profiler::default())
+        .expect("not interrupted");
+    (f, noise.relative)
+}
+
+fn luminance(p: &[f32; 4]) -> f64 {
+    (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) as f64
+}
+
+/// Mean per-pixel relative error of the HDR luminance over the pixels that see a surface.
+fn relative_error(image: &FrameImages, truth: &FrameImages) -> f64 {
+    let depth = &truth.aovs[&Aov::Depth];
+    let pixels: Vec<usize> = (0..depth.len()).filter(|&i| depth[i] > 0.0).collect();
+    pixels
+        .iter()
+        .map(|&i| {
+            let t = luminance(&truth.hdr[i]);
+            (luminance(&image.hdr[i]) - t).abs() / t.max(1e-6)
+        })
+        .sum::<f64>()
+        / pixels.len() as f64
+}
+
+#[test]
+fn occluded_sky_light_is_much_closer_to_the_truth_than_unoccluded_on_the_default_scene() {
+    let unoccluded = default_scene(96, 54, SkyLightMode::Unoccluded);
+    let occluded = default_scene(96, 54, SkyLightMode::Occluded);
+    let (reference, noise) = truth(&unoccluded, 1024);
+    let e_unoccluded = relative_error(&direct(&unoccluded), &reference);
+    let e_occluded = relative_error(&direct(&occluded), &reference);
+    eprintln!(
+        "mean relative error against the path-traced direct light (its noise {:.4}): unoccluded {e_unoccluded:.4}, occluded {e_occluded:.4}",
+        noise
+    );
+    assert!(noise < 0.02, "the truth's own noise {noise}");
+    assert!(e_occluded < e_unoccluded / 3.0, "occluded {e_occluded} against unoccluded {e_unoccluded}");
+}
+
+#[test]
+fn gpu_occlusion_and_shading_agree_with_the_cpu_twin_and_the_transfer_is_reused() {
+    let (instance, device) = common::gpu();
+    {
+        let scene = default_scene(96, 54, SkyLightMode::Occluded);
+        let mut r = GpuRenderer::new(device, &scene).unwrap();
+        r.captures.sky_transfer = true;
+        let gpu = r.render(&scene, &[Aov::Depth], 1, &mut Profiler::default()).unwrap();
+        assert!(gpu.find_non_finite().is_none());
+        let transfer = gpu.sky_transfer.clone().expect("captured");
+        // One twin for every render of this geometry: its transfers do not depend on the sky.
+        let twin_renderer = CpuRenderer::new(&scene);
+        let twin_frame = |s: &Scene| twin_renderer.render(s, &[Aov::Depth], &mut Profiler::default());
+        let cpu = &twin_renderer.sky_light().expect("occluded mode computes transfers").transfers;
+        assert_eq!(transfer.len(), 9 * cpu.len());
+        // Both trace the same rays against the same triangles with the same test; the two BVHs
+        // and the two f32 direction computations may still differ by a rounding step, so a ray
+        // grazing an edge could go either way: each such ray moves a coefficient by π/N · |Y_k|
+        // (at most 0.0077 at 128 rays). Allowed: one element side in a thousand, by at most
+        // four rays. (Measured: none; elements are inset from their triangles' edges so that
+        // no ray starts in another face's plane.)
+        let worst = |e: usize| (0..9).map(|k| (transfer[9 * e + k] - cpu[e][k]).abs()).fold(0.0f32, f32::max);
+        let differing = (0..cpu.len()).filter(|&e| worst(e) > 1e-4).count();
+        let max = (0..cpu.len()).map(worst).fold(0.0f32, f32::max);
+        eprintln!("{} of {} element sides differ by more than 1e-4 (worst {max:.4})", differing, cpu.len());
+        assert!(differing as f64 <= 0.002 * cpu.len() as f64, "{differing} of {}", cpu.len());
+        assert!(max <= 4.0 * 0.0077, "worst coefficient difference {max}");
+        // The shaded images agree as the backends do for unoccluded light.
+        let err = relative_error(&gpu, &twin_frame(&scene));
+        eprintln!("GPU against CPU twin, occluded: mean relative error {err:.5}");
+        assert!(err < 2e-3, "{err}");
+        // The second frame reuses the transfer: the pass is not run, and the image is the same.
+        let explain = daylit::graph::explain(&r.compile(&scene, &[Aov::Depth]));
+        assert!(explain.contains("reused    sky-occlusion"), "{explain}");
+        let again = r.render(&scene, &[Aov::Depth], 1, &mut Profiler::default()).unwrap();
+        assert_eq!(again.hdr, gpu.hdr, "a reused transfer shades the same");
+        // A new sun only redoes the per-element irradiance.
+        let mut evening = scene.clone();
+        evening.set_sun_direction(Vec3::new(-0.8, 0.3, 0.2));
+        let explain = daylit::graph::explain(&r.compile(&evening, &[Aov::Depth]));
+        assert!(explain.contains("reused    sky-occlusion") && explain.contains("scheduled sky-element-irradiance"));
+        let moved = r.render(&evening, &[Aov::Depth], 1, &mut Profiler::default()).unwrap();
+        let err = relative_error(&moved, &twin_frame(&evening));
+        assert!(err < 2e-3, "after the sun moved: {err}");
+    }
+    common::assert_no_validation_messages(&instance);
+}
+
+/// GPU and CPU twin of a case in occluded mode: no NaN or Inf in the image or any AOV, no
+/// validation message, and the two agree.
+fn gpu_matches_twin(scene: &Scene, what: &str) -> (FrameImages, FrameImages) {
+    let (instance, device) = common::gpu();
+    let aovs = [Aov::Depth, Aov::Normal, Aov::Albedo, Aov::Visibility];
+    let gpu = {
+        let mut r = GpuRenderer::new(device, scene).unwrap();
+        r.render(scene, &aovs, 1, &mut Profiler::default()).unwrap()
+    };
+    common::assert_no_validation_messages(&instance);
+    let cpu = CpuRenderer::new(scene).render(scene, &aovs, &mut Profiler::default());
+    for f in [&gpu, &cpu] {
+        assert!(f.find_non_finite().is_none(), "{what}: NaN or Inf in {:?}", f.find_non_finite());
+    }
+    let err = relative_error(&gpu, &cpu);
+    eprintln!("{what}: GPU against CPU twin {err:.5}");
+    assert!(err < 2e-3, "{what}: GPU against CPU twin {err}");
+    (gpu, cpu)
+}
+
+#[test]
+fn hard_cases_stay_finite_and_the_twins_agree() {
+    // Sun below the horizon: sky light only.
+    let mut night = default_scene(64, 36, SkyLightMode::Occluded);
+    night.set_sun(daylit::sun::SunPosition::from_elevation_azimuth(-4.0, 80.0));
+    gpu_matches_twin(&night, "sun 4 deg below the horizon");
+    // Overcast.
+    let mut overcast = default_scene(64, 36, SkyLightMode::Occluded);
+    overcast.file.sky.turbidity = 10.0;
+    overcast.set_sun_direction(overcast.lighting.sun_direction.0);
+    gpu_matches_twin(&overcast, "turbidity 10");
+    // Albedo 0 and 1 everywhere.
+    for albedo in [0.0f32, 1.0] {
+        let mut s = default_scene(64, 36, SkyLightMode::Occluded);
+        let mut g = s.geometry.clone();
+        g.vertices.iter_mut().for_each(|v| v.albedo = [albedo; 3]);
+        s.set_geometry(g);
+        gpu_matches_twin(&s, &format!("albedo {albedo}"));
+    }
+}
+
+/// A closed room lit only through an opening in its roof, the camera inside, the sun below
+/// the horizon: the sky through the slot is the only light.
+fn room(offset: Vec3) -> Scene {
+    let mut case = Case::new([0.3, 1.0, 0.2], [1.5, 0.3, 1.2], Vec3::new(0.3, -0.2, 0.2));
+    case.size = (48, 36);
+    case.vfov_deg = 80.0;
+    case.ground = None;
+    let room = open_box(Vec3::new(-2.0, 0.0, -2.0), Vec3::new(4.0, 2.5, 4.0));
+    // A roof over most of the opening: the sky comes in through a 1 m slot.
+    let roof = cuboid(Vec3::new(-2.0, 2.5, -2.0), Vec3::new(3.0, 0.1, 4.0));
+    case.objects.push(Object::caster("roof", roof).at(offset.as_dvec3().to_array()));
+    case.objects.push(Object::caster("room", room).at(offset.as_dvec3().to_array()));
+    case.eye += offset.as_dvec3();
+    case.target += offset.as_dvec3();
+    let mut scene = case.scene();
+    scene.file.sky_light.mode = SkyLightMode::Occluded;
+    scene.file.sky_light.patch_size_m = 0.25;
+    scene
+}
+
+#[test]
+fn a_room_lit_through_a_slot_gets_the_sky_it_sees_even_10_km_from_the_origin() {
+    let scene = room(Vec3::ZERO);
+    let (gpu, _) = gpu_matches_twin(&scene, "room lit through a slot");
+    let mut open = scene.clone();
+    open.file.sky_light.mode = SkyLightMode::Unoccluded;
+    let (reference, noise) = truth(&open, 1024);
+    let e_open = relative_error(&direct(&open), &reference);
+    let e_occluded = relative_error(&gpu, &reference);
+    eprintln!("room: unoccluded {e_open:.3}, occluded {e_occluded:.3} (truth noise {noise:.4})");
+    // Unoccluded light fills the room with the whole sky; occluded light lets in what the slot
+    // shows. (The truth's own noise is high here: few cosine samples find the slot.)
+    assert!(e_open > 5.0 * e_occluded && e_occluded < 0.08, "unoccluded {e_open}, occluded {e_occluded}");
+    // 10 km out, the same room shades the same.
+    let far = room(Vec3::new(10_000.0, 0.0, 7_000.0));
+    let (far_gpu, _) = gpu_matches_twin(&far, "room 12 km from the origin");
+    let e_far = relative_error(&far_gpu, &gpu);
+    eprintln!("room 12 km out against at the origin: {e_far:.4}");
+    assert!(e_far < 0.02, "{e_far}");
+}
