@@ -107,6 +107,23 @@ fn open_box_seen_from_above() {
 }
 
 #[test]
+fn camera_inside_an_open_box_lit_through_its_top() {
+    // The sun shines in through the open top onto the floor the camera, standing inside,
+    // looks at: the camera is inside the volumes of the walls' top edges.
+    let mut case = Case::new([0.3, 1.0, 0.2], [1.5, 0.3, 1.2], Vec3::new(0.3, 1.0, 0.2));
+    case.size = (48, 36);
+    case.vfov_deg = 80.0;
+    case.ground = None;
+    case.objects.push(Object::caster("room", open_box(Vec3::new(-2.0, 0.0, -2.0), Vec3::new(4.0, 2.5, 4.0))));
+    let scene = case.scene();
+    // "auto" counts depth-fail here (the near plane lies inside the box's volume). The floor
+    // is a back-facing triangle of an open caster: its near cap, wound the other way, once
+    // rasterised a hair off the floor and left streaks of false shadow (87% agreement).
+    let (agree, shadowed) = check("camera inside an open box", &scene);
+    assert!(shadowed > 100 && agree > 0.9999, "{agree}");
+}
+
+#[test]
 fn non_manifold_fin_with_inconsistent_winding_and_a_vertex_touch() {
     let mut case = Case::new([6.0, 5.0, 7.0], [0.0, 1.0, 0.0], OBLIQUE);
     case.objects.push(Object::caster("fin", fin(Vec3::new(0.0, 0.0, 0.0))));
