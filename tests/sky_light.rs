@@ -201,3 +201,27 @@ fn a_room_lit_through_a_slot_gets_the_sky_it_sees_even_10_km_from_the_origin() {
     eprintln!("room 12 km out against at the origin: {e_far:.4}");
     assert!(e_far < 0.02, "{e_far}");
 }
+
+#[test]
+fn the_graph_says_why_sky_occlusion_does_not_run() {
+    let explain = |s: &Scene| daylit::graph::explain(&daylit::renderer::compile_for_explain(s, &[]));
+    let unoccluded = default_scene(64, 36, SkyLightMode::Unoccluded);
+    assert!(explain(&unoccluded)
+        .contains("skipped   sky-occlusion            [sky occlusion] sky_light.mode is \"unoccluded\""));
+    // Looking straight up from beside the objects: no surface in view.
+    let mut up = default_scene(64, 36, SkyLightMode::Occluded);
+    let desc = daylit::scene::description::CameraDesc {
+        position: [0.0, 30.0, 0.0],
+        target: [0.001, 60.0, 0.0],
+        vfov_deg: 30.0,
+        intrinsics: None,
+        near_m: None,
+    };
+    up.camera = daylit::scene::Camera::from_desc(&desc, 64, 36).unwrap();
+    let text = explain(&up);
+    assert!(
+        text.contains("skipped   sky-occlusion") && text.contains("no surface in view receives sky light"),
+        "{text}"
+    );
+    assert!(explain(&default_scene(64, 36, SkyLightMode::Occluded)).contains("scheduled sky-occlusion"));
+}

@@ -27,6 +27,9 @@ pub enum Effect {
     Sky,
     /// Light from the whole sky on surfaces (constant ambient until sky irradiance lands).
     SkyLight,
+    /// How much of the sky each surface sees (the occluded sky light's precomputation and
+    /// lookup).
+    SkyOcclusion,
     /// Direct sunlight on surfaces.
     SunShading,
     /// The visibility image: the sun's facing test on every surface (what the frame uses when
@@ -48,6 +51,7 @@ impl Effect {
             Effect::Surfaces => "surfaces",
             Effect::Sky => "sky",
             Effect::SkyLight => "sky light",
+            Effect::SkyOcclusion => "sky occlusion",
             Effect::SunShading => "sun shading",
             Effect::Visibility => "visibility",
             Effect::Shadows => "shadows",

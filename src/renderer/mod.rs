@@ -100,6 +100,7 @@ pub fn effect_policy(scene: &Scene) -> EffectPolicy {
         policy.disable(Effect::Shadows, reason);
     }
     shadows::policy(scene, &mut policy);
+    sky_light::policy(scene, &mut policy);
     policy
 }
 
@@ -224,8 +225,13 @@ pub fn build_frame_graph(
         (geometry.indices, SceneBuffer::Indices),
         (geometry.face_normals, SceneBuffer::FaceNormals),
     ];
-    let sky_light =
-        (scene.file.sky_light.mode != SkyLightMode::Unoccluded).then(|| sky_light::import(&mut g, scene, &mut imports));
+    let sky_light = if scene.file.sky_light.mode == SkyLightMode::Unoccluded {
+        // Declared so that `--explain` says why it does not run.
+        g.pass("sky-occlusion", Effect::SkyOcclusion);
+        None
+    } else {
+        Some(sky_light::import(&mut g, scene, &mut imports))
+    };
     let gb = gbuffer::add(&mut g, scene, pipes, &geometry, sky_light.as_ref().map(|s| s.triangles));
     let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &geometry, &mut imports, captures);
     let (hdr, sky, sky_params) =

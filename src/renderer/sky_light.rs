@@ -121,6 +121,17 @@ pub fn import(
     }
 }
 
+/// Leaves the occluded sky light's passes out, with the reason, where nothing needs them.
+pub fn policy(scene: &Scene, policy: &mut crate::graph::EffectPolicy) {
+    if scene.file.sky_light.mode == crate::scene::description::SkyLightMode::Unoccluded {
+        policy.disable(Effect::SkyOcclusion, "sky_light.mode is \"unoccluded\": the SH irradiance at the normal");
+    }
+    let g = &scene.geometry;
+    if !g.objects.iter().any(|o| o.index_count > 0 && super::shadows::visible(scene, o)) {
+        policy.disable(Effect::SkyOcclusion, "no surface in view receives sky light");
+    }
+}
+
 /// Declares the occlusion (or its reuse), the per-element irradiance and the ambient pass.
 #[allow(clippy::too_many_arguments)]
 pub fn add(
@@ -151,7 +162,7 @@ pub fn add(
     compute_pass::add_with(
         g,
         "sky-occlusion",
-        Effect::SkyLight,
+        Effect::SkyOcclusion,
         sky.map(|s| s.occlusion.clone()),
         &[
             (ids.elements, Access::ComputeRead),
@@ -173,7 +184,7 @@ pub fn add(
     compute_pass::add(
         g,
         "sky-element-irradiance",
-        Effect::SkyLight,
+        Effect::SkyOcclusion,
         sky.map(|s| s.element_irradiance.clone()),
         &[(ids.transfer, Access::ComputeRead), (sky_sh, Access::ComputeRead), (irradiance, Access::ComputeWrite)],
         ElementIrradianceConstants { counts: [2 * count, 0, 0, 0] },
@@ -183,7 +194,7 @@ pub fn add(
     compute_pass::add(
         g,
         "ambient-occluded",
-        Effect::SkyLight,
+        Effect::SkyOcclusion,
         sky.map(|s| s.ambient_occluded.clone()),
         &[
             (surface, Access::ComputeRead),

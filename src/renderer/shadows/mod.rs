@@ -83,7 +83,7 @@ pub fn policy(scene: &Scene, policy: &mut EffectPolicy) {
 }
 
 /// Whether any part of an object's bounding box can be in the camera's view.
-fn visible(scene: &Scene, object: &crate::scene::geometry::ObjectRange) -> bool {
+pub(crate) fn visible(scene: &Scene, object: &crate::scene::geometry::ObjectRange) -> bool {
     let (lo, hi) = scene.geometry.object_bounds(object);
     scene.camera.frustum().intersects_box(lo.as_dvec3(), hi.as_dvec3())
 }
