@@ -26,6 +26,8 @@ pub struct FrameImages {
     /// The sky occlusion's transfers (9 per element, front sides then back sides), when the
     /// renderer was asked to capture them.
     pub sky_transfer: Option<Vec<f32>>,
+    /// Radiosity's residual Σ|ΔB| (luminance over element sides) after each iteration.
+    pub radiosity_residuals: Option<Vec<f64>>,
 }
 
 /// A shadow-map frame's intermediate results (tests hold the compute filters to their twins).

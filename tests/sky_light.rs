@@ -146,6 +146,10 @@ fn hard_cases_stay_finite_and_the_twins_agree() {
     let mut night = default_scene(64, 36, SkyLightMode::Occluded);
     night.set_sun(daylit::sun::SunPosition::from_elevation_azimuth(-4.0, 80.0));
     gpu_matches_twin(&night, "sun 4 deg below the horizon");
+    night.file.sky_light.mode = SkyLightMode::Radiosity;
+    let (gpu, _) = gpu_matches_twin(&night, "sun below the horizon, radiosity");
+    let r = gpu.radiosity_residuals.expect("radiosity reports its residual");
+    assert!(r.windows(2).all(|w| w[1] < w[0]) && r.last().unwrap() / r[0] < 1e-3, "sky only still converges: {r:?}");
     // Overcast.
     let mut overcast = default_scene(64, 36, SkyLightMode::Occluded);
     overcast.file.sky.turbidity = 10.0;
@@ -224,4 +228,101 @@ fn the_graph_says_why_sky_occlusion_does_not_run() {
         "{text}"
     );
     assert!(explain(&default_scene(64, 36, SkyLightMode::Occluded)).contains("scheduled sky-occlusion"));
+}
+
+/// The full truth: every bounce, ended by Russian roulette.
+fn full_truth(scene: &Scene, spp: u32) -> (FrameImages, f64) {
+    let settings = PathSettings { samples_per_pixel: spp, max_bounces: None, seed: 5, sun: SunSampling::Point };
+    let (f, noise) = CpuRenderer::new(scene)
+        .path_trace(scene, &[Aov::Depth], settings, &|| {}, &mut Profiler::default())
+        .expect("not interrupted");
+    (f, noise.relative)
+}
+
+#[test]
+fn radiosity_error_against_the_full_truth() {
+    let unoccluded = default_scene(96, 54, SkyLightMode::Unoccluded);
+    let (reference, noise) = full_truth(&unoccluded, 1024);
+    let mut errors = Vec::new();
+    for mode in [SkyLightMode::Unoccluded, SkyLightMode::Occluded, SkyLightMode::Radiosity] {
+        let s = default_scene(96, 54, mode);
+        let t = std::time::Instant::now();
+        let e = relative_error(&direct(&s), &reference);
+        eprintln!("{mode:?}: {e:.4} ({:?})", t.elapsed());
+        errors.push(e);
+    }
+    eprintln!("truth noise {noise:.4}");
+    assert!(errors[2] < errors[0] / 3.0, "{errors:?}");
+}
+
+#[test]
+fn gpu_radiosity_agrees_with_its_twin_and_its_residual_falls() {
+    let (instance, device) = common::gpu();
+    {
+        let scene = default_scene(96, 54, SkyLightMode::Radiosity);
+        let mut r = GpuRenderer::new(device, &scene).unwrap();
+        let gpu = r.render(&scene, &[Aov::Depth], 1, &mut Profiler::default()).unwrap();
+        assert!(gpu.find_non_finite().is_none());
+        let cpu = CpuRenderer::new(&scene).render(&scene, &[Aov::Depth], &mut Profiler::default());
+        let err = relative_error(&gpu, &cpu);
+        let (g, c) = (gpu.radiosity_residuals.clone().unwrap(), cpu.radiosity_residuals.clone().unwrap());
+        eprintln!("radiosity GPU against CPU twin: {err:.5}; residuals GPU {g:.3?}, CPU {c:.3?}");
+        // The links are the same rays through two BVHs: a ray that meets two triangles at one
+        // edge may take either, whose elements hold nearly the same radiance; the residuals,
+        // sums of each iteration's change, follow within 2%.
+        assert!(err < 2e-3, "{err}");
+        assert_eq!(g.len(), scene.file.sky_light.iterations as usize);
+        for (a, b) in g.iter().zip(&c) {
+            assert!((a - b).abs() <= 0.02 * b.max(1e-9), "GPU residual {a} against CPU {b}");
+        }
+        assert!(g.windows(2).all(|w| w[1] < w[0]), "the residual falls every iteration: {g:?}");
+        assert!(g.last().unwrap() / g[0] < 1e-3, "{g:?}");
+        // The second frame reuses the links.
+        let explain = daylit::graph::explain(&r.compile(&scene, &[]));
+        assert!(explain.contains("reused    radiosity-links"), "{explain}");
+    }
+    common::assert_no_validation_messages(&instance);
+}
+
+#[test]
+fn radiosity_conserves_energy_at_albedo_one_and_adds_nothing_at_albedo_zero() {
+    // The white room lit through a slot: every bounce stays inside, so the solve converges
+    // slowly, but monotonically, and no element side ever gets brighter than the sky.
+    let mut white = room(Vec3::ZERO);
+    white.file.sky_light.mode = SkyLightMode::Radiosity;
+    white.file.sky_light.iterations = 40;
+    white.file.sky.model = daylit::sky::model::SkyModel::Constant;
+    white.file.sky.background = [0.8, 1.0, 1.3];
+    white.set_sun_direction(white.lighting.sun_direction.0);
+    let mut g = white.geometry.clone();
+    g.vertices.iter_mut().for_each(|v| v.albedo = [1.0; 3]);
+    white.set_geometry(g);
+    let cpu = CpuRenderer::new(&white);
+    let sky = cpu.sky_light().unwrap();
+    let frame = sky.frame(&white, &cpu);
+    let solution = frame.bounce.as_ref().unwrap();
+    let r = &solution.residuals;
+    assert!(r.windows(2).all(|w| w[1] <= w[0]), "residual must not grow: {r:?}");
+    // Nothing emits and nothing absorbs: the exact solution is the sky's radiance everywhere,
+    // which the iteration approaches from below. Over all elements B stays below the sky; one
+    // element alone can overshoot, where its 16 link rays and its 128 transfer rays disagree
+    // on how much of its view is sky (each is an unbiased estimate, not the same one).
+    let brightest = solution.b.iter().map(|b| b.z).fold(0.0f32, f32::max);
+    let mean = solution.b.iter().map(|b| b.z).sum::<f32>() / solution.b.len() as f32;
+    eprintln!(
+        "white room: residual {:.3e} -> {:.3e}, blue of B: mean {mean:.3}, brightest {brightest:.3} (sky 1.3)",
+        r[0],
+        r.last().unwrap()
+    );
+    assert!(brightest.is_finite() && mean <= 1.3, "energy grew: mean {mean}");
+    assert!(mean > 0.5 * 1.3, "the bounces fill the room: {mean}");
+    let (gpu, _) = gpu_matches_twin(&white, "white room, radiosity");
+    assert!(gpu.radiosity_residuals.unwrap().windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-6)));
+    // Black everywhere: radiosity adds nothing to the occluded sky light.
+    let mut black = default_scene(64, 36, SkyLightMode::Radiosity);
+    let mut g = black.geometry.clone();
+    g.vertices.iter_mut().for_each(|v| v.albedo = [0.0; 3]);
+    black.set_geometry(g);
+    let (gpu, _) = gpu_matches_twin(&black, "albedo 0, radiosity");
+    assert!(gpu.radiosity_residuals.unwrap().iter().all(|r| *r == 0.0));
 }

@@ -1,4 +1,5 @@
-// Any-hit traversal of the flat BVH of src/skylight/bvh.rs (mirrors `Bvh::occluded`). The
+// Traversal of the flat BVH of src/skylight/bvh.rs: any hit (mirrors `Bvh::occluded`) and,
+// with BVH_IDS_BINDING defined, any hit on shadow casters only and the closest hit. The
 // includer defines BVH_NODES_BINDING and BVH_TRIANGLES_BINDING.
 #ifndef DAYLIT_BVH_GLSL
 #define DAYLIT_BVH_GLSL
@@ -11,6 +12,10 @@ struct BvhNode {
 };
 layout(binding = BVH_NODES_BINDING, std430) readonly buffer BvhNodes { BvhNode nodes[]; };
 layout(binding = BVH_TRIANGLES_BINDING, std430) readonly buffer BvhTriangles { vec4 corners[]; };
+#ifdef BVH_IDS_BINDING
+// Per triangle in leaf order: its scene index, bit 31 set where it casts shadows.
+layout(binding = BVH_IDS_BINDING, std430) readonly buffer BvhIds { uint ids[]; };
+#endif
 
 #define BVH_STACK 49
 
@@ -42,7 +47,8 @@ float bvh_intersect(uint tri, vec3 origin, vec3 dir) {
     return dot(e2, q) * inv;
 }
 
-bool bvh_occluded(vec3 origin, vec3 dir, float t_min, float t_max) {
+// Whether the ray meets a triangle at t in (t_min, t_max); only shadow casters if asked.
+bool bvh_occluded_by(vec3 origin, vec3 dir, float t_min, float t_max, bool casters_only) {
     if (nodes.length() == 0) return false;
     vec3 inv = 1.0 / dir;
     uint stack[BVH_STACK];
@@ -56,6 +62,9 @@ bool bvh_occluded(vec3 origin, vec3 dir, float t_min, float t_max) {
         uint count = nodes[index].count, link = nodes[index].right_or_first;
         if (count > 0u) {
             for (uint k = 0u; k < count; k++) {
+#ifdef BVH_IDS_BINDING
+                if (casters_only && (ids[link + k] & 0x80000000u) == 0u) continue;
+#endif
                 float t = bvh_intersect(link + k, origin, dir);
                 if (t > t_min && t < t_max) return true;
             }
@@ -67,5 +76,56 @@ bool bvh_occluded(vec3 origin, vec3 dir, float t_min, float t_max) {
     }
     return false;
 }
+
+bool bvh_occluded(vec3 origin, vec3 dir, float t_min, float t_max) {
+    return bvh_occluded_by(origin, dir, t_min, t_max, false);
+}
+
+#ifdef BVH_IDS_BINDING
+// Möller-Trumbore's u, v (weights of corners 1 and 2) of a hit.
+vec2 bvh_barycentric(uint tri, vec3 origin, vec3 dir) {
+    vec3 v0 = corners[3u * tri].xyz;
+    vec3 e1 = corners[3u * tri + 1u].xyz - v0;
+    vec3 e2 = corners[3u * tri + 2u].xyz - v0;
+    vec3 p = cross(dir, e2);
+    float inv = 1.0 / dot(e1, p);
+    vec3 s = origin - v0;
+    vec3 q = cross(s, e1);
+    return vec2(dot(s, p) * inv, dot(dir, q) * inv);
+}
+
+// The closest hit at t > 0 (a leaf-order triangle); false when the ray escapes.
+bool bvh_closest(vec3 origin, vec3 dir, out uint hit) {
+    hit = 0u;
+    if (nodes.length() == 0) return false;
+    vec3 inv = 1.0 / dir;
+    float best = uintBitsToFloat(0x7F800000u);
+    bool found = false;
+    uint stack[BVH_STACK];
+    uint top = 1u;
+    stack[0] = 0u;
+    while (top > 0u) {
+        top -= 1u;
+        uint index = stack[top];
+        if (!slab(nodes[index].lo, nodes[index].hi, origin, inv, 0.0, best)) continue;
+        uint count = nodes[index].count, link = nodes[index].right_or_first;
+        if (count > 0u) {
+            for (uint k = 0u; k < count; k++) {
+                float t = bvh_intersect(link + k, origin, dir);
+                if (t > 0.0 && t < best) {
+                    best = t;
+                    hit = link + k;
+                    found = true;
+                }
+            }
+        } else if (top + 2u <= BVH_STACK) {
+            stack[top] = link;
+            stack[top + 1u] = index + 1u;
+            top += 2u;
+        }
+    }
+    return found;
+}
+#endif
 
 #endif

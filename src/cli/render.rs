@@ -80,7 +80,8 @@ pub struct SceneOverrides {
     #[arg(long, value_enum)]
     pub shadows: Option<crate::scene::ShadowTechnique>,
     /// How sky light reaches surfaces, overriding `[sky_light] mode`: `unoccluded` (the SH
-    /// irradiance at the normal) or `occluded` (only the sky each surface sees).
+    /// irradiance at the normal), `occluded` (only the sky each surface sees) or `radiosity`
+    /// (that and the light surfaces pass on to each other).
     #[arg(long, value_enum)]
     pub sky_light: Option<crate::scene::description::SkyLightMode>,
 }

@@ -56,6 +56,18 @@ pub struct CpuRenderer {
     sky_light: Option<sky_light::CpuSkyLight>,
 }
 
+impl crate::skylight::radiosity::Tracer for CpuRenderer {
+    fn closest(&self, origin: Vec3, dir: Vec3) -> Option<(u32, f32, f32, bool)> {
+        let (tri, _, u, v) = self.closest_hit_from(origin, dir, 0.0)?;
+        let t = &self.triangles[tri];
+        let face = Vec3::from((t.v1 - t.v0).cross(t.v2 - t.v0));
+        Some((tri as u32, u, v, face.dot(dir) > 0.0))
+    }
+    fn shadowed(&self, origin: Vec3, dir: Vec3) -> bool {
+        self.occluded(origin, dir, f32::INFINITY)
+    }
+}
+
 /// The sky's occluder: every triangle of the twin's BVH.
 struct AnyTriangle<'a>(&'a CpuRenderer);
 
@@ -99,7 +111,7 @@ impl CpuRenderer {
         let casts = g.triangle_object.iter().map(|&o| g.objects[o as usize].casts_shadows).collect();
         let mut twin = Self { triangles, bvh, casts, sky_light: None };
         if scene.file.sky_light.mode != SkyLightMode::Unoccluded {
-            twin.sky_light = Some(sky_light::CpuSkyLight::new(scene, &AnyTriangle(&twin)));
+            twin.sky_light = Some(sky_light::CpuSkyLight::new(scene, &AnyTriangle(&twin), &twin));
         }
         twin
     }
@@ -249,8 +261,7 @@ impl CpuRenderer {
             let tracer = shadow::ShadowTracer::new(self, scene, sun);
             samples.par_iter().enumerate().map(|(i, s)| tracer.visibility(s, i as u64)).collect()
         });
-        let sky_irradiance: Option<Vec<Vec3>> =
-            self.sky_light.as_ref().map(|s| profiler.cpu("cpu sky irradiance", |_| s.irradiance(scene)));
+        let sky_frame = self.sky_light.as_ref().map(|s| profiler.cpu("cpu sky light", |_| s.frame(scene, self)));
         let hdr: Vec<[f32; 4]> = profiler.cpu("cpu shading", |_| {
             samples
                 .par_iter()
@@ -262,11 +273,13 @@ impl CpuRenderer {
                         let v = l.scene_to_enu(ray);
                         return (l.sky.radiance(v) + l.sky.sun_disc(v)).as_vec3().extend(1.0).to_array();
                     }
-                    let e = match (&self.sky_light, &sky_irradiance) {
-                        (Some(sky), Some(per_element)) => sky.at(per_element, scene, s),
-                        _ => sh::irradiance(&l.sky_sh, l.scene_to_enu(s.normal)).as_vec3(),
+                    let (e, bounce) = match (&self.sky_light, &sky_frame) {
+                        (Some(sky), Some(f)) => {
+                            (sky.at(&f.sky, scene, s), f.bounce.as_ref().map_or(Vec3::ZERO, |b| sky.at(&b.g, scene, s)))
+                        }
+                        _ => (sh::irradiance(&l.sky_sh, l.scene_to_enu(s.normal)).as_vec3(), Vec3::ZERO),
                     };
-                    let mut c = shading::ambient_term(s.albedo, e / std::f32::consts::PI);
+                    let mut c = shading::ambient_term(s.albedo, e / std::f32::consts::PI + bounce);
                     if sun_on {
                         c += shading::sun_term(s.albedo, s.normal, l.sun_direction.0, l.sun_colour, v);
                     }
@@ -295,6 +308,7 @@ impl CpuRenderer {
             silhouettes: None,
             shadow_maps: None,
             sky_transfer: None,
+            radiosity_residuals: sky_frame.as_ref().and_then(|f| f.bounce.as_ref().map(|b| b.residuals.clone())),
         }
     }
 

@@ -189,6 +189,7 @@ impl GpuRenderer {
         // What this frame computes that later frames keep (the submission's end-of-frame
         // barrier makes its writes visible to them).
         let computes_transfer = graph.is_scheduled("sky-occlusion");
+        let computes_links = graph.is_scheduled("radiosity-links");
         let ctx = &mut self.frames[index];
         let mut record = ctx.bind(&graph, imports, readbacks, uploads)?;
         profiler.cpu("record", |_| ctx.record(graph, &mut record))?;
@@ -196,6 +197,9 @@ impl GpuRenderer {
         ctx.frame_number = profiler.frame;
         if computes_transfer {
             self.reuse.sky_transfer_since = Some(profiler.frame);
+        }
+        if computes_links {
+            self.reuse.radiosity_links_since = Some(profiler.frame);
         }
         Ok(())
     }
@@ -373,6 +377,7 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
         silhouettes: None,
         shadow_maps: None,
         sky_transfer: None,
+        radiosity_residuals: None,
     };
     for (rb, buffer) in &ctx.readbacks {
         let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;
@@ -380,6 +385,13 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
         match rb.kind {
             ReadbackKind::Hdr => frame.hdr = bytemuck::pod_collect_to_vec(bytes),
             ReadbackKind::SkyTransfer => frame.sky_transfer = Some(floats()),
+            ReadbackKind::RadiosityResidual(iterations) => {
+                let f = floats();
+                let per = f.len() / iterations.max(1) as usize;
+                frame.radiosity_residuals = Some(
+                    f.chunks(per.max(1)).take(iterations as usize).map(|c| c.iter().map(|&x| x as f64).sum()).collect(),
+                );
+            }
             ReadbackKind::Ldr => frame.ldr = bytemuck::pod_collect_to_vec(bytes),
             ReadbackKind::SkySh => {
                 let f = floats();

@@ -52,15 +52,26 @@ pub fn add(
     pipes: Option<&Arc<Pipelines>>,
     gb: &Gbuffer,
     visibility: ResourceId,
-    sky_light: Option<(&super::sky_light::SkyLightIds, Option<u32>)>,
-) -> (ResourceId, super::sky::SkyIds, super::sky::SkyParams) {
+    sky_light: Option<(&super::sky_light::SkyLightIds, super::Reuse)>,
+) -> (ResourceId, super::sky::SkyIds, super::sky::SkyParams, Option<ResourceId>) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let l = &scene.lighting;
     let hdr = g.image("hdr", w, h, HDR_FORMAT);
     let (sky, params) = super::sky::add(g, scene, pipes, gb, hdr);
 
-    if let Some((ids, since)) = sky_light {
-        super::sky_light::add(g, scene, pipes, gb, ids, sky.sh, hdr, since);
+    let mut residual = None;
+    if let Some((ids, reuse)) = sky_light {
+        residual = super::sky_light::add(
+            g,
+            scene,
+            pipes,
+            gb,
+            ids,
+            sky.sh,
+            hdr,
+            reuse.sky_transfer_since,
+            reuse.radiosity_links_since,
+        );
     } else {
         add_unoccluded(g, scene, pipes, gb, hdr, sky.sh);
     }
@@ -84,7 +95,7 @@ pub fn add(
         sun,
         Dispatch::Grid(w, h),
     );
-    (hdr, sky, params)
+    (hdr, sky, params, residual)
 }
 
 /// Sky light from the SH irradiance at each pixel's normal, unoccluded.

@@ -122,6 +122,10 @@ pub enum SceneBuffer {
     SkyBvhTriangles,
     /// Written on the GPU by `sky-occlusion` and kept while the geometry stays.
     SkyTransfer,
+    SkyMaterials,
+    SkyBvhIds,
+    /// Written on the GPU by `radiosity-links` and kept while the geometry stays.
+    SkyLinks,
 }
 
 impl SceneBuffer {
@@ -137,7 +141,10 @@ impl SceneBuffer {
             | SceneBuffer::SkyTriangles
             | SceneBuffer::SkyBvhNodes
             | SceneBuffer::SkyBvhTriangles
-            | SceneBuffer::SkyTransfer => {
+            | SceneBuffer::SkyTransfer
+            | SceneBuffer::SkyMaterials
+            | SceneBuffer::SkyBvhIds
+            | SceneBuffer::SkyLinks => {
                 let bytes = sky_light::scene_buffer_bytes(scene, self).unwrap_or_default();
                 // The transfer is read back by tests (TRANSFER_SRC).
                 (bytes, U::STORAGE_BUFFER | U::TRANSFER_SRC)
@@ -170,6 +177,9 @@ impl SceneBuffer {
             SceneBuffer::SkyBvhNodes => "sky-bvh-nodes",
             SceneBuffer::SkyBvhTriangles => "sky-bvh-triangles",
             SceneBuffer::SkyTransfer => "sky-transfer",
+            SceneBuffer::SkyMaterials => "sky-materials",
+            SceneBuffer::SkyBvhIds => "sky-bvh-ids",
+            SceneBuffer::SkyLinks => "radiosity-links",
         }
     }
 }
@@ -201,6 +211,8 @@ pub struct Captures {
 pub struct Reuse {
     /// The frame since which the sky transfer buffer holds this geometry's transfers.
     pub sky_transfer_since: Option<u32>,
+    /// The frame since which the radiosity links hold this geometry's.
+    pub radiosity_links_since: Option<u32>,
 }
 
 /// Declares this frame's passes. With `pipes == None` the passes are declared but record
@@ -234,8 +246,8 @@ pub fn build_frame_graph(
     };
     let gb = gbuffer::add(&mut g, scene, pipes, &geometry, sky_light.as_ref().map(|s| s.triangles));
     let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &geometry, &mut imports, captures);
-    let (hdr, sky, sky_params) =
-        lighting::add(&mut g, scene, pipes, &gb, visibility, sky_light.as_ref().map(|s| (s, reuse.sky_transfer_since)));
+    let (hdr, sky, sky_params, residual) =
+        lighting::add(&mut g, scene, pipes, &gb, visibility, sky_light.as_ref().map(|s| (s, reuse)));
     let mut uploads = vec![(sky.params, bytemuck::bytes_of(&sky_params).to_vec())];
     uploads.extend(shadow_plan.uploads);
     let ldr = lighting::add_tonemap(&mut g, scene, pipes, hdr);
@@ -246,6 +258,16 @@ pub fn build_frame_graph(
         readback::add_buffer(&mut g, ReadbackKind::SkySh, sky.sh, sky::SH_BYTES),
     ];
     readbacks.extend(shadow_plan.readbacks);
+    if let (Some(residual), Some(s)) = (residual, &sky_light) {
+        let iterations = s.radiosity.as_ref().map_or(1, |r| r.iterations);
+        let bytes = sky_light::residual_bytes(s.element_count, iterations);
+        readbacks.push(readback::add_buffer(
+            &mut g,
+            ReadbackKind::RadiosityResidual(iterations),
+            residual,
+            bytes.max(16),
+        ));
+    }
     if let (Some(s), true) = (&sky_light, captures.sky_transfer) {
         let bytes = 2 * s.element_count as u64 * sky_light::TRANSFER_BYTES_PER_ELEMENT;
         readbacks.push(readback::add_buffer(&mut g, ReadbackKind::SkyTransfer, s.transfer, bytes.max(16)));

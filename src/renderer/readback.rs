@@ -25,6 +25,8 @@ pub enum ReadbackKind {
     ShadowLayerBounds,
     /// The sky occlusion's transfer buffer (9 floats per element and side), for tests.
     SkyTransfer,
+    /// Radiosity's residual: per iteration (of this many), one partial sum per work group.
+    RadiosityResidual(u32),
 }
 
 #[derive(Debug, Clone, Copy)]

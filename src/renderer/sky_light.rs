@@ -24,6 +24,10 @@ pub struct SkyLightPipelines {
     pub occlusion: Arc<Pipeline>,
     pub element_irradiance: Arc<Pipeline>,
     pub ambient_occluded: Arc<Pipeline>,
+    pub radiosity_links: Arc<Pipeline>,
+    pub radiosity_sources: Arc<Pipeline>,
+    pub radiosity_gather: Arc<Pipeline>,
+    pub ambient_radiosity: Arc<Pipeline>,
 }
 
 impl SkyLightPipelines {
@@ -33,6 +37,10 @@ impl SkyLightPipelines {
             occlusion: compute("sky-occlusion", shaders::SKY_LIGHT_OCCLUSION_COMP)?,
             element_irradiance: compute("sky-element-irradiance", shaders::SKY_LIGHT_ELEMENT_IRRADIANCE_COMP)?,
             ambient_occluded: compute("ambient-occluded", shaders::SKY_LIGHT_AMBIENT_OCCLUDED_COMP)?,
+            radiosity_links: compute("radiosity-links", shaders::SKY_LIGHT_RADIOSITY_LINKS_COMP)?,
+            radiosity_sources: compute("radiosity-sources", shaders::SKY_LIGHT_RADIOSITY_SOURCES_COMP)?,
+            radiosity_gather: compute("radiosity-gather", shaders::SKY_LIGHT_RADIOSITY_GATHER_COMP)?,
+            ambient_radiosity: compute("ambient-radiosity", shaders::SKY_LIGHT_AMBIENT_RADIOSITY_COMP)?,
         })
     }
 }
@@ -56,12 +64,40 @@ pub struct ElementIrradianceConstants {
     pub counts: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/sky_light/ambient_occluded.comp`.
+/// Mirrors the push constants of `shaders/include/ambient_elements.glsl`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct AmbientOccludedConstants {
+pub struct AmbientElementsConstants {
     /// Width, height; z: elements per side.
     pub size: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/sky_light/radiosity_links.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct RadiosityLinksConstants {
+    /// x: elements per side, y: rays per element side.
+    pub counts: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/sky_light/radiosity_sources.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct RadiositySourcesConstants {
+    /// xyz: towards the sun; w: 1 when it is above the horizon.
+    pub to_sun: [f32; 4],
+    /// rgb: E_sun / π.
+    pub sun_colour: [f32; 4],
+    /// x: elements per side.
+    pub counts: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/sky_light/radiosity_gather.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct RadiosityGatherConstants {
+    /// x: elements per side, y: rays per element side, z: the iteration (its residual row).
+    pub counts: [u32; 4],
 }
 
 /// The scene buffers the occluded sky light imports into a frame.
@@ -73,7 +109,21 @@ pub struct SkyLightIds {
     /// Written by `sky-occlusion`, kept across frames.
     pub transfer: ResourceId,
     pub element_count: u32,
+    /// Radiosity's: materials, the BVH's triangle ids and the links (written by
+    /// `radiosity-links`, kept across frames).
+    pub radiosity: Option<RadiosityIds>,
 }
+
+pub struct RadiosityIds {
+    pub materials: ResourceId,
+    pub bvh_ids: ResourceId,
+    pub links: ResourceId,
+    pub rays: u32,
+    pub iterations: u32,
+}
+
+/// Bytes of a link (`skylight::radiosity::Link`).
+const LINK_BYTES: u64 = 16;
 
 pub const TRANSFER_BYTES_PER_ELEMENT: u64 = (COEFFICIENTS * 4) as u64;
 
@@ -86,8 +136,15 @@ pub fn scene_buffer_bytes(scene: &Scene, which: SceneBuffer) -> Option<Vec<u8>> 
         SceneBuffer::SkyBvhNodes => bytemuck::cast_slice(&sky.bvh.nodes).to_vec(),
         SceneBuffer::SkyBvhTriangles => bytemuck::cast_slice(&sky.bvh.triangles).to_vec(),
         SceneBuffer::SkyTransfer => vec![0; (2 * sky.elements.count() as u64 * TRANSFER_BYTES_PER_ELEMENT) as usize],
+        SceneBuffer::SkyMaterials => bytemuck::cast_slice(&sky.elements.materials).to_vec(),
+        SceneBuffer::SkyBvhIds => bytemuck::cast_slice(&sky.bvh.ids).to_vec(),
+        SceneBuffer::SkyLinks => vec![0; links_bytes(scene) as usize],
         _ => return None,
     })
+}
+
+fn links_bytes(scene: &Scene) -> u64 {
+    2 * scene.sky_geometry().elements.count() as u64 * scene.file.sky_light.bounce_rays as u64 * LINK_BYTES
 }
 
 /// Imports the sky light's scene buffers.
@@ -118,6 +175,19 @@ pub fn import(
         ),
         transfer: import("sky-transfer", SceneBuffer::SkyTransfer, (2 * count * TRANSFER_BYTES_PER_ELEMENT) as usize),
         element_count: count as u32,
+        radiosity: (scene.file.sky_light.mode == crate::scene::description::SkyLightMode::Radiosity).then(|| {
+            RadiosityIds {
+                materials: import(
+                    "sky-materials",
+                    SceneBuffer::SkyMaterials,
+                    std::mem::size_of_val(sky.elements.materials.as_slice()),
+                ),
+                bvh_ids: import("sky-bvh-ids", SceneBuffer::SkyBvhIds, std::mem::size_of_val(sky.bvh.ids.as_slice())),
+                links: import("radiosity-links", SceneBuffer::SkyLinks, links_bytes(scene) as usize),
+                rays: scene.file.sky_light.bounce_rays,
+                iterations: scene.file.sky_light.iterations,
+            }
+        }),
     }
 }
 
@@ -143,7 +213,8 @@ pub fn add(
     sky_sh: ResourceId,
     hdr: ResourceId,
     transfer_since: Option<u32>,
-) {
+    links_since: Option<u32>,
+) -> Option<ResourceId> {
     let surface = gb.surface.expect("the occluded sky light draws the G-buffer with its surface attachment");
     let count = ids.element_count;
     let (east, north) = scene.lighting.east_north();
@@ -191,19 +262,138 @@ pub fn add(
         Dispatch::Linear(2 * count as u64),
     );
     let (w, h) = (scene.camera.width, scene.camera.height);
+    let ambient = AmbientElementsConstants { size: [w, h, count, 0] };
+    let mut bindings = vec![
+        (surface, Access::ComputeRead),
+        (gb.albedo, Access::ComputeRead),
+        (hdr, Access::ComputeReadWrite),
+        (ids.triangles, Access::ComputeRead),
+        (irradiance, Access::ComputeRead),
+    ];
+    match &ids.radiosity {
+        Some(r) => {
+            let (bounce, residual) = add_radiosity(g, scene, pipes, ids, r, irradiance, links_since);
+            bindings.push((bounce, Access::ComputeRead));
+            compute_pass::add(
+                g,
+                "ambient-radiosity",
+                Effect::SkyOcclusion,
+                sky.map(|s| s.ambient_radiosity.clone()),
+                &bindings,
+                ambient,
+                Dispatch::Grid(w, h),
+            );
+            Some(residual)
+        }
+        None => {
+            compute_pass::add(
+                g,
+                "ambient-occluded",
+                Effect::SkyOcclusion,
+                sky.map(|s| s.ambient_occluded.clone()),
+                &bindings,
+                ambient,
+                Dispatch::Grid(w, h),
+            );
+            None
+        }
+    }
+}
+
+/// Work groups of a 64-wide 1D pass over both sides of `count` elements.
+fn groups(count: u32) -> u64 {
+    let [x, y, _] = compute_pass::linear_groups(2 * count as u64, 64);
+    x as u64 * y as u64
+}
+
+/// Bytes of the radiosity residual buffer: one float per work group and iteration.
+pub fn residual_bytes(count: u32, iterations: u32) -> u64 {
+    groups(count) * iterations as u64 * 4
+}
+
+/// Radiosity: the links (or their reuse), the sources, `iterations` Jacobi gathers. Returns
+/// the bounce buffer and the residual buffer.
+fn add_radiosity(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    ids: &SkyLightIds,
+    r: &RadiosityIds,
+    sky_irradiance: ResourceId,
+    links_since: Option<u32>,
+) -> (ResourceId, ResourceId) {
+    let sky = pipes.map(|p| &p.sky_light);
+    let count = ids.element_count;
+    let sides = 2 * count as u64;
+    compute_pass::add_with(
+        g,
+        "radiosity-links",
+        Effect::SkyOcclusion,
+        sky.map(|s| s.radiosity_links.clone()),
+        &[
+            (ids.elements, Access::ComputeRead),
+            (ids.bvh_nodes, Access::ComputeRead),
+            (ids.bvh_triangles, Access::ComputeRead),
+            (r.bvh_ids, Access::ComputeRead),
+            (r.links, Access::ComputeWrite),
+        ],
+        RadiosityLinksConstants { counts: [count, r.rays, 0, 0] },
+        Dispatch::Linear(sides),
+        |pass| match links_since {
+            Some(frame) => pass.reused(format!("geometry unchanged since frame {frame}")),
+            None => pass.note(format!("{sides} element sides x {} rays", r.rays)),
+        },
+    );
+    let l = &scene.lighting;
+    let sources = g.buffer("radiosity-sources", (sides * 16).max(16));
     compute_pass::add(
         g,
-        "ambient-occluded",
+        "radiosity-sources",
         Effect::SkyOcclusion,
-        sky.map(|s| s.ambient_occluded.clone()),
+        sky.map(|s| s.radiosity_sources.clone()),
         &[
-            (surface, Access::ComputeRead),
-            (gb.albedo, Access::ComputeRead),
-            (hdr, Access::ComputeReadWrite),
-            (ids.triangles, Access::ComputeRead),
-            (irradiance, Access::ComputeRead),
+            (ids.elements, Access::ComputeRead),
+            (ids.bvh_nodes, Access::ComputeRead),
+            (ids.bvh_triangles, Access::ComputeRead),
+            (r.bvh_ids, Access::ComputeRead),
+            (r.materials, Access::ComputeRead),
+            (sky_irradiance, Access::ComputeRead),
+            (sources, Access::ComputeWrite),
         ],
-        AmbientOccludedConstants { size: [w, h, count, 0] },
-        Dispatch::Grid(w, h),
+        RadiositySourcesConstants {
+            to_sun: l.sun_direction.0.extend(if l.sun_above_horizon() { 1.0 } else { 0.0 }).to_array(),
+            sun_colour: l.sun_colour.extend(0.0).to_array(),
+            counts: [count, 0, 0, 0],
+        },
+        Dispatch::Linear(sides),
     );
+    // B starts at zero; each iteration reads one buffer and writes the other.
+    let radiance = [g.buffer("radiosity-b0", (sides * 16).max(16)), g.buffer("radiosity-b1", (sides * 16).max(16))];
+    compute_pass::add_clear(g, "radiosity-start", Effect::SkyOcclusion, radiance[0]);
+    let bounce = g.buffer("radiosity-bounce", (sides * 16).max(16));
+    let residual = g.buffer("radiosity-residual", residual_bytes(count, r.iterations).max(16));
+    compute_pass::add_clear(g, "radiosity-residual-clear", Effect::SkyOcclusion, residual);
+    for i in 0..r.iterations {
+        let (from, to) = (radiance[i as usize % 2], radiance[(i as usize + 1) % 2]);
+        compute_pass::add(
+            g,
+            &format!("radiosity-gather-{}", i + 1),
+            Effect::SkyOcclusion,
+            sky.map(|s| s.radiosity_gather.clone()),
+            &[
+                (r.links, Access::ComputeRead),
+                (ids.triangles, Access::ComputeRead),
+                (r.materials, Access::ComputeRead),
+                (sources, Access::ComputeRead),
+                (from, Access::ComputeRead),
+                (to, Access::ComputeWrite),
+                (bounce, Access::ComputeWrite),
+                // Each iteration writes its own row: read-write keeps the earlier rows.
+                (residual, Access::ComputeReadWrite),
+            ],
+            RadiosityGatherConstants { counts: [count, r.rays, i, 0] },
+            Dispatch::Linear(sides),
+        );
+    }
+    (bounce, residual)
 }

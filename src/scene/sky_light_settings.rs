@@ -13,6 +13,9 @@ pub enum SkyLightMode {
     /// Only the sky each receiver element can see: the SH irradiance through a precomputed,
     /// per-element transfer of the visible sky (`src/skylight/`).
     Occluded,
+    /// Occluded sky light plus the light surfaces pass on to each other, by radiosity over the
+    /// same elements (`skylight::radiosity`).
+    Radiosity,
 }
 
 impl SkyLightMode {
@@ -20,6 +23,7 @@ impl SkyLightMode {
         match self {
             SkyLightMode::Unoccluded => "unoccluded",
             SkyLightMode::Occluded => "occluded",
+            SkyLightMode::Radiosity => "radiosity",
         }
     }
 }
@@ -36,6 +40,28 @@ pub struct SkyLightDesc {
     /// Visibility rays per element (cosine-weighted, stratified).
     #[serde(default = "default_rays", deserialize_with = "rays")]
     pub rays: u32,
+    /// Radiosity: rays per element side that find the surfaces it gathers from.
+    #[serde(default = "default_bounce_rays", deserialize_with = "rays")]
+    pub bounce_rays: u32,
+    /// Radiosity: Jacobi iterations of a solve (a still frame runs them all; each bounce of
+    /// light is one iteration).
+    #[serde(default = "default_iterations", deserialize_with = "iterations")]
+    pub iterations: u32,
+}
+
+fn default_bounce_rays() -> u32 {
+    16
+}
+fn default_iterations() -> u32 {
+    24
+}
+
+fn iterations<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    let v = u32::deserialize(d)?;
+    if !(1..=256).contains(&v) {
+        return Err(serde::de::Error::custom(format!("sky_light.iterations {v} is outside 1..256")));
+    }
+    Ok(v)
 }
 
 fn default_patch_size() -> f64 {

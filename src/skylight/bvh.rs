@@ -33,7 +33,13 @@ pub struct BvhTriangle {
 pub struct Bvh {
     pub nodes: Vec<BvhNode>,
     pub triangles: Vec<BvhTriangle>,
+    /// Per triangle in leaf order: its index in the scene, with CASTS set where its object
+    /// casts shadows.
+    pub ids: Vec<u32>,
 }
+
+/// The flag in `Bvh::ids` of triangles that cast shadows.
+pub const CASTS: u32 = 1 << 31;
 
 /// Triangles per leaf at most.
 const LEAF_SIZE: usize = 4;
@@ -42,13 +48,16 @@ pub const MAX_DEPTH: usize = 48;
 
 impl Bvh {
     /// Builds over the triangles (a, b, c) given; degenerate ones are kept (they never hit).
-    pub fn build(triangles: &[[Vec3; 3]]) -> Self {
+    /// `casts[i]`: whether triangle i occludes the sun.
+    pub fn build(triangles: &[[Vec3; 3]], casts: &[bool]) -> Self {
         let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
         let centroids: Vec<Vec3> = triangles.iter().map(|t| (t[0] + t[1] + t[2]) / 3.0).collect();
         let mut bvh = Bvh::default();
         if !triangles.is_empty() {
             bvh.node(triangles, &centroids, &mut order, 0, 0);
         }
+        bvh.ids =
+            order.iter().map(|&i| i | if casts.get(i as usize).copied().unwrap_or(true) { CASTS } else { 0 }).collect();
         bvh.triangles = order
             .iter()
             .map(|&i| {
@@ -188,7 +197,7 @@ mod tests {
             let d = |n: &mut dyn FnMut() -> f32| (Vec3::new(n(), n(), n()) - 0.5) * 4.0;
             tris.push([c + d(&mut next), c + d(&mut next), c + d(&mut next)]);
         }
-        let bvh = Bvh::build(&tris);
+        let bvh = Bvh::build(&tris, &[]);
         let all =
             Bvh { nodes: vec![BvhNode { min: [-1e9; 3], right_or_first: 0, max: [1e9; 3], count: 0 }], ..bvh.clone() };
         let mut hits = 0;

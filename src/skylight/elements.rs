@@ -47,6 +47,8 @@ pub struct TriangleGrid {
 pub struct SkyElements {
     /// Front-side elements: the mesh's vertices first, then each triangle's own grid points.
     pub elements: Vec<SkyElement>,
+    /// Per element: albedo (rgb) and, in w, 1 if its object receives shadows.
+    pub materials: Vec<[f32; 4]>,
     pub grids: Vec<TriangleGrid>,
     /// The patch size used (coarser than asked when the element budget required it).
     pub patch_size: f32,
@@ -117,13 +119,18 @@ impl SkyElements {
         // rounding alone. Every element is pulled towards the inside of its triangle (a
         // vertex: of the triangles around it) by INSET of the way, so that none does.
         let mut towards = vec![(Vec3::ZERO, 0u32); g.vertices.len()];
-        for tri in g.indices.chunks_exact(3) {
+        let mut receives = vec![0.0f32; g.vertices.len()];
+        for (t, tri) in g.indices.chunks_exact(3).enumerate() {
             let c = tri.iter().map(|&i| Vec3::from(g.vertices[i as usize].position)).sum::<Vec3>() / 3.0;
+            let r = g.face_normals[t][3];
             for &i in tri {
                 towards[i as usize].0 += c;
                 towards[i as usize].1 += 1;
+                receives[i as usize] = r;
             }
         }
+        let mut materials: Vec<[f32; 4]> =
+            g.vertices.iter().zip(&receives).map(|(v, &r)| Vec3::from(v.albedo).extend(r).to_array()).collect();
         let mut elements: Vec<SkyElement> = g
             .vertices
             .iter()
@@ -140,6 +147,8 @@ impl SkyElements {
             let vs = [tri[0], tri[1], tri[2]].map(|i| &g.vertices[i as usize]);
             let p = vs.map(|v| Vec3::from(v.position));
             let nrm = vs.map(|v| Vec3::from(v.normal));
+            let alb = vs.map(|v| Vec3::from(v.albedo));
+            let receives = g.face_normals[t][3];
             let centroid = (p[0] + p[1] + p[2]) / 3.0;
             let longest = (p[1] - p[0]).length().max((p[2] - p[1]).length()).max((p[0] - p[2]).length());
             let steps = if longest.is_finite() && own_grid {
@@ -158,11 +167,12 @@ impl SkyElements {
                     let w = 1.0 - u - v;
                     let at = p[0] * w + p[1] * u + p[2] * v;
                     elements.push(element(at + (centroid - at) * INSET, nrm[0] * w + nrm[1] * u + nrm[2] * v));
+                    materials.push((alb[0] * w + alb[1] * u + alb[2] * v).extend(receives).to_array());
                 }
             }
             grids.push(grid);
         }
-        SkyElements { elements, grids, patch_size: patch }
+        SkyElements { elements, materials, grids, patch_size: patch }
     }
 
     /// Elements of one side; element k of the back side is `count() + k`.

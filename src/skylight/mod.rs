@@ -6,6 +6,7 @@
 pub mod bvh;
 pub mod elements;
 pub mod occlusion;
+pub mod radiosity;
 
 use glam::Vec3;
 
@@ -35,7 +36,8 @@ impl SkyGeometry {
 pub fn occluder_bvh(g: &SceneGeometry) -> Bvh {
     let p = |i: u32| Vec3::from(g.vertices[i as usize].position);
     let tris: Vec<[Vec3; 3]> = g.indices.chunks_exact(3).map(|t| [p(t[0]), p(t[1]), p(t[2])]).collect();
-    Bvh::build(&tris)
+    let casts: Vec<bool> = g.triangle_object.iter().map(|&o| g.objects[o as usize].casts_shadows).collect();
+    Bvh::build(&tris, &casts)
 }
 
 /// Per triangle, what the G-buffer and the ambient pass need to find a pixel's elements:
