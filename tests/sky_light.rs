@@ -261,10 +261,17 @@ fn gpu_radiosity_agrees_with_its_twin_and_its_residual_falls() {
     {
         let scene = default_scene(96, 54, SkyLightMode::Radiosity);
         let mut r = GpuRenderer::new(device, &scene).unwrap();
-        let gpu = r.render(&scene, &[Aov::Depth], 1, &mut Profiler::default()).unwrap();
+        let aovs = [Aov::Depth, Aov::Indirect];
+        let gpu = r.render(&scene, &aovs, 1, &mut Profiler::default()).unwrap();
         assert!(gpu.find_non_finite().is_none());
-        let cpu = CpuRenderer::new(&scene).render(&scene, &[Aov::Depth], &mut Profiler::default());
+        let cpu = CpuRenderer::new(&scene).render(&scene, &aovs, &mut Profiler::default());
         let err = relative_error(&gpu, &cpu);
+        // The `indirect` AOV: the bounce each pixel reflects, the same on both.
+        let (gi, ci) = (&gpu.aovs[&Aov::Indirect], &cpu.aovs[&Aov::Indirect]);
+        let mean = ci.iter().sum::<f32>() / ci.len() as f32;
+        let diff = gi.iter().zip(ci).map(|(a, b)| (a - b).abs()).sum::<f32>() / ci.len() as f32;
+        eprintln!("indirect AOV: mean {mean:.4}, mean difference GPU-CPU {diff:.2e}");
+        assert!(mean > 0.0 && diff < 2e-3 * mean, "indirect: mean {mean}, difference {diff}");
         let (g, c) = (gpu.radiosity_residuals.clone().unwrap(), cpu.radiosity_residuals.clone().unwrap());
         eprintln!("radiosity GPU against CPU twin: {err:.5}; residuals GPU {g:.3?}, CPU {c:.3?}");
         // The links are the same rays through two BVHs: a ray that meets two triangles at one

@@ -16,11 +16,16 @@ layout(binding = 4, std430) readonly buffer Irradiance { vec4 irradiance[]; };
 #ifdef BOUNCE
 // The bounce radiance arriving at each element side.
 layout(binding = 5, std430) readonly buffer Bounce { vec4 bounce[]; };
+// The bounce light the pixel reflects (albedo times the arriving bounce): the `indirect` AOV.
+layout(binding = 6, rgba32f) uniform writeonly image2D indirect;
 #endif
 
 void main() {
     PIXEL_OR_RETURN(p)
     uvec4 s = imageLoad(surface, p);
+#ifdef BOUNCE
+    imageStore(indirect, p, vec4(0.0));
+#endif
     if (s.x == 0u) return;  // background
     uint t = s.x - 1u;
     uvec3 e;
@@ -33,6 +38,7 @@ void main() {
 #ifdef BOUNCE
     vec3 g = bounce[e.x].rgb * w.x + bounce[e.y].rgb * w.y + bounce[e.z].rgb * w.z;
     light += g;
+    imageStore(indirect, p, vec4(a.rgb * g, 0.0));
 #endif
     vec4 c = imageLoad(hdr, p);
     imageStore(hdr, p, vec4(c.rgb + ambient_term(a.rgb, light), 1.0));

@@ -262,6 +262,14 @@ impl CpuRenderer {
             samples.par_iter().enumerate().map(|(i, s)| tracer.visibility(s, i as u64)).collect()
         });
         let sky_frame = self.sky_light.as_ref().map(|s| profiler.cpu("cpu sky light", |_| s.frame(scene, self)));
+        // The bounce light each pixel reflects (radiosity): the `indirect` AOV.
+        let indirect: Vec<Vec3> = profiler.cpu("cpu indirect", |_| match (&self.sky_light, &sky_frame) {
+            (Some(sky), Some(f)) if f.bounce.is_some() => {
+                let g = &f.bounce.as_ref().expect("checked").g;
+                samples.par_iter().map(|s| if s.hit { s.albedo * sky.at(g, scene, s) } else { Vec3::ZERO }).collect()
+            }
+            _ => vec![Vec3::ZERO; samples.len()],
+        });
         let hdr: Vec<[f32; 4]> = profiler.cpu("cpu shading", |_| {
             samples
                 .par_iter()
@@ -295,7 +303,7 @@ impl CpuRenderer {
                 })
                 .collect()
         });
-        let planes = profiler.cpu("cpu aov planes", |_| Self::aov_planes(&samples, &visibility, aovs));
+        let planes = profiler.cpu("cpu aov planes", |_| Self::aov_planes(&samples, &visibility, &indirect, aovs));
         let sky_sh = Some(l.sky_sh.map(|c| c.as_vec3().to_array()));
         FrameImages {
             width: w,
@@ -312,18 +320,25 @@ impl CpuRenderer {
         }
     }
 
-    fn aov_planes(samples: &[SurfaceSample], visibility: &[f32], aovs: &[Aov]) -> BTreeMap<Aov, Vec<f32>> {
+    fn aov_planes(
+        samples: &[SurfaceSample],
+        visibility: &[f32],
+        indirect: &[Vec3],
+        aovs: &[Aov],
+    ) -> BTreeMap<Aov, Vec<f32>> {
         let mut planes = BTreeMap::new();
         for &aov in aovs {
             let plane: Vec<f32> = samples
                 .iter()
                 .zip(visibility)
-                .flat_map(|(s, &v)| -> Vec<f32> {
+                .zip(indirect)
+                .flat_map(|((s, &v), b)| -> Vec<f32> {
                     match aov {
                         Aov::Depth => vec![if s.hit { s.depth } else { 0.0 }],
                         Aov::Normal => s.normal.to_array().to_vec(),
                         Aov::Albedo => s.albedo.to_array().to_vec(),
                         Aov::Visibility => vec![v],
+                        Aov::Indirect => b.to_array().to_vec(),
                     }
                 })
                 .collect();

@@ -27,7 +27,7 @@ pub fn write_exr(frame: &FrameImages, path: &Path) -> Result<(), String> {
         let names = match aov {
             crate::scene::Aov::Depth => suffix[0],
             crate::scene::Aov::Normal => suffix[1],
-            crate::scene::Aov::Albedo => suffix[2],
+            crate::scene::Aov::Albedo | crate::scene::Aov::Indirect => suffix[2],
             crate::scene::Aov::Visibility => suffix[3],
         };
         for (c, s) in names.iter().take(k).enumerate() {

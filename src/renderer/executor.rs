@@ -448,7 +448,9 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
                 let f = floats();
                 let plane = match aov {
                     Aov::Depth | Aov::Visibility => f,
-                    Aov::Normal | Aov::Albedo => f.chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect(),
+                    Aov::Normal | Aov::Albedo | Aov::Indirect => {
+                        f.chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect()
+                    }
                 };
                 frame.aovs.insert(aov, plane);
             }

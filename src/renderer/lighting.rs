@@ -35,6 +35,13 @@ pub struct SunShadingConstants {
     pub size: [u32; 4],
 }
 
+/// Mirrors the push constants of `shaders/clear_image.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ClearImageConstants {
+    pub size: [u32; 4],
+}
+
 /// Mirrors the push constants of `shaders/tonemap.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
@@ -53,15 +60,15 @@ pub fn add(
     gb: &Gbuffer,
     visibility: ResourceId,
     sky_light: Option<(&super::sky_light::SkyLightIds, super::Reuse)>,
-) -> (ResourceId, super::sky::SkyIds, super::sky::SkyParams, Option<ResourceId>) {
+) -> (ResourceId, super::sky::SkyIds, super::sky::SkyParams, super::sky_light::SkyLightOutputs) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let l = &scene.lighting;
     let hdr = g.image("hdr", w, h, HDR_FORMAT);
     let (sky, params) = super::sky::add(g, scene, pipes, gb, hdr);
 
-    let mut residual = None;
+    let mut outputs = super::sky_light::SkyLightOutputs::default();
     if let Some((ids, reuse)) = sky_light {
-        residual = super::sky_light::add(
+        outputs = super::sky_light::add(
             g,
             scene,
             pipes,
@@ -95,7 +102,7 @@ pub fn add(
         sun,
         Dispatch::Grid(w, h),
     );
-    (hdr, sky, params, residual)
+    (hdr, sky, params, outputs)
 }
 
 /// Sky light from the SH irradiance at each pixel's normal, unoccluded.

@@ -33,6 +33,8 @@ pub struct Pipelines {
     pub ambient_light: Arc<Pipeline>,
     pub sun_shading: Arc<Pipeline>,
     pub tonemap: Arc<Pipeline>,
+    /// Zeros an RGBA32F image (an AOV no pass produces).
+    pub clear_image: Arc<Pipeline>,
     pub visibility_facing: Arc<Pipeline>,
     pub volumes: shadows::volumes::VolumePipelines,
     pub maps: shadows::maps::MapPipelines,
@@ -81,6 +83,7 @@ impl Pipelines {
             ambient_light: compute("ambient-light", shaders::AMBIENT_LIGHT_COMP)?,
             sun_shading: compute("sun-shading", shaders::SUN_SHADING_COMP)?,
             tonemap: compute("tonemap", shaders::TONEMAP_COMP)?,
+            clear_image: compute("clear-image", shaders::CLEAR_IMAGE_COMP)?,
             visibility_facing: compute("visibility-facing", shaders::SHADOWS_VISIBILITY_FACING_COMP)?,
             volumes: shadows::volumes::VolumePipelines::new(device)?,
             maps: shadows::maps::MapPipelines::new(device)?,
@@ -246,7 +249,7 @@ pub fn build_frame_graph(
     };
     let gb = gbuffer::add(&mut g, scene, pipes, &geometry, sky_light.as_ref().map(|s| s.triangles));
     let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &geometry, &mut imports, captures);
-    let (hdr, sky, sky_params, residual) =
+    let (hdr, sky, sky_params, sky_outputs) =
         lighting::add(&mut g, scene, pipes, &gb, visibility, sky_light.as_ref().map(|s| (s, reuse)));
     let mut uploads = vec![(sky.params, bytemuck::bytes_of(&sky_params).to_vec())];
     uploads.extend(shadow_plan.uploads);
@@ -258,7 +261,7 @@ pub fn build_frame_graph(
         readback::add_buffer(&mut g, ReadbackKind::SkySh, sky.sh, sky::SH_BYTES),
     ];
     readbacks.extend(shadow_plan.readbacks);
-    if let (Some(residual), Some(s)) = (residual, &sky_light) {
+    if let (Some(residual), Some(s)) = (sky_outputs.residual, &sky_light) {
         let iterations = s.radiosity.as_ref().map_or(1, |r| r.iterations);
         let bytes = sky_light::residual_bytes(s.element_count, iterations);
         readbacks.push(readback::add_buffer(
@@ -278,6 +281,24 @@ pub fn build_frame_graph(
             Aov::Normal => gb.normal,
             Aov::Albedo => gb.albedo,
             Aov::Visibility => visibility,
+            Aov::Indirect => match sky_outputs.indirect {
+                Some(image) => image,
+                None => {
+                    // No bounce light this frame: the AOV is zero.
+                    let (w, h) = (scene.camera.width, scene.camera.height);
+                    let image = g.image("indirect", w, h, lighting::HDR_FORMAT);
+                    compute_pass::add(
+                        &mut g,
+                        "indirect-none",
+                        Effect::Aov,
+                        pipes.map(|p| p.clear_image.clone()),
+                        &[(image, crate::graph::Access::ComputeWrite)],
+                        lighting::ClearImageConstants { size: [w, h, 0, 0] },
+                        compute_pass::Dispatch::Grid(w, h),
+                    );
+                    image
+                }
+            },
         };
         readbacks.push(readback::add(&mut g, ReadbackKind::Aov(aov), image));
     }

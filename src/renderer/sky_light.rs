@@ -214,7 +214,7 @@ pub fn add(
     hdr: ResourceId,
     transfer_since: Option<u32>,
     links_since: Option<u32>,
-) -> Option<ResourceId> {
+) -> SkyLightOutputs {
     let surface = gb.surface.expect("the occluded sky light draws the G-buffer with its surface attachment");
     let count = ids.element_count;
     let (east, north) = scene.lighting.east_north();
@@ -273,7 +273,9 @@ pub fn add(
     match &ids.radiosity {
         Some(r) => {
             let (bounce, residual) = add_radiosity(g, scene, pipes, ids, r, irradiance, links_since);
+            let indirect = g.image("indirect", w, h, super::lighting::HDR_FORMAT);
             bindings.push((bounce, Access::ComputeRead));
+            bindings.push((indirect, Access::ComputeWrite));
             compute_pass::add(
                 g,
                 "ambient-radiosity",
@@ -283,7 +285,7 @@ pub fn add(
                 ambient,
                 Dispatch::Grid(w, h),
             );
-            Some(residual)
+            SkyLightOutputs { residual: Some(residual), indirect: Some(indirect) }
         }
         None => {
             compute_pass::add(
@@ -295,9 +297,18 @@ pub fn add(
                 ambient,
                 Dispatch::Grid(w, h),
             );
-            None
+            SkyLightOutputs::default()
         }
     }
+}
+
+/// What the sky light's passes produce for the frame's readbacks.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SkyLightOutputs {
+    /// Radiosity's residual buffer.
+    pub residual: Option<ResourceId>,
+    /// The `indirect` image (radiosity).
+    pub indirect: Option<ResourceId>,
 }
 
 /// Work groups of a 64-wide 1D pass over both sides of `count` elements.

@@ -34,10 +34,13 @@ pub enum Aov {
     Albedo,
     /// Fraction of the sun visible from the surface point; 1 where no shadow technique runs.
     Visibility,
+    /// The bounce light the pixel reflects (radiosity; 0 in the other sky-light modes and
+    /// where no surface).
+    Indirect,
 }
 
 impl Aov {
-    pub const ALL: [Aov; 4] = [Aov::Depth, Aov::Normal, Aov::Albedo, Aov::Visibility];
+    pub const ALL: [Aov; 5] = [Aov::Depth, Aov::Normal, Aov::Albedo, Aov::Visibility, Aov::Indirect];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -45,21 +48,21 @@ impl Aov {
             Aov::Normal => "normal",
             Aov::Albedo => "albedo",
             Aov::Visibility => "visibility",
+            Aov::Indirect => "indirect",
         }
     }
 
     pub fn channels(self) -> usize {
         match self {
             Aov::Depth | Aov::Visibility => 1,
-            Aov::Normal | Aov::Albedo => 3,
+            Aov::Normal | Aov::Albedo | Aov::Indirect => 3,
         }
     }
 
     pub fn parse(name: &str) -> Result<Aov, String> {
-        Aov::ALL
-            .into_iter()
-            .find(|a| a.name() == name)
-            .ok_or_else(|| format!("unknown AOV '{name}' (expected one of depth, normal, albedo, visibility)"))
+        Aov::ALL.into_iter().find(|a| a.name() == name).ok_or_else(|| {
+            format!("unknown AOV '{name}' (expected one of depth, normal, albedo, visibility, indirect)")
+        })
     }
 }
 
