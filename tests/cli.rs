@@ -263,3 +263,25 @@ fn bench_shadows_writes_its_tables_front_and_plot() {
     let png = image::open(dir.join("bench_shadows_long-view.png")).unwrap();
     assert!(png.width() > 100);
 }
+
+#[test]
+fn bench_sky_light_writes_its_tables_front_and_plots() {
+    let dir = common::temp_dir("benchsl");
+    let (ok, stdout, stderr) = run(daylit()
+        .args(["bench", "sky-light", "--quick", "--scenes", "default", "--spp", "4", "--frames", "1"])
+        .args(["--width", "32", "--height", "18", "--validate", "--output"])
+        .arg(&dir));
+    assert!(ok, "{stderr}");
+    let csv = std::fs::read_to_string(dir.join("bench_sky_light.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.iter().map(|r| r[2]).collect::<Vec<_>>(), ["unoccluded", "occluded", "radiosity"], "{csv}");
+    for r in &rows {
+        let error: f64 = r[7].parse().unwrap();
+        assert!(error.is_finite() && error > 0.0, "{r:?}");
+    }
+    assert!(rows.iter().any(|r| r[11] == "true"), "a Pareto front: {csv}");
+    assert!(stdout.contains("Radiosity residual by iteration"), "{stdout}");
+    for png in ["bench_sky_light_default.png", "bench_sky_light_default_convergence.png"] {
+        assert!(image::open(dir.join(png)).unwrap().width() > 100, "{png}");
+    }
+}

@@ -43,6 +43,10 @@ pub enum BenchWhat {
     /// Every shadow technique over a sweep of its parameters: GPU time, memory, error against
     /// the truth (edge and interior), FLIP, shimmer, and the Pareto front of error against time.
     Shadows(super::bench_shadows::BenchShadowsArgs),
+    /// Every sky-light mode over its knobs on the default and a dense scene: GPU time, memory,
+    /// error against the path-traced truth, the indirect AOV's error, the Pareto front and the
+    /// radiosity residual by iteration.
+    SkyLight(super::bench_sky_light::BenchSkyLightArgs),
 }
 
 pub fn progress(len: u64, what: &str) -> ProgressBar {
@@ -72,6 +76,7 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
         Some(BenchWhat::Sky(a)) => return super::bench_sky::run(a),
         Some(BenchWhat::ShadowVolumes(a)) => return super::bench_volumes::run(a),
         Some(BenchWhat::Shadows(a)) => return super::bench_shadows::run(a),
+        Some(BenchWhat::SkyLight(a)) => return super::bench_sky_light::run(a),
         None => {}
     }
     let path = scene_path(args.scene.clone());

@@ -4,6 +4,7 @@ pub(crate) mod batch;
 mod bench;
 mod bench_shadows;
 mod bench_sky;
+mod bench_sky_light;
 mod bench_sun;
 mod bench_volumes;
 mod info;
