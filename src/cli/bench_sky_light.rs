@@ -285,6 +285,8 @@ pub fn run(args: BenchSkyLightArgs) -> Result<(), String> {
     let configs = configurations(args.quick);
     let mut rows = Vec::new();
     let mut noise = Vec::new();
+    // Configurations the device cannot run (a buffer past its limits), with the reason.
+    let mut skipped: Vec<String> = Vec::new();
     for name in &args.scenes {
         let scene = load(name, args.width, args.height)?;
         eprintln!("{name}: path tracing the truth ({} samples per pixel, every bounce and direct only)", args.spp);
@@ -295,15 +297,22 @@ pub fn run(args: BenchSkyLightArgs) -> Result<(), String> {
             if crate::interrupt::requested() {
                 return Err(crate::interrupt::MESSAGE.into());
             }
-            rows.push(measure(&scene, name, config, &t, &args)?);
+            match measure(&scene, name, config, &t, &args) {
+                Ok(row) => rows.push(row),
+                Err(e) if e.contains("the device allows at most") => {
+                    bar.println(format!("skipped: {e}"));
+                    skipped.push(e);
+                }
+                Err(e) => return Err(e),
+            }
             bar.inc(1);
         }
         bar.finish_and_clear();
     }
-    write(&args, &rows, &noise)
+    write(&args, &rows, &noise, &skipped)
 }
 
-fn write(args: &BenchSkyLightArgs, rows: &[Row], noise: &[(String, f64)]) -> Result<(), String> {
+fn write(args: &BenchSkyLightArgs, rows: &[Row], noise: &[(String, f64)], skipped: &[String]) -> Result<(), String> {
     let dir = &args.output;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let mut csv = String::from(
@@ -421,7 +430,13 @@ fn write(args: &BenchSkyLightArgs, rows: &[Row], noise: &[(String, f64)]) -> Res
             .unwrap();
         }
     }
-    let json = serde_json::json!({ "width": args.width, "height": args.height, "frames": args.frames, "spp": args.spp, "rows": rows });
+    if !skipped.is_empty() {
+        writeln!(md, "\nSkipped (past the device's limits):\n").unwrap();
+        for e in skipped {
+            writeln!(md, "- {e}").unwrap();
+        }
+    }
+    let json = serde_json::json!({ "skipped": skipped, "width": args.width, "height": args.height, "frames": args.frames, "spp": args.spp, "rows": rows });
     crate::output::atomic::write(
         &dir.join("bench_sky_light.json"),
         serde_json::to_string_pretty(&json).unwrap_or_default().as_bytes(),
