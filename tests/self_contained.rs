@@ -57,6 +57,28 @@ fn stays_inside(base: &Path, rel: &str) -> bool {
     true
 }
 
+/// Folders that lie beside the checkout (its parent's other entries): a source naming one of
+/// them as a path reads something a clone does not have. Read from the disk, so the scan
+/// works wherever the checkout stands and names no folder itself.
+fn folders_beside() -> Vec<String> {
+    let own = root().file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let Some(parent) = root().parent().map(Path::to_path_buf) else { return Vec::new() };
+    let Ok(entries) = std::fs::read_dir(parent) else { return Vec::new() };
+    entries
+        .flatten()
+        .filter(|e| e.path().is_dir())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| *n != own && n.len() > 2)
+        .collect()
+}
+
+/// Whether `line` names `folder/` as a path segment (not as the end of a longer name).
+fn names_folder(line: &str, folder: &str) -> bool {
+    let needle = format!("{folder}/");
+    line.match_indices(&needle)
+        .any(|(i, _)| line[..i].chars().next_back().is_none_or(|c| !(c.is_ascii_alphanumeric() || "._-".contains(c))))
+}
+
 /// Every run of path characters in `text` that climbs with `../`.
 fn relative_climbs(text: &str) -> Vec<String> {
     let is_path = |c: char| c.is_ascii_alphanumeric() || "._-/".contains(c);
@@ -82,15 +104,23 @@ fn relative_climbs(text: &str) -> Vec<String> {
 fn no_source_names_a_path_outside_the_checkout() {
     let files = sources();
     assert!(files.len() > 40, "the scan found only {} files; is it looking in the right place?", files.len());
+    let beside = folders_beside();
     let mut bad = Vec::new();
     for file in &files {
         let text = std::fs::read_to_string(file).unwrap_or_default();
         let rel_file = file.strip_prefix(root()).unwrap().display().to_string();
         for (n, line) in text.lines().enumerate() {
-            for forbidden in ["shared/reference", "shared/notes", "shared/seed", "shared/tools", "/work/", "/home/"] {
+            for forbidden in ["/work/", "/home/"] {
                 if line.contains(forbidden) {
                     bad.push(format!("{rel_file}:{}: names '{forbidden}': {}", n + 1, line.trim()));
                 }
+            }
+            for folder in beside.iter().filter(|f| names_folder(line, f)) {
+                bad.push(format!(
+                    "{rel_file}:{}: names '{folder}/', which lies beside the checkout: {}",
+                    n + 1,
+                    line.trim()
+                ));
             }
             for climb in relative_climbs(line) {
                 // `include_str!` resolves against the file's folder; paths at run time against
@@ -109,8 +139,10 @@ fn no_source_names_a_path_outside_the_checkout() {
 #[test]
 fn the_scan_catches_a_path_beside_the_checkout() {
     // The detector itself: a climb out of the repository is caught, one that stays is not.
-    assert_eq!(relative_climbs(r#"let p = "../shared/reference/sun.csv";"#), vec!["../shared/reference/sun.csv"]);
-    assert!(!stays_inside(&root(), "../shared/reference/sun.csv"));
+    assert_eq!(relative_climbs(r#"let p = "../beside/data/sun.csv";"#), vec!["../beside/data/sun.csv"]);
+    assert!(!stays_inside(&root(), "../beside/data/sun.csv"));
+    assert!(names_folder(r#"Path::new("beside/data")"#, "beside"));
+    assert!(!names_folder(r#"Path::new("alongside/data")"#, "beside"));
     assert!(stays_inside(&root().join("src/sky"), "../../assets/sky/hosek/x.csv"));
     assert!(!stays_inside(&root().join("src/sky"), "../../../x.csv"));
 }
