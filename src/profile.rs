@@ -52,6 +52,16 @@ impl Profiler {
         self.spans.push(Span { name: name.to_string(), track, start_ns, duration_ns, frame: self.frame });
     }
 
+    /// Per frame, in frame order: the summed GPU time in ms of the spans named (a set of
+    /// passes, as the benches time them).
+    pub fn gpu_ms_per_frame(&self, names: &[String]) -> Vec<f64> {
+        let mut per_frame: BTreeMap<u32, f64> = BTreeMap::new();
+        for s in self.spans.iter().filter(|s| s.track == Track::Gpu && names.contains(&s.name)) {
+            *per_frame.entry(s.frame).or_default() += s.duration_ns as f64 * 1e-6;
+        }
+        per_frame.into_values().collect()
+    }
+
     /// Per (track, name): durations in ms over all frames.
     pub fn durations_ms(&self) -> BTreeMap<(Track, String), Vec<f64>> {
         let mut out: BTreeMap<(Track, String), Vec<f64>> = BTreeMap::new();

@@ -45,7 +45,7 @@ void main() {
         next[k] = vec4(b, 0.0);
         bounce[k] = vec4(g, 0.0);
         vec3 d = abs(b - previous[k].rgb);
-        change = 0.2126 * d.r + 0.7152 * d.g + 0.0722 * d.b;
+        change = 0.2126729 * d.r + 0.7151522 * d.g + 0.0721750 * d.b;  // sky::colour::luminance
     }
     uint l = gl_LocalInvocationIndex;
     partial[l] = change;

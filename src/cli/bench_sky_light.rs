@@ -21,7 +21,7 @@ use crate::frame::FrameImages;
 use crate::graph::Effect;
 use crate::metrics::{flip_mean, pareto_front};
 use crate::plot::{LineChart, Series};
-use crate::profile::{summarise, Profiler, Track};
+use crate::profile::{summarise, Profiler};
 use crate::renderer::{compile_for_explain, GpuRenderer};
 use crate::scene::description::{SkyLightDesc, SkyLightMode};
 use crate::scene::{Aov, Scene};
@@ -182,7 +182,7 @@ fn truth(scene: &Scene, spp: u32) -> Option<Truth> {
 }
 
 fn luminance(p: &[f32]) -> f64 {
-    (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) as f64
+    crate::sky::colour::luminance(glam::Vec3::new(p[0], p[1], p[2]).as_dvec3())
 }
 
 /// Mean relative error and RMSE of the HDR luminance over the pixels that see a surface.
@@ -215,14 +215,6 @@ fn sky_light_passes(scene: &Scene) -> Vec<String> {
         .filter(|p| matches!(p.effect, Effect::SkyLight | Effect::SkyOcclusion))
         .map(|p| p.name.clone())
         .collect()
-}
-
-fn ms(profiler: &Profiler, names: &[String]) -> Vec<f64> {
-    let mut per_frame: std::collections::BTreeMap<u32, f64> = Default::default();
-    for s in profiler.spans.iter().filter(|s| s.track == Track::Gpu && names.contains(&s.name)) {
-        *per_frame.entry(s.frame).or_default() += s.duration_ns as f64 * 1e-6;
-    }
-    per_frame.into_values().collect()
 }
 
 fn memory(scene: &Scene) -> u64 {
@@ -271,8 +263,8 @@ fn measure(base: &Scene, name: &str, config: &Config, truth: &Truth, args: &Benc
             scene.sky_geometry().elements.count()
         },
         memory_bytes: memory(&scene),
-        first_frame_ms: ms(&first, &passes).iter().sum(),
-        frame_ms: summarise(&ms(&profiler, &passes)).median,
+        first_frame_ms: first.gpu_ms_per_frame(&passes).iter().sum(),
+        frame_ms: summarise(&profiler.gpu_ms_per_frame(&passes)).median,
         relative_error,
         rmse,
         flip_mean: flip_mean(&truth.full.ldr, &frame.ldr, frame.width, frame.height),

@@ -51,9 +51,9 @@ pub struct PathNoise {
     pub relative: f64,
 }
 
-/// Luminance weights of linear sRGB (Rec. 709).
-fn luminance(c: Vec3) -> f32 {
-    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
+/// Luminance of linear sRGB (`sky::colour::luminance`).
+fn luminance(c: Vec3) -> f64 {
+    crate::sky::colour::luminance(c.as_dvec3())
 }
 
 /// A direction about `n` with density cos θ / π.
@@ -208,7 +208,7 @@ impl CpuRenderer {
             frame.ldr[k] = [r, g, b, 255];
             noise.per_pixel.push(*se);
             sq += (*se as f64).powi(2);
-            lum += luminance(*c) as f64;
+            lum += luminance(*c);
         }
         let count = noise.per_pixel.len().max(1) as f64;
         noise.rms = (sq / count).sqrt();
@@ -232,7 +232,7 @@ impl CpuRenderer {
         for _ in 0..n {
             let l = tracer.radiance(&first, &mut rng);
             sum += l;
-            let y = luminance(l) as f64;
+            let y = luminance(l);
             sum_y += y;
             sum_y2 += y * y;
         }

@@ -28,20 +28,9 @@ pub const COEFFICIENTS: usize = 9;
 /// with the stratified cos² θ, as a Fibonacci sphere does).
 const GOLDEN: f32 = 0.618_034;
 
-/// Real SH basis, l ≤ 2, f32 (`sky::sh::basis` in f64).
+/// The real SH basis (`sky::sh::basis`) rounded to f32, as the shader evaluates it.
 pub fn basis(d: Vec3) -> [f32; 9] {
-    let (x, y, z) = (d.x, d.y, d.z);
-    [
-        0.282095,
-        0.488603 * y,
-        0.488603 * z,
-        0.488603 * x,
-        1.092548 * x * y,
-        1.092548 * y * z,
-        0.315392 * (3.0 * z * z - 1.0),
-        1.092548 * x * z,
-        0.546274 * (x * x - y * y),
-    ]
+    crate::sky::sh::basis(d.as_dvec3()).map(|y| y as f32)
 }
 
 /// Â_l of the clamped cosine per coefficient.

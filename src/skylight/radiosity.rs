@@ -130,8 +130,8 @@ pub fn gather(
     (b_new, g, residual)
 }
 
-pub fn luminance(c: Vec3) -> f64 {
-    (0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z) as f64
+fn luminance(c: Vec3) -> f64 {
+    crate::sky::colour::luminance(c.as_dvec3())
 }
 
 /// The solve: B from zero, `iterations` Jacobi steps; the residual after each.

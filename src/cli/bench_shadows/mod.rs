@@ -20,7 +20,7 @@ use crate::cpu::CpuRenderer;
 use crate::frame::FrameImages;
 use crate::graph::Effect;
 use crate::metrics::{agreement, flip_mean, shadow_error, shimmer, ShadowError, ShimmerFrame};
-use crate::profile::{summarise, Profiler, Track};
+use crate::profile::{summarise, Profiler};
 use crate::renderer::shadows::maps::Plan;
 use crate::renderer::{compile_for_explain, GpuRenderer};
 use crate::scene::camera::Camera;
@@ -192,11 +192,7 @@ fn shimmer_path(scene: &Scene, frames: u32) -> Result<ShimmerPath, String> {
 
 /// Median over frames of the summed GPU time of the passes named.
 fn median_ms(profiler: &Profiler, names: &[String]) -> f64 {
-    let mut per_frame: std::collections::BTreeMap<u32, f64> = Default::default();
-    for s in profiler.spans.iter().filter(|s| s.track == Track::Gpu && names.contains(&s.name)) {
-        *per_frame.entry(s.frame).or_default() += s.duration_ns as f64 * 1e-6;
-    }
-    summarise(&per_frame.into_values().collect::<Vec<_>>()).median
+    summarise(&profiler.gpu_ms_per_frame(names)).median
 }
 
 /// The passes the technique schedules for its shadows (the graph's "shadows" and "visibility"
