@@ -26,8 +26,23 @@ pub struct FrameImages {
     /// The sky occlusion's transfers (9 per element, front sides then back sides), when the
     /// renderer was asked to capture them.
     pub sky_transfer: Option<Vec<f32>>,
-    /// Radiosity's residual Σ|ΔB| (luminance over element sides) after each iteration.
-    pub radiosity_residuals: Option<Vec<f64>>,
+    /// What this frame's radiosity solve did, when it gathered.
+    pub radiosity: Option<RadiosityReport>,
+    /// Radiosity caster culling's flags per element side, when the renderer was asked to
+    /// capture them (CPU: always, in that mode).
+    pub culling_flags: Option<Vec<u32>>,
+}
+
+/// A frame's share of the radiosity solve.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RadiosityReport {
+    /// Per iteration this frame ran: Σ|ΔB| and Σ|B| (luminance over the sides that gather).
+    pub residuals: Vec<f64>,
+    pub totals: Vec<f64>,
+    /// Whether the last iteration met the tolerance.
+    pub converged: bool,
+    /// Radiosity caster culling's counts (`radiosity-culled`).
+    pub culling: Option<crate::skylight::culling::CullingCounts>,
 }
 
 /// A shadow-map frame's intermediate results (tests hold the compute filters to their twins).

@@ -148,8 +148,10 @@ fn hard_cases_stay_finite_and_the_twins_agree() {
     gpu_matches_twin(&night, "sun 4 deg below the horizon");
     night.file.sky_light.mode = SkyLightMode::Radiosity;
     let (gpu, _) = gpu_matches_twin(&night, "sun below the horizon, radiosity");
-    let r = gpu.radiosity_residuals.expect("radiosity reports its residual");
-    assert!(r.windows(2).all(|w| w[1] < w[0]) && r.last().unwrap() / r[0] < 1e-3, "sky only still converges: {r:?}");
+    let report = gpu.radiosity.expect("radiosity reports its residual");
+    let r = &report.residuals;
+    assert!(report.converged && r.windows(2).all(|w| w[1] < w[0]), "sky only still converges: {r:?}");
+    assert!(r.last().unwrap() <= &(1e-4 * report.totals.last().unwrap()), "{report:?}");
     // Overcast.
     let mut overcast = default_scene(64, 36, SkyLightMode::Occluded);
     overcast.file.sky.turbidity = 10.0;
@@ -244,7 +246,8 @@ fn radiosity_error_against_the_full_truth() {
     let unoccluded = default_scene(96, 54, SkyLightMode::Unoccluded);
     let (reference, noise) = full_truth(&unoccluded, 1024);
     let mut errors = Vec::new();
-    for mode in [SkyLightMode::Unoccluded, SkyLightMode::Occluded, SkyLightMode::Radiosity] {
+    for mode in [SkyLightMode::Unoccluded, SkyLightMode::Occluded, SkyLightMode::Radiosity, SkyLightMode::RadiosityCulled]
+    {
         let s = default_scene(96, 54, mode);
         let t = std::time::Instant::now();
         let e = relative_error(&direct(&s), &reference);
@@ -252,7 +255,10 @@ fn radiosity_error_against_the_full_truth() {
         errors.push(e);
     }
     eprintln!("truth noise {noise:.4}");
+    // The order of the errors: each step of accuracy lowers it; culling adds at most 5%.
+    assert!(errors[1] < errors[0] && errors[2] < errors[1], "{errors:?}");
     assert!(errors[2] < errors[0] / 3.0, "{errors:?}");
+    assert!(errors[3] <= 1.05 * errors[2], "culled {} against radiosity {}", errors[3], errors[2]);
 }
 
 #[test]
@@ -272,21 +278,26 @@ fn gpu_radiosity_agrees_with_its_twin_and_its_residual_falls() {
         let diff = gi.iter().zip(ci).map(|(a, b)| (a - b).abs()).sum::<f32>() / ci.len() as f32;
         eprintln!("indirect AOV: mean {mean:.4}, mean difference GPU-CPU {diff:.2e}");
         assert!(mean > 0.0 && diff < 2e-3 * mean, "indirect: mean {mean}, difference {diff}");
-        let (g, c) = (gpu.radiosity_residuals.clone().unwrap(), cpu.radiosity_residuals.clone().unwrap());
+        let (g, c) = (gpu.radiosity.clone().unwrap().residuals, cpu.radiosity.clone().unwrap().residuals);
         eprintln!("radiosity GPU against CPU twin: {err:.5}; residuals GPU {g:.3?}, CPU {c:.3?}");
         // The links are the same rays through two BVHs: a ray that meets two triangles at one
         // edge may take either, whose elements hold nearly the same radiance; the residuals,
         // sums of each iteration's change, follow within 2%.
         assert!(err < 2e-3, "{err}");
-        assert_eq!(g.len(), scene.file.sky_light.iterations as usize);
+        // Both stop at the first iteration within the tolerance.
+        assert_eq!(g.len(), c.len(), "iterations GPU {g:?}, CPU {c:?}");
+        assert!(gpu.radiosity.as_ref().unwrap().converged && g.len() < scene.file.sky_light.iterations as usize);
         for (a, b) in g.iter().zip(&c) {
             assert!((a - b).abs() <= 0.02 * b.max(1e-9), "GPU residual {a} against CPU {b}");
         }
         assert!(g.windows(2).all(|w| w[1] < w[0]), "the residual falls every iteration: {g:?}");
         assert!(g.last().unwrap() / g[0] < 1e-3, "{g:?}");
+        // The next frame has nothing left to solve: the converged solution is reused.
+        r.render(&scene, &aovs, 1, &mut Profiler::default()).unwrap();
         // The second frame reuses the links.
         let explain = daylit::graph::explain(&r.compile(&scene, &[]));
         assert!(explain.contains("reused    radiosity-links"), "{explain}");
+        assert!(explain.contains("reused    radiosity-gather") && explain.contains("converged in frame 0"), "{explain}");
     }
     common::assert_no_validation_messages(&instance);
 }
@@ -306,7 +317,7 @@ fn radiosity_conserves_energy_at_albedo_one_and_adds_nothing_at_albedo_zero() {
     white.set_geometry(g);
     let cpu = CpuRenderer::new(&white);
     let sky = cpu.sky_light().unwrap();
-    let frame = sky.frame(&white, &cpu);
+    let frame = sky.frame(&white, &cpu, &[]);
     let solution = frame.bounce.as_ref().unwrap();
     let r = &solution.residuals;
     assert!(r.windows(2).all(|w| w[1] <= w[0]), "residual must not grow: {r:?}");
@@ -324,12 +335,12 @@ fn radiosity_conserves_energy_at_albedo_one_and_adds_nothing_at_albedo_zero() {
     assert!(brightest.is_finite() && mean <= 1.3, "energy grew: mean {mean}");
     assert!(mean > 0.5 * 1.3, "the bounces fill the room: {mean}");
     let (gpu, _) = gpu_matches_twin(&white, "white room, radiosity");
-    assert!(gpu.radiosity_residuals.unwrap().windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-6)));
+    assert!(gpu.radiosity.unwrap().residuals.windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-6)));
     // Black everywhere: radiosity adds nothing to the occluded sky light.
     let mut black = default_scene(64, 36, SkyLightMode::Radiosity);
     let mut g = black.geometry.clone();
     g.vertices.iter_mut().for_each(|v| v.albedo = [0.0; 3]);
     black.set_geometry(g);
     let (gpu, _) = gpu_matches_twin(&black, "albedo 0, radiosity");
-    assert!(gpu.radiosity_residuals.unwrap().iter().all(|r| *r == 0.0));
+    assert!(gpu.radiosity.unwrap().residuals.iter().all(|r| *r == 0.0));
 }

@@ -18,12 +18,11 @@ use crate::cpu::path::PathSettings;
 use crate::cpu::shadow::SunSampling;
 use crate::cpu::CpuRenderer;
 use crate::frame::FrameImages;
-use crate::graph::Effect;
 use crate::metrics::{flip_mean, pareto_front};
 use crate::plot::{LineChart, Series};
 use crate::profile::{summarise, Profiler};
-use crate::renderer::{compile_for_explain, GpuRenderer};
-use crate::scene::description::{SkyLightDesc, SkyLightMode};
+use crate::renderer::GpuRenderer;
+use crate::scene::description::{CullingMask, SkyLightDesc, SkyLightMode};
 use crate::scene::{Aov, Scene};
 
 #[derive(Debug, clap::Args)]
@@ -113,8 +112,21 @@ fn configurations(quick: bool) -> Vec<Config> {
         with("unoccluded", &|s| s.mode = SkyLightMode::Unoccluded),
         with("occluded", &|s| s.mode = SkyLightMode::Occluded),
         with("radiosity", &|s| s.mode = SkyLightMode::Radiosity),
+        with("radiosity-culled", &|s| s.mode = SkyLightMode::RadiosityCulled),
     ];
     if !quick {
+        for mask in [CullingMask::Bv, CullingMask::Geometry, CullingMask::Fragment] {
+            out.push(with(&format!("radiosity-culled mask={}", mask.name()), &|s| {
+                s.mode = SkyLightMode::RadiosityCulled;
+                s.mask = mask;
+            }));
+        }
+        for tolerance in [1e-2, 1e-3] {
+            out.push(with(&format!("radiosity tolerance={tolerance:e}"), &|s| {
+                s.mode = SkyLightMode::Radiosity;
+                s.tolerance = tolerance;
+            }));
+        }
         for rays in [32, 512] {
             out.push(with(&format!("occluded rays={rays}"), &|s| {
                 s.mode = SkyLightMode::Occluded;
@@ -152,13 +164,26 @@ struct Row {
     mode: &'static str,
     elements: usize,
     memory_bytes: u64,
+    /// The still frame: everything from nothing to the converged solve.
     first_frame_ms: f64,
+    /// Its parts: culling's masks (`rcc-*`) and the solve (gathers and residual sums).
+    mask_ms: f64,
+    solve_ms: f64,
+    iterations: usize,
+    /// Later frames with nothing changed (the converged solve reused).
     frame_ms: f64,
+    receivers: Option<u32>,
+    senders: Option<u32>,
+    gathered: Option<u32>,
+    /// Sides (and, as every side has the same links, form factors) culled.
+    culled_fraction: Option<f64>,
     relative_error: f64,
     rmse: f64,
     flip_mean: f64,
     indirect_error: f64,
+    /// Per iteration of the still frame: Σ|ΔB| / Σ|B| and the GPU ms since the solve began.
     residuals: Option<Vec<f64>>,
+    residual_ms: Option<Vec<f64>>,
 }
 
 struct Truth {
@@ -208,12 +233,33 @@ fn indirect_error(image: &FrameImages, truth: &Truth) -> f64 {
     diff / mean.max(1e-12)
 }
 
-fn sky_light_passes(scene: &Scene) -> Vec<String> {
-    compile_for_explain(scene, &[])
-        .scheduled
+/// The sky light's GPU passes (effects sky light and sky occlusion, by name).
+fn is_sky_light_pass(name: &str) -> bool {
+    ["sky-occlusion", "sky-element-irradiance", "ambient-", "radiosity-", "rcc-", "indirect-none"]
         .iter()
-        .filter(|p| matches!(p.effect, Effect::SkyLight | Effect::SkyOcclusion))
-        .map(|p| p.name.clone())
+        .any(|p| name.starts_with(p))
+}
+
+/// Per frame, the GPU ms of the passes `keep` selects.
+fn gpu_ms(profiler: &Profiler, keep: impl Fn(&str) -> bool) -> Vec<f64> {
+    let mut per_frame: std::collections::BTreeMap<u32, f64> = Default::default();
+    for s in profiler.spans.iter().filter(|s| s.track == crate::profile::Track::Gpu && keep(&s.name)) {
+        *per_frame.entry(s.frame).or_default() += s.duration_ns as f64 * 1e-6;
+    }
+    per_frame.into_values().collect()
+}
+
+/// GPU ms after each of the still frame's iterations, from the start of its solve.
+fn residual_times(profiler: &Profiler, iterations: usize) -> Vec<f64> {
+    let ms = |name: String| -> f64 {
+        profiler.spans.iter().filter(|s| s.name == name).map(|s| s.duration_ns as f64 * 1e-6).sum()
+    };
+    let mut t = 0.0;
+    (1..=iterations)
+        .map(|i| {
+            t += ms(format!("radiosity-gather-{i}")) + ms(format!("radiosity-residual-{i}"));
+            t
+        })
         .collect()
 }
 
@@ -227,7 +273,7 @@ fn memory(scene: &Scene) -> u64 {
     let mut bytes = (sky.elements.count() * 32 + sky.triangles.len() * 80) as u64
         + (sky.bvh.nodes.len() * 32 + sky.bvh.triangles.len() * 48) as u64
         + sides * (36 + 16);
-    if s.mode == SkyLightMode::Radiosity {
+    if s.mode.radiosity() {
         bytes += sides * s.bounce_rays as u64 * 16 + sides * 16 * 4 + (sky.bvh.ids.len() * 4) as u64;
     }
     bytes
@@ -243,7 +289,7 @@ fn measure(base: &Scene, name: &str, config: &Config, truth: &Truth, args: &Benc
     let aovs = [Aov::Depth, Aov::Indirect];
     let gpu = |e: crate::gpu::GpuError| format!("{name} {}: {e}", config.label);
     let mut first = Profiler::default();
-    renderer.render(&scene, &aovs, 1, &mut first).map_err(gpu)?;
+    let first_frame = renderer.render(&scene, &aovs, 1, &mut first).map_err(gpu)?;
     let mut profiler = Profiler::default();
     let frame = renderer.render(&scene, &aovs, args.frames, &mut profiler).map_err(gpu)?;
     drop(renderer);
@@ -251,8 +297,11 @@ fn measure(base: &Scene, name: &str, config: &Config, truth: &Truth, args: &Benc
     if let Some((what, x, y)) = frame.find_non_finite() {
         return Err(format!("{name} {}: non-finite {what} at pixel ({x}, {y})", config.label));
     }
-    let passes = sky_light_passes(&scene);
+    let still = first_frame.radiosity.clone();
     let (relative_error, rmse) = image_error(&frame, &truth.full);
+    let sum = |v: Vec<f64>| v.iter().sum::<f64>();
+    let culling = still.as_ref().and_then(|r| r.culling);
+    let iterations = still.as_ref().map_or(0, |r| r.residuals.len());
     Ok(Row {
         scene: name.to_string(),
         config: config.label.clone(),
@@ -263,13 +312,21 @@ fn measure(base: &Scene, name: &str, config: &Config, truth: &Truth, args: &Benc
             scene.sky_geometry().elements.count()
         },
         memory_bytes: memory(&scene),
-        first_frame_ms: first.gpu_ms_per_frame(&passes).iter().sum(),
-        frame_ms: summarise(&profiler.gpu_ms_per_frame(&passes)).median,
+        first_frame_ms: sum(gpu_ms(&first, is_sky_light_pass)),
+        mask_ms: sum(gpu_ms(&first, |n| n.starts_with("rcc-"))),
+        solve_ms: sum(gpu_ms(&first, |n| n.starts_with("radiosity-gather") || n.starts_with("radiosity-residual"))),
+        iterations,
+        frame_ms: summarise(&gpu_ms(&profiler, is_sky_light_pass)).median,
+        receivers: culling.map(|c| c.receivers),
+        senders: culling.map(|c| c.senders),
+        gathered: culling.map(|c| c.gathered),
+        culled_fraction: culling.map(|c| c.culled_fraction()),
         relative_error,
         rmse,
         flip_mean: flip_mean(&truth.full.ldr, &frame.ldr, frame.width, frame.height),
         indirect_error: indirect_error(&frame, truth),
-        residuals: frame.radiosity_residuals.clone(),
+        residuals: still.as_ref().map(|r| r.residuals.iter().zip(&r.totals).map(|(a, t)| a / t.max(1e-30)).collect()),
+        residual_ms: still.as_ref().map(|_| residual_times(&first, iterations)),
     })
 }
 
@@ -308,10 +365,10 @@ fn write(args: &BenchSkyLightArgs, rows: &[Row], noise: &[(String, f64)], skippe
     let dir = &args.output;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let mut csv = String::from(
-        "scene,config,mode,elements,memory_bytes,first_frame_ms,frame_ms,relative_error,rmse,flip_mean,indirect_error,pareto\n",
+        "scene,config,mode,elements,memory_bytes,first_frame_ms,mask_ms,solve_ms,iterations,frame_ms,receivers,senders,gathered,culled_fraction,relative_error,rmse,flip_mean,indirect_error,pareto\n",
     );
     let mut md = format!(
-        "# daylit bench sky-light\n\n{}x{}. GPU ms: the sky-light passes' timestamps (effects sky light and sky occlusion); first frame: with the geometry-only precomputations (occlusion transfers, radiosity links); frame: median of {} later frames. Truth: the CPU path tracer, every bounce, {} samples per pixel (relative noise {}). Errors over the pixels that see a surface: mean relative error and RMSE of HDR luminance, LDR-FLIP; indirect: mean |indirect AOV - truth's bounce| over the truth's mean.\n",
+        "# daylit bench sky-light\n\n{}x{}. GPU ms: the sky-light passes' timestamps (effects sky light and sky occlusion). Still frame (to convergence): a fresh renderer's first frame, with the geometry-only precomputations (occlusion transfers, radiosity links), culling's masks and the solve to its tolerance; of it, mask ms (the `rcc-*` passes) and solve ms (gathers and residual sums). Frame: median of {} later frames with nothing changed (a converged solve is reused). Culled: the fraction of element sides that do not gather; every side has the same number of links, so it is also the fraction of form factors skipped. Truth: the CPU path tracer, every bounce, {} samples per pixel (relative noise {}). Errors over the pixels that see a surface: mean relative error and RMSE of HDR luminance, LDR-FLIP; indirect: mean |indirect AOV - truth's bounce| over the truth's mean.\n",
         args.width,
         args.height,
         args.frames,
@@ -322,21 +379,30 @@ fn write(args: &BenchSkyLightArgs, rows: &[Row], noise: &[(String, f64)], skippe
     scenes.dedup();
     for scene in scenes {
         let of: Vec<&Row> = rows.iter().filter(|r| r.scene == scene).collect();
-        let points: Vec<(f64, f64)> = of.iter().map(|r| (r.frame_ms.max(1e-3), r.relative_error.max(1e-5))).collect();
+        let points: Vec<(f64, f64)> =
+            of.iter().map(|r| (r.first_frame_ms.max(1e-3), r.relative_error.max(1e-5))).collect();
         let front = pareto_front(&points);
-        writeln!(md, "\n## {scene}\n\n| config | elements | MiB | first frame ms | frame ms | relative error | RMSE | FLIP | indirect error | front |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|:---:|").unwrap();
+        writeln!(md, "\n## {scene}\n\n| config | elements | MiB | still frame ms | mask ms | solve ms | iterations | frame ms | culled | relative error | RMSE | FLIP | indirect error | front |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|").unwrap();
         for (i, r) in of.iter().enumerate() {
             let on = front.contains(&i);
+            let opt = |v: Option<u32>| v.map_or(String::new(), |v| v.to_string());
             writeln!(
                 csv,
-                "{},{},{},{},{},{:.3},{:.3},{:.6},{:.6},{:.5},{:.6},{}",
+                "{},{},{},{},{},{:.3},{:.3},{:.3},{},{:.3},{},{},{},{},{:.6},{:.6},{:.5},{:.6},{}",
                 r.scene,
                 r.config,
                 r.mode,
                 r.elements,
                 r.memory_bytes,
                 r.first_frame_ms,
+                r.mask_ms,
+                r.solve_ms,
+                r.iterations,
                 r.frame_ms,
+                opt(r.receivers),
+                opt(r.senders),
+                opt(r.gathered),
+                r.culled_fraction.map_or(String::new(), |c| format!("{c:.4}")),
                 r.relative_error,
                 r.rmse,
                 r.flip_mean,
@@ -346,12 +412,16 @@ fn write(args: &BenchSkyLightArgs, rows: &[Row], noise: &[(String, f64)], skippe
             .unwrap();
             writeln!(
                 md,
-                "| {} | {} | {:.1} | {:.2} | {:.2} | {:.4} | {:.4} | {:.4} | {:.4} | {} |",
+                "| {} | {} | {:.1} | {:.2} | {:.2} | {:.2} | {} | {:.2} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {} |",
                 r.config,
                 r.elements,
                 r.memory_bytes as f64 / (1024.0 * 1024.0),
                 r.first_frame_ms,
+                r.mask_ms,
+                r.solve_ms,
+                r.iterations,
                 r.frame_ms,
+                r.culled_fraction.map_or(String::new(), |c| format!("{:.1}%", 100.0 * c)),
                 r.relative_error,
                 r.rmse,
                 r.flip_mean,
@@ -360,18 +430,38 @@ fn write(args: &BenchSkyLightArgs, rows: &[Row], noise: &[(String, f64)], skippe
             )
             .unwrap();
         }
-        writeln!(md, "\nPareto front (relative error against frame ms, fastest first):\n").unwrap();
+        writeln!(md, "\nPareto front (relative error against still-frame ms, fastest first):\n").unwrap();
         for &i in &front {
-            writeln!(md, "- {}: {:.2} ms, error {:.4}", of[i].config, of[i].frame_ms, of[i].relative_error).unwrap();
+            writeln!(md, "- {}: {:.2} ms, error {:.4}", of[i].config, of[i].first_frame_ms, of[i].relative_error)
+                .unwrap();
+        }
+        if let Some(full) = of.iter().find(|r| r.config == "radiosity") {
+            writeln!(md, "\nRadiosity caster culling against `radiosity` ({:.2} ms solve, error {:.4}):\n\n| mask | build ms | receivers | senders | gathered sides | culled (sides = form factors) | solve speed-up | still-frame speed-up | error added |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|", full.solve_ms, full.relative_error).unwrap();
+            for r in of.iter().filter(|r| r.mode == "radiosity-culled") {
+                writeln!(
+                    md,
+                    "| {} | {:.2} | {} | {} | {} | {:.1}% | {:.2}x | {:.2}x | {:+.2}% |",
+                    r.config,
+                    r.mask_ms,
+                    r.receivers.unwrap_or(0),
+                    r.senders.unwrap_or(0),
+                    r.gathered.unwrap_or(0),
+                    100.0 * r.culled_fraction.unwrap_or(0.0),
+                    full.solve_ms / r.solve_ms.max(1e-9),
+                    full.first_frame_ms / r.first_frame_ms.max(1e-9),
+                    100.0 * (r.relative_error / full.relative_error.max(1e-12) - 1.0)
+                )
+                .unwrap();
+            }
         }
         if let (Some(u), Some(r)) =
             (of.iter().find(|r| r.config == "unoccluded"), of.iter().find(|r| r.config == "radiosity"))
         {
             writeln!(
                 md,
-                "\nradiosity against unoccluded: error {:.2}x lower, {:.2}x the frame time",
+                "\nradiosity against unoccluded: error {:.2}x lower, {:.2}x the still-frame time",
                 u.relative_error / r.relative_error.max(1e-12),
-                r.frame_ms / u.frame_ms.max(1e-9)
+                r.first_frame_ms / u.first_frame_ms.max(1e-9)
             )
             .unwrap();
         }
@@ -386,7 +476,7 @@ fn write(args: &BenchSkyLightArgs, rows: &[Row], noise: &[(String, f64)], skippe
         let title = format!("sky light on {scene}: error against time");
         LineChart {
             title: &title,
-            x_label: "GPU ms per frame (sky-light passes)",
+            x_label: "GPU ms of a still frame (sky-light passes, to convergence)",
             y_label: "mean relative error against the path-traced truth",
             log_log: true,
             series,
@@ -395,31 +485,45 @@ fn write(args: &BenchSkyLightArgs, rows: &[Row], noise: &[(String, f64)], skippe
         }
         .write_png(&png, 1000, 650)?;
         eprintln!("wrote {}", png.display());
-        // Convergence: the residual of the default radiosity solve against iterations.
-        if let Some(res) = of.iter().find(|r| r.config == "radiosity").and_then(|r| r.residuals.as_ref()) {
-            let start = res.first().copied().unwrap_or(1.0).max(1e-30);
-            let series = vec![Series {
-                name: "residual / first".into(),
-                points: res.iter().enumerate().map(|(k, r)| ((k + 1) as f64, (r / start).max(1e-12))).collect(),
-            }];
-            let png = dir.join(format!("bench_sky_light_{scene}_convergence.png"));
-            let title = format!("radiosity on {scene}: residual against iterations");
-            LineChart {
-                title: &title,
-                x_label: "iteration",
-                y_label: "residual (sum |dB|) over the first",
-                log_log: true,
-                series,
-                points_only: false,
-                front: Vec::new(),
+        // Convergence: the residual of each radiosity solve against iterations and GPU time.
+        let solves: Vec<&&Row> = of.iter().filter(|r| r.residuals.as_ref().is_some_and(|v| !v.is_empty())).collect();
+        if !solves.is_empty() {
+            let by = |x: &dyn Fn(&Row, usize) -> f64| -> Vec<Series> {
+                solves
+                    .iter()
+                    .map(|r| Series {
+                        name: r.config.clone(),
+                        points: r.residuals.as_ref().unwrap().iter().enumerate().map(|(k, v)| (x(r, k), v.max(1e-12))).collect(),
+                    })
+                    .collect()
+            };
+            let iterations = by(&|_, k| (k + 1) as f64);
+            let times = by(&|r, k| r.residual_ms.as_ref().map_or(0.0, |t| t[k]).max(1e-3));
+            for (suffix, x_label, series) in
+                [("iterations", "iteration", iterations), ("time", "GPU ms since the solve began", times)]
+            {
+                let png = dir.join(format!("bench_sky_light_{scene}_convergence_{suffix}.png"));
+                let title = format!("radiosity on {scene}: residual against {suffix}");
+                LineChart {
+                    title: &title,
+                    x_label,
+                    y_label: "residual: sum |dB| / sum |B|",
+                    log_log: true,
+                    series,
+                    points_only: false,
+                    front: Vec::new(),
+                }
+                .write_png(&png, 1000, 650)?;
             }
-            .write_png(&png, 1000, 650)?;
-            writeln!(
-                md,
-                "\nRadiosity residual by iteration (over the first): {}",
-                res.iter().map(|r| format!("{:.2e}", r / start)).collect::<Vec<_>>().join(", ")
-            )
-            .unwrap();
+            if let Some(r) = of.iter().find(|r| r.config == "radiosity") {
+                let res = r.residuals.as_deref().unwrap_or_default();
+                writeln!(
+                    md,
+                    "\nRadiosity residual by iteration (sum |dB| / sum |B|, until the tolerance): {}",
+                    res.iter().map(|r| format!("{r:.2e}")).collect::<Vec<_>>().join(", ")
+                )
+                .unwrap();
+            }
         }
     }
     if !skipped.is_empty() {

@@ -261,7 +261,7 @@ impl CpuRenderer {
             let tracer = shadow::ShadowTracer::new(self, scene, sun);
             samples.par_iter().enumerate().map(|(i, s)| tracer.visibility(s, i as u64)).collect()
         });
-        let sky_frame = self.sky_light.as_ref().map(|s| profiler.cpu("cpu sky light", |_| s.frame(scene, self)));
+        let sky_frame = self.sky_light.as_ref().map(|s| profiler.cpu("cpu sky light", |_| s.frame(scene, self, &samples)));
         // The bounce light each pixel reflects (radiosity): the `indirect` AOV.
         let indirect: Vec<Vec3> = profiler.cpu("cpu indirect", |_| match (&self.sky_light, &sky_frame) {
             (Some(sky), Some(f)) if f.bounce.is_some() => {
@@ -316,7 +316,15 @@ impl CpuRenderer {
             silhouettes: None,
             shadow_maps: None,
             sky_transfer: None,
-            radiosity_residuals: sky_frame.as_ref().and_then(|f| f.bounce.as_ref().map(|b| b.residuals.clone())),
+            radiosity: sky_frame.as_ref().and_then(|f| {
+                f.bounce.as_ref().map(|b| crate::frame::RadiosityReport {
+                    residuals: b.residuals.clone(),
+                    totals: b.totals.clone(),
+                    converged: b.converged,
+                    culling: f.culling.as_deref().map(crate::skylight::culling::CullingCounts::of),
+                })
+            }),
+            culling_flags: sky_frame.as_ref().and_then(|f| f.culling.clone()),
         }
     }
 

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use super::SurfaceSample;
 use crate::scene::description::SkyLightMode;
 use crate::scene::Scene;
-use crate::skylight::{self, elements, occlusion, radiosity, SkyGeometry};
+use crate::skylight::{self, culling, elements, occlusion, radiosity, SkyGeometry};
 
 pub struct CpuSkyLight {
     pub geometry: std::sync::Arc<SkyGeometry>,
@@ -24,6 +24,8 @@ pub struct CpuSkyLight {
 pub struct SkyLightFrame {
     pub sky: Vec<Vec3>,
     pub bounce: Option<radiosity::Solution>,
+    /// Radiosity caster culling's flags per element side (`radiosity-culled`).
+    pub culling: Option<Vec<u32>>,
 }
 
 impl CpuSkyLight {
@@ -34,22 +36,48 @@ impl CpuSkyLight {
         let settings = &scene.file.sky_light;
         let transfers =
             occlusion::transfers(occluder, &geometry.elements.elements, settings.rays, skylight::enu_frame(scene));
-        let links = (settings.mode == SkyLightMode::Radiosity)
+        let links = settings.mode.radiosity()
             .then(|| radiosity::links(tracer, &geometry.elements, settings.bounce_rays));
         CpuSkyLight { geometry, transfers, links, corners: scene.geometry.indices.clone() }
     }
 
-    /// This frame's sky irradiance per element and, with radiosity, the solved bounce.
-    pub fn frame(&self, scene: &Scene, tracer: &impl radiosity::Tracer) -> SkyLightFrame {
+    /// This frame's sky irradiance per element and, with radiosity, the bounce solved to the
+    /// tolerance (gathered, with `radiosity-culled`, where the mask of what `pixels` see
+    /// needs it).
+    pub fn frame(&self, scene: &Scene, tracer: &impl radiosity::Tracer, pixels: &[SurfaceSample]) -> SkyLightFrame {
         let sky = self.irradiance(scene);
+        let settings = &scene.file.sky_light;
+        let e = &self.geometry.elements;
+        let culling = match (&self.links, settings.mode) {
+            (Some(links), SkyLightMode::RadiosityCulled) => Some(self.culling_flags(scene, links, pixels)),
+            _ => None,
+        };
         let bounce = self.links.as_ref().map(|links| {
             let l = &scene.lighting;
-            let e = &self.geometry.elements;
             let sources = radiosity::sources(tracer, e, &sky, l.sun_direction.0, l.sun_colour, l.sun_above_horizon());
-            let settings = &scene.file.sky_light;
-            radiosity::solve(links, settings.bounce_rays, e, &self.corners, &sources, settings.iterations)
+            let solve = radiosity::SolveSettings { max_iterations: settings.iterations, tolerance: settings.tolerance };
+            radiosity::solve(links, settings.bounce_rays, e, &self.corners, &sources, culling.as_deref(), None, solve)
         });
-        SkyLightFrame { sky, bounce }
+        SkyLightFrame { sky, bounce, culling }
+    }
+
+    /// Radiosity caster culling's flags for the scene's mask and what the pixels see.
+    pub fn culling_flags(&self, scene: &Scene, links: &[radiosity::Link], pixels: &[SurfaceSample]) -> Vec<u32> {
+        let seen: Vec<culling::SeenSurface> = pixels
+            .iter()
+            .filter(|s| s.hit)
+            .map(|s| culling::SeenSurface { triangle: s.triangle, u: s.barycentric[0], v: s.barycentric[1], back: s.back })
+            .collect();
+        let g = &scene.geometry;
+        let inputs = culling::CullingInputs {
+            geometry: g,
+            view: culling::CullingView::new(&scene.camera.frustum(), scene.camera.position),
+            object_bounds: g.objects.iter().map(|o| g.object_bounds(o)).collect(),
+            pixels: &seen,
+            links,
+            rays: scene.file.sky_light.bounce_rays,
+        };
+        culling::mask(&self.geometry.elements, scene.file.sky_light.mask, &inputs)
     }
 
     /// Each element's occluded sky irradiance under the scene's current sky.

@@ -27,9 +27,27 @@ pub enum Dispatch {
 /// y past the 65535 groups every device allows in x.
 pub fn linear_groups(n: u64, local: u32) -> [u32; 3] {
     let groups = n.div_ceil(local.max(1) as u64).max(1);
-    let x = groups.min(65_535);
+    let x = groups.min(max_groups_x() as u64);
     let y = groups.div_ceil(x);
     [x as u32, y.min(u32::MAX as u64) as u32, 1]
+}
+
+thread_local! {
+    static MAX_GROUPS_X: std::cell::Cell<u32> = const { std::cell::Cell::new(65_535) };
+}
+
+/// The most work groups a linear dispatch puts in x: 65535, the least every device allows.
+pub fn max_groups_x() -> u32 {
+    MAX_GROUPS_X.with(|m| m.get())
+}
+
+/// Runs `f` (which builds and records frames on this thread) with linear dispatches limited
+/// to `groups` in x, so that tests reach the spread over y with small scenes.
+pub fn with_max_groups_x<R>(groups: u32, f: impl FnOnce() -> R) -> R {
+    let before = MAX_GROUPS_X.with(|m| m.replace(groups.clamp(1, 65_535)));
+    let out = f();
+    MAX_GROUPS_X.with(|m| m.set(before));
+    out
 }
 
 /// Declares a compute pass with the pass's own typed push constants. For an indirect dispatch

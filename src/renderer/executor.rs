@@ -38,6 +38,8 @@ pub struct FrameContext {
     uploads: Vec<Buffer>,
     submitted_at_ns: u64,
     frame_number: u32,
+    /// The radiosity solve this frame's state readback belongs to.
+    radiosity_key: Option<u64>,
 }
 
 impl FrameContext {
@@ -66,6 +68,7 @@ impl FrameContext {
             uploads: Vec::new(),
             submitted_at_ns: 0,
             frame_number: 0,
+            radiosity_key: None,
         })
     }
 
@@ -149,14 +152,33 @@ impl GpuRenderer {
             last = self.frame_number as usize % self.frames.len();
             profiler.frame = self.frame_number;
             self.frames[last].retire(profiler)?;
+            self.note_radiosity(last, scene);
+            self.reuse.still = i + 1 == frames.max(1);
             self.submit_frame(last, scene, aovs, profiler)?;
             self.frame_number += 1;
         }
         for i in 0..self.frames.len() {
             let ctx = &mut self.frames[i];
             ctx.retire(profiler)?;
+            self.note_radiosity(i, scene);
         }
         profiler.cpu("readback", |_| read_back(&self.frames[last], scene))
+    }
+
+    /// Takes a retired frame's radiosity state into the solve's progress (once).
+    fn note_radiosity(&mut self, index: usize, scene: &Scene) {
+        let ctx = &mut self.frames[index];
+        let Some(key) = ctx.radiosity_key.take() else { return };
+        let culled = scene.file.sky_light.mode == crate::scene::description::SkyLightMode::RadiosityCulled;
+        let sides = 2 * scene.sky_geometry().elements.count() as u32;
+        for (rb, buffer) in &ctx.readbacks {
+            if let (ReadbackKind::RadiosityState(k), Some(bytes)) = (rb.kind, buffer.mapped()) {
+                if k == key {
+                    let state = super::radiosity::RadiosityState::parse(bytes, culled, sides);
+                    self.reuse.radiosity.retired(key, ctx.frame_number, &state);
+                }
+            }
+        }
     }
 
     /// Transient images alive in all frame contexts (what the pool holds between frames).
@@ -184,6 +206,7 @@ impl GpuRenderer {
         self.ensure_scene_buffers(scene, &wanted)?;
         let imports: BTreeMap<ResourceId, vk::Buffer> =
             fg.imports.iter().filter_map(|(id, which)| Some((*id, self.scene_buffers.get(which)?.raw))).collect();
+        let radiosity_plan = fg.radiosity_plan.clone();
         let (graph, readbacks, uploads) = profiler
             .cpu("compile frame graph", |_| (fg.graph.compile(&effect_policy(scene)), fg.readbacks, fg.uploads));
         // What this frame computes that later frames keep (the submission's end-of-frame
@@ -200,6 +223,10 @@ impl GpuRenderer {
         }
         if computes_links {
             self.reuse.radiosity_links_since = Some(profiler.frame);
+        }
+        if let Some(plan) = radiosity_plan {
+            self.reuse.radiosity.submitted(&plan, profiler.frame);
+            ctx.radiosity_key = (plan.gathers > 0).then_some(plan.key);
         }
         Ok(())
     }
@@ -377,7 +404,8 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
         silhouettes: None,
         shadow_maps: None,
         sky_transfer: None,
-        radiosity_residuals: None,
+        radiosity: None,
+        culling_flags: None,
     };
     for (rb, buffer) in &ctx.readbacks {
         let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;
@@ -385,13 +413,18 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
         match rb.kind {
             ReadbackKind::Hdr => frame.hdr = bytemuck::pod_collect_to_vec(bytes),
             ReadbackKind::SkyTransfer => frame.sky_transfer = Some(floats()),
-            ReadbackKind::RadiosityResidual(iterations) => {
-                let f = floats();
-                let per = f.len() / iterations.max(1) as usize;
-                frame.radiosity_residuals = Some(
-                    f.chunks(per.max(1)).take(iterations as usize).map(|c| c.iter().map(|&x| x as f64).sum()).collect(),
-                );
+            ReadbackKind::RadiosityState(_) => {
+                let culled = scene.file.sky_light.mode == crate::scene::description::SkyLightMode::RadiosityCulled;
+                let sides = 2 * scene.sky_geometry().elements.count() as u32;
+                let state = super::radiosity::RadiosityState::parse(bytes, culled, sides);
+                frame.radiosity = Some(crate::frame::RadiosityReport {
+                    residuals: state.rows.iter().map(|r| r.0).collect(),
+                    totals: state.rows.iter().map(|r| r.1).collect(),
+                    converged: state.converged,
+                    culling: state.culling,
+                });
             }
+            ReadbackKind::CullingFlags => frame.culling_flags = Some(bytemuck::pod_collect_to_vec(bytes)),
             ReadbackKind::Ldr => frame.ldr = bytemuck::pod_collect_to_vec(bytes),
             ReadbackKind::SkySh => {
                 let f = floats();

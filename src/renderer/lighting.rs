@@ -68,17 +68,7 @@ pub fn add(
 
     let mut outputs = super::sky_light::SkyLightOutputs::default();
     if let Some((ids, reuse)) = sky_light {
-        outputs = super::sky_light::add(
-            g,
-            scene,
-            pipes,
-            gb,
-            ids,
-            sky.sh,
-            hdr,
-            reuse.sky_transfer_since,
-            reuse.radiosity_links_since,
-        );
+        outputs = super::sky_light::add(g, scene, pipes, gb, ids, sky.sh, hdr, &reuse);
     } else {
         add_unoccluded(g, scene, pipes, gb, hdr, sky.sh);
     }

@@ -9,6 +9,8 @@ pub mod lighting;
 pub mod readback;
 pub mod shadows;
 pub mod sky;
+pub mod radiosity;
+pub mod radiosity_culling;
 pub mod sky_light;
 
 use std::sync::Arc;
@@ -129,6 +131,11 @@ pub enum SceneBuffer {
     SkyBvhIds,
     /// Written on the GPU by `radiosity-links` and kept while the geometry stays.
     SkyLinks,
+    SkyElementObjects,
+    /// Radiosity's solution (the two Jacobi buffers and the bounce), kept across frames.
+    RadiosityB0,
+    RadiosityB1,
+    RadiosityBounce,
 }
 
 impl SceneBuffer {
@@ -147,10 +154,15 @@ impl SceneBuffer {
             | SceneBuffer::SkyTransfer
             | SceneBuffer::SkyMaterials
             | SceneBuffer::SkyBvhIds
-            | SceneBuffer::SkyLinks => {
+            | SceneBuffer::SkyLinks
+            | SceneBuffer::SkyElementObjects
+            | SceneBuffer::RadiosityB0
+            | SceneBuffer::RadiosityB1
+            | SceneBuffer::RadiosityBounce => {
                 let bytes = sky_light::scene_buffer_bytes(scene, self).unwrap_or_default();
-                // The transfer is read back by tests (TRANSFER_SRC).
-                (bytes, U::STORAGE_BUFFER | U::TRANSFER_SRC)
+                // The transfer is read back by tests (TRANSFER_SRC); a fresh solve clears the
+                // radiosity buffers (TRANSFER_DST).
+                (bytes, U::STORAGE_BUFFER | U::TRANSFER_SRC | U::TRANSFER_DST)
             }
             other => {
                 let bytes = shadows::volumes::scene_buffer_bytes(&scene.volume_mesh(), other).unwrap_or_default();
@@ -183,6 +195,10 @@ impl SceneBuffer {
             SceneBuffer::SkyMaterials => "sky-materials",
             SceneBuffer::SkyBvhIds => "sky-bvh-ids",
             SceneBuffer::SkyLinks => "radiosity-links",
+            SceneBuffer::SkyElementObjects => "sky-element-objects",
+            SceneBuffer::RadiosityB0 => "radiosity-b0",
+            SceneBuffer::RadiosityB1 => "radiosity-b1",
+            SceneBuffer::RadiosityBounce => "radiosity-bounce",
         }
     }
 }
@@ -195,6 +211,8 @@ pub struct FrameGraph {
     pub uploads: Vec<(crate::graph::ResourceId, Vec<u8>)>,
     /// The renderer's scene buffers, by the id each has in this graph.
     pub imports: Vec<(crate::graph::ResourceId, SceneBuffer)>,
+    /// What the frame does with the radiosity solve.
+    pub radiosity_plan: Option<radiosity::RadiosityPlan>,
 }
 
 /// Intermediate results a frame can also read back, for tests that hold GPU steps to their
@@ -207,15 +225,22 @@ pub struct Captures {
     pub shadow_maps: bool,
     /// The sky occlusion's transfer buffer.
     pub sky_transfer: bool,
+    /// Radiosity caster culling's flags per element side.
+    pub culling_flags: bool,
 }
 
-/// What earlier frames computed that this one may reuse.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+/// What earlier frames computed that this one may reuse, and whether this frame must show
+/// finished work.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Reuse {
     /// The frame since which the sky transfer buffer holds this geometry's transfers.
     pub sky_transfer_since: Option<u32>,
     /// The frame since which the radiosity links hold this geometry's.
     pub radiosity_links_since: Option<u32>,
+    /// How far the radiosity solve has got.
+    pub radiosity: radiosity::RadiosityProgress,
+    /// The frame is the last of a render (a still): the solve runs to its tolerance.
+    pub still: bool,
 }
 
 /// Declares this frame's passes. With `pipes == None` the passes are declared but record
@@ -245,14 +270,15 @@ pub fn build_frame_graph(
         g.pass("sky-occlusion", Effect::SkyOcclusion);
         None
     } else {
-        Some(sky_light::import(&mut g, scene, &mut imports))
+        Some(sky_light::import(&mut g, scene, geometry.face_normals, &mut imports))
     };
     let gb = gbuffer::add(&mut g, scene, pipes, &geometry, sky_light.as_ref().map(|s| s.triangles));
     let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &geometry, &mut imports, captures);
-    let (hdr, sky, sky_params, sky_outputs) =
+    let (hdr, sky, sky_params, mut sky_outputs) =
         lighting::add(&mut g, scene, pipes, &gb, visibility, sky_light.as_ref().map(|s| (s, reuse)));
     let mut uploads = vec![(sky.params, bytemuck::bytes_of(&sky_params).to_vec())];
     uploads.extend(shadow_plan.uploads);
+    uploads.extend(std::mem::take(&mut sky_outputs.uploads));
     let ldr = lighting::add_tonemap(&mut g, scene, pipes, hdr);
     let mut readbacks = vec![
         readback::add(&mut g, ReadbackKind::Hdr, hdr),
@@ -261,15 +287,15 @@ pub fn build_frame_graph(
         readback::add_buffer(&mut g, ReadbackKind::SkySh, sky.sh, sky::SH_BYTES),
     ];
     readbacks.extend(shadow_plan.readbacks);
-    if let (Some(residual), Some(s)) = (sky_outputs.residual, &sky_light) {
-        let iterations = s.radiosity.as_ref().map_or(1, |r| r.iterations);
-        let bytes = sky_light::residual_bytes(s.element_count, iterations);
-        readbacks.push(readback::add_buffer(
-            &mut g,
-            ReadbackKind::RadiosityResidual(iterations),
-            residual,
-            bytes.max(16),
-        ));
+    if let (Some((plan, solve)), Some(s)) = (&sky_outputs.radiosity, &sky_light) {
+        if let Some(state) = solve.state {
+            let bytes = radiosity::state_bytes(scene.file.sky_light.iterations);
+            readbacks.push(readback::add_buffer(&mut g, ReadbackKind::RadiosityState(plan.key), state, bytes));
+        }
+        if let (Some(flags), true) = (solve.flags, captures.culling_flags) {
+            let bytes = (2 * s.element_count as u64 * 4).max(16);
+            readbacks.push(readback::add_buffer(&mut g, ReadbackKind::CullingFlags, flags, bytes));
+        }
     }
     if let (Some(s), true) = (&sky_light, captures.sky_transfer) {
         let bytes = 2 * s.element_count as u64 * sky_light::TRANSFER_BYTES_PER_ELEMENT;
@@ -303,7 +329,8 @@ pub fn build_frame_graph(
         readbacks.push(readback::add(&mut g, ReadbackKind::Aov(aov), image));
     }
     imports.sort();
-    FrameGraph { graph: g, readbacks, uploads, imports }
+    let radiosity_plan = sky_outputs.radiosity.map(|(plan, _)| plan);
+    FrameGraph { graph: g, readbacks, uploads, imports, radiosity_plan }
 }
 
 /// Compiles the scene's graph without a device: what `--explain` prints.

@@ -25,8 +25,10 @@ pub enum ReadbackKind {
     ShadowLayerBounds,
     /// The sky occlusion's transfer buffer (9 floats per element and side), for tests.
     SkyTransfer,
-    /// Radiosity's residual: per iteration (of this many), one partial sum per work group.
-    RadiosityResidual(u32),
+    /// Radiosity's state (`radiosity::RadiosityState`) of a frame solving for this key.
+    RadiosityState(u64),
+    /// Radiosity caster culling's flags per element side, for tests.
+    CullingFlags,
 }
 
 #[derive(Debug, Clone, Copy)]

@@ -19,6 +19,7 @@ use crate::gpu::{shaders, Device, GpuError};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 use crate::skylight::occlusion::COEFFICIENTS;
+use super::radiosity::RadiosityIds;
 
 pub struct SkyLightPipelines {
     pub occlusion: Arc<Pipeline>,
@@ -27,7 +28,17 @@ pub struct SkyLightPipelines {
     pub radiosity_links: Arc<Pipeline>,
     pub radiosity_sources: Arc<Pipeline>,
     pub radiosity_gather: Arc<Pipeline>,
+    pub radiosity_gather_culled: Arc<Pipeline>,
+    pub radiosity_residual: Arc<Pipeline>,
     pub ambient_radiosity: Arc<Pipeline>,
+    pub culling_receivers_bv: Arc<Pipeline>,
+    pub culling_receivers_geometry: Arc<Pipeline>,
+    pub culling_receivers_fragment: Arc<Pipeline>,
+    pub culling_receiver_bounds: Arc<Pipeline>,
+    pub culling_senders_bounds: Arc<Pipeline>,
+    pub culling_senders_links: Arc<Pipeline>,
+    pub culling_compact: Arc<Pipeline>,
+    pub culling_gather_args: Arc<Pipeline>,
 }
 
 impl SkyLightPipelines {
@@ -40,7 +51,26 @@ impl SkyLightPipelines {
             radiosity_links: compute("radiosity-links", shaders::SKY_LIGHT_RADIOSITY_LINKS_COMP)?,
             radiosity_sources: compute("radiosity-sources", shaders::SKY_LIGHT_RADIOSITY_SOURCES_COMP)?,
             radiosity_gather: compute("radiosity-gather", shaders::SKY_LIGHT_RADIOSITY_GATHER_COMP)?,
+            radiosity_gather_culled: compute(
+                "radiosity-gather-culled",
+                shaders::SKY_LIGHT_RADIOSITY_GATHER_CULLED_COMP,
+            )?,
+            radiosity_residual: compute("radiosity-residual", shaders::SKY_LIGHT_RADIOSITY_RESIDUAL_COMP)?,
             ambient_radiosity: compute("ambient-radiosity", shaders::SKY_LIGHT_AMBIENT_RADIOSITY_COMP)?,
+            culling_receivers_bv: compute("rcc-receivers-bv", shaders::SKY_LIGHT_CULLING_RECEIVERS_BV_COMP)?,
+            culling_receivers_geometry: compute(
+                "rcc-receivers-geometry",
+                shaders::SKY_LIGHT_CULLING_RECEIVERS_GEOMETRY_COMP,
+            )?,
+            culling_receivers_fragment: compute(
+                "rcc-receivers-fragment",
+                shaders::SKY_LIGHT_CULLING_RECEIVERS_FRAGMENT_COMP,
+            )?,
+            culling_receiver_bounds: compute("rcc-receiver-bounds", shaders::SKY_LIGHT_CULLING_RECEIVER_BOUNDS_COMP)?,
+            culling_senders_bounds: compute("rcc-senders-bounds", shaders::SKY_LIGHT_CULLING_SENDERS_BOUNDS_COMP)?,
+            culling_senders_links: compute("rcc-senders-links", shaders::SKY_LIGHT_CULLING_SENDERS_LINKS_COMP)?,
+            culling_compact: compute("rcc-compact", shaders::SKY_LIGHT_CULLING_COMPACT_COMP)?,
+            culling_gather_args: compute("rcc-gather-args", shaders::SKY_LIGHT_CULLING_GATHER_ARGS_COMP)?,
         })
     }
 }
@@ -72,34 +102,6 @@ pub struct AmbientElementsConstants {
     pub size: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/sky_light/radiosity_links.comp`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct RadiosityLinksConstants {
-    /// x: elements per side, y: rays per element side.
-    pub counts: [u32; 4],
-}
-
-/// Mirrors the push constants of `shaders/sky_light/radiosity_sources.comp`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct RadiositySourcesConstants {
-    /// xyz: towards the sun; w: 1 when it is above the horizon.
-    pub to_sun: [f32; 4],
-    /// rgb: E_sun / π.
-    pub sun_colour: [f32; 4],
-    /// x: elements per side.
-    pub counts: [u32; 4],
-}
-
-/// Mirrors the push constants of `shaders/sky_light/radiosity_gather.comp`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct RadiosityGatherConstants {
-    /// x: elements per side, y: rays per element side, z: the iteration (its residual row).
-    pub counts: [u32; 4],
-}
-
 /// The scene buffers the occluded sky light imports into a frame.
 pub struct SkyLightIds {
     pub elements: ResourceId,
@@ -108,22 +110,12 @@ pub struct SkyLightIds {
     pub bvh_triangles: ResourceId,
     /// Written by `sky-occlusion`, kept across frames.
     pub transfer: ResourceId,
+    /// The scene's face normals (radiosity caster culling's facing test).
+    pub face_normals: ResourceId,
     pub element_count: u32,
-    /// Radiosity's: materials, the BVH's triangle ids and the links (written by
-    /// `radiosity-links`, kept across frames).
+    /// Radiosity's buffers (links, solution), kept across frames.
     pub radiosity: Option<RadiosityIds>,
 }
-
-pub struct RadiosityIds {
-    pub materials: ResourceId,
-    pub bvh_ids: ResourceId,
-    pub links: ResourceId,
-    pub rays: u32,
-    pub iterations: u32,
-}
-
-/// Bytes of a link (`skylight::radiosity::Link`).
-const LINK_BYTES: u64 = 16;
 
 pub const TRANSFER_BYTES_PER_ELEMENT: u64 = (COEFFICIENTS * 4) as u64;
 
@@ -138,19 +130,15 @@ pub fn scene_buffer_bytes(scene: &Scene, which: SceneBuffer) -> Option<Vec<u8>> 
         SceneBuffer::SkyTransfer => vec![0; (2 * sky.elements.count() as u64 * TRANSFER_BYTES_PER_ELEMENT) as usize],
         SceneBuffer::SkyMaterials => bytemuck::cast_slice(&sky.elements.materials).to_vec(),
         SceneBuffer::SkyBvhIds => bytemuck::cast_slice(&sky.bvh.ids).to_vec(),
-        SceneBuffer::SkyLinks => vec![0; links_bytes(scene) as usize],
-        _ => return None,
+        other => return super::radiosity::scene_buffer_bytes(scene, other),
     })
-}
-
-fn links_bytes(scene: &Scene) -> u64 {
-    2 * scene.sky_geometry().elements.count() as u64 * scene.file.sky_light.bounce_rays as u64 * LINK_BYTES
 }
 
 /// Imports the sky light's scene buffers.
 pub fn import(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
+    face_normals: ResourceId,
     imports: &mut Vec<(ResourceId, SceneBuffer)>,
 ) -> SkyLightIds {
     let sky = scene.sky_geometry();
@@ -174,8 +162,10 @@ pub fn import(
             std::mem::size_of_val(sky.bvh.triangles.as_slice()),
         ),
         transfer: import("sky-transfer", SceneBuffer::SkyTransfer, (2 * count * TRANSFER_BYTES_PER_ELEMENT) as usize),
+        face_normals,
         element_count: count as u32,
-        radiosity: (scene.file.sky_light.mode == crate::scene::description::SkyLightMode::Radiosity).then(|| {
+        radiosity: scene.file.sky_light.mode.radiosity().then(|| {
+            let side_bytes = super::radiosity::side_buffer_bytes(scene) as usize;
             RadiosityIds {
                 materials: import(
                     "sky-materials",
@@ -183,9 +173,18 @@ pub fn import(
                     std::mem::size_of_val(sky.elements.materials.as_slice()),
                 ),
                 bvh_ids: import("sky-bvh-ids", SceneBuffer::SkyBvhIds, std::mem::size_of_val(sky.bvh.ids.as_slice())),
-                links: import("radiosity-links", SceneBuffer::SkyLinks, links_bytes(scene) as usize),
+                links: import("radiosity-links", SceneBuffer::SkyLinks, super::radiosity::links_bytes(scene) as usize),
+                element_objects: import(
+                    "sky-element-objects",
+                    SceneBuffer::SkyElementObjects,
+                    std::mem::size_of_val(sky.elements.objects.as_slice()),
+                ),
+                radiance: [
+                    import("radiosity-b0", SceneBuffer::RadiosityB0, side_bytes),
+                    import("radiosity-b1", SceneBuffer::RadiosityB1, side_bytes),
+                ],
+                bounce: import("radiosity-bounce", SceneBuffer::RadiosityBounce, side_bytes),
                 rays: scene.file.sky_light.bounce_rays,
-                iterations: scene.file.sky_light.iterations,
             }
         }),
     }
@@ -212,9 +211,9 @@ pub fn add(
     ids: &SkyLightIds,
     sky_sh: ResourceId,
     hdr: ResourceId,
-    transfer_since: Option<u32>,
-    links_since: Option<u32>,
+    reuse: &super::Reuse,
 ) -> SkyLightOutputs {
+    let (transfer_since, links_since) = (reuse.sky_transfer_since, reuse.radiosity_links_since);
     let surface = gb.surface.expect("the occluded sky light draws the G-buffer with its surface attachment");
     let count = ids.element_count;
     let (east, north) = scene.lighting.east_north();
@@ -272,9 +271,12 @@ pub fn add(
     ];
     match &ids.radiosity {
         Some(r) => {
-            let (bounce, residual) = add_radiosity(g, scene, pipes, ids, r, irradiance, links_since);
+            let plan = super::radiosity::plan(scene, &reuse.radiosity, links_since, reuse.still);
+            let mut uploads = Vec::new();
+            let solve =
+                super::radiosity::add(g, scene, pipes, gb, ids, r, irradiance, links_since, &plan, &mut uploads);
             let indirect = g.image("indirect", w, h, super::lighting::HDR_FORMAT);
-            bindings.push((bounce, Access::ComputeRead));
+            bindings.push((r.bounce, Access::ComputeRead));
             bindings.push((indirect, Access::ComputeWrite));
             compute_pass::add(
                 g,
@@ -285,7 +287,7 @@ pub fn add(
                 ambient,
                 Dispatch::Grid(w, h),
             );
-            SkyLightOutputs { residual: Some(residual), indirect: Some(indirect) }
+            SkyLightOutputs { radiosity: Some((plan, solve)), indirect: Some(indirect), uploads }
         }
         None => {
             compute_pass::add(
@@ -303,108 +305,12 @@ pub fn add(
 }
 
 /// What the sky light's passes produce for the frame's readbacks.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 pub struct SkyLightOutputs {
-    /// Radiosity's residual buffer.
-    pub residual: Option<ResourceId>,
+    /// Radiosity's plan for this frame and what its solve leaves to read back.
+    pub radiosity: Option<(super::radiosity::RadiosityPlan, super::radiosity::RadiosityOutputs)>,
     /// The `indirect` image (radiosity).
     pub indirect: Option<ResourceId>,
-}
-
-/// Work groups of a 64-wide 1D pass over both sides of `count` elements.
-fn groups(count: u32) -> u64 {
-    let [x, y, _] = compute_pass::linear_groups(2 * count as u64, 64);
-    x as u64 * y as u64
-}
-
-/// Bytes of the radiosity residual buffer: one float per work group and iteration.
-pub fn residual_bytes(count: u32, iterations: u32) -> u64 {
-    groups(count) * iterations as u64 * 4
-}
-
-/// Radiosity: the links (or their reuse), the sources, `iterations` Jacobi gathers. Returns
-/// the bounce buffer and the residual buffer.
-fn add_radiosity(
-    g: &mut GraphBuilder<RecordCtx>,
-    scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
-    ids: &SkyLightIds,
-    r: &RadiosityIds,
-    sky_irradiance: ResourceId,
-    links_since: Option<u32>,
-) -> (ResourceId, ResourceId) {
-    let sky = pipes.map(|p| &p.sky_light);
-    let count = ids.element_count;
-    let sides = 2 * count as u64;
-    compute_pass::add_with(
-        g,
-        "radiosity-links",
-        Effect::SkyOcclusion,
-        sky.map(|s| s.radiosity_links.clone()),
-        &[
-            (ids.elements, Access::ComputeRead),
-            (ids.bvh_nodes, Access::ComputeRead),
-            (ids.bvh_triangles, Access::ComputeRead),
-            (r.bvh_ids, Access::ComputeRead),
-            (r.links, Access::ComputeWrite),
-        ],
-        RadiosityLinksConstants { counts: [count, r.rays, 0, 0] },
-        Dispatch::Linear(sides),
-        |pass| match links_since {
-            Some(frame) => pass.reused(format!("geometry unchanged since frame {frame}")),
-            None => pass.note(format!("{sides} element sides x {} rays", r.rays)),
-        },
-    );
-    let l = &scene.lighting;
-    let sources = g.buffer("radiosity-sources", (sides * 16).max(16));
-    compute_pass::add(
-        g,
-        "radiosity-sources",
-        Effect::SkyOcclusion,
-        sky.map(|s| s.radiosity_sources.clone()),
-        &[
-            (ids.elements, Access::ComputeRead),
-            (ids.bvh_nodes, Access::ComputeRead),
-            (ids.bvh_triangles, Access::ComputeRead),
-            (r.bvh_ids, Access::ComputeRead),
-            (r.materials, Access::ComputeRead),
-            (sky_irradiance, Access::ComputeRead),
-            (sources, Access::ComputeWrite),
-        ],
-        RadiositySourcesConstants {
-            to_sun: l.sun_direction.0.extend(if l.sun_above_horizon() { 1.0 } else { 0.0 }).to_array(),
-            sun_colour: l.sun_colour.extend(0.0).to_array(),
-            counts: [count, 0, 0, 0],
-        },
-        Dispatch::Linear(sides),
-    );
-    // B starts at zero; each iteration reads one buffer and writes the other.
-    let radiance = [g.buffer("radiosity-b0", (sides * 16).max(16)), g.buffer("radiosity-b1", (sides * 16).max(16))];
-    compute_pass::add_clear(g, "radiosity-start", Effect::SkyOcclusion, radiance[0]);
-    let bounce = g.buffer("radiosity-bounce", (sides * 16).max(16));
-    let residual = g.buffer("radiosity-residual", residual_bytes(count, r.iterations).max(16));
-    compute_pass::add_clear(g, "radiosity-residual-clear", Effect::SkyOcclusion, residual);
-    for i in 0..r.iterations {
-        let (from, to) = (radiance[i as usize % 2], radiance[(i as usize + 1) % 2]);
-        compute_pass::add(
-            g,
-            &format!("radiosity-gather-{}", i + 1),
-            Effect::SkyOcclusion,
-            sky.map(|s| s.radiosity_gather.clone()),
-            &[
-                (r.links, Access::ComputeRead),
-                (ids.triangles, Access::ComputeRead),
-                (r.materials, Access::ComputeRead),
-                (sources, Access::ComputeRead),
-                (from, Access::ComputeRead),
-                (to, Access::ComputeWrite),
-                (bounce, Access::ComputeWrite),
-                // Each iteration writes its own row: read-write keeps the earlier rows.
-                (residual, Access::ComputeReadWrite),
-            ],
-            RadiosityGatherConstants { counts: [count, r.rays, i, 0] },
-            Dispatch::Linear(sides),
-        );
-    }
-    (bounce, residual)
+    /// Buffers the host fills for this frame.
+    pub uploads: Vec<(ResourceId, Vec<u8>)>,
 }

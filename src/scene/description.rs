@@ -283,7 +283,7 @@ impl Default for SkyDesc {
 }
 
 pub use super::shadow_settings::{ShadowTechnique, ShadowsDesc, SilhouetteMethod, VolumeCounting};
-pub use super::sky_light_settings::{SkyLightDesc, SkyLightMode};
+pub use super::sky_light_settings::{CullingMask, SkyLightDesc, SkyLightMode};
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -16,6 +16,10 @@ pub enum SkyLightMode {
     /// Occluded sky light plus the light surfaces pass on to each other, by radiosity over the
     /// same elements (`skylight::radiosity`).
     Radiosity,
+    /// Radiosity that gathers only the element sides the camera's receivers need: the
+    /// receivers of `sky_light.mask` and the senders that can light them
+    /// (`skylight::culling`, radiosity caster culling).
+    RadiosityCulled,
 }
 
 impl SkyLightMode {
@@ -24,6 +28,41 @@ impl SkyLightMode {
             SkyLightMode::Unoccluded => "unoccluded",
             SkyLightMode::Occluded => "occluded",
             SkyLightMode::Radiosity => "radiosity",
+            SkyLightMode::RadiosityCulled => "radiosity-culled",
+        }
+    }
+
+    /// Whether the mode solves for bounce light.
+    pub fn radiosity(self) -> bool {
+        matches!(self, SkyLightMode::Radiosity | SkyLightMode::RadiosityCulled)
+    }
+}
+
+/// The receiver mask of radiosity caster culling, loosest and cheapest first (after Bittner
+/// et al. 2011's shadow caster culling masks).
+#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CullingMask {
+    /// Every element of an object whose bounding box meets the view frustum.
+    Bv,
+    /// Every element of a triangle that meets the view frustum, on the side facing the camera.
+    Geometry,
+    /// The elements of the cells the camera's pixels see (the G-buffer's `surface`).
+    Fragment,
+    /// The fragment mask, with each sender kept only if a receiver's link rays reach it.
+    #[default]
+    Cafrag,
+}
+
+impl CullingMask {
+    pub const ALL: [CullingMask; 4] = [CullingMask::Bv, CullingMask::Geometry, CullingMask::Fragment, CullingMask::Cafrag];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            CullingMask::Bv => "bv",
+            CullingMask::Geometry => "geometry",
+            CullingMask::Fragment => "fragment",
+            CullingMask::Cafrag => "cafrag",
         }
     }
 }
@@ -47,6 +86,32 @@ pub struct SkyLightDesc {
     /// light is one iteration).
     #[serde(default = "default_iterations", deserialize_with = "iterations")]
     pub iterations: u32,
+    /// Radiosity: gathers a frame runs while the solve has not converged, in a run of several
+    /// frames (its last frame, and a still render, solve to the tolerance).
+    #[serde(default = "default_iterations_per_frame", deserialize_with = "iterations")]
+    pub iterations_per_frame: u32,
+    /// Radiosity: the solve has converged when an iteration changes B by at most this
+    /// fraction (Σ|ΔB| / Σ|B|, luminance); 0 runs every iteration.
+    #[serde(default = "default_tolerance", deserialize_with = "tolerance")]
+    pub tolerance: f64,
+    /// Radiosity caster culling's receiver mask (`mode = "radiosity-culled"`).
+    #[serde(default)]
+    pub mask: CullingMask,
+}
+
+fn default_iterations_per_frame() -> u32 {
+    4
+}
+fn default_tolerance() -> f64 {
+    1e-4
+}
+
+fn tolerance<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let v = f64::deserialize(d)?;
+    if !(0.0..=1.0).contains(&v) {
+        return Err(serde::de::Error::custom(format!("sky_light.tolerance {v} is outside 0..1")));
+    }
+    Ok(v)
 }
 
 fn default_bounce_rays() -> u32 {

@@ -50,6 +50,8 @@ pub struct SkyElements {
     /// Per element: albedo (rgb) and, in w, 1 if its object receives shadows.
     pub materials: Vec<[f32; 4]>,
     pub grids: Vec<TriangleGrid>,
+    /// Per element: the index of its object (radiosity caster culling's receiver bounds).
+    pub objects: Vec<u32>,
     /// The patch size used (coarser than asked when the element budget required it).
     pub patch_size: f32,
 }
@@ -120,6 +122,7 @@ impl SkyElements {
         // vertex: of the triangles around it) by INSET of the way, so that none does.
         let mut towards = vec![(Vec3::ZERO, 0u32); g.vertices.len()];
         let mut receives = vec![0.0f32; g.vertices.len()];
+        let mut objects = vec![0u32; g.vertices.len()];
         for (t, tri) in g.indices.chunks_exact(3).enumerate() {
             let c = tri.iter().map(|&i| Vec3::from(g.vertices[i as usize].position)).sum::<Vec3>() / 3.0;
             let r = g.face_normals[t][3];
@@ -127,6 +130,7 @@ impl SkyElements {
                 towards[i as usize].0 += c;
                 towards[i as usize].1 += 1;
                 receives[i as usize] = r;
+                objects[i as usize] = g.triangle_object[t];
             }
         }
         let mut materials: Vec<[f32; 4]> =
@@ -168,11 +172,12 @@ impl SkyElements {
                     let at = p[0] * w + p[1] * u + p[2] * v;
                     elements.push(element(at + (centroid - at) * INSET, nrm[0] * w + nrm[1] * u + nrm[2] * v));
                     materials.push((alb[0] * w + alb[1] * u + alb[2] * v).extend(receives).to_array());
+                    objects.push(g.triangle_object[t]);
                 }
             }
             grids.push(grid);
         }
-        SkyElements { elements, materials, grids, patch_size: patch }
+        SkyElements { elements, materials, grids, objects, patch_size: patch }
     }
 
     /// Elements of one side; element k of the back side is `count() + k`.

@@ -4,6 +4,7 @@
 //! `renderer::sky_light`.
 
 pub mod bvh;
+pub mod culling;
 pub mod elements;
 pub mod occlusion;
 pub mod radiosity;
@@ -49,7 +50,7 @@ pub struct SkyTriangle {
     pub v0: [f32; 4],
     pub v1: [f32; 4],
     pub v2: [f32; 4],
-    /// x, y, z: the corners' vertex indices (their elements).
+    /// x, y, z: the corners' vertex indices (their elements); w: the triangle's object.
     pub corners: [u32; 4],
     /// x: where the triangle's own elements start, y: its grid steps.
     pub grid: [u32; 4],
@@ -59,7 +60,8 @@ pub fn sky_triangles(g: &SceneGeometry, elements: &SkyElements) -> Vec<SkyTriang
     g.indices
         .chunks_exact(3)
         .zip(&elements.grids)
-        .map(|(t, grid)| {
+        .zip(&g.triangle_object)
+        .map(|((t, grid), &object)| {
             let corner = |i: u32| {
                 let p = g.vertices[i as usize].position;
                 [p[0], p[1], p[2], 0.0]
@@ -68,7 +70,7 @@ pub fn sky_triangles(g: &SceneGeometry, elements: &SkyElements) -> Vec<SkyTriang
                 v0: corner(t[0]),
                 v1: corner(t[1]),
                 v2: corner(t[2]),
-                corners: [t[0], t[1], t[2], 0],
+                corners: [t[0], t[1], t[2], object],
                 grid: [grid.offset, grid.steps, 0, 0],
             }
         })

@@ -106,7 +106,10 @@ pub fn at_link(link: &Link, e: &SkyElements, corners: &[u32], b: &[Vec3]) -> Vec
     cell.iter().zip(w).map(|(&i, w)| b[side + i as usize] * w).sum()
 }
 
-/// One Jacobi iteration: the new B and G from the old B, and the residual Σ|ΔB| (luminance).
+/// One Jacobi iteration: the new B and G from the old B, and this iteration's residual
+/// Σ|ΔB| and total Σ|B'| (luminance) over the sides that gather. With `flags`
+/// (`skylight::culling`) only the sides with a flag gather; the others keep their direct
+/// light (B = ρS) and no bounce.
 pub fn gather(
     links: &[Link],
     rays: u32,
@@ -114,50 +117,97 @@ pub fn gather(
     corners: &[u32],
     sources: &[Vec3],
     b: &[Vec3],
-) -> (Vec<Vec3>, Vec<Vec3>, f64) {
+    flags: Option<&[u32]>,
+) -> (Vec<Vec3>, Vec<Vec3>, f64, f64) {
     let count = e.count();
     let r = rays as usize;
     let (b_new, g): (Vec<Vec3>, Vec<Vec3>) = (0..2 * count)
         .into_par_iter()
         .map(|k| {
+            let m = e.materials[k % count];
+            let albedo = Vec3::new(m[0], m[1], m[2]);
+            if !gathers(flags, k) {
+                return (albedo * sources[k], Vec3::ZERO);
+            }
             let sum: Vec3 = links[k * r..(k + 1) * r].iter().map(|l| at_link(l, e, corners, b)).sum();
             let g = sum / rays as f32;
-            let m = e.materials[k % count];
-            (Vec3::new(m[0], m[1], m[2]) * (sources[k] + g), g)
+            (albedo * (sources[k] + g), g)
         })
         .unzip();
-    let residual = b_new.iter().zip(b).map(|(n, o)| luminance((*n - *o).abs())).sum();
-    (b_new, g, residual)
+    let (residual, total) = (0..2 * count)
+        .into_par_iter()
+        .filter(|&k| gathers(flags, k))
+        .map(|k| (luminance((b_new[k] - b[k]).abs()), luminance(b_new[k].abs())))
+        .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    (b_new, g, residual, total)
+}
+
+fn gathers(flags: Option<&[u32]>, k: usize) -> bool {
+    flags.is_none_or(|f| f[k] != 0)
 }
 
 fn luminance(c: Vec3) -> f64 {
     crate::sky::colour::luminance(c.as_dvec3())
 }
 
-/// The solve: B from zero, `iterations` Jacobi steps; the residual after each.
+/// How long a solve runs: at most `max_iterations` gathers, stopping after the first whose
+/// change Σ|ΔB| is at most `tolerance` · Σ|B| (0: never early).
+#[derive(Debug, Clone, Copy)]
+pub struct SolveSettings {
+    pub max_iterations: u32,
+    pub tolerance: f64,
+}
+
+impl SolveSettings {
+    pub fn converged(&self, residual: f64, total: f64) -> bool {
+        residual <= self.tolerance * total
+    }
+}
+
+/// The solve: B from `start` (zero for a fresh solve; the last solution for a warm restart
+/// after the sun or sky changed), Jacobi gathers until converged; the residual and total of
+/// each.
 pub struct Solution {
     pub b: Vec<Vec3>,
     /// The bounce radiance arriving at each element side (what shading interpolates).
     pub g: Vec<Vec3>,
     pub residuals: Vec<f64>,
+    pub totals: Vec<f64>,
+    pub converged: bool,
 }
 
+#[allow(clippy::too_many_arguments)]
 pub fn solve(
     links: &[Link],
     rays: u32,
     e: &SkyElements,
     corners: &[u32],
     sources: &[Vec3],
-    iterations: u32,
+    flags: Option<&[u32]>,
+    start: Option<Vec<Vec3>>,
+    settings: SolveSettings,
 ) -> Solution {
-    let mut b = vec![Vec3::ZERO; 2 * e.count()];
-    let mut g = b.clone();
-    let mut residuals = Vec::new();
-    for _ in 0..iterations {
-        let (b_new, g_new, r) = gather(links, rays, e, corners, sources, &b);
+    let count = e.count();
+    let mut b = start.unwrap_or_else(|| vec![Vec3::ZERO; 2 * count]);
+    let mut g = vec![Vec3::ZERO; 2 * count];
+    // Culled sides hold their direct light from the start (as the GPU's compaction writes it).
+    for k in (0..2 * count).filter(|&k| !gathers(flags, k)) {
+        let m = e.materials[k % count];
+        b[k] = Vec3::new(m[0], m[1], m[2]) * sources[k];
+    }
+    let mut out = Solution { b: Vec::new(), g: Vec::new(), residuals: Vec::new(), totals: Vec::new(), converged: false };
+    for _ in 0..settings.max_iterations {
+        let (b_new, g_new, r, t) = gather(links, rays, e, corners, sources, &b, flags);
         b = b_new;
         g = g_new;
-        residuals.push(r);
+        out.residuals.push(r);
+        out.totals.push(t);
+        if settings.converged(r, t) {
+            out.converged = true;
+            break;
+        }
     }
-    Solution { b, g, residuals }
+    out.b = b;
+    out.g = g;
+    out
 }

@@ -1,0 +1,159 @@
+//! Radiosity beyond one still frame: caster culling's masks against their CPU twins, the
+//! solve spread over frames and reused once converged, a warm restart after the sun moves,
+//! and dispatches spread over y. Every GPU run is under validation with zero messages.
+
+mod common;
+
+use daylit::cpu::CpuRenderer;
+use daylit::frame::FrameImages;
+use daylit::profile::Profiler;
+use daylit::renderer::{compute_pass, GpuRenderer};
+use daylit::scene::description::{CullingMask, SkyLightMode};
+use daylit::scene::{Aov, Scene};
+use daylit::skylight::culling::{CullingCounts, RECEIVER, SENDER};
+
+fn default_scene(width: u32, height: u32, mode: SkyLightMode) -> Scene {
+    let mut scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/default.toml"))
+        .expect("the default scene loads");
+    scene.set_output_size(width, height);
+    scene.file.sky_light.mode = mode;
+    scene
+}
+
+fn luminance(p: &[f32; 4]) -> f64 {
+    (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) as f64
+}
+
+/// Mean relative difference of HDR luminance over the pixels that see a surface.
+fn relative_difference(a: &FrameImages, b: &FrameImages) -> f64 {
+    let depth = &b.aovs[&Aov::Depth];
+    let pixels: Vec<usize> = (0..depth.len()).filter(|&i| depth[i] > 0.0).collect();
+    pixels.iter().map(|&i| (luminance(&a.hdr[i]) - luminance(&b.hdr[i])).abs() / luminance(&b.hdr[i]).max(1e-6)).sum::<f64>()
+        / pixels.len().max(1) as f64
+}
+
+fn count(flags: &[u32], bit: u32) -> usize {
+    flags.iter().filter(|&&f| f & bit != 0).count()
+}
+
+#[test]
+fn culling_masks_agree_with_their_twins_nest_and_cull() {
+    let (instance, device) = common::gpu();
+    let aovs = [Aov::Depth, Aov::Indirect];
+    let mut cpu_flags = Vec::new();
+    for mask in CullingMask::ALL {
+        let mut scene = default_scene(96, 54, SkyLightMode::RadiosityCulled);
+        scene.file.sky_light.mask = mask;
+        let gpu = {
+            let mut r = GpuRenderer::new(device.clone(), &scene).unwrap();
+            r.captures.culling_flags = true;
+            r.render(&scene, &aovs, 1, &mut Profiler::default()).unwrap()
+        };
+        let cpu = CpuRenderer::new(&scene).render(&scene, &aovs, &mut Profiler::default());
+        assert!(gpu.find_non_finite().is_none() && cpu.find_non_finite().is_none());
+        let (g, c) = (gpu.culling_flags.clone().unwrap(), cpu.culling_flags.clone().unwrap());
+        let differ = g.iter().zip(&c).filter(|(a, b)| a != b).count();
+        let counts = gpu.radiosity.as_ref().unwrap().culling.unwrap();
+        assert_eq!(counts, CullingCounts::of(&g), "the compaction counts what the flags say");
+        eprintln!(
+            "{}: GPU receivers {} senders {} gathered {} of {} sides ({:.1}% culled); CPU gathered {}; {differ} sides differ",
+            mask.name(),
+            counts.receivers,
+            counts.senders,
+            counts.gathered,
+            counts.sides,
+            100.0 * counts.culled_fraction(),
+            CullingCounts::of(&c).gathered
+        );
+        // The bounds masks test the same f32 planes and boxes on both (a side may flip where
+        // the GPU fuses a multiply-add at a plane); the fragment masks see the G-buffer's
+        // rasterised pixels on the GPU and the ray-cast ones on the CPU, which differ along
+        // silhouettes: a few cells there.
+        let allowed = match mask {
+            CullingMask::Bv | CullingMask::Geometry => g.len() / 10_000,
+            CullingMask::Fragment | CullingMask::Cafrag => g.len() / 100,
+        };
+        assert!(differ <= allowed.max(4), "{}: {differ} of {} sides differ", mask.name(), g.len());
+        // Every object of the default scene is in view, so the bounding-volume mask keeps
+        // everything; the others cull the sides the camera cannot see and what cannot light
+        // them.
+        if mask != CullingMask::Bv {
+            assert!(counts.culled_fraction() > 0.1, "{}: culls {:.3}", mask.name(), counts.culled_fraction());
+        }
+        // The culled solve stays close to the full one (it only leaves out bounce through the
+        // culled sides' own bounce), and the GPU to its twin.
+        let d = relative_difference(&gpu, &cpu);
+        assert!(d < 3e-3, "{}: GPU against CPU {d}", mask.name());
+        cpu_flags.push(c);
+    }
+    common::assert_no_validation_messages(&instance);
+    // Tighter masks keep fewer receivers and gather fewer sides; every fragment receiver is a
+    // geometry receiver, every geometry receiver a bv one.
+    for w in cpu_flags.windows(2).take(2) {
+        assert!(w[1].iter().zip(&w[0]).all(|(t, l)| t & RECEIVER == 0 || l & RECEIVER != 0));
+    }
+    let gathered: Vec<usize> = cpu_flags.iter().map(|f| f.iter().filter(|&&x| x != 0).count()).collect();
+    assert!(gathered.windows(2).all(|w| w[1] <= w[0]), "gathered by mask {gathered:?}");
+    assert!(count(&cpu_flags[3], SENDER) < count(&cpu_flags[2], SENDER), "cafrag refines the fragment mask's senders");
+}
+
+#[test]
+fn the_solve_spreads_over_frames_is_reused_once_converged_and_restarts_warm() {
+    let (instance, device) = common::gpu();
+    let aovs = [Aov::Depth, Aov::Indirect];
+    let mut scene = default_scene(64, 36, SkyLightMode::Radiosity);
+    scene.file.sky_light.iterations_per_frame = 2;
+    let still = GpuRenderer::new(device.clone(), &scene).unwrap().render(&scene, &aovs, 1, &mut Profiler::default()).unwrap();
+    let still_iterations = still.radiosity.as_ref().unwrap().residuals.len();
+    let mut r = GpuRenderer::new(device.clone(), &scene).unwrap();
+    // Three frames of two gathers, then the last frame of the run finishes the solve.
+    let spread = r.render(&scene, &aovs, 4, &mut Profiler::default()).unwrap();
+    let last = spread.radiosity.clone().unwrap();
+    assert!(last.converged, "{last:?}");
+    assert_eq!(last.residuals.len() + 6, still_iterations, "the last frame ran what the first three left");
+    let d = relative_difference(&spread, &still);
+    eprintln!("spread over 4 frames against one still: {d:.2e}; still ran {still_iterations} iterations");
+    assert!(d < 1e-5, "{d}");
+    // Nothing changed: the next frames gather nothing and show the same image.
+    let again = r.render(&scene, &aovs, 2, &mut Profiler::default()).unwrap();
+    assert!(again.radiosity.is_none(), "a converged solve is reused");
+    assert_eq!(again.hdr, spread.hdr);
+    let text = daylit::graph::explain(&r.compile(&scene, &[]));
+    assert!(text.contains("reused    radiosity-gather") && text.contains("converged in frame"), "{text}");
+    // The sun moves: the solve restarts from the last solution and needs fewer iterations than
+    // from zero, to the same answer.
+    let mut moved = scene.clone();
+    moved.set_sun(daylit::sun::SunPosition::from_elevation_azimuth(35.0, 200.0));
+    let warm = r.render(&moved, &aovs, 1, &mut Profiler::default()).unwrap();
+    let cold = GpuRenderer::new(device, &moved).unwrap().render(&moved, &aovs, 1, &mut Profiler::default()).unwrap();
+    let (w, c) = (warm.radiosity.clone().unwrap(), cold.radiosity.clone().unwrap());
+    eprintln!("after the sun moved: warm restart {} iterations, from zero {}", w.residuals.len(), c.residuals.len());
+    assert!(w.converged && w.residuals.len() < c.residuals.len());
+    let d = relative_difference(&warm, &cold);
+    assert!(d < 1e-3, "warm against cold: {d}");
+    common::assert_no_validation_messages(&instance);
+}
+
+#[test]
+fn dispatches_spread_over_y_give_the_same_solve() {
+    // Seven work groups in x at most: every pass over the elements spreads over y, as one
+    // past 65535 groups (4.2 M element sides) would on any device.
+    let (instance, device) = common::gpu();
+    let aovs = [Aov::Depth, Aov::Indirect];
+    for mode in [SkyLightMode::Radiosity, SkyLightMode::RadiosityCulled] {
+        let scene = default_scene(48, 27, mode);
+        let one = GpuRenderer::new(device.clone(), &scene).unwrap().render(&scene, &aovs, 1, &mut Profiler::default()).unwrap();
+        let spread = compute_pass::with_max_groups_x(7, || {
+            GpuRenderer::new(device.clone(), &scene).unwrap().render(&scene, &aovs, 1, &mut Profiler::default()).unwrap()
+        });
+        let sides = 2 * scene.sky_geometry().elements.count();
+        assert!(sides > 7 * 64 * 4, "the scene needs several rows of groups: {sides} sides");
+        let d = relative_difference(&spread, &one);
+        let (a, b) = (one.radiosity.unwrap(), spread.radiosity.unwrap());
+        eprintln!("{}: {sides} sides; spread over y against one row: {d:.2e}", mode.name());
+        assert_eq!(a.residuals.len(), b.residuals.len());
+        // The same sums in another grouping (and, culled, another list order): f32 rounding.
+        assert!(d < 1e-5, "{d}");
+    }
+    common::assert_no_validation_messages(&instance);
+}
