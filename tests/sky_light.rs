@@ -152,6 +152,9 @@ fn hard_cases_stay_finite_and_the_twins_agree() {
     let r = &report.residuals;
     assert!(report.converged && r.windows(2).all(|w| w[1] < w[0]), "sky only still converges: {r:?}");
     assert!(r.last().unwrap() <= &(1e-4 * report.totals.last().unwrap()), "{report:?}");
+    night.file.sky_light.mode = SkyLightMode::RadiosityCulled;
+    let (gpu, _) = gpu_matches_twin(&night, "sun below the horizon, radiosity-culled");
+    assert!(gpu.radiosity.expect("radiosity reports its residual").converged);
     // Overcast.
     let mut overcast = default_scene(64, 36, SkyLightMode::Occluded);
     overcast.file.sky.turbidity = 10.0;
@@ -206,6 +209,12 @@ fn a_room_lit_through_a_slot_gets_the_sky_it_sees_even_10_km_from_the_origin() {
     let e_far = relative_error(&far_gpu, &gpu);
     eprintln!("room 12 km out against at the origin: {e_far:.4}");
     assert!(e_far < 0.02, "{e_far}");
+    // Bounce light in the closed room, culled to what the camera inside sees, far out too.
+    let mut culled = far.clone();
+    culled.file.sky_light.mode = SkyLightMode::RadiosityCulled;
+    let (gpu, _) = gpu_matches_twin(&culled, "room 12 km out, radiosity-culled");
+    let report = gpu.radiosity.expect("radiosity reports its residual");
+    assert!(report.converged && report.culling.is_some_and(|c| c.gathered > 0), "{report:?}");
 }
 
 #[test]
