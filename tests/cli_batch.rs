@@ -266,3 +266,55 @@ fn a_large_batch_streams_through_without_error() {
     assert_eq!(rows.len(), 100_000);
     assert!(rows.iter().all(|r| r[7].parse::<f64>().is_ok_and(f64::is_finite)));
 }
+
+#[test]
+fn a_time_series_is_interpolated_within_1e_6_deg_and_exact_reproduces_spa() {
+    // Two days a minute apart at two sites, with a bad row and a second ΔT among them: the
+    // series covers most rows, the odd ones take SPA per instant.
+    let dir = common::temp_dir("sunseries");
+    let mut text = String::from(SUN_HEADER);
+    for i in 0..2880 {
+        let (lat, lon) = if i % 500 < 250 { (39.74, -105.18) } else { (-33.9, 18.4) };
+        let delta_t = if i == 1000 { 68.5 } else { 69.0 };
+        text.push_str(&format!(
+            "{lat},{lon},1830,2024-06-{:02}T{:02}:{:02}:00Z,830,12,{delta_t}\n",
+            20 + i / 1440,
+            (i / 60) % 24,
+            i % 60
+        ));
+        if i == 2000 {
+            text.push_str("39.74,-105.18,1830,2024-06-21T99:00:00Z,830,12,69\n");
+        }
+    }
+    let input = write_input(&dir, "series.csv", text.as_bytes());
+    let (series, exact) = (dir.join("series_out.csv"), dir.join("exact_out.csv"));
+    for (out, flag) in [(&series, None), (&exact, Some("--exact"))] {
+        let mut args = vec!["sun", "--batch", &input, "--output", out.to_str().unwrap(), "--keep-going"];
+        args.extend(flag);
+        let (ok, _, err) = daylit(&args);
+        assert!(!ok && err.contains("series.csv line 2003") && err.contains("1 row(s) failed"), "{err}");
+    }
+    let ((h, a), (_, b)) = (read(&series), read(&exact));
+    assert_eq!(a.len(), 2881);
+    let mut worst = 0f64;
+    for (x, y) in a.iter().zip(&b) {
+        if y[col(&h, "zenith")].is_empty() {
+            assert!(x[col(&h, "zenith")].is_empty(), "the bad row has no results on either path");
+            continue;
+        }
+        // --exact is SPA per instant, as `daylit sun` computes one.
+        let site = daylit::sun::Site::new(y[0].parse().unwrap(), y[1].parse().unwrap(), 1830.0).unwrap();
+        let when = daylit::scene::time::parse_utc(&y[3]).unwrap();
+        let atm =
+            daylit::sun::Atmosphere { pressure_hpa: 830.0, temperature_c: 12.0, delta_t_s: y[6].parse().unwrap() };
+        let p = daylit::sun::spa::position(&site, &when, &atm).unwrap();
+        assert_eq!(y[col(&h, "zenith")].parse::<f64>().unwrap(), p.zenith_deg);
+        assert_eq!(y[col(&h, "azimuth")].parse::<f64>().unwrap(), p.azimuth_deg);
+        for c in ["zenith", "apparent_zenith", "azimuth", "elevation"] {
+            let (s, e): (f64, f64) = (x[col(&h, c)].parse().unwrap(), y[col(&h, c)].parse().unwrap());
+            worst = worst.max((s - e).abs());
+        }
+    }
+    eprintln!("interpolated against exact: worst {worst:.2e} deg");
+    assert!(worst < 1e-6 && worst > 0.0, "{worst}");
+}

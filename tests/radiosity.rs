@@ -28,7 +28,10 @@ fn luminance(p: &[f32; 4]) -> f64 {
 fn relative_difference(a: &FrameImages, b: &FrameImages) -> f64 {
     let depth = &b.aovs[&Aov::Depth];
     let pixels: Vec<usize> = (0..depth.len()).filter(|&i| depth[i] > 0.0).collect();
-    pixels.iter().map(|&i| (luminance(&a.hdr[i]) - luminance(&b.hdr[i])).abs() / luminance(&b.hdr[i]).max(1e-6)).sum::<f64>()
+    pixels
+        .iter()
+        .map(|&i| (luminance(&a.hdr[i]) - luminance(&b.hdr[i])).abs() / luminance(&b.hdr[i]).max(1e-6))
+        .sum::<f64>()
         / pixels.len().max(1) as f64
 }
 
@@ -103,7 +106,8 @@ fn the_solve_spreads_over_frames_is_reused_once_converged_and_restarts_warm() {
     let aovs = [Aov::Depth, Aov::Indirect];
     let mut scene = default_scene(64, 36, SkyLightMode::Radiosity);
     scene.file.sky_light.iterations_per_frame = 2;
-    let still = GpuRenderer::new(device.clone(), &scene).unwrap().render(&scene, &aovs, 1, &mut Profiler::default()).unwrap();
+    let still =
+        GpuRenderer::new(device.clone(), &scene).unwrap().render(&scene, &aovs, 1, &mut Profiler::default()).unwrap();
     let still_iterations = still.radiosity.as_ref().unwrap().residuals.len();
     let mut r = GpuRenderer::new(device.clone(), &scene).unwrap();
     // Three frames of two gathers, then the last frame of the run finishes the solve.
@@ -142,9 +146,15 @@ fn dispatches_spread_over_y_give_the_same_solve() {
     let aovs = [Aov::Depth, Aov::Indirect];
     for mode in [SkyLightMode::Radiosity, SkyLightMode::RadiosityCulled] {
         let scene = default_scene(48, 27, mode);
-        let one = GpuRenderer::new(device.clone(), &scene).unwrap().render(&scene, &aovs, 1, &mut Profiler::default()).unwrap();
+        let one = GpuRenderer::new(device.clone(), &scene)
+            .unwrap()
+            .render(&scene, &aovs, 1, &mut Profiler::default())
+            .unwrap();
         let spread = compute_pass::with_max_groups_x(7, || {
-            GpuRenderer::new(device.clone(), &scene).unwrap().render(&scene, &aovs, 1, &mut Profiler::default()).unwrap()
+            GpuRenderer::new(device.clone(), &scene)
+                .unwrap()
+                .render(&scene, &aovs, 1, &mut Profiler::default())
+                .unwrap()
         });
         let sides = 2 * scene.sky_geometry().elements.count();
         assert!(sides > 7 * 64 * 4, "the scene needs several rows of groups: {sides} sides");

@@ -255,7 +255,8 @@ fn radiosity_error_against_the_full_truth() {
     let unoccluded = default_scene(96, 54, SkyLightMode::Unoccluded);
     let (reference, noise) = full_truth(&unoccluded, 1024);
     let mut errors = Vec::new();
-    for mode in [SkyLightMode::Unoccluded, SkyLightMode::Occluded, SkyLightMode::Radiosity, SkyLightMode::RadiosityCulled]
+    for mode in
+        [SkyLightMode::Unoccluded, SkyLightMode::Occluded, SkyLightMode::Radiosity, SkyLightMode::RadiosityCulled]
     {
         let s = default_scene(96, 54, mode);
         let t = std::time::Instant::now();
@@ -306,7 +307,10 @@ fn gpu_radiosity_agrees_with_its_twin_and_its_residual_falls() {
         // The second frame reuses the links.
         let explain = daylit::graph::explain(&r.compile(&scene, &[]));
         assert!(explain.contains("reused    radiosity-links"), "{explain}");
-        assert!(explain.contains("reused    radiosity-gather") && explain.contains("converged in frame 0"), "{explain}");
+        assert!(
+            explain.contains("reused    radiosity-gather") && explain.contains("converged in frame 0"),
+            "{explain}"
+        );
     }
     common::assert_no_validation_messages(&instance);
 }

@@ -493,7 +493,14 @@ fn write(args: &BenchSkyLightArgs, rows: &[Row], noise: &[(String, f64)], skippe
                     .iter()
                     .map(|r| Series {
                         name: r.config.clone(),
-                        points: r.residuals.as_ref().unwrap().iter().enumerate().map(|(k, v)| (x(r, k), v.max(1e-12))).collect(),
+                        points: r
+                            .residuals
+                            .as_ref()
+                            .unwrap()
+                            .iter()
+                            .enumerate()
+                            .map(|(k, v)| (x(r, k), v.max(1e-12)))
+                            .collect(),
                     })
                     .collect()
             };

@@ -23,6 +23,12 @@ pub struct BenchSunArgs {
     pub repeats: u32,
     #[arg(long, default_value = "out/bench")]
     pub output: PathBuf,
+    /// Time-series sizes (instants at one site); empty: no time-series section.
+    #[arg(long, value_delimiter = ',', default_value = "10000,100000,1000000")]
+    pub series: Vec<usize>,
+    /// Rows of the end-to-end `sun --batch` runs (and pvlib's, where Python has it).
+    #[arg(long, value_delimiter = ',', default_value = "100000")]
+    pub cli_rows: Vec<usize>,
 }
 
 struct Row {
@@ -147,5 +153,22 @@ pub fn run(args: BenchSunArgs) -> Result<(), String> {
         writeln!(csv, "{},{worst},{rms},{worst_m},{rms_m},{single},{batched}", alg.name()).unwrap();
     }
     md.push_str("\nPSA and the Preetham formula have no shared time terms, so their batched figure is the same loop at one instant.\n");
+    let series: Vec<_> = args
+        .series
+        .iter()
+        .filter(|&&n| n >= 4)
+        .map(|&n| {
+            eprintln!("time series: {n} instants");
+            super::bench_sun_series::measure(n, args.repeats.min(5))
+        })
+        .collect();
+    let mut e2e = Vec::new();
+    for &n in args.cli_rows.iter().filter(|&&n| n >= 4) {
+        eprintln!("end to end: daylit sun --batch on {n} rows, and pvlib");
+        e2e.push(super::bench_sun_series::end_to_end(n, args.repeats.min(5), &args.output.join("sun_series"))?);
+    }
+    if !series.is_empty() || !e2e.is_empty() {
+        super::bench_sun_series::report(&series, &e2e, &mut md, &mut csv);
+    }
     super::report::write_report(&args.output, "bench_sun", &csv, &md)
 }

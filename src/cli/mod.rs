@@ -6,12 +6,14 @@ mod bench_shadows;
 mod bench_sky;
 mod bench_sky_light;
 mod bench_sun;
+mod bench_sun_series;
 mod bench_volumes;
 mod info;
 mod render;
 pub mod report;
 pub(crate) mod sky;
 pub(crate) mod sun;
+mod sun_batch;
 
 use std::path::PathBuf;
 

@@ -84,6 +84,10 @@ pub struct SunArgs {
     /// Report bad rows and go on instead of stopping at the first.
     #[arg(long)]
     pub keep_going: bool,
+    /// With --batch and SPA: every instant through SPA's full time part, instead of the
+    /// interpolated series (worst difference 1e-9 deg, see `sun::series`).
+    #[arg(long, requires = "batch")]
+    pub exact: bool,
 }
 
 #[derive(Debug, clap::Subcommand)]
@@ -112,7 +116,7 @@ pub fn run(args: SunArgs) -> Result<(), String> {
         return run_events_batch(e);
     }
     if let Some(input) = &args.batch {
-        return run_batch(input, args.output.as_ref().unwrap(), args.algorithm, args.keep_going);
+        return run_batch(input, args.output.as_ref().unwrap(), args.algorithm, args.keep_going, args.exact);
     }
     let site =
         Site::new(args.lat.unwrap(), args.lon.unwrap(), args.elevation).map_err(|e| format!("--elevation: {e}"))?;
@@ -260,8 +264,16 @@ fn run_batch(
     output: &std::path::Path,
     algorithm: Algorithm,
     keep_going: bool,
+    exact: bool,
 ) -> Result<(), String> {
-    let n = batch::run_files(input, output, &POSITION_COLUMNS, keep_going, |get| position_row(algorithm, get))?;
+    let fast = match algorithm {
+        Algorithm::Spa => super::sun_batch::run(input, output, keep_going, exact)?,
+        _ => None,
+    };
+    let n = match fast {
+        Some(n) => n,
+        None => batch::run_files(input, output, &POSITION_COLUMNS, keep_going, |get| position_row(algorithm, get))?,
+    };
     eprintln!("wrote {n} rows to {}", output.display());
     Ok(())
 }

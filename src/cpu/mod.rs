@@ -261,7 +261,8 @@ impl CpuRenderer {
             let tracer = shadow::ShadowTracer::new(self, scene, sun);
             samples.par_iter().enumerate().map(|(i, s)| tracer.visibility(s, i as u64)).collect()
         });
-        let sky_frame = self.sky_light.as_ref().map(|s| profiler.cpu("cpu sky light", |_| s.frame(scene, self, &samples)));
+        let sky_frame =
+            self.sky_light.as_ref().map(|s| profiler.cpu("cpu sky light", |_| s.frame(scene, self, &samples)));
         // The bounce light each pixel reflects (radiosity): the `indirect` AOV.
         let indirect: Vec<Vec3> = profiler.cpu("cpu indirect", |_| match (&self.sky_light, &sky_frame) {
             (Some(sky), Some(f)) if f.bounce.is_some() => {

@@ -36,8 +36,8 @@ impl CpuSkyLight {
         let settings = &scene.file.sky_light;
         let transfers =
             occlusion::transfers(occluder, &geometry.elements.elements, settings.rays, skylight::enu_frame(scene));
-        let links = settings.mode.radiosity()
-            .then(|| radiosity::links(tracer, &geometry.elements, settings.bounce_rays));
+        let links =
+            settings.mode.radiosity().then(|| radiosity::links(tracer, &geometry.elements, settings.bounce_rays));
         CpuSkyLight { geometry, transfers, links, corners: scene.geometry.indices.clone() }
     }
 
@@ -66,7 +66,12 @@ impl CpuSkyLight {
         let seen: Vec<culling::SeenSurface> = pixels
             .iter()
             .filter(|s| s.hit)
-            .map(|s| culling::SeenSurface { triangle: s.triangle, u: s.barycentric[0], v: s.barycentric[1], back: s.back })
+            .map(|s| culling::SeenSurface {
+                triangle: s.triangle,
+                u: s.barycentric[0],
+                v: s.barycentric[1],
+                back: s.back,
+            })
             .collect();
         let g = &scene.geometry;
         let inputs = culling::CullingInputs {

@@ -6,11 +6,11 @@ pub mod context;
 mod executor;
 pub mod gbuffer;
 pub mod lighting;
+pub mod radiosity;
+pub mod radiosity_culling;
 pub mod readback;
 pub mod shadows;
 pub mod sky;
-pub mod radiosity;
-pub mod radiosity_culling;
 pub mod sky_light;
 
 use std::sync::Arc;

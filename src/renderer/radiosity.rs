@@ -136,7 +136,8 @@ pub struct RadiosityPlan {
 pub fn solve_key(scene: &Scene) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     let l = &scene.lighting;
-    let bits = |v: &[f32], h: &mut std::collections::hash_map::DefaultHasher| v.iter().for_each(|x| x.to_bits().hash(h));
+    let bits =
+        |v: &[f32], h: &mut std::collections::hash_map::DefaultHasher| v.iter().for_each(|x| x.to_bits().hash(h));
     bits(&l.sun_direction.0.to_array(), &mut h);
     bits(&l.sun_colour.to_array(), &mut h);
     l.sun_above_horizon().hash(&mut h);

@@ -136,7 +136,11 @@ pub fn add(
                 "rcc-receivers-fragment",
                 Effect::SkyOcclusion,
                 sky.map(|s| s.culling_receivers_fragment.clone()),
-                &[(surface, Access::ComputeRead), (ids.triangles, Access::ComputeRead), (flags, Access::ComputeReadWrite)],
+                &[
+                    (surface, Access::ComputeRead),
+                    (ids.triangles, Access::ComputeRead),
+                    (flags, Access::ComputeReadWrite),
+                ],
                 CullingFragmentConstants { size: [w, h, count, 0] },
                 Dispatch::Grid(w, h),
                 |p| p.note(note.clone()),

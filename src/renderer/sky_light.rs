@@ -13,13 +13,13 @@ use bytemuck::{Pod, Zeroable};
 use super::compute_pass::{self, Dispatch};
 use super::context::RecordCtx;
 use super::gbuffer::Gbuffer;
+use super::radiosity::RadiosityIds;
 use super::{Pipelines, SceneBuffer};
 use crate::gpu::pipeline::Pipeline;
 use crate::gpu::{shaders, Device, GpuError};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 use crate::skylight::occlusion::COEFFICIENTS;
-use super::radiosity::RadiosityIds;
 
 pub struct SkyLightPipelines {
     pub occlusion: Arc<Pipeline>,

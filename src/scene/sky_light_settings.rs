@@ -40,7 +40,9 @@ impl SkyLightMode {
 
 /// The receiver mask of radiosity caster culling, loosest and cheapest first (after Bittner
 /// et al. 2011's shadow caster culling masks).
-#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum, serde::Serialize,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum CullingMask {
     /// Every element of an object whose bounding box meets the view frustum.
@@ -55,7 +57,8 @@ pub enum CullingMask {
 }
 
 impl CullingMask {
-    pub const ALL: [CullingMask; 4] = [CullingMask::Bv, CullingMask::Geometry, CullingMask::Fragment, CullingMask::Cafrag];
+    pub const ALL: [CullingMask; 4] =
+        [CullingMask::Bv, CullingMask::Geometry, CullingMask::Fragment, CullingMask::Cafrag];
 
     pub fn name(self) -> &'static str {
         match self {

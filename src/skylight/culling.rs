@@ -88,7 +88,12 @@ fn triangle_corners(g: &SceneGeometry, t: usize) -> [u32; 3] {
 
 /// The `bv` mask's receivers: every element of every object whose bounds meet the frustum.
 /// `object_bounds`: per object, (lo, hi).
-pub fn receivers_bv(g: &SceneGeometry, e: &SkyElements, view: &CullingView, object_bounds: &[(Vec3, Vec3)]) -> Vec<u32> {
+pub fn receivers_bv(
+    g: &SceneGeometry,
+    e: &SkyElements,
+    view: &CullingView,
+    object_bounds: &[(Vec3, Vec3)],
+) -> Vec<u32> {
     let mut flags = vec![0; 2 * e.count()];
     for t in 0..g.indices.len() / 3 {
         let (lo, hi) = object_bounds[g.triangle_object[t] as usize];
@@ -198,7 +203,8 @@ pub fn senders_by_bounds(e: &SkyElements, flags: &mut [u32], bounds: &[[u32; 6]]
         let n = Vec3::new(el.normal[0], el.normal[1], el.normal[2]) * sign;
         let p = Vec3::new(el.position[0], el.position[1], el.position[2]);
         // The corner furthest along n.
-        let reaches = boxes.iter().any(|&(lo, hi)| n.dot(Vec3::select(n.cmpge(Vec3::ZERO), hi, lo) - p) > el.position[3]);
+        let reaches =
+            boxes.iter().any(|&(lo, hi)| n.dot(Vec3::select(n.cmpge(Vec3::ZERO), hi, lo) - p) > el.position[3]);
         if reaches {
             *f |= SENDER;
         }

@@ -195,7 +195,8 @@ pub fn solve(
         let m = e.materials[k % count];
         b[k] = Vec3::new(m[0], m[1], m[2]) * sources[k];
     }
-    let mut out = Solution { b: Vec::new(), g: Vec::new(), residuals: Vec::new(), totals: Vec::new(), converged: false };
+    let mut out =
+        Solution { b: Vec::new(), g: Vec::new(), residuals: Vec::new(), totals: Vec::new(), converged: false };
     for _ in 0..settings.max_iterations {
         let (b_new, g_new, r, t) = gather(links, rays, e, corners, sources, &b, flags);
         b = b_new;

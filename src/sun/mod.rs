@@ -4,6 +4,7 @@
 pub mod events;
 pub mod preetham;
 pub mod psa;
+pub mod series;
 pub mod shadow;
 pub mod spa;
 
@@ -87,7 +88,7 @@ impl Atmosphere {
 }
 
 /// A place on the Earth.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Site {
     pub latitude: f64,
     pub longitude: f64,
