@@ -1,20 +1,4 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// The sky and the sun disc behind the geometry: starts the HDR image (zero on surfaces).
-#include "view_constants.glsl"
-#define SKY_BINDING 2
-#include "sky.glsl"
-layout(local_size_x = 8, local_size_y = 8) in;
-layout(binding = 0, r32f) uniform readonly image2D view_depth;
-layout(binding = 1, rgba32f) uniform writeonly image2D hdr;
-
-void main() {
-    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
-    if (p.x >= int(pc.size.x) || p.y >= int(pc.size.y)) return;
-    vec3 c = vec3(0.0);
-    if (imageLoad(view_depth, p).r <= 0.0) {
-        vec3 v = scene_to_enu(primary_ray(p));
-        c = sky_radiance(v) + sun_disc(v);
-    }
-    imageStore(hdr, p, vec4(c, 1.0));
-}
+// The sky evaluated per pixel (`--sky-lut off`; include/sky_background.glsl).
+#include "sky_background.glsl"

@@ -26,11 +26,13 @@ pub struct Profiler {
     epoch: Instant,
     pub spans: Vec<Span>,
     pub frame: u32,
+    /// Per pass, the frames that reused its earlier output instead of running it.
+    pub reused: BTreeMap<String, u32>,
 }
 
 impl Default for Profiler {
     fn default() -> Self {
-        Self { epoch: Instant::now(), spans: Vec::new(), frame: 0 }
+        Self { epoch: Instant::now(), spans: Vec::new(), frame: 0, reused: BTreeMap::new() }
     }
 }
 
@@ -46,6 +48,11 @@ impl Profiler {
         let end = self.now_ns();
         self.record(name, Track::Cpu, start, end - start);
         out
+    }
+
+    /// A frame reused `pass`'s earlier output.
+    pub fn reused(&mut self, pass: &str) {
+        *self.reused.entry(pass.to_string()).or_default() += 1;
     }
 
     pub fn record(&mut self, name: &str, track: Track, start_ns: u64, duration_ns: u64) {

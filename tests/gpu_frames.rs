@@ -18,13 +18,21 @@ fn frames_in_flight_time_every_scheduled_pass_without_validation_messages() {
     let mut profiler = Profiler::default();
     {
         let mut r = GpuRenderer::new(device, &scene).unwrap();
+        // Four frames that all run (none served whole from the one before).
+        r.reuse_unchanged_frames = false;
         let compiled = r.compile(&scene, &[Aov::Depth]);
         let scheduled: Vec<String> = compiled.scheduled.iter().map(|p| p.name.clone()).collect();
         let frame = r.render(&scene, &[Aov::Depth], 4, &mut profiler).unwrap();
         assert!(frame.find_non_finite().is_none());
+        // What the first frame computed and later frames keep (the sky's LUT and SH, the sky
+        // unchanged) runs once; everything else once per frame.
+        let later = r.compile(&scene, &[Aov::Depth]);
+        let kept: Vec<String> = later.reused.iter().map(|p| p.name.clone()).collect();
+        assert!(kept.contains(&"sky-sh".to_string()) && kept.contains(&"sky-lut".to_string()), "{kept:?}");
         for name in &scheduled {
             let spans: Vec<_> = profiler.spans.iter().filter(|s| s.track == Track::Gpu && &s.name == name).collect();
-            assert_eq!(spans.len(), 4, "pass {name} timed once per frame");
+            let runs = if kept.contains(name) { 1 } else { 4 };
+            assert_eq!(spans.len(), runs, "pass {name} timed once per frame it ran");
             assert!(spans.iter().all(|s| s.duration_ns > 0), "pass {name} has a non-zero GPU time");
         }
         // Unrequested AOV readbacks are culled, so never timed.
@@ -104,6 +112,7 @@ fn transient_images_no_longer_asked_for_are_released() {
     let (instance, device) = common::gpu();
     {
         let mut r = GpuRenderer::new(device, &scene).unwrap();
+        r.reuse_unchanged_frames = false;
         // Four frames: both contexts hold the images of a daytime frame.
         r.render(&scene, &[], 4, &mut Profiler::default()).unwrap();
         let by_day = r.transient_images();
@@ -149,4 +158,72 @@ fn sun_disc_has_the_solar_model_angular_size_on_both_backends() {
         // Pixel-centre sampling of a ~1700-pixel disc: within 3%.
         assert!((n as f64 - expect).abs() < 0.03 * expect, "{name}: {n} disc pixels, expected {expect:.0}");
     }
+}
+
+fn spans(profiler: &Profiler, name: &str) -> usize {
+    profiler.spans.iter().filter(|s| s.track == Track::Gpu && s.name == name).count()
+}
+
+#[test]
+fn frames_with_nothing_changed_run_no_pass_and_show_the_same_image() {
+    let scene = common::default_scene(96, 54);
+    let aovs = [Aov::Depth];
+    let (instance, device) = common::gpu();
+    {
+        let mut r = GpuRenderer::new(device.clone(), &scene).unwrap();
+        let mut profiler = Profiler::default();
+        let frame = r.render(&scene, &aovs, 10, &mut profiler).unwrap();
+        // Frame 0 runs; frames 1..9 run no pass at all, sky and lighting included.
+        assert!(profiler.spans.iter().filter(|s| s.track == Track::Gpu).all(|s| s.frame == 0));
+        for pass in ["sky-background", "sky-sh", "ambient-light", "sun-shading", "gbuffer", "tonemap"] {
+            assert_eq!(spans(&profiler, pass), 1, "{pass}");
+            assert_eq!(profiler.reused.get(pass), Some(&9), "{pass} reused by frames 1..9");
+        }
+        let next = r.compile(&scene, &aovs);
+        assert!(next.scheduled.is_empty(), "{:?}", next.scheduled.iter().map(|p| &p.name).collect::<Vec<_>>());
+        let text = daylit::graph::explain(&next);
+        assert!(text.contains("reused    sky-sh") && text.contains("nothing changed since frame 0"), "{text}");
+        // The same image as a renderer that recomputes every frame.
+        let mut fresh = GpuRenderer::new(device, &scene).unwrap();
+        fresh.reuse_unchanged_frames = false;
+        let recomputed = fresh.render(&scene, &aovs, 10, &mut Profiler::default()).unwrap();
+        assert!(frame.hdr == recomputed.hdr && frame.ldr == recomputed.ldr && frame.aovs == recomputed.aovs);
+    }
+    common::assert_no_validation_messages(&instance);
+}
+
+#[test]
+fn a_moving_camera_under_a_fixed_sky_projects_the_sky_once() {
+    let base = common::default_scene(96, 54);
+    let aovs = [Aov::Depth];
+    let (instance, device) = common::gpu();
+    {
+        let mut r = GpuRenderer::new(device.clone(), &base).unwrap();
+        let mut profiler = Profiler::default();
+        for k in 0..10 {
+            let mut scene = base.clone();
+            let mut desc = scene.file.camera.clone();
+            desc.position[0] += 0.7 * k as f64;
+            desc.position[2] -= 0.3 * k as f64;
+            scene.camera = daylit::scene::Camera::from_desc(&desc, 96, 54).unwrap();
+            profiler.frame = k;
+            let frame = r.render(&scene, &aovs, 1, &mut profiler).unwrap();
+            if k == 9 {
+                let text = daylit::graph::explain(&r.compile(&scene, &aovs));
+                // The camera did not move since the last frame, so all is reused now; the sky's
+                // own passes say since when the sky has not changed.
+                assert!(text.contains("sky unchanged since frame 0"), "{text}");
+            }
+            // Each frame matches a renderer that computes everything afresh.
+            let fresh =
+                GpuRenderer::new(device.clone(), &scene).unwrap().render(&scene, &aovs, 1, &mut Profiler::default());
+            let fresh = fresh.unwrap();
+            assert!(frame.hdr == fresh.hdr && frame.ldr == fresh.ldr, "frame {k} differs from a fresh render");
+        }
+        assert_eq!(spans(&profiler, "sky-sh"), 1, "the sky's SH is projected once");
+        assert_eq!(spans(&profiler, "sky-lut"), 1, "the sky's LUT is built once");
+        assert_eq!(spans(&profiler, "sky-background"), 10, "the background follows the camera");
+        assert_eq!(profiler.reused.get("sky-sh"), Some(&9));
+    }
+    common::assert_no_validation_messages(&instance);
 }

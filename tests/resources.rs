@@ -105,6 +105,8 @@ fn three_hundred_frames_keep_device_and_host_memory_flat() {
     let (instance, device) = common::gpu();
     {
         let mut r = GpuRenderer::new(device.clone(), &scene).unwrap();
+        // Every frame runs its passes (none is served from the last one).
+        r.reuse_unchanged_frames = false;
         let mut samples = Vec::new();
         for frame in 0..300 {
             r.render(&scene, &aovs, 1, &mut Profiler::default()).unwrap();

@@ -13,6 +13,7 @@ struct SkyParams {
     vec4 perez[6];      // Preetham A..E and F(0, θs) for Y ([0],[1]), x ([2],[3]), y ([4],[5]): [2k] = ABCD, [2k+1] = (E, norm, 0, 0)
     vec4 hosek[9];      // channel c: [3c] = ABCD, [3c+1] = EFGH, [3c+2] = (I, L_M, 0, 0)
     vec4 solar[18];     // Hosek solar RGB polynomial of the sun centre's segment, turbidity-mixed: float (c*4 + k)*6 + j
+    vec4 lut;           // the sky-view LUT: columns, rows, the sun's horizontal direction (east, north)
 };
 
 // The including shader defines SKY_BINDING. Functions read the buffer directly: copying the

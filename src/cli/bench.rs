@@ -90,6 +90,8 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
         let name = match backend {
             Backend::Gpu => {
                 let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
+                // Every frame is timed: each runs every pass.
+                renderer.reuse_unchanged_frames = false;
                 device_name = renderer.device.info.name.clone();
                 // One warm-up frame creates the transient images and pipelines' first use, then
                 // one frame at a time: on lavapipe the "GPU" is the CPU, and overlapping the next

@@ -100,6 +100,8 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
             f64::NAN
         } else {
             let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
+            // Every frame is timed: each runs every pass.
+            renderer.reuse_unchanged_frames = false;
             device_name = renderer.device.info.name.clone();
             let mut profiler = Profiler::default();
             let rendered = renderer
@@ -117,7 +119,7 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
             summarise(&times).median
         };
         let sky = scene.lighting.sky;
-        let l = scene.lighting;
+        let l = scene.lighting.clone();
         let cam = scene.camera;
         let mut cpu = Vec::new();
         for _ in 0..args.frames {

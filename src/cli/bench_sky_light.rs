@@ -286,6 +286,8 @@ fn measure(base: &Scene, name: &str, config: &Config, truth: &Truth, args: &Benc
     let geometry = scene.geometry.clone();
     scene.set_geometry(geometry);
     let (instance, mut renderer): (_, GpuRenderer) = open_gpu(&args.device, &scene)?;
+    // Every frame is timed: each runs every pass.
+    renderer.reuse_unchanged_frames = false;
     let aovs = [Aov::Depth, Aov::Indirect];
     let gpu = |e: crate::gpu::GpuError| format!("{name} {}: {e}", config.label);
     let mut first = Profiler::default();
@@ -299,7 +301,7 @@ fn measure(base: &Scene, name: &str, config: &Config, truth: &Truth, args: &Benc
     }
     let still = first_frame.radiosity.clone();
     let (relative_error, rmse) = image_error(&frame, &truth.full);
-    let sum = |v: Vec<f64>| v.iter().sum::<f64>();
+    let sum = |v: Vec<f64>| v.iter().sum::<f64>() + 0.0;
     let culling = still.as_ref().and_then(|r| r.culling);
     let iterations = still.as_ref().map_or(0, |r| r.residuals.len());
     Ok(Row {

@@ -146,6 +146,8 @@ pub fn run(args: BenchVolumesArgs) -> Result<(), String> {
             let mut scene = scene.clone();
             scene.file.shadows.silhouette = method;
             let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
+            // Every frame is timed: each runs every pass.
+            renderer.reuse_unchanged_frames = false;
             device_name = renderer.device.info.name.clone();
             let mut profiler = Profiler::default();
             let result = renderer.render(&scene, &[Aov::Visibility], 1, &mut Profiler::default()).and_then(|_| {

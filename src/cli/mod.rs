@@ -44,6 +44,11 @@ pub struct DeviceArgs {
     /// Run under the Khronos validation layer (always on in debug builds).
     #[arg(long)]
     pub validate: bool,
+    /// A frame with nothing changed since the last still runs its passes (so a render of
+    /// several frames times them on every frame). What depends only on unchanged inputs (the
+    /// sky's LUT and SH, sky transfers, radiosity links and a converged solve) is still kept.
+    #[arg(long)]
+    pub recompute: bool,
 }
 
 #[derive(Debug, Subcommand)]

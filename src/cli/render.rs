@@ -127,7 +127,8 @@ pub fn open_gpu(args: &DeviceArgs, scene: &Scene) -> Result<(Arc<Instance>, GpuR
     let instance = Arc::new(instance);
     let device = Device::new(instance.clone(), args.device).map_err(|e| e.to_string())?;
     eprintln!("device: {} ({})", device.info.name, device.info.driver.trim());
-    let renderer = GpuRenderer::new(device, scene).map_err(|e| e.to_string())?;
+    let mut renderer = GpuRenderer::new(device, scene).map_err(|e| e.to_string())?;
+    renderer.reuse_unchanged_frames = !args.recompute;
     Ok((instance, renderer))
 }
 

@@ -39,6 +39,10 @@ pub fn timing_table(profiler: &Profiler) -> String {
         };
         writeln!(out, "{t:<6} {name:<26} {:>10.3} {:>10.3} {:>10.3} {:>7}", s.min, s.median, s.max, s.count).unwrap();
     }
+    // Passes whose earlier output a frame kept instead of running them: not in the GPU rows.
+    for (name, frames) in &profiler.reused {
+        writeln!(out, "{:<6} {name:<26} {:>10} {:>10} {:>10} {frames:>7}", "reused", "-", "-", "-").unwrap();
+    }
     out
 }
 

@@ -280,7 +280,7 @@ impl CpuRenderer {
                     if !s.hit {
                         let ray = scene.camera.primary_ray(i as u32 % w, i as u32 / w);
                         let v = l.scene_to_enu(ray);
-                        return (l.sky.radiance(v) + l.sky.sun_disc(v)).as_vec3().extend(1.0).to_array();
+                        return l.sky_background(v).as_vec3().extend(1.0).to_array();
                     }
                     let (e, bounce) = match (&self.sky_light, &sky_frame) {
                         (Some(sky), Some(f)) => {

@@ -195,6 +195,14 @@ impl<C> GraphBuilder<C> {
         PassBuilder { pass: self.passes.last_mut().unwrap() }
     }
 
+    /// Marks every pass reused, for `reason` where it has none of its own: a frame with
+    /// nothing to compute.
+    pub fn reuse_all(&mut self, reason: &str) {
+        for p in self.passes.iter_mut().filter(|p| p.reused.is_none()) {
+            p.reused = Some(reason.to_string());
+        }
+    }
+
     /// Marks a resource as wanted at the end of the frame.
     pub fn request(&mut self, r: ResourceId) {
         self.outputs.push(r);

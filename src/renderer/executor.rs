@@ -142,19 +142,35 @@ impl GpuRenderer {
         frames: u32,
         profiler: &mut Profiler,
     ) -> Result<FrameImages, GpuError> {
-        let mut last = 0;
         for i in 0..frames.max(1) {
             // Ctrl-C: stop between frames; the caller drops the renderer, which waits for the
             // frames in flight and destroys everything.
             if i > 0 && crate::interrupt::requested() {
                 return Err(GpuError::Interrupted);
             }
-            last = self.frame_number as usize % self.frames.len();
             profiler.frame = self.frame_number;
+            self.reuse.still = i + 1 == frames.max(1);
+            let key = super::frame_key(scene, aovs, self.captures);
+            if let Some(since) = self.unchanged_since(scene, key) {
+                // Nothing to redo: the last frame that ran holds this frame's images.
+                self.reuse.unchanged_since = Some(since);
+                let graph = profiler.cpu("build frame graph", |_| {
+                    build_frame_graph(scene, aovs, Some(&self.pipes), self.captures, self.reuse)
+                        .graph
+                        .compile(&effect_policy(scene))
+                });
+                self.reuse.unchanged_since = None;
+                for p in &graph.reused {
+                    profiler.reused(&p.name);
+                }
+                self.frame_number += 1;
+                continue;
+            }
+            let last = self.frame_number as usize % self.frames.len();
             self.frames[last].retire(profiler)?;
             self.note_radiosity(last, scene);
-            self.reuse.still = i + 1 == frames.max(1);
             self.submit_frame(last, scene, aovs, profiler)?;
+            self.last_run = Some((key, self.frame_number, last));
             self.frame_number += 1;
         }
         for i in 0..self.frames.len() {
@@ -162,7 +178,32 @@ impl GpuRenderer {
             ctx.retire(profiler)?;
             self.note_radiosity(i, scene);
         }
+        let last = self.last_run.map_or(0, |(_, _, context)| context);
         profiler.cpu("readback", |_| read_back(&self.frames[last], scene))
+    }
+
+    /// The frame since which nothing this frame depends on has changed (so it can reuse that
+    /// frame's images), or None. A radiosity solve still under way is a change.
+    fn unchanged_since(&self, scene: &Scene, key: u64) -> Option<u32> {
+        if !self.reuse_unchanged_frames {
+            return None;
+        }
+        let (last_key, frame, _) = self.last_run?;
+        if last_key != key {
+            return None;
+        }
+        if scene.file.sky_light.mode.radiosity() {
+            let plan = super::radiosity::plan(
+                scene,
+                &self.reuse.radiosity,
+                self.reuse.radiosity_links_since,
+                self.reuse.still,
+            );
+            if plan.gathers > 0 {
+                return None;
+            }
+        }
+        Some(frame)
     }
 
     /// Takes a retired frame's radiosity state into the solve's progress (once).
@@ -188,9 +229,9 @@ impl GpuRenderer {
 
     /// The compiled graph of the frame, for `--explain` and tests.
     pub fn compile(&self, scene: &Scene, aovs: &[Aov]) -> CompiledGraph<RecordCtx> {
-        build_frame_graph(scene, aovs, Some(&self.pipes), self.captures, self.reuse)
-            .graph
-            .compile(&effect_policy(scene))
+        let mut reuse = self.reuse;
+        reuse.unchanged_since = self.unchanged_since(scene, super::frame_key(scene, aovs, self.captures));
+        build_frame_graph(scene, aovs, Some(&self.pipes), self.captures, reuse).graph.compile(&effect_policy(scene))
     }
 
     fn submit_frame(
@@ -213,6 +254,10 @@ impl GpuRenderer {
         // barrier makes its writes visible to them).
         let computes_transfer = graph.is_scheduled("sky-occlusion");
         let computes_links = graph.is_scheduled("radiosity-links");
+        let computes_sky = graph.is_scheduled("sky-sh");
+        for p in &graph.reused {
+            profiler.reused(&p.name);
+        }
         let ctx = &mut self.frames[index];
         let mut record = ctx.bind(&graph, imports, readbacks, uploads)?;
         profiler.cpu("record", |_| ctx.record(graph, &mut record))?;
@@ -223,6 +268,9 @@ impl GpuRenderer {
         }
         if computes_links {
             self.reuse.radiosity_links_since = Some(profiler.frame);
+        }
+        if computes_sky {
+            self.reuse.sky_since = Some((super::sky::sky_key(scene), profiler.frame));
         }
         if let Some(plan) = radiosity_plan {
             self.reuse.radiosity.submitted(&plan, profiler.frame);

@@ -59,16 +59,18 @@ pub fn add(
     pipes: Option<&Arc<Pipelines>>,
     gb: &Gbuffer,
     visibility: ResourceId,
-    sky_light: Option<(&super::sky_light::SkyLightIds, super::Reuse)>,
+    sky_light: Option<&super::sky_light::SkyLightIds>,
+    reuse: &super::Reuse,
+    imports: &mut Vec<(ResourceId, super::SceneBuffer)>,
 ) -> (ResourceId, super::sky::SkyIds, super::sky::SkyParams, super::sky_light::SkyLightOutputs) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let l = &scene.lighting;
     let hdr = g.image("hdr", w, h, HDR_FORMAT);
-    let (sky, params) = super::sky::add(g, scene, pipes, gb, hdr);
+    let (sky, params) = super::sky::add(g, scene, pipes, gb, hdr, reuse, imports);
 
     let mut outputs = super::sky_light::SkyLightOutputs::default();
-    if let Some((ids, reuse)) = sky_light {
-        outputs = super::sky_light::add(g, scene, pipes, gb, ids, sky.sh, hdr, &reuse);
+    if let Some(ids) = sky_light {
+        outputs = super::sky_light::add(g, scene, pipes, gb, ids, sky.sh, hdr, reuse);
     } else {
         add_unoccluded(g, scene, pipes, gb, hdr, sky.sh);
     }

@@ -31,7 +31,10 @@ pub struct Pipelines {
     /// The G-buffer that also writes the surface attachment (occluded sky light).
     pub gbuffer_surface: Pipeline,
     pub sky_background: Arc<Pipeline>,
+    pub sky_background_lut: Arc<Pipeline>,
     pub sky_sh: Arc<Pipeline>,
+    pub sky_sh_lut: Arc<Pipeline>,
+    pub sky_lut: Arc<Pipeline>,
     pub ambient_light: Arc<Pipeline>,
     pub sun_shading: Arc<Pipeline>,
     pub tonemap: Arc<Pipeline>,
@@ -81,7 +84,10 @@ impl Pipelines {
                 &gbuffer_desc(&gbuffer_formats),
             )?,
             sky_background: compute("sky-background", shaders::SKY_BACKGROUND_COMP)?,
+            sky_background_lut: compute("sky-background-lut", shaders::SKY_BACKGROUND_LUT_COMP)?,
             sky_sh: compute("sky-sh", shaders::SKY_SH_COMP)?,
+            sky_sh_lut: compute("sky-sh-lut", shaders::SKY_SH_LUT_COMP)?,
+            sky_lut: compute("sky-lut", shaders::SKY_LUT_COMP)?,
             ambient_light: compute("ambient-light", shaders::AMBIENT_LIGHT_COMP)?,
             sun_shading: compute("sun-shading", shaders::SUN_SHADING_COMP)?,
             tonemap: compute("tonemap", shaders::TONEMAP_COMP)?,
@@ -132,6 +138,9 @@ pub enum SceneBuffer {
     /// Written on the GPU by `radiosity-links` and kept while the geometry stays.
     SkyLinks,
     SkyElementObjects,
+    /// The sky-view LUT and the sky's SH, kept while the sky stays.
+    SkyLut,
+    SkySh,
     /// Radiosity's solution (the two Jacobi buffers and the bounce), kept across frames.
     RadiosityB0,
     RadiosityB1,
@@ -163,6 +172,10 @@ impl SceneBuffer {
                 // The transfer is read back by tests (TRANSFER_SRC); a fresh solve clears the
                 // radiosity buffers (TRANSFER_DST).
                 (bytes, U::STORAGE_BUFFER | U::TRANSFER_SRC | U::TRANSFER_DST)
+            }
+            SceneBuffer::SkyLut | SceneBuffer::SkySh => {
+                let bytes = vec![0; sky::buffer_bytes(scene, self) as usize];
+                (bytes, U::STORAGE_BUFFER | U::TRANSFER_SRC)
             }
             other => {
                 let bytes = shadows::volumes::scene_buffer_bytes(&scene.volume_mesh(), other).unwrap_or_default();
@@ -196,6 +209,8 @@ impl SceneBuffer {
             SceneBuffer::SkyBvhIds => "sky-bvh-ids",
             SceneBuffer::SkyLinks => "radiosity-links",
             SceneBuffer::SkyElementObjects => "sky-element-objects",
+            SceneBuffer::SkyLut => "sky-lut",
+            SceneBuffer::SkySh => "sky-sh",
             SceneBuffer::RadiosityB0 => "radiosity-b0",
             SceneBuffer::RadiosityB1 => "radiosity-b1",
             SceneBuffer::RadiosityBounce => "radiosity-bounce",
@@ -217,7 +232,7 @@ pub struct FrameGraph {
 
 /// Intermediate results a frame can also read back, for tests that hold GPU steps to their
 /// CPU twins.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub struct Captures {
     /// The shadow volumes' silhouette records (with multiplicities).
     pub silhouettes: bool,
@@ -241,6 +256,26 @@ pub struct Reuse {
     pub radiosity: radiosity::RadiosityProgress,
     /// The frame is the last of a render (a still): the solve runs to its tolerance.
     pub still: bool,
+    /// The sky (`sky::sky_key`) whose LUT and SH the kept buffers hold, and since when.
+    pub sky_since: Option<(u64, u32)>,
+    /// Nothing the frame depends on changed since this frame: every pass is reused.
+    pub unchanged_since: Option<u32>,
+}
+
+/// What a whole frame depends on: the scene's settings, camera, sun and sky, its geometry,
+/// the AOVs asked for and the captures. Equal keys on consecutive frames: nothing to redo.
+pub fn frame_key(scene: &Scene, aovs: &[Aov], captures: Captures) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    format!("{:?}", scene.file).hash(&mut h);
+    format!("{:?} {:?} {:?} {:?}", scene.camera, scene.lighting.sun, scene.lighting.sun_direction, scene.instant)
+        .hash(&mut h);
+    sky::sky_key(scene).hash(&mut h);
+    let g = &scene.geometry;
+    (g.vertices.len(), g.indices.len(), g.objects.len()).hash(&mut h);
+    bytemuck::cast_slice::<_, u8>(&g.vertices).hash(&mut h);
+    (aovs, captures).hash(&mut h);
+    h.finish()
 }
 
 /// Declares this frame's passes. With `pipes == None` the passes are declared but record
@@ -275,7 +310,7 @@ pub fn build_frame_graph(
     let gb = gbuffer::add(&mut g, scene, pipes, &geometry, sky_light.as_ref().map(|s| s.triangles));
     let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &geometry, &mut imports, captures);
     let (hdr, sky, sky_params, mut sky_outputs) =
-        lighting::add(&mut g, scene, pipes, &gb, visibility, sky_light.as_ref().map(|s| (s, reuse)));
+        lighting::add(&mut g, scene, pipes, &gb, visibility, sky_light.as_ref(), &reuse, &mut imports);
     let mut uploads = vec![(sky.params, bytemuck::bytes_of(&sky_params).to_vec())];
     uploads.extend(shadow_plan.uploads);
     uploads.extend(std::mem::take(&mut sky_outputs.uploads));
@@ -330,6 +365,9 @@ pub fn build_frame_graph(
     }
     imports.sort();
     let radiosity_plan = sky_outputs.radiosity.map(|(plan, _)| plan);
+    if let Some(frame) = reuse.unchanged_since {
+        g.reuse_all(&format!("nothing changed since frame {frame}"));
+    }
     FrameGraph { graph: g, readbacks, uploads, imports, radiosity_plan }
 }
 
@@ -348,6 +386,12 @@ pub struct GpuRenderer {
     frame_number: u32,
     /// What earlier frames left that later ones reuse.
     reuse: Reuse,
+    /// The last frame that ran: its key (`frame_key`), number and frame context, whose
+    /// readbacks hold its images.
+    last_run: Option<(u64, u32, usize)>,
+    /// A frame with nothing changed since the last one reuses its images (on by default;
+    /// `--recompute` and the benches turn it off to time every frame).
+    pub reuse_unchanged_frames: bool,
 }
 
 /// Two frames in flight: the CPU builds and records one while the GPU runs the other.
@@ -365,6 +409,8 @@ impl GpuRenderer {
             frames,
             frame_number: 0,
             reuse: Reuse::default(),
+            last_run: None,
+            reuse_unchanged_frames: true,
         };
         // The buffers every frame draws; a technique's own are made when a frame first asks.
         r.ensure_scene_buffers(scene, &[SceneBuffer::Vertices, SceneBuffer::Indices, SceneBuffer::FaceNormals])?;

@@ -11,8 +11,9 @@ use glam::Vec3;
 use super::compute_pass::{self, Dispatch};
 use super::context::RecordCtx;
 use super::gbuffer::Gbuffer;
-use super::Pipelines;
+use super::{Pipelines, SceneBuffer};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::scene::description::SkyLutMode;
 use crate::scene::Scene;
 use crate::sky::hosek::{self, SOLAR_RGB_SCALE};
 use crate::sky::model::{Evaluator, Sky, HOSEK_TO_KCD, NIGHT};
@@ -30,6 +31,8 @@ pub struct SkyParams {
     pub perez: [[f32; 4]; 6],
     pub hosek: [[f32; 4]; 9],
     pub solar: [[f32; 4]; 18],
+    /// The sky-view LUT: columns, rows, the sun's horizontal direction (east, north).
+    pub lut: [f32; 4],
 }
 
 /// Mirrors `shaders/include/view_constants.glsl`.
@@ -46,6 +49,15 @@ pub struct ViewConstants {
 }
 
 impl SkyParams {
+    /// The parameters of the scene's sky, with its LUT's layout.
+    pub fn of(scene: &Scene) -> Self {
+        let mut p = SkyParams::new(&scene.lighting.sky);
+        let [w, h] = scene.file.sky.lut_size;
+        let sun = crate::sky::lut::sun_horizontal(scene.lighting.sky.sun_true);
+        p.lut = [w as f32, h as f32, sun[0], sun[1]];
+        p
+    }
+
     pub fn new(sky: &Sky) -> Self {
         let v4 = |v: glam::DVec3, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
         let rho = hosek::SUN_ANGULAR_RADIUS_DEG.to_radians();
@@ -124,40 +136,101 @@ pub struct NoConstants;
 pub struct SkyIds {
     /// Host-written per-frame parameters.
     pub params: ResourceId,
+    /// The sky's SH (kept across frames while the sky stays).
     pub sh: ResourceId,
 }
 
-/// Declares the sky parameter upload, the background pass and the SH projection.
+/// Bytes of the sky's kept buffers.
+pub fn buffer_bytes(scene: &Scene, which: SceneBuffer) -> u64 {
+    match which {
+        SceneBuffer::SkyLut => {
+            let [w, h] = scene.file.sky.lut_size;
+            (w as u64 * h as u64 * 16).max(16)
+        }
+        _ => SH_BYTES,
+    }
+}
+
+/// What the sky's LUT and SH depend on: the model's parameters (sun, turbidity, model), the
+/// LUT's layout and whether it is used.
+pub fn sky_key(scene: &Scene) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    bytemuck::bytes_of(&SkyParams::of(scene)).hash(&mut h);
+    (scene.file.sky.lut == SkyLutMode::On).hash(&mut h);
+    h.finish()
+}
+
+/// Declares the sky parameter upload, the LUT (or its reuse), the background pass and the SH
+/// projection (or its reuse).
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
     pipes: Option<&Arc<Pipelines>>,
     gb: &Gbuffer,
     hdr: ResourceId,
+    reuse: &super::Reuse,
+    imports: &mut Vec<(ResourceId, SceneBuffer)>,
 ) -> (SkyIds, SkyParams) {
-    let params = SkyParams::new(&scene.lighting.sky);
-    let ids = SkyIds {
-        params: g.import_buffer("sky-params", std::mem::size_of::<SkyParams>() as u64),
-        sh: g.buffer("sky-sh", SH_BYTES),
+    let params = SkyParams::of(scene);
+    let sh = g.import_buffer("sky-sh", SH_BYTES);
+    imports.push((sh, SceneBuffer::SkySh));
+    let ids = SkyIds { params: g.import_buffer("sky-params", std::mem::size_of::<SkyParams>() as u64), sh };
+    let unchanged = match reuse.sky_since {
+        Some((key, frame)) if key == sky_key(scene) => Some(frame),
+        _ => None,
     };
+    fn reused(
+        pass: crate::graph::PassBuilder<'_, RecordCtx>,
+        since: Option<u32>,
+    ) -> crate::graph::PassBuilder<'_, RecordCtx> {
+        match since {
+            Some(frame) => pass.reused(format!("sky unchanged since frame {frame}")),
+            None => pass,
+        }
+    }
+    let lut = (scene.file.sky.lut == SkyLutMode::On).then(|| {
+        let [w, h] = scene.file.sky.lut_size;
+        let lut = g.import_buffer("sky-lut", buffer_bytes(scene, SceneBuffer::SkyLut));
+        imports.push((lut, SceneBuffer::SkyLut));
+        compute_pass::add_with(
+            g,
+            "sky-lut",
+            Effect::Sky,
+            pipes.map(|p| p.sky_lut.clone()),
+            &[(ids.params, Access::ComputeRead), (lut, Access::ComputeWrite)],
+            NoConstants,
+            Dispatch::Grid(w, h),
+            |p| reused(p.note(format!("{w}x{h}")), unchanged),
+        );
+        lut
+    });
     let view = ViewConstants::new(scene);
+    let mut background =
+        vec![(gb.view_depth, Access::ComputeRead), (hdr, Access::ComputeWrite), (ids.params, Access::ComputeRead)];
+    let mut sh_bindings = vec![(ids.params, Access::ComputeRead), (ids.sh, Access::ComputeWrite)];
+    if let Some(lut) = lut {
+        background.push((lut, Access::ComputeRead));
+        sh_bindings.push((lut, Access::ComputeRead));
+    }
     compute_pass::add(
         g,
         "sky-background",
         Effect::Sky,
-        pipes.map(|p| p.sky_background.clone()),
-        &[(gb.view_depth, Access::ComputeRead), (hdr, Access::ComputeWrite), (ids.params, Access::ComputeRead)],
+        pipes.map(|p| if lut.is_some() { p.sky_background_lut.clone() } else { p.sky_background.clone() }),
+        &background,
         view,
         Dispatch::Grid(view.size[0], view.size[1]),
     );
-    compute_pass::add(
+    compute_pass::add_with(
         g,
         "sky-sh",
         Effect::SkyLight,
-        pipes.map(|p| p.sky_sh.clone()),
-        &[(ids.params, Access::ComputeRead), (ids.sh, Access::ComputeWrite)],
+        pipes.map(|p| if lut.is_some() { p.sky_sh_lut.clone() } else { p.sky_sh.clone() }),
+        &sh_bindings,
         NoConstants,
         Dispatch::Grid(SH_THREADS, 1),
+        |p| reused(p, unchanged),
     );
     (ids, params)
 }

@@ -258,6 +258,34 @@ pub struct SkyDesc {
     /// automatic (see `Lighting::exposure_scale`).
     #[serde(default, deserialize_with = "exposure")]
     pub exposure_ev: Option<f32>,
+    /// "on" (default): the sky is evaluated into a sky-view LUT once per sky change and
+    /// sampled (`sky::lut`); "off": the model is evaluated per pixel and per SH cell.
+    #[serde(default)]
+    pub lut: SkyLutMode,
+    /// The LUT's columns and rows.
+    #[serde(default = "default_lut_size", deserialize_with = "lut_size")]
+    pub lut_size: [u32; 2],
+}
+
+/// Whether the sky is sampled from its LUT (`[sky] lut`, `--sky-lut`).
+#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SkyLutMode {
+    #[default]
+    On,
+    Off,
+}
+
+fn default_lut_size() -> [u32; 2] {
+    crate::sky::lut::DEFAULT_SIZE
+}
+
+fn lut_size<'de, D: Deserializer<'de>>(d: D) -> Result<[u32; 2], D::Error> {
+    let v = <[u32; 2]>::deserialize(d)?;
+    if !v.iter().all(|s| (2..=4096).contains(s)) {
+        return Err(serde::de::Error::custom(format!("sky.lut_size {v:?}: each side must be 2..4096")));
+    }
+    Ok(v)
 }
 
 fn default_turbidity() -> f64 {
@@ -278,6 +306,8 @@ impl Default for SkyDesc {
             ground_albedo: default_ground_albedo_sky(),
             background: default_background(),
             exposure_ev: None,
+            lut: SkyLutMode::default(),
+            lut_size: default_lut_size(),
         }
     }
 }

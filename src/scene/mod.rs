@@ -68,7 +68,7 @@ impl Aov {
 
 /// The light of the scene, derived from the sun's position and the sky model (the "coherent
 /// formula": nothing is placed by hand). The same values drive the GPU passes and the CPU twin.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Lighting {
     pub sun: SunPosition,
     pub sun_direction: SunDirection,
@@ -80,6 +80,8 @@ pub struct Lighting {
     /// The sky's radiance (east-north-up) projected onto 9 SH coefficients, on the CPU: what
     /// the CPU twin lights with and auto exposure meters. The GPU projects its own.
     pub sky_sh: [DVec3; 9],
+    /// The sky-view LUT (`[sky] lut = "on"`): the CPU twin's sky, and the SH's source.
+    pub sky_lut: Option<std::sync::Arc<crate::sky::lut::SkyLut>>,
     /// The HDR image is multiplied by this before tone mapping.
     pub exposure_scale: f32,
     /// The sun's angular diameter, degrees: the disc of soft shadows and the CPU twin's
@@ -88,6 +90,16 @@ pub struct Lighting {
 }
 
 impl Lighting {
+    /// What a view that meets no surface sees: the sky (from the LUT when it is on, as the
+    /// GPU's `sky-background`) and the sun disc (always analytic).
+    pub fn sky_background(&self, view_enu: DVec3) -> DVec3 {
+        let sky = match &self.sky_lut {
+            Some(lut) => lut.sample(view_enu.normalize_or(DVec3::Z).as_vec3()).as_dvec3(),
+            None => self.sky.radiance(view_enu),
+        };
+        sky + self.sky.sun_disc(view_enu)
+    }
+
     pub fn new(file: &SceneFile, sun: SunPosition, instant: &DateTime<Utc>) -> Self {
         let settings = SkySettings {
             model: file.sky.model,
@@ -101,7 +113,13 @@ impl Lighting {
             None if file.sky.model == SkyModel::Constant => Vec3::new(3.0, 2.85, 2.6),
             None => (sky.sun_irradiance() / std::f64::consts::PI).as_vec3(),
         };
-        let sky_sh = sh::project(|d| if d.z > 0.0 { sky.radiance(d) } else { DVec3::ZERO });
+        // With the LUT on, both twins project the sampled sky (as the GPU's `sky-sh` does).
+        let sky_lut = (file.sky.lut == crate::scene::description::SkyLutMode::On)
+            .then(|| std::sync::Arc::new(crate::sky::lut::SkyLut::build(&sky, file.sky.lut_size)));
+        let sky_sh = match &sky_lut {
+            Some(lut) => sh::project(|d| if d.z > 0.0 { lut.sample(d.as_vec3()).as_dvec3() } else { DVec3::ZERO }),
+            None => sh::project(|d| if d.z > 0.0 { sky.radiance(d) } else { DVec3::ZERO }),
+        };
         let above = sun.apparent_elevation_deg() > 0.0;
         let exposure_scale = match file.sky.exposure_ev {
             Some(ev) => ev.exp2(),
@@ -133,6 +151,7 @@ impl Lighting {
             sky,
             sun_colour,
             sky_sh,
+            sky_lut,
             exposure_scale,
         }
     }

@@ -5,6 +5,7 @@
 pub mod cie;
 pub mod colour;
 pub mod hosek;
+pub mod lut;
 pub mod model;
 pub mod preetham;
 pub mod sh;

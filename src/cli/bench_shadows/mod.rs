@@ -298,6 +298,8 @@ pub fn run(args: BenchShadowsArgs) -> Result<(), String> {
         };
         let path = shimmer_path(&scene, args.path_frames)?;
         let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
+        // Every frame is timed: each runs every pass.
+        renderer.reuse_unchanged_frames = false;
         device_name = renderer.device.info.name.clone();
         let bar = progress(configs.len() as u64, name);
         let mut result = Ok(());
