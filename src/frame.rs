@@ -26,6 +26,9 @@ pub struct FrameImages {
     /// The sky occlusion's transfers (9 per element, front sides then back sides), when the
     /// renderer was asked to capture them.
     pub sky_transfer: Option<Vec<f32>>,
+    /// The sky-view LUT's texels (RGBA, rows from the horizon up), when the renderer was asked
+    /// to capture them.
+    pub sky_lut: Option<Vec<f32>>,
     /// What this frame's radiosity solve did, when it gathered.
     pub radiosity: Option<RadiosityReport>,
     /// Radiosity caster culling's flags per element side, when the renderer was asked to

@@ -133,3 +133,45 @@ fn sky_sh_projection_agrees_between_compute_and_cpu() {
         }
     }
 }
+
+#[test]
+fn the_sky_lut_agrees_between_compute_and_cpu_and_off_evaluates_the_model() {
+    use daylit::scene::description::SkyLutMode;
+    use daylit::sky::model::SkyModel;
+    let (instance, device) = common::gpu();
+    for (model, elevation) in [(SkyModel::Preetham, 35.0), (SkyModel::Hosek, 6.0), (SkyModel::Preetham, -3.0)] {
+        let mut scene = common::default_scene(32, 18);
+        scene.file.sky.model = model;
+        scene.set_sun(daylit::sun::SunPosition::from_elevation_azimuth(elevation, 120.0));
+        let mut r = GpuRenderer::new(device.clone(), &scene).unwrap();
+        r.captures.sky_lut = true;
+        let gpu = r.render(&scene, &[], 1, &mut Profiler::default()).unwrap();
+        let texels = gpu.sky_lut.expect("the LUT was captured");
+        let cpu = scene.lighting.sky_lut.clone().expect("the LUT is on by default");
+        assert_eq!(texels.len(), 4 * cpu.texels.len());
+        // The GPU evaluates the model in f32, the CPU twin in f64: relative to each texel, with
+        // a floor of 1e-3 of the brightest (at dusk the darkest texels are the model's f32
+        // rounding of nearly nothing), as the image comparisons above.
+        let floor = cpu.texels.iter().fold(0f32, |m, t| m.max(t.max_element())) * 1e-3;
+        let mut worst = 0f32;
+        for (k, c) in cpu.texels.iter().enumerate() {
+            for ch in 0..3 {
+                let (a, b) = (texels[4 * k + ch], c[ch]);
+                worst = worst.max((a - b).abs() / b.abs().max(floor));
+            }
+        }
+        eprintln!("{model:?} sun {elevation} deg: LUT GPU against CPU worst relative {worst:.2e}");
+        // The tolerance of the sky image comparisons above (5e-3): at dusk the f32 twilight fade
+        // of exponentials of large arguments rounds most (3.4e-3 measured at -3 deg).
+        assert!(worst < 5e-3, "{worst}");
+        // With the LUT off nothing builds or reads one, and the twins still agree.
+        let mut off = scene.clone();
+        off.file.sky.lut = SkyLutMode::Off;
+        off.relight();
+        assert!(off.lighting.sky_lut.is_none());
+        let text = daylit::graph::explain(&daylit::renderer::compile_for_explain(&off, &[]));
+        assert!(!text.contains("sky-lut"), "{text}");
+    }
+    drop(device);
+    common::assert_no_validation_messages(&instance);
+}

@@ -85,13 +85,15 @@ vec3 sun_disc(vec3 view) {
     float sin2_rho = sky.sun_apparent.w * sky.sun_apparent.w;
     float cos_psi = sqrt(max(1.0 - sin2_gamma / sin2_rho, 0.0));
     float x = asin(clamp(view.z, -1.0, 1.0)) - sky.header.w;
+    // The polynomial Σ_k Σ_j a_kj x^k cos_psi^j by Horner's rule in both variables (pow()
+    // costs an exp and a log each on a CPU driver, for every pixel the compiler predicates).
     vec3 rgb;
     for (int c = 0; c < 3; ++c) {
         float sum = 0.0;
-        for (int k = 0; k < 4; ++k) {
-            for (int j = 0; j < 6; ++j) {
-                sum += solar_coefficient((c * 4 + k) * 6 + j) * pow(x, float(k)) * pow(cos_psi, float(j));
-            }
+        for (int k = 3; k >= 0; --k) {
+            float inner = 0.0;
+            for (int j = 5; j >= 0; --j) inner = inner * cos_psi + solar_coefficient((c * 4 + k) * 6 + j);
+            sum = sum * x + inner;
         }
         rgb[c] = sum;
     }

@@ -13,6 +13,7 @@ use super::{scene_path, DeviceArgs};
 use crate::profile::{summarise, Profiler, Track};
 use crate::scene::camera::Camera;
 use crate::scene::description::CameraDesc;
+use crate::scene::Scene;
 use crate::sky::cie;
 use crate::sky::colour::luminance;
 use crate::sky::model::{Sky, SkyModel, SkySettings};
@@ -76,6 +77,7 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
         height: Some(args.height),
         shadows: Some(crate::scene::ShadowTechnique::None),
         sky_light: None,
+        sky_lut: None,
     };
     let mut scene = load_scene(&scene_path(None), &overrides)?;
     // Look straight up from far away from the objects: every pixel is sky.
@@ -157,5 +159,109 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
         rayon::current_num_threads()
     )
     .unwrap();
+    lut_section(&args, &scene, &mut md, &mut csv)?;
     super::report::write_report(&args.output, "bench_sky", &csv, &md)
+}
+
+/// LUT sizes `bench sky` compares (the default among them).
+const LUT_SIZES: [[u32; 2]; 4] = [[64, 32], [128, 64], crate::sky::lut::DEFAULT_SIZE, [512, 256]];
+
+/// GPU ms per frame (median) of `sky-lut` and `sky-background` over frames whose sun moves
+/// by a hundredth of a degree each, so that every frame rebuilds the LUT.
+fn lut_gpu_ms(args: &BenchSkyArgs, scene: &Scene) -> Result<(f64, f64), String> {
+    let (instance, mut renderer) = open_gpu(&args.device, scene)?;
+    renderer.reuse_unchanged_frames = false;
+    let mut profiler = Profiler::default();
+    let mut s = scene.clone();
+    let sun = scene.lighting.sun;
+    let mut result = Ok(());
+    for k in 0..=args.frames {
+        s.set_sun(crate::sun::SunPosition::from_elevation_azimuth(
+            sun.elevation_deg(),
+            sun.azimuth_deg + 0.01 * k as f64,
+        ));
+        // Frame 0 warms up (the driver compiles the pipelines on first use).
+        let mut p = Profiler::default();
+        result = renderer.render(&s, &[], 1, if k == 0 { &mut p } else { &mut profiler }).map(|_| ());
+        if result.is_err() {
+            break;
+        }
+    }
+    drop(renderer);
+    super::render::check_validation(&instance)?;
+    result.map_err(|e| e.to_string())?;
+    let ms = |name: &str| {
+        let v: Vec<f64> = profiler
+            .spans
+            .iter()
+            .filter(|x| x.track == Track::Gpu && x.name == name)
+            .map(|x| x.duration_ns as f64 * 1e-6)
+            .collect();
+        if v.is_empty() {
+            0.0
+        } else {
+            summarise(&v).median
+        }
+    };
+    Ok((ms("sky-lut"), ms("sky-background")))
+}
+
+/// Per model and LUT size: the LUT's build time, the background pass's time against direct
+/// evaluation, and the sampled sky's error against direct evaluation.
+fn lut_section(args: &BenchSkyArgs, base: &Scene, md: &mut String, csv: &mut String) -> Result<(), String> {
+    use crate::scene::description::SkyLutMode;
+    writeln!(md, "\n## Sky-view LUT\n\n{}x{} sky-only frames; GPU ms: median of {} frames, each with the sun moved by 0.01° so the LUT is rebuilt. Error: relative luminance of the LUT's sky against direct evaluation (CPU twin) at 20,000 views over the upper hemisphere: all, near the horizon (elevation under 10°) and around the sun (within 10°).\n\n| model | LUT | build ms | background ms | background speed-up | RMS | worst | horizon RMS | horizon worst | sun RMS | sun worst |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|", args.width, args.height, args.frames).unwrap();
+    csv.push_str("\nmodel,lut,build_ms,background_ms,speed_up,rms,worst,horizon_rms,horizon_worst,sun_rms,sun_worst\n");
+    for model in [SkyModel::Preetham, SkyModel::Hosek] {
+        let mut scene = base.clone();
+        scene.file.sky.model = model;
+        scene.file.sky.lut = SkyLutMode::Off;
+        scene.relight();
+        let direct_ms = if args.no_gpu { f64::NAN } else { lut_gpu_ms(args, &scene)?.1 };
+        writeln!(md, "| {} | off | - | {direct_ms:.2} | 1.00x | - | - | - | - | - | - |", model.name()).unwrap();
+        writeln!(csv, "{},off,,{direct_ms},1,,,,,,", model.name()).unwrap();
+        for size in LUT_SIZES {
+            scene.file.sky.lut = SkyLutMode::On;
+            scene.file.sky.lut_size = size;
+            scene.relight();
+            let (build, background) = if args.no_gpu { (f64::NAN, f64::NAN) } else { lut_gpu_ms(args, &scene)? };
+            let lut = scene.lighting.sky_lut.clone().ok_or("the LUT is on")?;
+            let e = crate::sky::lut::error(&lut, &scene.lighting.sky, 20_000);
+            let label = format!(
+                "{}x{}{}",
+                size[0],
+                size[1],
+                if size == crate::sky::lut::DEFAULT_SIZE { " (default)" } else { "" }
+            );
+            writeln!(
+                md,
+                "| {} | {label} | {build:.2} | {background:.2} | {:.2}x | {:.3}% | {:.3}% | {:.3}% | {:.3}% | {:.3}% | {:.3}% |",
+                model.name(),
+                direct_ms / background.max(1e-9),
+                100.0 * e.rms,
+                100.0 * e.worst,
+                100.0 * e.horizon_rms,
+                100.0 * e.horizon_worst,
+                100.0 * e.sun_rms,
+                100.0 * e.sun_worst
+            )
+            .unwrap();
+            writeln!(
+                csv,
+                "{},{}x{},{build},{background},{},{},{},{},{},{},{}",
+                model.name(),
+                size[0],
+                size[1],
+                direct_ms / background.max(1e-9),
+                e.rms,
+                e.worst,
+                e.horizon_rms,
+                e.horizon_worst,
+                e.sun_rms,
+                e.sun_worst
+            )
+            .unwrap();
+        }
+    }
+    Ok(())
 }

@@ -84,6 +84,9 @@ pub struct SceneOverrides {
     /// (that and the light surfaces pass on to each other).
     #[arg(long, value_enum)]
     pub sky_light: Option<crate::scene::description::SkyLightMode>,
+    /// The sky from its LUT (`on`) or evaluated per pixel (`off`), overriding `[sky] lut`.
+    #[arg(long, value_enum)]
+    pub sky_lut: Option<crate::scene::description::SkyLutMode>,
 }
 
 /// Validation is always on in debug builds and on request in release builds.
@@ -103,6 +106,11 @@ pub fn load_scene(path: &Path, o: &SceneOverrides) -> Result<Scene, String> {
     }
     if let Some(m) = o.sky_light {
         scene.file.sky_light.mode = m;
+    }
+    if let Some(m) = o.sky_lut {
+        scene.file.sky.lut = m;
+        // The lighting (LUT and SH) follows the setting.
+        scene.relight();
     }
     if scene.file.shadows.technique == crate::scene::ShadowTechnique::Volumes {
         for line in crate::volumes::mesh::describe(&scene.volume_mesh()) {

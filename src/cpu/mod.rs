@@ -317,6 +317,7 @@ impl CpuRenderer {
             silhouettes: None,
             shadow_maps: None,
             sky_transfer: None,
+            sky_lut: None,
             radiosity: sky_frame.as_ref().and_then(|f| {
                 f.bounce.as_ref().map(|b| crate::frame::RadiosityReport {
                     residuals: b.residuals.clone(),

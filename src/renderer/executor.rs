@@ -452,6 +452,7 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
         silhouettes: None,
         shadow_maps: None,
         sky_transfer: None,
+        sky_lut: None,
         radiosity: None,
         culling_flags: None,
     };
@@ -461,6 +462,7 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
         match rb.kind {
             ReadbackKind::Hdr => frame.hdr = bytemuck::pod_collect_to_vec(bytes),
             ReadbackKind::SkyTransfer => frame.sky_transfer = Some(floats()),
+            ReadbackKind::SkyLut => frame.sky_lut = Some(floats()),
             ReadbackKind::RadiosityState(_) => {
                 let culled = scene.file.sky_light.mode == crate::scene::description::SkyLightMode::RadiosityCulled;
                 let sides = 2 * scene.sky_geometry().elements.count() as u32;

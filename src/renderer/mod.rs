@@ -242,6 +242,8 @@ pub struct Captures {
     pub sky_transfer: bool,
     /// Radiosity caster culling's flags per element side.
     pub culling_flags: bool,
+    /// The sky-view LUT's texels.
+    pub sky_lut: bool,
 }
 
 /// What earlier frames computed that this one may reuse, and whether this frame must show
@@ -331,6 +333,10 @@ pub fn build_frame_graph(
             let bytes = (2 * s.element_count as u64 * 4).max(16);
             readbacks.push(readback::add_buffer(&mut g, ReadbackKind::CullingFlags, flags, bytes));
         }
+    }
+    if let (Some(lut), true) = (sky.lut, captures.sky_lut) {
+        let bytes = sky::buffer_bytes(scene, SceneBuffer::SkyLut);
+        readbacks.push(readback::add_buffer(&mut g, ReadbackKind::SkyLut, lut, bytes));
     }
     if let (Some(s), true) = (&sky_light, captures.sky_transfer) {
         let bytes = 2 * s.element_count as u64 * sky_light::TRANSFER_BYTES_PER_ELEMENT;

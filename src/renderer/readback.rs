@@ -29,6 +29,8 @@ pub enum ReadbackKind {
     RadiosityState(u64),
     /// Radiosity caster culling's flags per element side, for tests.
     CullingFlags,
+    /// The sky-view LUT's texels (vec4 each), for tests.
+    SkyLut,
 }
 
 #[derive(Debug, Clone, Copy)]

@@ -138,6 +138,8 @@ pub struct SkyIds {
     pub params: ResourceId,
     /// The sky's SH (kept across frames while the sky stays).
     pub sh: ResourceId,
+    /// The sky-view LUT, when it is on.
+    pub lut: Option<ResourceId>,
 }
 
 /// Bytes of the sky's kept buffers.
@@ -175,7 +177,8 @@ pub fn add(
     let params = SkyParams::of(scene);
     let sh = g.import_buffer("sky-sh", SH_BYTES);
     imports.push((sh, SceneBuffer::SkySh));
-    let ids = SkyIds { params: g.import_buffer("sky-params", std::mem::size_of::<SkyParams>() as u64), sh };
+    let mut ids =
+        SkyIds { params: g.import_buffer("sky-params", std::mem::size_of::<SkyParams>() as u64), sh, lut: None };
     let unchanged = match reuse.sky_since {
         Some((key, frame)) if key == sky_key(scene) => Some(frame),
         _ => None,
@@ -205,6 +208,7 @@ pub fn add(
         );
         lut
     });
+    ids.lut = lut;
     let view = ViewConstants::new(scene);
     let mut background =
         vec![(gb.view_depth, Access::ComputeRead), (hdr, Access::ComputeWrite), (ids.params, Access::ComputeRead)];

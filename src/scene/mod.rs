@@ -271,6 +271,12 @@ impl Scene {
     }
 
     /// Replaces the sun (for sweeps and tests), keeping the scene's heading of north.
+    /// Recomputes the light from the file's settings (after a change to `[sky]`), the sun
+    /// where it is.
+    pub fn relight(&mut self) {
+        self.lighting = Lighting::new(&self.file, self.lighting.sun, &self.instant);
+    }
+
     pub fn set_sun(&mut self, sun: SunPosition) {
         self.file.sun.direction = None;
         self.lighting = Lighting::new(&self.file, sun, &self.instant);
