@@ -127,12 +127,22 @@ fn bad_arguments_get_one_clear_error() {
 fn bench_sun_reports_error_and_cost_for_every_algorithm() {
     let dir = common::temp_dir("benchsun");
     let reference = common::reference("sun/spa_positions.csv");
-    let (ok, stdout, stderr) =
-        run(daylit().args(["bench", "sun", "--repeats", "1", "--reference"]).arg(&reference).arg("--output").arg(&dir));
+    let (ok, stdout, stderr) = run(daylit()
+        .args(["bench", "sun", "--repeats", "1", "--series", "3000", "--cli-rows", "3000", "--reference"])
+        .arg(&reference)
+        .arg("--output")
+        .arg(&dir));
     assert!(ok, "{stderr}");
     let csv = std::fs::read_to_string(dir.join("bench_sun.csv")).unwrap();
+    // Sections are separated by a blank line: the algorithms, the time series, end to end.
+    let sections: Vec<&str> = csv.split("\n\n").collect();
+    assert_eq!(sections.len(), 3, "{csv}");
     let rows: Vec<Vec<f64>> =
-        csv.lines().skip(1).map(|l| l.split(',').skip(1).map(|v| v.parse().unwrap()).collect()).collect();
+        sections[0].lines().skip(1).map(|l| l.split(',').skip(1).map(|v| v.parse().unwrap()).collect()).collect();
+    let series: Vec<f64> = sections[1].lines().nth(1).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    // 3000 instants: the interpolated series within 1e-6 deg of exact SPA, and cheaper.
+    assert!(series[0] == 3000.0 && series[5] < 1e-6 && series[3] < series[1], "{csv}");
+    assert!(sections[2].lines().nth(1).unwrap().starts_with("3000,"), "{csv}");
     assert_eq!(rows.len(), 3, "{csv}");
     // SPA against SPA values: at the f64 Julian-day floor. PSA is ~0.01 deg, Preetham ~1 deg.
     assert!(rows[0][0] < 1e-5 && rows[1][0] < 0.05 && rows[2][0] < 2.0 && rows[2][0] > rows[1][0], "{csv}");
@@ -147,8 +157,17 @@ fn bench_sky_reports_gpu_cpu_and_cie_deviation_for_every_model() {
         run(daylit().args(["bench", "sky", "--frames", "1", "--width", "64", "--height", "36", "--output"]).arg(&dir));
     assert!(ok, "{stderr}");
     let csv = std::fs::read_to_string(dir.join("bench_sky.csv")).unwrap();
-    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    let (models, lut) = csv.split_once("\n\n").expect("a LUT section");
+    let rows: Vec<&str> = models.lines().skip(1).collect();
     assert_eq!(rows.len(), 3, "{csv}");
+    // Per model: direct evaluation, then each LUT size; the default within 0.5% RMS and 2% worst.
+    let default = lut.lines().filter(|l| l.contains(",256x128,")).collect::<Vec<_>>();
+    assert_eq!(default.len(), 2, "{lut}");
+    for r in default {
+        let v: Vec<&str> = r.split(',').collect();
+        let (rms, worst): (f64, f64) = (v[5].parse().unwrap(), v[6].parse().unwrap());
+        assert!(rms < 0.005 && worst < 0.02, "{r}");
+    }
     for r in rows {
         let v: Vec<f64> = r.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
         assert!(v[0] > 0.0 && v[1] > 0.0, "times {r}");
@@ -274,14 +293,23 @@ fn bench_sky_light_writes_its_tables_front_and_plots() {
     assert!(ok, "{stderr}");
     let csv = std::fs::read_to_string(dir.join("bench_sky_light.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
-    assert_eq!(rows.iter().map(|r| r[2]).collect::<Vec<_>>(), ["unoccluded", "occluded", "radiosity"], "{csv}");
+    let modes = ["unoccluded", "occluded", "radiosity", "radiosity-culled"];
+    assert_eq!(rows.iter().map(|r| r[2]).collect::<Vec<_>>(), modes, "{csv}");
     for r in &rows {
-        let error: f64 = r[7].parse().unwrap();
+        let error: f64 = r[14].parse().unwrap();
         assert!(error.is_finite() && error > 0.0, "{r:?}");
     }
-    assert!(rows.iter().any(|r| r[11] == "true"), "a Pareto front: {csv}");
+    // The culled solve reports what it culled.
+    let culled: f64 = rows[3][13].parse().unwrap();
+    assert!(culled > 0.0 && culled < 1.0, "{csv}");
+    assert!(rows.iter().any(|r| r[18] == "true"), "a Pareto front: {csv}");
     assert!(stdout.contains("Radiosity residual by iteration"), "{stdout}");
-    for png in ["bench_sky_light_default.png", "bench_sky_light_default_convergence.png"] {
+    assert!(stdout.contains("Radiosity caster culling against"), "{stdout}");
+    for png in [
+        "bench_sky_light_default.png",
+        "bench_sky_light_default_convergence_iterations.png",
+        "bench_sky_light_default_convergence_time.png",
+    ] {
         assert!(image::open(dir.join(png)).unwrap().width() > 100, "{png}");
     }
 }
