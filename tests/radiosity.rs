@@ -119,8 +119,10 @@ fn the_solve_spreads_over_frames_is_reused_once_converged_and_restarts_warm() {
     eprintln!("spread over 4 frames against one still: {d:.2e}; still ran {still_iterations} iterations");
     assert!(d < 1e-5, "{d}");
     // Nothing changed: the next frames gather nothing and show the same image.
-    let again = r.render(&scene, &aovs, 2, &mut Profiler::default()).unwrap();
-    assert!(again.radiosity.is_none(), "a converged solve is reused");
+    let mut profiler = Profiler::default();
+    let again = r.render(&scene, &aovs, 2, &mut profiler).unwrap();
+    assert!(!profiler.spans.iter().any(|s| s.name.starts_with("radiosity-gather")), "a converged solve is reused");
+    assert_eq!(profiler.reused.get("radiosity-gather"), Some(&2));
     assert_eq!(again.hdr, spread.hdr);
     let text = daylit::graph::explain(&r.compile(&scene, &[]));
     assert!(text.contains("reused    radiosity-gather") && text.contains("converged in frame"), "{text}");
