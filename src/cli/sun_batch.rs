@@ -124,7 +124,8 @@ pub fn run(input: &Path, output: &Path, keep_going: bool, exact: bool) -> Result
     let pieces: Vec<Piece> =
         split_pieces(body, 2, 1 << 16).into_par_iter().map(|(first, text)| parse_piece(first, text, slots)).collect();
     let mut failures = 0;
-    for p in &pieces {
+    // Line numbers are found again only in pieces with a bad row.
+    for p in pieces.iter().filter(|p| p.rows.iter().any(|r| r.is_err())) {
         for ((number, _), row) in lines(p.first_line, p.text).zip(&p.rows) {
             if let Err(e) = row {
                 let msg = format!("{name} line {number}: {e}");
