@@ -273,9 +273,7 @@ pub fn frame_key(scene: &Scene, aovs: &[Aov], captures: Captures) -> u64 {
     format!("{:?} {:?} {:?} {:?}", scene.camera, scene.lighting.sun, scene.lighting.sun_direction, scene.instant)
         .hash(&mut h);
     sky::sky_key(scene).hash(&mut h);
-    let g = &scene.geometry;
-    (g.vertices.len(), g.indices.len(), g.objects.len()).hash(&mut h);
-    bytemuck::cast_slice::<_, u8>(&g.vertices).hash(&mut h);
+    scene.geometry_hash().hash(&mut h);
     (aovs, captures).hash(&mut h);
     h.finish()
 }

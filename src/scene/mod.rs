@@ -185,6 +185,8 @@ pub struct Scene {
     /// The casters welded with their extended edges, built on first use (shadow volumes).
     volume_mesh: std::sync::OnceLock<std::sync::Arc<crate::volumes::VolumeMesh>>,
     sky_geometry: std::sync::OnceLock<std::sync::Arc<crate::skylight::SkyGeometry>>,
+    /// A hash of the geometry (the renderer's "nothing changed" test), computed once.
+    geometry_hash: std::sync::OnceLock<u64>,
 }
 
 /// A scene that could not be loaded; the message names the file and what was wrong.
@@ -231,6 +233,7 @@ impl Scene {
             aovs,
             volume_mesh: Default::default(),
             sky_geometry: Default::default(),
+            geometry_hash: Default::default(),
         })
     }
 
@@ -244,6 +247,20 @@ impl Scene {
         self.geometry = geometry;
         self.volume_mesh = Default::default();
         self.sky_geometry = Default::default();
+        self.geometry_hash = Default::default();
+    }
+
+    /// A hash of the vertices, indices and objects (computed on first use).
+    pub fn geometry_hash(&self) -> u64 {
+        *self.geometry_hash.get_or_init(|| {
+            use std::hash::{Hash, Hasher};
+            let g = &self.geometry;
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            bytemuck::cast_slice::<_, u8>(&g.vertices).hash(&mut h);
+            g.indices.hash(&mut h);
+            format!("{:?}", g.objects).hash(&mut h);
+            h.finish()
+        })
     }
 
     /// The sky light's receiver elements and occluder BVH (built on first use, at
