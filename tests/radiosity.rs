@@ -5,7 +5,6 @@
 mod common;
 
 use daylit::cpu::CpuRenderer;
-use daylit::frame::FrameImages;
 use daylit::profile::Profiler;
 use daylit::renderer::{compute_pass, GpuRenderer};
 use daylit::scene::description::{CullingMask, SkyLightMode};
@@ -20,20 +19,8 @@ fn default_scene(width: u32, height: u32, mode: SkyLightMode) -> Scene {
     scene
 }
 
-fn luminance(p: &[f32; 4]) -> f64 {
-    (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) as f64
-}
-
 /// Mean relative difference of HDR luminance over the pixels that see a surface.
-fn relative_difference(a: &FrameImages, b: &FrameImages) -> f64 {
-    let depth = &b.aovs[&Aov::Depth];
-    let pixels: Vec<usize> = (0..depth.len()).filter(|&i| depth[i] > 0.0).collect();
-    pixels
-        .iter()
-        .map(|&i| (luminance(&a.hdr[i]) - luminance(&b.hdr[i])).abs() / luminance(&b.hdr[i]).max(1e-6))
-        .sum::<f64>()
-        / pixels.len().max(1) as f64
-}
+use common::images::relative_error as relative_difference;
 
 fn count(flags: &[u32], bit: u32) -> usize {
     flags.iter().filter(|&&f| f & bit != 0).count()

@@ -39,23 +39,7 @@ fn truth(scene: &Scene, spp: u32) -> (FrameImages, f64) {
     (f, noise.relative)
 }
 
-fn luminance(p: &[f32; 4]) -> f64 {
-    (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) as f64
-}
-
-/// Mean per-pixel relative error of the HDR luminance over the pixels that see a surface.
-fn relative_error(image: &FrameImages, truth: &FrameImages) -> f64 {
-    let depth = &truth.aovs[&Aov::Depth];
-    let pixels: Vec<usize> = (0..depth.len()).filter(|&i| depth[i] > 0.0).collect();
-    pixels
-        .iter()
-        .map(|&i| {
-            let t = luminance(&truth.hdr[i]);
-            (luminance(&image.hdr[i]) - t).abs() / t.max(1e-6)
-        })
-        .sum::<f64>()
-        / pixels.len() as f64
-}
+use common::images::relative_error;
 
 #[test]
 fn occluded_sky_light_is_much_closer_to_the_truth_than_unoccluded_on_the_default_scene() {
