@@ -62,8 +62,13 @@ impl Profiler {
     /// Per frame, in frame order: the summed GPU time in ms of the spans named (a set of
     /// passes, as the benches time them).
     pub fn gpu_ms_per_frame(&self, names: &[String]) -> Vec<f64> {
+        self.gpu_ms_per_frame_where(|n| names.iter().any(|m| m == n))
+    }
+
+    /// As `gpu_ms_per_frame`, for the passes whose names `keep` selects.
+    pub fn gpu_ms_per_frame_where(&self, keep: impl Fn(&str) -> bool) -> Vec<f64> {
         let mut per_frame: BTreeMap<u32, f64> = BTreeMap::new();
-        for s in self.spans.iter().filter(|s| s.track == Track::Gpu && names.contains(&s.name)) {
+        for s in self.spans.iter().filter(|s| s.track == Track::Gpu && keep(&s.name)) {
             *per_frame.entry(s.frame).or_default() += s.duration_ns as f64 * 1e-6;
         }
         per_frame.into_values().collect()

@@ -8,16 +8,10 @@ use daylit::cpu::CpuRenderer;
 use daylit::profile::Profiler;
 use daylit::renderer::{compute_pass, GpuRenderer};
 use daylit::scene::description::{CullingMask, SkyLightMode};
-use daylit::scene::{Aov, Scene};
+use daylit::scene::Aov;
 use daylit::skylight::culling::{CullingCounts, RECEIVER, SENDER};
 
-fn default_scene(width: u32, height: u32, mode: SkyLightMode) -> Scene {
-    let mut scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/default.toml"))
-        .expect("the default scene loads");
-    scene.set_output_size(width, height);
-    scene.file.sky_light.mode = mode;
-    scene
-}
+use common::sky_light_scene as default_scene;
 
 /// Mean relative difference of HDR luminance over the pixels that see a surface.
 use common::images::relative_error as relative_difference;

@@ -213,3 +213,18 @@ fn rotation_is_rz_ry_rx_about_fixed_axes_x_first() {
     let yaw = daylit::scene::object_transform([0.0; 3], [0.0, 90.0, 0.0], 1.0).transform_vector3(glam::Vec3::X);
     assert!((yaw - glam::Vec3::NEG_Z).length() < 1e-6, "{yaw}");
 }
+
+#[test]
+fn bad_sky_light_and_sky_lut_settings_are_named() {
+    let e = error_of(&format!("{GOOD}\n[sky_light]\nmode = \"radiosity-culled\"\ntolerance = -0.5\n"));
+    assert!(e.starts_with("scenes/test.toml") && e.contains("sky_light.tolerance -0.5 is outside 0..1"), "{e}");
+    let e = error_of(&format!("{GOOD}\n[sky_light]\nmask = \"frustum\"\n"));
+    assert!(e.contains("frustum") && e.contains("cafrag"), "{e}");
+    let e = error_of(&format!("{GOOD}\n[sky_light]\niterations_per_frame = 0\n"));
+    assert!(e.contains("sky_light.iterations_per_frame 0 is outside 1..256"), "{e}");
+    let e = error_of(&format!("{GOOD}\n[sky]\nlut_size = [1, 64]\n"));
+    assert!(e.contains("sky.lut_size [1, 64]"), "{e}");
+    let e = error_of(&format!("{GOOD}\n[sky]\nlut = \"maybe\"\n"));
+    assert!(e.contains("maybe"), "{e}");
+    assert!(load(&format!("{GOOD}\n[sky]\nlut = \"off\"\nlut_size = [64, 32]\n")).is_ok());
+}

@@ -15,13 +15,7 @@ use daylit::scene::description::SkyLightMode;
 use daylit::scene::{Aov, Scene};
 use glam::Vec3;
 
-fn default_scene(width: u32, height: u32, mode: SkyLightMode) -> Scene {
-    let mut scene = Scene::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/default.toml"))
-        .expect("the default scene loads");
-    scene.set_output_size(width, height);
-    scene.file.sky_light.mode = mode;
-    scene
-}
+use common::sky_light_scene as default_scene;
 
 fn direct(scene: &Scene) -> FrameImages {
     let f = CpuRenderer::new(scene).render(scene, &[Aov::Depth], &mut Profiler::default());

@@ -21,17 +21,7 @@ layout(binding = 1, std430) writeonly buffer Sh { vec4 coefficients[9]; };
 
 shared vec3 partial[THREADS][9];
 
-void basis(vec3 d, out float y[9]) {
-    y[0] = 0.282095;
-    y[1] = 0.488603 * d.y;
-    y[2] = 0.488603 * d.z;
-    y[3] = 0.488603 * d.x;
-    y[4] = 1.092548 * d.x * d.y;
-    y[5] = 1.092548 * d.y * d.z;
-    y[6] = 0.315392 * (3.0 * d.z * d.z - 1.0);
-    y[7] = 1.092548 * d.x * d.z;
-    y[8] = 0.546274 * (d.x * d.x - d.y * d.y);
-}
+#include "sh_basis.glsl"
 
 void main() {
     uint t = gl_LocalInvocationID.x;
@@ -47,7 +37,7 @@ void main() {
         // Only the sky contributes; the lower hemisphere (the ground's bounce) is not projected.
         vec3 l = d.z > 0.0 ? SKY(d) : vec3(0.0);
         float y[9];
-        basis(d, y);
+        sh_basis(d, y);
         for (int k = 0; k < 9; ++k) sum[k] += l * (y[k] * d_omega);
     }
     for (int k = 0; k < 9; ++k) partial[t][k] = sum[k];

@@ -5,17 +5,7 @@
 const float SKY_PI = 3.14159265358979;
 const float GOLDEN = 0.618034;
 
-void sh_basis(vec3 d, out float y[9]) {
-    y[0] = 0.282095;
-    y[1] = 0.488603 * d.y;
-    y[2] = 0.488603 * d.z;
-    y[3] = 0.488603 * d.x;
-    y[4] = 1.092548 * d.x * d.y;
-    y[5] = 1.092548 * d.y * d.z;
-    y[6] = 0.315392 * (3.0 * d.z * d.z - 1.0);
-    y[7] = 1.092548 * d.x * d.z;
-    y[8] = 0.546274 * (d.x * d.x - d.y * d.y);
-}
+#include "sh_basis.glsl"
 
 // Â_l of the clamped cosine for coefficient k.
 float cosine_lobe(uint k) {

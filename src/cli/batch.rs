@@ -140,7 +140,11 @@ pub fn run_files(
 }
 
 pub fn number(get: &Get, name: &str) -> Result<f64, String> {
-    let v = get(name)?;
+    parse_number(name, &get(name)?)
+}
+
+/// The finite number in column `name`'s field `v`, or an error naming both.
+pub fn parse_number(name: &str, v: &str) -> Result<f64, String> {
     let x: f64 = v.parse().map_err(|_| format!("{name} '{v}' is not a number"))?;
     if !x.is_finite() {
         return Err(format!("{name} '{v}' is not finite"));

@@ -190,19 +190,8 @@ fn lut_gpu_ms(args: &BenchSkyArgs, scene: &Scene) -> Result<(f64, f64), String> 
     drop(renderer);
     super::render::check_validation(&instance)?;
     result.map_err(|e| e.to_string())?;
-    let ms = |name: &str| {
-        let v: Vec<f64> = profiler
-            .spans
-            .iter()
-            .filter(|x| x.track == Track::Gpu && x.name == name)
-            .map(|x| x.duration_ns as f64 * 1e-6)
-            .collect();
-        if v.is_empty() {
-            0.0
-        } else {
-            summarise(&v).median
-        }
-    };
+    let durations = profiler.durations_ms();
+    let ms = |name: &str| durations.get(&(Track::Gpu, name.to_string())).map_or(0.0, |v| summarise(v).median);
     Ok((ms("sky-lut"), ms("sky-background")))
 }
 

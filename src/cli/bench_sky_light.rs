@@ -20,7 +20,7 @@ use crate::cpu::CpuRenderer;
 use crate::frame::FrameImages;
 use crate::metrics::{flip_mean, pareto_front};
 use crate::plot::{LineChart, Series};
-use crate::profile::{summarise, Profiler};
+use crate::profile::{summarise, Profiler, Track};
 use crate::renderer::GpuRenderer;
 use crate::scene::description::{CullingMask, SkyLightDesc, SkyLightMode};
 use crate::scene::{Aov, Scene};
@@ -240,20 +240,10 @@ fn is_sky_light_pass(name: &str) -> bool {
         .any(|p| name.starts_with(p))
 }
 
-/// Per frame, the GPU ms of the passes `keep` selects.
-fn gpu_ms(profiler: &Profiler, keep: impl Fn(&str) -> bool) -> Vec<f64> {
-    let mut per_frame: std::collections::BTreeMap<u32, f64> = Default::default();
-    for s in profiler.spans.iter().filter(|s| s.track == crate::profile::Track::Gpu && keep(&s.name)) {
-        *per_frame.entry(s.frame).or_default() += s.duration_ns as f64 * 1e-6;
-    }
-    per_frame.into_values().collect()
-}
-
 /// GPU ms after each of the still frame's iterations, from the start of its solve.
 fn residual_times(profiler: &Profiler, iterations: usize) -> Vec<f64> {
-    let ms = |name: String| -> f64 {
-        profiler.spans.iter().filter(|s| s.name == name).map(|s| s.duration_ns as f64 * 1e-6).sum()
-    };
+    let durations = profiler.durations_ms();
+    let ms = |name: String| -> f64 { durations.get(&(Track::Gpu, name)).map_or(0.0, |d| d.iter().sum()) };
     let mut t = 0.0;
     (1..=iterations)
         .map(|i| {
@@ -314,11 +304,13 @@ fn measure(base: &Scene, name: &str, config: &Config, truth: &Truth, args: &Benc
             scene.sky_geometry().elements.count()
         },
         memory_bytes: memory(&scene),
-        first_frame_ms: sum(gpu_ms(&first, is_sky_light_pass)),
-        mask_ms: sum(gpu_ms(&first, |n| n.starts_with("rcc-"))),
-        solve_ms: sum(gpu_ms(&first, |n| n.starts_with("radiosity-gather") || n.starts_with("radiosity-residual"))),
+        first_frame_ms: sum(first.gpu_ms_per_frame_where(is_sky_light_pass)),
+        mask_ms: sum(first.gpu_ms_per_frame_where(|n| n.starts_with("rcc-"))),
+        solve_ms: sum(
+            first.gpu_ms_per_frame_where(|n| n.starts_with("radiosity-gather") || n.starts_with("radiosity-residual"))
+        ),
         iterations,
-        frame_ms: summarise(&gpu_ms(&profiler, is_sky_light_pass)).median,
+        frame_ms: summarise(&profiler.gpu_ms_per_frame_where(is_sky_light_pass)).median,
         receivers: culling.map(|c| c.receivers),
         senders: culling.map(|c| c.senders),
         gathered: culling.map(|c| c.gathered),

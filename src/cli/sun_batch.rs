@@ -234,12 +234,7 @@ fn parse_conditions(text: &[&str; 6]) -> Result<(Site, Atmosphere), String> {
     const NAMES: [&str; 6] = ["latitude", "longitude", "elevation_m", "pressure_hPa", "temperature_C", "delta_t"];
     let mut v = [0.0; 6];
     for k in 0..6 {
-        let (name, t) = (NAMES[k], text[k]);
-        let x: f64 = t.parse().map_err(|_| format!("{name} '{t}' is not a number"))?;
-        if !x.is_finite() {
-            return Err(format!("{name} '{t}' is not finite"));
-        }
-        v[k] = x;
+        v[k] = super::batch::parse_number(NAMES[k], text[k])?;
     }
     let site = Site::new(v[0], v[1], v[2])?;
     let atm = Atmosphere { pressure_hpa: v[3], temperature_c: v[4], delta_t_s: v[5] };

@@ -91,7 +91,7 @@ pub struct SkyLightDesc {
     pub iterations: u32,
     /// Radiosity: gathers a frame runs while the solve has not converged, in a run of several
     /// frames (its last frame, and a still render, solve to the tolerance).
-    #[serde(default = "default_iterations_per_frame", deserialize_with = "iterations")]
+    #[serde(default = "default_iterations_per_frame", deserialize_with = "iterations_per_frame")]
     pub iterations_per_frame: u32,
     /// Radiosity: the solve has converged when an iteration changes B by at most this
     /// fraction (Σ|ΔB| / Σ|B|, luminance); 0 runs every iteration.
@@ -125,9 +125,17 @@ fn default_iterations() -> u32 {
 }
 
 fn iterations<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    iteration_count(d, "iterations")
+}
+
+fn iterations_per_frame<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    iteration_count(d, "iterations_per_frame")
+}
+
+fn iteration_count<'de, D: Deserializer<'de>>(d: D, key: &str) -> Result<u32, D::Error> {
     let v = u32::deserialize(d)?;
     if !(1..=256).contains(&v) {
-        return Err(serde::de::Error::custom(format!("sky_light.iterations {v} is outside 1..256")));
+        return Err(serde::de::Error::custom(format!("sky_light.{key} {v} is outside 1..256")));
     }
     Ok(v)
 }

@@ -63,6 +63,13 @@ pub fn default_scene(width: u32, height: u32) -> Scene {
     scene
 }
 
+/// The default scene with its sky light in `mode`.
+pub fn sky_light_scene(width: u32, height: u32, mode: daylit::scene::description::SkyLightMode) -> Scene {
+    let mut scene = default_scene(width, height);
+    scene.file.sky_light.mode = mode;
+    scene
+}
+
 pub fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("daylit-test-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
