@@ -318,3 +318,63 @@ fn a_time_series_is_interpolated_within_1e_6_deg_and_exact_reproduces_spa() {
     eprintln!("interpolated against exact: worst {worst:.2e} deg");
     assert!(worst < 1e-6 && worst > 0.0, "{worst}");
 }
+
+#[test]
+fn the_fast_sun_reader_agrees_with_the_general_one_across_pieces() {
+    // Over 200 KB (several of the fast reader's 64 KB pieces) with CRLF line ends, blank and
+    // white-space lines, padded fields and a bad row deep in. The same rows with one quoted
+    // field go through the general CSV reader: both give the same results and line numbers.
+    let dir = common::temp_dir("sunfastgeneral");
+    let mut rows = Vec::new();
+    for i in 0..4000 {
+        let padded = if i % 7 == 0 { " 39.74 " } else { "39.74" };
+        rows.push(format!(
+            "{padded},-105.18,1830,2024-03-{:02}T{:02}:{:02}:30Z,830,12,69\r\n",
+            1 + i / 1440,
+            (i / 60) % 24,
+            i % 60
+        ));
+        if i % 400 == 0 {
+            rows.push("\r\n   \r\n".into());
+        }
+        if i == 2500 {
+            rows.push("39.74,-105.18,1830,2024-03-02T10:61:00Z,830,12,69\r\n".into());
+        }
+    }
+    let body = rows.concat();
+    let fast = write_input(&dir, "fast.csv", format!("{SUN_HEADER}{body}").as_bytes());
+    let general = write_input(
+        &dir,
+        "general.csv",
+        format!("{SUN_HEADER}{body}\"39.74\",-105.18,1830,2024-03-04T00:00:00Z,830,12,69\n").as_bytes(),
+    );
+    assert!(std::fs::metadata(&fast).unwrap().len() > 200_000);
+    let mut results = Vec::new();
+    for (input, flag) in [(&fast, Some("--exact")), (&general, Some("--exact")), (&fast, None)] {
+        let out = dir.join(format!("out{}.csv", results.len()));
+        let mut args = vec!["sun", "--batch", input, "--output", out.to_str().unwrap(), "--keep-going"];
+        args.extend(flag);
+        let (ok, _, err) = daylit(&args);
+        assert!(!ok && err.contains("1 row(s) failed"), "{err}");
+        let line = err.lines().find(|l| l.contains(" line ")).unwrap_or_default().to_string();
+        assert!(line.contains("timestamp_utc"), "{line}");
+        results.push((line.split(" line ").nth(1).map(|s| s.split(':').next().unwrap_or("").to_string()), read(&out)));
+    }
+    let expected_line = 2 + body[..body.find("10:61").unwrap()].matches('\n').count();
+    for (line, _) in &results {
+        assert_eq!(line.as_deref(), Some(expected_line.to_string().as_str()), "the bad row's line number");
+    }
+    let ((h, a), (_, b), (_, c)) = (&results[0].1, &results[1].1, &results[2].1);
+    assert_eq!(a.len(), 4001);
+    assert_eq!(b.len(), a.len() + 1, "the general reader's file has one more row");
+    for ((x, y), z) in a.iter().zip(b).zip(c) {
+        for name in ["zenith", "apparent_zenith", "azimuth", "elevation"] {
+            let k = col(h, name);
+            assert_eq!(x[k], y[k], "--exact on the fast and general readers: {name}");
+            if !x[k].is_empty() {
+                let (e, s): (f64, f64) = (x[k].parse().unwrap(), z[k].parse().unwrap());
+                assert!((e - s).abs() < 1e-6, "interpolated {name}: {s} against {e}");
+            }
+        }
+    }
+}

@@ -48,7 +48,8 @@ impl<R: Read, W: Write> Batch<R, W> {
                 headers.iter().collect::<Vec<_>>().join(",")
             ));
         }
-        let mut writer = csv::Writer::from_writer(output);
+        // Flexible: a short row (reported as bad) is written back as it came, with empty results.
+        let mut writer = csv::WriterBuilder::new().flexible(true).from_writer(output);
         let mut out_headers = headers.clone();
         for a in columns.added {
             out_headers.push_field(a);
@@ -73,15 +74,21 @@ impl<R: Read, W: Write> Batch<R, W> {
         let mut record = csv::StringRecord::new();
         let mut line = 1; // the header is line 1
         loop {
-            line += 1;
+            // The line a record starts on, as the reader counts them (blank lines included).
+            let next_line = |line: usize, p: Option<&csv::Position>| p.map_or(line + 1, |p| p.line() as usize);
             match self.reader.read_record(&mut record) {
-                Ok(true) => {}
+                Ok(true) => line = next_line(line, record.position()),
                 Ok(false) => break,
                 Err(e) => {
                     // A malformed record (bad UTF-8, a broken quote) cannot be written back.
+                    line = next_line(line, e.position());
                     self.fail(line, &e.to_string())?;
                     continue;
                 }
+            }
+            // A line of white space only is a blank line (the reader skips empty ones).
+            if record.iter().all(|f| f.trim().is_empty()) && record.len() == 1 {
+                continue;
             }
             let rec = &record;
             let get = |name: &str| -> Result<String, String> {

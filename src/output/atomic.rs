@@ -52,6 +52,21 @@ impl Drop for AtomicFile {
     }
 }
 
+/// Asks the kernel to start writing `len` bytes of `file` from `offset` to disk without
+/// waiting, so that the sync at `commit` finds less left to do (a no-op off Linux).
+pub fn start_writeback(file: &File, offset: u64, len: u64) {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: a plain system call on an open descriptor; its failure only loses the hint.
+        unsafe {
+            libc::sync_file_range(file.as_raw_fd(), offset as i64, len as i64, libc::SYNC_FILE_RANGE_WRITE);
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = (file, offset, len);
+}
+
 /// Writes `bytes` to `path` atomically.
 pub fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
     write_with(path, |w| w.write_all(bytes).map_err(|e| e.to_string()))

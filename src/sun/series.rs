@@ -46,7 +46,12 @@ pub struct TimePart {
 
 /// The UT Julian date of an instant, as the crate computes it.
 pub fn julian_date(when: &DateTime<Utc>) -> f64 {
-    2_440_587.5 + when.timestamp() as f64 / DAY_S + f64::from(when.timestamp_subsec_nanos()) / 86_400e9
+    julian_date_from_unix(when.timestamp(), when.timestamp_subsec_nanos())
+}
+
+/// The UT Julian date of Unix seconds and nanoseconds (as `julian_date`, to the bit).
+pub fn julian_date_from_unix(seconds: i64, nanos: u32) -> f64 {
+    2_440_587.5 + seconds as f64 / DAY_S + f64::from(nanos) / 86_400e9
 }
 
 /// Mean sidereal time at Greenwich, degrees (SPA eq. 12, as the crate evaluates it).
@@ -112,31 +117,38 @@ pub fn site_part(site: &Site, t: &TimePart, atmosphere: &Atmosphere) -> SunPosit
     site_part_with(&SiteTerms::new(site), t, atmosphere)
 }
 
+/// (Plain products and sums, not `mul_add`: without the FMA instruction in the build's target
+/// features, `mul_add` is a library call, and these terms need no fused rounding.)
 pub fn site_part_with(terms: &SiteTerms, t: &TimePart, atmosphere: &Atmosphere) -> SunPosition {
     let SiteTerms { site, sin_phi, cos_phi, x, y } = *terms;
-    let h_deg = (t.nu_deg + site.longitude - t.alpha_deg).rem_euclid(360.0);
-    let h = h_deg.to_radians();
+    // The hour angle enters only through its sine and cosine: it needs no reduction to a turn.
+    let h = (t.nu_deg + site.longitude - t.alpha_deg).to_radians();
+    // The equatorial horizontal parallax ξ is ≈ 4.3e-5 rad, so sin ξ = ξ − ξ³/6 to 1e-23.
     let xi = (8.794 / (3600.0 * t.r_au)).to_radians();
-    let delta = t.delta_deg.to_radians();
-    let sin_xi = xi.sin();
-    let (sin_delta, cos_delta) = delta.sin_cos();
+    let sin_xi = xi - xi * xi * xi / 6.0;
+    let (sin_delta, cos_delta) = t.delta_deg.to_radians().sin_cos();
     let (sin_h, cos_h) = h.sin_cos();
-    let denominator = (x * sin_xi).mul_add(-cos_h, cos_delta);
-    // The parallax in right ascension is under 3e-3° (ξ ≈ 4.3e-5 rad), so its atan2 and
-    // cosine are their series: z − z³/3 and 1 − Δα²/2 err by under 1e-20 rad (the crate
-    // calls atan2 and cos; the results agree to rounding).
+    let denominator = cos_delta - x * sin_xi * cos_h;
+    // The parallax in right ascension Δα is under 3e-3° (5e-5 rad), so its atan2, sine and
+    // cosine are their series: z − z³/3, Δα − Δα³/6 and 1 − Δα²/2 err by under 1e-20 (the
+    // crate calls atan2, sin and cos; the results agree to rounding).
     let z = -x * sin_xi * sin_h / denominator;
     let delta_alpha = z - z * z * z / 3.0;
-    let delta_alpha_deg = delta_alpha.to_degrees();
-    let delta_prime_deg =
-        (y.mul_add(-sin_xi, sin_delta) * (1.0 - 0.5 * delta_alpha * delta_alpha)).atan2(denominator).to_degrees();
-    let h_prime = (h_deg - delta_alpha_deg).to_radians();
-    let (sin_dp, cos_dp) = delta_prime_deg.to_radians().sin_cos();
-    let (sin_hp, cos_hp) = h_prime.sin_cos();
-    let cos_zenith = sin_phi.mul_add(sin_dp, cos_phi * cos_dp * cos_hp);
+    let (sin_da, cos_da) = (delta_alpha - delta_alpha.powi(3) / 6.0, 1.0 - 0.5 * delta_alpha * delta_alpha);
+    // The topocentric declination δ' = atan2(numerator, denominator): its sine and cosine
+    // straight from the two (denominator > 0: cos δ ≥ cos 23.5° against x sin ξ < 5e-5).
+    let numerator = (sin_delta - y * sin_xi) * cos_da;
+    // Both are within [-1, 1] and the denominator near 1: no overflow for `hypot` to guard.
+    let hypot = (numerator * numerator + denominator * denominator).sqrt();
+    let (sin_dp, cos_dp) = (numerator / hypot, denominator / hypot);
+    // H' = H − Δα by the angle-difference formulas.
+    let sin_hp = sin_h * cos_da - cos_h * sin_da;
+    let cos_hp = cos_h * cos_da + sin_h * sin_da;
+    let cos_zenith = sin_phi * sin_dp + cos_phi * cos_dp * cos_hp;
     let zenith_deg = cos_zenith.clamp(-1.0, 1.0).acos().to_degrees();
-    let azimuth_deg =
-        (180.0 + sin_hp.atan2((sin_dp / cos_dp).mul_add(-cos_phi, cos_hp * sin_phi)).to_degrees()).rem_euclid(360.0);
+    // 180° + atan2 lies in [0, 360]; 360 folds to 0 as rem_euclid would.
+    let azimuth_deg = 180.0 + sin_hp.atan2(cos_hp * sin_phi - sin_dp / cos_dp * cos_phi).to_degrees();
+    let azimuth_deg = if azimuth_deg >= 360.0 { azimuth_deg - 360.0 } else { azimuth_deg };
     SunPosition {
         zenith_deg,
         apparent_zenith_deg: zenith_deg - super::spa_refraction_deg(90.0 - zenith_deg, atmosphere),
@@ -170,10 +182,18 @@ impl SunSeries {
         }
         let first = ((from_jd / NODE_SPACING_DAYS).floor() - 1.0) * NODE_SPACING_DAYS;
         let count = ((to_jd - first) / NODE_SPACING_DAYS).floor() as usize + 3;
+        // The nodes' exact time parts (each a full SPA time part, ~6 µs), on every core for
+        // long spans; a short one is not worth waking the pool.
+        use rayon::prelude::*;
+        let node = |i: usize| exact_time_part(first + i as f64 * NODE_SPACING_DAYS, delta_t_s);
+        let exact: Vec<TimePart> = if count >= 64 {
+            (0..count).into_par_iter().map(node).collect::<Result<_, _>>()?
+        } else {
+            (0..count).map(node).collect::<Result<_, _>>()?
+        };
         let mut nodes: Vec<Node> = Vec::with_capacity(count);
-        for i in 0..count {
+        for (i, t) in exact.into_iter().enumerate() {
             let jd = first + i as f64 * NODE_SPACING_DAYS;
-            let t = exact_time_part(jd, delta_t_s)?;
             let alpha = match nodes.last() {
                 Some(prev) => prev.alpha + wrap_180(t.alpha_deg - prev.alpha),
                 None => t.alpha_deg,
