@@ -5,6 +5,7 @@
 //! graph); `gpu` (a small explicit Vulkan layer that knows nothing of scenes); `renderer` (the
 //! passes, one file each, built into a graph per frame); `cpu` (the CPU twin); and the CLI.
 
+pub mod ar;
 pub mod cli;
 pub mod cpu;
 pub mod frame;

@@ -1,5 +1,6 @@
 //! The command line: `daylit render`, `daylit info`, `daylit bench`.
 
+mod ar;
 pub(crate) mod batch;
 mod bench;
 mod bench_shadows;
@@ -64,6 +65,8 @@ pub enum Command {
     Sun(sun::SunArgs),
     /// Evaluate a sky model over a CSV batch.
     Sky(sky::SkyArgs),
+    /// Augmented reality on a ground marker: `ar detect` finds tag36h11 tags in photographs.
+    Ar(ar::ArArgs),
 }
 
 pub fn run(cli: Cli) -> Result<(), String> {
@@ -73,6 +76,7 @@ pub fn run(cli: Cli) -> Result<(), String> {
         Command::Bench(a) => bench::run(a),
         Command::Sun(a) => sun::run(a),
         Command::Sky(a) => sky::run(a),
+        Command::Ar(a) => ar::run(a),
     }
 }
 
