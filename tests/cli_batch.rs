@@ -340,6 +340,10 @@ fn the_fast_sun_reader_agrees_with_the_general_one_across_pieces() {
         if i == 2500 {
             rows.push("39.74,-105.18,1830,2024-03-02T10:61:00Z,830,12,69\r\n".into());
         }
+        if i == 1200 {
+            // A line longer than a piece (a latitude written with 100,000 leading zeros).
+            rows.push(format!("{}39.74,-105.18,1830,2024-03-01T20:00:30Z,830,12,69\r\n", "0".repeat(100_000)));
+        }
     }
     let body = rows.concat();
     let fast = write_input(&dir, "fast.csv", format!("{SUN_HEADER}{body}").as_bytes());
@@ -365,7 +369,7 @@ fn the_fast_sun_reader_agrees_with_the_general_one_across_pieces() {
         assert_eq!(line.as_deref(), Some(expected_line.to_string().as_str()), "the bad row's line number");
     }
     let ((h, a), (_, b), (_, c)) = (&results[0].1, &results[1].1, &results[2].1);
-    assert_eq!(a.len(), 4001);
+    assert_eq!(a.len(), 4002);
     assert_eq!(b.len(), a.len() + 1, "the general reader's file has one more row");
     for ((x, y), z) in a.iter().zip(b).zip(c) {
         for name in ["zenith", "apparent_zenith", "azimuth", "elevation"] {

@@ -77,9 +77,12 @@ impl PieceReader {
         use std::io::Read as _;
         buf.clear();
         buf.append(&mut self.carry);
-        if !self.done && buf.len() < self.target {
-            // Up to the target and a line more; short only at the end of the file.
-            let want = (self.target + 4096 - buf.len()) as u64;
+        // Up to the target and a line more (short only at the end of the file); a line longer
+        // than a piece is read on to its end.
+        let mut scanned = 0;
+        while !self.done && (buf.len() < self.target || !buf[scanned..].contains(&b'\n')) {
+            scanned = buf.len();
+            let want = (self.target.saturating_sub(buf.len()) + 4096) as u64;
             let n = std::io::Read::by_ref(&mut self.file).take(want).read_to_end(&mut buf)?;
             self.done = (n as u64) < want;
         }
