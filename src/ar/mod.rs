@@ -1,9 +1,11 @@
 //! Augmented reality on a ground marker: tag detection in camera images (`detect`, AprilTag
 //! through its C library), the plane-to-image homography (`homography`) and the camera's pose
 //! relative to the marker (`pose`: the two solutions a flat marker allows, refined by
-//! Levenberg–Marquardt over every corner, and the choice between them). The math knows nothing
-//! of Vulkan or of where frames come from.
+//! Levenberg–Marquardt over every corner, and the choice between them), and boards of tags
+//! on the ground with a CPU-rendered view of them at a known pose (`tags`, the patterns drawn
+//! by the library itself). The math knows nothing of Vulkan or of where frames come from.
 
 pub mod detect;
 pub mod homography;
 pub mod pose;
+pub mod tags;
