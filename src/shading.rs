@@ -31,6 +31,15 @@ pub fn srgb_encode(linear: f32) -> f32 {
     }
 }
 
+/// The inverse of `srgb_encode`: an sRGB value (0..1) to linear.
+pub fn srgb_decode(encoded: f32) -> f32 {
+    if encoded <= 0.04045 {
+        encoded / 12.92
+    } else {
+        ((encoded + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 /// HDR radiance times `exposure_scale` to an 8-bit sRGB value. NaN or negative input maps to
 /// black, so a bad pixel can never poison the PNG.
 pub fn tonemap(hdr: Vec3, exposure_scale: f32) -> [u8; 3] {

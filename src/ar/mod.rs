@@ -3,8 +3,11 @@
 //! relative to the marker (`pose`: the two solutions a flat marker allows, refined by
 //! Levenberg–Marquardt over every corner, and the choice between them), and boards of tags
 //! on the ground with a CPU-rendered view of them at a known pose (`tags`, the patterns drawn
-//! by the library itself). The math knows nothing of Vulkan or of where frames come from.
+//! by the library itself), and differential composition in ratio form (`composite`: the real
+//! ground times L_with / L_without, objects drawn over, a per-frame exposure from lit
+//! ground). The math knows nothing of Vulkan or of where frames come from.
 
+pub mod composite;
 pub mod detect;
 pub mod homography;
 pub mod pose;

@@ -52,7 +52,8 @@ pub fn tag36h11(id: u32) -> Result<TagPattern, String> {
         } else {
             let (w, h, stride) = ((*image).width as usize, (*image).height as usize, (*image).stride as usize);
             let pixels = std::slice::from_raw_parts((*image).buf, stride * h);
-            let white = (0..h).flat_map(|y| (0..w).map(move |x| (y, x))).map(|(y, x)| pixels[y * stride + x] > 127).collect();
+            let white =
+                (0..h).flat_map(|y| (0..w).map(move |x| (y, x))).map(|(y, x)| pixels[y * stride + x] > 127).collect();
             apriltag_sys::image_u8_destroy(image);
             if w == h && w > width_at_border {
                 Ok(TagPattern { id, width: w, width_at_border, white })
@@ -120,7 +121,15 @@ impl Board {
 /// A camera's 8-bit grey view of `board` on a ground of brightness `ground` (0..1), pixel
 /// centres at (x + 0.5, y + 0.5), `samples`² samples a pixel (anti-aliasing). Sky above the
 /// horizon is white.
-pub fn render_view(k: &Intrinsics, pose: &Pose, width: usize, height: usize, board: &Board, ground: f64, samples: usize) -> Vec<u8> {
+pub fn render_view(
+    k: &Intrinsics,
+    pose: &Pose,
+    width: usize,
+    height: usize,
+    board: &Board,
+    ground: f64,
+    samples: usize,
+) -> Vec<u8> {
     let camera = pose.camera_in_marker();
     let to_marker = pose.rotation.transpose();
     let n = samples.max(1);

@@ -1,0 +1,186 @@
+//! Differential rendering in ratio form (Debevec 1998; the ratio as in Blender's shadow
+//! catcher): the real ground in the camera image is multiplied by r = L_with / L_without, the
+//! ground's modelled radiance with the virtual objects over that without them, so the real
+//! albedo cancels; then the virtual objects are drawn over, and the result re-encoded.
+//!
+//! For Lambertian ground with sun irradiance E_sun (at normal incidence, RGB), sky irradiance
+//! E_sky (RGB) and the sun at cos θs:
+//!   L_without = ρ/π (E_sun cos θs + E_sky),  L_with = ρ/π (E_sun cos θs V_sun + E_sky A_sky),
+//! V_sun the sun's visibility past the virtual objects (the shadow technique's `visibility`),
+//! A_sky the sky's. r differs per channel, so a shadow under a blue sky comes out bluish and
+//! one at sunset warm, with no tuning knob. The camera's auto exposure is met by a per-frame
+//! scale estimated from lit ground pixels against the modelled ground radiance.
+
+use glam::Vec3;
+
+use crate::shading::{srgb_decode, srgb_encode};
+
+/// The light the ground gets without the virtual objects (linear RGB irradiance).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundLight {
+    /// Sun irradiance at normal incidence.
+    pub sun: Vec3,
+    /// cos of the sun's zenith angle (≤ 0: the sun is down and only the sky lights).
+    pub cos_sun_zenith: f32,
+    /// Sky irradiance on the horizontal ground (the sun's disc excluded).
+    pub sky: Vec3,
+}
+
+impl GroundLight {
+    /// E_sun cos θs + E_sky: what the open ground receives.
+    pub fn open(&self) -> Vec3 {
+        self.sun * self.cos_sun_zenith.max(0.0) + self.sky
+    }
+
+    /// r per channel for a ground point with sun visibility `v_sun` and sky visibility
+    /// `a_sky` (both 0..1): 1 where nothing is cast, never NaN (dark channels keep r = 1).
+    pub fn ratio(&self, v_sun: f32, a_sky: f32) -> Vec3 {
+        let (v, a) = (clamp01(v_sun), clamp01(a_sky));
+        let with = self.sun * self.cos_sun_zenith.max(0.0) * v + self.sky * a;
+        let without = self.open();
+        Vec3::new(ratio(with.x, without.x), ratio(with.y, without.y), ratio(with.z, without.z))
+    }
+}
+
+fn clamp01(x: f32) -> f32 {
+    if x.is_finite() {
+        x.clamp(0.0, 1.0)
+    } else {
+        1.0
+    }
+}
+
+fn ratio(with: f32, without: f32) -> f32 {
+    if without > 1e-12 && with.is_finite() {
+        (with / without).clamp(0.0, 1.0)
+    } else {
+        1.0
+    }
+}
+
+/// One output pixel's inputs: the camera's 8-bit sRGB, whether it is ground the ratio applies
+/// to, the ground's visibilities there, and the virtual objects' linear radiance and coverage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PixelInputs {
+    pub camera: [u8; 3],
+    pub ground: bool,
+    pub v_sun: f32,
+    pub a_sky: f32,
+    /// The virtual objects' radiance (scene units, before the exposure scale).
+    pub object: Vec3,
+    /// Their coverage of the pixel, 0..1.
+    pub coverage: f32,
+}
+
+/// The composited pixel: the linearised camera colour, times r on ground, under the virtual
+/// objects' radiance times `exposure` (scene radiance to camera linear units), re-encoded.
+pub fn composite_pixel(light: &GroundLight, exposure: f32, p: &PixelInputs) -> [u8; 3] {
+    let camera = Vec3::from_array(p.camera.map(|c| srgb_decode(f32::from(c) / 255.0)));
+    let background = if p.ground { camera * light.ratio(p.v_sun, p.a_sky) } else { camera };
+    // A bad coverage draws nothing (a bad visibility casts nothing: `clamp01` gives 1).
+    let c = if p.coverage.is_finite() { p.coverage.clamp(0.0, 1.0) } else { 0.0 };
+    let exposure = if exposure.is_finite() && exposure > 0.0 { exposure } else { 0.0 };
+    let object = Vec3::from_array(p.object.to_array().map(|v| if v.is_finite() { v.max(0.0) } else { 0.0 }));
+    let out = background * (1.0 - c) + object * exposure * c;
+    out.to_array().map(|v| (srgb_encode(v.clamp(0.0, 1.0)) * 255.0 + 0.5).floor() as u8)
+}
+
+/// The per-frame exposure: the scale from modelled ground radiance to the camera's linear
+/// values, as the median over lit, unshadowed ground pixels of camera luminance over modelled
+/// luminance (`modelled` per pixel: albedo/π · E, in scene units). None without such pixels.
+/// Clipped (≥ 250) and near-black (≤ 5) camera pixels say nothing and are left out.
+pub fn estimate_exposure(pairs: impl IntoIterator<Item = ([u8; 3], Vec3)>) -> Option<f32> {
+    let luminance = |c: Vec3| c.dot(Vec3::new(0.2126, 0.7152, 0.0722));
+    let mut ratios: Vec<f32> = pairs
+        .into_iter()
+        .filter(|(c, _)| c.iter().all(|&v| v < 250) && c.iter().any(|&v| v > 5))
+        .filter_map(|(c, m)| {
+            let camera = luminance(Vec3::from_array(c.map(|v| srgb_decode(f32::from(v) / 255.0))));
+            let model = luminance(m);
+            (model > 1e-12 && model.is_finite()).then(|| camera / model)
+        })
+        .collect();
+    if ratios.is_empty() {
+        return None;
+    }
+    ratios.sort_by(f32::total_cmp);
+    Some(ratios[ratios.len() / 2])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CLEAR_NOON: GroundLight =
+        GroundLight { sun: Vec3::new(950.0, 900.0, 820.0), cos_sun_zenith: 0.8, sky: Vec3::new(90.0, 120.0, 180.0) };
+
+    #[test]
+    fn open_ground_is_left_as_the_camera_saw_it() {
+        assert_eq!(CLEAR_NOON.ratio(1.0, 1.0), Vec3::ONE);
+        for c in [[0u8, 0, 0], [12, 80, 200], [255, 255, 255], [128, 64, 32]] {
+            let p = PixelInputs { camera: c, ground: true, v_sun: 1.0, a_sky: 1.0, object: Vec3::ZERO, coverage: 0.0 };
+            assert_eq!(composite_pixel(&CLEAR_NOON, 1.0, &p), c, "sRGB round trip of {c:?}");
+        }
+    }
+
+    #[test]
+    fn a_shadow_under_a_clear_sky_is_bluish_and_albedo_cancels() {
+        let r = CLEAR_NOON.ratio(0.0, 1.0);
+        assert!(r.z > r.y && r.y > r.x, "blue is darkened least: {r}");
+        // Two real albedos darken by the same factor (in linear terms).
+        let dark = |c: [u8; 3]| {
+            let p = PixelInputs { camera: c, ground: true, v_sun: 0.0, a_sky: 1.0, object: Vec3::ZERO, coverage: 0.0 };
+            let out = composite_pixel(&CLEAR_NOON, 1.0, &p);
+            let lin = |v: u8| srgb_decode(f32::from(v) / 255.0);
+            (0..3).map(|i| lin(out[i]) / lin(c[i])).collect::<Vec<f32>>()
+        };
+        let (a, b) = (dark([200, 200, 200]), dark([90, 90, 90]));
+        for i in 0..3 {
+            assert!((a[i] - r[i]).abs() < 0.02 && (b[i] - r[i]).abs() < 0.03, "{a:?} {b:?} against {r}");
+        }
+        // At sunset (a low, warm sun) the shadow keeps more of the sky's blue still.
+        let sunset =
+            GroundLight { sun: Vec3::new(500.0, 250.0, 80.0), cos_sun_zenith: 0.1, sky: Vec3::new(20.0, 25.0, 40.0) };
+        assert!(sunset.ratio(0.0, 1.0).x < sunset.ratio(0.0, 1.0).z);
+    }
+
+    #[test]
+    fn the_sun_below_the_horizon_and_bad_inputs_give_finite_pixels() {
+        let night = GroundLight { sun: Vec3::splat(800.0), cos_sun_zenith: -0.2, sky: Vec3::new(1.0, 1.5, 3.0) };
+        assert_eq!(night.ratio(0.0, 1.0), Vec3::ONE, "no sun: its shadow changes nothing");
+        assert!((night.ratio(0.0, 0.5) - Vec3::splat(0.5)).length() < 1e-6);
+        let dark = GroundLight { sun: Vec3::ZERO, cos_sun_zenith: 0.5, sky: Vec3::ZERO };
+        assert_eq!(dark.ratio(0.0, 0.0), Vec3::ONE);
+        let p = PixelInputs {
+            camera: [100, 100, 100],
+            ground: true,
+            v_sun: f32::NAN,
+            a_sky: f32::INFINITY,
+            object: Vec3::new(f32::NAN, f32::INFINITY, -1.0),
+            coverage: f32::NAN,
+        };
+        assert_eq!(composite_pixel(&CLEAR_NOON, f32::NAN, &p), [100, 100, 100], "bad visibilities leave the ground");
+        let q = PixelInputs { coverage: 1.0, ..p };
+        assert_eq!(composite_pixel(&CLEAR_NOON, 1.0, &q), [0, 0, 0], "a non-finite or negative radiance is black");
+    }
+
+    #[test]
+    fn the_exposure_scale_is_recovered_from_lit_ground() {
+        // Ground of albedo 0.3 under CLEAR_NOON, seen by a camera scaling radiance by 0.0012.
+        let modelled = CLEAR_NOON.open() * 0.3 / std::f32::consts::PI;
+        let k = 0.0012;
+        let pixels: Vec<([u8; 3], Vec3)> = (0..200)
+            .map(|i| {
+                let shade = 0.9 + 0.2 * (i as f32 / 200.0);
+                let lin = modelled * k * shade;
+                let c = lin.to_array().map(|v| (srgb_encode(v.min(1.0)) * 255.0 + 0.5) as u8);
+                (c, modelled * shade)
+            })
+            .chain(std::iter::once(([255, 255, 255], modelled)))
+            .collect();
+        let estimate = estimate_exposure(pixels).unwrap();
+        assert!((estimate / k - 1.0).abs() < 0.03, "{estimate} against {k}");
+        assert_eq!(estimate_exposure(Vec::new()), None);
+        assert_eq!(estimate_exposure(vec![([255, 255, 255], modelled)]), None, "clipped pixels say nothing");
+    }
+}
