@@ -228,3 +228,33 @@ fn bad_sky_light_and_sky_lut_settings_are_named() {
     assert!(e.contains("maybe"), "{e}");
     assert!(load(&format!("{GOOD}\n[sky]\nlut = \"off\"\nlut_size = [64, 32]\n")).is_ok());
 }
+
+#[test]
+fn the_ar_table_is_read_and_checked() {
+    let ar = "\n[ar]\nmarker = { id = 4, columns = 2, rows = 2, size_m = 0.12, heading_deg = 30.0 }\ncamera = { fx = 700.0, fy = 700.0, cx = 320.0, cy = 240.0 }\nexposure = \"locked\"\n";
+    let s = load(&format!("{GOOD}{ar}")).unwrap();
+    let a = s.file.ar.as_ref().unwrap();
+    assert_eq!((a.marker.id, a.marker.columns, a.marker.rows), (4, 2, 2));
+    assert!((a.marker.pitch() - 0.18).abs() < 1e-12);
+    assert_eq!(a.camera.intrinsics().unwrap().fx, 700.0);
+    let bad = |table: &str| error_of(&format!("{GOOD}\n[ar]\n{table}"));
+    let camera = "camera = { fx = 700.0, fy = 700.0, cx = 320.0, cy = 240.0 }\n";
+    let e = bad(&format!("marker = {{ family = \"tag25h9\", size_m = 0.1 }}\n{camera}"));
+    assert!(e.starts_with("scenes/test.toml") && e.contains("only tag36h11"), "{e}");
+    let e = bad(&format!("marker = {{ id = 600, size_m = 0.1 }}\n{camera}"));
+    assert!(e.contains("ar.marker.id 600"), "{e}");
+    let e = bad(&format!("marker = {{ id = 580, columns = 3, rows = 3, size_m = 0.1 }}\n{camera}"));
+    assert!(e.contains("runs past tag36h11's last id"), "{e}");
+    let e = bad(&format!("marker = {{ size_m = 0.0 }}\n{camera}"));
+    assert!(e.contains("ar.marker.size_m 0"), "{e}");
+    let e = bad(&format!("marker = {{ size_m = 0.1, pitch_m = 0.1 }}\n{camera}"));
+    assert!(e.contains("pitch_m 0.1 must be at least"), "{e}");
+    let e = bad(&format!("marker = {{ size_m = 0.1, heading_deg = nan }}\n{camera}"));
+    assert!(e.contains("heading_deg"), "{e}");
+    let e = bad("marker = { size_m = 0.1 }\ncamera = { fx = -1.0, fy = 700.0, cx = 320.0, cy = 240.0 }\n");
+    assert!(e.contains("ar.camera") && e.contains("must be positive"), "{e}");
+    let e = bad(&format!("marker = {{ size_m = 0.1 }}\n{camera}sky = \"photo\"\n"));
+    assert!(e.contains("photo"), "{e}");
+    let e = bad("marker = { size_m = 0.1 }\n");
+    assert!(e.contains("camera"), "a missing camera is named: {e}");
+}

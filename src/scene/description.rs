@@ -131,6 +131,8 @@ pub struct SceneFile {
     pub camera: CameraDesc,
     #[serde(default)]
     pub output: OutputDesc,
+    /// Augmented reality: the ground marker, the camera, time and exposure (`daylit ar`).
+    pub ar: Option<super::ar_settings::ArDesc>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

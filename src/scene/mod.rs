@@ -1,6 +1,7 @@
 //! A scene ready to render: the TOML description checked and resolved (time, sun, camera),
 //! its glTF objects loaded and flattened into world space. Backend-neutral.
 
+pub mod ar_settings;
 pub mod camera;
 pub mod description;
 pub mod generate;
@@ -212,6 +213,9 @@ impl Scene {
         let at = |msg: String| SceneError(format!("{}: {msg}", path.display()));
         let file: SceneFile = toml::from_str(text).map_err(|e| at(e.to_string()))?;
         let instant = time::resolve(&file.time).map_err(at)?;
+        if let Some(ar) = &file.ar {
+            ar.check().map_err(at)?;
+        }
         let sun = resolve_sun(&file, &instant).map_err(at)?;
         let lighting = Lighting::new(&file, sun, &instant);
         let camera = Camera::from_desc(&file.camera, file.output.width, file.output.height)
