@@ -12,3 +12,4 @@ pub mod detect;
 pub mod homography;
 pub mod pose;
 pub mod tags;
+pub mod tracker;
