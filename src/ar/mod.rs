@@ -11,5 +11,6 @@ pub mod composite;
 pub mod detect;
 pub mod homography;
 pub mod pose;
+pub mod source;
 pub mod tags;
 pub mod tracker;

@@ -11,9 +11,35 @@ use crate::ar::detect::{self, DetectOptions};
 use crate::ar::pose::{self, Intrinsics};
 
 #[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct ArArgs {
     #[command(subcommand)]
-    pub command: ArCommand,
+    pub command: Option<ArCommand>,
+    #[command(flatten)]
+    pub run: ArRunArgs,
+}
+
+/// `daylit ar [SCENE] --source SOURCE --headless`: the marker's pose in every frame.
+#[derive(Debug, Args)]
+pub struct ArRunArgs {
+    /// A scene with an `[ar]` table (default: the bundled default scene).
+    pub scene: Option<PathBuf>,
+    /// `test` (daylit's own clip of the board) or `images:PATTERN` (`*` in the file name).
+    #[arg(long, default_value = "test")]
+    pub source: String,
+    /// No window: write one JSON line per frame to OUTPUT/frames.jsonl.
+    #[arg(long)]
+    pub headless: bool,
+    /// The most frames to take.
+    #[arg(long, default_value_t = 30)]
+    pub frames: usize,
+    /// The test source's frame size.
+    #[arg(long, default_value_t = 640)]
+    pub width: usize,
+    #[arg(long, default_value_t = 480)]
+    pub height: usize,
+    #[arg(long, default_value = "out/ar")]
+    pub output: PathBuf,
 }
 
 #[derive(Debug, Subcommand)]
@@ -47,7 +73,8 @@ pub struct DetectArgs {
 
 pub fn run(args: ArArgs) -> Result<(), String> {
     match args.command {
-        ArCommand::Detect(a) => detect_images(a),
+        Some(ArCommand::Detect(a)) => detect_images(a),
+        None => super::ar_run::run(args.run),
     }
 }
 

@@ -1,6 +1,7 @@
 //! The command line: `daylit render`, `daylit info`, `daylit bench`.
 
 mod ar;
+mod ar_run;
 pub(crate) mod batch;
 mod bench;
 mod bench_shadows;

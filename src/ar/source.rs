@@ -1,0 +1,181 @@
+//! Where AR frames come from, behind one trait: an image sequence on disk (`images:PATTERN`)
+//! and daylit's own test source (`test`: a tag board on textured ground, rendered at known
+//! poses along a known camera path, with the true pose on every frame). Webcams and video
+//! files (GStreamer) are still to come behind the same trait.
+
+use std::path::{Path, PathBuf};
+
+use glam::{DMat3, DVec3};
+
+use super::pose::{Intrinsics, Pose};
+use super::tags::{render_view, Board};
+
+/// One frame: 8-bit RGB rows, its time from the start of the source, and (test source) the
+/// true pose of the marker in the camera.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    pub index: usize,
+    pub timestamp_s: f64,
+    pub width: usize,
+    pub height: usize,
+    pub rgb: Vec<u8>,
+    pub truth: Option<Pose>,
+}
+
+impl Frame {
+    /// Luma (Rec. 709 weights on the encoded values, as detectors use).
+    pub fn grey(&self) -> Vec<u8> {
+        self.rgb
+            .chunks_exact(3)
+            .map(|p| (0.2126 * f32::from(p[0]) + 0.7152 * f32::from(p[1]) + 0.0722 * f32::from(p[2])).round() as u8)
+            .collect()
+    }
+}
+
+pub trait FrameSource {
+    /// The next frame, None at the end.
+    fn next_frame(&mut self) -> Result<Option<Frame>, String>;
+    /// What the source is, for messages and the JSON lines.
+    fn describe(&self) -> String;
+}
+
+/// Parses `--source`: `images:PATTERN` (a `*` in the file name matches any text; files in
+/// name order) or `test`.
+pub fn open(spec: &str, test: impl FnOnce() -> Result<TestSource, String>) -> Result<Box<dyn FrameSource>, String> {
+    if spec == "test" {
+        return Ok(Box::new(test()?));
+    }
+    if let Some(pattern) = spec.strip_prefix("images:") {
+        return Ok(Box::new(ImageSequence::new(Path::new(pattern), 30.0)?));
+    }
+    if spec.starts_with("webcam") || spec.starts_with("file:") {
+        return Err(format!(
+            "--source {spec}: webcams and video files need the GStreamer capture, which is not built yet; use images:PATTERN or test"
+        ));
+    }
+    Err(format!("--source {spec}: expected images:PATTERN or test"))
+}
+
+/// Images matching a pattern, in name order, `fps` apart.
+pub struct ImageSequence {
+    paths: Vec<PathBuf>,
+    next: usize,
+    fps: f64,
+    pattern: String,
+}
+
+impl ImageSequence {
+    pub fn new(pattern: &Path, fps: f64) -> Result<Self, String> {
+        let shown = pattern.display().to_string();
+        let dir = pattern.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let name =
+            pattern.file_name().and_then(|n| n.to_str()).ok_or_else(|| format!("images:{shown}: no file name"))?;
+        let (head, tail) = name.split_once('*').unwrap_or((name, ""));
+        let exact = !name.contains('*');
+        let entries = std::fs::read_dir(dir).map_err(|e| format!("images:{shown}: {}: {e}", dir.display()))?;
+        let mut paths: Vec<PathBuf> = entries
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| {
+                let n = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                if exact {
+                    n == name
+                } else {
+                    n.len() >= head.len() + tail.len() && n.starts_with(head) && n.ends_with(tail)
+                }
+            })
+            .collect();
+        paths.sort();
+        if paths.is_empty() {
+            return Err(format!("images:{shown}: no file matches"));
+        }
+        Ok(ImageSequence { paths, next: 0, fps, pattern: shown })
+    }
+}
+
+impl FrameSource for ImageSequence {
+    fn next_frame(&mut self) -> Result<Option<Frame>, String> {
+        let Some(path) = self.paths.get(self.next) else { return Ok(None) };
+        let image = image::ImageReader::open(path)
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .with_guessed_format()
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .decode()
+            .map_err(|e| format!("{}: not an image daylit can read ({e})", path.display()))?
+            .into_rgb8();
+        let frame = Frame {
+            index: self.next,
+            timestamp_s: self.next as f64 / self.fps,
+            width: image.width() as usize,
+            height: image.height() as usize,
+            rgb: image.into_raw(),
+            truth: None,
+        };
+        self.next += 1;
+        Ok(Some(frame))
+    }
+
+    fn describe(&self) -> String {
+        format!("images:{} ({} files)", self.pattern, self.paths.len())
+    }
+}
+
+/// daylit's own clip: the board seen by a camera circling it at `distance_m`, tilted
+/// `tilt_deg` from straight down, a quarter turn over the clip, 30 frames a second.
+pub struct TestSource {
+    pub k: Intrinsics,
+    pub board: Board,
+    pub width: usize,
+    pub height: usize,
+    pub frames: usize,
+    pub distance_m: f64,
+    pub tilt_deg: f64,
+    next: usize,
+}
+
+impl TestSource {
+    pub fn new(k: Intrinsics, board: Board, width: usize, height: usize, frames: usize) -> Self {
+        TestSource { k, board, width, height, frames, distance_m: 1.4, tilt_deg: 40.0, next: 0 }
+    }
+
+    /// The camera's true pose in frame `i`.
+    pub fn pose(&self, i: usize) -> Pose {
+        let yaw = (20.0 + 90.0 * i as f64 / self.frames.max(1) as f64).to_radians();
+        let tilt = self.tilt_deg.to_radians();
+        let eye = self.distance_m * DVec3::new(tilt.sin() * yaw.cos(), tilt.sin() * yaw.sin(), tilt.cos());
+        let forward = (-eye).normalize();
+        let right = forward.cross(DVec3::Z).normalize();
+        let rotation = DMat3::from_cols(right, forward.cross(right), forward).transpose();
+        Pose { rotation, translation: -(rotation * eye) }
+    }
+}
+
+impl FrameSource for TestSource {
+    fn next_frame(&mut self) -> Result<Option<Frame>, String> {
+        if self.next >= self.frames {
+            return Ok(None);
+        }
+        let i = self.next;
+        let truth = self.pose(i);
+        let grey = render_view(&self.k, &truth, self.width, self.height, &self.board, 0.45, 2);
+        self.next += 1;
+        Ok(Some(Frame {
+            index: i,
+            timestamp_s: i as f64 / 30.0,
+            width: self.width,
+            height: self.height,
+            rgb: grey.iter().flat_map(|&g| [g, g, g]).collect(),
+            truth: Some(truth),
+        }))
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "test ({} frames of a {}-tag board, {}x{})",
+            self.frames,
+            self.board.tags.len(),
+            self.width,
+            self.height
+        )
+    }
+}

@@ -1,0 +1,82 @@
+//! `daylit ar --headless` on the test source and on an image sequence: every frame's pose,
+//! within 0.5° and 1% of the camera distance of the truth, in finite JSON lines.
+
+use std::path::Path;
+
+use daylit::ar::pose::Intrinsics;
+use daylit::ar::source::{FrameSource, TestSource};
+use daylit::ar::tags::Board;
+
+fn daylit(args: &[&str]) -> (bool, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_daylit")).args(args).output().unwrap();
+    (out.status.success(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+fn lines(path: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+fn temp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("daylit-ar-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn the_test_source_is_posed_within_half_a_degree_and_one_percent() {
+    let dir = temp("test");
+    let (ok, err) = daylit(&["ar", "--headless", "--frames", "12", "--output", dir.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let frames = lines(&dir.join("frames.jsonl"));
+    assert_eq!(frames.len(), 12);
+    for f in &frames {
+        assert_eq!(f["tags"].as_array().unwrap().len(), 4, "every tag of the board: {f}");
+        let r = f["rotation_error_deg"].as_f64().unwrap();
+        let t = f["translation_error_fraction"].as_f64().unwrap();
+        assert!(r <= 0.5 && t <= 0.01, "frame {}: {r} deg, {t}", f["frame"]);
+    }
+    // serde_json writes a NaN or an infinity as null: every number is there.
+    for f in &frames {
+        assert!(f["reprojection_rms_px"].as_f64().is_some_and(f64::is_finite), "{f}");
+        let numbers: Vec<&serde_json::Value> = f["pose"]["rotation_rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|r| r.as_array().unwrap())
+            .chain(f["pose"]["translation_m"].as_array().unwrap())
+            .collect();
+        assert!(numbers.iter().all(|v| v.as_f64().is_some_and(f64::is_finite)), "{f}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_image_sequence_is_read_in_name_order() {
+    let dir = temp("images");
+    let k = Intrinsics::new(700.0, 700.0, 320.0, 240.0).unwrap();
+    let board = Board::grid(0, 2, 2, 0.12, 0.18).unwrap();
+    let mut source = TestSource::new(k, board, 640, 480, 3);
+    while let Some(f) = source.next_frame().unwrap() {
+        let img = image::RgbImage::from_raw(f.width as u32, f.height as u32, f.rgb).unwrap();
+        img.save(dir.join(format!("frame_{:03}.png", f.index))).unwrap();
+    }
+    std::fs::write(dir.join("notes.txt"), "not a frame").unwrap();
+    let out = dir.join("out");
+    let pattern = format!("images:{}", dir.join("frame_*.png").display());
+    let (ok, err) = daylit(&["ar", "--headless", "--source", &pattern, "--output", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let frames = lines(&out.join("frames.jsonl"));
+    assert_eq!(frames.len(), 3);
+    for (i, f) in frames.iter().enumerate() {
+        assert_eq!(f["frame"], i);
+        assert!(f["pose"]["translation_m"][2].as_f64().unwrap() > 1.0, "the board is found and in front");
+    }
+    let (ok, err) = daylit(&["ar", "--headless", "--source", &format!("images:{}", dir.join("none_*.png").display())]);
+    assert!(!ok && err.contains("no file matches"), "{err}");
+    let (ok, err) = daylit(&["ar", "--headless", "--source", "file:clip.mp4"]);
+    assert!(!ok && err.contains("GStreamer"), "{err}");
+    let (ok, err) = daylit(&["ar"]);
+    assert!(!ok && err.contains("--headless"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
