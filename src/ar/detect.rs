@@ -93,16 +93,20 @@ pub fn detect_grey(
     Ok(found)
 }
 
-/// The tags in an image file (any format the `image` crate reads: PNG, JPEG).
-pub fn detect_file(path: &Path, options: &DetectOptions) -> Result<Vec<TagDetection>, String> {
+/// An image file in any format the `image` crate reads (PNG, JPEG), or an error naming it.
+pub fn read_image(path: &Path) -> Result<image::DynamicImage, String> {
     let name = path.display();
-    let image = image::ImageReader::open(path)
+    image::ImageReader::open(path)
         .map_err(|e| format!("{name}: {e}"))?
         .with_guessed_format()
         .map_err(|e| format!("{name}: {e}"))?
         .decode()
-        .map_err(|e| format!("{name}: not an image daylit can read ({e})"))?
-        .into_luma8();
+        .map_err(|e| format!("{name}: not an image daylit can read ({e})"))
+}
+
+/// The tags in an image file.
+pub fn detect_file(path: &Path, options: &DetectOptions) -> Result<Vec<TagDetection>, String> {
+    let image = read_image(path)?.into_luma8();
     let (w, h) = (image.width() as usize, image.height() as usize);
-    detect_grey(w, h, w, image.as_raw(), options).map_err(|e| format!("{name}: {e}"))
+    detect_grey(w, h, w, image.as_raw(), options).map_err(|e| format!("{}: {e}", path.display()))
 }

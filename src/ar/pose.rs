@@ -74,6 +74,26 @@ impl Pose {
         self.ground_normal().dot(-self.translation) > 0.0
     }
 
+    /// A camera at `eye` (marker frame) looking at `target`, its image x level with the
+    /// ground (looking straight down, image up is the marker's +y).
+    pub fn looking_at(eye: DVec3, target: DVec3) -> Pose {
+        let forward = (target - eye).normalize();
+        let up_hint = if forward.cross(DVec3::Z).length() < 1e-6 { DVec3::Y } else { DVec3::Z };
+        let right = forward.cross(up_hint).normalize();
+        let down = forward.cross(right);
+        // Rows of R are the camera axes in marker coordinates.
+        let rotation = DMat3::from_cols(right, down, forward).transpose();
+        Pose { rotation, translation: -(rotation * eye) }
+    }
+
+    /// A camera `distance` metres from `target`, `tilt_deg` from straight down, at `yaw_deg`
+    /// counter-clockwise from the marker's +x, looking at it.
+    pub fn orbiting(target: DVec3, distance: f64, tilt_deg: f64, yaw_deg: f64) -> Pose {
+        let (t, y) = (tilt_deg.to_radians(), yaw_deg.to_radians());
+        let eye = target + distance * DVec3::new(t.sin() * y.cos(), t.sin() * y.sin(), t.cos());
+        Pose::looking_at(eye, target)
+    }
+
     /// The angle between two poses' rotations, degrees.
     pub fn rotation_difference_deg(&self, other: &Pose) -> f64 {
         let r = self.rotation.transpose() * other.rotation;
@@ -368,20 +388,6 @@ fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
 mod tests {
     use super::*;
 
-    /// A camera `distance` metres from the marker centre, `tilt` degrees from straight down,
-    /// at compass angle `yaw`, looking at `target`.
-    fn looking_at(distance: f64, tilt_deg: f64, yaw_deg: f64, target: DVec3) -> Pose {
-        let (t, y) = (tilt_deg.to_radians(), yaw_deg.to_radians());
-        let eye = target + distance * DVec3::new(t.sin() * y.cos(), t.sin() * y.sin(), t.cos());
-        let forward = (target - eye).normalize();
-        let up_hint = if forward.cross(DVec3::Z).length() < 1e-6 { DVec3::Y } else { DVec3::Z };
-        let right = forward.cross(up_hint).normalize();
-        let down = forward.cross(right);
-        // Rows of R are the camera axes in marker coordinates.
-        let rotation = DMat3::from_cols(right, down, forward).transpose();
-        Pose { rotation, translation: -(rotation * eye) }
-    }
-
     struct Noise(u64);
     impl Noise {
         fn gauss(&mut self) -> f64 {
@@ -405,7 +411,7 @@ mod tests {
 
     #[test]
     fn noise_free_corners_give_the_pose_exactly() {
-        let truth = looking_at(2.0, 40.0, 30.0, DVec3::ZERO);
+        let truth = Pose::orbiting(DVec3::ZERO, 2.0, 40.0, 30.0);
         let plane = board(0.16);
         let image: Vec<DVec2> = plane.iter().map(|p| K.project(truth.to_camera(p.extend(0.0)))).collect();
         let c = estimate(&K, &plane, &image).unwrap();
@@ -423,7 +429,7 @@ mod tests {
         let mut worst = (0.0f64, 0.0f64);
         for i in 0..60 {
             let distance = 1.0 + 0.05 * i as f64;
-            let truth = looking_at(distance, 15.0 + i as f64, 6.0 * i as f64, DVec3::new(0.05, -0.03, 0.0));
+            let truth = Pose::orbiting(DVec3::new(0.05, -0.03, 0.0), distance, 15.0 + i as f64, 6.0 * i as f64);
             let image: Vec<DVec2> = plane
                 .iter()
                 .map(|p| K.project(truth.to_camera(p.extend(0.0))) + 0.2 * DVec2::new(noise.gauss(), noise.gauss()))
@@ -445,7 +451,7 @@ mod tests {
         let mut noise = Noise(11);
         let mut two = 0;
         for i in 0..20 {
-            let truth = looking_at(3.0, 8.0 + 0.3 * i as f64, 40.0 + 9.0 * i as f64, DVec3::ZERO);
+            let truth = Pose::orbiting(DVec3::ZERO, 3.0, 8.0 + 0.3 * i as f64, 40.0 + 9.0 * i as f64);
             let image: Vec<DVec2> = plane
                 .iter()
                 .map(|p| K.project(truth.to_camera(p.extend(0.0))) + 0.3 * DVec2::new(noise.gauss(), noise.gauss()))

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 
 use super::pose::{Intrinsics, Pose};
 use super::tags::{render_view, Board};
@@ -96,13 +96,7 @@ impl ImageSequence {
 impl FrameSource for ImageSequence {
     fn next_frame(&mut self) -> Result<Option<Frame>, String> {
         let Some(path) = self.paths.get(self.next) else { return Ok(None) };
-        let image = image::ImageReader::open(path)
-            .map_err(|e| format!("{}: {e}", path.display()))?
-            .with_guessed_format()
-            .map_err(|e| format!("{}: {e}", path.display()))?
-            .decode()
-            .map_err(|e| format!("{}: not an image daylit can read ({e})", path.display()))?
-            .into_rgb8();
+        let image = super::detect::read_image(path)?.into_rgb8();
         let frame = Frame {
             index: self.next,
             timestamp_s: self.next as f64 / self.fps,
@@ -140,13 +134,8 @@ impl TestSource {
 
     /// The camera's true pose in frame `i`.
     pub fn pose(&self, i: usize) -> Pose {
-        let yaw = (20.0 + 90.0 * i as f64 / self.frames.max(1) as f64).to_radians();
-        let tilt = self.tilt_deg.to_radians();
-        let eye = self.distance_m * DVec3::new(tilt.sin() * yaw.cos(), tilt.sin() * yaw.sin(), tilt.cos());
-        let forward = (-eye).normalize();
-        let right = forward.cross(DVec3::Z).normalize();
-        let rotation = DMat3::from_cols(right, forward.cross(right), forward).transpose();
-        Pose { rotation, translation: -(rotation * eye) }
+        let yaw_deg = 20.0 + 90.0 * i as f64 / self.frames.max(1) as f64;
+        Pose::orbiting(DVec3::ZERO, self.distance_m, self.tilt_deg, yaw_deg)
     }
 }
 

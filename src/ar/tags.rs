@@ -19,51 +19,51 @@ pub struct TagPattern {
 
 /// How many tags tag36h11 has.
 pub fn tag36h11_count() -> u32 {
-    // SAFETY: create/destroy pair on the library's static family tables; `ncodes` is read
-    // while the family lives.
+    // SAFETY: the family is alive inside the closure.
+    with_tag36h11(|family| unsafe { (*family).ncodes }).unwrap_or(0)
+}
+
+/// `f` on the library's tag36h11 family, created before and destroyed after it (the pointer
+/// is valid only inside `f`).
+fn with_tag36h11<T>(f: impl FnOnce(*mut apriltag_sys::apriltag_family_t) -> T) -> Option<T> {
+    // SAFETY: a create/destroy pair on the library's static family tables.
     unsafe {
         let family = apriltag_sys::tag36h11_create();
         if family.is_null() {
-            return 0;
+            return None;
         }
-        let n = (*family).ncodes;
+        let out = f(family);
         apriltag_sys::tag36h11_destroy(family);
-        n
+        Some(out)
     }
 }
 
 /// Tag `id` of tag36h11, drawn by the library.
 pub fn tag36h11(id: u32) -> Result<TagPattern, String> {
-    let count = tag36h11_count();
-    if id >= count {
-        return Err(format!("tag36h11 has ids 0 to {}; {id} is not one", count.saturating_sub(1)));
-    }
-    // SAFETY: the family lives until destroyed below; `apriltag_to_image` returns a fresh
-    // image (or null) that is read within its width, height and stride and then freed.
-    unsafe {
-        let family = apriltag_sys::tag36h11_create();
-        if family.is_null() {
-            return Err("tag36h11: the library could not create the family".into());
+    // SAFETY: the family is alive inside the closure; `apriltag_to_image` returns a fresh
+    // image (or null), read within its width, height and stride and then freed.
+    with_tag36h11(|family| unsafe {
+        let ncodes = (*family).ncodes;
+        if id >= ncodes {
+            return Err(format!("tag36h11 has ids 0 to {}; {id} is not one", ncodes.saturating_sub(1)));
         }
         let width_at_border = (*family).width_at_border.max(0) as usize;
         let image = apriltag_sys::apriltag_to_image(family, id as i32);
-        let out = if image.is_null() {
-            Err("tag36h11: the library could not draw the tag".to_string())
+        if image.is_null() {
+            return Err("tag36h11: the library could not draw the tag".to_string());
+        }
+        let (w, h, stride) = ((*image).width as usize, (*image).height as usize, (*image).stride as usize);
+        let pixels = std::slice::from_raw_parts((*image).buf, stride * h);
+        let white =
+            (0..h).flat_map(|y| (0..w).map(move |x| (y, x))).map(|(y, x)| pixels[y * stride + x] > 127).collect();
+        apriltag_sys::image_u8_destroy(image);
+        if w == h && w > width_at_border {
+            Ok(TagPattern { id, width: w, width_at_border, white })
         } else {
-            let (w, h, stride) = ((*image).width as usize, (*image).height as usize, (*image).stride as usize);
-            let pixels = std::slice::from_raw_parts((*image).buf, stride * h);
-            let white =
-                (0..h).flat_map(|y| (0..w).map(move |x| (y, x))).map(|(y, x)| pixels[y * stride + x] > 127).collect();
-            apriltag_sys::image_u8_destroy(image);
-            if w == h && w > width_at_border {
-                Ok(TagPattern { id, width: w, width_at_border, white })
-            } else {
-                Err(format!("tag36h11: the library drew a {w}x{h} tag"))
-            }
-        };
-        apriltag_sys::tag36h11_destroy(family);
-        out
-    }
+            Err(format!("tag36h11: the library drew a {w}x{h} tag"))
+        }
+    })
+    .unwrap_or_else(|| Err("tag36h11: the library could not create the family".into()))
 }
 
 /// Tags lying on the ground, in the marker frame (metres): each pattern with its centre.
@@ -183,13 +183,7 @@ mod tests {
         let board = Board::grid(0, 2, 2, 0.12, 0.18).unwrap();
         let mut worst = (0.0f64, 0.0f64);
         for (distance, tilt, yaw) in [(1.2, 30.0, 20.0), (1.6, 45.0, 140.0), (2.0, 55.0, 250.0), (1.0, 15.0, 300.0)] {
-            let (t, y) = (f64::to_radians(tilt), f64::to_radians(yaw));
-            let eye = distance * DVec3::new(t.sin() * y.cos(), t.sin() * y.sin(), t.cos());
-            let forward = (-eye).normalize();
-            let right = forward.cross(DVec3::Z).normalize();
-            let down = forward.cross(right);
-            let rotation = glam::DMat3::from_cols(right, down, forward).transpose();
-            let truth = Pose { rotation, translation: -(rotation * eye) };
+            let truth = Pose::orbiting(DVec3::ZERO, distance, tilt, yaw);
             let image = render_view(&k, &truth, 640, 480, &board, 0.45, 3);
             let tags = detect_grey(640, 480, 640, &image, &DetectOptions::default()).unwrap();
             assert_eq!(tags.len(), 4, "every tag found at {distance} m, {tilt} deg");

@@ -58,16 +58,9 @@ fn blend(last: &Pose, fit: &Fit, weight: f64) -> Pose {
 mod tests {
     use super::*;
     use crate::ar::pose::{estimate, tag_corners, Intrinsics};
-    use glam::{DMat3, DVec2, DVec3};
+    use glam::{DVec2, DVec3};
 
     const K: Intrinsics = Intrinsics { fx: 800.0, fy: 800.0, cx: 320.0, cy: 240.0 };
-
-    fn view(eye: DVec3) -> Pose {
-        let forward = (-eye).normalize();
-        let right = forward.cross(DVec3::Z).normalize();
-        let rotation = DMat3::from_cols(right, forward.cross(right), forward).transpose();
-        Pose { rotation, translation: -(rotation * eye) }
-    }
 
     #[test]
     fn continuity_holds_the_true_branch_and_smoothing_lowers_jitter() {
@@ -77,7 +70,7 @@ mod tests {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.8
         };
-        let truth = view(DVec3::new(0.4, 0.2, 2.5));
+        let truth = Pose::looking_at(DVec3::new(0.4, 0.2, 2.5), DVec3::ZERO);
         let (mut raw, mut smooth) = (PoseTracker::new(1.0, 2).unwrap(), PoseTracker::new(0.3, 2).unwrap());
         // The first frame is given the true branch (as a clear view or a board would).
         raw.last = Some(truth);

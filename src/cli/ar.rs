@@ -122,12 +122,8 @@ fn detect_images(args: DetectArgs) -> Result<(), String> {
                 .map(|(t, p)| {
                     let mut v = serde_json::to_value(t).unwrap_or_default();
                     if let Some(p) = p {
-                        v["pose"] = serde_json::json!({
-                            "rotation_rows": p.pose.rotation.transpose().to_cols_array_2d(),
-                            "translation_m": p.pose.translation.to_array(),
-                            "distance_m": p.pose.translation.length(),
-                            "reprojection_rms_px": p.rms_px,
-                        });
+                        v["pose"] = pose_json(&p.pose);
+                        v["pose"]["reprojection_rms_px"] = p.rms_px.into();
                     }
                     v
                 })
@@ -155,4 +151,15 @@ fn detect_images(args: DetectArgs) -> Result<(), String> {
         return Err(format!("{failed} of {} image(s) could not be read", args.images.len()));
     }
     Ok(())
+}
+
+/// A pose as the AR commands print it: marker to camera (rotation rows, translation), the
+/// distance, and the camera's place in the marker frame.
+pub(super) fn pose_json(p: &pose::Pose) -> serde_json::Value {
+    serde_json::json!({
+        "rotation_rows": p.rotation.transpose().to_cols_array_2d(),
+        "translation_m": p.translation.to_array(),
+        "distance_m": p.translation.length(),
+        "camera_in_marker_m": p.camera_in_marker().to_array(),
+    })
 }

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use glam::DVec2;
 
-use super::ar::ArRunArgs;
+use super::ar::{pose_json, ArRunArgs};
 use crate::ar::detect::{detect_grey, DetectOptions};
 use crate::ar::pose::{self, Pose};
 use crate::ar::source::{self, TestSource};
@@ -100,13 +100,6 @@ fn frame_json(
     truth: Option<&Pose>,
     stages_ms: [f64; 3],
 ) -> serde_json::Value {
-    let pose_json = |p: &Pose| {
-        serde_json::json!({
-            "rotation_rows": p.rotation.transpose().to_cols_array_2d(),
-            "translation_m": p.translation.to_array(),
-            "camera_in_marker_m": p.camera_in_marker().to_array(),
-        })
-    };
     let mut v = serde_json::json!({
         "frame": index,
         "timestamp_s": timestamp_s,
