@@ -36,6 +36,19 @@ fn the_test_source_is_posed_within_half_a_degree_and_one_percent() {
         let t = f["translation_error_fraction"].as_f64().unwrap();
         assert!(r <= 0.5 && t <= 0.01, "frame {}: {r} deg, {t}", f["frame"]);
     }
+    // Every frame is composited (the virtual box in view, its exposure estimated from the
+    // ground) and written, with its stages' and passes' times.
+    for f in &frames {
+        let png = dir.join(f["composited"].as_str().unwrap());
+        let img = image::open(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display())).into_rgb8();
+        assert_eq!(img.dimensions(), (640, 480));
+        assert!(f["virtual_pixels"].as_u64().unwrap() > 500 && f["ground_pixels"].as_u64().unwrap() > 100_000, "{f}");
+        assert_eq!(f["exposure_estimated"], true, "{f}");
+        for stage in ["capture", "detection", "pose", "render", "render_gpu", "composition", "write"] {
+            assert!(f["times_ms"][stage].as_f64().is_some_and(|t| t.is_finite() && t >= 0.0), "{stage}: {f}");
+        }
+        assert!(f["passes_ms"]["with/sun-shading"].as_f64().is_some(), "the GPU passes are timed: {f}");
+    }
     // serde_json writes a NaN or an infinity as null: every number is there.
     for f in &frames {
         assert!(f["reprojection_rms_px"].as_f64().is_some_and(f64::is_finite), "{f}");
@@ -71,6 +84,7 @@ fn an_image_sequence_is_read_in_name_order() {
     for (i, f) in frames.iter().enumerate() {
         assert_eq!(f["frame"], i);
         assert!(f["pose"]["translation_m"][2].as_f64().unwrap() > 1.0, "the board is found and in front");
+        assert!(out.join(f["composited"].as_str().unwrap()).exists(), "{f}");
     }
     let (ok, err) = daylit(&["ar", "--headless", "--source", &format!("images:{}", dir.join("none_*.png").display())]);
     assert!(!ok && err.contains("no file matches"), "{err}");

@@ -75,14 +75,139 @@ pub struct PixelInputs {
 /// The composited pixel: the linearised camera colour, times r on ground, under the virtual
 /// objects' radiance times `exposure` (scene radiance to camera linear units), re-encoded.
 pub fn composite_pixel(light: &GroundLight, exposure: f32, p: &PixelInputs) -> [u8; 3] {
-    let camera = Vec3::from_array(p.camera.map(|c| srgb_decode(f32::from(c) / 255.0)));
-    let background = if p.ground { camera * light.ratio(p.v_sun, p.a_sky) } else { camera };
-    // A bad coverage draws nothing (a bad visibility casts nothing: `clamp01` gives 1).
-    let c = if p.coverage.is_finite() { p.coverage.clamp(0.0, 1.0) } else { 0.0 };
+    let r = p.ground.then(|| light.ratio(p.v_sun, p.a_sky));
+    compose(p.camera, r, p.object, p.coverage, exposure)
+}
+
+/// The camera pixel linearised, times `r` where it is ground, under `object` × `exposure`
+/// at `coverage`, re-encoded to 8-bit sRGB. Never NaN: a bad coverage draws nothing, a bad
+/// radiance is black, a bad exposure zero.
+fn compose(camera: [u8; 3], r: Option<Vec3>, object: Vec3, coverage: f32, exposure: f32) -> [u8; 3] {
+    let camera = Vec3::from_array(camera.map(|c| srgb_decode(f32::from(c) / 255.0)));
+    let background = match r {
+        Some(r) => camera * r,
+        None => camera,
+    };
+    let c = if coverage.is_finite() { coverage.clamp(0.0, 1.0) } else { 0.0 };
     let exposure = if exposure.is_finite() && exposure > 0.0 { exposure } else { 0.0 };
-    let object = Vec3::from_array(p.object.to_array().map(|v| if v.is_finite() { v.max(0.0) } else { 0.0 }));
+    let object = Vec3::from_array(object.to_array().map(|v| if v.is_finite() { v.max(0.0) } else { 0.0 }));
     let out = background * (1.0 - c) + object * exposure * c;
     out.to_array().map(|v| (srgb_encode(v.clamp(0.0, 1.0)) * 255.0 + 0.5).floor() as u8)
+}
+
+/// One rendering of the scene from the camera's pose: linear HDR radiance (RGBA) and the view
+/// depth (0 where no surface), row by row.
+#[derive(Debug, Clone, Copy)]
+pub struct Rendering<'a> {
+    pub hdr: &'a [[f32; 4]],
+    pub depth: &'a [f32],
+}
+
+/// How a pixel of the frame is composed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PixelKind {
+    /// Real ground (the scene without the virtual objects has a surface there, and the scene
+    /// with them the same one): the camera pixel times r.
+    Ground,
+    /// A virtual object is nearer than anything real: its radiance.
+    Object,
+    /// Neither (sky, or what the scene does not model): the camera pixel as it is.
+    Background,
+}
+
+/// Where the two renderings' depths agree to this fraction, they see the same surface.
+const SAME_SURFACE: f32 = 1e-3;
+
+pub fn classify(with_depth: f32, without_depth: f32) -> PixelKind {
+    let (d1, d0) = (finite_or_zero(with_depth), finite_or_zero(without_depth));
+    if d1 > 0.0 && d0 > 0.0 && (d1 - d0).abs() <= SAME_SURFACE * d0 {
+        PixelKind::Ground
+    } else if d1 > 0.0 && (d0 <= 0.0 || d1 < d0 * (1.0 - SAME_SURFACE)) {
+        PixelKind::Object
+    } else {
+        PixelKind::Background
+    }
+}
+
+fn finite_or_zero(x: f32) -> f32 {
+    if x.is_finite() {
+        x
+    } else {
+        0.0
+    }
+}
+
+/// The ratio r per channel of two radiances, 1 where nothing is cast (and where the ground
+/// is dark or a value is not finite).
+pub fn radiance_ratio(with: [f32; 4], without: [f32; 4]) -> Vec3 {
+    Vec3::new(ratio(with[0], without[0]), ratio(with[1], without[1]), ratio(with[2], without[2]))
+}
+
+/// Where the frame's exposure comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ExposureMode {
+    /// Estimated from the lit, unshadowed ground (`estimate_exposure`), else this value.
+    Estimate { fallback: f32 },
+    /// Known (a locked camera): scene radiance times this is the camera's linear value.
+    Locked(f32),
+}
+
+/// A composited frame and what went into it.
+#[derive(Debug, Clone)]
+pub struct Composited {
+    /// 8-bit sRGB, row by row.
+    pub rgb: Vec<u8>,
+    pub kinds: Vec<PixelKind>,
+    /// The exposure the virtual objects were drawn with.
+    pub exposure: f32,
+    /// Whether it was estimated from this frame's ground.
+    pub exposure_estimated: bool,
+}
+
+/// Differential rendering of a whole frame: `camera` (8-bit sRGB, RGB) with r = with / without
+/// on its real ground and the virtual objects of `with` drawn over. The renderings are of the
+/// scene with and without the virtual objects from the camera's pose, with its sun, shadow
+/// technique and sky light; so r carries the shadow, the sky's occlusion and bounce light.
+pub fn composite_frame(
+    camera: &[u8],
+    with: Rendering,
+    without: Rendering,
+    mode: ExposureMode,
+) -> Result<Composited, String> {
+    let n = camera.len() / 3;
+    if camera.len() != 3 * n || [with.hdr.len(), without.hdr.len(), with.depth.len(), without.depth.len()] != [n; 4] {
+        return Err(format!(
+            "composite: a {n}-pixel camera frame against renderings of {} and {} pixels",
+            with.hdr.len(),
+            without.hdr.len()
+        ));
+    }
+    let kinds: Vec<PixelKind> = (0..n).map(|i| classify(with.depth[i], without.depth[i])).collect();
+    let (exposure, exposure_estimated) = match mode {
+        ExposureMode::Locked(k) => (k, false),
+        ExposureMode::Estimate { fallback } => {
+            let lit = (0..n).filter(|&i| kinds[i] == PixelKind::Ground).filter_map(|i| {
+                let r = radiance_ratio(with.hdr[i], without.hdr[i]);
+                let model = Vec3::from_slice(&without.hdr[i][..3]);
+                (r.min_element() > 0.999).then(|| ([camera[3 * i], camera[3 * i + 1], camera[3 * i + 2]], model))
+            });
+            match estimate_exposure(lit) {
+                Some(k) => (k, true),
+                None => (fallback, false),
+            }
+        }
+    };
+    let mut rgb = vec![0u8; 3 * n];
+    for i in 0..n {
+        let c = [camera[3 * i], camera[3 * i + 1], camera[3 * i + 2]];
+        let out = match kinds[i] {
+            PixelKind::Ground => compose(c, Some(radiance_ratio(with.hdr[i], without.hdr[i])), Vec3::ZERO, 0.0, 0.0),
+            PixelKind::Object => compose(c, None, Vec3::from_slice(&with.hdr[i][..3]), 1.0, exposure),
+            PixelKind::Background => c,
+        };
+        rgb[3 * i..3 * i + 3].copy_from_slice(&out);
+    }
+    Ok(Composited { rgb, kinds, exposure, exposure_estimated })
 }
 
 /// The per-frame exposure: the scale from modelled ground radiance to the camera's linear
@@ -162,6 +287,37 @@ mod tests {
         assert_eq!(composite_pixel(&CLEAR_NOON, f32::NAN, &p), [100, 100, 100], "bad visibilities leave the ground");
         let q = PixelInputs { coverage: 1.0, ..p };
         assert_eq!(composite_pixel(&CLEAR_NOON, 1.0, &q), [0, 0, 0], "a non-finite or negative radiance is black");
+    }
+
+    #[test]
+    fn a_frame_is_composed_by_what_each_pixel_sees() {
+        // Four pixels: open ground, shadowed ground, a virtual object, sky.
+        let camera = [120u8, 110, 100, 120, 110, 100, 10, 10, 10, 200, 220, 250];
+        let without_hdr = [[2.0, 2.0, 2.0, 1.0], [2.0, 2.0, 2.0, 1.0], [2.0, 2.0, 2.0, 1.0], [5.0, 6.0, 9.0, 1.0]];
+        let with_hdr = [[2.0, 2.0, 2.0, 1.0], [0.5, 0.6, 0.8, 1.0], [0.3, 0.2, 0.1, 1.0], [5.0, 6.0, 9.0, 1.0]];
+        let (without_depth, with_depth) = ([3.0, 3.0, 3.0, 0.0], [3.0, 3.0002, 2.5, 0.0]);
+        let with = Rendering { hdr: &with_hdr, depth: &with_depth };
+        let without = Rendering { hdr: &without_hdr, depth: &without_depth };
+        let out = composite_frame(&camera, with, without, ExposureMode::Locked(0.5)).unwrap();
+        assert_eq!(out.kinds, [PixelKind::Ground, PixelKind::Ground, PixelKind::Object, PixelKind::Background]);
+        assert_eq!(&out.rgb[0..3], &camera[0..3], "open ground is untouched");
+        assert_eq!(&out.rgb[9..12], &camera[9..12], "the sky is untouched");
+        let lin = |v: u8| srgb_decode(f32::from(v) / 255.0);
+        for (c, r) in [(0, 0.25), (1, 0.3), (2, 0.4)] {
+            assert!((lin(out.rgb[3 + c]) / lin(camera[c]) - r).abs() < 0.02, "channel {c}: {:?}", &out.rgb[3..6]);
+        }
+        assert!((lin(out.rgb[6]) - 0.15).abs() < 0.005, "the object at exposure 0.5: {:?}", &out.rgb[6..9]);
+        // Estimated: the open ground says camera = k · model.
+        let est = composite_frame(&camera, with, without, ExposureMode::Estimate { fallback: 9.0 }).unwrap();
+        assert!(est.exposure_estimated && (est.exposure - lin(110) / 2.0).abs() < 0.01, "{}", est.exposure);
+        let bad = composite_frame(&camera[..9], with, without, ExposureMode::Locked(1.0));
+        assert!(bad.unwrap_err().contains("3-pixel camera frame"));
+        // Non-finite renderings compose to finite pixels.
+        let nan = [[f32::NAN; 4]; 4];
+        let depth_nan = [f32::NAN, 3.0, f32::INFINITY, 0.0];
+        let odd = Rendering { hdr: &nan, depth: &depth_nan };
+        let out = composite_frame(&camera, odd, without, ExposureMode::Estimate { fallback: f32::NAN }).unwrap();
+        assert_eq!(out.rgb.len(), 12);
     }
 
     #[test]

@@ -14,3 +14,4 @@ pub mod pose;
 pub mod source;
 pub mod tags;
 pub mod tracker;
+pub mod view;

@@ -1,7 +1,8 @@
 //! Where AR frames come from, behind one trait: an image sequence on disk (`images:PATTERN`)
 //! and daylit's own test source (`test`: a tag board on textured ground, rendered at known
-//! poses along a known camera path, with the true pose on every frame). Webcams and video
-//! files (GStreamer) are still to come behind the same trait.
+//! poses along a known camera path, with the true pose on every frame; the GPU renderer draws
+//! it with real objects and their shadows, `renderer::ar::clip`). Webcams and video files
+//! (GStreamer) are still to come behind the same trait.
 
 use std::path::{Path, PathBuf};
 
@@ -114,22 +115,57 @@ impl FrameSource for ImageSequence {
     }
 }
 
+/// What draws the test clip's frames: the camera's 8-bit RGB view at a known pose.
+pub trait ClipRenderer {
+    fn render(&mut self, k: &Intrinsics, truth: &Pose, width: usize, height: usize) -> Result<Vec<u8>, String>;
+    fn describe(&self) -> String;
+}
+
+/// The board alone on grey ground, drawn on the CPU (2×2 samples a pixel): for the tests of
+/// detection and pose, which need no GPU.
+pub struct BoardClip {
+    pub board: Board,
+    pub ground: f64,
+}
+
+impl ClipRenderer for BoardClip {
+    fn render(&mut self, k: &Intrinsics, truth: &Pose, width: usize, height: usize) -> Result<Vec<u8>, String> {
+        let grey = render_view(k, truth, width, height, &self.board, self.ground, 2);
+        Ok(grey.iter().flat_map(|&g| [g, g, g]).collect())
+    }
+
+    fn describe(&self) -> String {
+        format!("a {}-tag board, drawn on the CPU", self.board.tags.len())
+    }
+}
+
 /// daylit's own clip: the board seen by a camera circling it at `distance_m`, tilted
 /// `tilt_deg` from straight down, a quarter turn over the clip, 30 frames a second.
 pub struct TestSource {
     pub k: Intrinsics,
-    pub board: Board,
     pub width: usize,
     pub height: usize,
     pub frames: usize,
     pub distance_m: f64,
     pub tilt_deg: f64,
+    renderer: Box<dyn ClipRenderer>,
     next: usize,
 }
 
 impl TestSource {
+    /// The board alone, drawn on the CPU.
     pub fn new(k: Intrinsics, board: Board, width: usize, height: usize, frames: usize) -> Self {
-        TestSource { k, board, width, height, frames, distance_m: 1.4, tilt_deg: 40.0, next: 0 }
+        Self::with_renderer(k, Box::new(BoardClip { board, ground: 0.45 }), width, height, frames)
+    }
+
+    pub fn with_renderer(
+        k: Intrinsics,
+        renderer: Box<dyn ClipRenderer>,
+        width: usize,
+        height: usize,
+        frames: usize,
+    ) -> Self {
+        TestSource { k, width, height, frames, distance_m: 1.4, tilt_deg: 40.0, renderer, next: 0 }
     }
 
     /// The camera's true pose in frame `i`.
@@ -146,25 +182,19 @@ impl FrameSource for TestSource {
         }
         let i = self.next;
         let truth = self.pose(i);
-        let grey = render_view(&self.k, &truth, self.width, self.height, &self.board, 0.45, 2);
+        let rgb = self.renderer.render(&self.k, &truth, self.width, self.height)?;
         self.next += 1;
         Ok(Some(Frame {
             index: i,
             timestamp_s: i as f64 / 30.0,
             width: self.width,
             height: self.height,
-            rgb: grey.iter().flat_map(|&g| [g, g, g]).collect(),
+            rgb,
             truth: Some(truth),
         }))
     }
 
     fn describe(&self) -> String {
-        format!(
-            "test ({} frames of a {}-tag board, {}x{})",
-            self.frames,
-            self.board.tags.len(),
-            self.width,
-            self.height
-        )
+        format!("test ({} frames of {}, {}x{})", self.frames, self.renderer.describe(), self.width, self.height)
     }
 }

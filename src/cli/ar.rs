@@ -22,7 +22,7 @@ pub struct ArArgs {
 /// `daylit ar [SCENE] --source SOURCE --headless`: the marker's pose in every frame.
 #[derive(Debug, Args)]
 pub struct ArRunArgs {
-    /// A scene with an `[ar]` table (default: the bundled default scene).
+    /// A scene with an `[ar]` table and a `[ground]` (default: assets/scenes/ar.toml).
     pub scene: Option<PathBuf>,
     /// `test` (daylit's own clip of the board) or `images:PATTERN` (`*` in the file name).
     #[arg(long, default_value = "test")]
@@ -40,6 +40,8 @@ pub struct ArRunArgs {
     pub height: usize,
     #[arg(long, default_value = "out/ar")]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub device: super::DeviceArgs,
 }
 
 #[derive(Debug, Subcommand)]

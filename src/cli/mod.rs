@@ -22,6 +22,8 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand, ValueEnum};
 
 pub const DEFAULT_SCENE: &str = "assets/scenes/default.toml";
+/// `daylit ar`'s: a board, a virtual box, and the test clip's real box.
+pub const DEFAULT_AR_SCENE: &str = "assets/scenes/ar.toml";
 
 #[derive(Debug, Parser)]
 #[command(name = "daylit", version, about = "Sun, sky and shadows for outdoor scenes, on Vulkan")]

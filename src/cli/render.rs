@@ -122,6 +122,14 @@ pub fn load_scene(path: &Path, o: &SceneOverrides) -> Result<Scene, String> {
 
 /// Opens the GPU: instance (with validation when asked), device, renderer.
 pub fn open_gpu(args: &DeviceArgs, scene: &Scene) -> Result<(Arc<Instance>, GpuRenderer), String> {
+    let (instance, device) = open_device(args)?;
+    let mut renderer = GpuRenderer::new(device, scene).map_err(|e| e.to_string())?;
+    renderer.reuse_unchanged_frames = !args.recompute;
+    Ok((instance, renderer))
+}
+
+/// Opens the GPU: instance (with validation when asked) and device.
+pub fn open_device(args: &DeviceArgs) -> Result<(Arc<Instance>, Arc<crate::gpu::Device>), String> {
     let settings = validation_for(args);
     let instance = match Instance::new(settings) {
         // A debug build without the layer installed still renders, but says so.
@@ -135,9 +143,7 @@ pub fn open_gpu(args: &DeviceArgs, scene: &Scene) -> Result<(Arc<Instance>, GpuR
     let instance = Arc::new(instance);
     let device = Device::new(instance.clone(), args.device).map_err(|e| e.to_string())?;
     eprintln!("device: {} ({})", device.info.name, device.info.driver.trim());
-    let mut renderer = GpuRenderer::new(device, scene).map_err(|e| e.to_string())?;
-    renderer.reuse_unchanged_frames = !args.recompute;
-    Ok((instance, renderer))
+    Ok((instance, device))
 }
 
 /// Under validation, any message the layer reported fails the command (after the GPU objects

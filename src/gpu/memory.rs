@@ -86,6 +86,10 @@ impl Buffer {
         usage: vk::BufferUsageFlags,
         data: &[u8],
     ) -> Result<Self, GpuError> {
+        // An empty buffer (a scene with no shadow casters has no volume edges) is still bound:
+        // give it 16 zero bytes, as copies and bindings of size 0 are invalid.
+        let padding = [0u8; 16];
+        let data = if data.is_empty() { &padding[..] } else { data };
         let size = data.len() as u64;
         let buffer = Buffer::new(
             device,

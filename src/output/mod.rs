@@ -52,3 +52,10 @@ pub fn write_png(frame: &FrameImages, path: &Path) -> Result<(), String> {
         .ok_or_else(|| format!("{}: image buffer has the wrong size", path.display()))?;
     atomic::write_with(path, |w| img.write_to(w, image::ImageFormat::Png).map_err(|e| format!("cannot write PNG: {e}")))
 }
+
+/// Writes 8-bit sRGB RGB rows as PNG (AR's composited frames).
+pub fn write_rgb_png(width: u32, height: u32, rgb: &[u8], path: &Path) -> Result<(), String> {
+    let img = image::RgbImage::from_raw(width, height, rgb.to_vec())
+        .ok_or_else(|| format!("{}: image buffer has the wrong size", path.display()))?;
+    atomic::write_with(path, |w| img.write_to(w, image::ImageFormat::Png).map_err(|e| format!("cannot write PNG: {e}")))
+}

@@ -1,6 +1,7 @@
 //! The GPU renderer: builds the frame graph from the scene each frame (one file per pass),
 //! compiles it, binds physical resources and records it. See `executor` for the frame loop.
 
+pub mod ar;
 pub mod compute_pass;
 pub mod context;
 mod executor;

@@ -8,7 +8,7 @@ use serde::{Deserialize, Deserializer};
 
 use crate::ar::pose::Intrinsics;
 
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ArDesc {
     pub marker: MarkerDesc,
@@ -22,6 +22,11 @@ pub struct ArDesc {
     /// sky the video shows.
     #[serde(default)]
     pub sky: ArSky,
+    /// The "real" objects of daylit's own test clip (`--source test`), in scene space like
+    /// `[[object]]`: rendered into the camera frames with their real shadows, never drawn as
+    /// virtual objects.
+    #[serde(default, rename = "test_object")]
+    pub test_objects: Vec<super::description::ObjectDesc>,
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]

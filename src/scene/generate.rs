@@ -17,6 +17,9 @@ pub enum Shape {
     Terrain,
     /// Boxes of 1 m x 2 m x 1 m on a 2 m grid, centred on the origin.
     Blocks,
+    /// One 1 m cube resting on y = 0, centred on the origin in x and z (12 triangles whatever
+    /// the count asked for): a box that `scale` sizes, as AR scenes place on the ground.
+    Cube,
 }
 
 /// `[[object]] generate`: the shape and about how many triangles.
@@ -45,6 +48,11 @@ pub fn generate(desc: &GenerateDesc, albedo: Vec3) -> MeshData {
         Shape::Sphere => sphere(desc.triangles, albedo),
         Shape::Terrain => terrain(desc.triangles, desc.seed, albedo),
         Shape::Blocks => blocks(desc.triangles, albedo),
+        Shape::Cube => {
+            let mut mesh = MeshData::default();
+            append_box(&mut mesh, Vec3::new(-0.5, 0.0, -0.5), Vec3::ONE, albedo);
+            mesh
+        }
     }
 }
 

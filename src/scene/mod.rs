@@ -212,6 +212,13 @@ impl Scene {
     pub fn from_toml_with(path: &Path, text: &str, load_mesh: &MeshLoader) -> Result<Scene, SceneError> {
         let at = |msg: String| SceneError(format!("{}: {msg}", path.display()));
         let file: SceneFile = toml::from_str(text).map_err(|e| at(e.to_string()))?;
+        Self::from_file(path, file, load_mesh)
+    }
+
+    /// A scene from a description already read (`daylit ar` derives its scenes with and
+    /// without the virtual objects from one file). `path` as for `from_toml`.
+    pub fn from_file(path: &Path, file: SceneFile, load_mesh: &MeshLoader) -> Result<Scene, SceneError> {
+        let at = |msg: String| SceneError(format!("{}: {msg}", path.display()));
         let instant = time::resolve(&file.time).map_err(at)?;
         if let Some(ar) = &file.ar {
             ar.check().map_err(at)?;

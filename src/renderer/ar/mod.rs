@@ -1,0 +1,95 @@
+//! AR's use of the renderer: the scene rendered from the marker's pose with and without the
+//! virtual objects (`DifferentialRenderer`, whose two renderings `ar::composite` turns into
+//! r = L_with / L_without on the real ground), and daylit's own test clip (`clip`).
+//!
+//! Both renderings run the scene's whole frame graph, so r comes from whatever shadow
+//! technique and sky-light mode the scene selects: its `visibility`, its sky occlusion and
+//! its bounce light, with no AR-specific shading to drift from the renderer's.
+
+pub mod clip;
+
+use std::sync::Arc;
+
+use crate::ar::composite::Rendering;
+use crate::frame::FrameImages;
+use crate::gpu::Device;
+use crate::profile::Profiler;
+use crate::scene::description::ObjectDesc;
+use crate::scene::{Aov, Camera, Scene};
+
+use super::GpuRenderer;
+
+/// The scene's description with `objects` in place of its `[[object]]`s, the camera kept.
+pub fn with_objects(scene: &Scene, objects: Vec<ObjectDesc>) -> Result<Scene, String> {
+    if scene.file.ground.is_none() {
+        return Err(format!(
+            "{}: daylit ar needs a [ground]: the real ground the virtual objects cast on",
+            scene.path.display()
+        ));
+    }
+    let mut file = scene.file.clone();
+    file.objects = objects;
+    let mut derived = Scene::from_file(&scene.path, file, &crate::scene::gltf::load_gltf).map_err(|e| e.to_string())?;
+    derived.camera = scene.camera;
+    Ok(derived)
+}
+
+/// One scene with its own renderer (its geometry uploaded once; the camera moves per frame).
+pub struct RenderedScene {
+    pub scene: Scene,
+    renderer: GpuRenderer,
+}
+
+impl RenderedScene {
+    pub fn new(device: &Arc<Device>, scene: Scene) -> Result<Self, String> {
+        let renderer = GpuRenderer::new(device.clone(), &scene).map_err(|e| e.to_string())?;
+        Ok(RenderedScene { scene, renderer })
+    }
+
+    /// One frame from `camera` with the AOVs asked for (a still camera reuses the last frame).
+    pub fn render(&mut self, camera: Camera, aovs: &[Aov], profiler: &mut Profiler) -> Result<FrameImages, String> {
+        self.scene.camera = camera;
+        self.renderer.render(&self.scene, aovs, 1, profiler).map_err(|e| e.to_string())
+    }
+}
+
+/// The scene with its virtual objects and the same scene without them.
+pub struct DifferentialRenderer {
+    pub with: RenderedScene,
+    pub without: RenderedScene,
+}
+
+/// The two renderings of one frame; each has the depth AOV.
+pub struct Renderings {
+    pub with: FrameImages,
+    pub without: FrameImages,
+}
+
+impl Renderings {
+    /// The two as `ar::composite` reads them.
+    pub fn views(&self) -> Result<(Rendering<'_>, Rendering<'_>), String> {
+        Ok((view(&self.with)?, view(&self.without)?))
+    }
+}
+
+fn view(f: &FrameImages) -> Result<Rendering<'_>, String> {
+    let depth = f.aovs.get(&Aov::Depth).ok_or("a rendering without its depth AOV")?;
+    Ok(Rendering { hdr: &f.hdr, depth })
+}
+
+impl DifferentialRenderer {
+    pub fn new(device: &Arc<Device>, scene: &Scene) -> Result<Self, String> {
+        let with = with_objects(scene, scene.file.objects.clone())?;
+        let without = with_objects(scene, Vec::new())?;
+        Ok(DifferentialRenderer {
+            with: RenderedScene::new(device, with)?,
+            without: RenderedScene::new(device, without)?,
+        })
+    }
+
+    pub fn render(&mut self, camera: Camera, profiler: &mut Profiler) -> Result<Renderings, String> {
+        let with = self.with.render(camera, &[Aov::Depth], profiler)?;
+        let without = self.without.render(camera, &[Aov::Depth], profiler)?;
+        Ok(Renderings { with, without })
+    }
+}
