@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Installs what daylit needs on Debian 12 when it is missing: the Vulkan loader, Mesa's CPU
 # driver lavapipe, the Khronos validation layers and vulkaninfo; a C++ compiler for the
-# vendored glslang. Prints the versions the tests will run on.
+# vendored glslang; GLFW (linked by the window of `daylit ar` and `daylit view`) and Xvfb with
+# xauth (the window's test runs under xvfb-run). Prints the versions the tests will run on.
 set -euo pipefail
 
 need=()
-for pkg in libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools g++; do
+for pkg in libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools g++ libglfw3-dev xvfb xauth; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || need+=("$pkg")
 done
 if ((${#need[@]})); then
@@ -21,4 +22,4 @@ if ! command -v cargo >/dev/null; then
   exit 1
 fi
 
-dpkg-query -W -f='ci/install.sh: ${Package} ${Version}\n' libvulkan1 mesa-vulkan-drivers vulkan-validationlayers
+dpkg-query -W -f='ci/install.sh: ${Package} ${Version}\n' libvulkan1 mesa-vulkan-drivers vulkan-validationlayers libglfw3-dev xvfb

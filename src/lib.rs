@@ -25,3 +25,4 @@ pub mod sky;
 pub mod skylight;
 pub mod sun;
 pub mod volumes;
+pub mod window;

@@ -44,7 +44,7 @@ fn the_test_source_is_posed_within_half_a_degree_and_one_percent() {
         assert_eq!(img.dimensions(), (640, 480));
         assert!(f["virtual_pixels"].as_u64().unwrap() > 500 && f["ground_pixels"].as_u64().unwrap() > 100_000, "{f}");
         assert_eq!(f["exposure_estimated"], true, "{f}");
-        for stage in ["capture", "detection", "pose", "render", "render_gpu", "composition", "write"] {
+        for stage in ["capture", "detection", "pose", "render", "render_gpu", "composition", "output"] {
             assert!(f["times_ms"][stage].as_f64().is_some_and(|t| t.is_finite() && t >= 0.0), "{stage}: {f}");
         }
         assert!(f["passes_ms"]["with/sun-shading"].as_f64().is_some(), "the GPU passes are timed: {f}");

@@ -140,7 +140,7 @@ impl ClipRenderer for BoardClip {
 }
 
 /// daylit's own clip: the board seen by a camera circling it at `distance_m`, tilted
-/// `tilt_deg` from straight down, a quarter turn over the clip, 30 frames a second.
+/// `tilt_deg` from straight down, 30 frames a second.
 pub struct TestSource {
     pub k: Intrinsics,
     pub width: usize,
@@ -168,9 +168,11 @@ impl TestSource {
         TestSource { k, width, height, frames, distance_m: 1.4, tilt_deg: 40.0, renderer, next: 0 }
     }
 
-    /// The camera's true pose in frame `i`.
+    /// The camera's true pose in frame `i`: 0.75° further round each frame (a quarter turn in
+    /// 120 frames), the same whatever the clip's length, so a short run shows the first frames
+    /// of a long one.
     pub fn pose(&self, i: usize) -> Pose {
-        let yaw_deg = 20.0 + 90.0 * i as f64 / self.frames.max(1) as f64;
+        let yaw_deg = 20.0 + 0.75 * i as f64;
         Pose::orbiting(DVec3::ZERO, self.distance_m, self.tilt_deg, yaw_deg)
     }
 }

@@ -27,7 +27,8 @@ pub struct ArRunArgs {
     /// `test` (daylit's own clip of the board) or `images:PATTERN` (`*` in the file name).
     #[arg(long, default_value = "test")]
     pub source: String,
-    /// No window: write one JSON line per frame to OUTPUT/frames.jsonl.
+    /// No window: write the composited frames to OUTPUT/frame_NNNN.png (a window writes only
+    /// OUTPUT/frames.jsonl, one JSON line a frame, as this does too).
     #[arg(long)]
     pub headless: bool,
     /// The most frames to take.
@@ -40,6 +41,19 @@ pub struct ArRunArgs {
     pub height: usize,
     #[arg(long, default_value = "out/ar")]
     pub output: PathBuf,
+    /// The window's present mode: `fifo` (vsync, the default) or `mailbox` (FIFO where the
+    /// surface lacks it).
+    #[arg(long, value_enum, default_value = "fifo")]
+    pub present: crate::window::present::PresentMode,
+    /// Window: save OUTPUT/screenshot_NNNN.png when frame N is presented (repeatable).
+    #[arg(long)]
+    pub screenshot_at: Vec<usize>,
+    /// Window: resize it to WIDTHxHEIGHT when frame N is presented, as FRAME:WIDTHxHEIGHT.
+    #[arg(long)]
+    pub resize_at: Option<String>,
+    /// Window: no text overlay.
+    #[arg(long)]
+    pub no_overlay: bool,
     #[command(flatten)]
     pub device: super::DeviceArgs,
 }

@@ -2,6 +2,7 @@
 
 mod ar;
 mod ar_run;
+mod ar_window;
 pub(crate) mod batch;
 mod bench;
 mod bench_shadows;

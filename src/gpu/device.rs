@@ -147,6 +147,16 @@ impl Device {
     /// `choice`: a device index from `daylit info`, or `None` for the best one (discrete, then
     /// integrated GPU, then anything else such as lavapipe).
     pub fn new(instance: Arc<Instance>, choice: Option<usize>) -> Result<Arc<Self>, GpuError> {
+        Self::with_swapchain(instance, choice, false)
+    }
+
+    /// As `new`; with `swapchain` the device can also present to a window's surface
+    /// (`VK_KHR_swapchain`).
+    pub fn with_swapchain(
+        instance: Arc<Instance>,
+        choice: Option<usize>,
+        swapchain: bool,
+    ) -> Result<Arc<Self>, GpuError> {
         let pds = unsafe { instance.raw.enumerate_physical_devices() }?;
         if pds.is_empty() {
             return Err(GpuError::NoDevice);
@@ -181,7 +191,17 @@ impl Device {
         let priorities = [1.0];
         let queues =
             [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
-        let extensions = [khr::push_descriptor::NAME.as_ptr()];
+        let mut extensions = vec![khr::push_descriptor::NAME.as_ptr()];
+        if swapchain {
+            let offered = unsafe { instance.raw.enumerate_device_extension_properties(physical) }?;
+            if !offered.iter().any(|e| e.extension_name_as_c_str().ok() == Some(khr::swapchain::NAME)) {
+                return Err(GpuError::Unsupported(format!(
+                    "{} cannot present to a window (no VK_KHR_swapchain)",
+                    info.name
+                )));
+            }
+            extensions.push(khr::swapchain::NAME.as_ptr());
+        }
         let mut f13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true);
         let core = vk::PhysicalDeviceFeatures::default().geometry_shader(true).shader_clip_distance(true);

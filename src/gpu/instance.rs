@@ -113,6 +113,12 @@ fn messenger_info(log: &ValidationLog) -> vk::DebugUtilsMessengerCreateInfoEXT<'
 
 impl Instance {
     pub fn new(settings: ValidationSettings) -> Result<Self, GpuError> {
+        Self::with_extensions(settings, &[])
+    }
+
+    /// As `new`, with more instance extensions enabled (a window's surface extensions, as
+    /// GLFW names them).
+    pub fn with_extensions(settings: ValidationSettings, extra: &[&CStr]) -> Result<Self, GpuError> {
         // SAFETY: loading libvulkan runs its initialisers; we rely on the system loader being sane.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| GpuError::NoLoader(e.to_string()))?;
         let version = unsafe { entry.try_enumerate_instance_version() }?.unwrap_or(vk::API_VERSION_1_0);
@@ -125,7 +131,7 @@ impl Instance {
         }
         let validation = Arc::new(ValidationLog::default());
         let mut layers = Vec::new();
-        let mut extensions = Vec::new();
+        let mut extensions: Vec<*const std::ffi::c_char> = extra.iter().map(|e| e.as_ptr()).collect();
         if settings.enabled {
             let available = unsafe { entry.enumerate_instance_layer_properties() }?;
             let found = available.iter().any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));

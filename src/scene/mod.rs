@@ -305,6 +305,15 @@ impl Scene {
         self.lighting = Lighting::new(&self.file, self.lighting.sun, &self.instant);
     }
 
+    /// Moves the scene to another instant: the sun (unless the file fixes it) and its light
+    /// follow.
+    pub fn set_instant(&mut self, instant: DateTime<Utc>) -> Result<(), SceneError> {
+        let sun = resolve_sun(&self.file, &instant).map_err(|e| SceneError(format!("{}: {e}", self.path.display())))?;
+        self.instant = instant;
+        self.lighting = Lighting::new(&self.file, sun, &instant);
+        Ok(())
+    }
+
     pub fn set_sun(&mut self, sun: SunPosition) {
         self.file.sun.direction = None;
         self.lighting = Lighting::new(&self.file, sun, &self.instant);
