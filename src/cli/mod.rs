@@ -17,6 +17,7 @@ pub mod report;
 pub(crate) mod sky;
 pub(crate) mod sun;
 mod sun_batch;
+mod view;
 
 use std::path::PathBuf;
 
@@ -69,8 +70,13 @@ pub enum Command {
     Sun(sun::SunArgs),
     /// Evaluate a sky model over a CSV batch.
     Sky(sky::SkyArgs),
-    /// Augmented reality on a ground marker: `ar detect` finds tag36h11 tags in photographs.
+    /// Augmented reality on a ground marker: virtual objects and their shadows composited
+    /// into camera frames (`--headless` or in a window); `ar detect` finds tag36h11 tags in
+    /// photographs.
     Ar(ar::ArArgs),
+    /// The interactive viewer: the scene in a window with an orbit camera, the time of day,
+    /// the shadow technique and the exposure on keys.
+    View(view::ViewArgs),
 }
 
 pub fn run(cli: Cli) -> Result<(), String> {
@@ -81,6 +87,7 @@ pub fn run(cli: Cli) -> Result<(), String> {
         Command::Sun(a) => sun::run(a),
         Command::Sky(a) => sky::run(a),
         Command::Ar(a) => ar::run(a),
+        Command::View(a) => view::run(a),
     }
 }
 

@@ -58,6 +58,9 @@ pub struct Presenter {
     stale: bool,
 }
 
+/// A screenshot: width, height and RGB rows.
+pub type Screenshot = (u32, u32, Vec<u8>);
+
 /// What a present did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Presented {
@@ -199,7 +202,7 @@ impl Presenter {
         width: u32,
         height: u32,
         screenshot: bool,
-    ) -> Result<(Presented, Option<(u32, u32, Vec<u8>)>), GpuError> {
+    ) -> Result<(Presented, Option<Screenshot>), GpuError> {
         if rgba.len() != 4 * width as usize * height as usize || width == 0 || height == 0 {
             return Err(GpuError::Unsupported(format!("a {width}x{height} frame of {} bytes", rgba.len())));
         }

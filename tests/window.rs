@@ -1,6 +1,7 @@
-//! `daylit ar`'s window under Xvfb on lavapipe: 120 frames of the test source presented
-//! through the swapchain under full validation, the window resized once, and a screenshot of
-//! the presented image that matches the headless frame.
+//! The window under Xvfb on lavapipe, under full validation. `daylit ar`: 120 frames of the
+//! test source presented through the swapchain, the window resized once, and a screenshot of
+//! the presented image that matches the headless frame. `daylit view`: the scene presented,
+//! resized, and a screenshot that matches `daylit render` at the new size.
 
 use std::path::Path;
 
@@ -60,6 +61,32 @@ fn the_window_presents_120_frames_resizes_and_shows_the_headless_frame() {
 }
 
 #[test]
+fn the_viewer_shows_what_render_renders_after_a_resize() {
+    let dir = temp("view");
+    let daylit = env!("CARGO_BIN_EXE_daylit");
+    let run = std::process::Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1024x768x24", daylit, "view", "--validate", "--frames", "8"])
+        .args(["--width", "320", "--height", "180", "--no-overlay", "--resize-at", "2:400x300"])
+        .args(["--screenshot-at", "6", "--output", dir.to_str().unwrap()])
+        .output()
+        .expect("xvfb-run");
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success() && err.contains("validation: 0 message(s)"), "{err}");
+    let render = dir.join("render");
+    let run = std::process::Command::new(daylit)
+        .args(["render", "--width", "400", "--height", "300", "--output", render.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let (shot, frame) = (rgb(&dir.join("screenshot_0006.png")), rgb(&render.join("default.png")));
+    assert_eq!(shot.dimensions(), (400, 300));
+    assert_eq!(shot.dimensions(), frame.dimensions());
+    let differing = shot.pixels().zip(frame.pixels()).filter(|(a, b)| a != b).count();
+    assert_eq!(differing, 0, "{differing} pixels differ between the viewer and render");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn without_a_display_the_window_says_so() {
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_daylit"))
         .args(["ar", "--frames", "1"])
@@ -69,4 +96,11 @@ fn without_a_display_the_window_says_so() {
         .unwrap();
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(!run.status.success() && err.contains("cannot open a window") && err.contains("--headless"), "{err}");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_daylit"))
+        .args(["view", "--frames", "1"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert!(!run.status.success() && String::from_utf8_lossy(&run.stderr).contains("cannot open a window"));
 }

@@ -1,0 +1,225 @@
+//! `daylit view [SCENE]`: the interactive viewer. The scene rendered by the GPU renderer in a
+//! window at the window's size, its own sky behind it, with an orbit camera (drag to turn,
+//! scroll to move in and out) and the keys of `window::HELP`: the time of day, the shadow
+//! technique, the exposure (E steps it by 1 EV, -2 to +2 round the automatic one), pause,
+//! screenshot, help. A frame where nothing changed reuses the last one's images.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+use glam::DVec3;
+
+use super::render::{check_validation, validation_for};
+use super::DeviceArgs;
+use crate::profile::{Profiler, Track};
+use crate::renderer::GpuRenderer;
+use crate::scene::{Camera, Scene};
+use crate::window::overlay::Overlay;
+use crate::window::present::{PresentMode, Presented, Presenter};
+use crate::window::{Input, Window};
+
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// The scene (default: the bundled default scene).
+    pub scene: Option<PathBuf>,
+    /// The window's first size.
+    #[arg(long, default_value_t = 960)]
+    pub width: u32,
+    #[arg(long, default_value_t = 540)]
+    pub height: u32,
+    /// `fifo` (vsync, the default) or `mailbox`.
+    #[arg(long, value_enum, default_value = "fifo")]
+    pub present: PresentMode,
+    /// Stop after this many frames (0: when the window is closed).
+    #[arg(long, default_value_t = 0)]
+    pub frames: usize,
+    /// Save OUTPUT/screenshot_NNNN.png when frame N is presented (repeatable).
+    #[arg(long)]
+    pub screenshot_at: Vec<usize>,
+    /// Resize the window to WIDTHxHEIGHT when frame N is presented, as FRAME:WIDTHxHEIGHT.
+    #[arg(long)]
+    pub resize_at: Option<String>,
+    #[arg(long)]
+    pub no_overlay: bool,
+    /// Where screenshots go.
+    #[arg(long, default_value = "out/view")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+}
+
+/// The camera circling the scene camera's target.
+struct Orbit {
+    target: DVec3,
+    distance: f64,
+    yaw: f64,
+    pitch: f64,
+}
+
+impl Orbit {
+    fn of(scene: &Scene) -> Orbit {
+        let target = DVec3::from_array(scene.file.camera.target);
+        let offset = DVec3::from_array(scene.file.camera.position) - target;
+        let distance = offset.length().max(1e-3);
+        Orbit { target, distance, yaw: offset.x.atan2(offset.z), pitch: (offset.y / distance).clamp(-1.0, 1.0).asin() }
+    }
+
+    fn apply(&mut self, input: Input) -> bool {
+        match input {
+            Input::Drag(dx, dy) => {
+                self.yaw -= dx * 0.005;
+                self.pitch = (self.pitch + dy * 0.005).clamp(-1.45, 1.45);
+            }
+            Input::Scroll(dy) => self.distance = (self.distance * 0.9f64.powf(dy)).clamp(0.1, 1e5),
+            _ => return false,
+        }
+        true
+    }
+
+    fn position(&self) -> DVec3 {
+        let (sy, cy) = self.yaw.sin_cos();
+        let (sp, cp) = self.pitch.sin_cos();
+        self.target + self.distance * DVec3::new(sy * cp, sp, cy * cp)
+    }
+}
+
+pub fn run(args: ViewArgs) -> Result<(), String> {
+    let path = super::scene_path(args.scene.clone());
+    let mut scene = Scene::load(&path).map_err(|e| e.to_string())?;
+    let (mut window, instance, device) = crate::window::open_gpu(
+        "daylit view",
+        args.width,
+        args.height,
+        validation_for(&args.device),
+        args.device.device,
+    )?;
+    let (w, h) = window.framebuffer_size();
+    scene.set_output_size(w.max(1), h.max(1));
+    let result = (|| {
+        let surface = window.create_surface(&instance)?;
+        let mut presenter = Presenter::new(&device, surface, (w, h), args.present).map_err(|e| e.to_string())?;
+        let mut renderer = GpuRenderer::new(device.clone(), &scene).map_err(|e| e.to_string())?;
+        view_loop(&args, &mut scene, &mut window, &mut presenter, &mut renderer)
+    })();
+    drop(device);
+    check_validation(&instance)?;
+    result
+}
+
+fn view_loop(
+    args: &ViewArgs,
+    scene: &mut Scene,
+    window: &mut Window,
+    presenter: &mut Presenter,
+    renderer: &mut GpuRenderer,
+) -> Result<(), String> {
+    let resize = args.resize_at.as_deref().map(super::ar_window::parse_resize).transpose()?;
+    let overlay = Overlay::new((scene.camera.height as f32 * 14.0 / 480.0).clamp(9.0, 22.0))?;
+    let mut orbit = Orbit::of(scene);
+    let auto_exposure = scene.lighting.exposure_scale;
+    let (mut ev, mut paused, mut help, mut shot_wanted) = (0i32, false, false, false);
+    let (mut presented, mut message, mut last) = (0usize, String::new(), Instant::now());
+    let mut image = None;
+    let mut last_passes: Vec<(String, f64)> = Vec::new();
+    eprintln!("daylit view: {} (drag to turn, scroll to zoom, H for help)", scene.path.display());
+    while args.frames == 0 || presented < args.frames {
+        let mut camera_moved = false;
+        for input in window.poll() {
+            match input {
+                Input::Quit => return Ok(()),
+                Input::Resized(w, h) => {
+                    presenter.resized(w, h);
+                    if w > 0 && h > 0 {
+                        scene.set_output_size(w, h);
+                    }
+                }
+                Input::TogglePause => paused = !paused,
+                Input::ToggleHelp => help = !help,
+                Input::Screenshot => shot_wanted = true,
+                Input::ShiftTime(minutes) => {
+                    let instant = scene.instant + chrono::Duration::minutes(minutes);
+                    scene.set_instant(instant).map_err(|e| e.to_string())?;
+                    let el = scene.lighting.sun.apparent_elevation_deg();
+                    message = format!("{} UTC, sun {el:.1} deg up", instant.format("%Y-%m-%d %H:%M"));
+                }
+                Input::NextShadowTechnique => {
+                    scene.file.shadows.technique = super::ar_run::next_technique(scene.file.shadows.technique);
+                    message = format!("shadows: {:?}", scene.file.shadows.technique).to_lowercase();
+                }
+                Input::ToggleExposure => {
+                    ev = if ev >= 2 { -2 } else { ev + 1 };
+                    message = format!("exposure {ev:+} EV");
+                }
+                other => camera_moved |= orbit.apply(other),
+            }
+        }
+        if camera_moved {
+            scene.file.camera.position = orbit.position().to_array();
+            let (w, h) = (scene.camera.width, scene.camera.height);
+            scene.camera = Camera::from_desc(&scene.file.camera, w, h)?;
+        }
+        scene.lighting.exposure_scale = auto_exposure * 2f32.powi(ev);
+        if let Some((at, w, h)) = resize {
+            if presented == at {
+                window.set_size(w, h);
+            }
+        }
+        shot_wanted |= args.screenshot_at.contains(&presented);
+        let mut profiler = Profiler::default();
+        if !paused || image.is_none() {
+            let frame = renderer.render(scene, &[], 1, &mut profiler).map_err(|e| e.to_string())?;
+            image = Some(frame);
+        }
+        let Some(frame) = image.as_ref() else { break };
+        let mut rgba: Vec<u8> = frame.ldr.iter().flat_map(|p| *p).collect();
+        let passes: Vec<(String, f64)> = profiler
+            .spans
+            .iter()
+            .filter(|s| s.track == Track::Gpu)
+            .map(|s| (s.name.clone(), s.duration_ns as f64 * 1e-6))
+            .collect();
+        let reused = passes.is_empty();
+        if !reused {
+            last_passes = passes;
+            last_passes.sort_by(|a, b| b.1.total_cmp(&a.1));
+        }
+        if !args.no_overlay {
+            let gpu: f64 = last_passes.iter().map(|p| p.1).sum();
+            let mut lines =
+                vec![format!("frame {:.1} ms, GPU {gpu:.1} ms{}", ms(last), if paused { " (paused)" } else { "" })];
+            lines.extend(last_passes.iter().take(8).map(|(n, t)| format!("  {n} {t:.2} ms")));
+            if reused {
+                lines.push("  (nothing changed: the last frame's image is shown)".into());
+            }
+            if !message.is_empty() {
+                lines.push(message.clone());
+            }
+            lines.push("H: help".into());
+            if help {
+                lines.extend(crate::window::HELP.iter().map(|l| l.to_string()));
+                lines.push("drag: orbit, scroll: zoom".into());
+            }
+            overlay.draw(&mut rgba, frame.width, frame.height, &lines);
+        }
+        last = Instant::now();
+        let (result, shot) =
+            presenter.present(&rgba, frame.width, frame.height, shot_wanted).map_err(|e| e.to_string())?;
+        if let Some((sw, sh, rgb)) = shot {
+            std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
+            let path = args.output.join(format!("screenshot_{presented:04}.png"));
+            crate::output::write_rgb_png(sw, sh, &rgb, &path)?;
+            eprintln!("daylit view: screenshot {}", path.display());
+            shot_wanted = false;
+        }
+        if result == Presented::Shown {
+            presented += 1;
+        }
+    }
+    eprintln!("daylit view: presented {presented} frames ({:?})", presenter.mode);
+    Ok(())
+}
+
+fn ms(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e3
+}
