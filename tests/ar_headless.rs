@@ -44,7 +44,7 @@ fn the_test_source_is_posed_within_half_a_degree_and_one_percent() {
         assert_eq!(img.dimensions(), (640, 480));
         assert!(f["virtual_pixels"].as_u64().unwrap() > 500 && f["ground_pixels"].as_u64().unwrap() > 100_000, "{f}");
         assert_eq!(f["exposure_estimated"], true, "{f}");
-        for stage in ["capture", "detection", "pose", "render", "render_gpu", "composition", "output"] {
+        for stage in ["capture", "detection", "pose", "sky_fit", "render", "render_gpu", "composition", "output"] {
             assert!(f["times_ms"][stage].as_f64().is_some_and(|t| t.is_finite() && t >= 0.0), "{stage}: {f}");
         }
         assert!(f["passes_ms"]["with/sun-shading"].as_f64().is_some(), "the GPU passes are timed: {f}");
@@ -60,6 +60,39 @@ fn the_test_source_is_posed_within_half_a_degree_and_one_percent() {
             .chain(f["pose"]["translation_m"].as_array().unwrap())
             .collect();
         assert!(numbers.iter().all(|v| v.as_f64().is_some_and(f64::is_finite)), "{f}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_sky_fit_without_sky_in_view_says_so_and_keeps_the_model() {
+    // The test clip's camera looks down at the board: no sky to fit. Every frame reports why
+    // and is still composited with the scene's own sky.
+    let dir = temp("skyfit");
+    let scene = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/ar.toml")).unwrap();
+    assert!(scene.contains("sky = \"model\""));
+    let fit = dir.join("ar-fit.toml");
+    std::fs::write(&fit, scene.replace("sky = \"model\"", "sky = \"fit\"")).unwrap();
+    let (ok, err) = daylit(&[
+        "ar",
+        fit.to_str().unwrap(),
+        "--headless",
+        "--frames",
+        "2",
+        "--width",
+        "320",
+        "--height",
+        "240",
+        "--output",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let frames = lines(&dir.join("frames.jsonl"));
+    assert_eq!(frames.len(), 2);
+    for f in &frames {
+        let e = f["sky_fit"]["error"].as_str().unwrap_or_else(|| panic!("{f}"));
+        assert!(e.contains("sky pixels"), "{e}");
+        assert!(f["virtual_pixels"].as_u64().unwrap() > 0, "{f}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

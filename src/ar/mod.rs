@@ -11,6 +11,7 @@ pub mod composite;
 pub mod detect;
 pub mod homography;
 pub mod pose;
+pub mod sky_fit;
 pub mod source;
 pub mod tags;
 pub mod tracker;

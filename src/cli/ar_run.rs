@@ -17,6 +17,7 @@ use super::render::{check_validation, open_device};
 use crate::ar::composite::{composite_frame, Composited, ExposureMode, PixelKind};
 use crate::ar::detect::{detect_grey, DetectOptions, TagDetection};
 use crate::ar::pose::{self, Intrinsics, Pose};
+use crate::ar::sky_fit::{self, SkyFit};
 use crate::ar::source::{self, Frame, FrameSource, TestSource};
 use crate::ar::tags::Board;
 use crate::ar::tracker::PoseTracker;
@@ -26,7 +27,7 @@ use crate::output::atomic::AtomicFile;
 use crate::profile::{Profiler, Track};
 use crate::renderer::ar::clip::TestClip;
 use crate::renderer::ar::DifferentialRenderer;
-use crate::scene::ar_settings::ArExposure;
+use crate::scene::ar_settings::{ArExposure, ArSky};
 use crate::scene::{Scene, ShadowTechnique};
 
 pub fn run(args: ArRunArgs) -> Result<(), String> {
@@ -60,6 +61,8 @@ pub(super) struct StageTimes {
     pub capture: f64,
     pub detection: f64,
     pub pose: f64,
+    /// Fitting the sky model to the frame's sky (`[ar] sky = "fit"`).
+    pub sky_fit: f64,
     /// Wall time of the two renderings (record, submit, wait, read back).
     pub render: f64,
     /// Their GPU passes' time, summed.
@@ -70,11 +73,20 @@ pub(super) struct StageTimes {
 }
 
 impl StageTimes {
-    pub const NAMES: [&'static str; 7] =
-        ["capture", "detection", "pose", "render", "render_gpu", "composition", "output"];
+    pub const NAMES: [&'static str; 8] =
+        ["capture", "detection", "pose", "sky_fit", "render", "render_gpu", "composition", "output"];
 
-    pub fn values(&self) -> [f64; 7] {
-        [self.capture, self.detection, self.pose, self.render, self.render_gpu, self.composition, self.output]
+    pub fn values(&self) -> [f64; 8] {
+        [
+            self.capture,
+            self.detection,
+            self.pose,
+            self.sky_fit,
+            self.render,
+            self.render_gpu,
+            self.composition,
+            self.output,
+        ]
     }
 }
 
@@ -93,6 +105,8 @@ pub(super) struct ArFrame {
     pub candidates: Option<pose::Candidates>,
     pub times: StageTimes,
     pub passes: BTreeMap<String, f64>,
+    /// The sky fitted to this frame (`[ar] sky = "fit"`), or why none was.
+    pub sky_fit: Option<Result<SkyFit, String>>,
 }
 
 impl ArFrame {
@@ -117,6 +131,19 @@ impl ArFrame {
             v["translation_error_fraction"] =
                 (p.translation.distance(truth.translation) / truth.translation.length()).into();
         }
+        match &self.sky_fit {
+            Some(Ok(f)) => {
+                v["sky_fit"] = serde_json::json!({
+                    "turbidity": f.turbidity,
+                    "exposure": f.exposure,
+                    "white_balance": f.white_balance,
+                    "residual": f.residual,
+                    "pixels": f.pixels,
+                });
+            }
+            Some(Err(e)) => v["sky_fit"] = serde_json::json!({ "error": e }),
+            None => {}
+        }
         if let Some(c) = &self.composited {
             let count = |k: PixelKind| c.kinds.iter().filter(|&&x| x == k).count();
             v["exposure"] = c.exposure.into();
@@ -138,6 +165,7 @@ pub(super) struct ArSession {
     to_scene: DMat3,
     options: DetectOptions,
     pub exposure_mode: ExposureMode,
+    fit_sky: bool,
 }
 
 impl ArSession {
@@ -168,6 +196,7 @@ impl ArSession {
             to_scene,
             options: DetectOptions::default(),
             exposure_mode,
+            fit_sky: ar.sky == ArSky::Fit,
         })
     }
 
@@ -188,13 +217,37 @@ impl ArSession {
         let candidates = estimate_pose(&self.board, &self.k, &tags);
         let tracked = self.tracker.update(candidates.as_ref());
         times.pose = ms_since(t);
+        let t = Instant::now();
+        let sky_fit = match (&tracked, self.fit_sky) {
+            (Some(p), true) => Some(self.fit_sky(&frame, p)),
+            _ => None,
+        };
+        times.sky_fit = ms_since(t);
         let mut passes = BTreeMap::new();
         let composited = match &tracked {
             Some(p) => Some(self.composite(&frame, p, &mut times, &mut passes)?),
             None => None,
         };
         let rgb = composited.as_ref().map_or_else(|| frame.rgb.clone(), |c| c.rgb.clone());
-        Ok(Some(ArFrame { frame, rgb, composited, tags, tracked, candidates, times, passes }))
+        Ok(Some(ArFrame { frame, rgb, composited, tags, tracked, candidates, times, passes, sky_fit }))
+    }
+
+    /// Fits the sky model to the frame's sky and, when it fits, lights the virtual scene with
+    /// the fitted turbidity.
+    fn fit_sky(&mut self, frame: &Frame, pose: &Pose) -> Result<SkyFit, String> {
+        let scene = &self.renderer.with.scene;
+        let camera = camera_from_pose(pose, &self.k, self.to_scene, frame.width as u32, frame.height as u32);
+        let to_enu = crate::ar::view::enu_to_scene(scene.file.site.north_heading_deg).transpose();
+        let samples = sky_fit::sky_samples(&frame.rgb, &camera, to_enu, scene.lighting.sun.enu(), 6000);
+        let sky = &scene.file.sky;
+        let f = sky_fit::fit(&samples, sky.model, sky.ground_albedo, &scene.lighting.sun)?;
+        if (f.turbidity - sky.turbidity).abs() > 0.02 {
+            for s in [&mut self.renderer.with.scene, &mut self.renderer.without.scene] {
+                s.file.sky.turbidity = f.turbidity;
+                s.relight();
+            }
+        }
+        Ok(f)
     }
 
     /// Renders the scene with and without its virtual objects from `pose` and composites the

@@ -50,7 +50,7 @@ fn overlay_lines(f: &ArFrame, frame_ms: f64, present_ms: f64, paused: bool, mess
     let t = &f.times;
     let mut lines = vec![
         format!("frame {:.1} ms{}", frame_ms, if paused { "  (paused)" } else { "" }),
-        format!("capture {:.1}  detect {:.1}  pose {:.2}", t.capture, t.detection, t.pose),
+        format!("capture {:.1}  detect {:.1}  pose {:.2}  sky fit {:.1}", t.capture, t.detection, t.pose, t.sky_fit),
         format!(
             "render {:.1} (GPU {:.1})  composite {:.1}  present {:.1}",
             t.render, t.render_gpu, t.composition, present_ms
