@@ -2,11 +2,15 @@
 # Installs what daylit needs on Debian 12 when it is missing: the Vulkan loader, Mesa's CPU
 # driver lavapipe, the Khronos validation layers and vulkaninfo; a C++ compiler for the
 # vendored glslang; GLFW (linked by the window of `daylit ar` and `daylit view`) and Xvfb with
-# xauth (the window's test runs under xvfb-run). Prints the versions the tests will run on.
+# xauth (the window's test runs under xvfb-run); GStreamer's libraries and its base and good
+# plugins (capture from webcams, video files and numbered images; the test clip's video:
+# v4l2src, decodebin, videoconvert, appsink/appsrc, jpegenc/jpegdec, avimux/avidemux,
+# multifilesrc, pngdec). Prints the versions the tests will run on.
 set -euo pipefail
 
 need=()
-for pkg in libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools g++ libglfw3-dev xvfb xauth; do
+for pkg in libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools g++ libglfw3-dev xvfb xauth \
+  libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev gstreamer1.0-plugins-base gstreamer1.0-plugins-good; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || need+=("$pkg")
 done
 if ((${#need[@]})); then
@@ -22,4 +26,5 @@ if ! command -v cargo >/dev/null; then
   exit 1
 fi
 
-dpkg-query -W -f='ci/install.sh: ${Package} ${Version}\n' libvulkan1 mesa-vulkan-drivers vulkan-validationlayers libglfw3-dev xvfb
+dpkg-query -W -f='ci/install.sh: ${Package} ${Version}\n' libvulkan1 mesa-vulkan-drivers vulkan-validationlayers libglfw3-dev xvfb \
+  libgstreamer1.0-dev gstreamer1.0-plugins-good

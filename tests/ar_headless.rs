@@ -122,7 +122,9 @@ fn an_image_sequence_is_read_in_name_order() {
     let (ok, err) = daylit(&["ar", "--headless", "--source", &format!("images:{}", dir.join("none_*.png").display())]);
     assert!(!ok && err.contains("no file matches"), "{err}");
     let (ok, err) = daylit(&["ar", "--headless", "--source", "file:clip.mp4"]);
-    assert!(!ok && err.contains("GStreamer"), "{err}");
+    assert!(!ok && err.contains("clip.mp4"), "{err}");
+    let (ok, err) = daylit(&["ar", "--headless", "--source", "camera"]);
+    assert!(!ok && err.contains("expected test, images:PATTERN, file:PATH or webcam"), "{err}");
     let (ok, err) = daylit(&["ar"]);
     assert!(!ok && err.contains("--headless"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);

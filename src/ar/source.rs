@@ -1,8 +1,8 @@
 //! Where AR frames come from, behind one trait: an image sequence on disk (`images:PATTERN`)
 //! and daylit's own test source (`test`: a tag board on textured ground, rendered at known
 //! poses along a known camera path, with the true pose on every frame; the GPU renderer draws
-//! it with real objects and their shadows, `renderer::ar::clip`). Webcams and video files
-//! (GStreamer) are still to come behind the same trait.
+//! it with real objects and their shadows, `renderer::ar::clip`). Webcams, video files and
+//! printf-numbered images come through GStreamer (`capture`) behind the same trait.
 
 use std::path::{Path, PathBuf};
 
@@ -11,8 +11,9 @@ use glam::DVec3;
 use super::pose::{Intrinsics, Pose};
 use super::tags::{render_view, Board};
 
-/// One frame: 8-bit RGB rows, its time from the start of the source, and (test source) the
-/// true pose of the marker in the camera.
+/// One frame: 8-bit RGB rows, its time from the start of the source, the pixel format the
+/// source delivered it in (before conversion to RGB), and (test source) the true pose of the
+/// marker in the camera.
 #[derive(Debug, Clone)]
 pub struct Frame {
     pub index: usize,
@@ -20,6 +21,7 @@ pub struct Frame {
     pub width: usize,
     pub height: usize,
     pub rgb: Vec<u8>,
+    pub pixel_format: String,
     pub truth: Option<Pose>,
 }
 
@@ -40,21 +42,42 @@ pub trait FrameSource {
     fn describe(&self) -> String;
 }
 
-/// Parses `--source`: `images:PATTERN` (a `*` in the file name matches any text; files in
-/// name order) or `test`.
+/// Parses `--source`: `test`, `images:PATTERN` (a `*` in the file name matches any text, files
+/// in name order; a printf `%04d` counts frames from 0 through GStreamer), `file:PATH` or
+/// `webcam[:/dev/videoN]` (GStreamer).
 pub fn open(spec: &str, test: impl FnOnce() -> Result<TestSource, String>) -> Result<Box<dyn FrameSource>, String> {
     if spec == "test" {
         return Ok(Box::new(test()?));
     }
     if let Some(pattern) = spec.strip_prefix("images:") {
-        return Ok(Box::new(ImageSequence::new(Path::new(pattern), 30.0)?));
+        if !pattern.contains('%') {
+            return Ok(Box::new(ImageSequence::new(Path::new(pattern), 30.0)?));
+        }
     }
-    if spec.starts_with("webcam") || spec.starts_with("file:") {
+    open_capture(spec)
+}
+
+#[cfg(feature = "capture")]
+fn open_capture(spec: &str) -> Result<Box<dyn FrameSource>, String> {
+    use super::capture::{is_numbered, Capture, GstSource};
+    let capture = match spec.strip_prefix("images:") {
+        Some(p) if is_numbered(p) => Capture::Numbered(p.to_string()),
+        Some(p) => return Err(format!("--source images:{p}: expected one %d or %0Nd in the file name, or a *")),
+        None => Capture::parse(spec).ok_or_else(|| {
+            format!("--source {spec}: expected test, images:PATTERN, file:PATH or webcam[:/dev/videoN]")
+        })?,
+    };
+    Ok(Box::new(GstSource::open(capture)?))
+}
+
+#[cfg(not(feature = "capture"))]
+fn open_capture(spec: &str) -> Result<Box<dyn FrameSource>, String> {
+    if spec.starts_with("webcam") || spec.starts_with("file:") || spec.starts_with("images:") {
         return Err(format!(
-            "--source {spec}: webcams and video files need the GStreamer capture, which is not built yet; use images:PATTERN or test"
+            "--source {spec}: this daylit was built without GStreamer (cargo feature `capture`); use images:PATTERN with a * or test"
         ));
     }
-    Err(format!("--source {spec}: expected images:PATTERN or test"))
+    Err(format!("--source {spec}: expected test, images:PATTERN, file:PATH or webcam[:/dev/videoN]"))
 }
 
 /// Images matching a pattern, in name order, `fps` apart.
@@ -104,6 +127,7 @@ impl FrameSource for ImageSequence {
             width: image.width() as usize,
             height: image.height() as usize,
             rgb: image.into_raw(),
+            pixel_format: "RGB".into(),
             truth: None,
         };
         self.next += 1;
@@ -192,6 +216,7 @@ impl FrameSource for TestSource {
             width: self.width,
             height: self.height,
             rgb,
+            pixel_format: "RGB".into(),
             truth: Some(truth),
         }))
     }

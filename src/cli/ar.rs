@@ -24,7 +24,9 @@ pub struct ArArgs {
 pub struct ArRunArgs {
     /// A scene with an `[ar]` table and a `[ground]` (default: assets/scenes/ar.toml).
     pub scene: Option<PathBuf>,
-    /// `test` (daylit's own clip of the board) or `images:PATTERN` (`*` in the file name).
+    /// `test` (daylit's own clip of the board), `images:PATTERN` (a `*` in the file name, or a
+    /// printf `%04d` counted from 0), `file:PATH` (any video GStreamer decodes) or
+    /// `webcam[:/dev/videoN]`.
     #[arg(long, default_value = "test")]
     pub source: String,
     /// No window: write the composited frames to OUTPUT/frame_NNNN.png (a window writes only
@@ -63,6 +65,9 @@ pub enum ArCommand {
     /// Print each tag36h11 tag's id and four corners in pixels (the AprilTag library's
     /// order), and with `--intrinsics` and `--tag-size` its pose.
     Detect(DetectArgs),
+    /// Write daylit's AR test clip (the GPU-rendered board, ground and real test objects along
+    /// the test source's camera path) as PNG frames with their true poses, and as a video.
+    Clip(super::ar_clip::ClipArgs),
 }
 
 #[derive(Debug, Args)]
@@ -90,6 +95,7 @@ pub struct DetectArgs {
 pub fn run(args: ArArgs) -> Result<(), String> {
     match args.command {
         Some(ArCommand::Detect(a)) => detect_images(a),
+        Some(ArCommand::Clip(a)) => super::ar_clip::run(a),
         None => super::ar_run::run(args.run),
     }
 }

@@ -117,6 +117,7 @@ impl ArFrame {
         let mut v = serde_json::json!({
             "frame": self.frame.index,
             "timestamp_s": self.frame.timestamp_s,
+            "pixel_format": self.frame.pixel_format,
             "tags": self.tags.iter().map(|t| t.id).collect::<Vec<_>>(),
             "pose": self.tracked.as_ref().map(pose_json),
             "candidates": self.candidates.as_ref().map_or(0, |c| c.fits.len()),

@@ -1,6 +1,7 @@
 //! The command line: `daylit render`, `daylit info`, `daylit bench`.
 
 mod ar;
+mod ar_clip;
 mod ar_run;
 mod ar_window;
 pub(crate) mod batch;
