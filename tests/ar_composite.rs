@@ -3,7 +3,8 @@
 //! with and without the virtual box, the frame composited. The virtual box's shadow in the
 //! composited frame must match the shadow the renderer puts there when the same scene is
 //! rendered directly with the box in it (IoU ≥ 0.9), and point the way the clip's real box's
-//! shadow points (within 2°).
+//! shadow points (within 2°). A proxy of the real box takes the virtual shadows and hides
+//! the virtual objects behind it.
 
 mod common;
 
@@ -129,7 +130,7 @@ fn the_virtual_shadow_matches_the_direct_render_and_points_with_the_real_one() {
             let darkened: Vec<bool> = (0..n)
                 .map(|i| {
                     let (before, after) = (luminance(&frame.rgb[3 * i..]), luminance(&out.rgb[3 * i..]));
-                    !covered[i] && out.kinds[i] == PixelKind::Ground && before > 1e-3 && after < 0.6 * before
+                    !covered[i] && out.kinds[i] == PixelKind::Real && before > 1e-3 && after < 0.6 * before
                 })
                 .collect();
             let both = (0..n).filter(|&i| expected[i] && darkened[i]).count();
@@ -152,6 +153,94 @@ fn the_virtual_shadow_matches_the_direct_render_and_points_with_the_real_one() {
         eprintln!("worst IoU {:.3}, worst direction difference {:.2} deg", worst.0, worst.1);
         assert!(worst.0 >= 0.9, "IoU {}", worst.0);
         assert!(worst.1 <= 2.0, "directions {} deg apart", worst.1);
+    }
+    common::assert_no_validation_messages(&instance);
+}
+
+#[test]
+fn a_proxy_takes_virtual_shadows_and_hides_what_stands_behind_it() {
+    let (instance, device) = common::gpu();
+    {
+        let mut scene = Scene::load(&common::repo_path("assets/scenes/ar.toml")).unwrap();
+        let ar = scene.file.ar.clone().unwrap();
+        assert_eq!(ar.proxies.len(), 1, "the clip's real box has its proxy");
+        let m = &ar.marker;
+        let board = Board::grid(m.id, m.columns as usize, m.rows as usize, m.size_m, m.pitch()).unwrap();
+        let to_scene = marker_to_scene(m, scene.file.site.north_heading_deg);
+        let k = ar.camera.intrinsics().unwrap();
+        let (w, h, n) = (640usize, 480usize, 640 * 480);
+        let clip = TestClip::new(&device, &scene, board).unwrap();
+        let mut source = TestSource::with_renderer(k, Box::new(clip), w, h, 1);
+        let frame = source.next_frame().unwrap().unwrap();
+        let camera = camera_from_pose(frame.truth.as_ref().unwrap(), &k, to_scene, w as u32, h as u32);
+
+        // Two virtual boxes by the real one: a tall one behind it as the camera sees it, and
+        // one between it and the sun, whose shadow falls on it.
+        let real = DVec3::from_array(ar.proxies[0].translation);
+        let away = DVec3::new(real.x - camera.position.x, 0.0, real.z - camera.position.z).normalize();
+        let sun = scene.lighting.sun_direction.0.as_dvec3();
+        let towards_sun = DVec3::new(sun.x, 0.0, sun.z).normalize();
+        let mut behind = ar.proxies[0].clone();
+        (behind.name, behind.scale) = (Some("behind".into()), 0.16);
+        behind.translation = (real + 0.22 * away).to_array();
+        let mut caster = ar.proxies[0].clone();
+        caster.name = Some("caster".into());
+        caster.translation = (real + 0.15 * towards_sun).to_array();
+        scene.file.objects = vec![behind, caster];
+        let mut no_proxy = scene.clone();
+        no_proxy.file.ar.as_mut().unwrap().proxies.clear();
+
+        let mut profiler = Profiler::default();
+        let with_proxy = DifferentialRenderer::new(&device, &scene).unwrap().render(camera, &mut profiler).unwrap();
+        let plain = DifferentialRenderer::new(&device, &no_proxy).unwrap().render(camera, &mut profiler).unwrap();
+        let mode = ExposureMode::Estimate { fallback: scene.lighting.exposure_scale };
+        let (a, b) = with_proxy.views().unwrap();
+        let out = composite_frame(&frame.rgb, a, b, mode).unwrap();
+        let (a, b) = plain.views().unwrap();
+        let naive = composite_frame(&frame.rgb, a, b, mode).unwrap();
+
+        // Where the real box is: the proxy nearer than the ground.
+        let ground_depth = &plain.without.aovs[&Aov::Depth];
+        let proxy_depth = &with_proxy.without.aovs[&Aov::Depth];
+        let virtual_depth = &plain.with.aovs[&Aov::Depth];
+        let on_box: Vec<bool> =
+            (0..n).map(|i| proxy_depth[i] > 0.0 && proxy_depth[i] < ground_depth[i] * (1.0 - 1e-3)).collect();
+        let hidden: Vec<bool> = (0..n)
+            .map(|i| on_box[i] && virtual_depth[i] > 0.0 && virtual_depth[i] > proxy_depth[i] * (1.0 + 1e-3))
+            .collect();
+        let count = |f: &dyn Fn(usize) -> bool| (0..n).filter(|&i| f(i)).count();
+        let box_px = count(&|i| on_box[i]);
+        let drawn_over = count(&|i| hidden[i] && naive.kinds[i] == PixelKind::Object);
+        let still_drawn = count(&|i| hidden[i] && out.kinds[i] == PixelKind::Object);
+        eprintln!("box {box_px} px; a virtual box behind it drawn over {drawn_over} px without the proxy, {still_drawn} with it");
+        assert!(box_px > 1000 && drawn_over > 200, "the case is in view");
+        assert_eq!(still_drawn, 0, "the proxy hides what is behind it");
+
+        // The caster's shadow on the box: darkened box pixels against the renderer's own
+        // visibility with the real box and the virtual ones all in the scene.
+        let mut all = ar.test_objects.clone();
+        all.extend(scene.file.objects.clone());
+        let mut direct = RenderedScene::new(&device, with_objects(&scene, all).unwrap()).unwrap();
+        let mut real_only =
+            RenderedScene::new(&device, with_objects(&scene, ar.test_objects.clone()).unwrap()).unwrap();
+        let aovs = [Aov::Depth, Aov::Visibility];
+        let d = direct.render(camera, &aovs, &mut profiler).unwrap();
+        let r = real_only.render(camera, &aovs, &mut profiler).unwrap();
+        let (dv, rv) = (&d.aovs[&Aov::Visibility], &r.aovs[&Aov::Visibility]);
+        let visible_box: Vec<bool> = (0..n).map(|i| on_box[i] && out.kinds[i] == PixelKind::Real).collect();
+        let expected: Vec<bool> = (0..n).map(|i| visible_box[i] && dv[i] < 0.5 && rv[i] >= 0.5).collect();
+        let darkened: Vec<bool> = (0..n)
+            .map(|i| {
+                let (before, after) = (luminance(&frame.rgb[3 * i..]), luminance(&out.rgb[3 * i..]));
+                visible_box[i] && before > 1e-3 && after < 0.6 * before
+            })
+            .collect();
+        let both = count(&|i| expected[i] && darkened[i]);
+        let either = count(&|i| expected[i] || darkened[i]);
+        let iou = both as f64 / either.max(1) as f64;
+        eprintln!("the virtual shadow on the real box: IoU {iou:.3} ({both} of {either} px)");
+        assert!(either > 100, "the caster's shadow falls on the box ({either} px)");
+        assert!(iou >= 0.8, "IoU {iou}");
     }
     common::assert_no_validation_messages(&instance);
 }

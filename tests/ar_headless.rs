@@ -42,7 +42,7 @@ fn the_test_source_is_posed_within_half_a_degree_and_one_percent() {
         let png = dir.join(f["composited"].as_str().unwrap());
         let img = image::open(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display())).into_rgb8();
         assert_eq!(img.dimensions(), (640, 480));
-        assert!(f["virtual_pixels"].as_u64().unwrap() > 500 && f["ground_pixels"].as_u64().unwrap() > 100_000, "{f}");
+        assert!(f["virtual_pixels"].as_u64().unwrap() > 500 && f["real_pixels"].as_u64().unwrap() > 100_000, "{f}");
         assert_eq!(f["exposure_estimated"], true, "{f}");
         for stage in ["capture", "detection", "pose", "sky_fit", "render", "render_gpu", "composition", "output"] {
             assert!(f["times_ms"][stage].as_f64().is_some_and(|t| t.is_finite() && t >= 0.0), "{stage}: {f}");

@@ -106,9 +106,10 @@ pub struct Rendering<'a> {
 /// How a pixel of the frame is composed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PixelKind {
-    /// Real ground (the scene without the virtual objects has a surface there, and the scene
-    /// with them the same one): the camera pixel times r.
-    Ground,
+    /// A real surface, the ground or a proxy of a real object (the scene without the virtual
+    /// objects has a surface there, and the scene with them the same one): the camera pixel
+    /// times r. A virtual object behind a proxy is hidden this way.
+    Real,
     /// A virtual object is nearer than anything real: its radiance.
     Object,
     /// Neither (sky, or what the scene does not model): the camera pixel as it is.
@@ -121,7 +122,7 @@ const SAME_SURFACE: f32 = 1e-3;
 pub fn classify(with_depth: f32, without_depth: f32) -> PixelKind {
     let (d1, d0) = (finite_or_zero(with_depth), finite_or_zero(without_depth));
     if d1 > 0.0 && d0 > 0.0 && (d1 - d0).abs() <= SAME_SURFACE * d0 {
-        PixelKind::Ground
+        PixelKind::Real
     } else if d1 > 0.0 && (d0 <= 0.0 || d1 < d0 * (1.0 - SAME_SURFACE)) {
         PixelKind::Object
     } else {
@@ -186,7 +187,7 @@ pub fn composite_frame(
     let (exposure, exposure_estimated) = match mode {
         ExposureMode::Locked(k) => (k, false),
         ExposureMode::Estimate { fallback } => {
-            let lit = (0..n).filter(|&i| kinds[i] == PixelKind::Ground).filter_map(|i| {
+            let lit = (0..n).filter(|&i| kinds[i] == PixelKind::Real).filter_map(|i| {
                 let r = radiance_ratio(with.hdr[i], without.hdr[i]);
                 let model = Vec3::from_slice(&without.hdr[i][..3]);
                 (r.min_element() > 0.999).then(|| ([camera[3 * i], camera[3 * i + 1], camera[3 * i + 2]], model))
@@ -201,7 +202,7 @@ pub fn composite_frame(
     for i in 0..n {
         let c = [camera[3 * i], camera[3 * i + 1], camera[3 * i + 2]];
         let out = match kinds[i] {
-            PixelKind::Ground => compose(c, Some(radiance_ratio(with.hdr[i], without.hdr[i])), Vec3::ZERO, 0.0, 0.0),
+            PixelKind::Real => compose(c, Some(radiance_ratio(with.hdr[i], without.hdr[i])), Vec3::ZERO, 0.0, 0.0),
             PixelKind::Object => compose(c, None, Vec3::from_slice(&with.hdr[i][..3]), 1.0, exposure),
             PixelKind::Background => c,
         };
@@ -299,7 +300,7 @@ mod tests {
         let with = Rendering { hdr: &with_hdr, depth: &with_depth };
         let without = Rendering { hdr: &without_hdr, depth: &without_depth };
         let out = composite_frame(&camera, with, without, ExposureMode::Locked(0.5)).unwrap();
-        assert_eq!(out.kinds, [PixelKind::Ground, PixelKind::Ground, PixelKind::Object, PixelKind::Background]);
+        assert_eq!(out.kinds, [PixelKind::Real, PixelKind::Real, PixelKind::Object, PixelKind::Background]);
         assert_eq!(&out.rgb[0..3], &camera[0..3], "open ground is untouched");
         assert_eq!(&out.rgb[9..12], &camera[9..12], "the sky is untouched");
         let lin = |v: u8| srgb_decode(f32::from(v) / 255.0);

@@ -27,7 +27,7 @@ use crate::output::atomic::AtomicFile;
 use crate::profile::{Profiler, Track};
 use crate::renderer::ar::clip::TestClip;
 use crate::renderer::ar::DifferentialRenderer;
-use crate::scene::ar_settings::{ArExposure, ArSky};
+use crate::scene::ar_settings::{ArExposure, ArSky, ArTime};
 use crate::scene::{Scene, ShadowTechnique};
 
 pub fn run(args: ArRunArgs) -> Result<(), String> {
@@ -48,9 +48,13 @@ pub fn run(args: ArRunArgs) -> Result<(), String> {
 
 pub(super) fn load(args: &ArRunArgs) -> Result<Scene, String> {
     let path = args.scene.clone().unwrap_or_else(|| super::DEFAULT_AR_SCENE.into());
-    let scene = Scene::load(&path).map_err(|e| e.to_string())?;
-    if scene.file.ar.is_none() {
+    let mut scene = Scene::load(&path).map_err(|e| e.to_string())?;
+    let Some(ar) = &scene.file.ar else {
         return Err(format!("{}: no [ar] table (the marker and the camera)", path.display()));
+    };
+    // A live camera films the sun of this moment; a recording, the scene's [time].
+    if ar.time_for(args.source.starts_with("webcam")) == ArTime::Now {
+        scene.set_instant(chrono::Utc::now()).map_err(|e| e.to_string())?;
     }
     Ok(scene)
 }
@@ -149,7 +153,7 @@ impl ArFrame {
             let count = |k: PixelKind| c.kinds.iter().filter(|&&x| x == k).count();
             v["exposure"] = c.exposure.into();
             v["exposure_estimated"] = c.exposure_estimated.into();
-            v["ground_pixels"] = count(PixelKind::Ground).into();
+            v["real_pixels"] = count(PixelKind::Real).into();
             v["virtual_pixels"] = count(PixelKind::Object).into();
         }
         v

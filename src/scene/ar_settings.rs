@@ -13,9 +13,10 @@ use crate::ar::pose::Intrinsics;
 pub struct ArDesc {
     pub marker: MarkerDesc,
     pub camera: CameraIntrinsicsDesc,
-    /// `scene` (the `[time]` table) or `now` (the clock, for a live camera).
+    /// `scene` (the `[time]` table) or `now` (the clock); unset, `now` for a webcam and
+    /// `scene` for everything else (`time_for`).
     #[serde(default)]
-    pub time: ArTime,
+    pub time: Option<ArTime>,
     #[serde(default)]
     pub exposure: ArExposure,
     /// `model` keeps the scene's sky; `fit` fits turbidity, exposure and white balance to the
@@ -27,6 +28,19 @@ pub struct ArDesc {
     /// virtual objects.
     #[serde(default, rename = "test_object")]
     pub test_objects: Vec<super::description::ObjectDesc>,
+    /// Stand-ins for real objects the camera sees (`[[ar.proxy]]`: boxes, planes, glTF meshes,
+    /// in scene space like `[[object]]`), never drawn themselves: in both renderings, so the
+    /// virtual objects' shadows fall on them as on the ground (r = with / without on their
+    /// pixels) and they hide the virtual objects behind them.
+    #[serde(default, rename = "proxy")]
+    pub proxies: Vec<super::description::ObjectDesc>,
+}
+
+impl ArDesc {
+    /// Which time lights the scene: `[ar] time`, else the clock for a live camera.
+    pub fn time_for(&self, live: bool) -> ArTime {
+        self.time.unwrap_or(if live { ArTime::Now } else { ArTime::Scene })
+    }
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]

@@ -1,6 +1,7 @@
 //! AR's use of the renderer: the scene rendered from the marker's pose with and without the
 //! virtual objects (`DifferentialRenderer`, whose two renderings `ar::composite` turns into
-//! r = L_with / L_without on the real ground), and daylit's own test clip (`clip`).
+//! r = L_with / L_without on the real ground and on the proxies of real objects, which both
+//! renderings hold), and daylit's own test clip (`clip`).
 //!
 //! Both renderings run the scene's whole frame graph, so r comes from whatever shadow
 //! technique and sky-light mode the scene selects: its `visibility`, its sky occlusion and
@@ -78,9 +79,12 @@ fn view(f: &FrameImages) -> Result<Rendering<'_>, String> {
 }
 
 impl DifferentialRenderer {
+    /// The scene's `[[object]]`s are the virtual objects; its `[[ar.proxy]]`s, the real
+    /// objects, are in both renderings.
     pub fn new(device: &Arc<Device>, scene: &Scene) -> Result<Self, String> {
-        let with = with_objects(scene, scene.file.objects.clone())?;
-        let without = with_objects(scene, Vec::new())?;
+        let proxies = scene.file.ar.as_ref().map(|a| a.proxies.clone()).unwrap_or_default();
+        let with = with_objects(scene, scene.file.objects.iter().chain(&proxies).cloned().collect())?;
+        let without = with_objects(scene, proxies)?;
         Ok(DifferentialRenderer {
             with: RenderedScene::new(device, with)?,
             without: RenderedScene::new(device, without)?,
