@@ -98,6 +98,41 @@ fn a_sky_fit_without_sky_in_view_says_so_and_keeps_the_model() {
 }
 
 #[test]
+fn markerless_the_scene_camera_is_the_pose() {
+    let dir = temp("markerless");
+    let scene = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/ar.toml")).unwrap();
+    let markerless = dir.join("ar-markerless.toml");
+    std::fs::write(&markerless, scene.replace("sky = \"model\"", "sky = \"model\"\npose = \"scene\"")).unwrap();
+    let (ok, err) = daylit(&[
+        "ar",
+        markerless.to_str().unwrap(),
+        "--headless",
+        "--frames",
+        "2",
+        "--width",
+        "320",
+        "--height",
+        "240",
+        "--output",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let frames = lines(&dir.join("frames.jsonl"));
+    assert_eq!(frames.len(), 2);
+    // The scene's camera: at (0, 1.1, 0.9) looking at the marker's origin.
+    for f in &frames {
+        assert_eq!(f["pose_source"], "scene", "{f}");
+        assert!(f["tags"].as_array().unwrap().is_empty(), "no detection: {f}");
+        let d = f["pose"]["distance_m"].as_f64().unwrap();
+        assert!((d - (1.1f64.hypot(0.9))).abs() < 1e-9, "{d}");
+        let up = f["pose"]["camera_in_marker_m"][2].as_f64().unwrap();
+        assert!((up - 1.1).abs() < 1e-9, "the camera 1.1 m above the marker: {f}");
+        assert!(f["virtual_pixels"].as_u64().unwrap() > 0, "composited: {f}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn an_image_sequence_is_read_in_name_order() {
     let dir = temp("images");
     let k = Intrinsics::new(700.0, 700.0, 320.0, 240.0).unwrap();

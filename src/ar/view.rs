@@ -47,6 +47,13 @@ pub fn camera_from_pose(pose: &Pose, k: &Intrinsics, to_scene: DMat3, width: u32
     }
 }
 
+/// The marker pose of a camera at `position` looking at `target` (scene space), for
+/// markerless AR: `camera_from_pose` of it gives that camera back.
+pub fn pose_from_camera(position: DVec3, target: DVec3, to_scene: DMat3) -> Pose {
+    let to_marker = to_scene.transpose();
+    Pose::looking_at(to_marker * position, to_marker * target)
+}
+
 /// Where the ray through image point (u, v) meets the ground (scene y = 0), in scene space,
 /// if it does in front of the camera. Image points are continuous: pixel (x, y)'s centre is
 /// (x + 0.5, y + 0.5), as in `Camera::primary_ray`.
@@ -80,6 +87,18 @@ pub fn scale_intrinsics(k: &Intrinsics, calibrated: (f64, f64), width: u32, heig
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_scene_camera_becomes_a_pose_and_back() {
+        let marker: MarkerDesc = toml::from_str("size_m = 0.1\nheading_deg = 30.0").unwrap();
+        let to_scene = marker_to_scene(&marker, 20.0);
+        let k = Intrinsics::new(700.0, 700.0, 320.0, 240.0).unwrap();
+        let (position, target) = (DVec3::new(0.4, 1.1, 0.9), DVec3::new(-0.1, 0.0, 0.05));
+        let c = camera_from_pose(&pose_from_camera(position, target, to_scene), &k, to_scene, 640, 480);
+        assert!((c.position - position).length() < 1e-9, "{:?}", c.position);
+        assert!((c.forward - (target - position).normalize()).length() < 1e-9);
+        assert!(c.up.y > 0.0 && c.right.y.abs() < 1e-9, "level and upright: {:?} {:?}", c.up, c.right);
+    }
 
     fn marker(heading_deg: f64) -> MarkerDesc {
         toml::from_str(&format!("size_m = 0.1\nheading_deg = {heading_deg}")).unwrap()

@@ -21,14 +21,15 @@ use crate::ar::sky_fit::{self, SkyFit};
 use crate::ar::source::{self, Frame, FrameSource, TestSource};
 use crate::ar::tags::Board;
 use crate::ar::tracker::PoseTracker;
-use crate::ar::view::{camera_from_pose, marker_to_scene, scale_intrinsics};
+use crate::ar::view::{camera_from_pose, marker_to_scene, pose_from_camera, scale_intrinsics};
 use crate::gpu::Device;
 use crate::output::atomic::AtomicFile;
 use crate::profile::{Profiler, Track};
 use crate::renderer::ar::clip::TestClip;
 use crate::renderer::ar::DifferentialRenderer;
-use crate::scene::ar_settings::{ArExposure, ArSky, ArTime};
+use crate::scene::ar_settings::{ArExposure, ArPoseSource, ArSky, ArTime};
 use crate::scene::{Scene, ShadowTechnique};
+use crate::window::orbit::Orbit;
 
 pub fn run(args: ArRunArgs) -> Result<(), String> {
     if !(16..=8192).contains(&args.width) || !(16..=8192).contains(&args.height) {
@@ -111,6 +112,8 @@ pub(super) struct ArFrame {
     pub passes: BTreeMap<String, f64>,
     /// The sky fitted to this frame (`[ar] sky = "fit"`), or why none was.
     pub sky_fit: Option<Result<SkyFit, String>>,
+    /// The pose came from the scene's camera, not from the tags.
+    pub markerless: bool,
 }
 
 impl ArFrame {
@@ -124,6 +127,7 @@ impl ArFrame {
             "pixel_format": self.frame.pixel_format,
             "tags": self.tags.iter().map(|t| t.id).collect::<Vec<_>>(),
             "pose": self.tracked.as_ref().map(pose_json),
+            "pose_source": if self.markerless { "scene" } else { "marker" },
             "candidates": self.candidates.as_ref().map_or(0, |c| c.fits.len()),
             "reprojection_rms_px": self.candidates.as_ref().and_then(|c| c.fits.first()).map(|f| f.rms_px),
             "times_ms": times_ms,
@@ -171,6 +175,8 @@ pub(super) struct ArSession {
     options: DetectOptions,
     pub exposure_mode: ExposureMode,
     fit_sky: bool,
+    /// Markerless (`[ar] pose = "scene"`): the camera the scene places, moved by the mouse.
+    markerless: Option<Orbit>,
 }
 
 impl ArSession {
@@ -202,11 +208,20 @@ impl ArSession {
             options: DetectOptions::default(),
             exposure_mode,
             fit_sky: ar.sky == ArSky::Fit,
+            markerless: (ar.pose == ArPoseSource::Scene).then(|| Orbit::of(scene)),
         })
     }
 
     pub fn describe(&self) -> String {
-        self.source.describe()
+        match self.markerless {
+            Some(_) => format!("{}, markerless (the scene's camera)", self.source.describe()),
+            None => self.source.describe(),
+        }
+    }
+
+    /// Markerless: moves the camera for a drag or a scroll (false otherwise, or with a marker).
+    pub fn adjust_pose(&mut self, input: crate::window::Input) -> bool {
+        self.markerless.as_mut().is_some_and(|o| o.apply(input))
     }
 
     /// The next frame, detected, posed and composited; None at the source's end.
@@ -215,13 +230,24 @@ impl ArSession {
         let t = Instant::now();
         let Some(frame) = self.source.next_frame()? else { return Ok(None) };
         times.capture = ms_since(t);
-        let t = Instant::now();
-        let tags = detect_grey(frame.width, frame.height, frame.width, &frame.grey(), &self.options)?;
-        times.detection = ms_since(t);
-        let t = Instant::now();
-        let candidates = estimate_pose(&self.board, &self.k, &tags);
-        let tracked = self.tracker.update(candidates.as_ref());
-        times.pose = ms_since(t);
+        let (tags, candidates, tracked) = match &self.markerless {
+            Some(orbit) => {
+                let t = Instant::now();
+                let pose = pose_from_camera(orbit.position(), orbit.target, self.to_scene);
+                times.pose = ms_since(t);
+                (Vec::new(), None, Some(pose))
+            }
+            None => {
+                let t = Instant::now();
+                let tags = detect_grey(frame.width, frame.height, frame.width, &frame.grey(), &self.options)?;
+                times.detection = ms_since(t);
+                let t = Instant::now();
+                let candidates = estimate_pose(&self.board, &self.k, &tags);
+                let tracked = self.tracker.update(candidates.as_ref());
+                times.pose = ms_since(t);
+                (tags, candidates, tracked)
+            }
+        };
         let t = Instant::now();
         let sky_fit = match (&tracked, self.fit_sky) {
             (Some(p), true) => Some(self.fit_sky(&frame, p)),
@@ -234,7 +260,8 @@ impl ArSession {
             None => None,
         };
         let rgb = composited.as_ref().map_or_else(|| frame.rgb.clone(), |c| c.rgb.clone());
-        Ok(Some(ArFrame { frame, rgb, composited, tags, tracked, candidates, times, passes, sky_fit }))
+        let markerless = self.markerless.is_some();
+        Ok(Some(ArFrame { frame, rgb, composited, tags, tracked, candidates, times, passes, sky_fit, markerless }))
     }
 
     /// Fits the sky model to the frame's sky and, when it fits, lights the virtual scene with

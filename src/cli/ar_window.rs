@@ -106,7 +106,9 @@ fn run_window(
                     session.toggle_exposure(scene.lighting.exposure_scale);
                     message = format!("exposure: {:?}", session.exposure_mode);
                 }
-                Input::Drag(..) | Input::Scroll(_) => {}
+                other @ (Input::Drag(..) | Input::Scroll(_)) => {
+                    session.adjust_pose(other);
+                }
             }
         }
         if let Some((at, w, h)) = resize {

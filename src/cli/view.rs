@@ -4,11 +4,11 @@
 //! technique, the exposure (E steps it by 1 EV, -2 to +2 round the automatic one), pause,
 //! screenshot, help. A frame where nothing changed reuses the last one's images.
 
+use crate::window::orbit::Orbit;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
-use glam::DVec3;
 
 use super::render::{check_validation, validation_for};
 use super::DeviceArgs;
@@ -47,41 +47,6 @@ pub struct ViewArgs {
     pub output: PathBuf,
     #[command(flatten)]
     pub device: DeviceArgs,
-}
-
-/// The camera circling the scene camera's target.
-struct Orbit {
-    target: DVec3,
-    distance: f64,
-    yaw: f64,
-    pitch: f64,
-}
-
-impl Orbit {
-    fn of(scene: &Scene) -> Orbit {
-        let target = DVec3::from_array(scene.file.camera.target);
-        let offset = DVec3::from_array(scene.file.camera.position) - target;
-        let distance = offset.length().max(1e-3);
-        Orbit { target, distance, yaw: offset.x.atan2(offset.z), pitch: (offset.y / distance).clamp(-1.0, 1.0).asin() }
-    }
-
-    fn apply(&mut self, input: Input) -> bool {
-        match input {
-            Input::Drag(dx, dy) => {
-                self.yaw -= dx * 0.005;
-                self.pitch = (self.pitch + dy * 0.005).clamp(-1.45, 1.45);
-            }
-            Input::Scroll(dy) => self.distance = (self.distance * 0.9f64.powf(dy)).clamp(0.1, 1e5),
-            _ => return false,
-        }
-        true
-    }
-
-    fn position(&self) -> DVec3 {
-        let (sy, cy) = self.yaw.sin_cos();
-        let (sp, cp) = self.pitch.sin_cos();
-        self.target + self.distance * DVec3::new(sy * cp, sp, cy * cp)
-    }
 }
 
 pub fn run(args: ViewArgs) -> Result<(), String> {

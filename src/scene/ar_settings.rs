@@ -13,6 +13,10 @@ use crate::ar::pose::Intrinsics;
 pub struct ArDesc {
     pub marker: MarkerDesc,
     pub camera: CameraIntrinsicsDesc,
+    /// `marker` (the tags' pose in every frame) or `scene` (markerless: the scene's
+    /// `[camera]`, which the window's mouse then moves).
+    #[serde(default)]
+    pub pose: ArPoseSource,
     /// `scene` (the `[time]` table) or `now` (the clock); unset, `now` for a webcam and
     /// `scene` for everything else (`time_for`).
     #[serde(default)]
@@ -111,6 +115,15 @@ pub enum ArExposure {
     Estimate,
     /// The camera's exposure is locked: one scale for the run.
     Locked,
+}
+
+/// Where the camera's pose comes from.
+#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum ArPoseSource {
+    #[default]
+    Marker,
+    Scene,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq)]

@@ -5,6 +5,7 @@
 //! technique, exposure, pause, screenshot, help, quit), framebuffer resizes, and mouse drags
 //! and scrolls for `daylit view`'s orbit camera.
 
+pub mod orbit;
 pub mod overlay;
 pub mod present;
 
@@ -46,6 +47,7 @@ pub const HELP: &[&str] = &[
     "P  pause",
     "S  screenshot",
     "H  this help",
+    "drag / wheel  turn / move the camera (view, markerless ar)",
     "Esc  quit",
 ];
 
