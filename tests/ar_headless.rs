@@ -97,6 +97,66 @@ fn a_sky_fit_without_sky_in_view_says_so_and_keeps_the_model() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+const CALIBRATION: &str = "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 700., 0., 320., 0., 700., 240., 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ -0.3, 0.12, 1.0e-03, -5.0e-04, 0. ]\n";
+
+/// The pose error (degrees, fraction of the distance) of the board in one frame.
+fn pose_error(k: &Intrinsics, board: &Board, rgb: &[u8], truth: &daylit::ar::pose::Pose) -> (f64, f64) {
+    use daylit::ar::detect::{detect_grey, DetectOptions};
+    let grey: Vec<u8> = rgb.chunks_exact(3).map(|p| p[1]).collect();
+    let tags = detect_grey(640, 480, 640, &grey, &DetectOptions::default()).unwrap();
+    let (mut plane, mut pixels) = (Vec::new(), Vec::new());
+    for t in &tags {
+        plane.extend(board.corners(t.id).unwrap());
+        pixels.extend(t.corners.iter().map(|c| glam::DVec2::new(c[0], c[1])));
+    }
+    let c = daylit::ar::pose::estimate(k, &plane, &pixels).unwrap();
+    let p = daylit::ar::pose::choose(&c, None).unwrap().pose;
+    (p.rotation_difference_deg(truth), (p.translation - truth.translation).length() / truth.translation.length())
+}
+
+#[test]
+fn a_calibration_file_s_lens_is_taken_out_of_the_frames() {
+    use daylit::ar::calibration::parse;
+    use daylit::ar::source::{filmed_through, BoardClip};
+    // Frames filmed through the lens: posed from the raw frame the board's distance is
+    // several times further off than from the undistorted one, which is within bounds.
+    let lens = parse(CALIBRATION).unwrap().distortion;
+    let k = Intrinsics::new(700.0, 700.0, 320.0, 240.0).unwrap();
+    let board = Board::grid(0, 2, 2, 0.12, 0.18).unwrap();
+    let clip = filmed_through(Box::new(BoardClip { board: board.clone(), ground: 0.45 }), lens);
+    let mut source = TestSource::with_renderer(k, clip, 640, 480, 2);
+    while let Some(f) = source.next_frame().unwrap() {
+        let truth = f.truth.unwrap();
+        let raw = pose_error(&k, &board, &f.rgb, &truth);
+        let corrected = pose_error(&k, &board, &lens.undistort_image(&f.rgb, 640, 480, &k), &truth);
+        eprintln!("frame {}: raw {raw:?}, undistorted {corrected:?}", f.index);
+        assert!(raw.1 > 4.0 * corrected.1, "the lens matters: {raw:?} {corrected:?}");
+        assert!(corrected.0 <= 0.5 && corrected.1 <= 0.01, "{corrected:?}");
+    }
+
+    // The scene names the file; daylit ar films the test clip through that lens and takes it
+    // out again.
+    let dir = temp("calibration");
+    std::fs::write(dir.join("webcam.yml"), CALIBRATION).unwrap();
+    let scene = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/ar.toml")).unwrap();
+    let inline = "camera = { fx = 700.0, fy = 700.0, cx = 320.0, cy = 240.0 }";
+    assert!(scene.contains(inline));
+    let path = dir.join("ar-calibrated.toml");
+    std::fs::write(&path, scene.replace(inline, "camera = { calibration = \"webcam.yml\" }")).unwrap();
+    let (ok, err) =
+        daylit(&["ar", path.to_str().unwrap(), "--headless", "--frames", "3", "--output", dir.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    for f in &lines(&dir.join("frames.jsonl")) {
+        let (r, t) = (f["rotation_error_deg"].as_f64().unwrap(), f["translation_error_fraction"].as_f64().unwrap());
+        assert!(r <= 0.5 && t <= 0.01, "frame {}: {r} deg, {t}", f["frame"]);
+    }
+    std::fs::write(dir.join("webcam.yml"), CALIBRATION.replace("700., 0., 320.", "700., 0., x")).unwrap();
+    let (ok, err) =
+        daylit(&["ar", path.to_str().unwrap(), "--headless", "--frames", "1", "--output", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("webcam.yml: line 9") && err.contains("`x`"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn markerless_the_scene_camera_is_the_pose() {
     let dir = temp("markerless");

@@ -118,7 +118,10 @@ pub struct GstSource {
 }
 
 impl GstSource {
-    pub fn open(capture: Capture) -> Result<Self, String> {
+    /// `lock_exposure`: a webcam is asked for manual exposure and white balance through V4L2
+    /// controls (both the old and the new control names; a camera without them keeps its
+    /// automatic ones and GStreamer says so in its log).
+    pub fn open(capture: Capture, lock_exposure: bool) -> Result<Self, String> {
         let what = capture.name();
         let (source, live) = match &capture {
             Capture::Webcam(device) => {
@@ -143,7 +146,19 @@ impl GstSource {
             launch(&what, &format!("{source} name=src ! decodebin ! videoconvert name=convert ! appsink name=sink"))?;
         let src = pipeline.by_name("src").ok_or_else(|| format!("{what}: the pipeline lost its source"))?;
         match &capture {
-            Capture::Webcam(device) => src.set_property("device", device.to_string_lossy().as_ref()),
+            Capture::Webcam(device) => {
+                src.set_property("device", device.to_string_lossy().as_ref());
+                if lock_exposure {
+                    // V4L2_EXPOSURE_MANUAL is 1; white balance 0 is manual.
+                    let controls = gst::Structure::builder("controls")
+                        .field("auto_exposure", 1i32)
+                        .field("exposure_auto", 1i32)
+                        .field("white_balance_automatic", 0i32)
+                        .field("white_balance_temperature_auto", 0i32)
+                        .build();
+                    src.set_property("extra-controls", controls);
+                }
+            }
             Capture::File(path) => src.set_property("location", path.to_string_lossy().as_ref()),
             Capture::Numbered(pattern) => {
                 src.set_property("location", pattern.as_str());

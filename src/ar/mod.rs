@@ -9,6 +9,7 @@
 //! Vulkan or of where frames come from; frames come from `source` (the test clip, image files)
 //! and `capture` (GStreamer: webcams, video files), and `record` writes video.
 
+pub mod calibration;
 #[cfg(feature = "capture")]
 pub mod capture;
 pub mod composite;

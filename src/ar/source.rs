@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
+use super::calibration::Distortion;
 use super::pose::{Intrinsics, Pose};
 use super::tags::{render_view, Board};
 
@@ -45,7 +46,12 @@ pub trait FrameSource {
 /// Parses `--source`: `test`, `images:PATTERN` (a `*` in the file name matches any text, files
 /// in name order; a printf `%04d` counts frames from 0 through GStreamer), `file:PATH` or
 /// `webcam[:/dev/videoN]` (GStreamer).
-pub fn open(spec: &str, test: impl FnOnce() -> Result<TestSource, String>) -> Result<Box<dyn FrameSource>, String> {
+/// `lock_exposure` asks a webcam for manual exposure and white balance (V4L2 controls).
+pub fn open(
+    spec: &str,
+    lock_exposure: bool,
+    test: impl FnOnce() -> Result<TestSource, String>,
+) -> Result<Box<dyn FrameSource>, String> {
     if spec == "test" {
         return Ok(Box::new(test()?));
     }
@@ -54,11 +60,11 @@ pub fn open(spec: &str, test: impl FnOnce() -> Result<TestSource, String>) -> Re
             return Ok(Box::new(ImageSequence::new(Path::new(pattern), 30.0)?));
         }
     }
-    open_capture(spec)
+    open_capture(spec, lock_exposure)
 }
 
 #[cfg(feature = "capture")]
-fn open_capture(spec: &str) -> Result<Box<dyn FrameSource>, String> {
+fn open_capture(spec: &str, lock_exposure: bool) -> Result<Box<dyn FrameSource>, String> {
     use super::capture::{is_numbered, Capture, GstSource};
     let capture = match spec.strip_prefix("images:") {
         Some(p) if is_numbered(p) => Capture::Numbered(p.to_string()),
@@ -67,11 +73,11 @@ fn open_capture(spec: &str) -> Result<Box<dyn FrameSource>, String> {
             format!("--source {spec}: expected test, images:PATTERN, file:PATH or webcam[:/dev/videoN]")
         })?,
     };
-    Ok(Box::new(GstSource::open(capture)?))
+    Ok(Box::new(GstSource::open(capture, lock_exposure)?))
 }
 
 #[cfg(not(feature = "capture"))]
-fn open_capture(spec: &str) -> Result<Box<dyn FrameSource>, String> {
+fn open_capture(spec: &str, _lock_exposure: bool) -> Result<Box<dyn FrameSource>, String> {
     if spec.starts_with("webcam") || spec.starts_with("file:") || spec.starts_with("images:") {
         return Err(format!(
             "--source {spec}: this daylit was built without GStreamer (cargo feature `capture`); use images:PATTERN with a * or test"
@@ -143,6 +149,33 @@ impl FrameSource for ImageSequence {
 pub trait ClipRenderer {
     fn render(&mut self, k: &Intrinsics, truth: &Pose, width: usize, height: usize) -> Result<Vec<u8>, String>;
     fn describe(&self) -> String;
+}
+
+/// A clip filmed through a lens: another renderer's pinhole frames, distorted as the
+/// calibration says the camera distorts (so the test clip exercises undistortion).
+pub struct ThroughLens {
+    pub inner: Box<dyn ClipRenderer>,
+    pub lens: Distortion,
+}
+
+impl ClipRenderer for ThroughLens {
+    fn render(&mut self, k: &Intrinsics, truth: &Pose, width: usize, height: usize) -> Result<Vec<u8>, String> {
+        let pinhole = self.inner.render(k, truth, width, height)?;
+        Ok(self.lens.distort_image(&pinhole, width, height, k))
+    }
+
+    fn describe(&self) -> String {
+        format!("{}, through the calibration's lens", self.inner.describe())
+    }
+}
+
+/// A test clip's renderer, through `lens` unless it is an ideal pinhole.
+pub fn filmed_through(inner: Box<dyn ClipRenderer>, lens: Distortion) -> Box<dyn ClipRenderer> {
+    if lens.is_none() {
+        inner
+    } else {
+        Box::new(ThroughLens { inner, lens })
+    }
 }
 
 /// The board alone on grey ground, drawn on the CPU (2×2 samples a pixel): for the tests of

@@ -55,13 +55,15 @@ pub fn run(args: ClipArgs) -> Result<(), String> {
         .as_ref()
         .ok_or_else(|| format!("{}: no [ar] table (the marker and the camera)", path.display()))?;
     let k = ar.camera.intrinsics()?;
+    let lens = ar.camera.lens()?;
     let m = &ar.marker;
     let board = Board::grid(m.id, m.columns as usize, m.rows as usize, m.size_m, m.pitch())?;
     let k = scale_intrinsics(&k, (2.0 * k.cx, 2.0 * k.cy), args.width as u32, args.height as u32);
     let (instance, device) = open_device(&args.device)?;
     let result = (|| {
         let clip = TestClip::new(&device, &scene, board)?;
-        let mut source = TestSource::with_renderer(k, Box::new(clip), args.width, args.height, args.frames);
+        let renderer = crate::ar::source::filmed_through(Box::new(clip), lens);
+        let mut source = TestSource::with_renderer(k, renderer, args.width, args.height, args.frames);
         write_clip(&args, &mut source)
     })();
     drop(device);

@@ -14,6 +14,7 @@ use glam::{DMat3, DVec2};
 
 use super::ar::{pose_json, ArRunArgs};
 use super::render::{check_validation, open_device};
+use crate::ar::calibration::Distortion;
 use crate::ar::composite::{composite_frame, Composited, ExposureMode, PixelKind};
 use crate::ar::detect::{detect_grey, DetectOptions, TagDetection};
 use crate::ar::pose::{self, Intrinsics, Pose};
@@ -177,12 +178,15 @@ pub(super) struct ArSession {
     fit_sky: bool,
     /// Markerless (`[ar] pose = "scene"`): the camera the scene places, moved by the mouse.
     markerless: Option<Orbit>,
+    /// The lens's distortion, taken out of every frame as it arrives.
+    lens: Distortion,
 }
 
 impl ArSession {
     pub fn new(args: &ArRunArgs, scene: &Scene, device: &Arc<Device>) -> Result<Self, String> {
         let ar = scene.file.ar.as_ref().ok_or("no [ar] table")?;
         let k = ar.camera.intrinsics()?;
+        let lens = ar.camera.lens()?;
         let m = &ar.marker;
         let board = Board::grid(m.id, m.columns as usize, m.rows as usize, m.size_m, m.pitch())?;
         let to_scene = marker_to_scene(m, scene.file.site.north_heading_deg);
@@ -190,9 +194,10 @@ impl ArSession {
         // sources come at the size the intrinsics were calibrated for.
         let test_k = scale_intrinsics(&k, (2.0 * k.cx, 2.0 * k.cy), args.width as u32, args.height as u32);
         let clip_board = board.clone();
-        let source = source::open(&args.source, || {
+        let source = source::open(&args.source, ar.exposure == ArExposure::Locked, || {
             let clip = TestClip::new(device, scene, clip_board)?;
-            Ok(TestSource::with_renderer(test_k, Box::new(clip), args.width, args.height, args.frames))
+            let renderer = source::filmed_through(Box::new(clip), lens);
+            Ok(TestSource::with_renderer(test_k, renderer, args.width, args.height, args.frames))
         })?;
         let exposure_mode = match ar.exposure {
             ArExposure::Estimate => ExposureMode::Estimate { fallback: scene.lighting.exposure_scale },
@@ -209,6 +214,7 @@ impl ArSession {
             exposure_mode,
             fit_sky: ar.sky == ArSky::Fit,
             markerless: (ar.pose == ArPoseSource::Scene).then(|| Orbit::of(scene)),
+            lens,
         })
     }
 
@@ -228,7 +234,10 @@ impl ArSession {
     pub fn step(&mut self) -> Result<Option<ArFrame>, String> {
         let mut times = StageTimes::default();
         let t = Instant::now();
-        let Some(frame) = self.source.next_frame()? else { return Ok(None) };
+        let Some(mut frame) = self.source.next_frame()? else { return Ok(None) };
+        if !self.lens.is_none() {
+            frame.rgb = self.lens.undistort_image(&frame.rgb, frame.width, frame.height, &self.k);
+        }
         times.capture = ms_since(t);
         let (tags, candidates, tracked) = match &self.markerless {
             Some(orbit) => {

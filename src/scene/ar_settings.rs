@@ -6,6 +6,9 @@
 use glam::DMat3;
 use serde::{Deserialize, Deserializer};
 
+use std::path::Path;
+
+use crate::ar::calibration::Distortion;
 use crate::ar::pose::Intrinsics;
 
 #[derive(Debug, Clone, Deserialize)]
@@ -84,18 +87,49 @@ impl MarkerDesc {
     }
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+/// The camera: pinhole intrinsics in pixels and the lens's distortion, given inline or read
+/// from an OpenCV calibration file (whose values replace the inline ones).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CameraIntrinsicsDesc {
+    #[serde(default)]
     pub fx: f64,
+    #[serde(default)]
     pub fy: f64,
+    #[serde(default)]
     pub cx: f64,
+    #[serde(default)]
     pub cy: f64,
+    /// Brown–Conrady k1, k2, p1, p2[, k3] (OpenCV's order); none, an ideal pinhole.
+    #[serde(default)]
+    pub distortion: Vec<f64>,
+    /// An OpenCV FileStorage YAML file (`camera_matrix`, `distortion_coefficients`), relative
+    /// to the scene file.
+    #[serde(default)]
+    pub calibration: Option<String>,
 }
 
 impl CameraIntrinsicsDesc {
     pub fn intrinsics(&self) -> Result<Intrinsics, String> {
         Intrinsics::new(self.fx, self.fy, self.cx, self.cy).map_err(|e| format!("ar.camera: {e}"))
+    }
+
+    pub fn lens(&self) -> Result<Distortion, String> {
+        if self.distortion.is_empty() {
+            return Ok(Distortion::default());
+        }
+        Distortion::from_coefficients(&self.distortion).map_err(|e| format!("ar.camera.distortion: {e}"))
+    }
+
+    /// Fills the intrinsics and the distortion from `calibration`, if there is one.
+    pub fn load_calibration(&mut self, scene_dir: &Path) -> Result<(), String> {
+        let Some(file) = &self.calibration else { return Ok(()) };
+        let c =
+            crate::ar::calibration::read(&scene_dir.join(file)).map_err(|e| format!("ar.camera.calibration: {e}"))?;
+        [self.fx, self.fy, self.cx, self.cy] = c.k;
+        let d = c.distortion;
+        self.distortion = vec![d.k1, d.k2, d.p1, d.p2, d.k3];
+        Ok(())
     }
 }
 
@@ -192,6 +226,7 @@ impl ArDesc {
                 return Err(format!("ar.marker.pitch_m {p} must be at least 1.25 x size_m ({})", m.size_m));
             }
         }
+        self.camera.lens()?;
         self.camera.intrinsics().map(drop)
     }
 }

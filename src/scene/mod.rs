@@ -217,10 +217,11 @@ impl Scene {
 
     /// A scene from a description already read (`daylit ar` derives its scenes with and
     /// without the virtual objects from one file). `path` as for `from_toml`.
-    pub fn from_file(path: &Path, file: SceneFile, load_mesh: &MeshLoader) -> Result<Scene, SceneError> {
+    pub fn from_file(path: &Path, mut file: SceneFile, load_mesh: &MeshLoader) -> Result<Scene, SceneError> {
         let at = |msg: String| SceneError(format!("{}: {msg}", path.display()));
         let instant = time::resolve(&file.time).map_err(at)?;
-        if let Some(ar) = &file.ar {
+        if let Some(ar) = &mut file.ar {
+            ar.camera.load_calibration(path.parent().unwrap_or(Path::new("."))).map_err(at)?;
             ar.check().map_err(at)?;
         }
         let sun = resolve_sun(&file, &instant).map_err(at)?;
