@@ -12,8 +12,9 @@
 //! scale estimated from lit ground pixels against the modelled ground radiance.
 
 use glam::Vec3;
+use rayon::prelude::*;
 
-use crate::shading::{srgb_decode, srgb_encode};
+use crate::shading::srgb_decode;
 
 /// The light the ground gets without the virtual objects (linear RGB irradiance).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,16 +84,47 @@ pub fn composite_pixel(light: &GroundLight, exposure: f32, p: &PixelInputs) -> [
 /// at `coverage`, re-encoded to 8-bit sRGB. Never NaN: a bad coverage draws nothing, a bad
 /// radiance is black, a bad exposure zero.
 fn compose(camera: [u8; 3], r: Option<Vec3>, object: Vec3, coverage: f32, exposure: f32) -> [u8; 3] {
-    let camera = Vec3::from_array(camera.map(|c| srgb_decode(f32::from(c) / 255.0)));
+    let c = if coverage.is_finite() { coverage.clamp(0.0, 1.0) } else { 0.0 };
+    // Open ground and pixels nothing covers come back as they were (decoding and encoding an
+    // 8-bit value gives it back): most of a frame costs nothing.
+    if c == 0.0 && r.is_none_or(|r| r == Vec3::ONE) {
+        return camera;
+    }
+    let camera = Vec3::from_array(camera.map(decode8));
     let background = match r {
         Some(r) => camera * r,
         None => camera,
     };
-    let c = if coverage.is_finite() { coverage.clamp(0.0, 1.0) } else { 0.0 };
     let exposure = if exposure.is_finite() && exposure > 0.0 { exposure } else { 0.0 };
     let object = Vec3::from_array(object.to_array().map(|v| if v.is_finite() { v.max(0.0) } else { 0.0 }));
     let out = background * (1.0 - c) + object * exposure * c;
-    out.to_array().map(|v| (srgb_encode(v.clamp(0.0, 1.0)) * 255.0 + 0.5).floor() as u8)
+    out.to_array().map(encode8)
+}
+
+/// The linear value of each 8-bit sRGB code, and the linear values halfway (in sRGB) between
+/// neighbouring codes: decoding is a lookup and encoding a binary search, the same rounding as
+/// `floor(srgb_encode(v) * 255 + 0.5)` without a `powf` per channel.
+struct SrgbTables {
+    decode: [f32; 256],
+    thresholds: [f32; 255],
+}
+
+fn srgb_tables() -> &'static SrgbTables {
+    static TABLES: std::sync::OnceLock<SrgbTables> = std::sync::OnceLock::new();
+    TABLES.get_or_init(|| SrgbTables {
+        decode: std::array::from_fn(|i| srgb_decode(i as f32 / 255.0)),
+        thresholds: std::array::from_fn(|i| srgb_decode((i as f32 + 0.5) / 255.0)),
+    })
+}
+
+fn decode8(v: u8) -> f32 {
+    srgb_tables().decode[usize::from(v)]
+}
+
+/// Linear 0..1 (clamped; NaN is 0) to the nearest 8-bit sRGB code.
+fn encode8(v: f32) -> u8 {
+    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+    srgb_tables().thresholds.partition_point(|&t| t <= v) as u8
 }
 
 /// One rendering of the scene from the camera's pose: linear HDR radiance (RGBA) and the view
@@ -199,15 +231,20 @@ pub fn composite_frame(
         }
     };
     let mut rgb = vec![0u8; 3 * n];
-    for i in 0..n {
-        let c = [camera[3 * i], camera[3 * i + 1], camera[3 * i + 2]];
-        let out = match kinds[i] {
-            PixelKind::Real => compose(c, Some(radiance_ratio(with.hdr[i], without.hdr[i])), Vec3::ZERO, 0.0, 0.0),
-            PixelKind::Object => compose(c, None, Vec3::from_slice(&with.hdr[i][..3]), 1.0, exposure),
-            PixelKind::Background => c,
-        };
-        rgb[3 * i..3 * i + 3].copy_from_slice(&out);
-    }
+    // Rows of pixels in parallel: each output pixel reads only its own inputs.
+    const CHUNK: usize = 4096;
+    rgb.par_chunks_mut(3 * CHUNK).enumerate().for_each(|(chunk, out)| {
+        for (j, px) in out.chunks_exact_mut(3).enumerate() {
+            let i = chunk * CHUNK + j;
+            let c = [camera[3 * i], camera[3 * i + 1], camera[3 * i + 2]];
+            let composed = match kinds[i] {
+                PixelKind::Real => compose(c, Some(radiance_ratio(with.hdr[i], without.hdr[i])), Vec3::ZERO, 0.0, 0.0),
+                PixelKind::Object => compose(c, None, Vec3::from_slice(&with.hdr[i][..3]), 1.0, exposure),
+                PixelKind::Background => c,
+            };
+            px.copy_from_slice(&composed);
+        }
+    });
     Ok(Composited { rgb, kinds, exposure, exposure_estimated })
 }
 
@@ -221,7 +258,7 @@ pub fn estimate_exposure(pairs: impl IntoIterator<Item = ([u8; 3], Vec3)>) -> Op
         .into_iter()
         .filter(|(c, _)| c.iter().all(|&v| v < 250) && c.iter().any(|&v| v > 5))
         .filter_map(|(c, m)| {
-            let camera = luminance(Vec3::from_array(c.map(|v| srgb_decode(f32::from(v) / 255.0))));
+            let camera = luminance(Vec3::from_array(c.map(decode8)));
             let model = luminance(m);
             (model > 1e-12 && model.is_finite()).then(|| camera / model)
         })
@@ -229,13 +266,32 @@ pub fn estimate_exposure(pairs: impl IntoIterator<Item = ([u8; 3], Vec3)>) -> Op
     if ratios.is_empty() {
         return None;
     }
-    ratios.sort_by(f32::total_cmp);
-    Some(ratios[ratios.len() / 2])
+    let middle = ratios.len() / 2;
+    Some(*ratios.select_nth_unstable_by(middle, f32::total_cmp).1)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::shading::srgb_encode;
+
+    #[test]
+    fn the_srgb_tables_round_as_the_formula_does() {
+        for code in 0..=255u8 {
+            assert_eq!(encode8(decode8(code)), code);
+            assert_eq!(decode8(code), srgb_decode(f32::from(code) / 255.0));
+        }
+        let mut off = 0;
+        for i in 0..=100_000 {
+            let v = i as f32 / 100_000.0;
+            let formula = (srgb_encode(v) * 255.0 + 0.5).floor() as i32;
+            let d = (i32::from(encode8(v)) - formula).abs();
+            assert!(d <= 1, "{v}: {} against {formula}", encode8(v));
+            off += d;
+        }
+        assert!(off <= 20, "{off} values a code apart (float rounding at the boundaries only)");
+        assert_eq!((encode8(f32::NAN), encode8(-1.0), encode8(7.0)), (0, 0, 255));
+    }
 
     const CLEAR_NOON: GroundLight =
         GroundLight { sun: Vec3::new(950.0, 900.0, 820.0), cos_sun_zenith: 0.8, sky: Vec3::new(90.0, 120.0, 180.0) };
