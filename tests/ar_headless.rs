@@ -48,6 +48,9 @@ fn the_test_source_is_posed_within_half_a_degree_and_one_percent() {
             assert!(f["times_ms"][stage].as_f64().is_some_and(|t| t.is_finite() && t >= 0.0), "{stage}: {f}");
         }
         assert!(f["passes_ms"]["with/sun-shading"].as_f64().is_some(), "the GPU passes are timed: {f}");
+        // Not a webcam: the scene's [time] (17:00 in Skudai, UTC+8), not the clock.
+        assert_eq!(f["instant_utc"], "2011-12-14T09:00:00Z", "{f}");
+        assert!(f["sun_elevation_deg"].as_f64().is_some_and(|e| (e - 26.7).abs() < 0.5), "{f}");
     }
     // serde_json writes a NaN or an infinity as null: every number is there.
     for f in &frames {

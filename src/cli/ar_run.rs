@@ -115,6 +115,9 @@ pub(super) struct ArFrame {
     pub sky_fit: Option<Result<SkyFit, String>>,
     /// The pose came from the scene's camera, not from the tags.
     pub markerless: bool,
+    /// The instant the virtual scene is lit at (RFC 3339, UTC) and its sun's elevation.
+    pub instant: String,
+    pub sun_elevation_deg: f64,
 }
 
 impl ArFrame {
@@ -129,6 +132,8 @@ impl ArFrame {
             "tags": self.tags.iter().map(|t| t.id).collect::<Vec<_>>(),
             "pose": self.tracked.as_ref().map(pose_json),
             "pose_source": if self.markerless { "scene" } else { "marker" },
+            "instant_utc": self.instant,
+            "sun_elevation_deg": self.sun_elevation_deg,
             "candidates": self.candidates.as_ref().map_or(0, |c| c.fits.len()),
             "reprojection_rms_px": self.candidates.as_ref().and_then(|c| c.fits.first()).map(|f| f.rms_px),
             "times_ms": times_ms,
@@ -180,7 +185,18 @@ pub(super) struct ArSession {
     markerless: Option<Orbit>,
     /// The lens's distortion, taken out of every frame as it arrives.
     lens: Distortion,
+    /// `[ar] time = "now"`: the scene follows the clock (plus the keys' shift), re-lit every
+    /// `CLOCK_STEP`.
+    clock: Option<LiveClock>,
 }
+
+struct LiveClock {
+    updated: Instant,
+    shift: chrono::Duration,
+}
+
+/// How often a live clock moves the sun: it moves 0.25° a minute at most.
+const CLOCK_STEP: std::time::Duration = std::time::Duration::from_secs(10);
 
 impl ArSession {
     pub fn new(args: &ArRunArgs, scene: &Scene, device: &Arc<Device>) -> Result<Self, String> {
@@ -215,6 +231,8 @@ impl ArSession {
             fit_sky: ar.sky == ArSky::Fit,
             markerless: (ar.pose == ArPoseSource::Scene).then(|| Orbit::of(scene)),
             lens,
+            clock: (ar.time_for(args.source.starts_with("webcam")) == ArTime::Now)
+                .then(|| LiveClock { updated: Instant::now(), shift: chrono::Duration::zero() }),
         })
     }
 
@@ -235,6 +253,11 @@ impl ArSession {
         let mut times = StageTimes::default();
         let t = Instant::now();
         let Some(mut frame) = self.source.next_frame()? else { return Ok(None) };
+        if let Some(c) = self.clock.as_mut().filter(|c| c.updated.elapsed() >= CLOCK_STEP) {
+            c.updated = Instant::now();
+            let instant = chrono::Utc::now() + c.shift;
+            self.set_instant(instant)?;
+        }
         if !self.lens.is_none() {
             frame.rgb = self.lens.undistort_image(&frame.rgb, frame.width, frame.height, &self.k);
         }
@@ -270,7 +293,23 @@ impl ArSession {
         };
         let rgb = composited.as_ref().map_or_else(|| frame.rgb.clone(), |c| c.rgb.clone());
         let markerless = self.markerless.is_some();
-        Ok(Some(ArFrame { frame, rgb, composited, tags, tracked, candidates, times, passes, sky_fit, markerless }))
+        let scene = &self.renderer.with.scene;
+        let instant = scene.instant.to_rfc3339_opts(chrono::SecondsFormat::Secs, true);
+        let sun_elevation_deg = scene.lighting.sun.apparent_elevation_deg();
+        Ok(Some(ArFrame {
+            frame,
+            rgb,
+            composited,
+            tags,
+            tracked,
+            candidates,
+            times,
+            passes,
+            sky_fit,
+            markerless,
+            instant,
+            sun_elevation_deg,
+        }))
     }
 
     /// Fits the sky model to the frame's sky and, when it fits, lights the virtual scene with
@@ -324,7 +363,14 @@ impl ArSession {
 
     /// Moves the virtual scene's time of day (the camera's world stays as it is).
     pub fn shift_time(&mut self, minutes: i64) -> Result<String, String> {
+        if let Some(c) = &mut self.clock {
+            c.shift += chrono::Duration::minutes(minutes);
+        }
         let instant = self.renderer.with.scene.instant + chrono::Duration::minutes(minutes);
+        self.set_instant(instant)
+    }
+
+    fn set_instant(&mut self, instant: chrono::DateTime<chrono::Utc>) -> Result<String, String> {
         for s in [&mut self.renderer.with.scene, &mut self.renderer.without.scene] {
             s.set_instant(instant).map_err(|e| e.to_string())?;
         }
