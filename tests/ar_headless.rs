@@ -67,31 +67,32 @@ fn the_test_source_is_posed_within_half_a_degree_and_one_percent() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `assets/scenes/ar.toml` with `from` replaced by `to`, written into `dir` as `name`.
+fn scene_variant(dir: &Path, name: &str, from: &str, to: &str) -> std::path::PathBuf {
+    let scene = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/ar.toml")).unwrap();
+    assert!(scene.contains(from), "ar.toml has {from}");
+    let path = dir.join(name);
+    std::fs::write(&path, scene.replace(from, to)).unwrap();
+    path
+}
+
+/// `daylit ar SCENE --headless` for two 320×240 frames; its JSON lines.
+fn two_small_frames(scene: &Path, dir: &Path) -> Vec<serde_json::Value> {
+    let args = ["--headless", "--frames", "2", "--width", "320", "--height", "240", "--output"];
+    let (ok, err) = daylit(&[&["ar", scene.to_str().unwrap()][..], &args, &[dir.to_str().unwrap()]].concat());
+    assert!(ok, "{err}");
+    let frames = lines(&dir.join("frames.jsonl"));
+    assert_eq!(frames.len(), 2);
+    frames
+}
+
 #[test]
 fn a_sky_fit_without_sky_in_view_says_so_and_keeps_the_model() {
     // The test clip's camera looks down at the board: no sky to fit. Every frame reports why
     // and is still composited with the scene's own sky.
     let dir = temp("skyfit");
-    let scene = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/ar.toml")).unwrap();
-    assert!(scene.contains("sky = \"model\""));
-    let fit = dir.join("ar-fit.toml");
-    std::fs::write(&fit, scene.replace("sky = \"model\"", "sky = \"fit\"")).unwrap();
-    let (ok, err) = daylit(&[
-        "ar",
-        fit.to_str().unwrap(),
-        "--headless",
-        "--frames",
-        "2",
-        "--width",
-        "320",
-        "--height",
-        "240",
-        "--output",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(ok, "{err}");
-    let frames = lines(&dir.join("frames.jsonl"));
-    assert_eq!(frames.len(), 2);
+    let fit = scene_variant(&dir, "ar-fit.toml", "sky = \"model\"", "sky = \"fit\"");
+    let frames = two_small_frames(&fit, &dir);
     for f in &frames {
         let e = f["sky_fit"]["error"].as_str().unwrap_or_else(|| panic!("{f}"));
         assert!(e.contains("sky pixels"), "{e}");
@@ -141,11 +142,8 @@ fn a_calibration_file_s_lens_is_taken_out_of_the_frames() {
     // out again.
     let dir = temp("calibration");
     std::fs::write(dir.join("webcam.yml"), CALIBRATION).unwrap();
-    let scene = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/ar.toml")).unwrap();
     let inline = "camera = { fx = 700.0, fy = 700.0, cx = 320.0, cy = 240.0 }";
-    assert!(scene.contains(inline));
-    let path = dir.join("ar-calibrated.toml");
-    std::fs::write(&path, scene.replace(inline, "camera = { calibration = \"webcam.yml\" }")).unwrap();
+    let path = scene_variant(&dir, "ar-calibrated.toml", inline, "camera = { calibration = \"webcam.yml\" }");
     let (ok, err) =
         daylit(&["ar", path.to_str().unwrap(), "--headless", "--frames", "3", "--output", dir.to_str().unwrap()]);
     assert!(ok, "{err}");
@@ -163,25 +161,8 @@ fn a_calibration_file_s_lens_is_taken_out_of_the_frames() {
 #[test]
 fn markerless_the_scene_camera_is_the_pose() {
     let dir = temp("markerless");
-    let scene = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/ar.toml")).unwrap();
-    let markerless = dir.join("ar-markerless.toml");
-    std::fs::write(&markerless, scene.replace("sky = \"model\"", "sky = \"model\"\npose = \"scene\"")).unwrap();
-    let (ok, err) = daylit(&[
-        "ar",
-        markerless.to_str().unwrap(),
-        "--headless",
-        "--frames",
-        "2",
-        "--width",
-        "320",
-        "--height",
-        "240",
-        "--output",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(ok, "{err}");
-    let frames = lines(&dir.join("frames.jsonl"));
-    assert_eq!(frames.len(), 2);
+    let markerless = scene_variant(&dir, "ar-markerless.toml", "sky = \"model\"", "sky = \"model\"\npose = \"scene\"");
+    let frames = two_small_frames(&markerless, &dir);
     // The scene's camera: at (0, 1.1, 0.9) looking at the marker's origin.
     for f in &frames {
         assert_eq!(f["pose_source"], "scene", "{f}");

@@ -13,10 +13,7 @@ use clap::Args;
 use super::ar::pose_json;
 use super::render::{check_validation, open_device};
 use crate::ar::source::{FrameSource, TestSource};
-use crate::ar::tags::Board;
-use crate::ar::view::scale_intrinsics;
 use crate::output::atomic::AtomicFile;
-use crate::renderer::ar::clip::TestClip;
 
 #[derive(Debug, Args)]
 pub struct ClipArgs {
@@ -41,31 +38,14 @@ pub struct ClipArgs {
 }
 
 pub fn run(args: ClipArgs) -> Result<(), String> {
-    if !(16..=8192).contains(&args.width) || !(16..=8192).contains(&args.height) {
-        return Err(format!("--width {} --height {}: each must be 16..8192", args.width, args.height));
-    }
+    super::ar_run::check_frame_size(args.width, args.height)?;
     if args.frames == 0 {
         return Err("--frames 0: a clip needs at least one frame".into());
     }
-    let path = args.scene.clone().unwrap_or_else(|| super::DEFAULT_AR_SCENE.into());
-    let scene = crate::scene::Scene::load(&path).map_err(|e| e.to_string())?;
-    let ar = scene
-        .file
-        .ar
-        .as_ref()
-        .ok_or_else(|| format!("{}: no [ar] table (the marker and the camera)", path.display()))?;
-    let k = ar.camera.intrinsics()?;
-    let lens = ar.camera.lens()?;
-    let m = &ar.marker;
-    let board = Board::grid(m.id, m.columns as usize, m.rows as usize, m.size_m, m.pitch())?;
-    let k = scale_intrinsics(&k, (2.0 * k.cx, 2.0 * k.cy), args.width as u32, args.height as u32);
+    let scene = super::ar_run::load_scene(args.scene.clone(), false)?;
     let (instance, device) = open_device(&args.device)?;
-    let result = (|| {
-        let clip = TestClip::new(&device, &scene, board)?;
-        let renderer = crate::ar::source::filmed_through(Box::new(clip), lens);
-        let mut source = TestSource::with_renderer(k, renderer, args.width, args.height, args.frames);
-        write_clip(&args, &mut source)
-    })();
+    let result = super::ar_run::test_clip(&device, &scene, args.width, args.height, args.frames)
+        .and_then(|mut source| write_clip(&args, &mut source));
     drop(device);
     check_validation(&instance)?;
     result

@@ -33,9 +33,7 @@ use crate::scene::{Scene, ShadowTechnique};
 use crate::window::orbit::Orbit;
 
 pub fn run(args: ArRunArgs) -> Result<(), String> {
-    if !(16..=8192).contains(&args.width) || !(16..=8192).contains(&args.height) {
-        return Err(format!("--width {} --height {}: each must be 16..8192", args.width, args.height));
-    }
+    check_frame_size(args.width, args.height)?;
     let scene = load(&args)?;
     if !args.headless {
         return super::ar_window::run(&args, scene);
@@ -48,17 +46,52 @@ pub fn run(args: ArRunArgs) -> Result<(), String> {
     result
 }
 
+pub(super) fn check_frame_size(width: usize, height: usize) -> Result<(), String> {
+    if !(16..=8192).contains(&width) || !(16..=8192).contains(&height) {
+        return Err(format!("--width {width} --height {height}: each must be 16..8192"));
+    }
+    Ok(())
+}
+
 pub(super) fn load(args: &ArRunArgs) -> Result<Scene, String> {
-    let path = args.scene.clone().unwrap_or_else(|| super::DEFAULT_AR_SCENE.into());
+    load_scene(args.scene.clone(), args.source.starts_with("webcam"))
+}
+
+/// The AR scene (default `assets/scenes/ar.toml`), which must have an `[ar]` table; a live
+/// camera films the sun of this moment, a recording the scene's `[time]` (`[ar] time`).
+pub(super) fn load_scene(path: Option<std::path::PathBuf>, live: bool) -> Result<Scene, String> {
+    let path = path.unwrap_or_else(|| super::DEFAULT_AR_SCENE.into());
     let mut scene = Scene::load(&path).map_err(|e| e.to_string())?;
     let Some(ar) = &scene.file.ar else {
         return Err(format!("{}: no [ar] table (the marker and the camera)", path.display()));
     };
-    // A live camera films the sun of this moment; a recording, the scene's [time].
-    if ar.time_for(args.source.starts_with("webcam")) == ArTime::Now {
+    if ar.time_for(live) == ArTime::Now {
         scene.set_instant(chrono::Utc::now()).map_err(|e| e.to_string())?;
     }
     Ok(scene)
+}
+
+/// The scene's `[ar]` board.
+pub(super) fn board_of(scene: &Scene) -> Result<Board, String> {
+    let m = &scene.file.ar.as_ref().ok_or("no [ar] table")?.marker;
+    Board::grid(m.id, m.columns as usize, m.rows as usize, m.size_m, m.pitch())
+}
+
+/// daylit's test clip of `scene`: the GPU renderer's frames, `width` × `height`, filmed by the
+/// calibration's camera scaled to that size and through its lens.
+pub(super) fn test_clip(
+    device: &Arc<Device>,
+    scene: &Scene,
+    width: usize,
+    height: usize,
+    frames: usize,
+) -> Result<TestSource, String> {
+    let ar = scene.file.ar.as_ref().ok_or("no [ar] table")?;
+    let k = ar.camera.intrinsics()?;
+    let k = scale_intrinsics(&k, (2.0 * k.cx, 2.0 * k.cy), width as u32, height as u32);
+    let clip = TestClip::new(device, scene, board_of(scene)?)?;
+    let renderer = source::filmed_through(Box::new(clip), ar.camera.lens()?);
+    Ok(TestSource::with_renderer(k, renderer, width, height, frames))
 }
 
 /// A frame's stages, in ms.
@@ -203,17 +236,15 @@ impl ArSession {
         let ar = scene.file.ar.as_ref().ok_or("no [ar] table")?;
         let k = ar.camera.intrinsics()?;
         let lens = ar.camera.lens()?;
-        let m = &ar.marker;
-        let board = Board::grid(m.id, m.columns as usize, m.rows as usize, m.size_m, m.pitch())?;
-        let to_scene = marker_to_scene(m, scene.file.site.north_heading_deg);
+        let board = board_of(scene)?;
+        let to_scene = marker_to_scene(&ar.marker, scene.file.site.north_heading_deg);
         // The test clip is filmed at any size by the calibration's camera, scaled; other
         // sources come at the size the intrinsics were calibrated for.
-        let test_k = scale_intrinsics(&k, (2.0 * k.cx, 2.0 * k.cy), args.width as u32, args.height as u32);
-        let clip_board = board.clone();
+        let mut test_k = None;
         let source = source::open(&args.source, ar.exposure == ArExposure::Locked, || {
-            let clip = TestClip::new(device, scene, clip_board)?;
-            let renderer = source::filmed_through(Box::new(clip), lens);
-            Ok(TestSource::with_renderer(test_k, renderer, args.width, args.height, args.frames))
+            let clip = test_clip(device, scene, args.width, args.height, args.frames)?;
+            test_k = Some(clip.k);
+            Ok(clip)
         })?;
         let exposure_mode = match ar.exposure {
             ArExposure::Estimate => ExposureMode::Estimate { fallback: scene.lighting.exposure_scale },
@@ -224,7 +255,7 @@ impl ArSession {
             renderer: DifferentialRenderer::new(device, scene)?,
             tracker: PoseTracker::new(1.0, 5)?,
             board,
-            k: if args.source == "test" { test_k } else { k },
+            k: test_k.unwrap_or(k),
             to_scene,
             options: DetectOptions::default(),
             exposure_mode,
