@@ -6,9 +6,9 @@
 //! passes, one file each, built into a graph per frame); `cpu` (the CPU twin); and the CLI.
 
 pub mod ar;
+pub mod camera;
 pub mod cli;
 pub mod cpu;
-pub mod frame;
 pub mod fuzzing;
 pub mod gpu;
 pub mod graph;
@@ -20,9 +20,6 @@ pub mod profile;
 pub mod renderer;
 pub mod scene;
 pub mod shading;
-pub mod shadowmap;
 pub mod sky;
-pub mod skylight;
 pub mod sun;
-pub mod volumes;
 pub mod window;

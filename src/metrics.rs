@@ -189,7 +189,7 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::metrics::*;
 
     #[test]
     fn errors_split_into_edge_band_and_interior() {

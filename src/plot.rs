@@ -181,7 +181,7 @@ pub fn fitted_exponent(points: &[(f64, f64)]) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::plot::*;
 
     #[test]
     fn tick_labels_are_short() {

@@ -133,7 +133,7 @@ pub fn summarise(values: &[f64]) -> Summary {
 mod tests {
     #[test]
     fn median_of_even_count_is_mean_of_middle_pair() {
-        let s = super::summarise(&[4.0, 1.0, 3.0, 2.0]);
+        let s = crate::profile::summarise(&[4.0, 1.0, 3.0, 2.0]);
         assert_eq!((s.min, s.median, s.max), (1.0, 2.5, 4.0));
     }
 }

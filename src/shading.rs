@@ -53,7 +53,7 @@ pub fn tonemap(hdr: Vec3, exposure_scale: f32) -> [u8; 3] {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::shading::*;
 
     #[test]
     fn tonemap_maps_non_finite_and_negative_to_black() {

@@ -5,7 +5,7 @@
 mod common;
 
 use daylit::cpu::CpuRenderer;
-use daylit::frame::FrameImages;
+use daylit::renderer::frame::images::FrameImages;
 use daylit::profile::Profiler;
 use daylit::renderer::GpuRenderer;
 use daylit::scene::Aov;

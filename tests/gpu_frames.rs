@@ -60,7 +60,7 @@ fn sun_below_horizon_skips_sun_shading_and_says_why() {
         (night, day)
     };
     common::assert_no_validation_messages(&instance);
-    let sum = |f: &daylit::frame::FrameImages| f.hdr.iter().map(|p| p[0] + p[1] + p[2]).sum::<f32>();
+    let sum = |f: &daylit::renderer::frame::images::FrameImages| f.hdr.iter().map(|p| p[0] + p[1] + p[2]).sum::<f32>();
     assert!(sum(&night) < 0.8 * sum(&day), "night {} day {}", sum(&night), sum(&day));
     assert!(night.find_non_finite().is_none());
 }
@@ -126,7 +126,7 @@ fn transient_images_no_longer_asked_for_are_released() {
 
 #[test]
 fn sun_disc_has_the_solar_model_angular_size_on_both_backends() {
-    use daylit::scene::camera::Camera;
+    use daylit::camera::Camera;
     use daylit::scene::description::CameraDesc;
     let mut scene = common::default_scene(200, 200);
     scene.set_sun(SunPosition::from_elevation_azimuth(40.0, 135.0));
@@ -151,7 +151,7 @@ fn sun_disc_has_the_solar_model_angular_size_on_both_backends() {
     let cpu = daylit::cpu::CpuRenderer::new(&scene).render(&scene, &[], &mut Profiler::default());
     // Disc pixels are orders of magnitude brighter than the sky around them.
     let sky = gpu.hdr[0][1];
-    let disc = |f: &daylit::frame::FrameImages| f.hdr.iter().filter(|p| p[1] > 100.0 * sky).count();
+    let disc = |f: &daylit::renderer::frame::images::FrameImages| f.hdr.iter().filter(|p| p[1] > 100.0 * sky).count();
     let pixel_deg = 2.0 / 200.0;
     let expect = std::f64::consts::PI * (daylit::sky::hosek::SUN_ANGULAR_RADIUS_DEG / pixel_deg).powi(2);
     for (name, n) in [("gpu", disc(&gpu)), ("cpu", disc(&cpu))] {
@@ -205,7 +205,7 @@ fn a_moving_camera_under_a_fixed_sky_projects_the_sky_once() {
             let mut desc = scene.file.camera.clone();
             desc.position[0] += 0.7 * k as f64;
             desc.position[2] -= 0.3 * k as f64;
-            scene.camera = daylit::scene::Camera::from_desc(&desc, 96, 54).unwrap();
+            scene.camera = daylit::camera::Camera::from_desc(&desc, 96, 54).unwrap();
             profiler.frame = k;
             let frame = r.render(&scene, &aovs, 1, &mut profiler).unwrap();
             if k == 9 {

@@ -6,9 +6,9 @@ mod common;
 
 use common::cases::{cuboid, open_box, Case, Object};
 use daylit::cpu::path::{PathNoise, PathSettings};
-use daylit::cpu::shadow::SunSampling;
+use daylit::renderer::shadows::truth::SunSampling;
 use daylit::cpu::CpuRenderer;
-use daylit::frame::FrameImages;
+use daylit::renderer::frame::images::FrameImages;
 use daylit::profile::Profiler;
 use daylit::scene::{Aov, Scene};
 use daylit::sky::model::SkyModel;

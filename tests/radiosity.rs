@@ -6,10 +6,11 @@ mod common;
 
 use daylit::cpu::CpuRenderer;
 use daylit::profile::Profiler;
-use daylit::renderer::{compute_pass, GpuRenderer};
+use daylit::renderer::frame::compute_pass;
+use daylit::renderer::GpuRenderer;
 use daylit::scene::description::{CullingMask, SkyLightMode};
 use daylit::scene::Aov;
-use daylit::skylight::culling::{CullingCounts, RECEIVER, SENDER};
+use daylit::renderer::sky_light::radiosity::culling::twin::{CullingCounts, RECEIVER, SENDER};
 
 use common::sky_light_scene as default_scene;
 

@@ -6,7 +6,7 @@
 mod common;
 
 use common::shadows::{agreement, dump};
-use daylit::cpu::shadow::{SunSampling, DISC_STRATA};
+use daylit::renderer::shadows::truth::{SunSampling, DISC_STRATA};
 use daylit::cpu::CpuRenderer;
 use daylit::profile::Profiler;
 use daylit::renderer::GpuRenderer;
@@ -62,8 +62,8 @@ fn every_technique_agrees_with_the_truth_on_the_default_scene() {
 /// rounding (fp32) or one half-float step (fp16, rounded where the GPU stores).
 #[test]
 fn moments_blur_and_layer_bounds_agree_with_their_cpu_twins() {
-    use daylit::shadowmap::filter::{blur, layer_bounds, moments, MomentKind};
-    use daylit::shadowmap::moments::{f16_round, max_exponent, MomentFormat};
+    use daylit::renderer::shadows::maps::twin::filter::{blur, layer_bounds, moments, MomentKind};
+    use daylit::renderer::shadows::maps::twin::moments::{f16_round, max_exponent, MomentFormat};
     let (instance, device) = common::gpu();
     {
         let mut base = common::default_scene(96, 54);

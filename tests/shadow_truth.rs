@@ -4,7 +4,7 @@
 mod common;
 
 use common::cases::{cuboid, Case, Object};
-use daylit::cpu::shadow::{SunSampling, DISC_STRATA};
+use daylit::renderer::shadows::truth::{SunSampling, DISC_STRATA};
 use daylit::cpu::CpuRenderer;
 use daylit::profile::Profiler;
 use daylit::scene::{Aov, ShadowTechnique};
@@ -109,7 +109,7 @@ fn the_graph_skips_shadow_passes_with_the_reason_when_the_scene_needs_none() {
         intrinsics: None,
         near_m: Some(0.1),
     };
-    sky.camera = daylit::scene::camera::Camera::from_desc(&desc, 96, 54).unwrap();
+    sky.camera = daylit::camera::Camera::from_desc(&desc, 96, 54).unwrap();
     let text = explain(&sky);
     assert!(text.contains("no object in view receives shadows"), "{text}");
 }

@@ -7,15 +7,15 @@ mod common;
 
 use common::cases::{cuboid, fin, open_box, sheet, soup_box, Case, Object};
 use common::shadows::{agreement, assert_matches_truth, render_with_truth};
-use daylit::cpu::shadow::SunSampling;
+use daylit::renderer::shadows::truth::SunSampling;
 use daylit::cpu::CpuRenderer;
 use daylit::profile::Profiler;
 use daylit::renderer::shadows::volumes::{capacities, frame_params};
 use daylit::renderer::GpuRenderer;
 use daylit::scene::generate::sphere;
 use daylit::scene::{Aov, Scene, ShadowTechnique, SilhouetteMethod};
-use daylit::volumes::silhouette::{extract_per_edge, Silhouette};
-use daylit::volumes::{classify, cpu_frame, CasterMode};
+use daylit::renderer::shadows::volumes::twin::silhouette::{extract_per_edge, Silhouette};
+use daylit::renderer::shadows::volumes::twin::{classify, cpu_frame, CasterMode};
 use glam::Vec3;
 
 /// The CPU twin's silhouettes for the casters its classification keeps this frame.

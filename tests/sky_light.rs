@@ -6,9 +6,9 @@ mod common;
 use common::cases::{cuboid, open_box, Case, Object};
 
 use daylit::cpu::path::PathSettings;
-use daylit::cpu::shadow::SunSampling;
+use daylit::renderer::shadows::truth::SunSampling;
 use daylit::cpu::CpuRenderer;
-use daylit::frame::FrameImages;
+use daylit::renderer::frame::images::FrameImages;
 use daylit::profile::Profiler;
 use daylit::renderer::GpuRenderer;
 use daylit::scene::description::SkyLightMode;
@@ -210,7 +210,7 @@ fn the_graph_says_why_sky_occlusion_does_not_run() {
         intrinsics: None,
         near_m: None,
     };
-    up.camera = daylit::scene::Camera::from_desc(&desc, 64, 36).unwrap();
+    up.camera = daylit::camera::Camera::from_desc(&desc, 64, 36).unwrap();
     let text = explain(&up);
     assert!(
         text.contains("skipped   sky-occlusion") && text.contains("no surface in view receives sky light"),

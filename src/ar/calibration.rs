@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use super::pose::Intrinsics;
+use crate::ar::pose::Intrinsics;
 
 /// What a calibration file says.
 #[derive(Debug, Clone, PartialEq)]
@@ -209,7 +209,7 @@ fn top_level_key(line: &str) -> Option<&str> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::ar::calibration::*;
 
     const OPENCV: &str = "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 7.0e+02, 0., 3.2e+02, 0., 7.1e+02,\n       2.4e+02, 0., 0., 1. ]\ndistortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ -0.25, 0.08, 1.0e-03, -5.0e-04, 0. ]\n";
 

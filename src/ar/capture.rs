@@ -16,7 +16,7 @@ use gstreamer_app as gst_app;
 use gstreamer_video as gst_video;
 use gstreamer_video::prelude::*;
 
-use super::source::{Frame, FrameSource};
+use crate::ar::source::{Frame, FrameSource};
 
 /// Where the frames come from.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -310,7 +310,7 @@ pub fn is_numbered(pattern: &str) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::ar::capture::*;
 
     #[test]
     fn sources_and_patterns_parse() {

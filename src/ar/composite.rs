@@ -272,7 +272,7 @@ pub fn estimate_exposure(pairs: impl IntoIterator<Item = ([u8; 3], Vec3)>) -> Op
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::ar::composite::*;
     use crate::shading::srgb_encode;
 
     #[test]

@@ -123,7 +123,7 @@ pub fn symmetric_eigen<const N: usize>(mut a: [[f64; N]; N]) -> ([f64; N], [[f64
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::ar::homography::*;
 
     #[test]
     fn a_known_homography_is_recovered_from_its_points() {

@@ -13,7 +13,7 @@
 
 use glam::{DMat3, DVec2, DVec3};
 
-use super::homography;
+use crate::ar::homography;
 
 /// A pinhole camera, in pixels (points are undistorted before they get here).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -386,7 +386,7 @@ fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::ar::pose::*;
 
     struct Noise(u64);
     impl Noise {

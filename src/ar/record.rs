@@ -9,7 +9,7 @@ use gstreamer::prelude::*;
 use gstreamer_app as gst_app;
 use gstreamer_video as gst_video;
 
-use super::capture::{bus_error, launch, require};
+use crate::ar::capture::{bus_error, launch, require};
 
 pub struct VideoWriter {
     path: PathBuf,

@@ -11,7 +11,7 @@
 
 use glam::{DMat3, DVec3};
 
-use crate::scene::Camera;
+use crate::camera::Camera;
 use crate::shading::srgb_decode;
 use crate::sky::model::{Sky, SkyModel, SkySettings};
 use crate::sun::SunPosition;
@@ -170,7 +170,7 @@ pub fn fit(samples: &[SkySample], model: SkyModel, ground_albedo: f64, sun: &Sun
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::ar::sky_fit::*;
 
     /// Samples of the model itself at turbidity `t`, seen through gains `k`, some replaced by
     /// "cloud" (grey, bright).

@@ -8,9 +8,9 @@ use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
-use super::calibration::Distortion;
-use super::pose::{Intrinsics, Pose};
-use super::tags::{render_view, Board};
+use crate::ar::calibration::Distortion;
+use crate::ar::pose::{Intrinsics, Pose};
+use crate::ar::tags::{render_view, Board};
 
 /// One frame: 8-bit RGB rows, its time from the start of the source, the pixel format the
 /// source delivered it in (before conversion to RGB), and (test source) the true pose of the
@@ -65,7 +65,7 @@ pub fn open(
 
 #[cfg(feature = "capture")]
 fn open_capture(spec: &str, lock_exposure: bool) -> Result<Box<dyn FrameSource>, String> {
-    use super::capture::{is_numbered, Capture, GstSource};
+    use crate::ar::capture::{is_numbered, Capture, GstSource};
     let capture = match spec.strip_prefix("images:") {
         Some(p) if is_numbered(p) => Capture::Numbered(p.to_string()),
         Some(p) => return Err(format!("--source images:{p}: expected one %d or %0Nd in the file name, or a *")),
@@ -126,7 +126,7 @@ impl ImageSequence {
 impl FrameSource for ImageSequence {
     fn next_frame(&mut self) -> Result<Option<Frame>, String> {
         let Some(path) = self.paths.get(self.next) else { return Ok(None) };
-        let image = super::detect::read_image(path)?.into_rgb8();
+        let image = crate::ar::detect::read_image(path)?.into_rgb8();
         let frame = Frame {
             index: self.next,
             timestamp_s: self.next as f64 / self.fps,

@@ -4,7 +4,7 @@
 
 use glam::{DVec2, DVec3};
 
-use super::pose::{tag_corners, Intrinsics, Pose};
+use crate::ar::pose::{tag_corners, Intrinsics, Pose};
 
 /// One tag's cells, row by row from the top, `true` white; `width` cells a side (for
 /// tag36h11: 10, a white border around the 8-cell black-bordered square the tag's size names).
@@ -155,7 +155,7 @@ pub fn render_view(
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::ar::tags::*;
     use crate::ar::detect::{detect_grey, DetectOptions};
     use crate::ar::pose;
 

@@ -5,7 +5,7 @@
 
 use glam::DQuat;
 
-use super::pose::{self, Candidates, Fit, Pose};
+use crate::ar::pose::{self, Candidates, Fit, Pose};
 
 #[derive(Debug, Clone)]
 pub struct PoseTracker {
@@ -56,7 +56,7 @@ fn blend(last: &Pose, fit: &Fit, weight: f64) -> Pose {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::ar::tracker::*;
     use crate::ar::pose::{estimate, tag_corners, Intrinsics};
     use glam::{DVec2, DVec3};
 

@@ -9,9 +9,9 @@
 
 use glam::{DMat3, DVec2, DVec3};
 
-use super::pose::{Intrinsics, Pose};
+use crate::ar::pose::{Intrinsics, Pose};
 use crate::scene::ar_settings::MarkerDesc;
-use crate::scene::Camera;
+use crate::camera::Camera;
 
 /// Marker frame to scene space (a rotation; the origins coincide).
 pub fn marker_to_scene(marker: &MarkerDesc, north_heading_deg: f64) -> DMat3 {
@@ -86,7 +86,7 @@ pub fn scale_intrinsics(k: &Intrinsics, calibrated: (f64, f64), width: u32, heig
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::ar::view::*;
 
     #[test]
     fn a_scene_camera_becomes_a_pose_and_back() {

@@ -1,6 +1,6 @@
 use std::sync::Arc;
 
-use super::DeviceArgs;
+use crate::cli::DeviceArgs;
 use crate::gpu::{device::list_devices, Instance, ValidationSettings};
 
 pub fn run(args: DeviceArgs) -> Result<(), String> {

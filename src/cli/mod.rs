@@ -1,23 +1,13 @@
 //! The command line: `daylit render`, `daylit info`, `daylit bench`.
 
 mod ar;
-mod ar_clip;
-mod ar_run;
-mod ar_window;
 pub(crate) mod batch;
 mod bench;
-mod bench_shadows;
-mod bench_sky;
-mod bench_sky_light;
-mod bench_sun;
-mod bench_sun_series;
-mod bench_volumes;
 mod info;
 mod render;
 pub mod report;
 pub(crate) mod sky;
 pub(crate) mod sun;
-mod sun_batch;
 mod view;
 
 use std::path::PathBuf;

@@ -1,11 +1,11 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::{parse_aovs, report, scene_path, Backend, DeviceArgs};
+use crate::cli::{parse_aovs, report, scene_path, Backend, DeviceArgs};
 use crate::cpu::path::PathSettings;
-use crate::cpu::shadow::SunSampling;
+use crate::renderer::shadows::truth::SunSampling;
 use crate::cpu::CpuRenderer;
-use crate::frame::FrameImages;
+use crate::renderer::frame::images::FrameImages;
 use crate::gpu::{Device, GpuError, Instance, ValidationSettings};
 use crate::profile::Profiler;
 use crate::renderer::GpuRenderer;
@@ -113,7 +113,7 @@ pub fn load_scene(path: &Path, o: &SceneOverrides) -> Result<Scene, String> {
         scene.relight();
     }
     if scene.file.shadows.technique == crate::scene::ShadowTechnique::Volumes {
-        for line in crate::volumes::mesh::describe(&scene.volume_mesh()) {
+        for line in crate::renderer::shadows::volumes::twin::mesh::describe(&scene.volume_mesh()) {
             eprintln!("{line}");
         }
     }
@@ -213,7 +213,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
         Backend::Cpu => {
             let sun = match args.sun.unwrap_or(SunModel::Point) {
                 SunModel::Point => SunSampling::Point,
-                SunModel::Disc => SunSampling::Disc { strata: crate::cpu::shadow::DISC_STRATA, seed: 1 },
+                SunModel::Disc => SunSampling::Disc { strata: crate::renderer::shadows::truth::DISC_STRATA, seed: 1 },
             };
             if args.gi == Some(GiMode::Path) {
                 let settings =
@@ -242,7 +242,7 @@ fn path_trace(
     profiler: &mut Profiler,
 ) -> Result<FrameImages, String> {
     let cpu = profiler.cpu("cpu build bvh", |_| CpuRenderer::new(scene));
-    let bar = super::bench::progress(scene.camera.height as u64, "path tracing rows");
+    let bar = crate::cli::bench::progress(scene.camera.height as u64, "path tracing rows");
     let tick = || bar.inc(1);
     let result = cpu.path_trace(scene, aovs, settings, &tick, profiler);
     bar.finish_and_clear();
@@ -266,7 +266,7 @@ pub fn render_cpu(
     profiler: &mut Profiler,
 ) -> Result<FrameImages, String> {
     let cpu = profiler.cpu("cpu build bvh", |_| CpuRenderer::new(scene));
-    let bar = super::bench::progress(frames as u64, "cpu frames");
+    let bar = crate::cli::bench::progress(frames as u64, "cpu frames");
     let mut frame = profiler.cpu("cpu frame", |p| cpu.render_with(scene, aovs, sun, p));
     bar.inc(1);
     for i in 1..frames {

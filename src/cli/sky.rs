@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use glam::DVec3;
 
-use super::batch::{self, number, Columns, Get};
+use crate::cli::batch::{self, number, Columns, Get};
 use crate::sky::colour::{linear_srgb_to_xyz, luminance};
 use crate::sky::hosek::HosekSky;
 use crate::sky::preetham::{gamma, CoefficientSet, PreethamSky};

@@ -10,8 +10,8 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::render::{check_validation, validation_for};
-use super::DeviceArgs;
+use crate::cli::render::{check_validation, validation_for};
+use crate::cli::DeviceArgs;
 use crate::profile::{Profiler, Track};
 use crate::renderer::GpuRenderer;
 use crate::scene::{Camera, Scene};
@@ -50,7 +50,7 @@ pub struct ViewArgs {
 }
 
 pub fn run(args: ViewArgs) -> Result<(), String> {
-    let path = super::scene_path(args.scene.clone());
+    let path = crate::cli::scene_path(args.scene.clone());
     let mut scene = Scene::load(&path).map_err(|e| e.to_string())?;
     let (mut window, instance, device) = crate::window::open_gpu(
         "daylit view",
@@ -79,7 +79,7 @@ fn view_loop(
     presenter: &mut Presenter,
     renderer: &mut GpuRenderer,
 ) -> Result<(), String> {
-    let resize = args.resize_at.as_deref().map(super::ar_window::parse_resize).transpose()?;
+    let resize = args.resize_at.as_deref().map(crate::cli::ar::window::parse_resize).transpose()?;
     let overlay = Overlay::new((scene.camera.height as f32 * 14.0 / 480.0).clamp(9.0, 22.0))?;
     let mut orbit = Orbit::of(scene);
     let auto_exposure = scene.lighting.exposure_scale;
@@ -109,7 +109,7 @@ fn view_loop(
                     message = format!("{} UTC, sun {el:.1} deg up", instant.format("%Y-%m-%d %H:%M"));
                 }
                 Input::NextShadowTechnique => {
-                    scene.file.shadows.technique = super::ar_run::next_technique(scene.file.shadows.technique);
+                    scene.file.shadows.technique = crate::cli::ar::run::next_technique(scene.file.shadows.technique);
                     message = format!("shadows: {:?}", scene.file.shadows.technique).to_lowercase();
                 }
                 Input::ToggleExposure => {

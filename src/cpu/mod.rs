@@ -3,8 +3,6 @@
 //! ray traced (`shadow`): the ground truth every shadow technique is measured against.
 
 pub mod path;
-pub mod shadow;
-pub mod sky_light;
 
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -17,10 +15,12 @@ use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 use rayon::prelude::*;
 
-use crate::frame::FrameImages;
+use crate::renderer::frame::images::FrameImages;
 use crate::profile::Profiler;
 use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene};
+use crate::renderer::shadows::truth;
+use crate::renderer::sky_light::twin::frame::CpuSkyLight;
 use crate::shading;
 use crate::sky::sh;
 
@@ -37,7 +37,7 @@ pub struct SurfaceSample {
     pub albedo: Vec3,
     pub depth: f32,
     /// The primary ray's length to the hit and the hit triangle's longest edge: the scales of
-    /// the hit point's rounding error (see `shadow::ray_offset`).
+    /// the hit point's rounding error (see `truth::ray_offset`).
     pub ray_length: f32,
     pub triangle_extent: f32,
     /// The hit triangle, the barycentric weights of its corners 1 and 2, and whether the ray
@@ -53,10 +53,10 @@ pub struct CpuRenderer {
     /// Per triangle: whether it occludes the sun (its object casts shadows).
     casts: Vec<bool>,
     /// Sky occlusion's elements and transfers, when the scene's sky light mode uses them.
-    sky_light: Option<sky_light::CpuSkyLight>,
+    sky_light: Option<CpuSkyLight>,
 }
 
-impl crate::skylight::radiosity::Tracer for CpuRenderer {
+impl crate::renderer::sky_light::radiosity::twin::Tracer for CpuRenderer {
     fn closest(&self, origin: Vec3, dir: Vec3) -> Option<(u32, f32, f32, bool)> {
         let (tri, _, u, v) = self.closest_hit_from(origin, dir, 0.0)?;
         let t = &self.triangles[tri];
@@ -71,7 +71,7 @@ impl crate::skylight::radiosity::Tracer for CpuRenderer {
 /// The sky's occluder: every triangle of the twin's BVH.
 struct AnyTriangle<'a>(&'a CpuRenderer);
 
-impl crate::skylight::occlusion::Occluder for AnyTriangle<'_> {
+impl crate::renderer::sky_light::occlusion::twin::Occluder for AnyTriangle<'_> {
     fn blocks(&self, origin: Vec3, dir: Vec3) -> bool {
         self.0.occluded_by_any(origin, dir, f32::INFINITY)
     }
@@ -111,7 +111,7 @@ impl CpuRenderer {
         let casts = g.triangle_object.iter().map(|&o| g.objects[o as usize].casts_shadows).collect();
         let mut twin = Self { triangles, bvh, casts, sky_light: None };
         if scene.file.sky_light.mode != SkyLightMode::Unoccluded {
-            twin.sky_light = Some(sky_light::CpuSkyLight::new(scene, &AnyTriangle(&twin), &twin));
+            twin.sky_light = Some(CpuSkyLight::new(scene, &AnyTriangle(&twin), &twin));
         }
         twin
     }
@@ -136,7 +136,7 @@ impl CpuRenderer {
     }
 
     /// Sky occlusion's elements and transfers, in the modes that use them.
-    pub fn sky_light(&self) -> Option<&sky_light::CpuSkyLight> {
+    pub fn sky_light(&self) -> Option<&CpuSkyLight> {
         self.sky_light.as_ref()
     }
 
@@ -236,7 +236,7 @@ impl CpuRenderer {
     /// Renders the scene's frame with the point sun's shadow truth. `aovs` says which AOV
     /// planes to fill.
     pub fn render(&self, scene: &Scene, aovs: &[Aov], profiler: &mut Profiler) -> FrameImages {
-        self.render_with(scene, aovs, shadow::SunSampling::Point, profiler)
+        self.render_with(scene, aovs, truth::SunSampling::Point, profiler)
     }
 
     /// Renders with the chosen sun model for the visibility truth.
@@ -244,7 +244,7 @@ impl CpuRenderer {
         &self,
         scene: &Scene,
         aovs: &[Aov],
-        sun: shadow::SunSampling,
+        sun: truth::SunSampling,
         profiler: &mut Profiler,
     ) -> FrameImages {
         let (w, h) = (scene.camera.width, scene.camera.height);
@@ -258,7 +258,7 @@ impl CpuRenderer {
         let l = &scene.lighting;
         let sun_on = l.sun_above_horizon();
         let visibility: Vec<f32> = profiler.cpu("cpu shadow rays", |_| {
-            let tracer = shadow::ShadowTracer::new(self, scene, sun);
+            let tracer = truth::ShadowTracer::new(self, scene, sun);
             samples.par_iter().enumerate().map(|(i, s)| tracer.visibility(s, i as u64)).collect()
         });
         let sky_frame =
@@ -319,11 +319,11 @@ impl CpuRenderer {
             sky_transfer: None,
             sky_lut: None,
             radiosity: sky_frame.as_ref().and_then(|f| {
-                f.bounce.as_ref().map(|b| crate::frame::RadiosityReport {
+                f.bounce.as_ref().map(|b| crate::renderer::frame::images::RadiosityReport {
                     residuals: b.residuals.clone(),
                     totals: b.totals.clone(),
                     converged: b.converged,
-                    culling: f.culling.as_deref().map(crate::skylight::culling::CullingCounts::of),
+                    culling: f.culling.as_deref().map(crate::renderer::sky_light::radiosity::culling::twin::CullingCounts::of),
                 })
             }),
             culling_flags: sky_frame.as_ref().and_then(|f| f.culling.clone()),

@@ -8,8 +8,8 @@ use std::sync::{Arc, Mutex};
 use ash::{ext, khr, vk};
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
-use super::instance::Instance;
-use super::GpuError;
+use crate::gpu::instance::Instance;
+use crate::gpu::GpuError;
 
 /// What `daylit info` prints about one device.
 #[derive(Debug, Clone)]

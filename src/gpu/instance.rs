@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex};
 
 use ash::{ext, vk};
 
-use super::GpuError;
+use crate::gpu::GpuError;
 
 pub const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 

@@ -5,8 +5,8 @@
 
 use ash::vk;
 
-use super::device::Device;
-use super::GpuError;
+use crate::gpu::device::Device;
+use crate::gpu::GpuError;
 
 fn limit(what: String, value: u64, limit: u64, limit_name: &'static str) -> Result<(), GpuError> {
     if value > limit {

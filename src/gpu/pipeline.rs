@@ -8,9 +8,9 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::Pod;
 
-use super::device::Device;
-use super::reflect::{reflect, Reflection};
-use super::GpuError;
+use crate::gpu::device::Device;
+use crate::gpu::reflect::{reflect, Reflection};
+use crate::gpu::GpuError;
 
 /// A resource for one binding of a pipeline.
 #[derive(Debug, Clone, Copy)]
@@ -161,7 +161,7 @@ impl Pipeline {
         let result = unsafe { device.raw.create_compute_pipelines(vk::PipelineCache::null(), &[info], None) };
         unsafe { device.raw.destroy_shader_module(module, None) };
         let raw = result.map_err(|(_, e)| GpuError::Vulkan(e))?[0];
-        super::commands::set_name(device, raw, name);
+        crate::gpu::commands::set_name(device, raw, name);
         Ok(Self {
             name: name.into(),
             raw,
@@ -307,7 +307,7 @@ impl Pipeline {
             }
         }
         let raw = result.map_err(|(_, e)| GpuError::Vulkan(e))?[0];
-        super::commands::set_name(device, raw, name);
+        crate::gpu::commands::set_name(device, raw, name);
         Ok(Self {
             name: name.into(),
             raw,
@@ -401,7 +401,7 @@ impl Pipeline {
 
     /// Dispatches `groups` work groups, checked against the device's limits.
     pub fn dispatch_groups(&self, cmd: vk::CommandBuffer, groups: [u32; 3]) -> Result<(), GpuError> {
-        super::limits::check_dispatch(&self.device, &self.name, groups)?;
+        crate::gpu::limits::check_dispatch(&self.device, &self.name, groups)?;
         // SAFETY: the pipeline was bound by `bind` on this command buffer.
         unsafe { self.device.raw.cmd_dispatch(cmd, groups[0], groups[1], groups[2]) };
         Ok(())

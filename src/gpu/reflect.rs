@@ -118,12 +118,12 @@ pub fn reflect(spirv: &[u32]) -> Result<Reflection, String> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::gpu::reflect::*;
     use crate::gpu::shaders;
 
     #[test]
     fn compute_shader_reflects_bindings_push_constants_and_local_size() {
-        let r = reflect(shaders::SUN_SHADING_COMP).unwrap();
+        let r = reflect(shaders::LIGHTING_SUN_SHADING_COMP).unwrap();
         assert_eq!(r.stage, vk::ShaderStageFlags::COMPUTE);
         assert_eq!(r.workgroup_size, [8, 8, 1]);
         assert_eq!(r.push_constant_size, 48);

@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::device::Device;
-use super::GpuError;
+use crate::gpu::device::Device;
+use crate::gpu::GpuError;
 
 pub struct TimestampPool {
     pool: vk::QueryPool,

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use ash::vk;
 
-use super::{Access, ResourceDecl, ResourceDesc, ResourceId};
+use crate::graph::{Access, ResourceDecl, ResourceDesc, ResourceId};
 
 /// One barrier before a pass. For buffers the layouts are `UNDEFINED` and ignored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

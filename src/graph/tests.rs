@@ -1,6 +1,6 @@
 use ash::vk;
 
-use super::*;
+use crate::graph::*;
 
 fn rgba(g: &mut GraphBuilder<()>, name: &str) -> ResourceId {
     g.image(name, 8, 8, vk::Format::R32G32B32A32_SFLOAT)

@@ -81,7 +81,7 @@ pub fn write_with(path: &Path, f: impl FnOnce(&mut BufWriter<File>) -> Result<()
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::output::atomic::*;
 
     #[test]
     fn a_failed_write_leaves_the_old_file_and_no_temporary() {

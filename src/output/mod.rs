@@ -7,7 +7,7 @@ use std::path::Path;
 
 use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, WritableImage};
 
-use crate::frame::FrameImages;
+use crate::renderer::frame::images::FrameImages;
 
 /// Refuses to write an image with NaN or Inf in it: a renderer that produced one has a bug, and
 /// writing it would hide that.

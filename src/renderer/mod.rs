@@ -2,14 +2,9 @@
 //! compiles it, binds physical resources and records it. See `executor` for the frame loop.
 
 pub mod ar;
-pub mod compute_pass;
-pub mod context;
-mod executor;
+pub mod frame;
 pub mod gbuffer;
 pub mod lighting;
-pub mod radiosity;
-pub mod radiosity_culling;
-pub mod readback;
 pub mod shadows;
 pub mod sky;
 pub mod sky_light;
@@ -23,9 +18,11 @@ use crate::graph::{CompiledGraph, Effect, EffectPolicy, GraphBuilder};
 use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene, Vertex};
 
-use context::RecordCtx;
-pub use executor::FrameContext;
-use readback::{Readback, ReadbackKind};
+use frame::compute_pass;
+use frame::context::RecordCtx;
+pub use frame::executor::FrameContext;
+use frame::readback::{self, Readback, ReadbackKind};
+use sky_light::radiosity;
 
 pub struct Pipelines {
     pub gbuffer: Pipeline,
@@ -89,10 +86,10 @@ impl Pipelines {
             sky_sh: compute("sky-sh", shaders::SKY_SH_COMP)?,
             sky_sh_lut: compute("sky-sh-lut", shaders::SKY_SH_LUT_COMP)?,
             sky_lut: compute("sky-lut", shaders::SKY_LUT_COMP)?,
-            ambient_light: compute("ambient-light", shaders::AMBIENT_LIGHT_COMP)?,
-            sun_shading: compute("sun-shading", shaders::SUN_SHADING_COMP)?,
-            tonemap: compute("tonemap", shaders::TONEMAP_COMP)?,
-            clear_image: compute("clear-image", shaders::CLEAR_IMAGE_COMP)?,
+            ambient_light: compute("ambient-light", shaders::LIGHTING_AMBIENT_LIGHT_COMP)?,
+            sun_shading: compute("sun-shading", shaders::LIGHTING_SUN_SHADING_COMP)?,
+            tonemap: compute("tonemap", shaders::LIGHTING_TONEMAP_COMP)?,
+            clear_image: compute("clear-image", shaders::FRAME_CLEAR_IMAGE_COMP)?,
             visibility_facing: compute("visibility-facing", shaders::SHADOWS_VISIBILITY_FACING_COMP)?,
             volumes: shadows::volumes::VolumePipelines::new(device)?,
             maps: shadows::maps::MapPipelines::new(device)?,

@@ -132,7 +132,7 @@ pub struct SceneFile {
     #[serde(default)]
     pub output: OutputDesc,
     /// Augmented reality: the ground marker, the camera, time and exposure (`daylit ar`).
-    pub ar: Option<super::ar_settings::ArDesc>,
+    pub ar: Option<crate::scene::ar_settings::ArDesc>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -314,8 +314,8 @@ impl Default for SkyDesc {
     }
 }
 
-pub use super::shadow_settings::{ShadowTechnique, ShadowsDesc, SilhouetteMethod, VolumeCounting};
-pub use super::sky_light_settings::{CullingMask, SkyLightDesc, SkyLightMode};
+pub use crate::scene::shadow_settings::{ShadowTechnique, ShadowsDesc, SilhouetteMethod, VolumeCounting};
+pub use crate::scene::sky_light_settings::{CullingMask, SkyLightDesc, SkyLightMode};
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]

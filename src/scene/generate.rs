@@ -6,7 +6,7 @@
 use glam::Vec3;
 use serde::Deserialize;
 
-use super::geometry::{smooth_normals, MeshData};
+use crate::scene::geometry::{smooth_normals, MeshData};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -175,7 +175,7 @@ pub fn append_box(mesh: &mut MeshData, min: Vec3, size: Vec3, albedo: Vec3) {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::scene::generate::*;
 
     fn outward(mesh: &MeshData, centre: Vec3) -> bool {
         mesh.indices.chunks_exact(3).all(|t| {

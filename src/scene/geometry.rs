@@ -238,7 +238,7 @@ pub fn smooth_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::scene::geometry::*;
 
     #[test]
     fn degenerate_triangles_and_bad_normals_never_give_nan_normals() {

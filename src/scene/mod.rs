@@ -2,7 +2,6 @@
 //! its glTF objects loaded and flattened into world space. Backend-neutral.
 
 pub mod ar_settings;
-pub mod camera;
 pub mod description;
 pub mod generate;
 pub mod geometry;
@@ -16,7 +15,7 @@ use std::path::{Path, PathBuf};
 use chrono::{DateTime, Utc};
 use glam::{DMat4, DQuat, DVec3, Mat4, Vec3};
 
-pub use camera::Camera;
+pub use crate::camera::Camera;
 pub use description::{SceneFile, ShadowTechnique, SilhouetteMethod};
 pub use geometry::{SceneGeometry, Vertex};
 
@@ -184,8 +183,8 @@ pub struct Scene {
     pub geometry: SceneGeometry,
     pub aovs: Vec<Aov>,
     /// The casters welded with their extended edges, built on first use (shadow volumes).
-    volume_mesh: std::sync::OnceLock<std::sync::Arc<crate::volumes::VolumeMesh>>,
-    sky_geometry: std::sync::OnceLock<std::sync::Arc<crate::skylight::SkyGeometry>>,
+    volume_mesh: std::sync::OnceLock<std::sync::Arc<crate::renderer::shadows::volumes::twin::VolumeMesh>>,
+    sky_geometry: std::sync::OnceLock<std::sync::Arc<crate::renderer::sky_light::twin::SkyGeometry>>,
     /// A hash of the geometry (the renderer's "nothing changed" test), computed once.
     geometry_hash: std::sync::OnceLock<u64>,
 }
@@ -250,8 +249,8 @@ impl Scene {
     }
 
     /// The casters as shadow volumes need them (welded, with extended edges), built once.
-    pub fn volume_mesh(&self) -> std::sync::Arc<crate::volumes::VolumeMesh> {
-        self.volume_mesh.get_or_init(|| std::sync::Arc::new(crate::volumes::VolumeMesh::build(&self.geometry))).clone()
+    pub fn volume_mesh(&self) -> std::sync::Arc<crate::renderer::shadows::volumes::twin::VolumeMesh> {
+        self.volume_mesh.get_or_init(|| std::sync::Arc::new(crate::renderer::shadows::volumes::twin::VolumeMesh::build(&self.geometry))).clone()
     }
 
     /// Replaces the geometry (tests that build meshes in code); the derived meshes follow.
@@ -277,11 +276,11 @@ impl Scene {
 
     /// The sky light's receiver elements and occluder BVH (built on first use, at
     /// `[sky_light] patch_size_m`).
-    pub fn sky_geometry(&self) -> std::sync::Arc<crate::skylight::SkyGeometry> {
+    pub fn sky_geometry(&self) -> std::sync::Arc<crate::renderer::sky_light::twin::SkyGeometry> {
         self.sky_geometry
             .get_or_init(|| {
                 let patch = self.file.sky_light.patch_size_m as f32;
-                std::sync::Arc::new(crate::skylight::SkyGeometry::build(&self.geometry, patch))
+                std::sync::Arc::new(crate::renderer::sky_light::twin::SkyGeometry::build(&self.geometry, patch))
             })
             .clone()
     }

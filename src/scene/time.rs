@@ -3,7 +3,7 @@
 use chrono::{DateTime, LocalResult, NaiveDateTime, TimeZone, Utc};
 use chrono_tz::Tz;
 
-use super::description::TimeDesc;
+use crate::scene::description::TimeDesc;
 
 /// Parses the `[time]` table. Errors name the key and the value that was wrong.
 pub fn resolve(desc: &TimeDesc) -> Result<DateTime<Utc>, String> {

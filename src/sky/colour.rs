@@ -49,7 +49,7 @@ pub fn gamut_map_constant_luminance(rgb: DVec3) -> DVec3 {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::sky::colour::*;
 
     #[test]
     fn gamut_mapping_keeps_luminance_and_removes_negatives() {

@@ -15,7 +15,7 @@
 
 use glam::{DVec3, Vec3};
 
-use super::model::Sky;
+use crate::sky::model::Sky;
 
 /// The LUT's size unless `[sky] lut_size` says otherwise.
 pub const DEFAULT_SIZE: [u32; 2] = [256, 128];
@@ -105,7 +105,7 @@ pub struct LutError {
 }
 
 pub fn error(lut: &SkyLut, sky: &Sky, samples: u32) -> LutError {
-    let lum = |c: DVec3| super::colour::luminance(c);
+    let lum = |c: DVec3| crate::sky::colour::luminance(c);
     let mut acc = [(0.0f64, 0.0f64, 0u32); 3];
     let mut all = (0.0f64, 0.0f64, 0u32);
     let n = samples.max(8);
@@ -146,7 +146,7 @@ pub fn error(lut: &SkyLut, sky: &Sky, samples: u32) -> LutError {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::sky::lut::*;
     use crate::sky::model::{SkyModel, SkySettings};
     use crate::sun::SunPosition;
 

@@ -17,9 +17,9 @@
 
 use glam::DVec3;
 
-use super::colour::gamut_map_constant_luminance;
-use super::hosek::{self, HosekSky};
-use super::preetham::{CoefficientSet, PreethamSky};
+use crate::sky::colour::gamut_map_constant_luminance;
+use crate::sky::hosek::{self, HosekSky};
+use crate::sky::preetham::{CoefficientSet, PreethamSky};
 use crate::sun::SunPosition;
 
 /// Night-sky radiance in kcd/m² (a moonless sky is 0.2-1 mcd/m²), slightly blue.

@@ -9,7 +9,7 @@
 
 use glam::DVec3;
 
-use super::colour::{xyy_to_xyz, xyz_to_linear_srgb};
+use crate::sky::colour::{xyy_to_xyz, xyz_to_linear_srgb};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -182,7 +182,7 @@ pub fn gamma(theta_view: f64, theta_sun: f64, dphi: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::sky::preetham::*;
 
     #[test]
     fn check_value_from_the_notes_for_both_sets() {

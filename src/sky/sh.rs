@@ -62,7 +62,7 @@ pub fn irradiance(c: &[DVec3; 9], n: DVec3) -> DVec3 {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::sky::sh::*;
 
     #[test]
     fn uniform_upper_hemisphere_gives_pi_on_an_upward_surface() {

@@ -7,8 +7,8 @@
 use chrono::{DateTime, Duration, LocalResult, NaiveDate, NaiveTime, TimeZone, Utc};
 use chrono_tz::Tz;
 
-use super::spa;
-use super::Site;
+use crate::sun::spa;
+use crate::sun::Site;
 
 pub const SUNRISE_ELEVATION_DEG: f64 = -0.8333;
 pub const CIVIL_TWILIGHT_ELEVATION_DEG: f64 = -6.0;
@@ -161,7 +161,7 @@ pub fn events_on_local_date(site: &Site, zone: Tz, date: NaiveDate, delta_t_s: f
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::sun::events::*;
 
     fn day(lat: f64, lon: f64, tz: &str, date: &str) -> SunEvents {
         let site = Site::new(lat, lon, 0.0).unwrap();

@@ -216,7 +216,7 @@ pub fn enu_to_scene(v: DVec3, north_heading_deg: f64) -> DVec3 {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::sun::*;
     use chrono::TimeZone;
 
     #[test]

@@ -7,7 +7,7 @@
 
 use chrono::{DateTime, Datelike, Duration, Timelike, Utc};
 
-use super::{Site, SunPosition};
+use crate::sun::{Site, SunPosition};
 
 /// Solar time in hours and the day of year it falls on, for a UTC instant at a longitude:
 /// t_std + (L - SM)/15 is the same as UTC + L/15, so no standard meridian is needed.
@@ -49,7 +49,7 @@ pub fn printed_azimuth_deg(site: &Site, when: &DateTime<Utc>) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::sun::preetham::*;
     use chrono::TimeZone;
 
     #[test]

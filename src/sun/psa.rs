@@ -3,7 +3,7 @@
 
 use chrono::{DateTime, Datelike, Timelike, Utc};
 
-use super::{Site, SunPosition};
+use crate::sun::{Site, SunPosition};
 
 const EARTH_MEAN_RADIUS_KM: f64 = 6371.01;
 const ASTRONOMICAL_UNIT_KM: f64 = 149_597_890.0;

@@ -24,7 +24,7 @@ use chrono::{DateTime, Utc};
 use solar_positioning::time::JulianDate;
 use solar_positioning::{Location, PreparedPositions, SolarPositions};
 
-use super::{Atmosphere, Site, SunPosition};
+use crate::sun::{Atmosphere, Site, SunPosition};
 
 /// Node spacing, days (see the module's error bound).
 pub const NODE_SPACING_DAYS: f64 = 0.25;
@@ -151,7 +151,7 @@ pub fn site_part_with(terms: &SiteTerms, t: &TimePart, atmosphere: &Atmosphere) 
     let azimuth_deg = if azimuth_deg >= 360.0 { azimuth_deg - 360.0 } else { azimuth_deg };
     SunPosition {
         zenith_deg,
-        apparent_zenith_deg: zenith_deg - super::spa_refraction_deg(90.0 - zenith_deg, atmosphere),
+        apparent_zenith_deg: zenith_deg - crate::sun::spa_refraction_deg(90.0 - zenith_deg, atmosphere),
         azimuth_deg,
     }
 }
@@ -260,7 +260,7 @@ impl SunSeries {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::sun::series::*;
     use crate::sun::{angular_distance_deg, spa};
 
     fn instant(jd: f64) -> DateTime<Utc> {

@@ -6,7 +6,7 @@
 
 use glam::DVec3;
 
-use super::{enu_to_scene, SunPosition};
+use crate::sun::{enu_to_scene, SunPosition};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GroundShadow {
@@ -51,7 +51,7 @@ pub fn facade_angles(sun: &SunPosition, facade_azimuth_deg: f64) -> FacadeAngles
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::sun::shadow::*;
 
     #[test]
     fn pole_at_45_degrees_casts_its_own_height_away_from_the_sun() {

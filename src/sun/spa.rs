@@ -6,7 +6,7 @@
 use chrono::{DateTime, Utc};
 use solar_positioning::{Location, SolarPositions};
 
-use super::{Atmosphere, Site, SunPosition};
+use crate::sun::{Atmosphere, Site, SunPosition};
 
 pub fn position(site: &Site, when: &DateTime<Utc>, atmosphere: &Atmosphere) -> Result<SunPosition, String> {
     let location = Location { latitude: site.latitude, longitude: site.longitude };
@@ -24,7 +24,7 @@ fn refracted(geometric: &solar_positioning::SolarPosition, atmosphere: &Atmosphe
     let zenith = geometric.zenith_angle();
     SunPosition {
         zenith_deg: zenith,
-        apparent_zenith_deg: zenith - super::spa_refraction_deg(90.0 - zenith, atmosphere),
+        apparent_zenith_deg: zenith - crate::sun::spa_refraction_deg(90.0 - zenith, atmosphere),
         azimuth_deg: geometric.azimuth(),
     }
 }

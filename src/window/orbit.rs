@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use super::Input;
+use crate::window::Input;
 use crate::scene::Scene;
 
 /// The camera circling the scene camera's target.

@@ -71,7 +71,7 @@ impl Overlay {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::window::overlay::*;
 
     #[test]
     fn text_lightens_a_darkened_box_and_leaves_the_rest() {

@@ -506,7 +506,7 @@ impl Drop for Presenter {
 
 #[cfg(test)]
 mod tests {
-    use super::fit;
+    use crate::window::present::fit;
 
     #[test]
     fn a_frame_fits_the_window_with_its_aspect_kept() {

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use daylit::scene::camera::Camera;
+use daylit::camera::Camera;
 use daylit::scene::description::CameraDesc;
 use daylit::scene::generate::append_box;
 use daylit::scene::geometry::{smooth_normals, MeshData, SceneGeometry};

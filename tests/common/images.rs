@@ -1,6 +1,6 @@
 //! Image comparisons the sky-light tests share.
 
-use daylit::frame::FrameImages;
+use daylit::renderer::frame::images::FrameImages;
 use daylit::scene::Aov;
 
 pub fn luminance(p: &[f32; 4]) -> f64 {

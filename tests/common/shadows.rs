@@ -2,9 +2,9 @@
 
 #![allow(dead_code)]
 
-use daylit::cpu::shadow::SunSampling;
+use daylit::renderer::shadows::truth::SunSampling;
 use daylit::cpu::CpuRenderer;
-use daylit::frame::FrameImages;
+use daylit::renderer::frame::images::FrameImages;
 use daylit::profile::Profiler;
 use daylit::renderer::GpuRenderer;
 use daylit::scene::{Aov, Scene};

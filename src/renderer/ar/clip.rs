@@ -12,12 +12,12 @@ use std::sync::Arc;
 
 use glam::{DMat3, DVec2, Vec3};
 
-use super::{with_objects, RenderedScene};
+use crate::renderer::ar::{with_objects, RenderedScene};
 use crate::ar::pose::{Intrinsics, Pose};
 use crate::ar::source::ClipRenderer;
 use crate::ar::tags::Board;
 use crate::ar::view::{camera_from_pose, ground_point, to_marker_plane};
-use crate::frame::FrameImages;
+use crate::renderer::frame::images::FrameImages;
 use crate::gpu::Device;
 use crate::profile::Profiler;
 use crate::scene::{Aov, Scene};

@@ -12,13 +12,13 @@ pub mod clip;
 use std::sync::Arc;
 
 use crate::ar::composite::Rendering;
-use crate::frame::FrameImages;
+use crate::renderer::frame::images::FrameImages;
 use crate::gpu::Device;
 use crate::profile::Profiler;
 use crate::scene::description::ObjectDesc;
 use crate::scene::{Aov, Camera, Scene};
 
-use super::GpuRenderer;
+use crate::renderer::GpuRenderer;
 
 /// The scene's description with `objects` in place of its `[[object]]`s, the camera kept.
 pub fn with_objects(scene: &Scene, objects: Vec<ObjectDesc>) -> Result<Scene, String> {

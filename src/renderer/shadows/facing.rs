@@ -6,10 +6,10 @@ use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
 
-use super::super::compute_pass::{self, Dispatch};
-use super::super::context::RecordCtx;
-use super::super::gbuffer::Gbuffer;
-use super::super::Pipelines;
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::gbuffer::Gbuffer;
+use crate::renderer::Pipelines;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 

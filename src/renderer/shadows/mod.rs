@@ -11,13 +11,14 @@
 pub mod facing;
 pub mod maps;
 pub mod projection;
+pub mod truth;
 pub mod volumes;
 
 use std::sync::Arc;
 
-use super::context::RecordCtx;
-use super::gbuffer::Gbuffer;
-use super::Pipelines;
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::gbuffer::Gbuffer;
+use crate::renderer::Pipelines;
 use crate::graph::{EffectPolicy, GraphBuilder, ResourceId};
 use crate::scene::{Scene, ShadowTechnique};
 
@@ -27,7 +28,7 @@ pub const VISIBILITY_FORMAT: ash::vk::Format = ash::vk::Format::R32_SFLOAT;
 #[derive(Default)]
 pub struct ShadowPlan {
     pub uploads: Vec<(ResourceId, Vec<u8>)>,
-    pub readbacks: Vec<super::readback::Readback>,
+    pub readbacks: Vec<crate::renderer::frame::readback::Readback>,
 }
 
 /// Declares the visibility image and the passes that fill it; returns the image. Scene
@@ -37,9 +38,9 @@ pub fn add(
     scene: &Scene,
     pipes: Option<&Arc<Pipelines>>,
     gb: &Gbuffer,
-    geometry: &super::gbuffer::GeometryIds,
-    imports: &mut Vec<(ResourceId, super::SceneBuffer)>,
-    captures: super::Captures,
+    geometry: &crate::renderer::gbuffer::GeometryIds,
+    imports: &mut Vec<(ResourceId, crate::renderer::SceneBuffer)>,
+    captures: crate::renderer::Captures,
 ) -> (ResourceId, ShadowPlan) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let visibility = g.image("visibility", w, h, VISIBILITY_FORMAT);

@@ -171,7 +171,7 @@ fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::scene::gltf::container::*;
 
     fn glb(chunks: &[(u32, &[u8])]) -> Vec<u8> {
         let mut body = Vec::new();

@@ -20,7 +20,7 @@ use ::gltf::json::validation::Checked;
 use ::gltf::json::Root;
 use glam::{Mat4, Quat, Vec3};
 
-use super::geometry::{smooth_normals, MeshData};
+use crate::scene::geometry::{smooth_normals, MeshData};
 use accessor::Expect;
 use container::ExternalFiles;
 

@@ -5,11 +5,11 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, DVec4, Vec3};
 
-use super::Plan;
+use crate::renderer::shadows::maps::Plan;
 use crate::scene::Scene;
-use crate::shadowmap::frusta::{fit, FitInput, FitSettings, Fitted};
-use crate::shadowmap::kernels::poisson_disc;
-use crate::shadowmap::moments::{max_exponent, msm_bias};
+use crate::renderer::shadows::maps::twin::frusta::{fit, FitInput, FitSettings, Fitted};
+use crate::renderer::shadows::maps::twin::kernels::poisson_disc;
+use crate::renderer::shadows::maps::twin::moments::{max_exponent, msm_bias};
 
 /// Mirrors `MapCascade`.
 #[repr(C)]
@@ -60,7 +60,7 @@ pub fn fit_input(scene: &Scene) -> FitInput {
     FitInput {
         to_sun: scene.lighting.sun_direction.0,
         casters,
-        receivers: crate::volumes::receivers_in_view(scene),
+        receivers: crate::renderer::shadows::volumes::twin::receivers_in_view(scene),
         view_depths,
     }
 }

@@ -20,6 +20,7 @@ pub mod msm;
 pub mod pcf;
 pub mod pcss;
 pub mod ssm;
+pub mod twin;
 pub mod vsm;
 
 use std::sync::Arc;
@@ -27,16 +28,16 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use super::super::compute_pass::{self, Dispatch};
-use super::super::context::RecordCtx;
-use super::super::gbuffer::{Gbuffer, GeometryIds};
-use super::super::Pipelines;
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::gbuffer::{Gbuffer, GeometryIds};
+use crate::renderer::Pipelines;
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::{shaders, Device, GpuError};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::{Scene, ShadowTechnique, Vertex};
-use crate::shadowmap::filter::{layer_blocks, MomentKind};
-use crate::shadowmap::moments::MomentFormat;
+use crate::renderer::shadows::maps::twin::filter::{layer_blocks, MomentKind};
+use crate::renderer::shadows::maps::twin::moments::MomentFormat;
 
 pub const DEPTH_ATLAS_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
 pub const DEPTH_BUFFER_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -242,8 +243,8 @@ pub fn add(
     pipes: Option<&Arc<Pipelines>>,
     targets: MapTargets,
     plan: Plan,
-    captures: super::super::Captures,
-) -> (Vec<(ResourceId, Vec<u8>)>, Vec<super::super::readback::Readback>) {
+    captures: crate::renderer::Captures,
+) -> (Vec<(ResourceId, Vec<u8>)>, Vec<crate::renderer::frame::readback::Readback>) {
     let MapTargets { gbuffer: gb, geometry, visibility } = targets;
     let s = &scene.file.shadows;
     let fitted = frame::fitted(scene, &plan);
@@ -350,7 +351,7 @@ pub fn add(
     }
     let mut readbacks = Vec::new();
     if captures.shadow_maps {
-        use super::super::readback::{self as rb, ReadbackKind};
+        use crate::renderer::frame::readback::{self as rb, ReadbackKind};
         readbacks.push(rb::add(g, ReadbackKind::ShadowDepthAtlas, atlas));
         if plan.moments.is_some() {
             readbacks.push(rb::add(g, ReadbackKind::ShadowMoments, technique_input));
@@ -389,7 +390,7 @@ fn add_depth_pass(
     atlas: ResourceId,
     depth_buffer: ResourceId,
     plan: &Plan,
-    fitted: &crate::shadowmap::frusta::Fitted,
+    fitted: &crate::renderer::shadows::maps::twin::frusta::Fitted,
 ) {
     let (vb, ib) = (geometry.vertices, geometry.indices);
     let pass = g

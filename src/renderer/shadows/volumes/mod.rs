@@ -11,10 +11,11 @@
 //!    two-sided increment/decrement-and-wrap, against its depth.
 //! 6. `stencil-readout`, `volume-resolve`: stencil to the `visibility` image.
 //!
-//! The CPU twins of every step are in `crate::volumes`; the frame's counters are read back so
+//! The CPU twins of every step are in `crate::renderer::shadows::volumes::twin`; the frame's counters are read back so
 //! a run reports edges tested, silhouettes found and what was drawn.
 
 pub mod stencil;
+pub mod twin;
 
 use std::sync::Arc;
 
@@ -22,18 +23,18 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
-use super::super::compute_pass::{self, Dispatch};
-use super::super::context::RecordCtx;
-use super::super::gbuffer::{self, Gbuffer};
-use super::super::readback::{self, Readback, ReadbackKind};
-use super::super::sky::NoConstants;
-use super::super::{Pipelines, SceneBuffer};
-use super::facing;
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::gbuffer::{self, Gbuffer};
+use crate::renderer::frame::readback::{self, Readback, ReadbackKind};
+use crate::renderer::sky::NoConstants;
+use crate::renderer::{Pipelines, SceneBuffer};
+use crate::renderer::shadows::facing;
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::{shaders, Device, GpuError};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::{Scene, SilhouetteMethod};
-use crate::volumes::{classify, CasterMode, FrameVolumes, VolumeMesh};
+use crate::renderer::shadows::volumes::twin::{classify, CasterMode, FrameVolumes, VolumeMesh};
 
 /// Mirrors `VolumeFrame` in `shaders/include/volumes.glsl`.
 #[repr(C)]
@@ -163,22 +164,22 @@ impl VolumePipelines {
             .map(Arc::new)
         };
         Ok(Self {
-            cull: compute("volume-cull", shaders::SHADOWS_VOLUME_CULL_COMP)?,
-            silhouette_edges: compute("silhouettes", shaders::SHADOWS_SILHOUETTE_EDGES_COMP)?,
-            silhouette_facing: compute("silhouette-facing", shaders::SHADOWS_SILHOUETTE_FACING_COMP)?,
+            cull: compute("volume-cull", shaders::SHADOWS_VOLUMES_CULL_COMP)?,
+            silhouette_edges: compute("silhouettes", shaders::SHADOWS_VOLUMES_SILHOUETTE_EDGES_COMP)?,
+            silhouette_facing: compute("silhouette-facing", shaders::SHADOWS_VOLUMES_SILHOUETTE_FACING_COMP)?,
             silhouette_triangle_edges: compute(
                 "silhouette-triangle-edges",
-                shaders::SHADOWS_SILHOUETTE_TRIANGLE_EDGES_COMP,
+                shaders::SHADOWS_VOLUMES_SILHOUETTE_TRIANGLE_EDGES_COMP,
             )?,
-            extrude_args: compute("volume-extrude-args", shaders::SHADOWS_VOLUME_EXTRUDE_ARGS_COMP)?,
-            extrude: compute("volume-extrude", shaders::SHADOWS_VOLUME_EXTRUDE_COMP)?,
-            caps: compute("volume-caps", shaders::SHADOWS_VOLUME_CAPS_COMP)?,
-            draw_args: compute("volume-draw-args", shaders::SHADOWS_VOLUME_DRAW_ARGS_COMP)?,
-            resolve: compute("volume-resolve", shaders::SHADOWS_VOLUME_RESOLVE_COMP)?,
-            sides_pass: stencil("volume-sides-depth-pass", shaders::SHADOWS_VOLUME_SIDES_VERT, stencil::depth_pass())?,
-            sides_fail: stencil("volume-sides-depth-fail", shaders::SHADOWS_VOLUME_SIDES_VERT, stencil::depth_fail())?,
-            caps_pass: stencil("volume-caps-depth-pass", shaders::SHADOWS_VOLUME_CAPS_VERT, stencil::depth_pass())?,
-            caps_fail: stencil("volume-caps-depth-fail", shaders::SHADOWS_VOLUME_CAPS_VERT, stencil::depth_fail())?,
+            extrude_args: compute("volume-extrude-args", shaders::SHADOWS_VOLUMES_EXTRUDE_ARGS_COMP)?,
+            extrude: compute("volume-extrude", shaders::SHADOWS_VOLUMES_EXTRUDE_COMP)?,
+            caps: compute("volume-caps", shaders::SHADOWS_VOLUMES_CAPS_COMP)?,
+            draw_args: compute("volume-draw-args", shaders::SHADOWS_VOLUMES_DRAW_ARGS_COMP)?,
+            resolve: compute("volume-resolve", shaders::SHADOWS_VOLUMES_RESOLVE_COMP)?,
+            sides_pass: stencil("volume-sides-depth-pass", shaders::SHADOWS_VOLUMES_SIDES_VERT, stencil::depth_pass())?,
+            sides_fail: stencil("volume-sides-depth-fail", shaders::SHADOWS_VOLUMES_SIDES_VERT, stencil::depth_fail())?,
+            caps_pass: stencil("volume-caps-depth-pass", shaders::SHADOWS_VOLUMES_CAPS_VERT, stencil::depth_pass())?,
+            caps_fail: stencil("volume-caps-depth-fail", shaders::SHADOWS_VOLUMES_CAPS_VERT, stencil::depth_fail())?,
             max_storage_range: device.info.max_storage_buffer_range as u64,
         })
     }
@@ -220,7 +221,7 @@ pub fn capacities(mesh: &VolumeMesh, max_storage_range: u64) -> (u32, u32) {
 
 /// This frame's parameters for the GPU and the same for the CPU twin.
 pub fn frame_params(scene: &Scene, mesh: &VolumeMesh, capacity: (u32, u32)) -> (VolumeFrameParams, FrameVolumes) {
-    let f = crate::volumes::frame_volumes(scene);
+    let f = crate::renderer::shadows::volumes::twin::frame_volumes(scene);
     let (to_sun, clamp) = (f.to_sun, f.clamp);
     // sizes.w: bit 0 clamps; bits 1-2 force a counting mode (the CasterMode code).
     let flags = clamp as u32 | f.force.map_or(0, |m| (m as u32) << 1);
@@ -255,7 +256,7 @@ pub fn add(
     gb: &Gbuffer,
     visibility: ResourceId,
     imports: &mut Vec<(ResourceId, SceneBuffer)>,
-    captures: super::super::Captures,
+    captures: crate::renderer::Captures,
 ) -> VolumePlan {
     let mesh = scene.volume_mesh();
     let vp = pipes.map(|p| &p.volumes);
@@ -442,8 +443,8 @@ pub fn fill_note(scene: &Scene, mesh: &VolumeMesh) -> String {
     let fill = |clamp: bool| {
         let mut s = scene.clone();
         s.file.shadows.volume_clamp = clamp;
-        let v = crate::volumes::cpu_frame(&s, mesh);
-        crate::volumes::fill::covered_pixels(&v.geometry, mesh, &v.states, s.lighting.sun_direction.0, &s.camera)
+        let v = crate::renderer::shadows::volumes::twin::cpu_frame(&s, mesh);
+        crate::renderer::shadows::volumes::twin::fill::covered_pixels(&v.geometry, mesh, &v.states, s.lighting.sun_direction.0, &s.camera)
     };
     let (clamped, infinite) = (fill(true), fill(false));
     let saved = if infinite > 0.0 { 100.0 * (1.0 - clamped / infinite) } else { 0.0 };

@@ -12,8 +12,8 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use super::super::super::context::RecordCtx;
-use super::super::super::Pipelines;
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::Pipelines;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 

@@ -1,0 +1,180 @@
+//! `daylit ar` in a window: the session's composited frames presented through the swapchain,
+//! the keys of `window::HELP`, an overlay with the frame's stage and GPU pass times. The run
+//! ends at Esc, at the end of the source, or after `--frames` frames; `--screenshot-at` and
+//! `--resize-at` script what a user would do by hand (the tests use them).
+
+use std::io::Write as _;
+use std::time::Instant;
+
+use crate::cli::ar::ArRunArgs;
+use crate::cli::ar::run::{ms_since, summary, ArFrame, ArSession, StageTimes};
+use crate::cli::render::{check_validation, validation_for};
+use crate::output::atomic::AtomicFile;
+use crate::scene::Scene;
+use crate::window::overlay::Overlay;
+use crate::window::present::{Presented, Presenter};
+use crate::window::{Input, Window};
+
+pub fn run(args: &ArRunArgs, scene: Scene) -> Result<(), String> {
+    let (w, h) = (args.width as u32, args.height as u32);
+    let (mut window, instance, device) =
+        crate::window::open_gpu("daylit ar", w, h, validation_for(&args.device), args.device.device)?;
+    let result = run_window(args, &scene, &mut window, &instance, &device);
+    drop(device);
+    check_validation(&instance)?;
+    result
+}
+
+/// `--resize-at FRAME:WxH`.
+pub fn parse_resize(s: &str) -> Result<(usize, u32, u32), String> {
+    let bad = || format!("--resize-at {s}: expected FRAME:WIDTHxHEIGHT, e.g. 60:800x600");
+    let (frame, size) = s.split_once(':').ok_or_else(bad)?;
+    let (width, height) = size.split_once('x').ok_or_else(bad)?;
+    let (frame, width, height) = (
+        frame.parse().map_err(|_| bad())?,
+        width.parse::<u32>().map_err(|_| bad())?,
+        height.parse::<u32>().map_err(|_| bad())?,
+    );
+    if !(16..=8192).contains(&width) || !(16..=8192).contains(&height) {
+        return Err(format!("--resize-at {s}: each side must be 16..8192"));
+    }
+    Ok((frame, width, height))
+}
+
+fn rgba_of(rgb: &[u8]) -> Vec<u8> {
+    rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect()
+}
+
+/// The overlay's lines: frame time, the stages, the slowest GPU passes, the last message.
+fn overlay_lines(f: &ArFrame, frame_ms: f64, present_ms: f64, paused: bool, message: &str) -> Vec<String> {
+    let t = &f.times;
+    let mut lines = vec![
+        format!("frame {:.1} ms{}", frame_ms, if paused { "  (paused)" } else { "" }),
+        format!("capture {:.1}  detect {:.1}  pose {:.2}  sky fit {:.1}", t.capture, t.detection, t.pose, t.sky_fit),
+        format!(
+            "render {:.1} (GPU {:.1})  composite {:.1}  present {:.1}",
+            t.render, t.render_gpu, t.composition, present_ms
+        ),
+    ];
+    let mut passes: Vec<(&String, &f64)> = f.passes.iter().collect();
+    passes.sort_by(|a, b| b.1.total_cmp(a.1));
+    for (name, ms) in passes.into_iter().take(6) {
+        lines.push(format!("  {name} {ms:.2} ms"));
+    }
+    if !message.is_empty() {
+        lines.push(message.to_string());
+    }
+    lines.push("H: help".into());
+    lines
+}
+
+fn run_window(
+    args: &ArRunArgs,
+    scene: &Scene,
+    window: &mut Window,
+    instance: &crate::gpu::Instance,
+    device: &std::sync::Arc<crate::gpu::Device>,
+) -> Result<(), String> {
+    let resize = args.resize_at.as_deref().map(parse_resize).transpose()?;
+    let surface = window.create_surface(instance)?;
+    let mut presenter =
+        Presenter::new(device, surface, window.framebuffer_size(), args.present).map_err(|e| e.to_string())?;
+    let mut session = ArSession::new(args, scene, device)?;
+    // 14 px at 480 rows, readable from 240 to 1080.
+    let overlay = Overlay::new((args.height as f32 * 14.0 / 480.0).clamp(9.0, 22.0))?;
+    std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
+    let out_path = args.output.join("frames.jsonl");
+    let (mut out, guard) = AtomicFile::create(&out_path)?;
+    eprintln!("daylit ar: {} from {} in a window (H for help)", session.describe(), scene.path.display());
+    let (mut shown, mut paused, mut help, mut shot_wanted) = (None::<ArFrame>, false, false, false);
+    let (mut presented, mut message, mut last_present) = (0usize, String::new(), Instant::now());
+    let mut last_present_ms = 0.0;
+    let mut stages: Vec<StageTimes> = Vec::new();
+    'frames: while presented < args.frames {
+        for input in window.poll() {
+            match input {
+                Input::Quit => break 'frames,
+                Input::Resized(w, h) => presenter.resized(w, h),
+                Input::TogglePause => paused = !paused,
+                Input::ToggleHelp => help = !help,
+                Input::Screenshot => shot_wanted = true,
+                Input::ShiftTime(minutes) => message = session.shift_time(minutes)?,
+                Input::NextShadowTechnique => {
+                    message = format!("shadows: {:?}", session.next_shadow_technique()).to_lowercase();
+                }
+                Input::ToggleExposure => {
+                    session.toggle_exposure(scene.lighting.exposure_scale);
+                    message = format!("exposure: {:?}", session.exposure_mode);
+                }
+                other @ (Input::Drag(..) | Input::Scroll(_)) => {
+                    session.adjust_pose(other);
+                }
+            }
+        }
+        if let Some((at, w, h)) = resize {
+            if presented == at {
+                window.set_size(w, h);
+            }
+        }
+        shot_wanted |= args.screenshot_at.contains(&presented);
+        let fresh = !paused || shown.is_none();
+        if fresh {
+            match session.step()? {
+                Some(f) => shown = Some(f),
+                None => break,
+            }
+        }
+        let Some(f) = shown.as_mut() else { break };
+        let mut rgba = rgba_of(&f.rgb);
+        let (w, h) = (f.frame.width as u32, f.frame.height as u32);
+        if !args.no_overlay {
+            let mut lines = overlay_lines(f, ms_since(last_present), last_present_ms, paused, &message);
+            if help {
+                lines.extend(crate::window::HELP.iter().map(|l| l.to_string()));
+            }
+            overlay.draw(&mut rgba, w, h, &lines);
+        }
+        last_present = Instant::now();
+        let t = Instant::now();
+        let (result, shot) = presenter.present(&rgba, w, h, shot_wanted).map_err(|e| e.to_string())?;
+        f.times.output = ms_since(t);
+        last_present_ms = f.times.output;
+        if let Some((sw, sh, rgb)) = shot {
+            let path = args.output.join(format!("screenshot_{presented:04}.png"));
+            crate::output::write_rgb_png(sw, sh, &rgb, &path)?;
+            eprintln!("daylit ar: screenshot {}", path.display());
+            shot_wanted = false;
+        }
+        if result == Presented::Shown {
+            if fresh {
+                let mut line = f.json(session.exposure_mode);
+                line["presented"] = presented.into();
+                line["window"] = serde_json::json!([presenter.extent.width, presenter.extent.height]);
+                writeln!(out, "{line}").map_err(|e| format!("{}: {e}", out_path.display()))?;
+                stages.push(f.times);
+            }
+            presented += 1;
+        }
+    }
+    guard.commit(out)?;
+    eprintln!(
+        "daylit ar: presented {presented} frames ({:?}); median ms: {}; wrote {}",
+        presenter.mode,
+        summary(&stages),
+        out_path.display()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::cli::ar::window::parse_resize;
+
+    #[test]
+    fn resize_scripts_are_read_and_checked() {
+        assert_eq!(parse_resize("60:800x600"), Ok((60, 800, 600)));
+        for bad in ["60", "60:800", "x:800x600", "60:8x600", "60:800x-1"] {
+            assert!(parse_resize(bad).is_err(), "{bad}");
+        }
+    }
+}

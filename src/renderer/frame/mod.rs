@@ -1,0 +1,9 @@
+//! The frame machinery every technique records through: the executor (frames in flight,
+//! transient resources, barriers, timestamps, readbacks), the recording context passes get,
+//! the compute-pass helper, readbacks, and the images a frame produces.
+
+pub mod compute_pass;
+pub mod context;
+pub(crate) mod executor;
+pub mod images;
+pub mod readback;

@@ -1,0 +1,155 @@
+//! The G-buffer pass: rasterises every object once into normal, albedo and view depth (and a
+//! reversed-Z depth buffer). Everything after it is compute over these images, the same inputs
+//! the CPU twin gets from its primary rays.
+
+use std::sync::Arc;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::Pipelines;
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::scene::Scene;
+
+/// Mirrors `shaders/include/gbuffer_constants.glsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GbufferConstants {
+    pub view_projection: [[f32; 4]; 4],
+    pub camera_position: [f32; 4],
+    pub camera_forward: [f32; 4],
+}
+
+pub const NORMAL_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+pub const ALBEDO_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+pub const VIEW_DEPTH_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
+/// Geometric normal on the camera's side, exactly the scene's f32 face normal (so sign tests
+/// against the sun match the CPU twin bit for bit); w: 1 if the surface receives shadows.
+pub const GEOMETRIC_NORMAL_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// Which triangle a pixel sees (+1; 0: none), the barycentrics of its corners 1 and 2 (f32
+/// bits) and whether it is the triangle's back: written when the sky light looks up elements.
+pub const SURFACE_FORMAT: vk::Format = vk::Format::R32G32B32A32_UINT;
+/// Reversed-Z depth with a stencil for shadow volumes to count into.
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT_S8_UINT;
+
+pub struct Gbuffer {
+    pub normal: ResourceId,
+    pub albedo: ResourceId,
+    pub view_depth: ResourceId,
+    pub geometric_normal: ResourceId,
+    pub depth: ResourceId,
+    /// The surface attachment, when the frame's sky light needs it.
+    pub surface: Option<ResourceId>,
+}
+
+pub struct GeometryIds {
+    pub vertices: ResourceId,
+    pub indices: ResourceId,
+    /// Per-triangle face normals (`SceneGeometry::face_normals`).
+    pub face_normals: ResourceId,
+    pub index_count: u32,
+}
+
+/// Declares the G-buffer pass; with `sky_triangles` (the sky light's per-triangle records) it
+/// also writes the surface attachment.
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    geo: &GeometryIds,
+    sky_triangles: Option<ResourceId>,
+) -> Gbuffer {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let gb = Gbuffer {
+        normal: g.image("normal", w, h, NORMAL_FORMAT),
+        albedo: g.image("albedo", w, h, ALBEDO_FORMAT),
+        view_depth: g.image("view-depth", w, h, VIEW_DEPTH_FORMAT),
+        geometric_normal: g.image("geometric-normal", w, h, GEOMETRIC_NORMAL_FORMAT),
+        depth: g.image("depth-buffer", w, h, DEPTH_FORMAT),
+        surface: sky_triangles.map(|_| g.image("surface", w, h, SURFACE_FORMAT)),
+    };
+    let cam = &scene.camera;
+    let constants = GbufferConstants {
+        view_projection: cam.view_projection().to_cols_array_2d(),
+        camera_position: cam.position.as_vec3().extend(1.0).to_array(),
+        camera_forward: cam.forward.as_vec3().extend(0.0).to_array(),
+    };
+    let (normal, albedo, view_depth, geometric, depth) =
+        (gb.normal, gb.albedo, gb.view_depth, gb.geometric_normal, gb.depth);
+    let (vb, ib, faces, count) = (geo.vertices, geo.indices, geo.face_normals, geo.index_count);
+    let mut pass = g
+        .pass("gbuffer", Effect::Surfaces)
+        .reads(vb, Access::VertexBuffer)
+        .reads(ib, Access::IndexBuffer)
+        .reads(faces, Access::FragmentStorageRead)
+        .writes(normal, Access::ColorAttachmentWrite)
+        .writes(albedo, Access::ColorAttachmentWrite)
+        .writes(view_depth, Access::ColorAttachmentWrite)
+        .writes(geometric, Access::ColorAttachmentWrite)
+        .writes(depth, Access::DepthAttachmentCleared);
+    let surface = gb.surface.zip(sky_triangles);
+    if let Some((image, triangles)) = surface {
+        pass = pass.reads(triangles, Access::FragmentStorageRead).writes(image, Access::ColorAttachmentWrite);
+    }
+    let Some(pipes) = pipes.cloned() else { return gb };
+    pass.record(move |ctx| {
+        let d = ctx.device.clone();
+        let cmd = ctx.cmd;
+        let extent = vk::Extent2D { width: w, height: h };
+        let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } };
+        let colour = |id| {
+            vk::RenderingAttachmentInfo::default()
+                .image_view(ctx.image(id).view)
+                .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .clear_value(clear)
+        };
+        let mut colours = vec![colour(normal), colour(albedo), colour(view_depth), colour(geometric)];
+        if let Some((image, _)) = surface {
+            colours.push(colour(image));
+        }
+        // Reversed Z: clear to 0 (infinitely far), keep the greater depth. The stencil is
+        // cleared to 0 for shadow volumes; both are kept for the passes after this one.
+        let depth_attachment = vk::RenderingAttachmentInfo::default()
+            .image_view(ctx.image(depth).view)
+            .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } });
+        let info = vk::RenderingInfo::default()
+            .render_area(extent.into())
+            .layer_count(1)
+            .color_attachments(&colours)
+            .depth_attachment(&depth_attachment)
+            .stencil_attachment(&depth_attachment);
+        let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
+        // SAFETY: attachments are in the layouts the graph's barriers put them in; the
+        // vertex and index buffers live as long as the renderer.
+        unsafe {
+            d.raw.cmd_begin_rendering(cmd, &info);
+            let viewport =
+                vk::Viewport { x: 0.0, y: 0.0, width: w as f32, height: h as f32, min_depth: 0.0, max_depth: 1.0 };
+            d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
+            d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
+        }
+        let bound = match surface {
+            Some((_, triangles)) => {
+                pipes.gbuffer_surface.bind(cmd, &[(0, ctx.storage(faces)), (1, ctx.storage(triangles))], &constants)
+            }
+            None => pipes.gbuffer.bind(cmd, &[(0, ctx.storage(faces))], &constants),
+        };
+        // SAFETY: rendering began above; nothing is drawn if binding failed.
+        unsafe {
+            if bound.is_ok() {
+                d.raw.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
+                d.raw.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
+                d.raw.cmd_draw_indexed(cmd, count, 1, 0, 0, 0);
+            }
+            d.raw.cmd_end_rendering(cmd);
+        }
+        ctx.fail(bound);
+    });
+    gb
+}

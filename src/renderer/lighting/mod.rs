@@ -1,0 +1,152 @@
+//! Sky light and sun passes (the sky itself is in `sky.rs`): each adds one effect to the HDR
+//! image, so the graph can drop any of them (the sun below the horizon drops sun shading) and
+//! the profile times each. Each has its own typed push constants.
+
+use std::sync::Arc;
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::gbuffer::Gbuffer;
+use crate::renderer::{frame::context::RecordCtx, Pipelines};
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::scene::Scene;
+
+pub const HDR_FORMAT: ash::vk::Format = ash::vk::Format::R32G32B32A32_SFLOAT;
+
+/// Mirrors the push constants of `shaders/ambient_light.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct AmbientLightConstants {
+    /// Scene-space east and north (xyz): normals go into the SH's east-north-up frame.
+    pub east: [f32; 4],
+    pub north: [f32; 4],
+    pub size: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/sun_shading.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct SunShadingConstants {
+    /// Unit vector towards the sun, scene space (xyz).
+    pub sun_direction: [f32; 4],
+    /// E_sun / pi in the renderer's unit (rgb).
+    pub sun_colour: [f32; 4],
+    pub size: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/clear_image.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ClearImageConstants {
+    pub size: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/tonemap.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct TonemapConstants {
+    /// x: the scale applied to HDR radiance before the tone curve.
+    pub exposure: [f32; 4],
+    pub size: [u32; 4],
+}
+
+/// Declares the HDR image and the passes that fill it: sky, sky light, sun (through
+/// `visibility`). Returns the HDR image and the sky parameters the executor uploads.
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    gb: &Gbuffer,
+    visibility: ResourceId,
+    sky_light: Option<&crate::renderer::sky_light::SkyLightIds>,
+    reuse: &crate::renderer::Reuse,
+    imports: &mut Vec<(ResourceId, crate::renderer::SceneBuffer)>,
+) -> (ResourceId, crate::renderer::sky::SkyIds, crate::renderer::sky::SkyParams, crate::renderer::sky_light::SkyLightOutputs) {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let l = &scene.lighting;
+    let hdr = g.image("hdr", w, h, HDR_FORMAT);
+    let (sky, params) = crate::renderer::sky::add(g, scene, pipes, gb, hdr, reuse, imports);
+
+    let mut outputs = crate::renderer::sky_light::SkyLightOutputs::default();
+    if let Some(ids) = sky_light {
+        outputs = crate::renderer::sky_light::add(g, scene, pipes, gb, ids, sky.sh, hdr, reuse);
+    } else {
+        add_unoccluded(g, scene, pipes, gb, hdr, sky.sh);
+    }
+
+    let sun = SunShadingConstants {
+        sun_direction: l.sun_direction.0.extend(0.0).to_array(),
+        sun_colour: l.sun_colour.extend(0.0).to_array(),
+        size: [w, h, 0, 0],
+    };
+    compute_pass::add(
+        g,
+        "sun-shading",
+        Effect::SunShading,
+        pipes.map(|p| p.sun_shading.clone()),
+        &[
+            (gb.normal, Access::ComputeRead),
+            (gb.albedo, Access::ComputeRead),
+            (hdr, Access::ComputeReadWrite),
+            (visibility, Access::ComputeRead),
+        ],
+        sun,
+        Dispatch::Grid(w, h),
+    );
+    (hdr, sky, params, outputs)
+}
+
+/// Sky light from the SH irradiance at each pixel's normal, unoccluded.
+fn add_unoccluded(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    gb: &Gbuffer,
+    hdr: ResourceId,
+    sky_sh: ResourceId,
+) {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let (east, north) = scene.lighting.east_north();
+    let ambient = AmbientLightConstants {
+        east: east.extend(0.0).to_array(),
+        north: north.extend(0.0).to_array(),
+        size: [w, h, 0, 0],
+    };
+    compute_pass::add(
+        g,
+        "ambient-light",
+        Effect::SkyLight,
+        pipes.map(|p| p.ambient_light.clone()),
+        &[
+            (gb.normal, Access::ComputeRead),
+            (gb.albedo, Access::ComputeRead),
+            (hdr, Access::ComputeReadWrite),
+            (sky_sh, Access::ComputeRead),
+        ],
+        ambient,
+        Dispatch::Grid(w, h),
+    );
+}
+
+/// Tone mapping into the 8-bit sRGB image.
+pub fn add_tonemap(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    hdr: ResourceId,
+) -> ResourceId {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let ldr = g.image("ldr", w, h, ash::vk::Format::R8G8B8A8_UNORM);
+    let constants = TonemapConstants { exposure: [scene.lighting.exposure_scale, 0.0, 0.0, 0.0], size: [w, h, 0, 0] };
+    compute_pass::add(
+        g,
+        "tonemap",
+        Effect::Composition,
+        pipes.map(|p| p.tonemap.clone()),
+        &[(hdr, Access::ComputeRead), (ldr, Access::ComputeWrite)],
+        constants,
+        Dispatch::Grid(w, h),
+    );
+    ldr
+}

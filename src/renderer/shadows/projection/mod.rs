@@ -1,0 +1,319 @@
+//! `projection` and `projection-soft`: planar projection shadows (Blythe 1999; the seed
+//! research's projection shadows). The casters are flattened onto the receiving plane (the
+//! ground: the horizontal plane at the lowest receiver) along the sun with the matrix
+//! M = (π·L) I − L πᵀ and drawn over the G-buffer's depth; casters below the plane are clipped.
+//!
+//! - `projection`: one hard shadow. The stencil (EQUAL 0, then increment) marks each pixel once,
+//!   however many flattened triangles cover it: no double darkening. `stencil-readout` and
+//!   `volume-resolve` turn it into visibility, as for shadow volumes.
+//! - `projection-soft`: the same from light positions spread over the sun's disc, each adding its
+//!   weight into a shadow sum (the stencil, set to the sample's number, again stops a sample
+//!   counting a pixel twice). Two schemes (`projection_soft`): 360 uniform samples, or the seed
+//!   research's 8 rings of 1, 2, 4, ..., 128 (255).
+//!
+//! Only the plane receives: surfaces above it keep the facing test.
+
+use std::sync::Arc;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use glam::{DMat4, DVec3, DVec4, Vec3};
+
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::gbuffer::{self, Gbuffer, GeometryIds};
+use crate::renderer::Pipelines;
+use crate::renderer::shadows::facing;
+use crate::renderer::shadows::volumes::stencil;
+use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
+use crate::gpu::{shaders, Device, GpuError};
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::scene::shadow_settings::SoftProjection;
+use crate::scene::{Scene, ShadowTechnique, Vertex};
+use crate::renderer::shadows::maps::twin::kernels::{geometric_rings, uniform_disc};
+
+/// Mirrors the push constants of `shaders/shadows/projection.vert`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ProjectionConstants {
+    /// The camera's view-projection times M (premultiplied: push constants hold 128 bytes).
+    pub view_projection_m: [[f32; 4]; 4],
+    pub plane: [f32; 4],
+    pub weight: [f32; 4],
+}
+
+/// Mirrors the push constants of `shaders/shadows/projection_resolve.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ProjectionResolveConstants {
+    pub sun_direction: [f32; 4],
+    pub size: [u32; 4],
+}
+
+pub struct ProjectionPipelines {
+    pub hard: Arc<Pipeline>,
+    pub soft: Arc<Pipeline>,
+    pub resolve: Arc<Pipeline>,
+}
+
+const SUM_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
+
+impl ProjectionPipelines {
+    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
+        let op = |compare, pass| vk::StencilOpState {
+            fail_op: vk::StencilOp::KEEP,
+            pass_op: pass,
+            depth_fail_op: vk::StencilOp::KEEP,
+            compare_op: compare,
+            compare_mask: 0xFF,
+            write_mask: 0xFF,
+            reference: 0,
+        };
+        let hard_op = op(vk::CompareOp::EQUAL, vk::StencilOp::INCREMENT_AND_CLAMP);
+        let soft_op = op(vk::CompareOp::NOT_EQUAL, vk::StencilOp::REPLACE);
+        let desc = |colour: &'static [vk::Format], stencil_op, additive| GraphicsDesc {
+            colour_formats: colour,
+            depth_format: Some(gbuffer::DEPTH_FORMAT),
+            depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
+            depth_write: false,
+            stencil: Some((stencil_op, stencil_op)),
+            cull_mode: vk::CullModeFlags::NONE,
+            vertex_stride: std::mem::size_of::<Vertex>() as u32,
+            additive,
+            dynamic_stencil_reference: additive,
+        };
+        let vert = shaders::SHADOWS_PROJECTION_VERT;
+        Ok(Self {
+            hard: Arc::new(Pipeline::graphics(device, "projection-hard", vert, None, &desc(&[], hard_op, false))?),
+            soft: Arc::new(Pipeline::graphics(
+                device,
+                "projection-soft",
+                vert,
+                Some(shaders::SHADOWS_PROJECTION_SOFT_FRAG),
+                &desc(&[SUM_FORMAT], soft_op, true),
+            )?),
+            resolve: Arc::new(Pipeline::compute(
+                device,
+                "projection-resolve",
+                shaders::SHADOWS_PROJECTION_RESOLVE_COMP,
+            )?),
+        })
+    }
+}
+
+/// The receiving plane: horizontal, at the lowest receiver (the ground), as (n, d) with
+/// n · x + d = 0.
+pub fn receiving_plane(scene: &Scene) -> DVec4 {
+    let (lo, _) = crate::renderer::shadows::volumes::twin::receivers_in_view(scene);
+    let y = if lo.y.is_finite() && lo.y < f32::MAX { lo.y as f64 } else { 0.0 };
+    DVec4::new(0.0, 1.0, 0.0, -y)
+}
+
+/// M = (π·L) I − L πᵀ for plane π and the homogeneous sun direction L = (l, 0): a point goes
+/// to where the sun's ray through it meets the plane.
+pub fn planar_projection(plane: DVec4, to_sun: DVec3) -> DMat4 {
+    let l = to_sun.extend(0.0);
+    let dot = plane.dot(l);
+    let mut cols = [DVec4::ZERO; 4];
+    for (j, col) in cols.iter_mut().enumerate() {
+        // Column j: dot e_j - L pi_j.
+        let mut e = DVec4::ZERO;
+        e[j] = dot;
+        *col = e - l * plane[j];
+    }
+    DMat4::from_cols(cols[0], cols[1], cols[2], cols[3])
+}
+
+/// Sun directions for soft projection: the scheme's points over the disc of the sun's
+/// angular size.
+pub fn light_samples(scene: &Scene) -> Vec<Vec3> {
+    let l = scene.lighting.sun_direction.0;
+    let r = (0.5 * scene.lighting.sun_angular_diameter_deg).to_radians().tan() as f32;
+    let helper = if l.y.abs() < 0.9 { Vec3::Y } else { Vec3::X };
+    let u = l.cross(helper).normalize();
+    let v = l.cross(u);
+    let points = match scene.file.shadows.projection_soft {
+        SoftProjection::Uniform => uniform_disc(360),
+        SoftProjection::Geometric => geometric_rings(),
+    };
+    points.iter().map(|p| (l + (u * p.x + v * p.y) * r).normalize()).collect()
+}
+
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    gb: &Gbuffer,
+    geometry: &GeometryIds,
+    visibility: ResourceId,
+) {
+    let soft = scene.file.shadows.technique == ShadowTechnique::ProjectionSoft;
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let plane = receiving_plane(scene);
+    let (lo, hi) = scene.geometry.bounds();
+    let lift = (1e-5 * (hi - lo).length() as f64).max(1e-3);
+    let lifted = DVec4::new(plane.x, plane.y, plane.z, plane.w - lift);
+    let directions: Vec<Vec3> = if soft { light_samples(scene) } else { vec![scene.lighting.sun_direction.0] };
+    let vp = scene.camera.projection() * scene.camera.view();
+    let weight = 1.0 / directions.len() as f32;
+    let constants: Vec<ProjectionConstants> = directions
+        .iter()
+        .map(|d| ProjectionConstants {
+            view_projection_m: (vp * planar_projection(lifted, d.as_dvec3())).as_mat4().to_cols_array_2d(),
+            plane: plane.as_vec4().to_array(),
+            weight: [weight, 0.0, 0.0, 0.0],
+        })
+        .collect();
+    // Casters only; their index ranges.
+    let casters: Vec<(u32, u32)> = scene
+        .geometry
+        .objects
+        .iter()
+        .filter(|o| o.casts_shadows && o.index_count > 0)
+        .map(|o| (o.first_index, o.index_count))
+        .collect();
+    let sum = soft.then(|| g.image("shadow-sum", w, h, SUM_FORMAT));
+    let (vb, ib, depth) = (geometry.vertices, geometry.indices, gb.depth);
+    let mut pass = g
+        .pass(if soft { "projection-soft" } else { "projection" }, Effect::Shadows)
+        .reads(vb, Access::VertexBuffer)
+        .reads(ib, Access::IndexBuffer)
+        .writes(depth, Access::StencilCount);
+    if let Some(sum) = sum {
+        pass = pass.writes(sum, Access::ColorAttachmentWrite);
+    }
+    let pass = pass.note(format!(
+        "{} flattened onto the plane y = {:.3} m{}",
+        if soft { format!("{} light samples", directions.len()) } else { "casters".into() },
+        -plane.w,
+        if soft { format!(" ({:?} scheme)", scene.file.shadows.projection_soft) } else { String::new() }
+    ));
+    if let Some(pipes) = pipes.cloned() {
+        pass.record(move |ctx| {
+            let d = ctx.device.clone();
+            let cmd = ctx.cmd;
+            let extent = vk::Extent2D { width: w, height: h };
+            let ds = vk::RenderingAttachmentInfo::default()
+                .image_view(ctx.image(depth).view)
+                .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::LOAD)
+                .store_op(vk::AttachmentStoreOp::STORE);
+            let colour: Vec<vk::RenderingAttachmentInfo> = sum
+                .iter()
+                .map(|&s| {
+                    vk::RenderingAttachmentInfo::default()
+                        .image_view(ctx.image(s).view)
+                        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                        .load_op(vk::AttachmentLoadOp::CLEAR)
+                        .store_op(vk::AttachmentStoreOp::STORE)
+                        .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })
+                })
+                .collect();
+            let info = vk::RenderingInfo::default()
+                .render_area(extent.into())
+                .layer_count(1)
+                .color_attachments(&colour)
+                .depth_attachment(&ds)
+                .stencil_attachment(&ds);
+            let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
+            let pipeline = if soft { &pipes.projection.soft } else { &pipes.projection.hard };
+            // SAFETY: attachments are in the layouts the graph set; buffers live with the renderer.
+            unsafe {
+                d.raw.cmd_begin_rendering(cmd, &info);
+                let viewport =
+                    vk::Viewport { x: 0.0, y: 0.0, width: w as f32, height: h as f32, min_depth: 0.0, max_depth: 1.0 };
+                d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
+                d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
+            }
+            let mut result = Ok(());
+            for (k, c) in constants.iter().enumerate() {
+                result = result.and_then(|_| pipeline.bind(cmd, &[], c));
+                if result.is_err() {
+                    break;
+                }
+                // SAFETY: bound above; ranges within the index buffer.
+                unsafe {
+                    if soft {
+                        // Stencil values 1..=255 name the samples; start afresh every 255.
+                        if k > 0 && k % 255 == 0 {
+                            let clear = vk::ClearAttachment {
+                                aspect_mask: vk::ImageAspectFlags::STENCIL,
+                                color_attachment: 0,
+                                clear_value: vk::ClearValue {
+                                    depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 },
+                                },
+                            };
+                            let rect = vk::ClearRect { rect: extent.into(), base_array_layer: 0, layer_count: 1 };
+                            d.raw.cmd_clear_attachments(cmd, &[clear], &[rect]);
+                        }
+                        d.raw.cmd_set_stencil_reference(
+                            cmd,
+                            vk::StencilFaceFlags::FRONT_AND_BACK,
+                            (k % 255) as u32 + 1,
+                        );
+                    }
+                    d.raw.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
+                    d.raw.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
+                    for &(first, count) in &casters {
+                        d.raw.cmd_draw_indexed(cmd, count, 1, first, 0, 0);
+                    }
+                }
+            }
+            // SAFETY: rendering began above.
+            unsafe { d.raw.cmd_end_rendering(cmd) };
+            ctx.fail(result);
+        });
+    }
+    let sun = facing::sun_constant(scene);
+    match sum {
+        Some(sum) => compute_pass::add(
+            g,
+            "projection-resolve",
+            Effect::Shadows,
+            pipes.map(|p| p.projection.resolve.clone()),
+            &[
+                (gb.geometric_normal, Access::ComputeRead),
+                (sum, Access::ComputeRead),
+                (visibility, Access::ComputeWrite),
+            ],
+            ProjectionResolveConstants { sun_direction: sun, size: [w, h, 0, 0] },
+            Dispatch::Grid(w, h),
+        ),
+        None => {
+            let values = g.buffer("stencil-values", (w as u64 * h as u64).div_ceil(4) * 4);
+            stencil::add_readout(g, scene, depth, values);
+            compute_pass::add(
+                g,
+                "volume-resolve",
+                Effect::Shadows,
+                pipes.map(|p| p.volumes.resolve.clone()),
+                &[
+                    (gb.geometric_normal, Access::ComputeRead),
+                    (values, Access::ComputeRead),
+                    (visibility, Access::ComputeWrite),
+                ],
+                stencil::VolumeResolveConstants { sun_direction: sun, size: [w, h, 0, 0] },
+                Dispatch::Grid(w, h),
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::renderer::shadows::projection::*;
+
+    #[test]
+    fn the_projection_matrix_puts_points_on_the_plane_along_the_sun() {
+        let plane = DVec4::new(0.0, 1.0, 0.0, -0.5);
+        let l = DVec3::new(0.3, 0.9, -0.2).normalize();
+        let m = planar_projection(plane, l);
+        for p in [DVec3::new(1.0, 3.0, 2.0), DVec3::new(-4.0, 0.7, 0.1)] {
+            let q = m * p.extend(1.0);
+            let q = q.truncate() / q.w;
+            assert!((plane.truncate().dot(q) + plane.w).abs() < 1e-12, "{q} is off the plane");
+            // q - p is parallel to the sun direction.
+            assert!((q - p).cross(l).length() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,320 @@
+//! The occluded sky light's GPU passes (`[sky_light] mode = "occluded"`):
+//! - `sky-occlusion`: per element, the visible sky's SH transfer, traced through the flat BVH
+//!   (`skylight::occlusion` is its twin). It depends on the geometry alone, so it runs in the
+//!   renderer's first frame and later frames reuse its buffer (`--explain` says since when);
+//! - `sky-element-irradiance`: each element's irradiance under this frame's sky SH;
+//! - `ambient-occluded`: each pixel interpolates its element cell's irradiance, through the
+//!   G-buffer's `surface` attachment (triangle and barycentrics).
+
+pub mod occlusion;
+pub mod radiosity;
+pub mod twin;
+
+use std::sync::Arc;
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::gbuffer::Gbuffer;
+use crate::renderer::sky_light::radiosity::RadiosityIds;
+use crate::renderer::{Pipelines, SceneBuffer};
+use crate::gpu::pipeline::Pipeline;
+use crate::gpu::{shaders, Device, GpuError};
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::scene::Scene;
+use crate::renderer::sky_light::occlusion::twin::COEFFICIENTS;
+
+pub struct SkyLightPipelines {
+    pub occlusion: Arc<Pipeline>,
+    pub element_irradiance: Arc<Pipeline>,
+    pub ambient_occluded: Arc<Pipeline>,
+    pub radiosity_links: Arc<Pipeline>,
+    pub radiosity_sources: Arc<Pipeline>,
+    pub radiosity_gather: Arc<Pipeline>,
+    pub radiosity_gather_culled: Arc<Pipeline>,
+    pub radiosity_residual: Arc<Pipeline>,
+    pub ambient_radiosity: Arc<Pipeline>,
+    pub culling_receivers_bv: Arc<Pipeline>,
+    pub culling_receivers_geometry: Arc<Pipeline>,
+    pub culling_receivers_fragment: Arc<Pipeline>,
+    pub culling_receiver_bounds: Arc<Pipeline>,
+    pub culling_senders_bounds: Arc<Pipeline>,
+    pub culling_senders_links: Arc<Pipeline>,
+    pub culling_compact: Arc<Pipeline>,
+    pub culling_gather_args: Arc<Pipeline>,
+}
+
+impl SkyLightPipelines {
+    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
+        let compute = |name, spirv| Pipeline::compute(device, name, spirv).map(Arc::new);
+        Ok(Self {
+            occlusion: compute("sky-occlusion", shaders::SKY_LIGHT_OCCLUSION_COMP)?,
+            element_irradiance: compute("sky-element-irradiance", shaders::SKY_LIGHT_OCCLUSION_ELEMENT_IRRADIANCE_COMP)?,
+            ambient_occluded: compute("ambient-occluded", shaders::SKY_LIGHT_AMBIENT_COMP)?,
+            radiosity_links: compute("radiosity-links", shaders::SKY_LIGHT_RADIOSITY_LINKS_COMP)?,
+            radiosity_sources: compute("radiosity-sources", shaders::SKY_LIGHT_RADIOSITY_SOURCES_COMP)?,
+            radiosity_gather: compute("radiosity-gather", shaders::SKY_LIGHT_RADIOSITY_GATHER_COMP)?,
+            radiosity_gather_culled: compute(
+                "radiosity-gather-culled",
+                shaders::SKY_LIGHT_RADIOSITY_GATHER_CULLED_COMP,
+            )?,
+            radiosity_residual: compute("radiosity-residual", shaders::SKY_LIGHT_RADIOSITY_RESIDUAL_COMP)?,
+            ambient_radiosity: compute("ambient-radiosity", shaders::SKY_LIGHT_AMBIENT_BOUNCE_COMP)?,
+            culling_receivers_bv: compute("rcc-receivers-bv", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_BV_COMP)?,
+            culling_receivers_geometry: compute(
+                "rcc-receivers-geometry",
+                shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_COMP,
+            )?,
+            culling_receivers_fragment: compute(
+                "rcc-receivers-fragment",
+                shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_FRAGMENT_COMP,
+            )?,
+            culling_receiver_bounds: compute("rcc-receiver-bounds", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVER_BOUNDS_COMP)?,
+            culling_senders_bounds: compute("rcc-senders-bounds", shaders::SKY_LIGHT_RADIOSITY_CULLING_SENDERS_BOUNDS_COMP)?,
+            culling_senders_links: compute("rcc-senders-links", shaders::SKY_LIGHT_RADIOSITY_CULLING_SENDERS_LINKS_COMP)?,
+            culling_compact: compute("rcc-compact", shaders::SKY_LIGHT_RADIOSITY_CULLING_COMPACT_COMP)?,
+            culling_gather_args: compute("rcc-gather-args", shaders::SKY_LIGHT_RADIOSITY_CULLING_GATHER_ARGS_COMP)?,
+        })
+    }
+}
+
+/// Mirrors the push constants of `shaders/sky_light/occlusion.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct SkyOcclusionConstants {
+    /// Scene-space east and north (xyz): ray directions into the SH's east-north-up frame.
+    pub east: [f32; 4],
+    pub north: [f32; 4],
+    /// x: elements per side, y: rays per element.
+    pub counts: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/sky_light/element_irradiance.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ElementIrradianceConstants {
+    /// x: elements, both sides.
+    pub counts: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/include/ambient_elements.glsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct AmbientElementsConstants {
+    /// Width, height; z: elements per side.
+    pub size: [u32; 4],
+}
+
+/// The scene buffers the occluded sky light imports into a frame.
+pub struct SkyLightIds {
+    pub elements: ResourceId,
+    pub triangles: ResourceId,
+    pub bvh_nodes: ResourceId,
+    pub bvh_triangles: ResourceId,
+    /// Written by `sky-occlusion`, kept across frames.
+    pub transfer: ResourceId,
+    /// The scene's face normals (radiosity caster culling's facing test).
+    pub face_normals: ResourceId,
+    pub element_count: u32,
+    /// Radiosity's buffers (links, solution), kept across frames.
+    pub radiosity: Option<RadiosityIds>,
+}
+
+pub const TRANSFER_BYTES_PER_ELEMENT: u64 = (COEFFICIENTS * 4) as u64;
+
+/// Bytes of each scene buffer of the sky light.
+pub fn scene_buffer_bytes(scene: &Scene, which: SceneBuffer) -> Option<Vec<u8>> {
+    let sky = scene.sky_geometry();
+    Some(match which {
+        SceneBuffer::SkyElements => bytemuck::cast_slice(&sky.elements.elements).to_vec(),
+        SceneBuffer::SkyTriangles => bytemuck::cast_slice(&sky.triangles).to_vec(),
+        SceneBuffer::SkyBvhNodes => bytemuck::cast_slice(&sky.bvh.nodes).to_vec(),
+        SceneBuffer::SkyBvhTriangles => bytemuck::cast_slice(&sky.bvh.triangles).to_vec(),
+        SceneBuffer::SkyTransfer => vec![0; (2 * sky.elements.count() as u64 * TRANSFER_BYTES_PER_ELEMENT) as usize],
+        SceneBuffer::SkyMaterials => bytemuck::cast_slice(&sky.elements.materials).to_vec(),
+        SceneBuffer::SkyBvhIds => bytemuck::cast_slice(&sky.bvh.ids).to_vec(),
+        other => return crate::renderer::sky_light::radiosity::scene_buffer_bytes(scene, other),
+    })
+}
+
+/// Imports the sky light's scene buffers.
+pub fn import(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    face_normals: ResourceId,
+    imports: &mut Vec<(ResourceId, SceneBuffer)>,
+) -> SkyLightIds {
+    let sky = scene.sky_geometry();
+    let count = sky.elements.count() as u64;
+    let mut import = |name: &str, which: SceneBuffer, bytes: usize| {
+        let id = g.import_buffer(name, (bytes as u64).max(16));
+        imports.push((id, which));
+        id
+    };
+    SkyLightIds {
+        elements: import(
+            "sky-elements",
+            SceneBuffer::SkyElements,
+            std::mem::size_of_val(sky.elements.elements.as_slice()),
+        ),
+        triangles: import("sky-triangles", SceneBuffer::SkyTriangles, std::mem::size_of_val(sky.triangles.as_slice())),
+        bvh_nodes: import("sky-bvh-nodes", SceneBuffer::SkyBvhNodes, std::mem::size_of_val(sky.bvh.nodes.as_slice())),
+        bvh_triangles: import(
+            "sky-bvh-triangles",
+            SceneBuffer::SkyBvhTriangles,
+            std::mem::size_of_val(sky.bvh.triangles.as_slice()),
+        ),
+        transfer: import("sky-transfer", SceneBuffer::SkyTransfer, (2 * count * TRANSFER_BYTES_PER_ELEMENT) as usize),
+        face_normals,
+        element_count: count as u32,
+        radiosity: scene.file.sky_light.mode.radiosity().then(|| {
+            let side_bytes = crate::renderer::sky_light::radiosity::side_buffer_bytes(scene) as usize;
+            RadiosityIds {
+                materials: import(
+                    "sky-materials",
+                    SceneBuffer::SkyMaterials,
+                    std::mem::size_of_val(sky.elements.materials.as_slice()),
+                ),
+                bvh_ids: import("sky-bvh-ids", SceneBuffer::SkyBvhIds, std::mem::size_of_val(sky.bvh.ids.as_slice())),
+                links: import("radiosity-links", SceneBuffer::SkyLinks, crate::renderer::sky_light::radiosity::links_bytes(scene) as usize),
+                element_objects: import(
+                    "sky-element-objects",
+                    SceneBuffer::SkyElementObjects,
+                    std::mem::size_of_val(sky.elements.objects.as_slice()),
+                ),
+                radiance: [
+                    import("radiosity-b0", SceneBuffer::RadiosityB0, side_bytes),
+                    import("radiosity-b1", SceneBuffer::RadiosityB1, side_bytes),
+                ],
+                bounce: import("radiosity-bounce", SceneBuffer::RadiosityBounce, side_bytes),
+                rays: scene.file.sky_light.bounce_rays,
+            }
+        }),
+    }
+}
+
+/// Leaves the occluded sky light's passes out, with the reason, where nothing needs them.
+pub fn policy(scene: &Scene, policy: &mut crate::graph::EffectPolicy) {
+    if scene.file.sky_light.mode == crate::scene::description::SkyLightMode::Unoccluded {
+        policy.disable(Effect::SkyOcclusion, "sky_light.mode is \"unoccluded\": the SH irradiance at the normal");
+    }
+    let g = &scene.geometry;
+    if !g.objects.iter().any(|o| o.index_count > 0 && crate::renderer::shadows::visible(scene, o)) {
+        policy.disable(Effect::SkyOcclusion, "no surface in view receives sky light");
+    }
+}
+
+/// Declares the occlusion (or its reuse), the per-element irradiance and the ambient pass.
+#[allow(clippy::too_many_arguments)]
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    gb: &Gbuffer,
+    ids: &SkyLightIds,
+    sky_sh: ResourceId,
+    hdr: ResourceId,
+    reuse: &crate::renderer::Reuse,
+) -> SkyLightOutputs {
+    let (transfer_since, links_since) = (reuse.sky_transfer_since, reuse.radiosity_links_since);
+    let surface = gb.surface.expect("the occluded sky light draws the G-buffer with its surface attachment");
+    let count = ids.element_count;
+    let (east, north) = scene.lighting.east_north();
+    let occlusion = SkyOcclusionConstants {
+        east: east.extend(0.0).to_array(),
+        north: north.extend(0.0).to_array(),
+        counts: [count, scene.file.sky_light.rays, 0, 0],
+    };
+    let sky = pipes.map(|p| &p.sky_light);
+    let note = format!(
+        "{} elements x 2 sides x {} rays (patch {:.2} m)",
+        count,
+        scene.file.sky_light.rays,
+        scene.sky_geometry().elements.patch_size
+    );
+    compute_pass::add_with(
+        g,
+        "sky-occlusion",
+        Effect::SkyOcclusion,
+        sky.map(|s| s.occlusion.clone()),
+        &[
+            (ids.elements, Access::ComputeRead),
+            (ids.bvh_nodes, Access::ComputeRead),
+            (ids.bvh_triangles, Access::ComputeRead),
+            (ids.transfer, Access::ComputeWrite),
+        ],
+        occlusion,
+        Dispatch::Linear(2 * count as u64),
+        |pass| {
+            let pass = pass.note(note);
+            match transfer_since {
+                Some(frame) => pass.reused(format!("geometry unchanged since frame {frame}")),
+                None => pass,
+            }
+        },
+    );
+    let irradiance = g.buffer("sky-element-irradiance", (2 * count as u64 * 16).max(16));
+    compute_pass::add(
+        g,
+        "sky-element-irradiance",
+        Effect::SkyOcclusion,
+        sky.map(|s| s.element_irradiance.clone()),
+        &[(ids.transfer, Access::ComputeRead), (sky_sh, Access::ComputeRead), (irradiance, Access::ComputeWrite)],
+        ElementIrradianceConstants { counts: [2 * count, 0, 0, 0] },
+        Dispatch::Linear(2 * count as u64),
+    );
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let ambient = AmbientElementsConstants { size: [w, h, count, 0] };
+    let mut bindings = vec![
+        (surface, Access::ComputeRead),
+        (gb.albedo, Access::ComputeRead),
+        (hdr, Access::ComputeReadWrite),
+        (ids.triangles, Access::ComputeRead),
+        (irradiance, Access::ComputeRead),
+    ];
+    match &ids.radiosity {
+        Some(r) => {
+            let plan = crate::renderer::sky_light::radiosity::plan(scene, &reuse.radiosity, links_since, reuse.still);
+            let mut uploads = Vec::new();
+            let solve =
+                crate::renderer::sky_light::radiosity::add(g, scene, pipes, gb, ids, r, irradiance, links_since, &plan, &mut uploads);
+            let indirect = g.image("indirect", w, h, crate::renderer::lighting::HDR_FORMAT);
+            bindings.push((r.bounce, Access::ComputeRead));
+            bindings.push((indirect, Access::ComputeWrite));
+            compute_pass::add(
+                g,
+                "ambient-radiosity",
+                Effect::SkyOcclusion,
+                sky.map(|s| s.ambient_radiosity.clone()),
+                &bindings,
+                ambient,
+                Dispatch::Grid(w, h),
+            );
+            SkyLightOutputs { radiosity: Some((plan, solve)), indirect: Some(indirect), uploads }
+        }
+        None => {
+            compute_pass::add(
+                g,
+                "ambient-occluded",
+                Effect::SkyOcclusion,
+                sky.map(|s| s.ambient_occluded.clone()),
+                &bindings,
+                ambient,
+                Dispatch::Grid(w, h),
+            );
+            SkyLightOutputs::default()
+        }
+    }
+}
+
+/// What the sky light's passes produce for the frame's readbacks.
+#[derive(Debug, Clone, Default)]
+pub struct SkyLightOutputs {
+    /// Radiosity's plan for this frame and what its solve leaves to read back.
+    pub radiosity: Option<(crate::renderer::sky_light::radiosity::RadiosityPlan, crate::renderer::sky_light::radiosity::RadiosityOutputs)>,
+    /// The `indirect` image (radiosity).
+    pub indirect: Option<ResourceId>,
+    /// Buffers the host fills for this frame.
+    pub uploads: Vec<(ResourceId, Vec<u8>)>,
+}

@@ -1,0 +1,54 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Sky occlusion: per receiver element and side, the transfer of its visible sky onto the 9 SH
+// coefficients (src/skylight/occlusion.rs is the CPU twin and says why). Depends on the
+// geometry only: run once, reused while the sun and sky change.
+layout(push_constant, std430) uniform SkyOcclusionConstants {
+    vec4 east;     // scene-space east and north: directions into the SH's east-north-up frame
+    vec4 north;
+    uvec4 counts;  // x: elements per side, y: rays per element
+} pc;
+#define BVH_NODES_BINDING 1
+#define BVH_TRIANGLES_BINDING 2
+#include "../bvh.glsl"
+#include "sky_transfer.glsl"
+#include "dispatch.glsl"
+layout(local_size_x = 64) in;
+struct SkyElement {
+    vec4 position;  // w: the ray origin's offset along the normal
+    vec4 normal;
+};
+layout(binding = 0, std430) readonly buffer Elements { SkyElement elements[]; };
+layout(binding = 3, std430) writeonly buffer Transfer { float transfer[]; };
+
+vec3 to_enu(vec3 v) {
+    return vec3(dot(v, pc.east.xyz), dot(v, pc.north.xyz), v.y);
+}
+
+void main() {
+    uint k = linear_invocation(64u);
+    uint count = pc.counts.x;
+    if (k >= 2u * count) return;
+    uint side = k / count;
+    uint index = k - side * count;
+    vec3 n = elements[index].normal.xyz * (side == 0u ? 1.0 : -1.0);
+    vec4 position = elements[index].position;
+    vec3 origin = position.xyz + n * position.w;
+    float y[9];
+    sh_basis(to_enu(n), y);
+    float t[9];
+    for (uint c = 0u; c < 9u; c++) t[c] = cosine_lobe(c) * y[c];
+    uint rays = pc.counts.y;
+    float weight = SKY_PI / float(rays);
+    for (uint j = 0u; j < rays; j++) {
+        vec3 dir = sky_ray_direction(n, k, j, rays);
+        vec3 enu = to_enu(dir);
+        // Only sky above the horizon can be blocked (see the CPU twin).
+        if (enu.z > 0.0 && bvh_occluded(origin, dir, 0.0, uintBitsToFloat(0x7F800000u))) {
+            float yj[9];
+            sh_basis(enu, yj);
+            for (uint c = 0u; c < 9u; c++) t[c] -= weight * yj[c];
+        }
+    }
+    for (uint c = 0u; c < 9u; c++) transfer[9u * k + c] = t[c];
+}

@@ -1,0 +1,222 @@
+//! Radiosity caster culling's GPU passes (`mode = "radiosity-culled"`, `skylight::culling`
+//! is the CPU twin): the receiver mask of `sky_light.mask`, the senders that can light it,
+//! and the list of sides the gathers run over (with its indirect dispatch). Every pass is
+//! named `rcc-*`, so the profile shows what the mask costs.
+
+pub mod twin;
+
+use std::sync::Arc;
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::sky_light::radiosity::RadiosityIds;
+use crate::renderer::sky_light::SkyLightIds;
+use crate::renderer::Pipelines;
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::scene::description::CullingMask;
+use crate::scene::Scene;
+use crate::renderer::sky_light::radiosity::culling::twin::{CullingView, BOUND_SLOTS};
+
+/// Mirrors the push constants of `shaders/include/culling_receivers_triangles.glsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct CullingReceiversConstants {
+    pub planes: [[f32; 4]; 5],
+    /// xyz: the camera.
+    pub eye: [f32; 4],
+    /// x: elements per side, y: triangles.
+    pub counts: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/sky_light/culling/receivers_fragment.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct CullingFragmentConstants {
+    /// Width, height; z: elements per side.
+    pub size: [u32; 4],
+}
+
+/// Mirrors the push constants of the per-side culling passes (receiver bounds, senders,
+/// compaction).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct CullingSidesConstants {
+    /// x: elements per side, y: rays per element side (the link senders).
+    pub counts: [u32; 4],
+}
+
+/// Mirrors the push constants of `shaders/sky_light/culling/gather_args.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct CullingArgsConstants {
+    /// x: most work groups in x.
+    pub limits: [u32; 4],
+}
+
+/// What the culling reads from the rest of the solve.
+pub struct CullingIds {
+    pub sources: ResourceId,
+    pub state: ResourceId,
+    pub surface: Option<ResourceId>,
+}
+
+/// The list of sides that gather and its dispatch arguments.
+pub struct CulledList {
+    pub list: ResourceId,
+    pub args: ResourceId,
+    /// The flags per side (tests read them back).
+    pub flags: ResourceId,
+}
+
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<Pipelines>>,
+    ids: &SkyLightIds,
+    r: &RadiosityIds,
+    inputs: &CullingIds,
+    uploads: &mut Vec<(ResourceId, Vec<u8>)>,
+) -> CulledList {
+    let sky = pipes.map(|p| &p.sky_light);
+    let count = ids.element_count;
+    let sides = 2 * count as u64;
+    let mask = scene.file.sky_light.mask;
+    let flags = g.buffer("rcc-flags", (sides * 4).max(16));
+    compute_pass::add_clear(g, "rcc-flags-clear", Effect::SkyOcclusion, flags);
+    let geo = &scene.geometry;
+    let triangles = (geo.indices.len() / 3) as u32;
+    let cam = &scene.camera;
+    let view = CullingView::new(&cam.frustum(), cam.position);
+    let receivers = CullingReceiversConstants {
+        planes: view.planes,
+        eye: view.eye.extend(0.0).to_array(),
+        counts: [count, triangles, 0, 0],
+    };
+    let note = format!("mask {}", mask.name());
+    match mask {
+        CullingMask::Bv | CullingMask::Geometry => {
+            let bounds: Vec<[f32; 4]> = geo
+                .objects
+                .iter()
+                .flat_map(|o| {
+                    let (lo, hi) = geo.object_bounds(o);
+                    [lo.extend(0.0).to_array(), hi.extend(0.0).to_array()]
+                })
+                .collect();
+            let object_bounds = g.import_buffer("rcc-object-bounds", (bounds.len() as u64 * 16).max(16));
+            let mut bytes = bytemuck::cast_slice(&bounds).to_vec();
+            bytes.resize(bytes.len().max(16), 0);
+            uploads.push((object_bounds, bytes));
+            let (name, pipeline) = if mask == CullingMask::Bv {
+                ("rcc-receivers-bv", sky.map(|s| s.culling_receivers_bv.clone()))
+            } else {
+                ("rcc-receivers-geometry", sky.map(|s| s.culling_receivers_geometry.clone()))
+            };
+            compute_pass::add_with(
+                g,
+                name,
+                Effect::SkyOcclusion,
+                pipeline,
+                &[
+                    (ids.triangles, Access::ComputeRead),
+                    (ids.face_normals, Access::ComputeRead),
+                    (object_bounds, Access::ComputeRead),
+                    (flags, Access::ComputeReadWrite),
+                ],
+                receivers,
+                Dispatch::Linear(triangles as u64),
+                |p| p.note(note.clone()),
+            );
+        }
+        CullingMask::Fragment | CullingMask::Cafrag => {
+            let surface = inputs.surface.expect("the G-buffer has its surface attachment with the sky light");
+            let (w, h) = (cam.width, cam.height);
+            compute_pass::add_with(
+                g,
+                "rcc-receivers-fragment",
+                Effect::SkyOcclusion,
+                sky.map(|s| s.culling_receivers_fragment.clone()),
+                &[
+                    (surface, Access::ComputeRead),
+                    (ids.triangles, Access::ComputeRead),
+                    (flags, Access::ComputeReadWrite),
+                ],
+                CullingFragmentConstants { size: [w, h, count, 0] },
+                Dispatch::Grid(w, h),
+                |p| p.note(note.clone()),
+            );
+        }
+    }
+    let per_side = CullingSidesConstants { counts: [count, r.rays, 0, 0] };
+    if mask == CullingMask::Cafrag {
+        compute_pass::add(
+            g,
+            "rcc-senders-links",
+            Effect::SkyOcclusion,
+            sky.map(|s| s.culling_senders_links.clone()),
+            &[(r.links, Access::ComputeRead), (ids.triangles, Access::ComputeRead), (flags, Access::ComputeReadWrite)],
+            per_side,
+            Dispatch::Linear(sides),
+        );
+    } else {
+        let bounds = g.buffer("rcc-receiver-bounds", BOUND_SLOTS as u64 * 6 * 4);
+        compute_pass::add_clear(g, "rcc-receiver-bounds-clear", Effect::SkyOcclusion, bounds);
+        compute_pass::add(
+            g,
+            "rcc-receiver-bounds",
+            Effect::SkyOcclusion,
+            sky.map(|s| s.culling_receiver_bounds.clone()),
+            &[
+                (ids.elements, Access::ComputeRead),
+                (r.element_objects, Access::ComputeRead),
+                (flags, Access::ComputeRead),
+                (bounds, Access::ComputeReadWrite),
+            ],
+            per_side,
+            Dispatch::Linear(sides),
+        );
+        compute_pass::add(
+            g,
+            "rcc-senders-bounds",
+            Effect::SkyOcclusion,
+            sky.map(|s| s.culling_senders_bounds.clone()),
+            &[(ids.elements, Access::ComputeRead), (bounds, Access::ComputeRead), (flags, Access::ComputeReadWrite)],
+            per_side,
+            Dispatch::Linear(sides),
+        );
+    }
+    let list = g.buffer("rcc-list", (sides + 1) * 4);
+    compute_pass::add_clear(g, "rcc-list-clear", Effect::SkyOcclusion, list);
+    compute_pass::add(
+        g,
+        "rcc-compact",
+        Effect::SkyOcclusion,
+        sky.map(|s| s.culling_compact.clone()),
+        &[
+            (flags, Access::ComputeRead),
+            (r.materials, Access::ComputeRead),
+            (inputs.sources, Access::ComputeRead),
+            // Partial writes (the culled sides): read-write keeps what the others hold.
+            (r.radiance[0], Access::ComputeReadWrite),
+            (r.radiance[1], Access::ComputeReadWrite),
+            (r.bounce, Access::ComputeReadWrite),
+            (list, Access::ComputeReadWrite),
+            (inputs.state, Access::ComputeReadWrite),
+        ],
+        per_side,
+        Dispatch::Linear(sides),
+    );
+    let args = g.buffer("rcc-gather-args", 16);
+    compute_pass::add(
+        g,
+        "rcc-gather-args",
+        Effect::SkyOcclusion,
+        sky.map(|s| s.culling_gather_args.clone()),
+        &[(list, Access::ComputeRead), (args, Access::ComputeWrite)],
+        CullingArgsConstants { limits: [compute_pass::max_groups_x(), 0, 0, 0] },
+        Dispatch::Linear(1),
+    );
+    CulledList { list, args, flags }
+}

@@ -1,0 +1,232 @@
+//! Receiver elements of the sky light: points on every surface where the visible sky is
+//! computed, interpolated between them in each pixel.
+//!
+//! The choice: the mesh's vertices, plus a barycentric grid over every triangle longer than
+//! the patch size. Vertices alone are too coarse on large flat faces (a wall is two
+//! triangles), lightmap texels would need a UV unwrap the scenes do not have, and surfels
+//! would need a splatting pass to shade from. A grid needs nothing but the triangle: a pixel
+//! finds its element cell from the triangle it sees and its barycentrics, so the G-buffer only
+//! has to say which triangle and where. The ground is already a grid this fine near the
+//! objects (`geometry::ground_grid`), so its vertices are its elements.
+//!
+//! Grid point (i, j) of a triangle with n steps has barycentric weights (1 - (i + j)/n, i/n, j/n)
+//! for its corners 0, 1, 2. Its three corners are the mesh's vertices (shared with the
+//! neighbours); the other points belong to the triangle. Every element exists once per side
+//! (the second copy faces the other way), as surfaces are two-sided.
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+use crate::scene::SceneGeometry;
+
+/// Most grid steps along a triangle's side.
+pub const MAX_STEPS: u32 = 32;
+/// How far each element is pulled towards the inside of its triangle (see `build_at`).
+const INSET: f32 = 1e-3;
+/// Most elements (one side); a finer request coarsens the patch size until it fits.
+pub const MAX_ELEMENTS: usize = 1 << 21;
+
+/// Mirrors `SkyElement` in `shaders/include/sky_elements.glsl`: position (w: the ray origin's
+/// offset along the normal) and unit normal, front side.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct SkyElement {
+    pub position: [f32; 4],
+    pub normal: [f32; 4],
+}
+
+/// Where a triangle's own grid points start in the element list, and its steps.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Eq)]
+pub struct TriangleGrid {
+    pub offset: u32,
+    pub steps: u32,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct SkyElements {
+    /// Front-side elements: the mesh's vertices first, then each triangle's own grid points.
+    pub elements: Vec<SkyElement>,
+    /// Per element: albedo (rgb) and, in w, 1 if its object receives shadows.
+    pub materials: Vec<[f32; 4]>,
+    pub grids: Vec<TriangleGrid>,
+    /// Per element: the index of its object (radiosity caster culling's receiver bounds).
+    pub objects: Vec<u32>,
+    /// The patch size used (coarser than asked when the element budget required it).
+    pub patch_size: f32,
+}
+
+/// Index among a triangle's own (non-corner) grid points of point (i, j), j the row.
+pub fn local_index(i: u32, j: u32, n: u32) -> u32 {
+    let linear = j * (n + 1) - j * j.saturating_sub(1) / 2 + i;
+    linear - 1 - u32::from(linear > n)
+}
+
+/// The element of grid point (i, j) of a triangle (front side).
+pub fn element_of(i: u32, j: u32, grid: TriangleGrid, corners: [u32; 3]) -> u32 {
+    let n = grid.steps;
+    if i == 0 && j == 0 {
+        corners[0]
+    } else if i == n && j == 0 {
+        corners[1]
+    } else if i == 0 && j == n {
+        corners[2]
+    } else {
+        grid.offset + local_index(i, j, n)
+    }
+}
+
+/// The three elements of the grid cell holding barycentrics (u, v) (weights of corners 1 and
+/// 2) and their weights. Mirrors `sky_cell` in `shaders/include/sky_elements.glsl`.
+pub fn cell(u: f32, v: f32, grid: TriangleGrid, corners: [u32; 3]) -> ([u32; 3], [f32; 3]) {
+    let n = grid.steps as f32;
+    let (s, r) = (u.clamp(0.0, 1.0) * n, v.clamp(0.0, 1.0) * n);
+    let i = s.floor().clamp(0.0, n - 1.0);
+    let j = r.floor().clamp(0.0, n - 1.0 - i);
+    let (fs, fr) = (s - i, r - j);
+    let (i, j) = (i as u32, j as u32);
+    let e = |a, b| element_of(a, b, grid, corners);
+    if fs + fr <= 1.0 {
+        ([e(i, j), e(i + 1, j), e(i, j + 1)], [1.0 - fs - fr, fs, fr])
+    } else {
+        ([e(i + 1, j + 1), e(i, j + 1), e(i + 1, j)], [fs + fr - 1.0, 1.0 - fs, 1.0 - fr])
+    }
+}
+
+/// The ray origin's offset along the normal: 0.1 mm near the origin, growing with the
+/// coordinates' rounding (2e-6 of the largest, 2 cm at 10 km, about 20 f32 steps).
+pub fn origin_offset(p: Vec3) -> f32 {
+    (2e-6 * p.abs().max_element()).max(1e-4)
+}
+
+impl SkyElements {
+    pub fn build(geometry: &SceneGeometry, patch_size: f32) -> Self {
+        let mut patch = patch_size.max(1e-3);
+        loop {
+            let out = Self::build_at(geometry, patch);
+            if out.elements.len() <= MAX_ELEMENTS || patch > 1e6 {
+                return out;
+            }
+            patch *= 2.0;
+        }
+    }
+
+    fn build_at(g: &SceneGeometry, patch: f32) -> Self {
+        let element = |p: Vec3, n: Vec3| SkyElement {
+            position: p.extend(origin_offset(p)).to_array(),
+            normal: n.normalize_or(Vec3::Y).extend(0.0).to_array(),
+        };
+        // An element on a triangle's edge may lie in the plane of the face across the edge
+        // (a box's corner, a wall's foot), where a ray along that plane hits it or not by
+        // rounding alone. Every element is pulled towards the inside of its triangle (a
+        // vertex: of the triangles around it) by INSET of the way, so that none does.
+        let mut towards = vec![(Vec3::ZERO, 0u32); g.vertices.len()];
+        let mut receives = vec![0.0f32; g.vertices.len()];
+        let mut objects = vec![0u32; g.vertices.len()];
+        for (t, tri) in g.indices.chunks_exact(3).enumerate() {
+            let c = tri.iter().map(|&i| Vec3::from(g.vertices[i as usize].position)).sum::<Vec3>() / 3.0;
+            let r = g.face_normals[t][3];
+            for &i in tri {
+                towards[i as usize].0 += c;
+                towards[i as usize].1 += 1;
+                receives[i as usize] = r;
+                objects[i as usize] = g.triangle_object[t];
+            }
+        }
+        let mut materials: Vec<[f32; 4]> =
+            g.vertices.iter().zip(&receives).map(|(v, &r)| Vec3::from(v.albedo).extend(r).to_array()).collect();
+        let mut elements: Vec<SkyElement> = g
+            .vertices
+            .iter()
+            .zip(&towards)
+            .map(|(v, &(sum, count))| {
+                let p = Vec3::from(v.position);
+                let inside = if count > 0 { p + (sum / count as f32 - p) * INSET } else { p };
+                element(inside, Vec3::from(v.normal))
+            })
+            .collect();
+        let mut grids = Vec::with_capacity(g.indices.len() / 3);
+        for (t, tri) in g.indices.chunks_exact(3).enumerate() {
+            let own_grid = !g.objects[g.triangle_object[t] as usize].vertices_are_elements;
+            let vs = [tri[0], tri[1], tri[2]].map(|i| &g.vertices[i as usize]);
+            let p = vs.map(|v| Vec3::from(v.position));
+            let nrm = vs.map(|v| Vec3::from(v.normal));
+            let alb = vs.map(|v| Vec3::from(v.albedo));
+            let receives = g.face_normals[t][3];
+            let centroid = (p[0] + p[1] + p[2]) / 3.0;
+            let longest = (p[1] - p[0]).length().max((p[2] - p[1]).length()).max((p[0] - p[2]).length());
+            let steps = if longest.is_finite() && own_grid {
+                (longest / patch).ceil().clamp(1.0, MAX_STEPS as f32) as u32
+            } else {
+                1
+            };
+            let grid = TriangleGrid { offset: elements.len() as u32, steps };
+            for j in 0..=steps {
+                for i in 0..=steps - j {
+                    let corner = (j == 0 && (i == 0 || i == steps)) || (i == 0 && j == steps);
+                    if corner {
+                        continue;
+                    }
+                    let (u, v) = (i as f32 / steps as f32, j as f32 / steps as f32);
+                    let w = 1.0 - u - v;
+                    let at = p[0] * w + p[1] * u + p[2] * v;
+                    elements.push(element(at + (centroid - at) * INSET, nrm[0] * w + nrm[1] * u + nrm[2] * v));
+                    materials.push((alb[0] * w + alb[1] * u + alb[2] * v).extend(receives).to_array());
+                    objects.push(g.triangle_object[t]);
+                }
+            }
+            grids.push(grid);
+        }
+        SkyElements { elements, materials, grids, objects, patch_size: patch }
+    }
+
+    /// Elements of one side; element k of the back side is `count() + k`.
+    pub fn count(&self) -> usize {
+        self.elements.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::renderer::sky_light::twin::elements::*;
+
+    #[test]
+    fn grid_indices_cover_each_triangles_own_points_once() {
+        for n in 1..=9 {
+            let grid = TriangleGrid { offset: 100, steps: n };
+            let corners = [0, 1, 2];
+            let mut seen = std::collections::BTreeSet::new();
+            for j in 0..=n {
+                for i in 0..=n - j {
+                    seen.insert(element_of(i, j, grid, corners));
+                }
+            }
+            let own = (n + 1) * (n + 2) / 2 - 3;
+            let expected: std::collections::BTreeSet<u32> = [0, 1, 2].into_iter().chain(100..100 + own).collect();
+            assert_eq!(seen, expected, "steps {n}");
+        }
+    }
+
+    #[test]
+    fn cells_interpolate_the_barycentrics_they_are_given() {
+        let grid = TriangleGrid { offset: 3, steps: 4 };
+        // Element positions in barycentric space: corners, then the own points in order.
+        let mut bary = vec![(0.0f32, 0.0f32), (1.0, 0.0), (0.0, 1.0)];
+        for j in 0..=4u32 {
+            for i in 0..=4 - j {
+                if !matches!((i, j), (0, 0) | (4, 0) | (0, 4)) {
+                    bary.push((i as f32 / 4.0, j as f32 / 4.0));
+                }
+            }
+        }
+        for (u, v) in [(0.1, 0.2), (0.3, 0.68), (0.0, 0.0), (1.0, 0.0), (0.5, 0.5), (0.24, 0.26)] {
+            let (e, w) = cell(u, v, grid, [0, 1, 2]);
+            assert!((w.iter().sum::<f32>() - 1.0).abs() < 1e-6 && w.iter().all(|w| *w >= -1e-6));
+            let back = e.iter().zip(w).fold((0.0, 0.0), |(a, b), (e, w)| {
+                let (x, y) = bary[*e as usize];
+                (a + x * w, b + y * w)
+            });
+            assert!((back.0 - u).abs() < 1e-5 && (back.1 - v).abs() < 1e-5, "({u}, {v}) -> {back:?}");
+        }
+    }
+}
