@@ -17,6 +17,7 @@ pub mod metrics;
 pub mod output;
 pub mod plot;
 pub mod profile;
+pub mod raycast;
 pub mod renderer;
 pub mod scene;
 pub mod shading;

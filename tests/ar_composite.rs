@@ -13,7 +13,7 @@ use daylit::ar::detect::{detect_grey, DetectOptions};
 use daylit::ar::pose;
 use daylit::ar::source::{FrameSource, TestSource};
 use daylit::ar::tags::Board;
-use daylit::ar::view::{camera_from_pose, ground_point, marker_to_scene, to_marker_plane};
+use daylit::renderer::ar::view::{camera_from_pose, ground_point, marker_to_scene, to_marker_plane};
 use daylit::profile::Profiler;
 use daylit::renderer::ar::clip::TestClip;
 use daylit::renderer::ar::{with_objects, DifferentialRenderer, RenderedScene};

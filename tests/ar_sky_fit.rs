@@ -8,7 +8,7 @@ use daylit::ar::pose::Pose;
 use daylit::ar::sky_fit::{fit, sky_samples};
 use daylit::ar::source::ClipRenderer;
 use daylit::ar::tags::Board;
-use daylit::ar::view::{camera_from_pose, enu_to_scene, marker_to_scene};
+use daylit::renderer::ar::view::{camera_from_pose, enu_to_scene, marker_to_scene};
 use daylit::renderer::ar::clip::TestClip;
 use daylit::scene::Scene;
 use daylit::shading::{srgb_decode, srgb_encode};

@@ -140,7 +140,7 @@ fn dispatches_spread_over_y_give_the_same_solve() {
                 .render(&scene, &aovs, 1, &mut Profiler::default())
                 .unwrap()
         });
-        let sides = 2 * scene.sky_geometry().elements.count();
+        let sides = 2 * daylit::renderer::sky_light::twin::sky_geometry(&scene).elements.count();
         assert!(sides > 7 * 64 * 4, "the scene needs several rows of groups: {sides} sides");
         let d = relative_difference(&spread, &one);
         let (a, b) = (one.radiosity.unwrap(), spread.radiosity.unwrap());

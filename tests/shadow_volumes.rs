@@ -20,7 +20,7 @@ use glam::Vec3;
 
 /// The CPU twin's silhouettes for the casters its classification keeps this frame.
 fn cpu_silhouettes(scene: &Scene) -> Vec<(u32, i32)> {
-    let mesh = scene.volume_mesh();
+    let mesh = daylit::renderer::shadows::volumes::twin::volume_mesh(&scene);
     let (_, frame) = frame_params(scene, &mesh, capacities(&mesh, u64::MAX));
     let modes: Vec<CasterMode> = mesh.casters.iter().map(|c| classify(c.lo, c.hi, &frame).mode).collect();
     let mut s: Vec<(u32, i32)> =
@@ -57,7 +57,7 @@ fn check(name: &str, scene: &Scene) -> (f64, usize) {
         got.sort();
         assert_eq!(got, want, "{name} ({method:?}): GPU and CPU silhouette records differ");
         // Culling, extrusion and caps: the GPU's counts against the CPU twin's geometry.
-        let twin = cpu_frame(&scene, &scene.volume_mesh());
+        let twin = cpu_frame(&scene, &daylit::renderer::shadows::volumes::twin::volume_mesh(&scene));
         let stats = gpu.volume_stats.expect("counters");
         let count = |m: CasterMode| twin.states.iter().filter(|s| s.mode == m).count() as u32;
         assert_eq!(
@@ -101,7 +101,7 @@ fn open_box_seen_from_above() {
     let mut case = Case::new([1.0, 9.0, 2.5], [0.5, 0.0, 0.5], OBLIQUE);
     case.objects.push(Object::caster("open box", open_box(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(3.0, 1.5, 3.0))));
     let scene = case.scene();
-    assert!(!scene.volume_mesh().casters[0].closed());
+    assert!(!daylit::renderer::shadows::volumes::twin::volume_mesh(&scene).casters[0].closed());
     let (_, shadowed) = check("open box", &scene);
     assert!(shadowed > 500);
 }
@@ -128,7 +128,7 @@ fn non_manifold_fin_with_inconsistent_winding_and_a_vertex_touch() {
     let mut case = Case::new([6.0, 5.0, 7.0], [0.0, 1.0, 0.0], OBLIQUE);
     case.objects.push(Object::caster("fin", fin(Vec3::new(0.0, 0.0, 0.0))));
     let scene = case.scene();
-    let stats = scene.volume_mesh().casters[0].stats;
+    let stats = daylit::renderer::shadows::volumes::twin::volume_mesh(&scene).casters[0].stats;
     assert!(stats.non_manifold_edges >= 1 && stats.open_edges > 0, "{stats:?}");
     let (_, shadowed) = check("fin", &scene);
     assert!(shadowed > 300);
@@ -139,7 +139,7 @@ fn unwelded_soup_with_degenerate_sliver_t_junction_and_duplicate_face() {
     let mut case = Case::new([4.0, 4.0, 5.0], [0.7, 0.5, 0.7], OBLIQUE);
     case.objects.push(Object::caster("soup", soup_box(Vec3::new(0.0, 0.5, 0.0))));
     let scene = case.scene();
-    let stats = scene.volume_mesh().casters[0].stats;
+    let stats = daylit::renderer::shadows::volumes::twin::volume_mesh(&scene).casters[0].stats;
     assert!(stats.degenerate_triangles >= 2 && stats.welded_vertices < stats.input_vertices, "{stats:?}");
     let (_, shadowed) = check("soup", &scene);
     assert!(shadowed > 300);
@@ -171,7 +171,7 @@ fn sphere_of_a_million_triangles() {
     case.size = (128, 96);
     case.objects.push(Object::caster("sphere", sphere(1_000_000, Vec3::splat(0.7))));
     let scene = case.scene();
-    assert!(scene.geometry.triangle_count() > 950_000 && scene.volume_mesh().casters[0].closed());
+    assert!(scene.geometry.triangle_count() > 950_000 && daylit::renderer::shadows::volumes::twin::volume_mesh(&scene).casters[0].closed());
     let (_, shadowed) = check("1M sphere", &scene);
     assert!(shadowed > 1000);
 }
@@ -218,7 +218,7 @@ fn camera_inside_a_shadow_volume_looking_at_the_ground() {
         case.objects.push(Object::caster("roof", cuboid(Vec3::new(-3.0, 3.0, -3.0), Vec3::new(6.0, 0.2, 5.0))));
         let mut scene = case.scene();
         scene.file.shadows.volume_clamp = clamp;
-        let mesh = scene.volume_mesh();
+        let mesh = daylit::renderer::shadows::volumes::twin::volume_mesh(&scene);
         let (_, frame) = frame_params(&scene, &mesh, capacities(&mesh, u64::MAX));
         assert_eq!(classify(mesh.casters[0].lo, mesh.casters[0].hi, &frame).mode, CasterMode::DepthFail);
         let (_, shadowed) = check(&format!("camera in shadow (clamp {clamp})"), &scene);
@@ -236,7 +236,7 @@ fn near_plane_cutting_a_volume() {
         case.objects.push(Object::caster("block", cuboid(Vec3::new(-0.5, 0.0, -0.5), Vec3::new(1.0, 1.0, 1.0))));
         let mut scene = case.scene();
         scene.file.shadows.volume_clamp = clamp;
-        let mesh = scene.volume_mesh();
+        let mesh = daylit::renderer::shadows::volumes::twin::volume_mesh(&scene);
         let (_, frame) = frame_params(&scene, &mesh, capacities(&mesh, u64::MAX));
         assert_eq!(classify(mesh.casters[0].lo, mesh.casters[0].hi, &frame).mode, CasterMode::DepthFail);
         let (_, shadowed) = check(&format!("near plane cuts (clamp {clamp})"), &scene);

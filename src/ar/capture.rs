@@ -16,7 +16,7 @@ use gstreamer_app as gst_app;
 use gstreamer_video as gst_video;
 use gstreamer_video::prelude::*;
 
-use crate::ar::source::{Frame, FrameSource};
+use crate::ar::frame::{Frame, FrameSource};
 
 /// Where the frames come from.
 #[derive(Debug, Clone, PartialEq, Eq)]

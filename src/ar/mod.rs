@@ -14,6 +14,7 @@ pub mod calibration;
 pub mod capture;
 pub mod composite;
 pub mod detect;
+pub mod frame;
 pub mod homography;
 pub mod pose;
 #[cfg(feature = "capture")]
@@ -22,4 +23,3 @@ pub mod sky_fit;
 pub mod source;
 pub mod tags;
 pub mod tracker;
-pub mod view;

@@ -3,7 +3,6 @@
 
 use glam::{DMat4, DVec3, Mat4, Vec3};
 
-use crate::scene::description::CameraDesc;
 
 #[derive(Debug, Clone, Copy)]
 pub struct Camera {
@@ -23,24 +22,6 @@ pub struct Camera {
 }
 
 impl Camera {
-    pub fn from_desc(desc: &CameraDesc, width: u32, height: u32) -> Result<Self, String> {
-        let position = DVec3::from_array(desc.position);
-        let target = DVec3::from_array(desc.target);
-        let forward = (target - position).try_normalize().ok_or("camera.target must differ from camera.position")?;
-        // A camera looking straight up or down has no horizon to align with; use scene -Z as up.
-        let world_up = if forward.y.abs() > 0.999 { DVec3::NEG_Z } else { DVec3::Y };
-        let right = forward.cross(world_up).normalize();
-        let up = right.cross(forward);
-        let (fx, fy, cx, cy) = match desc.intrinsics {
-            Some(k) => (k.fx, k.fy, k.cx, k.cy),
-            None => {
-                let fy = 0.5 * height as f64 / (0.5 * desc.vfov_deg.to_radians()).tan();
-                (fy, fy, 0.5 * width as f64, 0.5 * height as f64)
-            }
-        };
-        Ok(Self { position, forward, right, up, fx, fy, cx, cy, near: desc.near_m.unwrap_or(0.05), width, height })
-    }
-
     #[rustfmt::skip]
     pub fn view(&self) -> DMat4 {
         // Rows are the camera axes (right, up, back); the camera looks down -Z of view space.
@@ -210,6 +191,7 @@ fn clip_polygon(poly: &[DVec3], n: DVec3, d: f64) -> Vec<DVec3> {
 
 #[cfg(test)]
 mod tests {
+    use crate::scene::description::CameraDesc;
     use crate::camera::*;
 
     fn camera() -> Camera {
@@ -307,6 +289,7 @@ mod tests {
 
 #[cfg(test)]
 mod straight_up_and_down {
+    use crate::scene::description::CameraDesc;
     use crate::camera::*;
 
     #[test]

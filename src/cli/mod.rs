@@ -4,6 +4,7 @@ mod ar;
 pub(crate) mod batch;
 mod bench;
 mod info;
+mod progress;
 mod render;
 pub mod report;
 pub(crate) mod sky;

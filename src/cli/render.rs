@@ -113,7 +113,7 @@ pub fn load_scene(path: &Path, o: &SceneOverrides) -> Result<Scene, String> {
         scene.relight();
     }
     if scene.file.shadows.technique == crate::scene::ShadowTechnique::Volumes {
-        for line in crate::renderer::shadows::volumes::twin::mesh::describe(&scene.volume_mesh()) {
+        for line in crate::renderer::shadows::volumes::twin::mesh::describe(&crate::renderer::shadows::volumes::twin::volume_mesh(&scene)) {
             eprintln!("{line}");
         }
     }
@@ -242,7 +242,7 @@ fn path_trace(
     profiler: &mut Profiler,
 ) -> Result<FrameImages, String> {
     let cpu = profiler.cpu("cpu build bvh", |_| CpuRenderer::new(scene));
-    let bar = crate::cli::bench::progress(scene.camera.height as u64, "path tracing rows");
+    let bar = crate::cli::progress::progress(scene.camera.height as u64, "path tracing rows");
     let tick = || bar.inc(1);
     let result = cpu.path_trace(scene, aovs, settings, &tick, profiler);
     bar.finish_and_clear();
@@ -266,7 +266,7 @@ pub fn render_cpu(
     profiler: &mut Profiler,
 ) -> Result<FrameImages, String> {
     let cpu = profiler.cpu("cpu build bvh", |_| CpuRenderer::new(scene));
-    let bar = crate::cli::bench::progress(frames as u64, "cpu frames");
+    let bar = crate::cli::progress::progress(frames as u64, "cpu frames");
     let mut frame = profiler.cpu("cpu frame", |p| cpu.render_with(scene, aovs, sun, p));
     bar.inc(1);
     for i in 1..frames {

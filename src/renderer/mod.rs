@@ -176,7 +176,7 @@ impl SceneBuffer {
                 (bytes, U::STORAGE_BUFFER | U::TRANSFER_SRC)
             }
             other => {
-                let bytes = shadows::volumes::scene_buffer_bytes(&scene.volume_mesh(), other).unwrap_or_default();
+                let bytes = shadows::volumes::scene_buffer_bytes(&crate::renderer::shadows::volumes::twin::volume_mesh(&scene), other).unwrap_or_default();
                 let usage = if other == SceneBuffer::VolumePositions {
                     U::STORAGE_BUFFER | U::VERTEX_BUFFER
                 } else {
@@ -349,7 +349,7 @@ pub fn build_frame_graph(
                 None => {
                     // No bounce light this frame: the AOV is zero.
                     let (w, h) = (scene.camera.width, scene.camera.height);
-                    let image = g.image("indirect", w, h, lighting::HDR_FORMAT);
+                    let image = g.image("indirect", w, h, frame::formats::HDR_FORMAT);
                     compute_pass::add(
                         &mut g,
                         "indirect-none",

@@ -34,13 +34,13 @@ pub struct ArDesc {
     /// `[[object]]`: rendered into the camera frames with their real shadows, never drawn as
     /// virtual objects.
     #[serde(default, rename = "test_object")]
-    pub test_objects: Vec<crate::scene::description::ObjectDesc>,
+    pub test_objects: Vec<crate::scene::object::ObjectDesc>,
     /// Stand-ins for real objects the camera sees (`[[ar.proxy]]`: boxes, planes, glTF meshes,
     /// in scene space like `[[object]]`), never drawn themselves: in both renderings, so the
     /// virtual objects' shadows fall on them as on the ground (r = with / without on their
     /// pixels) and they hide the virtual objects behind them.
     #[serde(default, rename = "proxy")]
-    pub proxies: Vec<crate::scene::description::ObjectDesc>,
+    pub proxies: Vec<crate::scene::object::ObjectDesc>,
 }
 
 impl ArDesc {

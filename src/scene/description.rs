@@ -4,113 +4,8 @@
 
 use serde::{Deserialize, Deserializer};
 
-/// Reads an `f64` and rejects values outside `[lo, hi]` (and NaN) with a message naming the range.
-fn ranged<'de, D: Deserializer<'de>>(d: D, lo: f64, hi: f64, what: &str) -> Result<f64, D::Error> {
-    let v = f64::deserialize(d)?;
-    if !(lo..=hi).contains(&v) {
-        return Err(serde::de::Error::custom(format!("{what} {v} is outside {lo}..{hi}")));
-    }
-    Ok(v)
-}
-
-fn latitude<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    ranged(d, -90.0, 90.0, "latitude")
-}
-fn longitude<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    ranged(d, -180.0, 180.0, "longitude")
-}
-fn elevation_m<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    ranged(d, -500.0, 9000.0, "site elevation (m)")
-}
-fn heading<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    ranged(d, -360.0, 360.0, "north heading (deg)")
-}
-fn fov<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    ranged(d, 1.0, 170.0, "vertical field of view (deg)")
-}
-fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    let v = f64::deserialize(d)?;
-    if !(v > 0.0 && v.is_finite()) {
-        return Err(serde::de::Error::custom(format!("expected a positive finite number, got {v}")));
-    }
-    Ok(v)
-}
-fn colour<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
-    let v = <[f32; 3]>::deserialize(d)?;
-    if v.iter().any(|c| !(c.is_finite() && *c >= 0.0)) {
-        return Err(serde::de::Error::custom(format!("colour {v:?} must have finite, non-negative components")));
-    }
-    Ok(v)
-}
-fn albedo<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
-    let v = colour(d)?;
-    if v.iter().any(|c| *c > 1.0) {
-        return Err(serde::de::Error::custom(format!(
-            "albedo {v:?} must lie in 0..1 (a surface cannot reflect more than it receives)"
-        )));
-    }
-    Ok(v)
-}
-fn finite<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    let v = f64::deserialize(d)?;
-    if !v.is_finite() {
-        return Err(serde::de::Error::custom(format!("expected a finite number, got {v}")));
-    }
-    Ok(v)
-}
-fn pressure<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    ranged(d, 0.0, 2000.0, "pressure (hPa)")
-}
-fn temperature<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    ranged(d, -100.0, 100.0, "temperature (C)")
-}
-fn delta_t<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    ranged(d, -8000.0, 8000.0, "delta T (s)").map(Some)
-}
-fn opt_elevation_deg<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    ranged(d, -90.0, 90.0, "sun elevation (deg)").map(Some)
-}
-fn opt_finite<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    finite(d).map(Some)
-}
-/// A point in scene space: finite and within the coordinate limit on every axis.
-fn coordinate3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
-    let v = finite3(d)?;
-    let limit = crate::scene::geometry::MAX_COORDINATE_M as f64;
-    if v.iter().any(|c| c.abs() > limit) {
-        return Err(serde::de::Error::custom(format!("{v:?} lies beyond {limit:e} m of the origin")));
-    }
-    Ok(v)
-}
-fn focal_px<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    ranged(d, 1e-2, 1e7, "focal length (px)")
-}
-fn principal_px<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    // The principal point may lie off the image (shifted lenses), not a million pixels off.
-    ranged(d, -1e6, 1e6, "principal point (px)")
-}
-fn opt_finite3<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
-    finite3(d).map(Some)
-}
-fn near_plane<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    // Below 0.1 mm the reversed-Z depth of everything in an outdoor scene rounds to nothing
-    // useful in f32; above 1 km nothing near the camera is drawn.
-    ranged(d, 1e-4, 1e3, "near plane (m)").map(Some)
-}
-fn finite3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
-    let v = <[f64; 3]>::deserialize(d)?;
-    if v.iter().any(|c| !c.is_finite()) {
-        return Err(serde::de::Error::custom(format!("{v:?} must be finite")));
-    }
-    Ok(v)
-}
-fn image_size<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
-    let v = u32::deserialize(d)?;
-    if !(1..=16384).contains(&v) {
-        return Err(serde::de::Error::custom(format!("image size {v} is outside 1..16384")));
-    }
-    Ok(v)
-}
+use crate::scene::fields::*;
+pub use crate::scene::object::ObjectDesc;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -334,45 +229,7 @@ fn default_ground_size() -> f64 {
 fn default_ground_albedo() -> [f32; 3] {
     [0.32, 0.3, 0.27]
 }
-fn yes() -> bool {
-    true
-}
 
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ObjectDesc {
-    pub name: Option<String>,
-    /// Path to a glTF 2.0 file (`.gltf` or `.glb`), relative to the scene file.
-    pub gltf: Option<String>,
-    /// A mesh made in code instead of a file: `{ shape = "sphere", triangles = 1000000 }`.
-    pub generate: Option<crate::scene::generate::GenerateDesc>,
-    /// Base colour of a generated mesh.
-    #[serde(default = "default_generated_albedo", deserialize_with = "albedo")]
-    pub albedo: [f32; 3],
-    #[serde(default, deserialize_with = "coordinate3")]
-    pub translation: [f64; 3],
-    /// Rotation about the vertical axis, degrees, counter-clockwise seen from above: the same
-    /// as `rotation_deg = [0, yaw, 0]` (give one or the other).
-    #[serde(default, deserialize_with = "opt_finite")]
-    pub yaw_deg: Option<f64>,
-    /// Rotations about the fixed world X, Y and Z axes, degrees, right-handed, X applied first:
-    /// R = Rz Ry Rx on column vectors.
-    #[serde(default, deserialize_with = "opt_finite3")]
-    pub rotation_deg: Option<[f64; 3]>,
-    #[serde(default = "one", deserialize_with = "positive")]
-    pub scale: f64,
-    #[serde(default = "yes")]
-    pub casts_shadows: bool,
-    #[serde(default = "yes")]
-    pub receives_shadows: bool,
-}
-
-fn one() -> f64 {
-    1.0
-}
-fn default_generated_albedo() -> [f32; 3] {
-    [0.7, 0.7, 0.7]
-}
 
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -400,6 +257,27 @@ pub struct CameraDesc {
     pub intrinsics: Option<IntrinsicsDesc>,
     #[serde(default = "default_near", deserialize_with = "near_plane")]
     pub near_m: Option<f64>,
+}
+
+/// The scene file's camera made a `Camera` (here, so the camera module knows no scene file).
+impl crate::camera::Camera {
+    pub fn from_desc(desc: &CameraDesc, width: u32, height: u32) -> Result<Self, String> {
+        let position = glam::DVec3::from_array(desc.position);
+        let target = glam::DVec3::from_array(desc.target);
+        let forward = (target - position).try_normalize().ok_or("camera.target must differ from camera.position")?;
+        // A camera looking straight up or down has no horizon to align with; use scene -Z as up.
+        let world_up = if forward.y.abs() > 0.999 { glam::DVec3::NEG_Z } else { glam::DVec3::Y };
+        let right = forward.cross(world_up).normalize();
+        let up = right.cross(forward);
+        let (fx, fy, cx, cy) = match desc.intrinsics {
+            Some(k) => (k.fx, k.fy, k.cx, k.cy),
+            None => {
+                let fy = 0.5 * height as f64 / (0.5 * desc.vfov_deg.to_radians()).tan();
+                (fy, fy, 0.5 * width as f64, 0.5 * height as f64)
+            }
+        };
+        Ok(crate::camera::Camera { position, forward, right, up, fx, fy, cx, cy, near: desc.near_m.unwrap_or(0.05), width, height })
+    }
 }
 
 fn default_fov() -> f64 {

@@ -3,14 +3,17 @@
 
 pub mod ar_settings;
 pub mod description;
+pub mod fields;
 pub mod generate;
 pub mod geometry;
 pub mod gltf;
+pub mod object;
 pub mod shadow_settings;
 pub mod sky_light_settings;
 pub mod time;
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use chrono::{DateTime, Utc};
 use glam::{DMat4, DQuat, DVec3, Mat4, Vec3};
@@ -182,11 +185,31 @@ pub struct Scene {
     pub camera: Camera,
     pub geometry: SceneGeometry,
     pub aovs: Vec<Aov>,
-    /// The casters welded with their extended edges, built on first use (shadow volumes).
-    volume_mesh: std::sync::OnceLock<std::sync::Arc<crate::renderer::shadows::volumes::twin::VolumeMesh>>,
-    sky_geometry: std::sync::OnceLock<std::sync::Arc<crate::renderer::sky_light::twin::SkyGeometry>>,
+    /// What techniques derive from the geometry alone (shadow volumes' welded casters, the
+    /// sky light's receiver elements), built on first use; see `Scene::derived`.
+    derived: DerivedCache,
     /// A hash of the geometry (the renderer's "nothing changed" test), computed once.
     geometry_hash: std::sync::OnceLock<u64>,
+}
+
+/// A scene's derived data by type and key. A clone starts with what was built so far and
+/// goes on on its own, so changing one scene's geometry never reaches another's.
+#[derive(Default)]
+struct DerivedCache(std::sync::Mutex<DerivedMap>);
+
+impl Clone for DerivedCache {
+    fn clone(&self) -> Self {
+        Self(std::sync::Mutex::new(self.0.lock().unwrap_or_else(|e| e.into_inner()).clone()))
+    }
+}
+
+type DerivedMap = std::collections::HashMap<(std::any::TypeId, u64), Arc<dyn std::any::Any + Send + Sync>>;
+
+impl std::fmt::Debug for DerivedCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let n = self.0.lock().map(|m| m.len()).unwrap_or(0);
+        write!(f, "DerivedCache({n} built)")
+    }
 }
 
 /// A scene that could not be loaded; the message names the file and what was wrong.
@@ -242,22 +265,32 @@ impl Scene {
             camera,
             geometry,
             aovs,
-            volume_mesh: Default::default(),
-            sky_geometry: Default::default(),
+            derived: Default::default(),
             geometry_hash: Default::default(),
         })
     }
 
-    /// The casters as shadow volumes need them (welded, with extended edges), built once.
-    pub fn volume_mesh(&self) -> std::sync::Arc<crate::renderer::shadows::volumes::twin::VolumeMesh> {
-        self.volume_mesh.get_or_init(|| std::sync::Arc::new(crate::renderer::shadows::volumes::twin::VolumeMesh::build(&self.geometry))).clone()
+    /// What a technique derives from the geometry alone, built by `build` on first use and kept
+    /// until the geometry changes; `key` tells apart what one type is built from (a patch
+    /// size). The scene knows no technique: each one asks for its own type.
+    pub fn derived<T: Send + Sync + 'static>(&self, key: u64, build: impl FnOnce(&Scene) -> T) -> Arc<T> {
+        let id = (std::any::TypeId::of::<T>(), key);
+        let found = self.derived.0.lock().unwrap_or_else(|e| e.into_inner()).get(&id).cloned();
+        let any = match found {
+            Some(any) => any,
+            None => {
+                // Built outside the lock: building may take long and ask for other derived data.
+                let built: Arc<dyn std::any::Any + Send + Sync> = Arc::new(build(self));
+                self.derived.0.lock().unwrap_or_else(|e| e.into_inner()).entry(id).or_insert(built).clone()
+            }
+        };
+        any.downcast::<T>().expect("keyed by its type")
     }
 
     /// Replaces the geometry (tests that build meshes in code); the derived meshes follow.
     pub fn set_geometry(&mut self, geometry: SceneGeometry) {
         self.geometry = geometry;
-        self.volume_mesh = Default::default();
-        self.sky_geometry = Default::default();
+        self.derived = Default::default();
         self.geometry_hash = Default::default();
     }
 
@@ -272,17 +305,6 @@ impl Scene {
             format!("{:?}", g.objects).hash(&mut h);
             h.finish()
         })
-    }
-
-    /// The sky light's receiver elements and occluder BVH (built on first use, at
-    /// `[sky_light] patch_size_m`).
-    pub fn sky_geometry(&self) -> std::sync::Arc<crate::renderer::sky_light::twin::SkyGeometry> {
-        self.sky_geometry
-            .get_or_init(|| {
-                let patch = self.file.sky_light.patch_size_m as f32;
-                std::sync::Arc::new(crate::renderer::sky_light::twin::SkyGeometry::build(&self.geometry, patch))
-            })
-            .clone()
     }
 
     /// Changes the output size, keeping the field of view (intrinsics scale with the image).

@@ -3,7 +3,6 @@
 
 use serde::{Deserialize, Deserializer};
 
-use crate::renderer::shadows::maps::twin::moments::MomentFormat;
 
 #[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -335,3 +334,12 @@ impl Default for ShadowsDesc {
         toml::from_str("").expect("an empty [shadows] table takes every default")
     }
 }
+
+/// Storage precision of the moments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum MomentFormat {
+    Fp32,
+    Fp16,
+}
+

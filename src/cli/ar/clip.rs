@@ -60,7 +60,7 @@ fn write_clip(args: &ClipArgs, source: &mut TestSource) -> Result<(), String> {
         None => None,
     };
     let k = source.k;
-    let bar = crate::cli::bench::progress(args.frames as u64, "clip frames");
+    let bar = crate::cli::progress::progress(args.frames as u64, "clip frames");
     while let Some(f) = source.next_frame()? {
         let png = args.output.join(format!("frame_{:04}.png", f.index));
         crate::output::write_rgb_png(f.width as u32, f.height as u32, &f.rgb, &png)?;

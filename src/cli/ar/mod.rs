@@ -100,7 +100,13 @@ pub fn run(args: ArArgs) -> Result<(), String> {
     match args.command {
         Some(ArCommand::Detect(a)) => detect_images(a),
         Some(ArCommand::Clip(a)) => crate::cli::ar::clip::run(a),
-        None => crate::cli::ar::run::run(args.run),
+        None => {
+            let scene = crate::cli::ar::run::prepare(&args.run)?;
+            match args.run.headless {
+                true => crate::cli::ar::run::run_headless_command(args.run, scene),
+                false => crate::cli::ar::window::run(&args.run, scene),
+            }
+        }
     }
 }
 

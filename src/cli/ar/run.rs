@@ -22,7 +22,7 @@ use crate::ar::sky_fit::{self, SkyFit};
 use crate::ar::source::{self, Frame, FrameSource, TestSource};
 use crate::ar::tags::Board;
 use crate::ar::tracker::PoseTracker;
-use crate::ar::view::{camera_from_pose, marker_to_scene, pose_from_camera, scale_intrinsics};
+use crate::renderer::ar::view::{camera_from_pose, marker_to_scene, pose_from_camera, scale_intrinsics};
 use crate::gpu::Device;
 use crate::output::atomic::AtomicFile;
 use crate::profile::{Profiler, Track};
@@ -32,18 +32,20 @@ use crate::scene::ar_settings::{ArExposure, ArPoseSource, ArSky, ArTime};
 use crate::scene::{Scene, ShadowTechnique};
 use crate::window::orbit::Orbit;
 
-pub fn run(args: ArRunArgs) -> Result<(), String> {
-    check_frame_size(args.width, args.height)?;
-    let scene = load(&args)?;
-    if !args.headless {
-        return crate::cli::ar::window::run(&args, scene);
-    }
+/// `daylit ar --headless`.
+pub fn run_headless_command(args: ArRunArgs, scene: Scene) -> Result<(), String> {
     let (instance, device) = open_device(&args.device)?;
     let result = run_headless(&args, &scene, &device);
     // Validation covers the renderers' destruction too: they are gone once run_headless returns.
     drop(device);
     check_validation(&instance)?;
     result
+}
+
+/// Checks the frame size and loads the scene `daylit ar` runs.
+pub(in crate::cli) fn prepare(args: &ArRunArgs) -> Result<Scene, String> {
+    check_frame_size(args.width, args.height)?;
+    load(args)
 }
 
 pub(in crate::cli) fn check_frame_size(width: usize, height: usize) -> Result<(), String> {
@@ -348,7 +350,7 @@ impl ArSession {
     fn fit_sky(&mut self, frame: &Frame, pose: &Pose) -> Result<SkyFit, String> {
         let scene = &self.renderer.with.scene;
         let camera = camera_from_pose(pose, &self.k, self.to_scene, frame.width as u32, frame.height as u32);
-        let to_enu = crate::ar::view::enu_to_scene(scene.file.site.north_heading_deg).transpose();
+        let to_enu = crate::renderer::ar::view::enu_to_scene(scene.file.site.north_heading_deg).transpose();
         let samples = sky_fit::sky_samples(&frame.rgb, &camera, to_enu, scene.lighting.sun.enu(), 6000);
         let sky = &scene.file.sky;
         let f = sky_fit::fit(&samples, sky.model, sky.ground_albedo, &scene.lighting.sun)?;

@@ -11,8 +11,7 @@ mod volumes;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use indicatif::{ProgressBar, ProgressStyle};
-
+use crate::cli::progress::progress;
 use crate::cli::render::{load_scene, open_gpu, render_cpu};
 use crate::cli::{parse_aovs, report, scene_path, Backend, DeviceArgs};
 use crate::profile::{Profiler, Track};
@@ -56,15 +55,6 @@ pub enum BenchWhat {
     SkyLight(crate::cli::bench::sky_light::BenchSkyLightArgs),
 }
 
-pub fn progress(len: u64, what: &str) -> ProgressBar {
-    let bar = ProgressBar::new(len);
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} {elapsed}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.set_message(what.to_string());
-    bar
-}
 
 #[derive(serde::Serialize)]
 struct Row {

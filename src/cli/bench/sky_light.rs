@@ -11,7 +11,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use crate::cli::bench::progress;
+use crate::cli::progress::progress;
 use crate::cli::render::{check_validation, open_gpu};
 use crate::cli::DeviceArgs;
 use crate::cpu::path::PathSettings;
@@ -258,7 +258,7 @@ fn memory(scene: &Scene) -> u64 {
     if s.mode == SkyLightMode::Unoccluded {
         return 0;
     }
-    let sky = scene.sky_geometry();
+    let sky = crate::renderer::sky_light::twin::sky_geometry(&scene);
     let sides = 2 * sky.elements.count() as u64;
     let mut bytes = (sky.elements.count() * 32 + sky.triangles.len() * 80) as u64
         + (sky.bvh.nodes.len() * 32 + sky.bvh.triangles.len() * 48) as u64
@@ -301,7 +301,7 @@ fn measure(base: &Scene, name: &str, config: &Config, truth: &Truth, args: &Benc
         elements: if config.sky_light.mode == SkyLightMode::Unoccluded {
             0
         } else {
-            scene.sky_geometry().elements.count()
+            crate::renderer::sky_light::twin::sky_geometry(&scene).elements.count()
         },
         memory_bytes: memory(&scene),
         first_frame_ms: sum(first.gpu_ms_per_frame_where(is_sky_light_pass)),

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::cli::bench::progress;
+use crate::cli::progress::progress;
 use crate::cli::render::{check_validation, open_gpu};
 use crate::cli::DeviceArgs;
 use crate::cpu::CpuRenderer;
@@ -133,7 +133,7 @@ pub fn run(args: BenchVolumesArgs) -> Result<(), String> {
             |p: &Path| -> Result<_, String> { Err(format!("{}: the bench scene reads no files", p.display())) };
         let scene = Scene::from_toml_with(Path::new("bench-shadow-volumes.toml"), &text, &no_files)
             .map_err(|e| e.to_string())?;
-        let mesh = scene.volume_mesh();
+        let mesh = crate::renderer::shadows::volumes::twin::volume_mesh(&scene);
         let truth = CpuRenderer::new(&scene).render(&scene, &[Aov::Visibility], &mut Profiler::default());
         let fill = |clamp: bool| {
             let mut s = scene.clone();

@@ -16,7 +16,7 @@ use crate::renderer::ar::{with_objects, RenderedScene};
 use crate::ar::pose::{Intrinsics, Pose};
 use crate::ar::source::ClipRenderer;
 use crate::ar::tags::Board;
-use crate::ar::view::{camera_from_pose, ground_point, to_marker_plane};
+use crate::renderer::ar::view::{camera_from_pose, ground_point, to_marker_plane};
 use crate::renderer::frame::images::FrameImages;
 use crate::gpu::Device;
 use crate::profile::Profiler;
@@ -42,7 +42,7 @@ pub struct TestClip {
 impl TestClip {
     pub fn new(device: &Arc<Device>, scene: &Scene, board: Board) -> Result<Self, String> {
         let ar = scene.file.ar.as_ref().ok_or("the test clip needs an [ar] table")?;
-        let to_scene = crate::ar::view::marker_to_scene(&ar.marker, scene.file.site.north_heading_deg);
+        let to_scene = crate::renderer::ar::view::marker_to_scene(&ar.marker, scene.file.site.north_heading_deg);
         let clip = with_objects(scene, ar.test_objects.clone())?;
         let ground = scene.file.ground.as_ref().map_or([0.45; 3], |g| g.albedo);
         let ground_albedo = crate::sky::colour::luminance(Vec3::from(ground).as_dvec3()).max(1e-3);

@@ -8,6 +8,7 @@
 //! its bounce light, with no AR-specific shading to drift from the renderer's.
 
 pub mod clip;
+pub mod view;
 
 use std::sync::Arc;
 
@@ -15,7 +16,7 @@ use crate::ar::composite::Rendering;
 use crate::renderer::frame::images::FrameImages;
 use crate::gpu::Device;
 use crate::profile::Profiler;
-use crate::scene::description::ObjectDesc;
+use crate::scene::object::ObjectDesc;
 use crate::scene::{Aov, Camera, Scene};
 
 use crate::renderer::GpuRenderer;

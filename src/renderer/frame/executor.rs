@@ -211,7 +211,7 @@ impl GpuRenderer {
         let ctx = &mut self.frames[index];
         let Some(key) = ctx.radiosity_key.take() else { return };
         let culled = scene.file.sky_light.mode == crate::scene::description::SkyLightMode::RadiosityCulled;
-        let sides = 2 * scene.sky_geometry().elements.count() as u32;
+        let sides = 2 * crate::renderer::sky_light::twin::sky_geometry(&scene).elements.count() as u32;
         for (rb, buffer) in &ctx.readbacks {
             if let (ReadbackKind::RadiosityState(k), Some(bytes)) = (rb.kind, buffer.mapped()) {
                 if k == key {
@@ -465,7 +465,7 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
             ReadbackKind::SkyLut => frame.sky_lut = Some(floats()),
             ReadbackKind::RadiosityState(_) => {
                 let culled = scene.file.sky_light.mode == crate::scene::description::SkyLightMode::RadiosityCulled;
-                let sides = 2 * scene.sky_geometry().elements.count() as u32;
+                let sides = 2 * crate::renderer::sky_light::twin::sky_geometry(&scene).elements.count() as u32;
                 let state = crate::renderer::sky_light::radiosity::RadiosityState::parse(bytes, culled, sides);
                 frame.radiosity = Some(crate::renderer::frame::images::RadiosityReport {
                     residuals: state.rows.iter().map(|r| r.0).collect(),

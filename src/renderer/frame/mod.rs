@@ -5,5 +5,6 @@
 pub mod compute_pass;
 pub mod context;
 pub(crate) mod executor;
+pub mod formats;
 pub mod images;
 pub mod readback;

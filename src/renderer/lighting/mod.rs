@@ -9,10 +9,10 @@ use bytemuck::{Pod, Zeroable};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::{frame::context::RecordCtx, Pipelines};
+use crate::renderer::frame::formats::HDR_FORMAT;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 
-pub const HDR_FORMAT: ash::vk::Format = ash::vk::Format::R32G32B32A32_SFLOAT;
 
 /// Mirrors the push constants of `shaders/ambient_light.comp`.
 #[repr(C)]

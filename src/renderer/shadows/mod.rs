@@ -19,10 +19,10 @@ use std::sync::Arc;
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::Pipelines;
+use crate::renderer::frame::formats::VISIBILITY_FORMAT;
 use crate::graph::{EffectPolicy, GraphBuilder, ResourceId};
 use crate::scene::{Scene, ShadowTechnique};
 
-pub const VISIBILITY_FORMAT: ash::vk::Format = ash::vk::Format::R32_SFLOAT;
 
 /// What the technique adds to the frame beyond its passes.
 #[derive(Default)]

@@ -13,7 +13,7 @@
 
 use glam::Vec3;
 
-use crate::cpu::{CpuRenderer, SurfaceSample};
+use crate::raycast::{SceneRays, SurfaceSample};
 use crate::scene::Scene;
 
 /// How the sun is sampled.
@@ -63,7 +63,7 @@ pub fn ray_offset(p: Vec3, ray_length: f32, triangle_extent: f32) -> f32 {
 }
 
 pub struct ShadowTracer<'a> {
-    cpu: &'a CpuRenderer,
+    cpu: &'a SceneRays,
     to_sun: Vec3,
     sun_up: bool,
     /// Orthonormal basis of the plane perpendicular to the sun, scaled by tan(angular radius).
@@ -75,7 +75,7 @@ pub struct ShadowTracer<'a> {
 }
 
 impl<'a> ShadowTracer<'a> {
-    pub fn new(cpu: &'a CpuRenderer, scene: &Scene, sampling: SunSampling) -> Self {
+    pub fn new(cpu: &'a SceneRays, scene: &Scene, sampling: SunSampling) -> Self {
         let to_sun = scene.lighting.sun_direction.0;
         let radius = (0.5 * scene.lighting.sun_angular_diameter_deg).to_radians().tan() as f32;
         let helper = if to_sun.y.abs() < 0.9 { Vec3::Y } else { Vec3::X };

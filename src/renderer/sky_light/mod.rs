@@ -125,7 +125,7 @@ pub const TRANSFER_BYTES_PER_ELEMENT: u64 = (COEFFICIENTS * 4) as u64;
 
 /// Bytes of each scene buffer of the sky light.
 pub fn scene_buffer_bytes(scene: &Scene, which: SceneBuffer) -> Option<Vec<u8>> {
-    let sky = scene.sky_geometry();
+    let sky = crate::renderer::sky_light::twin::sky_geometry(&scene);
     Some(match which {
         SceneBuffer::SkyElements => bytemuck::cast_slice(&sky.elements.elements).to_vec(),
         SceneBuffer::SkyTriangles => bytemuck::cast_slice(&sky.triangles).to_vec(),
@@ -145,7 +145,7 @@ pub fn import(
     face_normals: ResourceId,
     imports: &mut Vec<(ResourceId, SceneBuffer)>,
 ) -> SkyLightIds {
-    let sky = scene.sky_geometry();
+    let sky = crate::renderer::sky_light::twin::sky_geometry(&scene);
     let count = sky.elements.count() as u64;
     let mut import = |name: &str, which: SceneBuffer, bytes: usize| {
         let id = g.import_buffer(name, (bytes as u64).max(16));
@@ -231,7 +231,7 @@ pub fn add(
         "{} elements x 2 sides x {} rays (patch {:.2} m)",
         count,
         scene.file.sky_light.rays,
-        scene.sky_geometry().elements.patch_size
+        crate::renderer::sky_light::twin::sky_geometry(&scene).elements.patch_size
     );
     compute_pass::add_with(
         g,
@@ -279,7 +279,7 @@ pub fn add(
             let mut uploads = Vec::new();
             let solve =
                 crate::renderer::sky_light::radiosity::add(g, scene, pipes, gb, ids, r, irradiance, links_since, &plan, &mut uploads);
-            let indirect = g.image("indirect", w, h, crate::renderer::lighting::HDR_FORMAT);
+            let indirect = g.image("indirect", w, h, crate::renderer::frame::formats::HDR_FORMAT);
             bindings.push((r.bounce, Access::ComputeRead));
             bindings.push((indirect, Access::ComputeWrite));
             compute_pass::add(

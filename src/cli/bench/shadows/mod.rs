@@ -12,7 +12,7 @@ pub mod sweep;
 
 use std::path::{Path, PathBuf};
 
-use crate::cli::bench::progress;
+use crate::cli::progress::progress;
 use crate::cli::render::{check_validation, load_scene, open_gpu, SceneOverrides};
 use crate::cli::DeviceArgs;
 use crate::renderer::shadows::truth::{SunSampling, DISC_STRATA};

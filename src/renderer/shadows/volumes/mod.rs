@@ -258,7 +258,7 @@ pub fn add(
     imports: &mut Vec<(ResourceId, SceneBuffer)>,
     captures: crate::renderer::Captures,
 ) -> VolumePlan {
-    let mesh = scene.volume_mesh();
+    let mesh = crate::renderer::shadows::volumes::twin::volume_mesh(&scene);
     let vp = pipes.map(|p| &p.volumes);
     let range = vp.map_or(128 << 20, |p| p.max_storage_range);
     let capacity = capacities(&mesh, range);

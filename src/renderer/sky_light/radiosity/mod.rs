@@ -87,7 +87,7 @@ pub fn links_bytes(scene: &Scene) -> u64 {
 }
 
 fn sides(scene: &Scene) -> u64 {
-    2 * scene.sky_geometry().elements.count() as u64
+    2 * crate::renderer::sky_light::twin::sky_geometry(&scene).elements.count() as u64
 }
 
 /// Bytes of one per-side vec4 buffer (B, G).
@@ -257,7 +257,7 @@ pub fn scene_buffer_bytes(scene: &Scene, which: SceneBuffer) -> Option<Vec<u8>> 
         SceneBuffer::RadiosityB0 | SceneBuffer::RadiosityB1 | SceneBuffer::RadiosityBounce => {
             vec![0; side_buffer_bytes(scene) as usize]
         }
-        SceneBuffer::SkyElementObjects => bytemuck::cast_slice(&scene.sky_geometry().elements.objects).to_vec(),
+        SceneBuffer::SkyElementObjects => bytemuck::cast_slice(&crate::renderer::sky_light::twin::sky_geometry(&scene).elements.objects).to_vec(),
         _ => return None,
     })
 }

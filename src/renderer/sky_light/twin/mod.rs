@@ -80,3 +80,10 @@ pub fn enu_frame(scene: &Scene) -> crate::renderer::sky_light::occlusion::twin::
     let (east, north) = scene.lighting.east_north();
     crate::renderer::sky_light::occlusion::twin::EnuFrame { east, north }
 }
+
+/// The scene's receiver elements and occluder BVH at `[sky_light] patch_size_m`, built once per
+/// geometry and patch size.
+pub fn sky_geometry(scene: &Scene) -> std::sync::Arc<SkyGeometry> {
+    let patch = scene.file.sky_light.patch_size_m as f32;
+    scene.derived(u64::from(patch.to_bits()), |s| SkyGeometry::build(&s.geometry, patch))
+}

@@ -56,13 +56,8 @@ pub fn f16_to_f32(h: u16) -> f32 {
     }
 }
 
-/// Storage precision of the moments.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum MomentFormat {
-    Fp32,
-    Fp16,
-}
+/// The moments' storage precision is a scene setting (`[shadows] moment_format`).
+pub use crate::scene::shadow_settings::MomentFormat;
 
 /// `linstep(lo, hi, v)`: 0 below lo, 1 above hi, linear between.
 pub fn linstep(lo: f32, hi: f32, v: f32) -> f32 {

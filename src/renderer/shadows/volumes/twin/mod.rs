@@ -68,6 +68,12 @@ pub fn cpu_frame(scene: &Scene, mesh: &VolumeMesh) -> CpuVolumes {
     CpuVolumes { states, silhouettes, geometry }
 }
 
+/// The scene's casters as shadow volumes need them (welded, with extended edges), built once
+/// per geometry.
+pub fn volume_mesh(scene: &Scene) -> std::sync::Arc<VolumeMesh> {
+    scene.derived(0, |s| VolumeMesh::build(&s.geometry))
+}
+
 #[cfg(test)]
 mod tests {
     //! The volume geometry counts right: for a point and an eye, the signed crossings of the

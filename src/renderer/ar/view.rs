@@ -86,7 +86,7 @@ pub fn scale_intrinsics(k: &Intrinsics, calibrated: (f64, f64), width: u32, heig
 
 #[cfg(test)]
 mod tests {
-    use crate::ar::view::*;
+    use crate::renderer::ar::view::*;
 
     #[test]
     fn a_scene_camera_becomes_a_pose_and_back() {

@@ -1,0 +1,43 @@
+//! `[[object]]`: a glTF file or a generated mesh placed in the scene, and whether it casts and
+//! receives shadows. Its own module because the scene file and the AR settings (test objects,
+//! proxies) both hold objects.
+
+use serde::Deserialize;
+
+use crate::scene::fields::{albedo, coordinate3, opt_finite, opt_finite3, positive, yes};
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDesc {
+    pub name: Option<String>,
+    /// Path to a glTF 2.0 file (`.gltf` or `.glb`), relative to the scene file.
+    pub gltf: Option<String>,
+    /// A mesh made in code instead of a file: `{ shape = "sphere", triangles = 1000000 }`.
+    pub generate: Option<crate::scene::generate::GenerateDesc>,
+    /// Base colour of a generated mesh.
+    #[serde(default = "default_generated_albedo", deserialize_with = "albedo")]
+    pub albedo: [f32; 3],
+    #[serde(default, deserialize_with = "coordinate3")]
+    pub translation: [f64; 3],
+    /// Rotation about the vertical axis, degrees, counter-clockwise seen from above: the same
+    /// as `rotation_deg = [0, yaw, 0]` (give one or the other).
+    #[serde(default, deserialize_with = "opt_finite")]
+    pub yaw_deg: Option<f64>,
+    /// Rotations about the fixed world X, Y and Z axes, degrees, right-handed, X applied first:
+    /// R = Rz Ry Rx on column vectors.
+    #[serde(default, deserialize_with = "opt_finite3")]
+    pub rotation_deg: Option<[f64; 3]>,
+    #[serde(default = "one", deserialize_with = "positive")]
+    pub scale: f64,
+    #[serde(default = "yes")]
+    pub casts_shadows: bool,
+    #[serde(default = "yes")]
+    pub receives_shadows: bool,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn default_generated_albedo() -> [f32; 3] {
+    [0.7, 0.7, 0.7]
+}
