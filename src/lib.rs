@@ -9,7 +9,8 @@ pub mod ar;
 pub mod camera;
 pub mod cli;
 pub mod cpu;
-pub mod fuzzing;
+/// The fuzz targets' entry points (`fuzz/`): they drive the command line's parsers.
+pub use cli::fuzzing;
 pub mod gpu;
 pub mod graph;
 pub mod interrupt;

@@ -2,6 +2,7 @@
 
 mod ar;
 pub(crate) mod batch;
+pub mod fuzzing;
 mod bench;
 mod info;
 mod progress;

@@ -3,6 +3,7 @@
 //! how exposure and the sky are matched to the camera. Every value is checked as the file is
 //! read; the marker-to-ENU rotation follows from the heading.
 
+use crate::scene::InvalidScene;
 use glam::DMat3;
 use serde::{Deserialize, Deserializer};
 
@@ -110,22 +111,22 @@ pub struct CameraIntrinsicsDesc {
 }
 
 impl CameraIntrinsicsDesc {
-    pub fn intrinsics(&self) -> Result<Intrinsics, String> {
-        Intrinsics::new(self.fx, self.fy, self.cx, self.cy).map_err(|e| format!("ar.camera: {e}"))
+    pub fn intrinsics(&self) -> Result<Intrinsics, InvalidScene> {
+        Intrinsics::new(self.fx, self.fy, self.cx, self.cy).map_err(|e| InvalidScene::Value(format!("ar.camera: {e}")))
     }
 
-    pub fn lens(&self) -> Result<Distortion, String> {
+    pub fn lens(&self) -> Result<Distortion, InvalidScene> {
         if self.distortion.is_empty() {
             return Ok(Distortion::default());
         }
-        Distortion::from_coefficients(&self.distortion).map_err(|e| format!("ar.camera.distortion: {e}"))
+        Distortion::from_coefficients(&self.distortion).map_err(|e| InvalidScene::Value(format!("ar.camera.distortion: {e}")))
     }
 
     /// Fills the intrinsics and the distortion from `calibration`, if there is one.
-    pub fn load_calibration(&mut self, scene_dir: &Path) -> Result<(), String> {
+    pub fn load_calibration(&mut self, scene_dir: &Path) -> Result<(), InvalidScene> {
         let Some(file) = &self.calibration else { return Ok(()) };
         let c =
-            crate::ar::calibration::read(&scene_dir.join(file)).map_err(|e| format!("ar.camera.calibration: {e}"))?;
+            crate::ar::calibration::read(&scene_dir.join(file)).map_err(|e| InvalidScene::Value(format!("ar.camera.calibration: {e}")))?;
         [self.fx, self.fy, self.cx, self.cy] = c.k;
         let d = c.distortion;
         self.distortion = vec![d.k1, d.k2, d.p1, d.p2, d.k3];
@@ -212,18 +213,18 @@ fn heading<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
 
 impl ArDesc {
     /// The checks that span keys: the board's ids within the family, its pitch, the camera.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), InvalidScene> {
         let m = &self.marker;
         let last = u64::from(m.id) + u64::from(m.columns) * u64::from(m.rows) - 1;
         if last >= 587 {
-            return Err(format!(
+            return Err(InvalidScene::Value(format!(
                 "ar.marker: a {}x{} board from id {} runs past tag36h11's last id 586",
                 m.columns, m.rows, m.id
-            ));
+            )));
         }
         if let Some(p) = m.pitch_m {
             if !(p.is_finite() && p >= 1.25 * m.size_m) {
-                return Err(format!("ar.marker.pitch_m {p} must be at least 1.25 x size_m ({})", m.size_m));
+                return Err(InvalidScene::Value(format!("ar.marker.pitch_m {p} must be at least 1.25 x size_m ({})", m.size_m)));
             }
         }
         self.camera.lens()?;

@@ -2,6 +2,7 @@
 //! number range-checked while it is read so that an error carries the file, line and key.
 //! Nothing here loads meshes or touches Vulkan; `scene::load` turns this into a `Scene`.
 
+use crate::scene::InvalidScene;
 use serde::{Deserialize, Deserializer};
 
 use crate::scene::fields::*;
@@ -261,10 +262,10 @@ pub struct CameraDesc {
 
 /// The scene file's camera made a `Camera` (here, so the camera module knows no scene file).
 impl crate::camera::Camera {
-    pub fn from_desc(desc: &CameraDesc, width: u32, height: u32) -> Result<Self, String> {
+    pub fn from_desc(desc: &CameraDesc, width: u32, height: u32) -> Result<Self, InvalidScene> {
         let position = glam::DVec3::from_array(desc.position);
         let target = glam::DVec3::from_array(desc.target);
-        let forward = (target - position).try_normalize().ok_or("camera.target must differ from camera.position")?;
+        let forward = (target - position).try_normalize().ok_or(InvalidScene::Value("camera.target must differ from camera.position".into()))?;
         // A camera looking straight up or down has no horizon to align with; use scene -Z as up.
         let world_up = if forward.y.abs() > 0.999 { glam::DVec3::NEG_Z } else { glam::DVec3::Y };
         let right = forward.cross(world_up).normalize();

@@ -1,6 +1,7 @@
 //! Scene geometry flattened into world space: one vertex and index array for everything, with
 //! per-object ranges kept so that later passes (shadow casters, receivers) can select objects.
 
+use crate::scene::InvalidScene;
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec3};
 
@@ -119,16 +120,16 @@ impl SceneGeometry {
 
     /// Every vertex finite and within `MAX_COORDINATE_M` of the origin, so that no later sum or
     /// square in f32 overflows; the message names the object and the vertex.
-    pub fn check_extent(&self) -> Result<(), String> {
+    pub fn check_extent(&self) -> Result<(), InvalidScene> {
         for o in &self.objects {
             let range = o.first_index as usize..(o.first_index + o.index_count) as usize;
             for &i in &self.indices[range] {
                 let p = Vec3::from(self.vertices[i as usize].position);
                 if !p.is_finite() || p.abs().max_element() > MAX_COORDINATE_M {
-                    return Err(format!(
+                    return Err(InvalidScene::Value(format!(
                         "object '{}': a vertex lies at {p} after placement; daylit draws scenes within {MAX_COORDINATE_M:e} m of the origin",
                         o.name
-                    ));
+                    )));
                 }
             }
         }

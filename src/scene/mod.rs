@@ -24,7 +24,8 @@ pub use geometry::{SceneGeometry, Vertex};
 
 use crate::sky::model::{Sky, SkyModel, SkySettings};
 use crate::sky::{colour, sh};
-use crate::sun::{self, Atmosphere, SunDirection, SunPosition};
+use crate::sun::{self, Atmosphere, SunDirection, SunError, SunPosition};
+use time::TimeError;
 
 /// Extra output channels. Each is written to the EXR next to RGBA.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -62,9 +63,11 @@ impl Aov {
         }
     }
 
-    pub fn parse(name: &str) -> Result<Aov, String> {
+    pub fn parse(name: &str) -> Result<Aov, InvalidScene> {
         Aov::ALL.into_iter().find(|a| a.name() == name).ok_or_else(|| {
-            format!("unknown AOV '{name}' (expected one of depth, normal, albedo, visibility, indirect)")
+            InvalidScene::Value(format!(
+                "unknown AOV '{name}' (expected one of depth, normal, albedo, visibility, indirect)"
+            ))
         })
     }
 }
@@ -212,6 +215,24 @@ impl std::fmt::Debug for DerivedCache {
     }
 }
 
+/// What is wrong in a scene's values, before the file's name is put in front of it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InvalidScene {
+    #[error(transparent)]
+    Time(#[from] TimeError),
+    #[error(transparent)]
+    Sun(#[from] SunError),
+    /// A value or a combination of values the scene file cannot have; the message names the key.
+    #[error("{0}")]
+    Value(String),
+}
+
+impl From<InvalidScene> for String {
+    fn from(e: InvalidScene) -> String {
+        e.to_string()
+    }
+}
+
 /// A scene that could not be loaded; the message names the file and what was wrong.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -240,21 +261,21 @@ impl Scene {
     /// A scene from a description already read (`daylit ar` derives its scenes with and
     /// without the virtual objects from one file). `path` as for `from_toml`.
     pub fn from_file(path: &Path, mut file: SceneFile, load_mesh: &MeshLoader) -> Result<Scene, SceneError> {
-        let at = |msg: String| SceneError(format!("{}: {msg}", path.display()));
-        let instant = time::resolve(&file.time).map_err(at)?;
+        let at = |msg: &dyn std::fmt::Display| SceneError(format!("{}: {msg}", path.display()));
+        let instant = time::resolve(&file.time).map_err(|e| at(&e))?;
         if let Some(ar) = &mut file.ar {
-            ar.camera.load_calibration(path.parent().unwrap_or(Path::new("."))).map_err(at)?;
-            ar.check().map_err(at)?;
+            ar.camera.load_calibration(path.parent().unwrap_or(Path::new("."))).map_err(|e| at(&e))?;
+            ar.check().map_err(|e| at(&e))?;
         }
-        let sun = resolve_sun(&file, &instant).map_err(at)?;
+        let sun = resolve_sun(&file, &instant).map_err(|e| at(&e))?;
         let lighting = Lighting::new(&file, sun, &instant);
         let camera = Camera::from_desc(&file.camera, file.output.width, file.output.height)
-            .map_err(|e| at(format!("camera: {e}")))?;
+            .map_err(|e| at(&format!("camera: {e}")))?;
         let aovs = file
             .output
             .aovs
             .iter()
-            .map(|a| Aov::parse(a).map_err(|e| at(format!("output.aovs: {e}"))))
+            .map(|a| Aov::parse(a).map_err(|e| at(&format!("output.aovs: {e}"))))
             .collect::<Result<Vec<_>, _>>()?;
         let geometry = load_geometry(path, &file, load_mesh)?;
         Ok(Scene {
@@ -357,12 +378,12 @@ fn sun_from_direction(d: DVec3, north_heading_deg: f64) -> SunPosition {
     SunPosition::from_elevation_azimuth(elevation, azimuth)
 }
 
-fn resolve_sun(file: &SceneFile, instant: &DateTime<Utc>) -> Result<SunPosition, String> {
+fn resolve_sun(file: &SceneFile, instant: &DateTime<Utc>) -> Result<SunPosition, InvalidScene> {
     if let Some(d) = file.sun.direction {
         if file.sun.fixed_elevation_deg.is_some() || file.sun.fixed_azimuth_deg.is_some() {
-            return Err(
-                "sun.direction and sun.fixed_elevation_deg/fixed_azimuth_deg both place the sun; give one".into()
-            );
+            return Err(InvalidScene::Value(
+                "sun.direction and sun.fixed_elevation_deg/fixed_azimuth_deg both place the sun; give one".into(),
+            ));
         }
         return Ok(sun_from_direction(DVec3::from_array(d), file.site.north_heading_deg));
     }
@@ -377,9 +398,9 @@ fn resolve_sun(file: &SceneFile, instant: &DateTime<Utc>) -> Result<SunPosition,
                 temperature_c: file.sun.temperature_c,
                 delta_t_s: file.sun.delta_t_s.unwrap_or_else(|| sun::estimate_delta_t(instant)),
             };
-            sun::position(file.sun.algorithm, &site, instant, &atm)
+            Ok(sun::position(file.sun.algorithm, &site, instant, &atm)?)
         }
-        _ => Err("sun.fixed_elevation_deg and sun.fixed_azimuth_deg go together".into()),
+        _ => Err(InvalidScene::Value("sun.fixed_elevation_deg and sun.fixed_azimuth_deg go together".into())),
     }
 }
 
@@ -392,7 +413,7 @@ pub fn object_transform(translation: [f64; 3], rotation_deg: [f64; 3], scale: f6
 }
 
 /// Reads the mesh of one `[[object]]` from its path.
-pub type MeshLoader = dyn Fn(&Path) -> Result<geometry::MeshData, String>;
+pub type MeshLoader = dyn Fn(&Path) -> Result<geometry::MeshData, gltf::GltfError>;
 
 fn load_geometry(path: &Path, file: &SceneFile, load_mesh: &MeshLoader) -> Result<SceneGeometry, SceneError> {
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -407,7 +428,7 @@ fn load_geometry(path: &Path, file: &SceneFile, load_mesh: &MeshLoader) -> Resul
             (None, None) => [0.0; 3],
         };
         let mesh = match (&obj.gltf, &obj.generate) {
-            (Some(gltf), None) => load_mesh(&dir.join(gltf)).map_err(|e| at(&e))?,
+            (Some(gltf), None) => load_mesh(&dir.join(gltf)).map_err(|e| at(&e.to_string()))?,
             (None, Some(g)) => generate::generate(g, Vec3::from(obj.albedo)),
             (Some(_), Some(_)) => return Err(at("give gltf or generate, not both")),
             (None, None) => return Err(at("needs gltf = \"FILE\" or generate = { shape = ..., triangles = N }")),

@@ -9,6 +9,7 @@ use chrono_tz::Tz;
 
 use crate::sun::spa;
 use crate::sun::Site;
+use crate::sun::SunError;
 
 pub const SUNRISE_ELEVATION_DEG: f64 = -0.8333;
 pub const CIVIL_TWILIGHT_ELEVATION_DEG: f64 = -6.0;
@@ -71,8 +72,8 @@ fn bisect(
     mut a: DateTime<Utc>,
     mut b: DateTime<Utc>,
     fa: f64,
-    f: &dyn Fn(DateTime<Utc>) -> Result<f64, String>,
-) -> Result<DateTime<Utc>, String> {
+    f: &dyn Fn(DateTime<Utc>) -> Result<f64, SunError>,
+) -> Result<DateTime<Utc>, SunError> {
     let mut fa = fa;
     while (b - a) > Duration::milliseconds(1) {
         let m = a + (b - a) / 2;
@@ -87,7 +88,7 @@ fn bisect(
     Ok(a + (b - a) / 2)
 }
 
-pub fn events_on_local_date(site: &Site, zone: Tz, date: NaiveDate, delta_t_s: f64) -> Result<SunEvents, String> {
+pub fn events_on_local_date(site: &Site, zone: Tz, date: NaiveDate, delta_t_s: f64) -> Result<SunEvents, SunError> {
     let none = SunEvents {
         status: DayStatus::SkippedDate,
         sunrise: None,
@@ -98,12 +99,12 @@ pub fn events_on_local_date(site: &Site, zone: Tz, date: NaiveDate, delta_t_s: f
         transit_elevation_deg: None,
     };
     let Some(start) = start_of_local_date(zone, date) else { return Ok(none) };
-    let mut next = date.succ_opt().ok_or("date out of range")?;
+    let mut next = date.succ_opt().ok_or(SunError::OutOfRange("date out of range".into()))?;
     let end = loop {
         if let Some(e) = start_of_local_date(zone, next) {
             break e;
         }
-        next = next.succ_opt().ok_or("date out of range")?;
+        next = next.succ_opt().ok_or(SunError::OutOfRange("date out of range".into()))?;
     };
     let elevation = |t: DateTime<Utc>| spa::geometric(site, &t, delta_t_s).map(|(e, _)| e);
     // East-west component of the sun direction: positive east of the meridian, so it falls
@@ -122,7 +123,7 @@ pub fn events_on_local_date(site: &Site, zone: Tz, date: NaiveDate, delta_t_s: f
     let elevations: Vec<f64> = samples.iter().map(|&t| elevation(t)).collect::<Result<_, _>>()?;
     let easts: Vec<f64> = samples.iter().map(|&t| east(t)).collect::<Result<_, _>>()?;
 
-    let crossing = |level: f64, rising: bool| -> Result<Option<DateTime<Utc>>, String> {
+    let crossing = |level: f64, rising: bool| -> Result<Option<DateTime<Utc>>, SunError> {
         for i in 1..samples.len() {
             let (a, b) = (elevations[i - 1] - level, elevations[i] - level);
             if (rising && a < 0.0 && b >= 0.0) || (!rising && a >= 0.0 && b < 0.0) {

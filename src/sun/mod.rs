@@ -11,6 +11,23 @@ pub mod spa;
 use chrono::{DateTime, Datelike, Utc};
 use glam::{DVec3, Vec3};
 
+/// What the sun's computations refuse.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SunError {
+    /// A site, atmosphere, delta T or time span outside what the algorithms are defined on.
+    #[error("{0}")]
+    OutOfRange(String),
+    /// The solar-position library refused the instant.
+    #[error("sun position: {0}")]
+    Spa(String),
+}
+
+impl From<SunError> for String {
+    fn from(e: SunError) -> String {
+        e.to_string()
+    }
+}
+
 /// A sun position in the horizontal system, degrees. Azimuth is east of north.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SunPosition {
@@ -73,15 +90,15 @@ impl Default for Atmosphere {
 impl Atmosphere {
     /// The ranges SPA is stated for (Reda & Andreas 2004, table A4.1; ΔT -8000..8000 s), with
     /// the temperature narrowed to weather a person could stand in. NaN fails every check.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), SunError> {
         if !(0.0..=2000.0).contains(&self.pressure_hpa) {
-            return Err(format!("pressure {} hPa is outside 0..2000", self.pressure_hpa));
+            return Err(SunError::OutOfRange(format!("pressure {} hPa is outside 0..2000", self.pressure_hpa)));
         }
         if !(-100.0..=100.0).contains(&self.temperature_c) {
-            return Err(format!("temperature {} C is outside -100..100", self.temperature_c));
+            return Err(SunError::OutOfRange(format!("temperature {} C is outside -100..100", self.temperature_c)));
         }
         if !(-8000.0..=8000.0).contains(&self.delta_t_s) {
-            return Err(format!("delta T {} s is outside -8000..8000", self.delta_t_s));
+            return Err(SunError::OutOfRange(format!("delta T {} s is outside -8000..8000", self.delta_t_s)));
         }
         Ok(())
     }
@@ -96,15 +113,15 @@ pub struct Site {
 }
 
 impl Site {
-    pub fn new(latitude: f64, longitude: f64, elevation_m: f64) -> Result<Self, String> {
+    pub fn new(latitude: f64, longitude: f64, elevation_m: f64) -> Result<Self, SunError> {
         if !(-90.0..=90.0).contains(&latitude) {
-            return Err(format!("latitude {latitude} is outside -90..90"));
+            return Err(SunError::OutOfRange(format!("latitude {latitude} is outside -90..90")));
         }
         if !(-180.0..=180.0).contains(&longitude) {
-            return Err(format!("longitude {longitude} is outside -180..180"));
+            return Err(SunError::OutOfRange(format!("longitude {longitude} is outside -180..180")));
         }
         if !elevation_m.is_finite() || !(-500.0..=9000.0).contains(&elevation_m) {
-            return Err(format!("elevation {elevation_m} m is outside -500..9000"));
+            return Err(SunError::OutOfRange(format!("elevation {elevation_m} m is outside -500..9000")));
         }
         Ok(Self { latitude, longitude, elevation_m })
     }
@@ -142,7 +159,7 @@ pub fn position(
     site: &Site,
     when: &DateTime<Utc>,
     atmosphere: &Atmosphere,
-) -> Result<SunPosition, String> {
+) -> Result<SunPosition, SunError> {
     atmosphere.check()?;
     match algorithm {
         Algorithm::Spa => spa::position(site, when, atmosphere),

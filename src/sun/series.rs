@@ -25,6 +25,7 @@ use solar_positioning::time::JulianDate;
 use solar_positioning::{Location, PreparedPositions, SolarPositions};
 
 use crate::sun::{Atmosphere, Site, SunPosition};
+use crate::sun::SunError;
 
 /// Node spacing, days (see the module's error bound).
 pub const NODE_SPACING_DAYS: f64 = 0.25;
@@ -67,13 +68,13 @@ fn wrap_180(x: f64) -> f64 {
 }
 
 /// The exact time part at one instant (the crate's SPA).
-pub fn exact_time_part(jd: f64, delta_t_s: f64) -> Result<TimePart, String> {
-    let time = JulianDate::new(jd, delta_t_s).map_err(|e| format!("sun position: {e}"))?;
+pub fn exact_time_part(jd: f64, delta_t_s: f64) -> Result<TimePart, SunError> {
+    let time = JulianDate::new(jd, delta_t_s).map_err(|e| SunError::Spa(e.to_string()))?;
     let prepared: PreparedPositions =
-        SolarPositions::new().for_time_from_julian(time).map_err(|e| format!("sun position: {e}"))?;
+        SolarPositions::new().for_time_from_julian(time).map_err(|e| SunError::Spa(e.to_string()))?;
     let pole = prepared
         .at(Location { latitude: 90.0, longitude: 0.0 }, 0.0, None)
-        .map_err(|e| format!("sun position: {e}"))?;
+        .map_err(|e| SunError::Spa(e.to_string()))?;
     let alpha_deg = prepared.right_ascension();
     Ok(TimePart {
         alpha_deg,
@@ -176,9 +177,9 @@ pub struct SunSeries {
 
 impl SunSeries {
     /// Nodes covering `[from_jd, to_jd]` (with one more on each side for the cubic).
-    pub fn new(from_jd: f64, to_jd: f64, delta_t_s: f64) -> Result<Self, String> {
+    pub fn new(from_jd: f64, to_jd: f64, delta_t_s: f64) -> Result<Self, SunError> {
         if !(from_jd.is_finite() && to_jd.is_finite() && from_jd <= to_jd) {
-            return Err(format!("sun series: the span {from_jd}..{to_jd} is not a finite interval"));
+            return Err(SunError::OutOfRange(format!("sun series: the span {from_jd}..{to_jd} is not a finite interval")));
         }
         let first = ((from_jd / NODE_SPACING_DAYS).floor() - 1.0) * NODE_SPACING_DAYS;
         let count = ((to_jd - first) / NODE_SPACING_DAYS).floor() as usize + 3;

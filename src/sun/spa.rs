@@ -7,14 +7,15 @@ use chrono::{DateTime, Utc};
 use solar_positioning::{Location, SolarPositions};
 
 use crate::sun::{Atmosphere, Site, SunPosition};
+use crate::sun::SunError;
 
-pub fn position(site: &Site, when: &DateTime<Utc>, atmosphere: &Atmosphere) -> Result<SunPosition, String> {
+pub fn position(site: &Site, when: &DateTime<Utc>, atmosphere: &Atmosphere) -> Result<SunPosition, SunError> {
     let location = Location { latitude: site.latitude, longitude: site.longitude };
     let positions = SolarPositions::new();
     atmosphere.check()?;
     let geometric = positions
         .at(when, location, site.elevation_m, atmosphere.delta_t_s, None)
-        .map_err(|e| format!("sun position: {e}"))?;
+        .map_err(|e| SunError::Spa(e.to_string()))?;
     Ok(refracted(&geometric, atmosphere))
 }
 
@@ -31,12 +32,12 @@ fn refracted(geometric: &solar_positioning::SolarPosition, atmosphere: &Atmosphe
 
 /// Geometric (unrefracted) topocentric elevation and azimuth, degrees: what the event search
 /// evaluates many times.
-pub fn geometric(site: &Site, when: &DateTime<Utc>, delta_t_s: f64) -> Result<(f64, f64), String> {
+pub fn geometric(site: &Site, when: &DateTime<Utc>, delta_t_s: f64) -> Result<(f64, f64), SunError> {
     Atmosphere { delta_t_s, ..Default::default() }.check()?;
     let location = Location { latitude: site.latitude, longitude: site.longitude };
     let p = SolarPositions::new()
         .at(when, location, site.elevation_m, delta_t_s, None)
-        .map_err(|e| format!("sun position: {e}"))?;
+        .map_err(|e| SunError::Spa(e.to_string()))?;
     Ok((90.0 - p.zenith_angle(), p.azimuth()))
 }
 
@@ -46,16 +47,16 @@ pub fn batch_at_instant(
     sites: &[Site],
     when: &DateTime<Utc>,
     atmosphere: &Atmosphere,
-) -> Result<Vec<SunPosition>, String> {
+) -> Result<Vec<SunPosition>, SunError> {
     atmosphere.check()?;
     let prepared =
-        SolarPositions::new().for_time(when, atmosphere.delta_t_s).map_err(|e| format!("sun position: {e}"))?;
+        SolarPositions::new().for_time(when, atmosphere.delta_t_s).map_err(|e| SunError::Spa(e.to_string()))?;
     sites
         .iter()
         .map(|site| {
             let p = prepared
                 .at(Location { latitude: site.latitude, longitude: site.longitude }, site.elevation_m, None)
-                .map_err(|e| format!("sun position: {e}"))?;
+                .map_err(|e| SunError::Spa(e.to_string()))?;
             Ok(refracted(&p, atmosphere))
         })
         .collect()

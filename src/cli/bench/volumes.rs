@@ -9,6 +9,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::scene::gltf::GltfError;
 use crate::cli::progress::progress;
 use crate::cli::render::{check_validation, open_gpu};
 use crate::cli::DeviceArgs;
@@ -130,7 +131,7 @@ pub fn run(args: BenchVolumesArgs) -> Result<(), String> {
         }
         let text = scene_text(&args.shape, n, args.width, args.height);
         let no_files =
-            |p: &Path| -> Result<_, String> { Err(format!("{}: the bench scene reads no files", p.display())) };
+            |p: &Path| -> Result<_, GltfError> { Err(GltfError::File(format!("{}: the bench scene reads no files", p.display()))) };
         let scene = Scene::from_toml_with(Path::new("bench-shadow-volumes.toml"), &text, &no_files)
             .map_err(|e| e.to_string())?;
         let mesh = crate::renderer::shadows::volumes::twin::volume_mesh(&scene);

@@ -2,6 +2,7 @@
 //! against its buffer view, the view against its buffer, the stride against the element size,
 //! the count against daylit's limit. A message names the accessor and the number that is wrong.
 
+use crate::scene::gltf::GltfError;
 use ::gltf::json::accessor::{ComponentType, Type};
 use ::gltf::json::validation::Checked;
 use ::gltf::json::Root;
@@ -70,38 +71,38 @@ struct Layout<'a> {
     normalized: bool,
 }
 
-fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) -> Result<Layout<'a>, String> {
+fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) -> Result<Layout<'a>, GltfError> {
     let n_acc = root.accessors.len();
     let acc = root
         .accessors
         .get(index as usize)
-        .ok_or_else(|| format!("accessor {index} does not exist (the file has {n_acc} accessors)"))?;
+        .ok_or_else(|| GltfError::Invalid(format!("accessor {index} does not exist (the file has {n_acc} accessors)")))?;
     let at = format!("accessors[{index}]");
     let component = match acc.component_type {
         Checked::Valid(c) => c.0,
-        Checked::Invalid => return Err(format!("{at}.componentType is not a glTF component type")),
+        Checked::Invalid => return Err(GltfError::Invalid(format!("{at}.componentType is not a glTF component type"))),
     };
     let ty = match acc.type_ {
         Checked::Valid(t) => t,
-        Checked::Invalid => return Err(format!("{at}.type is not a glTF accessor type")),
+        Checked::Invalid => return Err(GltfError::Invalid(format!("{at}.type is not a glTF accessor type"))),
     };
     if !expect.types.contains(&ty) || !expect.components.contains(&component) {
         let types: Vec<&str> = expect.types.iter().map(|&t| type_name(t)).collect();
         let comps: Vec<&str> = expect.components.iter().map(|&c| component_name(c)).collect();
-        return Err(format!(
+        return Err(GltfError::Invalid(format!(
             "{at} is {} of {}; expected {} of {}",
             type_name(ty),
             component_name(component),
             types.join(" or "),
             comps.join(" or ")
-        ));
+        )));
     }
     if acc.sparse.is_some() {
-        return Err(format!("{at}: sparse accessors are not supported"));
+        return Err(GltfError::Invalid(format!("{at}: sparse accessors are not supported")));
     }
     let count = acc.count.0;
     if count > MAX_ELEMENTS {
-        return Err(format!("{at}.count {count} is more than the {MAX_ELEMENTS} elements daylit reads per accessor"));
+        return Err(GltfError::Invalid(format!("{at}.count {count} is more than the {MAX_ELEMENTS} elements daylit reads per accessor")));
     }
     let csize = component_size(component);
     let elem = csize * component_count(ty);
@@ -123,12 +124,12 @@ fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) 
     let view = root
         .buffer_views
         .get(vi)
-        .ok_or_else(|| format!("{at}.bufferView {vi} does not exist (the file has {n_views} buffer views)"))?;
+        .ok_or_else(|| GltfError::Invalid(format!("{at}.bufferView {vi} does not exist (the file has {n_views} buffer views)")))?;
     let vat = format!("bufferViews[{vi}]");
     let bi = view.buffer.value();
     let buffer = buffers
         .get(bi)
-        .ok_or_else(|| format!("{vat}.buffer {bi} does not exist (the file has {} buffers)", buffers.len()))?;
+        .ok_or_else(|| GltfError::Invalid(format!("{vat}.buffer {bi} does not exist (the file has {} buffers)", buffers.len())))?;
     let view_offset = view.byte_offset.map_or(0, |o| o.0);
     let view_len = view.byte_length.0;
     let view_end = view_offset.checked_add(view_len).filter(|&e| e <= buffer.len() as u64).ok_or_else(|| {
@@ -142,23 +143,23 @@ fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) 
         None => elem,
     };
     if stride < elem || stride > 252 {
-        return Err(format!("{vat}.byteStride {stride} must be at least the element size {elem} and at most 252"));
+        return Err(GltfError::Invalid(format!("{vat}.byteStride {stride} must be at least the element size {elem} and at most 252")));
     }
     if acc_offset % csize != 0 {
-        return Err(format!("{at}.byteOffset {acc_offset} is not a multiple of the component size {csize}"));
+        return Err(GltfError::Invalid(format!("{at}.byteOffset {acc_offset} is not a multiple of the component size {csize}")));
     }
-    let start = view_offset.checked_add(acc_offset).ok_or_else(|| format!("{at}.byteOffset overflows"))?;
+    let start = view_offset.checked_add(acc_offset).ok_or_else(|| GltfError::Invalid(format!("{at}.byteOffset overflows")))?;
     if count > 0 {
         let last_end = (count - 1)
             .checked_mul(stride)
             .and_then(|x| x.checked_add(start))
             .and_then(|x| x.checked_add(elem))
-            .ok_or_else(|| format!("{at}: count {count} x stride {stride} overflows"))?;
+            .ok_or_else(|| GltfError::Invalid(format!("{at}: count {count} x stride {stride} overflows")))?;
         if last_end > view_end {
-            return Err(format!(
+            return Err(GltfError::Invalid(format!(
                 "{at}: {count} elements of {elem} bytes, {stride} apart, from byte {acc_offset} of {vat} end at byte {}, past the view's {view_len} bytes",
                 last_end - view_offset,
-            ));
+            )));
         }
     }
     Ok(Layout {
@@ -215,7 +216,7 @@ pub fn read_vectors<const N: usize>(
     buffers: &[Vec<u8>],
     index: u32,
     expect: &Expect,
-) -> Result<Vec<[f32; N]>, String> {
+) -> Result<Vec<[f32; N]>, GltfError> {
     let l = layout(root, buffers, index, expect)?;
     let mut out = Vec::with_capacity(l.count);
     for i in 0..l.count {
@@ -229,12 +230,12 @@ pub fn read_vectors<const N: usize>(
 }
 
 /// Reads an index accessor (SCALAR of UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT).
-pub fn read_indices(root: &Root, buffers: &[Vec<u8>], index: u32) -> Result<Vec<u32>, String> {
+pub fn read_indices(root: &Root, buffers: &[Vec<u8>], index: u32) -> Result<Vec<u32>, GltfError> {
     let expect =
         Expect { types: &[Type::Scalar], components: &[ComponentType::U8, ComponentType::U16, ComponentType::U32] };
     let mut l = layout(root, buffers, index, &expect)?;
     if l.normalized {
-        return Err(format!("accessors[{index}]: index accessors must not be normalized"));
+        return Err(GltfError::Invalid(format!("accessors[{index}]: index accessors must not be normalized")));
     }
     l.normalized = false;
     Ok((0..l.count).map(|i| l.get(i, 0) as u32).collect())

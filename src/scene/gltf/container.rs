@@ -3,6 +3,7 @@
 //! checked before it is used, so a truncated or lying file ends in an error, never a panic or
 //! an allocation sized by a number the file made up.
 
+use crate::scene::gltf::GltfError;
 use std::path::Path;
 
 use base64::Engine as _;
@@ -26,17 +27,17 @@ fn u32_at(bytes: &[u8], at: usize) -> Option<u32> {
 }
 
 /// Splits the file: GLB (by its magic) or plain JSON.
-pub fn split(bytes: &[u8]) -> Result<Container<'_>, String> {
+pub fn split(bytes: &[u8]) -> Result<Container<'_>, GltfError> {
     if !bytes.starts_with(GLB_MAGIC) {
         return Ok(Container { json: bytes, bin: None });
     }
-    let version = u32_at(bytes, 4).ok_or("GLB header: truncated before its version (byte 4)")?;
+    let version = u32_at(bytes, 4).ok_or(GltfError::Invalid("GLB header: truncated before its version (byte 4)".into()))?;
     if version != 2 {
-        return Err(format!("GLB header: version {version}, expected 2"));
+        return Err(GltfError::Invalid(format!("GLB header: version {version}, expected 2")));
     }
-    let length = u32_at(bytes, 8).ok_or("GLB header: truncated before its length (byte 8)")? as usize;
+    let length = u32_at(bytes, 8).ok_or(GltfError::Invalid("GLB header: truncated before its length (byte 8)".into()))? as usize;
     if length > bytes.len() {
-        return Err(format!("GLB header: says the file is {length} bytes, it is {} (truncated)", bytes.len()));
+        return Err(GltfError::Invalid(format!("GLB header: says the file is {length} bytes, it is {} (truncated)", bytes.len())));
     }
     let body = &bytes[..length];
     let mut at = 12usize;
@@ -44,9 +45,9 @@ pub fn split(bytes: &[u8]) -> Result<Container<'_>, String> {
     let mut bin = None;
     let mut index = 0;
     while at < body.len() {
-        let chunk_len = u32_at(body, at).ok_or_else(|| format!("GLB chunk {index}: truncated header at byte {at}"))?;
+        let chunk_len = u32_at(body, at).ok_or_else(|| GltfError::Invalid(format!("GLB chunk {index}: truncated header at byte {at}")))?;
         let kind =
-            u32_at(body, at + 4).ok_or_else(|| format!("GLB chunk {index}: truncated header at byte {}", at + 4))?;
+            u32_at(body, at + 4).ok_or_else(|| GltfError::Invalid(format!("GLB chunk {index}: truncated header at byte {}", at + 4)))?;
         let start = at + 8;
         let end = start.checked_add(chunk_len as usize).filter(|&e| e <= body.len()).ok_or_else(|| {
             format!("GLB chunk {index}: {chunk_len} bytes from byte {start} run past the end ({})", body.len())
@@ -54,7 +55,7 @@ pub fn split(bytes: &[u8]) -> Result<Container<'_>, String> {
         let data = &body[start..end];
         match (index, kind) {
             (0, CHUNK_JSON) => json = Some(data),
-            (0, other) => return Err(format!("GLB chunk 0: type 0x{other:08X}, expected JSON (0x4E4F534A)")),
+            (0, other) => return Err(GltfError::Invalid(format!("GLB chunk 0: type 0x{other:08X}, expected JSON (0x4E4F534A)"))),
             (1, CHUNK_BIN) => bin = Some(data),
             // Unknown chunk types are to be ignored (glTF 2.0, 4.4.3.1).
             _ => {}
@@ -63,20 +64,20 @@ pub fn split(bytes: &[u8]) -> Result<Container<'_>, String> {
         at = end.div_ceil(4) * 4;
         index += 1;
     }
-    let json = json.ok_or("GLB: no JSON chunk")?;
+    let json = json.ok_or(GltfError::Invalid("GLB: no JSON chunk".into()))?;
     Ok(Container { json, bin })
 }
 
 /// Where external buffers come from: files beside the glTF, or nowhere (fuzzing, tests).
 pub trait ExternalFiles {
-    fn read(&self, uri: &str) -> Result<Vec<u8>, String>;
+    fn read(&self, uri: &str) -> Result<Vec<u8>, GltfError>;
 }
 
 /// Files relative to the folder of the glTF.
 pub struct Beside<'a>(pub &'a Path);
 
 impl ExternalFiles for Beside<'_> {
-    fn read(&self, uri: &str) -> Result<Vec<u8>, String> {
+    fn read(&self, uri: &str) -> Result<Vec<u8>, GltfError> {
         let rel = percent_decode(uri)?;
         let path = self.0.join(&rel);
         read_limited(&path)
@@ -87,30 +88,30 @@ impl ExternalFiles for Beside<'_> {
 pub struct NoFiles;
 
 impl ExternalFiles for NoFiles {
-    fn read(&self, uri: &str) -> Result<Vec<u8>, String> {
-        Err(format!("external file '{uri}' cannot be read here (only embedded data)"))
+    fn read(&self, uri: &str) -> Result<Vec<u8>, GltfError> {
+        Err(GltfError::File(format!("external file '{uri}' cannot be read here (only embedded data)")))
     }
 }
 
 /// Reads a whole file, refusing one larger than `MAX_FILE_BYTES` before reading it.
-pub fn read_limited(path: &Path) -> Result<Vec<u8>, String> {
-    let meta = std::fs::metadata(path).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn read_limited(path: &Path) -> Result<Vec<u8>, GltfError> {
+    let meta = std::fs::metadata(path).map_err(|e| GltfError::File(format!("{}: {e}", path.display())))?;
     if !meta.is_file() {
-        return Err(format!("{}: not a file", path.display()));
+        return Err(GltfError::File(format!("{}: not a file", path.display())));
     }
     if meta.len() > MAX_FILE_BYTES {
-        return Err(format!(
+        return Err(GltfError::File(format!(
             "{}: {} bytes is larger than the {} bytes daylit reads into memory",
             path.display(),
             meta.len(),
             MAX_FILE_BYTES
-        ));
+        )));
     }
-    std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))
+    std::fs::read(path).map_err(|e| GltfError::File(format!("{}: {e}", path.display())))
 }
 
 /// `%20` and friends in a URI path (RFC 3986); glTF URIs are percent-encoded.
-fn percent_decode(uri: &str) -> Result<String, String> {
+fn percent_decode(uri: &str) -> Result<String, GltfError> {
     let bytes = uri.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
@@ -119,7 +120,7 @@ fn percent_decode(uri: &str) -> Result<String, String> {
             let hex = bytes.get(i + 1..i + 3).and_then(|h| std::str::from_utf8(h).ok());
             let v = hex
                 .and_then(|h| u8::from_str_radix(h, 16).ok())
-                .ok_or_else(|| format!("URI '{uri}': bad percent escape at character {i}"))?;
+                .ok_or_else(|| GltfError::Invalid(format!("URI '{uri}': bad percent escape at character {i}")))?;
             out.push(v);
             i += 3;
         } else {
@@ -127,7 +128,7 @@ fn percent_decode(uri: &str) -> Result<String, String> {
             i += 1;
         }
     }
-    String::from_utf8(out).map_err(|_| format!("URI '{uri}' does not decode to UTF-8"))
+    String::from_utf8(out).map_err(|_| GltfError::Invalid(format!("URI '{uri}' does not decode to UTF-8")))
 }
 
 /// The bytes of buffer `index`: the GLB binary chunk, a `data:` URI, or an external file.
@@ -138,35 +139,35 @@ pub fn buffer_bytes(
     declared: u64,
     glb_bin: Option<&[u8]>,
     files: &dyn ExternalFiles,
-) -> Result<Vec<u8>, String> {
+) -> Result<Vec<u8>, GltfError> {
     let what = format!("buffers[{index}]");
     if declared > MAX_FILE_BYTES {
-        return Err(format!("{what}: byteLength {declared} is larger than the {MAX_FILE_BYTES} bytes daylit loads"));
+        return Err(GltfError::Invalid(format!("{what}: byteLength {declared} is larger than the {MAX_FILE_BYTES} bytes daylit loads")));
     }
     let data = match uri {
         None => match (index, glb_bin) {
             (0, Some(bin)) => bin.to_vec(),
-            (0, None) => return Err(format!("{what}: has no uri and the file has no GLB binary chunk")),
-            _ => return Err(format!("{what}: has no uri (only buffer 0 of a GLB may use the binary chunk)")),
+            (0, None) => return Err(GltfError::Invalid(format!("{what}: has no uri and the file has no GLB binary chunk"))),
+            _ => return Err(GltfError::Invalid(format!("{what}: has no uri (only buffer 0 of a GLB may use the binary chunk)"))),
         },
-        Some(uri) if uri.starts_with("data:") => decode_data_uri(uri).map_err(|e| format!("{what}: {e}"))?,
-        Some(uri) => files.read(uri).map_err(|e| format!("{what}: {e}"))?,
+        Some(uri) if uri.starts_with("data:") => decode_data_uri(uri).map_err(|e| GltfError::Invalid(format!("{what}: {e}")))?,
+        Some(uri) => files.read(uri).map_err(|e| GltfError::Invalid(format!("{what}: {e}")))?,
     };
     if (data.len() as u64) < declared {
-        return Err(format!("{what}: byteLength is {declared} but the data holds only {} bytes", data.len()));
+        return Err(GltfError::Invalid(format!("{what}: byteLength is {declared} but the data holds only {} bytes", data.len())));
     }
     Ok(data)
 }
 
-fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
-    let comma = uri.find(',').ok_or("data URI without a ',' before its data")?;
+fn decode_data_uri(uri: &str) -> Result<Vec<u8>, GltfError> {
+    let comma = uri.find(',').ok_or(GltfError::Invalid("data URI without a ',' before its data".into()))?;
     let (header, payload) = (&uri[5..comma], &uri[comma + 1..]);
     if !header.ends_with(";base64") {
-        return Err(format!("data URI '{}...' is not base64 (only base64 data URIs are supported)", &uri[..comma]));
+        return Err(GltfError::Invalid(format!("data URI '{}...' is not base64 (only base64 data URIs are supported)", &uri[..comma])));
     }
     base64::engine::general_purpose::STANDARD
         .decode(payload.trim_end())
-        .map_err(|e| format!("data URI: invalid base64: {e}"))
+        .map_err(|e| GltfError::Invalid(format!("data URI: invalid base64: {e}")))
 }
 
 #[cfg(test)]

@@ -24,6 +24,40 @@ use crate::scene::geometry::{smooth_normals, MeshData};
 use accessor::Expect;
 use container::ExternalFiles;
 
+/// Why a glTF file could not be read. Messages name the file (`load_gltf`), the part of the
+/// file and what was wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GltfError {
+    /// The file or an external buffer could not be read, or is too large to read.
+    #[error("{0}")]
+    File(String),
+    /// The JSON or the GLB container is malformed.
+    #[error("{0}")]
+    Format(String),
+    /// The file asks for something daylit does not read (an extension, a primitive mode).
+    #[error("{0}")]
+    Unsupported(String),
+    /// Accessors, indices, nodes or values the specification does not allow.
+    #[error("{0}")]
+    Invalid(String),
+    /// Any of the above, in the file at `path`.
+    #[error("{path}: {error}")]
+    In { path: String, error: Box<GltfError> },
+}
+
+/// A check whose message is built in place is an `Invalid`.
+impl From<String> for GltfError {
+    fn from(message: String) -> GltfError {
+        GltfError::Invalid(message)
+    }
+}
+
+impl From<GltfError> for String {
+    fn from(e: GltfError) -> String {
+        e.to_string()
+    }
+}
+
 /// The most triangles daylit builds from one file (all instances of all meshes).
 pub const MAX_TRIANGLES: usize = 1 << 26;
 /// Deepest node hierarchy daylit walks.
@@ -37,9 +71,9 @@ const MAX_NODE_VISITS: usize = 1 << 20;
 const SUPPORTED_REQUIRED: &[&str] = &["KHR_materials_emissive_strength", "KHR_texture_transform"];
 
 /// Loads `path` (`.gltf` or `.glb`) with external buffers from its folder.
-pub fn load_gltf(path: &Path) -> Result<MeshData, String> {
-    let at = |e: String| format!("{}: {e}", path.display());
-    let bytes = container::read_limited(path).map_err(|e| format!("cannot read glTF: {e}"))?;
+pub fn load_gltf(path: &Path) -> Result<MeshData, GltfError> {
+    let at = |e: GltfError| GltfError::In { path: path.display().to_string(), error: Box::new(e) };
+    let bytes = container::read_limited(path).map_err(|e| GltfError::File(format!("cannot read glTF: {e}")))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     load_gltf_bytes(&bytes, &container::Beside(dir), &mut |w| eprintln!("warning: {}: {w}", path.display())).map_err(at)
 }
@@ -49,11 +83,11 @@ pub fn load_gltf_bytes(
     bytes: &[u8],
     files: &dyn ExternalFiles,
     warn: &mut dyn FnMut(String),
-) -> Result<MeshData, String> {
+) -> Result<MeshData, GltfError> {
     let c = container::split(bytes)?;
-    let root = Root::from_slice(c.json).map_err(|e| format!("invalid glTF JSON: {e}"))?;
+    let root = Root::from_slice(c.json).map_err(|e| GltfError::Format(format!("invalid glTF JSON: {e}")))?;
     if let Some(ext) = root.extensions_required.iter().find(|e| !SUPPORTED_REQUIRED.contains(&e.as_str())) {
-        return Err(format!("extensionsRequired names '{ext}', which daylit does not support"));
+        return Err(GltfError::Unsupported(format!("extensionsRequired names '{ext}', which daylit does not support")));
     }
     let mut buffers = Vec::with_capacity(root.buffers.len());
     for (i, b) in root.buffers.iter().enumerate() {
@@ -72,23 +106,23 @@ pub fn load_gltf_bytes(
         while let Some((n, parent, path)) = stack.pop() {
             visits += 1;
             if visits > MAX_NODE_VISITS {
-                return Err(format!("the node hierarchy instances more than {MAX_NODE_VISITS} nodes"));
+                return Err(GltfError::Invalid(format!("the node hierarchy instances more than {MAX_NODE_VISITS} nodes")));
             }
             let at = format!("scenes[{scene_index}].nodes[{k}] -> nodes[{n}]");
             let node = root
                 .nodes
                 .get(n)
-                .ok_or_else(|| format!("{at}: node {n} does not exist (the file has {} nodes)", root.nodes.len()))?;
+                .ok_or_else(|| GltfError::Invalid(format!("{at}: node {n} does not exist (the file has {} nodes)", root.nodes.len())))?;
             if path.contains(&n) {
-                return Err(format!("nodes[{n}] is its own ancestor (the node hierarchy has a cycle)"));
+                return Err(GltfError::Invalid(format!("nodes[{n}] is its own ancestor (the node hierarchy has a cycle)")));
             }
             if path.len() >= MAX_NODE_DEPTH {
-                return Err(format!("{at}: the node hierarchy is deeper than {MAX_NODE_DEPTH}"));
+                return Err(GltfError::Invalid(format!("{at}: the node hierarchy is deeper than {MAX_NODE_DEPTH}")));
             }
-            let world = parent * node_transform(node).map_err(|e| format!("nodes[{n}]: {e}"))?;
+            let world = parent * node_transform(node).map_err(|e| GltfError::Invalid(format!("nodes[{n}]: {e}")))?;
             if let Some(mesh) = node.mesh {
                 add_mesh(&root, &buffers, mesh.value(), world, &mut out, warn, &mut textured_warned)
-                    .map_err(|e| format!("nodes[{n}] -> {e}"))?;
+                    .map_err(|e| GltfError::Invalid(format!("nodes[{n}] -> {e}")))?;
             }
             let mut child_path = path.clone();
             child_path.push(n);
@@ -98,12 +132,12 @@ pub fn load_gltf_bytes(
         }
     }
     if out.indices.is_empty() {
-        return Err("the scene has no triangles".to_string());
+        return Err(GltfError::Invalid("the scene has no triangles".into()));
     }
     Ok(out)
 }
 
-fn node_transform(node: &::gltf::json::Node) -> Result<Mat4, String> {
+fn node_transform(node: &::gltf::json::Node) -> Result<Mat4, GltfError> {
     let m = if let Some(m) = node.matrix {
         Mat4::from_cols_array(&m)
     } else {
@@ -111,12 +145,12 @@ fn node_transform(node: &::gltf::json::Node) -> Result<Mat4, String> {
         let r = node.rotation.map(|q| Quat::from_array(q.0)).unwrap_or(Quat::IDENTITY);
         let s = Vec3::from(node.scale.unwrap_or([1.0; 3]));
         if !r.is_finite() || r.length_squared() < 1e-12 {
-            return Err(format!("rotation {:?} is not a unit quaternion", r.to_array()));
+            return Err(GltfError::Invalid(format!("rotation {:?} is not a unit quaternion", r.to_array())));
         }
         Mat4::from_scale_rotation_translation(s, r.normalize(), t)
     };
     if !m.is_finite() {
-        return Err("the transform has a non-finite entry".to_string());
+        return Err(GltfError::Invalid("the transform has a non-finite entry".into()));
     }
     Ok(m)
 }
@@ -136,51 +170,51 @@ fn add_mesh(
     out: &mut MeshData,
     warn: &mut dyn FnMut(String),
     textured_warned: &mut bool,
-) -> Result<(), String> {
+) -> Result<(), GltfError> {
     let mesh = root
         .meshes
         .get(mesh_index)
-        .ok_or_else(|| format!("mesh {mesh_index} does not exist (the file has {} meshes)", root.meshes.len()))?;
+        .ok_or_else(|| GltfError::Invalid(format!("mesh {mesh_index} does not exist (the file has {} meshes)", root.meshes.len())))?;
     for (pi, prim) in mesh.primitives.iter().enumerate() {
         let at = format!("meshes[{mesh_index}].primitives[{pi}]");
         let mode = match prim.mode {
             Checked::Valid(m) => m,
-            Checked::Invalid => return Err(format!("{at}.mode is not a glTF primitive mode")),
+            Checked::Invalid => return Err(GltfError::Invalid(format!("{at}.mode is not a glTF primitive mode"))),
         };
         if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
             warn(format!("{at}: mode {mode:?} is not triangles, skipped"));
             continue;
         }
         let attribute = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|i| i.value() as u32);
-        let pos_index = attribute(Semantic::Positions).ok_or_else(|| format!("{at}: has no POSITION attribute"))?;
+        let pos_index = attribute(Semantic::Positions).ok_or_else(|| GltfError::Invalid(format!("{at}: has no POSITION attribute")))?;
         let positions: Vec<[f32; 3]> = accessor::read_vectors(root, buffers, pos_index, &POSITION)
-            .map_err(|e| format!("{at}.attributes.POSITION: {e}"))?;
+            .map_err(|e| GltfError::Invalid(format!("{at}.attributes.POSITION: {e}")))?;
         if let Some(bad) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-            return Err(format!("{at}: vertex {bad} has a non-finite position {:?}", positions[bad]));
+            return Err(GltfError::Invalid(format!("{at}: vertex {bad} has a non-finite position {:?}", positions[bad])));
         }
         let raw_indices = match prim.indices {
             Some(ix) => {
-                accessor::read_indices(root, buffers, ix.value() as u32).map_err(|e| format!("{at}.indices: {e}"))?
+                accessor::read_indices(root, buffers, ix.value() as u32).map_err(|e| GltfError::Invalid(format!("{at}.indices: {e}")))?
             }
             None => (0..positions.len() as u32).collect(),
         };
-        let indices = triangle_list(mode, &raw_indices).map_err(|e| format!("{at}: {e}"))?;
+        let indices = triangle_list(mode, &raw_indices).map_err(|e| GltfError::Invalid(format!("{at}: {e}")))?;
         if let Some(bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-            return Err(format!("{at}.indices: index {bad} is past the {} vertices", positions.len()));
+            return Err(GltfError::Invalid(format!("{at}.indices: index {bad} is past the {} vertices", positions.len())));
         }
         let vertex_count = positions.len();
         let same_count = |what: &str, n: usize| {
             if n == vertex_count {
                 Ok(())
             } else {
-                Err(format!("{at}.attributes.{what}: {n} elements, POSITION has {vertex_count}"))
+                Err(GltfError::Invalid(format!("{at}.attributes.{what}: {n} elements, POSITION has {vertex_count}")))
             }
         };
         let positions: Vec<Vec3> = positions.into_iter().map(Vec3::from).collect();
         let normals: Vec<Vec3> = match attribute(Semantic::Normals) {
             Some(i) => {
                 let n: Vec<[f32; 3]> = accessor::read_vectors(root, buffers, i, &NORMAL)
-                    .map_err(|e| format!("{at}.attributes.NORMAL: {e}"))?;
+                    .map_err(|e| GltfError::Invalid(format!("{at}.attributes.NORMAL: {e}")))?;
                 same_count("NORMAL", n.len())?;
                 n.into_iter().map(Vec3::from).collect()
             }
@@ -189,7 +223,7 @@ fn add_mesh(
         let colours: Option<Vec<[f32; 4]>> = match attribute(Semantic::Colors(0)) {
             Some(i) => {
                 let c = accessor::read_vectors(root, buffers, i, &COLOUR)
-                    .map_err(|e| format!("{at}.attributes.COLOR_0: {e}"))?;
+                    .map_err(|e| GltfError::Invalid(format!("{at}.attributes.COLOR_0: {e}")))?;
                 same_count("COLOR_0", c.len())?;
                 Some(c)
             }
@@ -215,9 +249,9 @@ fn add_mesh(
         };
         let triangles_after = out.indices.len() / 3 + indices.len() / 3;
         if triangles_after > MAX_TRIANGLES {
-            return Err(format!(
+            return Err(GltfError::Invalid(format!(
                 "{at}: the file has more than the {MAX_TRIANGLES} triangles daylit loads (counting every instance)"
-            ));
+            )));
         }
         let base = out.positions.len() as u32;
         let normal_matrix = world.inverse().transpose();
@@ -234,11 +268,11 @@ fn add_mesh(
 }
 
 /// Triangle list indices for a list, strip or fan (glTF 2.0, 3.7.2.1).
-fn triangle_list(mode: Mode, ix: &[u32]) -> Result<Vec<u32>, String> {
+fn triangle_list(mode: Mode, ix: &[u32]) -> Result<Vec<u32>, GltfError> {
     match mode {
         Mode::Triangles => {
             if !ix.len().is_multiple_of(3) {
-                return Err(format!("{} indices is not a whole number of triangles", ix.len()));
+                return Err(GltfError::Invalid(format!("{} indices is not a whole number of triangles", ix.len())));
             }
             Ok(ix.to_vec())
         }

@@ -12,6 +12,7 @@ pub mod sweep;
 
 use std::path::{Path, PathBuf};
 
+use crate::scene::gltf::GltfError;
 use crate::cli::progress::progress;
 use crate::cli::render::{check_validation, load_scene, open_gpu, SceneOverrides};
 use crate::cli::DeviceArgs;
@@ -111,7 +112,7 @@ fn load(name: &str, width: u32, height: u32) -> Result<Scene, String> {
         "default" => load_scene(Path::new(crate::cli::DEFAULT_SCENE), &SceneOverrides::default())?,
         "long-view" => {
             let no_files =
-                |p: &Path| -> Result<_, String> { Err(format!("{}: the long-view scene reads no files", p.display())) };
+                |p: &Path| -> Result<_, GltfError> { Err(GltfError::File(format!("{}: the long-view scene reads no files", p.display()))) };
             Scene::from_toml_with(Path::new("bench-long-view.toml"), LONG_VIEW, &no_files).map_err(|e| e.to_string())?
         }
         other => return Err(format!("--scenes: unknown scene '{other}' (expected default or long-view)")),

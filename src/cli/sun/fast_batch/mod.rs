@@ -326,7 +326,7 @@ fn solve_piece(bytes: &[u8], slots: &[usize], exact: bool, buf: &mut Vec<u8>) ->
                 }
             }
             Some(Err(e)) => {
-                errors.push((index as usize, e));
+                errors.push((index as usize, e.to_string()));
                 buf.extend_from_slice(b",,,,");
             }
             None => buf.extend_from_slice(b",,,,"),

@@ -87,21 +87,9 @@ const DRAW_ARGS_BYTES: u64 = 23 * 4;
 /// One side quad: six homogeneous vertices.
 const QUAD_BYTES: u64 = 6 * 16;
 
-/// What the GPU counted in a frame (read back with the frame).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
-pub struct VolumeStats {
-    pub edges_tested: u32,
-    pub silhouettes: u32,
-    pub depth_pass_quads: u32,
-    pub depth_fail_quads: u32,
-    pub near_cap_triangles: u32,
-    pub dark_cap_triangles: u32,
-    pub casters_culled: u32,
-    pub casters_depth_pass: u32,
-    pub casters_depth_fail: u32,
-    pub overflowed: bool,
-}
+pub use twin::VolumeStats;
 
+/// The counters as the GPU writes them (`Counter`'s order).
 impl VolumeStats {
     pub fn from_counters(c: &[u32]) -> Self {
         let at = |k: Counter| c.get(k as usize).copied().unwrap_or(0);

@@ -68,6 +68,21 @@ pub fn cpu_frame(scene: &Scene, mesh: &VolumeMesh) -> CpuVolumes {
     CpuVolumes { states, silhouettes, geometry }
 }
 
+/// What the GPU counted in a frame (read back with the frame; `renderer::shadows::volumes` reads it from the counters).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct VolumeStats {
+    pub edges_tested: u32,
+    pub silhouettes: u32,
+    pub depth_pass_quads: u32,
+    pub depth_fail_quads: u32,
+    pub near_cap_triangles: u32,
+    pub dark_cap_triangles: u32,
+    pub casters_culled: u32,
+    pub casters_depth_pass: u32,
+    pub casters_depth_fail: u32,
+    pub overflowed: bool,
+}
+
 /// The scene's casters as shadow volumes need them (welded, with extended edges), built once
 /// per geometry.
 pub fn volume_mesh(scene: &Scene) -> std::sync::Arc<VolumeMesh> {
