@@ -62,6 +62,9 @@ fn error_of(name: &str, doc: &Value) -> String {
 
 fn error_of_path(path: &Path) -> String {
     let e = load_gltf(path).map(|m| m.indices.len()).expect_err("the file should be rejected");
+    // Every refusal of a file says which file.
+    assert!(matches!(e, daylit::scene::gltf::GltfError::In { .. }), "{e:?}");
+    let e = e.to_string();
     assert!(e.contains(path.to_str().unwrap()), "the message should name the file: {e}");
     e
 }

@@ -31,13 +31,13 @@ pub fn split(bytes: &[u8]) -> Result<Container<'_>, GltfError> {
     if !bytes.starts_with(GLB_MAGIC) {
         return Ok(Container { json: bytes, bin: None });
     }
-    let version = u32_at(bytes, 4).ok_or(GltfError::Invalid("GLB header: truncated before its version (byte 4)".into()))?;
+    let version = u32_at(bytes, 4).ok_or(GltfError::Format("GLB header: truncated before its version (byte 4)".into()))?;
     if version != 2 {
-        return Err(GltfError::Invalid(format!("GLB header: version {version}, expected 2")));
+        return Err(GltfError::Format(format!("GLB header: version {version}, expected 2")));
     }
-    let length = u32_at(bytes, 8).ok_or(GltfError::Invalid("GLB header: truncated before its length (byte 8)".into()))? as usize;
+    let length = u32_at(bytes, 8).ok_or(GltfError::Format("GLB header: truncated before its length (byte 8)".into()))? as usize;
     if length > bytes.len() {
-        return Err(GltfError::Invalid(format!("GLB header: says the file is {length} bytes, it is {} (truncated)", bytes.len())));
+        return Err(GltfError::Format(format!("GLB header: says the file is {length} bytes, it is {} (truncated)", bytes.len())));
     }
     let body = &bytes[..length];
     let mut at = 12usize;
@@ -45,9 +45,9 @@ pub fn split(bytes: &[u8]) -> Result<Container<'_>, GltfError> {
     let mut bin = None;
     let mut index = 0;
     while at < body.len() {
-        let chunk_len = u32_at(body, at).ok_or_else(|| GltfError::Invalid(format!("GLB chunk {index}: truncated header at byte {at}")))?;
+        let chunk_len = u32_at(body, at).ok_or_else(|| GltfError::Format(format!("GLB chunk {index}: truncated header at byte {at}")))?;
         let kind =
-            u32_at(body, at + 4).ok_or_else(|| GltfError::Invalid(format!("GLB chunk {index}: truncated header at byte {}", at + 4)))?;
+            u32_at(body, at + 4).ok_or_else(|| GltfError::Format(format!("GLB chunk {index}: truncated header at byte {}", at + 4)))?;
         let start = at + 8;
         let end = start.checked_add(chunk_len as usize).filter(|&e| e <= body.len()).ok_or_else(|| {
             format!("GLB chunk {index}: {chunk_len} bytes from byte {start} run past the end ({})", body.len())
@@ -55,7 +55,7 @@ pub fn split(bytes: &[u8]) -> Result<Container<'_>, GltfError> {
         let data = &body[start..end];
         match (index, kind) {
             (0, CHUNK_JSON) => json = Some(data),
-            (0, other) => return Err(GltfError::Invalid(format!("GLB chunk 0: type 0x{other:08X}, expected JSON (0x4E4F534A)"))),
+            (0, other) => return Err(GltfError::Format(format!("GLB chunk 0: type 0x{other:08X}, expected JSON (0x4E4F534A)"))),
             (1, CHUNK_BIN) => bin = Some(data),
             // Unknown chunk types are to be ignored (glTF 2.0, 4.4.3.1).
             _ => {}
@@ -64,7 +64,7 @@ pub fn split(bytes: &[u8]) -> Result<Container<'_>, GltfError> {
         at = end.div_ceil(4) * 4;
         index += 1;
     }
-    let json = json.ok_or(GltfError::Invalid("GLB: no JSON chunk".into()))?;
+    let json = json.ok_or(GltfError::Format("GLB: no JSON chunk".into()))?;
     Ok(Container { json, bin })
 }
 
@@ -198,20 +198,22 @@ mod tests {
         assert_eq!(c.json, b"{}");
         assert_eq!(c.bin, Some(&[1u8, 2, 3, 4][..]));
         let e = split(&file[..file.len() - 3]).err().unwrap();
+        assert!(matches!(e, GltfError::Format(_)), "{e:?}");
+        let e = e.to_string();
         assert!(e.contains("truncated"), "{e}");
         // A chunk that claims more bytes than the file has.
         let mut lying = file.clone();
         lying[12..16].copy_from_slice(&1000u32.to_le_bytes());
-        assert!(split(&lying).err().unwrap().contains("run past the end"));
+        assert!(split(&lying).err().unwrap().to_string().contains("run past the end"));
     }
 
     #[test]
     fn data_uris_decode_and_short_buffers_are_refused() {
         let ok = buffer_bytes(0, Some("data:application/octet-stream;base64,AAECAw=="), 4, None, &NoFiles).unwrap();
         assert_eq!(ok, vec![0, 1, 2, 3]);
-        let e = buffer_bytes(0, Some("data:application/octet-stream;base64,AAECAw=="), 8, None, &NoFiles).unwrap_err();
+        let e = buffer_bytes(0, Some("data:application/octet-stream;base64,AAECAw=="), 8, None, &NoFiles).unwrap_err().to_string();
         assert!(e.contains("byteLength is 8") && e.contains("only 4 bytes"), "{e}");
-        let e = buffer_bytes(0, None, 1 << 40, None, &NoFiles).unwrap_err();
+        let e = buffer_bytes(0, None, 1 << 40, None, &NoFiles).unwrap_err().to_string();
         assert!(e.contains("larger than"), "{e}");
         assert_eq!(percent_decode("my%20mesh.bin").unwrap(), "my mesh.bin");
     }
