@@ -6,6 +6,8 @@ use std::sync::Once;
 
 use plotters::prelude::*;
 
+use crate::output::OutputError;
+
 const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 const PALETTE: [RGBColor; 13] = [
     RGBColor(31, 119, 180),
@@ -85,7 +87,7 @@ fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
 
 impl LineChart<'_> {
     /// Writes the chart as a PNG of `width` x `height` pixels.
-    pub fn write_png(&self, path: &Path, width: u32, height: u32) -> Result<(), String> {
+    pub fn write_png(&self, path: &Path, width: u32, height: u32) -> Result<(), OutputError> {
         register_font();
         let mut buffer = vec![0u8; (width * height * 3) as usize];
         {
@@ -159,9 +161,9 @@ impl LineChart<'_> {
             }
             root.present().map_err(|e| e.to_string())?;
         }
-        let img = image::RgbImage::from_raw(width, height, buffer).ok_or("plot buffer has the wrong size")?;
+        let img = image::RgbImage::from_raw(width, height, buffer).ok_or(OutputError::Encode("plot buffer has the wrong size".into()))?;
         crate::output::atomic::write_with(path, |w| {
-            img.write_to(w, image::ImageFormat::Png).map_err(|e| format!("cannot write PNG: {e}"))
+            img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}")))
         })
     }
 }

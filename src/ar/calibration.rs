@@ -4,6 +4,7 @@
 //! camera_calibration write them), and the undistortion of frames: everything after capture
 //! (detection, pose, the renderer's pinhole camera, composition) sees an ideal pinhole image.
 
+use crate::ar::ArError;
 use std::path::Path;
 
 use crate::ar::pose::Intrinsics;
@@ -29,15 +30,15 @@ pub struct Distortion {
 }
 
 impl Distortion {
-    pub fn from_coefficients(c: &[f64]) -> Result<Self, String> {
+    pub fn from_coefficients(c: &[f64]) -> Result<Self, ArError> {
         if !(4..=5).contains(&c.len()) && c.len() != 8 {
-            return Err(format!("{} distortion coefficients; expected k1, k2, p1, p2[, k3]", c.len()));
+            return Err(ArError::Calibration(format!("{} distortion coefficients; expected k1, k2, p1, p2[, k3]", c.len())));
         }
         if c.len() == 8 && c[5..].iter().any(|&v| v != 0.0) {
-            return Err("the rational model (k4, k5, k6) is not supported; calibrate with 5 coefficients".into());
+            return Err(ArError::Calibration("the rational model (k4, k5, k6) is not supported; calibrate with 5 coefficients".into()));
         }
         if let Some(v) = c.iter().find(|v| !v.is_finite()) {
-            return Err(format!("a distortion coefficient of {v}"));
+            return Err(ArError::Calibration(format!("a distortion coefficient of {v}")));
         }
         Ok(Distortion { k1: c[0], k2: c[1], p1: c[2], p2: c[3], k3: c.get(4).copied().unwrap_or(0.0) })
     }
@@ -123,15 +124,15 @@ fn bilinear(rgb: &[u8], width: usize, height: usize, u: f64, v: f64) -> Option<[
 }
 
 /// Reads an OpenCV FileStorage YAML calibration.
-pub fn read(path: &Path) -> Result<Calibration, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+pub fn read(path: &Path) -> Result<Calibration, ArError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ArError::Calibration(format!("{}: {e}", path.display())))?;
+    parse(&text).map_err(|e| ArError::Calibration(format!("{}: {e}", path.display())))
 }
 
 /// Parses `camera_matrix` (3×3, row-major `data`), `distortion_coefficients` (optional) and
 /// `image_width`/`image_height` (optional); errors name the line.
-pub fn parse(text: &str) -> Result<Calibration, String> {
-    let matrix = |key: &str| -> Result<Option<(usize, Vec<f64>)>, String> {
+pub fn parse(text: &str) -> Result<Calibration, ArError> {
+    let matrix = |key: &str| -> Result<Option<(usize, Vec<f64>)>, ArError> {
         let Some((line, start)) = text.lines().enumerate().find(|(_, l)| top_level_key(l) == Some(key)) else {
             return Ok(None);
         };
@@ -155,38 +156,38 @@ pub fn parse(text: &str) -> Result<Calibration, String> {
                 break;
             }
         }
-        let n = data_line.ok_or_else(|| format!("line {}: {key} ({}) has no data: [...]", line + 1, start.trim()))?;
+        let n = data_line.ok_or_else(|| ArError::Calibration(format!("line {}: {key} ({}) has no data: [...]", line + 1, start.trim())))?;
         let inner = data
             .trim()
             .strip_prefix('[')
             .and_then(|d| d.split(']').next())
-            .ok_or_else(|| format!("line {}: {key}: data must be a [...] list", n + 1))?;
+            .ok_or_else(|| ArError::Calibration(format!("line {}: {key}: data must be a [...] list", n + 1)))?;
         let values = inner
             .split(',')
             .map(str::trim)
             .filter(|v| !v.is_empty())
-            .map(|v| v.parse::<f64>().map_err(|_| format!("line {}: {key}: `{v}` is not a number", n + 1)))
+            .map(|v| v.parse::<f64>().map_err(|_| ArError::Calibration(format!("line {}: {key}: `{v}` is not a number", n + 1))))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Some((n + 1, values)))
     };
-    let (line, m) = matrix("camera_matrix")?.ok_or("no camera_matrix (an OpenCV calibration has one)")?;
+    let (line, m) = matrix("camera_matrix")?.ok_or(ArError::Calibration("no camera_matrix (an OpenCV calibration has one)".into()))?;
     if m.len() != 9 {
-        return Err(format!("line {line}: camera_matrix has {} values; expected 9 (3x3)", m.len()));
+        return Err(ArError::Calibration(format!("line {line}: camera_matrix has {} values; expected 9 (3x3)", m.len())));
     }
     let k = [m[0], m[4], m[2], m[5]];
     if m[1].abs() > 1e-9 * m[0].abs() || m[3] != 0.0 || m[6] != 0.0 || m[7] != 0.0 || (m[8] - 1.0).abs() > 1e-12 {
-        return Err(format!("line {line}: camera_matrix must be [fx 0 cx; 0 fy cy; 0 0 1] (no skew)"));
+        return Err(ArError::Calibration(format!("line {line}: camera_matrix must be [fx 0 cx; 0 fy cy; 0 0 1] (no skew)")));
     }
-    Intrinsics::new(k[0], k[1], k[2], k[3]).map_err(|e| format!("line {line}: camera_matrix: {e}"))?;
+    Intrinsics::new(k[0], k[1], k[2], k[3]).map_err(|e| ArError::Calibration(format!("line {line}: camera_matrix: {e}")))?;
     let distortion = match matrix("distortion_coefficients")? {
-        Some((line, d)) => Distortion::from_coefficients(&d).map_err(|e| format!("line {line}: {e}"))?,
+        Some((line, d)) => Distortion::from_coefficients(&d).map_err(|e| ArError::Calibration(format!("line {line}: {e}")))?,
         None => Distortion::default(),
     };
-    let scalar = |key: &str| -> Result<Option<u32>, String> {
+    let scalar = |key: &str| -> Result<Option<u32>, ArError> {
         for (n, l) in text.lines().enumerate() {
             if top_level_key(l) == Some(key) {
                 let v = l.split_once(':').map(|(_, v)| v.trim()).unwrap_or("");
-                return v.parse().map(Some).map_err(|_| format!("line {}: {key}: `{v}` is not a pixel count", n + 1));
+                return v.parse().map(Some).map_err(|_| ArError::Calibration(format!("line {}: {key}: `{v}` is not a pixel count", n + 1)));
             }
         }
         Ok(None)
@@ -220,13 +221,16 @@ mod tests {
         assert_eq!(c.distortion, Distortion { k1: -0.25, k2: 0.08, p1: 1e-3, p2: -5e-4, k3: 0.0 });
         assert_eq!(c.size, Some((640, 480)));
         let e = parse(&OPENCV.replace("7.1e+02", "seven")).unwrap_err();
+        assert!(matches!(e, ArError::Calibration(_)), "{e:?}");
+        let e = e.to_string();
         assert!(e.contains("line 9") && e.contains("`seven`"), "{e}");
-        assert!(parse("image_width: 640\n").unwrap_err().contains("no camera_matrix"));
+        assert!(parse("image_width: 640\n").unwrap_err().to_string().contains("no camera_matrix"));
         let e = parse(&OPENCV.replace(
             "   data: [ 7.0e+02, 0., 3.2e+02, 0., 7.1e+02,\n       2.4e+02, 0., 0., 1. ]",
             "   data: [ 1., 2. ]",
         ))
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("2 values"), "{e}");
     }
 

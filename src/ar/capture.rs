@@ -8,6 +8,7 @@
 //! A missing camera, file or plugin gives one line that names the device or file and the
 //! Debian package to install; nothing here panics on what a source delivers.
 
+use crate::ar::ArError;
 use std::path::PathBuf;
 
 use gstreamer as gst;
@@ -62,14 +63,14 @@ pub fn package_of(element: &str) -> &'static str {
 }
 
 /// Initialises GStreamer once (later calls are free) and checks that `elements` exist.
-pub(super) fn require(what: &str, elements: &[&str]) -> Result<(), String> {
-    gst::init().map_err(|e| format!("{what}: GStreamer does not start: {e} (install libgstreamer1.0-0)"))?;
+pub(super) fn require(what: &str, elements: &[&str]) -> Result<(), ArError> {
+    gst::init().map_err(|e| ArError::Capture(format!("{what}: GStreamer does not start: {e} (install libgstreamer1.0-0)")))?;
     for e in elements {
         if gst::ElementFactory::find(e).is_none() {
-            return Err(format!(
+            return Err(ArError::Capture(format!(
                 "{what}: GStreamer's {e} element is missing; install the Debian package {}",
                 package_of(e)
-            ));
+            )));
         }
     }
     Ok(())
@@ -77,11 +78,11 @@ pub(super) fn require(what: &str, elements: &[&str]) -> Result<(), String> {
 
 /// Builds a pipeline from a description whose elements are named; `location` is set on the
 /// element called `src` or `sink` afterwards, so no path needs quoting.
-pub(super) fn launch(what: &str, description: &str) -> Result<gst::Pipeline, String> {
+pub(super) fn launch(what: &str, description: &str) -> Result<gst::Pipeline, ArError> {
     gst::parse::launch(description)
-        .map_err(|e| format!("{what}: GStreamer cannot build `{description}`: {e}"))?
+        .map_err(|e| ArError::Capture(format!("{what}: GStreamer cannot build `{description}`: {e}")))?
         .downcast::<gst::Pipeline>()
-        .map_err(|_| format!("{what}: `{description}` is not a pipeline"))
+        .map_err(|_| ArError::Capture(format!("{what}: `{description}` is not a pipeline")))
 }
 
 /// The first error the pipeline posted, as one line with a hint at what to do.
@@ -121,30 +122,30 @@ impl GstSource {
     /// `lock_exposure`: a webcam is asked for manual exposure and white balance through V4L2
     /// controls (both the old and the new control names; a camera without them keeps its
     /// automatic ones and GStreamer says so in its log).
-    pub fn open(capture: Capture, lock_exposure: bool) -> Result<Self, String> {
+    pub fn open(capture: Capture, lock_exposure: bool) -> Result<Self, ArError> {
         let what = capture.name();
         let (source, live) = match &capture {
             Capture::Webcam(device) => {
                 if !device.exists() {
-                    return Err(format!(
+                    return Err(ArError::Capture(format!(
                         "{what}: no such device; is a camera connected? (`ls /dev/video*` lists them)"
-                    ));
+                    )));
                 }
                 ("v4l2src", true)
             }
             Capture::File(path) => {
-                std::fs::File::open(path).map_err(|e| format!("{what}: {e}"))?;
+                std::fs::File::open(path).map_err(|e| ArError::Capture(format!("{what}: {e}")))?;
                 ("filesrc", false)
             }
             Capture::Numbered(pattern) => {
-                check_first_numbered(pattern).map_err(|e| format!("{what}: {e}"))?;
+                check_first_numbered(pattern).map_err(|e| ArError::Capture(format!("{what}: {e}")))?;
                 ("multifilesrc", false)
             }
         };
         require(&what, &[source, "decodebin", "videoconvert", "appsink"])?;
         let pipeline =
             launch(&what, &format!("{source} name=src ! decodebin ! videoconvert name=convert ! appsink name=sink"))?;
-        let src = pipeline.by_name("src").ok_or_else(|| format!("{what}: the pipeline lost its source"))?;
+        let src = pipeline.by_name("src").ok_or_else(|| ArError::Capture(format!("{what}: the pipeline lost its source")))?;
         match &capture {
             Capture::Webcam(device) => {
                 src.set_property("device", device.to_string_lossy().as_ref());
@@ -168,7 +169,7 @@ impl GstSource {
         let sink = pipeline
             .by_name("sink")
             .and_then(|s| s.downcast::<gst_app::AppSink>().ok())
-            .ok_or_else(|| format!("{what}: the pipeline lost its sink"))?;
+            .ok_or_else(|| ArError::Capture(format!("{what}: the pipeline lost its sink")))?;
         sink.set_caps(Some(&gst_video::VideoCapsBuilder::new().format(gst_video::VideoFormat::Rgb).build()));
         sink.set_sync(false);
         if live {
@@ -181,7 +182,7 @@ impl GstSource {
         let source = GstSource { capture, pipeline, sink, next: 0, first_pts: None, fps: 30.0, pixel_format: None };
         if source.pipeline.set_state(gst::State::Playing).is_err() {
             return Err(
-                bus_error(&what, &source.pipeline).unwrap_or_else(|| format!("{what}: GStreamer cannot start it"))
+                ArError::Capture(bus_error(&what, &source.pipeline).unwrap_or_else(|| format!("{what}: GStreamer cannot start it")))
             );
         }
         Ok(source)
@@ -207,21 +208,21 @@ impl GstSource {
         pad_format("convert", "sink")
     }
 
-    fn frame_from(&mut self, sample: &gst::Sample) -> Result<Frame, String> {
+    fn frame_from(&mut self, sample: &gst::Sample) -> Result<Frame, ArError> {
         let what = self.capture.name();
-        let caps = sample.caps().ok_or_else(|| format!("{what}: a frame without caps"))?;
-        let info = gst_video::VideoInfo::from_caps(caps).map_err(|e| format!("{what}: {e}"))?;
-        let buffer = sample.buffer().ok_or_else(|| format!("{what}: a frame without data"))?;
+        let caps = sample.caps().ok_or_else(|| ArError::Capture(format!("{what}: a frame without caps")))?;
+        let info = gst_video::VideoInfo::from_caps(caps).map_err(|e| ArError::Capture(format!("{what}: {e}")))?;
+        let buffer = sample.buffer().ok_or_else(|| ArError::Capture(format!("{what}: a frame without data")))?;
         if info.fps().numer() > 0 && info.fps().denom() > 0 {
             self.fps = f64::from(info.fps().numer()) / f64::from(info.fps().denom());
         }
         let mapped =
-            gst_video::VideoFrameRef::from_buffer_ref_readable(buffer, &info).map_err(|e| format!("{what}: {e}"))?;
+            gst_video::VideoFrameRef::from_buffer_ref_readable(buffer, &info).map_err(|e| ArError::Capture(format!("{what}: {e}")))?;
         let (width, height) = (info.width() as usize, info.height() as usize);
         let stride = mapped.plane_stride()[0] as usize;
-        let data = mapped.plane_data(0).map_err(|e| format!("{what}: {e}"))?;
+        let data = mapped.plane_data(0).map_err(|e| ArError::Capture(format!("{what}: {e}")))?;
         if stride < width * 3 || data.len() < stride * (height.max(1) - 1) + width * 3 {
-            return Err(format!("{what}: a {width}x{height} frame with {} bytes, stride {stride}", data.len()));
+            return Err(ArError::Capture(format!("{what}: a {width}x{height} frame with {} bytes, stride {stride}", data.len())));
         }
         let mut rgb = Vec::with_capacity(width * height * 3);
         for row in 0..height {
@@ -252,19 +253,21 @@ impl GstSource {
 }
 
 impl FrameSource for GstSource {
-    fn next_frame(&mut self) -> Result<Option<Frame>, String> {
+    fn next_frame(&mut self) -> Result<Option<Frame>, ArError> {
         let what = self.capture.name();
         // A camera may take a few seconds to start; a file's next frame is quick.
         let wait = gst::ClockTime::from_seconds(10);
         match self.sink.try_pull_sample(wait) {
             Some(sample) => self.frame_from(&sample).map(Some),
             None if self.sink.is_eos() => match bus_error(&what, &self.pipeline) {
-                Some(e) if self.next == 0 => Err(e),
+                Some(e) if self.next == 0 => Err(ArError::Capture(e)),
                 _ => Ok(None),
             },
             None => {
-                Err(bus_error(&what, &self.pipeline)
-                    .unwrap_or_else(|| format!("{what}: no frame in {} s", wait.seconds())))
+                Err(ArError::Capture(
+                    bus_error(&what, &self.pipeline)
+                        .unwrap_or_else(|| format!("{what}: no frame in {} s", wait.seconds())),
+                ))
             }
         }
     }
@@ -284,9 +287,9 @@ impl Drop for GstSource {
 }
 
 /// `frame_%04d.png` must name at least its frame 0; a clear message beats an empty stream.
-fn check_first_numbered(pattern: &str) -> Result<(), String> {
-    let first = format_index(pattern, 0).ok_or("expected one %d (or %0Nd) in the file name")?;
-    std::fs::metadata(&first).map(|_| ()).map_err(|e| format!("{first}: {e}"))
+fn check_first_numbered(pattern: &str) -> Result<(), ArError> {
+    let first = format_index(pattern, 0).ok_or(ArError::Capture("expected one %d (or %0Nd) in the file name".into()))?;
+    std::fs::metadata(&first).map(|_| ()).map_err(|e| ArError::Capture(format!("{first}: {e}")))
 }
 
 /// The printf pattern's file for `index`: `%d` or `%0Nd`, once.

@@ -11,6 +11,7 @@
 //! one at sunset warm, with no tuning knob. The camera's auto exposure is met by a per-frame
 //! scale estimated from lit ground pixels against the modelled ground radiance.
 
+use crate::ar::ArError;
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -206,14 +207,14 @@ pub fn composite_frame(
     with: Rendering,
     without: Rendering,
     mode: ExposureMode,
-) -> Result<Composited, String> {
+) -> Result<Composited, ArError> {
     let n = camera.len() / 3;
     if camera.len() != 3 * n || [with.hdr.len(), without.hdr.len(), with.depth.len(), without.depth.len()] != [n; 4] {
-        return Err(format!(
+        return Err(ArError::Image(format!(
             "composite: a {n}-pixel camera frame against renderings of {} and {} pixels",
             with.hdr.len(),
             without.hdr.len()
-        ));
+        )));
     }
     let kinds: Vec<PixelKind> = (0..n).map(|i| classify(with.depth[i], without.depth[i])).collect();
     let (exposure, exposure_estimated) = match mode {
@@ -368,7 +369,7 @@ mod tests {
         let est = composite_frame(&camera, with, without, ExposureMode::Estimate { fallback: 9.0 }).unwrap();
         assert!(est.exposure_estimated && (est.exposure - lin(110) / 2.0).abs() < 0.01, "{}", est.exposure);
         let bad = composite_frame(&camera[..9], with, without, ExposureMode::Locked(1.0));
-        assert!(bad.unwrap_err().contains("3-pixel camera frame"));
+        assert!(bad.unwrap_err().to_string().contains("3-pixel camera frame"));
         // Non-finite renderings compose to finite pixels.
         let nan = [[f32::NAN; 4]; 4];
         let depth_nan = [f32::NAN, 3.0, f32::INFINITY, 0.0];

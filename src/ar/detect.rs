@@ -3,6 +3,7 @@
 //! tag's bottom left, as `pose::tag_corners` lists them in the marker frame), its centre and
 //! the decoder's confidence.
 
+use crate::ar::ArError;
 use std::path::Path;
 
 use serde::Serialize;
@@ -48,17 +49,17 @@ pub fn detect_grey(
     stride: usize,
     pixels: &[u8],
     options: &DetectOptions,
-) -> Result<Vec<TagDetection>, String> {
+) -> Result<Vec<TagDetection>, ArError> {
     if width == 0 || height == 0 || stride < width || pixels.len() < stride * (height - 1) + width {
-        return Err(format!("detect: a {width}x{height} image needs {} bytes, got {}", stride * height, pixels.len()));
+        return Err(ArError::Image(format!("detect: a {width}x{height} image needs {} bytes, got {}", stride * height, pixels.len())));
     }
     if width < 8 || height < 8 {
         return Ok(Vec::new());
     }
     if !(options.decimate >= 1.0 && options.decimate.is_finite() && options.sigma >= 0.0 && options.sigma.is_finite()) {
-        return Err(format!("detect: decimate {} must be ≥ 1 and sigma {} ≥ 0", options.decimate, options.sigma));
+        return Err(ArError::Image(format!("detect: decimate {} must be ≥ 1 and sigma {} ≥ 0", options.decimate, options.sigma)));
     }
-    let mut image = apriltag::Image::zeros_with_alignment(width, height, 96).map_err(|e| format!("detect: {e}"))?;
+    let mut image = apriltag::Image::zeros_with_alignment(width, height, 96).map_err(|e| ArError::Image(format!("detect: {e}")))?;
     let image_stride = image.stride();
     {
         let dst = image.as_slice_mut();
@@ -69,7 +70,7 @@ pub fn detect_grey(
     let mut detector = apriltag::Detector::builder()
         .add_family_bits(apriltag::Family::tag_36h11(), options.max_hamming.min(3))
         .build()
-        .map_err(|e| format!("detect: {e}"))?;
+        .map_err(|e| ArError::Image(format!("detect: {e}")))?;
     detector.set_decimation(options.decimate);
     detector.set_sigma(options.sigma);
     detector.set_refine_edges(options.refine_edges);
@@ -94,19 +95,19 @@ pub fn detect_grey(
 }
 
 /// An image file in any format the `image` crate reads (PNG, JPEG), or an error naming it.
-pub fn read_image(path: &Path) -> Result<image::DynamicImage, String> {
+pub fn read_image(path: &Path) -> Result<image::DynamicImage, ArError> {
     let name = path.display();
     image::ImageReader::open(path)
-        .map_err(|e| format!("{name}: {e}"))?
+        .map_err(|e| ArError::Image(format!("{name}: {e}")))?
         .with_guessed_format()
-        .map_err(|e| format!("{name}: {e}"))?
+        .map_err(|e| ArError::Image(format!("{name}: {e}")))?
         .decode()
-        .map_err(|e| format!("{name}: not an image daylit can read ({e})"))
+        .map_err(|e| ArError::Image(format!("{name}: not an image daylit can read ({e})")))
 }
 
 /// The tags in an image file.
-pub fn detect_file(path: &Path, options: &DetectOptions) -> Result<Vec<TagDetection>, String> {
+pub fn detect_file(path: &Path, options: &DetectOptions) -> Result<Vec<TagDetection>, ArError> {
     let image = read_image(path)?.into_luma8();
     let (w, h) = (image.width() as usize, image.height() as usize);
-    detect_grey(w, h, w, image.as_raw(), options).map_err(|e| format!("{}: {e}", path.display()))
+    detect_grey(w, h, w, image.as_raw(), options).map_err(|e| ArError::Image(format!("{}: {e}", path.display())))
 }

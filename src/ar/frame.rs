@@ -2,6 +2,7 @@
 //! sequences and test clip, `capture`'s GStreamer pipelines) implement. Apart from both so that
 //! neither imports the other.
 
+use crate::ar::ArError;
 use crate::ar::pose::Pose;
 
 /// One frame: 8-bit RGB rows, its time from the start of the source, the pixel format the
@@ -30,7 +31,7 @@ impl Frame {
 
 pub trait FrameSource {
     /// The next frame, None at the end.
-    fn next_frame(&mut self) -> Result<Option<Frame>, String>;
+    fn next_frame(&mut self) -> Result<Option<Frame>, ArError>;
     /// What the source is, for messages and the JSON lines.
     fn describe(&self) -> String;
 }

@@ -4,19 +4,20 @@
 //! the eigenvector of AᵀA with the smallest eigenvalue (Jacobi's method: exact enough and
 //! small for 9×9).
 
+use crate::ar::ArError;
 use glam::{DMat3, DVec2, DVec3};
 
 /// H with `image ~ H · (plane, 1)`, scaled so that H[2][2] is 1 where it is not near zero.
-pub fn fit(plane: &[DVec2], image: &[DVec2]) -> Result<DMat3, String> {
+pub fn fit(plane: &[DVec2], image: &[DVec2]) -> Result<DMat3, ArError> {
     if plane.len() != image.len() || plane.len() < 4 {
-        return Err(format!(
+        return Err(ArError::Pose(format!(
             "homography: needs four or more point pairs (got {} plane and {} image points)",
             plane.len(),
             image.len()
-        ));
+        )));
     }
     if plane.iter().chain(image).any(|p| !p.is_finite()) {
-        return Err("homography: a point is not finite".into());
+        return Err(ArError::Pose("homography: a point is not finite".into()));
     }
     let (tp, ti) = (normaliser(plane)?, normaliser(image)?);
     let mut ata = [[0.0f64; 9]; 9];
@@ -45,7 +46,7 @@ pub fn fit(plane: &[DVec2], image: &[DVec2]) -> Result<DMat3, String> {
     let scale = full.z_axis.z;
     let out = if scale.abs() > 1e-12 { full * (1.0 / scale) } else { full };
     if !out.is_finite() {
-        return Err("homography: the points are degenerate (collinear or repeated)".into());
+        return Err(ArError::Pose("homography: the points are degenerate (collinear or repeated)".into()));
     }
     Ok(out)
 }
@@ -57,11 +58,11 @@ pub fn apply(h: &DMat3, p: DVec2) -> DVec2 {
 }
 
 /// The similarity moving `points` to their centroid at a mean distance of √2.
-fn normaliser(points: &[DVec2]) -> Result<DMat3, String> {
+fn normaliser(points: &[DVec2]) -> Result<DMat3, ArError> {
     let centre = points.iter().copied().sum::<DVec2>() / points.len() as f64;
     let mean = points.iter().map(|p| p.distance(centre)).sum::<f64>() / points.len() as f64;
     if mean < 1e-12 {
-        return Err("homography: all points coincide".into());
+        return Err(ArError::Pose("homography: all points coincide".into()));
     }
     let s = std::f64::consts::SQRT_2 / mean;
     Ok(DMat3::from_cols(

@@ -23,3 +23,36 @@ pub mod sky_fit;
 pub mod source;
 pub mod tags;
 pub mod tracker;
+
+/// What the AR layer refuses, by stage; each message names the file, device or value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ArError {
+    /// A calibration file or lens that cannot be used.
+    #[error("{0}")]
+    Calibration(String),
+    /// A camera, video file or GStreamer pipeline that cannot deliver or take frames.
+    #[error("{0}")]
+    Capture(String),
+    /// An image file that cannot be read or a frame of the wrong size.
+    #[error("{0}")]
+    Image(String),
+    /// Marker geometry or intrinsics no pose can come from.
+    #[error("{0}")]
+    Pose(String),
+    /// A value outside what the step accepts.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// A check whose message is built in place is `Invalid`.
+impl From<String> for ArError {
+    fn from(message: String) -> ArError {
+        ArError::Invalid(message)
+    }
+}
+
+impl From<ArError> for String {
+    fn from(e: ArError) -> String {
+        e.to_string()
+    }
+}

@@ -11,6 +11,7 @@
 //! way. `choose` keeps a solution whose ground faces the camera, then the clearly better fit,
 //! then (when the two fit alike) the one nearer the previous frame's pose.
 
+use crate::ar::ArError;
 use glam::{DMat3, DVec2, DVec3};
 
 use crate::ar::homography;
@@ -25,9 +26,9 @@ pub struct Intrinsics {
 }
 
 impl Intrinsics {
-    pub fn new(fx: f64, fy: f64, cx: f64, cy: f64) -> Result<Self, String> {
+    pub fn new(fx: f64, fy: f64, cx: f64, cy: f64) -> Result<Self, ArError> {
         if ![fx, fy, cx, cy].iter().all(|v| v.is_finite()) || fx <= 0.0 || fy <= 0.0 {
-            return Err(format!("intrinsics: fx {fx}, fy {fy} must be positive and cx {cx}, cy {cy} finite"));
+            return Err(ArError::Pose(format!("intrinsics: fx {fx}, fy {fy} must be positive and cx {cx}, cy {cy} finite")));
         }
         Ok(Intrinsics { fx, fy, cx, cy })
     }
@@ -130,7 +131,7 @@ pub struct Candidates {
 /// least-squares translation, refined by LM; the second is kept where it is a distinct
 /// minimum. The homography's own pose is a third start, for views where IPPE's
 /// first-order picture is poor.
-pub fn estimate(k: &Intrinsics, plane: &[DVec2], image: &[DVec2]) -> Result<Candidates, String> {
+pub fn estimate(k: &Intrinsics, plane: &[DVec2], image: &[DVec2]) -> Result<Candidates, ArError> {
     let h = homography::fit(plane, image)?;
     let mut starts = vec![from_homography(k, &h)?];
     starts.extend(ippe_rotations(k, plane, image)?.into_iter().filter_map(|r| {
@@ -150,13 +151,13 @@ pub fn estimate(k: &Intrinsics, plane: &[DVec2], image: &[DVec2]) -> Result<Cand
     fits.sort_by(|a, b| a.rms_px.total_cmp(&b.rms_px));
     fits.truncate(2);
     if fits.is_empty() {
-        return Err("pose: no pose puts the marker in front of the camera".into());
+        return Err(ArError::Pose("pose: no pose puts the marker in front of the camera".into()));
     }
     Ok(Candidates { fits })
 }
 
 /// IPPE's two rotations for the plane points about their centroid.
-fn ippe_rotations(k: &Intrinsics, plane: &[DVec2], image: &[DVec2]) -> Result<Vec<DMat3>, String> {
+fn ippe_rotations(k: &Intrinsics, plane: &[DVec2], image: &[DVec2]) -> Result<Vec<DMat3>, ArError> {
     let centre = plane.iter().copied().sum::<DVec2>() / plane.len() as f64;
     let centred: Vec<DVec2> = plane.iter().map(|p| *p - centre).collect();
     let normalised: Vec<DVec2> = image.iter().map(|q| DVec2::new((q.x - k.cx) / k.fx, (q.y - k.cy) / k.fy)).collect();
@@ -252,11 +253,11 @@ pub fn choose<'a>(candidates: &'a Candidates, previous: Option<&Pose>) -> Option
 /// The pose a homography (pixels from marker-plane metres) implies: K⁻¹H = λ[r₁ r₂ t] with
 /// λ from the mean length of the first two columns, the target in front (t_z > 0), and the
 /// rotation orthonormalised (the nearest rotation, by the polar decomposition).
-pub fn from_homography(k: &Intrinsics, h: &DMat3) -> Result<Pose, String> {
+pub fn from_homography(k: &Intrinsics, h: &DMat3) -> Result<Pose, ArError> {
     let m = k.matrix().inverse() * *h;
     let norm = m.x_axis.length() + m.y_axis.length();
     if !(norm > 1e-12 && norm.is_finite()) {
-        return Err("pose: the homography is degenerate".into());
+        return Err(ArError::Pose("pose: the homography is degenerate".into()));
     }
     let mut lambda = 2.0 / norm;
     if (m.z_axis * lambda).z < 0.0 {

@@ -9,6 +9,7 @@
 //! trees, buildings: what the model is not) are dropped once and the fit repeated. Exposure is
 //! k_g, white balance k_c / k_g.
 
+use crate::ar::ArError;
 use glam::{DMat3, DVec3};
 
 use crate::camera::Camera;
@@ -122,15 +123,15 @@ fn best_turbidity(range: (f64, f64), residual_at: &dyn Fn(f64) -> f64) -> f64 {
 }
 
 /// Fits the sky model to `samples` under the sun at `sun`.
-pub fn fit(samples: &[SkySample], model: SkyModel, ground_albedo: f64, sun: &SunPosition) -> Result<SkyFit, String> {
+pub fn fit(samples: &[SkySample], model: SkyModel, ground_albedo: f64, sun: &SunPosition) -> Result<SkyFit, ArError> {
     if model == SkyModel::Constant {
-        return Err("the constant sky has no turbidity to fit".into());
+        return Err(ArError::Image("the constant sky has no turbidity to fit".into()));
     }
     if samples.len() < MIN_PIXELS {
-        return Err(format!("{} sky pixels; the fit needs {MIN_PIXELS}", samples.len()));
+        return Err(ArError::Image(format!("{} sky pixels; the fit needs {MIN_PIXELS}", samples.len())));
     }
     if sun.apparent_elevation_deg() <= 0.0 {
-        return Err("the sun is below the horizon: the daylight models do not hold".into());
+        return Err(ArError::Image("the sun is below the horizon: the daylight models do not hold".into()));
     }
     let range = if model == SkyModel::Hosek { (1.0, 10.0) } else { (2.0, 10.0) };
     let mut keep = vec![true; samples.len()];
@@ -151,13 +152,13 @@ pub fn fit(samples: &[SkySample], model: SkyModel, ground_albedo: f64, sun: &Sun
             let limit = (3.0 * sorted[sorted.len() / 2]).max(0.05);
             keep = errors.iter().map(|&e| e <= limit).collect();
             if keep.iter().filter(|&&k| k).count() < MIN_PIXELS {
-                return Err("too few sky pixels agree with any sky model (clouds, or not sky)".into());
+                return Err(ArError::Image("too few sky pixels agree with any sky model (clouds, or not sky)".into()));
             }
         }
     }
     let (k, residual) = gains(samples, &keep, &sky_at(model, turbidity, ground_albedo, sun));
     if !(k.y > 0.0 && k.is_finite()) {
-        return Err("the sky pixels fit no positive exposure".into());
+        return Err(ArError::Image("the sky pixels fit no positive exposure".into()));
     }
     Ok(SkyFit {
         turbidity,
@@ -205,7 +206,7 @@ mod tests {
     fn too_little_sky_or_no_sun_is_an_error_not_a_guess() {
         let sun = SunPosition::from_elevation_azimuth(30.0, 240.0);
         let few: Vec<SkySample> = synthetic(3.0, DVec3::ONE, &sun, 0).into_iter().take(50).collect();
-        assert!(fit(&few, SkyModel::Preetham, 0.2, &sun).unwrap_err().contains("50 sky pixels"));
+        assert!(fit(&few, SkyModel::Preetham, 0.2, &sun).unwrap_err().to_string().contains("50 sky pixels"));
         let night = SunPosition::from_elevation_azimuth(-3.0, 240.0);
         assert!(fit(&synthetic(3.0, DVec3::ONE, &sun, 0), SkyModel::Preetham, 0.2, &night).is_err());
         assert!(fit(&synthetic(3.0, DVec3::ONE, &sun, 0), SkyModel::Constant, 0.2, &sun).is_err());

@@ -4,6 +4,7 @@
 //! it with real objects and their shadows, `renderer::ar::clip`). Webcams, video files and
 //! printf-numbered images come through GStreamer (`capture`) behind the same trait.
 
+use crate::ar::ArError;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
@@ -21,8 +22,8 @@ pub use crate::ar::frame::{Frame, FrameSource};
 pub fn open(
     spec: &str,
     lock_exposure: bool,
-    test: impl FnOnce() -> Result<TestSource, String>,
-) -> Result<Box<dyn FrameSource>, String> {
+    test: impl FnOnce() -> Result<TestSource, ArError>,
+) -> Result<Box<dyn FrameSource>, ArError> {
     if spec == "test" {
         return Ok(Box::new(test()?));
     }
@@ -35,11 +36,11 @@ pub fn open(
 }
 
 #[cfg(feature = "capture")]
-fn open_capture(spec: &str, lock_exposure: bool) -> Result<Box<dyn FrameSource>, String> {
+fn open_capture(spec: &str, lock_exposure: bool) -> Result<Box<dyn FrameSource>, ArError> {
     use crate::ar::capture::{is_numbered, Capture, GstSource};
     let capture = match spec.strip_prefix("images:") {
         Some(p) if is_numbered(p) => Capture::Numbered(p.to_string()),
-        Some(p) => return Err(format!("--source images:{p}: expected one %d or %0Nd in the file name, or a *")),
+        Some(p) => return Err(ArError::Capture(format!("--source images:{p}: expected one %d or %0Nd in the file name, or a *"))),
         None => Capture::parse(spec).ok_or_else(|| {
             format!("--source {spec}: expected test, images:PATTERN, file:PATH or webcam[:/dev/videoN]")
         })?,
@@ -48,13 +49,13 @@ fn open_capture(spec: &str, lock_exposure: bool) -> Result<Box<dyn FrameSource>,
 }
 
 #[cfg(not(feature = "capture"))]
-fn open_capture(spec: &str, _lock_exposure: bool) -> Result<Box<dyn FrameSource>, String> {
+fn open_capture(spec: &str, _lock_exposure: bool) -> Result<Box<dyn FrameSource>, ArError> {
     if spec.starts_with("webcam") || spec.starts_with("file:") || spec.starts_with("images:") {
-        return Err(format!(
+        return Err(ArError::Capture(format!(
             "--source {spec}: this daylit was built without GStreamer (cargo feature `capture`); use images:PATTERN with a * or test"
-        ));
+        )));
     }
-    Err(format!("--source {spec}: expected test, images:PATTERN, file:PATH or webcam[:/dev/videoN]"))
+    Err(ArError::Capture(format!("--source {spec}: expected test, images:PATTERN, file:PATH or webcam[:/dev/videoN]")))
 }
 
 /// Images matching a pattern, in name order, `fps` apart.
@@ -66,14 +67,14 @@ pub struct ImageSequence {
 }
 
 impl ImageSequence {
-    pub fn new(pattern: &Path, fps: f64) -> Result<Self, String> {
+    pub fn new(pattern: &Path, fps: f64) -> Result<Self, ArError> {
         let shown = pattern.display().to_string();
         let dir = pattern.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         let name =
-            pattern.file_name().and_then(|n| n.to_str()).ok_or_else(|| format!("images:{shown}: no file name"))?;
+            pattern.file_name().and_then(|n| n.to_str()).ok_or_else(|| ArError::Capture(format!("images:{shown}: no file name")))?;
         let (head, tail) = name.split_once('*').unwrap_or((name, ""));
         let exact = !name.contains('*');
-        let entries = std::fs::read_dir(dir).map_err(|e| format!("images:{shown}: {}: {e}", dir.display()))?;
+        let entries = std::fs::read_dir(dir).map_err(|e| ArError::Capture(format!("images:{shown}: {}: {e}", dir.display())))?;
         let mut paths: Vec<PathBuf> = entries
             .flatten()
             .map(|e| e.path())
@@ -88,14 +89,14 @@ impl ImageSequence {
             .collect();
         paths.sort();
         if paths.is_empty() {
-            return Err(format!("images:{shown}: no file matches"));
+            return Err(ArError::Capture(format!("images:{shown}: no file matches")));
         }
         Ok(ImageSequence { paths, next: 0, fps, pattern: shown })
     }
 }
 
 impl FrameSource for ImageSequence {
-    fn next_frame(&mut self) -> Result<Option<Frame>, String> {
+    fn next_frame(&mut self) -> Result<Option<Frame>, ArError> {
         let Some(path) = self.paths.get(self.next) else { return Ok(None) };
         let image = crate::ar::detect::read_image(path)?.into_rgb8();
         let frame = Frame {
@@ -118,7 +119,7 @@ impl FrameSource for ImageSequence {
 
 /// What draws the test clip's frames: the camera's 8-bit RGB view at a known pose.
 pub trait ClipRenderer {
-    fn render(&mut self, k: &Intrinsics, truth: &Pose, width: usize, height: usize) -> Result<Vec<u8>, String>;
+    fn render(&mut self, k: &Intrinsics, truth: &Pose, width: usize, height: usize) -> Result<Vec<u8>, ArError>;
     fn describe(&self) -> String;
 }
 
@@ -130,7 +131,7 @@ pub struct ThroughLens {
 }
 
 impl ClipRenderer for ThroughLens {
-    fn render(&mut self, k: &Intrinsics, truth: &Pose, width: usize, height: usize) -> Result<Vec<u8>, String> {
+    fn render(&mut self, k: &Intrinsics, truth: &Pose, width: usize, height: usize) -> Result<Vec<u8>, ArError> {
         let pinhole = self.inner.render(k, truth, width, height)?;
         Ok(self.lens.distort_image(&pinhole, width, height, k))
     }
@@ -157,7 +158,7 @@ pub struct BoardClip {
 }
 
 impl ClipRenderer for BoardClip {
-    fn render(&mut self, k: &Intrinsics, truth: &Pose, width: usize, height: usize) -> Result<Vec<u8>, String> {
+    fn render(&mut self, k: &Intrinsics, truth: &Pose, width: usize, height: usize) -> Result<Vec<u8>, ArError> {
         let grey = render_view(k, truth, width, height, &self.board, self.ground, 2);
         Ok(grey.iter().flat_map(|&g| [g, g, g]).collect())
     }
@@ -206,7 +207,7 @@ impl TestSource {
 }
 
 impl FrameSource for TestSource {
-    fn next_frame(&mut self) -> Result<Option<Frame>, String> {
+    fn next_frame(&mut self) -> Result<Option<Frame>, ArError> {
         if self.next >= self.frames {
             return Ok(None);
         }

@@ -2,6 +2,7 @@
 //! (`apriltag_to_image`), a board of tags on the ground, and a camera's view of it rendered on
 //! the CPU (for tests and the synthetic source: a known pose behind every pixel).
 
+use crate::ar::ArError;
 use glam::{DVec2, DVec3};
 
 use crate::ar::pose::{tag_corners, Intrinsics, Pose};
@@ -39,18 +40,18 @@ fn with_tag36h11<T>(f: impl FnOnce(*mut apriltag_sys::apriltag_family_t) -> T) -
 }
 
 /// Tag `id` of tag36h11, drawn by the library.
-pub fn tag36h11(id: u32) -> Result<TagPattern, String> {
+pub fn tag36h11(id: u32) -> Result<TagPattern, ArError> {
     // SAFETY: the family is alive inside the closure; `apriltag_to_image` returns a fresh
     // image (or null), read within its width, height and stride and then freed.
     with_tag36h11(|family| unsafe {
         let ncodes = (*family).ncodes;
         if id >= ncodes {
-            return Err(format!("tag36h11 has ids 0 to {}; {id} is not one", ncodes.saturating_sub(1)));
+            return Err(ArError::Image(format!("tag36h11 has ids 0 to {}; {id} is not one", ncodes.saturating_sub(1))));
         }
         let width_at_border = (*family).width_at_border.max(0) as usize;
         let image = apriltag_sys::apriltag_to_image(family, id as i32);
         if image.is_null() {
-            return Err("tag36h11: the library could not draw the tag".to_string());
+            return Err(ArError::Image("tag36h11: the library could not draw the tag".into()));
         }
         let (w, h, stride) = ((*image).width as usize, (*image).height as usize, (*image).stride as usize);
         let pixels = std::slice::from_raw_parts((*image).buf, stride * h);
@@ -60,10 +61,10 @@ pub fn tag36h11(id: u32) -> Result<TagPattern, String> {
         if w == h && w > width_at_border {
             Ok(TagPattern { id, width: w, width_at_border, white })
         } else {
-            Err(format!("tag36h11: the library drew a {w}x{h} tag"))
+            Err(ArError::Image(format!("tag36h11: the library drew a {w}x{h} tag")))
         }
     })
-    .unwrap_or_else(|| Err("tag36h11: the library could not create the family".into()))
+    .unwrap_or_else(|| Err(ArError::Image("tag36h11: the library could not create the family".into())))
 }
 
 /// Tags lying on the ground, in the marker frame (metres): each pattern with its centre.
@@ -77,9 +78,9 @@ pub struct Board {
 impl Board {
     /// A `columns` × `rows` grid of tag36h11 tags from `first_id`, centres `pitch` apart,
     /// centred on the origin; ids run along +x, then rows towards +y.
-    pub fn grid(first_id: u32, columns: usize, rows: usize, tag_size: f64, pitch: f64) -> Result<Board, String> {
+    pub fn grid(first_id: u32, columns: usize, rows: usize, tag_size: f64, pitch: f64) -> Result<Board, ArError> {
         if !(tag_size > 0.0 && pitch >= tag_size * 1.25 && pitch.is_finite()) {
-            return Err(format!("board: tag size {tag_size} m and pitch {pitch} m (at least 1.25 x the size)"));
+            return Err(ArError::Image(format!("board: tag size {tag_size} m and pitch {pitch} m (at least 1.25 x the size)")));
         }
         let mut tags = Vec::new();
         for r in 0..rows {

@@ -3,6 +3,7 @@
 //! 1 follows every frame exactly, lower smooths jitter at the cost of lag). A frame without
 //! the marker keeps the last pose for `hold_frames` frames, then forgets it.
 
+use crate::ar::ArError;
 use glam::DQuat;
 
 use crate::ar::pose::{self, Candidates, Fit, Pose};
@@ -16,9 +17,9 @@ pub struct PoseTracker {
 }
 
 impl PoseTracker {
-    pub fn new(weight: f64, hold_frames: u32) -> Result<Self, String> {
+    pub fn new(weight: f64, hold_frames: u32) -> Result<Self, ArError> {
         if !(weight > 0.0 && weight <= 1.0) {
-            return Err(format!("pose tracker: weight {weight} is outside (0, 1]"));
+            return Err(ArError::Pose(format!("pose tracker: weight {weight} is outside (0, 1]")));
         }
         Ok(PoseTracker { weight, hold_frames, last: None, missed: 0 })
     }

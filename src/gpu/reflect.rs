@@ -37,19 +37,28 @@ fn vertex_format(inner: &TypeInner) -> Option<(vk::Format, u32)> {
     }
 }
 
-pub fn reflect(spirv: &[u32]) -> Result<Reflection, String> {
+/// SPIR-V that reflection cannot read or that uses what daylit's binding model does not have.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReflectError {
+    #[error("SPIR-V reflection: {0}")]
+    Parse(String),
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+pub fn reflect(spirv: &[u32]) -> Result<Reflection, ReflectError> {
     let bytes: &[u8] = bytemuck::cast_slice(spirv);
     let options = naga::front::spv::Options { adjust_coordinate_space: false, ..Default::default() };
-    let module = naga::front::spv::parse_u8_slice(bytes, &options).map_err(|e| format!("SPIR-V reflection: {e}"))?;
-    let ep = module.entry_points.first().ok_or("SPIR-V module has no entry point")?;
+    let module = naga::front::spv::parse_u8_slice(bytes, &options).map_err(|e| ReflectError::Parse(e.to_string()))?;
+    let ep = module.entry_points.first().ok_or(ReflectError::Unsupported("SPIR-V module has no entry point".into()))?;
     let stage = match ep.stage {
         ShaderStage::Vertex => vk::ShaderStageFlags::VERTEX,
         ShaderStage::Fragment => vk::ShaderStageFlags::FRAGMENT,
         ShaderStage::Compute => vk::ShaderStageFlags::COMPUTE,
-        other => return Err(format!("unsupported shader stage {other:?}")),
+        other => return Err(ReflectError::Unsupported(format!("unsupported shader stage {other:?}"))),
     };
     let mut layouter = naga::proc::Layouter::default();
-    layouter.update(module.to_ctx()).map_err(|e| format!("layout: {e}"))?;
+    layouter.update(module.to_ctx()).map_err(|e| ReflectError::Parse(format!("layout: {e}")))?;
     let mut bindings = BTreeMap::new();
     let mut push_constant_size = 0;
     for (_, var) in module.global_variables.iter() {
@@ -58,7 +67,7 @@ pub fn reflect(spirv: &[u32]) -> Result<Reflection, String> {
             TypeInner::BindingArray { base, size } => {
                 let n = match size {
                     naga::ArraySize::Constant(n) => n.get(),
-                    _ => return Err("runtime-sized descriptor arrays are not supported (no bindless)".into()),
+                    _ => return Err(ReflectError::Unsupported("runtime-sized descriptor arrays are not supported (no bindless)".into())),
                 };
                 (&module.types[*base].inner, n)
             }
@@ -71,7 +80,7 @@ pub fn reflect(spirv: &[u32]) -> Result<Reflection, String> {
                 TypeInner::Image { class: ImageClass::Storage { .. }, .. } => vk::DescriptorType::STORAGE_IMAGE,
                 TypeInner::Image { .. } => vk::DescriptorType::SAMPLED_IMAGE,
                 TypeInner::Sampler { .. } => vk::DescriptorType::SAMPLER,
-                other => return Err(format!("unsupported handle type {other:?}")),
+                other => return Err(ReflectError::Unsupported(format!("unsupported handle type {other:?}"))),
             },
             AddressSpace::Immediate => {
                 push_constant_size = push_constant_size.max(layouter[var.ty].size);
@@ -79,7 +88,7 @@ pub fn reflect(spirv: &[u32]) -> Result<Reflection, String> {
             }
             _ => continue,
         };
-        let b = var.binding.as_ref().ok_or("resource without a binding decoration")?;
+        let b = var.binding.as_ref().ok_or(ReflectError::Unsupported("resource without a binding decoration".into()))?;
         bindings.insert((b.group, b.binding), (ty, count));
     }
     let mut vertex_inputs = Vec::new();
@@ -88,7 +97,7 @@ pub fn reflect(spirv: &[u32]) -> Result<Reflection, String> {
         for arg in &ep.function.arguments {
             if let Some(Binding::Location { location, .. }) = arg.binding {
                 let (format, size) = vertex_format(&module.types[arg.ty].inner)
-                    .ok_or_else(|| format!("vertex input at location {location} is not a float scalar or vector"))?;
+                    .ok_or_else(|| ReflectError::Unsupported(format!("vertex input at location {location} is not a float scalar or vector")))?;
                 vertex_inputs.push((location, format, size));
             }
         }

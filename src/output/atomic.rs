@@ -8,6 +8,8 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
 
+use crate::output::OutputError;
+
 /// The temporary file being written; removed if dropped without `commit` (an error or a panic
 /// on the way), so failed runs leave nothing behind. A killed process leaves it, under a name
 /// that says what it is, beside the untouched target.
@@ -22,19 +24,19 @@ pub const PARTIAL_MARK: &str = ".partial-";
 
 impl AtomicFile {
     /// Creates the temporary file beside `target` and returns it with its guard.
-    pub fn create(target: &Path) -> Result<(BufWriter<File>, AtomicFile), String> {
+    pub fn create(target: &Path) -> Result<(BufWriter<File>, AtomicFile), OutputError> {
         static COUNTER: AtomicU32 = AtomicU32::new(0);
         let name = target.file_name().and_then(|n| n.to_str()).unwrap_or("output");
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let temp = target.with_file_name(format!(".{name}{PARTIAL_MARK}{}-{n}", std::process::id()));
-        let file = File::create(&temp).map_err(|e| format!("{}: cannot create: {e}", temp.display()))?;
+        let file = File::create(&temp).map_err(|e| OutputError::Io(format!("{}: cannot create: {e}", temp.display())))?;
         Ok((BufWriter::new(file), AtomicFile { temp, target: target.to_path_buf(), committed: false }))
     }
 
     /// Flushes and syncs `writer` (which must be the one `create` returned), then renames the
     /// temporary file over the target.
-    pub fn commit(mut self, writer: BufWriter<File>) -> Result<(), String> {
-        let at = |e: std::io::Error| format!("{}: {e}", self.target.display());
+    pub fn commit(mut self, writer: BufWriter<File>) -> Result<(), OutputError> {
+        let at = |e: std::io::Error| OutputError::Io(format!("{}: {e}", self.target.display()));
         let file = writer.into_inner().map_err(|e| at(e.into_error()))?;
         file.sync_all().map_err(at)?;
         drop(file);
@@ -68,14 +70,14 @@ pub fn start_writeback(file: &File, offset: u64, len: u64) {
 }
 
 /// Writes `bytes` to `path` atomically.
-pub fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    write_with(path, |w| w.write_all(bytes).map_err(|e| e.to_string()))
+pub fn write(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    write_with(path, |w| w.write_all(bytes).map_err(|e| OutputError::Io(e.to_string())))
 }
 
 /// Writes `path` atomically with `f` filling the file.
-pub fn write_with(path: &Path, f: impl FnOnce(&mut BufWriter<File>) -> Result<(), String>) -> Result<(), String> {
+pub fn write_with(path: &Path, f: impl FnOnce(&mut BufWriter<File>) -> Result<(), OutputError>) -> Result<(), OutputError> {
     let (mut w, guard) = AtomicFile::create(path)?;
-    f(&mut w).map_err(|e| format!("{}: {e}", path.display()))?;
+    f(&mut w).map_err(|e| e.at(path))?;
     guard.commit(w)
 }
 
@@ -91,10 +93,10 @@ mod tests {
         write(&target, b"old").unwrap();
         let e = write_with(&target, |w| {
             w.write_all(b"half of the new").unwrap();
-            Err("interrupted".into())
+            Err(OutputError::Interrupted)
         })
         .unwrap_err();
-        assert!(e.contains("interrupted"));
+        assert!(e.to_string().contains("interrupted"));
         assert_eq!(std::fs::read(&target).unwrap(), b"old");
         write(&target, b"new").unwrap();
         assert_eq!(std::fs::read(&target).unwrap(), b"new");

@@ -9,11 +9,49 @@ use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer,
 
 use crate::renderer::frame::images::FrameImages;
 
+/// Why an output file was not written; messages name the file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OutputError {
+    /// The file system refused (create, write, sync, rename).
+    #[error("{0}")]
+    Io(String),
+    /// The image could not be encoded, or holds values no file should (NaN, Inf).
+    #[error("{0}")]
+    Encode(String),
+    /// The write was stopped (Ctrl-C); the target is untouched.
+    #[error("interrupted")]
+    Interrupted,
+}
+
+impl OutputError {
+    /// The same error, naming the file it was writing.
+    pub fn at(self, path: &std::path::Path) -> OutputError {
+        match self {
+            OutputError::Io(m) => OutputError::Io(format!("{}: {m}", path.display())),
+            OutputError::Encode(m) => OutputError::Encode(format!("{}: {m}", path.display())),
+            OutputError::Interrupted => OutputError::Interrupted,
+        }
+    }
+}
+
+/// A message built in place by an encoder is an `Encode` error.
+impl From<String> for OutputError {
+    fn from(message: String) -> OutputError {
+        OutputError::Encode(message)
+    }
+}
+
+impl From<OutputError> for String {
+    fn from(e: OutputError) -> String {
+        e.to_string()
+    }
+}
+
 /// Refuses to write an image with NaN or Inf in it: a renderer that produced one has a bug, and
 /// writing it would hide that.
-pub fn write_exr(frame: &FrameImages, path: &Path) -> Result<(), String> {
+pub fn write_exr(frame: &FrameImages, path: &Path) -> Result<(), OutputError> {
     if let Some((what, x, y)) = frame.find_non_finite() {
-        return Err(format!("refusing to write {}: {what} is not finite at pixel ({x}, {y})", path.display()));
+        return Err(OutputError::Encode(format!("refusing to write {}: {what} is not finite at pixel ({x}, {y})", path.display())));
     }
     let n = (frame.width * frame.height) as usize;
     let plane = |f: &dyn Fn(usize) -> f32| FlatSamples::F32((0..n).map(f).collect());
@@ -42,20 +80,20 @@ pub fn write_exr(frame: &FrameImages, path: &Path) -> Result<(), String> {
         AnyChannels::sort(channels.into()),
     );
     atomic::write_with(path, |w| {
-        Image::from_layer(layer).write().to_buffered(w).map_err(|e| format!("cannot write EXR: {e}"))
+        Image::from_layer(layer).write().to_buffered(w).map_err(|e| OutputError::Encode(format!("cannot write EXR: {e}")))
     })
 }
 
-pub fn write_png(frame: &FrameImages, path: &Path) -> Result<(), String> {
+pub fn write_png(frame: &FrameImages, path: &Path) -> Result<(), OutputError> {
     let bytes: Vec<u8> = frame.ldr.iter().flat_map(|p| *p).collect();
     let img = image::RgbaImage::from_raw(frame.width, frame.height, bytes)
-        .ok_or_else(|| format!("{}: image buffer has the wrong size", path.display()))?;
-    atomic::write_with(path, |w| img.write_to(w, image::ImageFormat::Png).map_err(|e| format!("cannot write PNG: {e}")))
+        .ok_or_else(|| OutputError::Encode(format!("{}: image buffer has the wrong size", path.display())))?;
+    atomic::write_with(path, |w| img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}"))))
 }
 
 /// Writes 8-bit sRGB RGB rows as PNG (AR's composited frames).
-pub fn write_rgb_png(width: u32, height: u32, rgb: &[u8], path: &Path) -> Result<(), String> {
+pub fn write_rgb_png(width: u32, height: u32, rgb: &[u8], path: &Path) -> Result<(), OutputError> {
     let img = image::RgbImage::from_raw(width, height, rgb.to_vec())
-        .ok_or_else(|| format!("{}: image buffer has the wrong size", path.display()))?;
-    atomic::write_with(path, |w| img.write_to(w, image::ImageFormat::Png).map_err(|e| format!("cannot write PNG: {e}")))
+        .ok_or_else(|| OutputError::Encode(format!("{}: image buffer has the wrong size", path.display())))?;
+    atomic::write_with(path, |w| img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}"))))
 }

@@ -68,29 +68,29 @@ fn last_error() -> String {
 
 impl Window {
     /// A window of `width` × `height` pixels for Vulkan (no OpenGL context).
-    pub fn open(title: &str, width: u32, height: u32) -> Result<Window, String> {
+    pub fn open(title: &str, width: u32, height: u32) -> Result<Window, WindowError> {
         let mut glfw = glfw::init(|_, description: String| {
             if let Ok(mut e) = LAST_ERROR.lock() {
                 *e = description;
             }
         })
         .map_err(|_| {
-            format!(
+            WindowError::Window(format!(
                 "cannot open a window: {} (no display? set DISPLAY, or run under xvfb-run; --headless needs none)",
                 last_error()
-            )
+            ))
         })?;
         if !glfw.vulkan_supported() {
-            return Err(format!(
+            return Err(WindowError::Window(format!(
                 "cannot open a window: GLFW finds no Vulkan loader ({}); install libvulkan1 and a driver",
                 last_error()
-            ));
+            )));
         }
         glfw.window_hint(glfw::WindowHint::ClientApi(glfw::ClientApiHint::NoApi));
         glfw.window_hint(glfw::WindowHint::Resizable(true));
         let (mut window, events) = glfw
             .create_window(width, height, title, glfw::WindowMode::Windowed)
-            .ok_or_else(|| format!("cannot open a {width}x{height} window: {}", last_error()))?;
+            .ok_or_else(|| WindowError::Window(format!("cannot open a {width}x{height} window: {}", last_error())))?;
         window.set_key_polling(true);
         window.set_framebuffer_size_polling(true);
         window.set_close_polling(true);
@@ -111,11 +111,11 @@ impl Window {
     }
 
     /// A surface for this window on `instance` (the presenter owns and destroys it).
-    pub fn create_surface(&self, instance: &crate::gpu::Instance) -> Result<vk::SurfaceKHR, String> {
+    pub fn create_surface(&self, instance: &crate::gpu::Instance) -> Result<vk::SurfaceKHR, WindowError> {
         let mut surface = vk::SurfaceKHR::null();
         let r = self.window.create_window_surface(instance.raw.handle(), std::ptr::null(), &mut surface);
         if r != vk::Result::SUCCESS {
-            return Err(format!("cannot make a Vulkan surface for the window: {r:?} ({})", last_error()));
+            return Err(WindowError::Surface(format!("cannot make a Vulkan surface for the window: {r:?} ({})", last_error())));
         }
         Ok(surface)
     }
@@ -176,17 +176,36 @@ impl Window {
 
 /// Opens the window, then a Vulkan instance with its surface extensions (validation as
 /// `settings` says) and a device that can present.
+/// Why the window or its Vulkan surface could not be had.
+#[derive(Debug, thiserror::Error)]
+pub enum WindowError {
+    /// GLFW could not start or open the window (no display, no library).
+    #[error("{0}")]
+    Window(String),
+    /// The window has no Vulkan surface, or its text overlay no font.
+    #[error("{0}")]
+    Surface(String),
+    #[error(transparent)]
+    Gpu(#[from] crate::gpu::GpuError),
+}
+
+impl From<WindowError> for String {
+    fn from(e: WindowError) -> String {
+        e.to_string()
+    }
+}
+
 pub fn open_gpu(
     title: &str,
     width: u32,
     height: u32,
     settings: crate::gpu::ValidationSettings,
     device: Option<usize>,
-) -> Result<(Window, Arc<crate::gpu::Instance>, Arc<crate::gpu::Device>), String> {
+) -> Result<(Window, Arc<crate::gpu::Instance>, Arc<crate::gpu::Device>), WindowError> {
     let window = Window::open(title, width, height)?;
     let extensions = window.required_extensions();
     let names: Vec<&std::ffi::CStr> = extensions.iter().map(|e| e.as_c_str()).collect();
-    let instance = Arc::new(crate::gpu::Instance::with_extensions(settings, &names).map_err(|e| e.to_string())?);
-    let device = crate::gpu::Device::with_swapchain(instance.clone(), device, true).map_err(|e| e.to_string())?;
+    let instance = Arc::new(crate::gpu::Instance::with_extensions(settings, &names)?);
+    let device = crate::gpu::Device::with_swapchain(instance.clone(), device, true)?;
     Ok((window, instance, device))
 }

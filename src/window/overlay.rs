@@ -3,6 +3,7 @@
 //! top-left corner. The glyphs come from the bundled DejaVu Sans (`assets/fonts`), rasterised
 //! with ab_glyph; drawn on the CPU, the overlay costs no GPU pass.
 
+use crate::window::WindowError;
 use ab_glyph::{Font, FontRef, PxScale, ScaleFont};
 
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -13,8 +14,8 @@ pub struct Overlay {
 }
 
 impl Overlay {
-    pub fn new(px: f32) -> Result<Overlay, String> {
-        let font = FontRef::try_from_slice(FONT).map_err(|e| format!("the overlay's font: {e}"))?;
+    pub fn new(px: f32) -> Result<Overlay, WindowError> {
+        let font = FontRef::try_from_slice(FONT).map_err(|e| WindowError::Surface(format!("the overlay's font: {e}")))?;
         Ok(Overlay { font, scale: PxScale::from(px) })
     }
 

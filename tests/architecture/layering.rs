@@ -320,6 +320,21 @@ fn the_reader_sees_imports() {
 }
 
 #[test]
+fn the_cycle_finder_finds_cycles() {
+    let graph = |edges: &[(&str, &str)]| {
+        let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+        for (a, b) in edges {
+            g.entry(a.to_string()).or_default().insert(b.to_string());
+        }
+        g
+    };
+    assert_eq!(find_cycle(&graph(&[("a", "b"), ("b", "c"), ("c", "a")])).unwrap(), ["a", "b", "c", "a"]);
+    assert!(find_cycle(&graph(&[("a", "b"), ("b", "c"), ("a", "c")])).is_none());
+    // A module using its ancestor is how Rust nests; a sibling pair is a cycle.
+    assert!(is_ancestor("renderer", "renderer::sky_light") && !is_ancestor("renderer::sky", "renderer::sky_light"));
+}
+
+#[test]
 fn no_cycle_between_top_level_modules() {
     let modules = load();
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
@@ -330,7 +345,8 @@ fn no_cycle_between_top_level_modules() {
             }
         }
     }
-    assert!(graph.len() > 10, "too few modules read: {graph:?}");
+    let nodes: BTreeSet<&String> = graph.keys().chain(graph.values().flatten()).collect();
+    assert!(nodes.len() > 15, "too few modules read: {graph:?}");
     if let Some(cycle) = find_cycle(&graph) {
         panic!("top-level modules import each other in a circle: {}", cycle.join(" -> "));
     }

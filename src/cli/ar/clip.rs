@@ -101,15 +101,15 @@ fn video_writer(path: &std::path::Path, args: &ClipArgs) -> Result<Video, String
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    Video::create(path, args.width as u32, args.height as u32, 30, args.quality)
+    Ok(Video::create(path, args.width as u32, args.height as u32, 30, args.quality)?)
 }
 #[cfg(feature = "capture")]
 fn push_frame(v: &mut Video, rgb: &[u8]) -> Result<(), String> {
-    v.push(rgb)
+    Ok(v.push(rgb)?)
 }
 #[cfg(feature = "capture")]
 fn finish(v: Video) -> Result<u64, String> {
-    v.finish()
+    Ok(v.finish()?)
 }
 
 #[cfg(not(feature = "capture"))]

@@ -76,7 +76,7 @@ pub(in crate::cli) fn load_scene(path: Option<std::path::PathBuf>, live: bool) -
 /// The scene's `[ar]` board.
 pub(in crate::cli) fn board_of(scene: &Scene) -> Result<Board, String> {
     let m = &scene.file.ar.as_ref().ok_or("no [ar] table")?.marker;
-    Board::grid(m.id, m.columns as usize, m.rows as usize, m.size_m, m.pitch())
+    Ok(Board::grid(m.id, m.columns as usize, m.rows as usize, m.size_m, m.pitch())?)
 }
 
 /// daylit's test clip of `scene`: the GPU renderer's frames, `width` × `height`, filmed by the

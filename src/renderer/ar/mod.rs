@@ -21,17 +21,46 @@ use crate::scene::{Aov, Camera, Scene};
 
 use crate::renderer::GpuRenderer;
 
+/// Why an AR rendering could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ArRenderError {
+    #[error(transparent)]
+    Gpu(#[from] crate::gpu::GpuError),
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+    #[error(transparent)]
+    Ar(#[from] crate::ar::ArError),
+    /// The scene or a rendering lacks what AR needs (an `[ar]` table, a depth AOV).
+    #[error("{0}")]
+    Missing(String),
+}
+
+impl From<ArRenderError> for String {
+    fn from(e: ArRenderError) -> String {
+        e.to_string()
+    }
+}
+
+impl From<ArRenderError> for crate::ar::ArError {
+    fn from(e: ArRenderError) -> crate::ar::ArError {
+        match e {
+            ArRenderError::Ar(e) => e,
+            other => crate::ar::ArError::Capture(other.to_string()),
+        }
+    }
+}
+
 /// The scene's description with `objects` in place of its `[[object]]`s, the camera kept.
-pub fn with_objects(scene: &Scene, objects: Vec<ObjectDesc>) -> Result<Scene, String> {
+pub fn with_objects(scene: &Scene, objects: Vec<ObjectDesc>) -> Result<Scene, ArRenderError> {
     if scene.file.ground.is_none() {
-        return Err(format!(
+        return Err(ArRenderError::Missing(format!(
             "{}: daylit ar needs a [ground]: the real ground the virtual objects cast on",
             scene.path.display()
-        ));
+        )));
     }
     let mut file = scene.file.clone();
     file.objects = objects;
-    let mut derived = Scene::from_file(&scene.path, file, &crate::scene::gltf::load_gltf).map_err(|e| e.to_string())?;
+    let mut derived = Scene::from_file(&scene.path, file, &crate::scene::gltf::load_gltf)?;
     derived.camera = scene.camera;
     Ok(derived)
 }
@@ -43,15 +72,15 @@ pub struct RenderedScene {
 }
 
 impl RenderedScene {
-    pub fn new(device: &Arc<Device>, scene: Scene) -> Result<Self, String> {
-        let renderer = GpuRenderer::new(device.clone(), &scene).map_err(|e| e.to_string())?;
+    pub fn new(device: &Arc<Device>, scene: Scene) -> Result<Self, ArRenderError> {
+        let renderer = GpuRenderer::new(device.clone(), &scene)?;
         Ok(RenderedScene { scene, renderer })
     }
 
     /// One frame from `camera` with the AOVs asked for (a still camera reuses the last frame).
-    pub fn render(&mut self, camera: Camera, aovs: &[Aov], profiler: &mut Profiler) -> Result<FrameImages, String> {
+    pub fn render(&mut self, camera: Camera, aovs: &[Aov], profiler: &mut Profiler) -> Result<FrameImages, ArRenderError> {
         self.scene.camera = camera;
-        self.renderer.render(&self.scene, aovs, 1, profiler).map_err(|e| e.to_string())
+        Ok(self.renderer.render(&self.scene, aovs, 1, profiler)?)
     }
 }
 
@@ -69,20 +98,20 @@ pub struct Renderings {
 
 impl Renderings {
     /// The two as `ar::composite` reads them.
-    pub fn views(&self) -> Result<(Rendering<'_>, Rendering<'_>), String> {
+    pub fn views(&self) -> Result<(Rendering<'_>, Rendering<'_>), ArRenderError> {
         Ok((view(&self.with)?, view(&self.without)?))
     }
 }
 
-fn view(f: &FrameImages) -> Result<Rendering<'_>, String> {
-    let depth = f.aovs.get(&Aov::Depth).ok_or("a rendering without its depth AOV")?;
+fn view(f: &FrameImages) -> Result<Rendering<'_>, ArRenderError> {
+    let depth = f.aovs.get(&Aov::Depth).ok_or_else(|| ArRenderError::Missing("a rendering without its depth AOV".into()))?;
     Ok(Rendering { hdr: &f.hdr, depth })
 }
 
 impl DifferentialRenderer {
     /// The scene's `[[object]]`s are the virtual objects; its `[[ar.proxy]]`s, the real
     /// objects, are in both renderings.
-    pub fn new(device: &Arc<Device>, scene: &Scene) -> Result<Self, String> {
+    pub fn new(device: &Arc<Device>, scene: &Scene) -> Result<Self, ArRenderError> {
         let proxies = scene.file.ar.as_ref().map(|a| a.proxies.clone()).unwrap_or_default();
         let with = with_objects(scene, scene.file.objects.iter().chain(&proxies).cloned().collect())?;
         let without = with_objects(scene, proxies)?;
@@ -92,7 +121,7 @@ impl DifferentialRenderer {
         })
     }
 
-    pub fn render(&mut self, camera: Camera, profiler: &mut Profiler) -> Result<Renderings, String> {
+    pub fn render(&mut self, camera: Camera, profiler: &mut Profiler) -> Result<Renderings, ArRenderError> {
         let with = self.with.render(camera, &[Aov::Depth], profiler)?;
         let without = self.without.render(camera, &[Aov::Depth], profiler)?;
         Ok(Renderings { with, without })
