@@ -24,9 +24,26 @@ impl From<ash::vk::Result> for GpuError {
     }
 }
 
-/// SPIR-V compiled from `shaders/` by build.rs.
+/// The shaders under `src/renderer/`, compiled by build.rs: one `Shader` per shader and variant.
 pub mod shaders {
+    pub use super::Shader;
     include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
+}
+
+/// A compiled shader: where it lives (its path under `src/renderer/`), which variant of it
+/// (the defines of its `// variant` line; "" for the shader as written) and its SPIR-V.
+#[derive(Debug, Clone, Copy)]
+pub struct Shader {
+    pub path: &'static str,
+    pub variant: &'static str,
+    pub spirv: &'static [u32],
+}
+
+impl Shader {
+    /// What the pipeline cache keys it by.
+    pub fn key(&self) -> (&'static str, &'static str) {
+        (self.path, self.variant)
+    }
 }
 
 #[derive(Debug, thiserror::Error)]

@@ -132,7 +132,7 @@ mod tests {
 
     #[test]
     fn compute_shader_reflects_bindings_push_constants_and_local_size() {
-        let r = reflect(shaders::LIGHTING_SUN_SHADING_COMP).unwrap();
+        let r = reflect(shaders::LIGHTING_SUN_SHADING_COMP.spirv).unwrap();
         assert_eq!(r.stage, vk::ShaderStageFlags::COMPUTE);
         assert_eq!(r.workgroup_size, [8, 8, 1]);
         assert_eq!(r.push_constant_size, 48);
@@ -150,12 +150,12 @@ mod tests {
 
     #[test]
     fn vertex_shader_reflects_interleaved_inputs_and_fragment_its_outputs() {
-        let v = reflect(shaders::GBUFFER_VERT).unwrap();
+        let v = reflect(shaders::GBUFFER_VERT.spirv).unwrap();
         let locations: Vec<u32> = v.vertex_inputs.iter().map(|x| x.0).collect();
         assert_eq!(locations, vec![0, 1, 2]);
         assert!(v.vertex_inputs.iter().all(|x| x.1 == vk::Format::R32G32B32_SFLOAT));
         assert_eq!(v.push_constant_size, 96);
-        let f = reflect(shaders::GBUFFER_FRAG).unwrap();
+        let f = reflect(shaders::GBUFFER_FRAG.spirv).unwrap();
         assert_eq!(f.colour_outputs, 4);
         let faces: Vec<_> = f.bindings.iter().map(|(k, v)| (*k, v.0)).collect();
         assert_eq!(faces, vec![((0, 0), vk::DescriptorType::STORAGE_BUFFER)]);

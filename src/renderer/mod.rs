@@ -12,92 +12,17 @@ pub mod sky_light;
 use std::sync::Arc;
 
 use crate::gpu::memory::Buffer;
-use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::{shaders, Device, GpuError};
 use crate::graph::{CompiledGraph, Effect, EffectPolicy, GraphBuilder};
 use crate::scene::description::SkyLightMode;
-use crate::scene::{Aov, Scene, Vertex};
+use crate::scene::{Aov, Scene};
 
 use frame::compute_pass;
 use frame::context::RecordCtx;
+use frame::pipeline_cache::PipelineCache;
 pub use frame::executor::FrameContext;
 use frame::readback::{self, Readback, ReadbackKind};
 use sky_light::radiosity;
-
-pub struct Pipelines {
-    pub gbuffer: Pipeline,
-    /// The G-buffer that also writes the surface attachment (occluded sky light).
-    pub gbuffer_surface: Pipeline,
-    pub sky_background: Arc<Pipeline>,
-    pub sky_background_lut: Arc<Pipeline>,
-    pub sky_sh: Arc<Pipeline>,
-    pub sky_sh_lut: Arc<Pipeline>,
-    pub sky_lut: Arc<Pipeline>,
-    pub ambient_light: Arc<Pipeline>,
-    pub sun_shading: Arc<Pipeline>,
-    pub tonemap: Arc<Pipeline>,
-    /// Zeros an RGBA32F image (an AOV no pass produces).
-    pub clear_image: Arc<Pipeline>,
-    pub visibility_facing: Arc<Pipeline>,
-    pub volumes: shadows::volumes::VolumePipelines,
-    pub maps: shadows::maps::MapPipelines,
-    pub projection: shadows::projection::ProjectionPipelines,
-    pub sky_light: sky_light::SkyLightPipelines,
-}
-
-impl Pipelines {
-    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
-        let compute = |name, spirv| Pipeline::compute(device, name, spirv).map(Arc::new);
-        let gbuffer_formats = [
-            gbuffer::NORMAL_FORMAT,
-            gbuffer::ALBEDO_FORMAT,
-            gbuffer::VIEW_DEPTH_FORMAT,
-            gbuffer::GEOMETRIC_NORMAL_FORMAT,
-            gbuffer::SURFACE_FORMAT,
-        ];
-        let gbuffer_desc = |colour_formats| GraphicsDesc {
-            colour_formats,
-            depth_format: Some(gbuffer::DEPTH_FORMAT),
-            depth_compare: ash::vk::CompareOp::GREATER,
-            depth_write: true,
-            stencil: None,
-            cull_mode: ash::vk::CullModeFlags::NONE,
-            vertex_stride: std::mem::size_of::<Vertex>() as u32,
-            additive: false,
-            dynamic_stencil_reference: false,
-        };
-        Ok(Self {
-            gbuffer: Pipeline::graphics(
-                device,
-                "gbuffer",
-                shaders::GBUFFER_VERT,
-                Some(shaders::GBUFFER_FRAG),
-                &gbuffer_desc(&gbuffer_formats[..4]),
-            )?,
-            gbuffer_surface: Pipeline::graphics(
-                device,
-                "gbuffer-surface",
-                shaders::GBUFFER_VERT,
-                Some(shaders::GBUFFER_SURFACE_FRAG),
-                &gbuffer_desc(&gbuffer_formats),
-            )?,
-            sky_background: compute("sky-background", shaders::SKY_BACKGROUND_COMP)?,
-            sky_background_lut: compute("sky-background-lut", shaders::SKY_BACKGROUND_LUT_COMP)?,
-            sky_sh: compute("sky-sh", shaders::SKY_SH_COMP)?,
-            sky_sh_lut: compute("sky-sh-lut", shaders::SKY_SH_LUT_COMP)?,
-            sky_lut: compute("sky-lut", shaders::SKY_LUT_COMP)?,
-            ambient_light: compute("ambient-light", shaders::LIGHTING_AMBIENT_LIGHT_COMP)?,
-            sun_shading: compute("sun-shading", shaders::LIGHTING_SUN_SHADING_COMP)?,
-            tonemap: compute("tonemap", shaders::LIGHTING_TONEMAP_COMP)?,
-            clear_image: compute("clear-image", shaders::FRAME_CLEAR_IMAGE_COMP)?,
-            visibility_facing: compute("visibility-facing", shaders::SHADOWS_VISIBILITY_FACING_COMP)?,
-            volumes: shadows::volumes::VolumePipelines::new(device)?,
-            maps: shadows::maps::MapPipelines::new(device)?,
-            projection: shadows::projection::ProjectionPipelines::new(device)?,
-            sky_light: sky_light::SkyLightPipelines::new(device)?,
-        })
-    }
-}
 
 /// The effects this scene calls for, and why the others are left out.
 pub fn effect_policy(scene: &Scene) -> EffectPolicy {
@@ -281,7 +206,7 @@ pub fn frame_key(scene: &Scene, aovs: &[Aov], captures: Captures) -> u64 {
 pub fn build_frame_graph(
     scene: &Scene,
     aovs: &[Aov],
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     captures: Captures,
     reuse: Reuse,
 ) -> FrameGraph {
@@ -354,7 +279,7 @@ pub fn build_frame_graph(
                         &mut g,
                         "indirect-none",
                         Effect::Aov,
-                        pipes.map(|p| p.clear_image.clone()),
+                        pipes.and_then(|p| p.compute("clear-image", shaders::FRAME_CLEAR_IMAGE_COMP)),
                         &[(image, crate::graph::Access::ComputeWrite)],
                         lighting::ClearImageConstants { size: [w, h, 0, 0] },
                         compute_pass::Dispatch::Grid(w, h),
@@ -382,7 +307,7 @@ pub struct GpuRenderer {
     pub device: Arc<Device>,
     /// What frames also read back (tests).
     pub captures: Captures,
-    pipes: Arc<Pipelines>,
+    pipes: Arc<PipelineCache>,
     scene_buffers: std::collections::BTreeMap<SceneBuffer, Buffer>,
     frames: Vec<FrameContext>,
     frame_number: u32,
@@ -401,7 +326,7 @@ pub const FRAMES_IN_FLIGHT: usize = 2;
 
 impl GpuRenderer {
     pub fn new(device: Arc<Device>, scene: &Scene) -> Result<Self, GpuError> {
-        let pipes = Arc::new(Pipelines::new(&device)?);
+        let pipes = Arc::new(PipelineCache::new(&device));
         let frames = (0..FRAMES_IN_FLIGHT).map(|_| FrameContext::new(&device)).collect::<Result<_, _>>()?;
         let mut r = Self {
             device,

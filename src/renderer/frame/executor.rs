@@ -243,6 +243,10 @@ impl GpuRenderer {
     ) -> Result<(), GpuError> {
         let fg = profiler
             .cpu("build frame graph", |_| build_frame_graph(scene, aovs, Some(&self.pipes), self.captures, self.reuse));
+        // A pipeline a pass asked for and could not have: its pass would record nothing.
+        if let Some(e) = self.pipes.take_error() {
+            return Err(e);
+        }
         let wanted: Vec<_> = fg.imports.iter().map(|(_, which)| *which).collect();
         self.ensure_scene_buffers(scene, &wanted)?;
         let imports: BTreeMap<ResourceId, vk::Buffer> =

@@ -7,4 +7,5 @@ pub mod context;
 pub(crate) mod executor;
 pub mod formats;
 pub mod images;
+pub mod pipeline_cache;
 pub mod readback;

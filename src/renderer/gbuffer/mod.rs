@@ -8,7 +8,10 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
 use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::Pipelines;
+use crate::gpu::pipeline::GraphicsDesc;
+use crate::gpu::shaders;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::scene::Vertex;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 
@@ -51,12 +54,30 @@ pub struct GeometryIds {
     pub index_count: u32,
 }
 
+/// The colour attachments, in binding order; the last (surface) only in the sky light's modes.
+const FORMATS: [vk::Format; 5] = [NORMAL_FORMAT, ALBEDO_FORMAT, VIEW_DEPTH_FORMAT, GEOMETRIC_NORMAL_FORMAT, SURFACE_FORMAT];
+
+/// Reversed-Z depth test and write, both faces drawn, one interleaved vertex buffer.
+fn desc(colour_formats: &[vk::Format]) -> GraphicsDesc<'_> {
+    GraphicsDesc {
+        colour_formats,
+        depth_format: Some(DEPTH_FORMAT),
+        depth_compare: vk::CompareOp::GREATER,
+        depth_write: true,
+        stencil: None,
+        cull_mode: vk::CullModeFlags::NONE,
+        vertex_stride: std::mem::size_of::<Vertex>() as u32,
+        additive: false,
+        dynamic_stencil_reference: false,
+    }
+}
+
 /// Declares the G-buffer pass; with `sky_triangles` (the sky light's per-triangle records) it
 /// also writes the surface attachment.
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     geo: &GeometryIds,
     sky_triangles: Option<ResourceId>,
 ) -> Gbuffer {
@@ -92,7 +113,11 @@ pub fn add(
     if let Some((image, triangles)) = surface {
         pass = pass.reads(triangles, Access::FragmentStorageRead).writes(image, Access::ColorAttachmentWrite);
     }
-    let Some(pipes) = pipes.cloned() else { return gb };
+    let pipeline = pipes.and_then(|p| match surface {
+        Some(_) => p.graphics("gbuffer-surface", shaders::GBUFFER_VERT, Some(shaders::GBUFFER_SURFACE_FRAG), &desc(&FORMATS)),
+        None => p.graphics("gbuffer", shaders::GBUFFER_VERT, Some(shaders::GBUFFER_FRAG), &desc(&FORMATS[..4])),
+    });
+    let Some(pipeline) = pipeline else { return gb };
     pass.record(move |ctx| {
         let d = ctx.device.clone();
         let cmd = ctx.cmd;
@@ -136,9 +161,9 @@ pub fn add(
         }
         let bound = match surface {
             Some((_, triangles)) => {
-                pipes.gbuffer_surface.bind(cmd, &[(0, ctx.storage(faces)), (1, ctx.storage(triangles))], &constants)
+                pipeline.bind(cmd, &[(0, ctx.storage(faces)), (1, ctx.storage(triangles))], &constants)
             }
-            None => pipes.gbuffer.bind(cmd, &[(0, ctx.storage(faces))], &constants),
+            None => pipeline.bind(cmd, &[(0, ctx.storage(faces))], &constants),
         };
         // SAFETY: rendering began above; nothing is drawn if binding failed.
         unsafe {

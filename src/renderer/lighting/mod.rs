@@ -8,7 +8,9 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::gbuffer::Gbuffer;
-use crate::renderer::{frame::context::RecordCtx, Pipelines};
+use crate::gpu::shaders;
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::formats::HDR_FORMAT;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
@@ -56,7 +58,7 @@ pub struct TonemapConstants {
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     visibility: ResourceId,
     sky_light: Option<&crate::renderer::sky_light::SkyLightIds>,
@@ -84,7 +86,7 @@ pub fn add(
         g,
         "sun-shading",
         Effect::SunShading,
-        pipes.map(|p| p.sun_shading.clone()),
+        pipes.and_then(|p| p.compute("sun-shading", shaders::LIGHTING_SUN_SHADING_COMP)),
         &[
             (gb.normal, Access::ComputeRead),
             (gb.albedo, Access::ComputeRead),
@@ -101,7 +103,7 @@ pub fn add(
 fn add_unoccluded(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     hdr: ResourceId,
     sky_sh: ResourceId,
@@ -117,7 +119,7 @@ fn add_unoccluded(
         g,
         "ambient-light",
         Effect::SkyLight,
-        pipes.map(|p| p.ambient_light.clone()),
+        pipes.and_then(|p| p.compute("ambient-light", shaders::LIGHTING_AMBIENT_LIGHT_COMP)),
         &[
             (gb.normal, Access::ComputeRead),
             (gb.albedo, Access::ComputeRead),
@@ -133,7 +135,7 @@ fn add_unoccluded(
 pub fn add_tonemap(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     hdr: ResourceId,
 ) -> ResourceId {
     let (w, h) = (scene.camera.width, scene.camera.height);
@@ -143,7 +145,7 @@ pub fn add_tonemap(
         g,
         "tonemap",
         Effect::Composition,
-        pipes.map(|p| p.tonemap.clone()),
+        pipes.and_then(|p| p.compute("tonemap", shaders::LIGHTING_TONEMAP_COMP)),
         &[(hdr, Access::ComputeRead), (ldr, Access::ComputeWrite)],
         constants,
         Dispatch::Grid(w, h),

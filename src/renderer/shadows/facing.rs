@@ -9,7 +9,8 @@ use bytemuck::{Pod, Zeroable};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::gbuffer::Gbuffer;
-use crate::renderer::Pipelines;
+use crate::gpu::shaders;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 
@@ -30,7 +31,7 @@ pub fn sun_constant(scene: &Scene) -> [f32; 4] {
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     visibility: ResourceId,
 ) {
@@ -40,7 +41,7 @@ pub fn add(
         g,
         "visibility-facing",
         Effect::Visibility,
-        pipes.map(|p| p.visibility_facing.clone()),
+        pipes.and_then(|p| p.compute("visibility-facing", shaders::SHADOWS_VISIBILITY_FACING_COMP)),
         &[(gb.geometric_normal, Access::ComputeRead), (visibility, Access::ComputeWrite)],
         constants,
         Dispatch::Grid(w, h),

@@ -18,7 +18,7 @@ use std::sync::Arc;
 
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::gbuffer::Gbuffer;
-use crate::renderer::Pipelines;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::formats::VISIBILITY_FORMAT;
 use crate::graph::{EffectPolicy, GraphBuilder, ResourceId};
 use crate::scene::{Scene, ShadowTechnique};
@@ -36,7 +36,7 @@ pub struct ShadowPlan {
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     geometry: &crate::renderer::gbuffer::GeometryIds,
     imports: &mut Vec<(ResourceId, crate::renderer::SceneBuffer)>,

@@ -11,7 +11,9 @@ use glam::Vec3;
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::gbuffer::Gbuffer;
-use crate::renderer::{Pipelines, SceneBuffer};
+use crate::gpu::shaders;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::SceneBuffer;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::description::SkyLutMode;
 use crate::scene::Scene;
@@ -168,7 +170,7 @@ pub fn sky_key(scene: &Scene) -> u64 {
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     hdr: ResourceId,
     reuse: &crate::renderer::Reuse,
@@ -200,7 +202,7 @@ pub fn add(
             g,
             "sky-lut",
             Effect::Sky,
-            pipes.map(|p| p.sky_lut.clone()),
+            pipes.and_then(|p| p.compute("sky-lut", shaders::SKY_LUT_COMP)),
             &[(ids.params, Access::ComputeRead), (lut, Access::ComputeWrite)],
             NoConstants,
             Dispatch::Grid(w, h),
@@ -221,7 +223,10 @@ pub fn add(
         g,
         "sky-background",
         Effect::Sky,
-        pipes.map(|p| if lut.is_some() { p.sky_background_lut.clone() } else { p.sky_background.clone() }),
+        pipes.and_then(|p| match lut {
+            Some(_) => p.compute("sky-background-lut", shaders::SKY_BACKGROUND_LUT_COMP),
+            None => p.compute("sky-background", shaders::SKY_BACKGROUND_COMP),
+        }),
         &background,
         view,
         Dispatch::Grid(view.size[0], view.size[1]),
@@ -230,7 +235,10 @@ pub fn add(
         g,
         "sky-sh",
         Effect::SkyLight,
-        pipes.map(|p| if lut.is_some() { p.sky_sh_lut.clone() } else { p.sky_sh.clone() }),
+        pipes.and_then(|p| match lut {
+            Some(_) => p.compute("sky-sh-lut", shaders::SKY_SH_LUT_COMP),
+            None => p.compute("sky-sh", shaders::SKY_SH_COMP),
+        }),
         &sh_bindings,
         NoConstants,
         Dispatch::Grid(SH_THREADS, 1),

@@ -18,66 +18,12 @@ use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::sky_light::radiosity::RadiosityIds;
-use crate::renderer::{Pipelines, SceneBuffer};
-use crate::gpu::pipeline::Pipeline;
-use crate::gpu::{shaders, Device, GpuError};
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::SceneBuffer;
+use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 use crate::renderer::sky_light::occlusion::twin::COEFFICIENTS;
-
-pub struct SkyLightPipelines {
-    pub occlusion: Arc<Pipeline>,
-    pub element_irradiance: Arc<Pipeline>,
-    pub ambient_occluded: Arc<Pipeline>,
-    pub radiosity_links: Arc<Pipeline>,
-    pub radiosity_sources: Arc<Pipeline>,
-    pub radiosity_gather: Arc<Pipeline>,
-    pub radiosity_gather_culled: Arc<Pipeline>,
-    pub radiosity_residual: Arc<Pipeline>,
-    pub ambient_radiosity: Arc<Pipeline>,
-    pub culling_receivers_bv: Arc<Pipeline>,
-    pub culling_receivers_geometry: Arc<Pipeline>,
-    pub culling_receivers_fragment: Arc<Pipeline>,
-    pub culling_receiver_bounds: Arc<Pipeline>,
-    pub culling_senders_bounds: Arc<Pipeline>,
-    pub culling_senders_links: Arc<Pipeline>,
-    pub culling_compact: Arc<Pipeline>,
-    pub culling_gather_args: Arc<Pipeline>,
-}
-
-impl SkyLightPipelines {
-    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
-        let compute = |name, spirv| Pipeline::compute(device, name, spirv).map(Arc::new);
-        Ok(Self {
-            occlusion: compute("sky-occlusion", shaders::SKY_LIGHT_OCCLUSION_COMP)?,
-            element_irradiance: compute("sky-element-irradiance", shaders::SKY_LIGHT_OCCLUSION_ELEMENT_IRRADIANCE_COMP)?,
-            ambient_occluded: compute("ambient-occluded", shaders::SKY_LIGHT_AMBIENT_COMP)?,
-            radiosity_links: compute("radiosity-links", shaders::SKY_LIGHT_RADIOSITY_LINKS_COMP)?,
-            radiosity_sources: compute("radiosity-sources", shaders::SKY_LIGHT_RADIOSITY_SOURCES_COMP)?,
-            radiosity_gather: compute("radiosity-gather", shaders::SKY_LIGHT_RADIOSITY_GATHER_COMP)?,
-            radiosity_gather_culled: compute(
-                "radiosity-gather-culled",
-                shaders::SKY_LIGHT_RADIOSITY_GATHER_CULLED_COMP,
-            )?,
-            radiosity_residual: compute("radiosity-residual", shaders::SKY_LIGHT_RADIOSITY_RESIDUAL_COMP)?,
-            ambient_radiosity: compute("ambient-radiosity", shaders::SKY_LIGHT_AMBIENT_BOUNCE_COMP)?,
-            culling_receivers_bv: compute("rcc-receivers-bv", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_BV_COMP)?,
-            culling_receivers_geometry: compute(
-                "rcc-receivers-geometry",
-                shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_COMP,
-            )?,
-            culling_receivers_fragment: compute(
-                "rcc-receivers-fragment",
-                shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_FRAGMENT_COMP,
-            )?,
-            culling_receiver_bounds: compute("rcc-receiver-bounds", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVER_BOUNDS_COMP)?,
-            culling_senders_bounds: compute("rcc-senders-bounds", shaders::SKY_LIGHT_RADIOSITY_CULLING_SENDERS_BOUNDS_COMP)?,
-            culling_senders_links: compute("rcc-senders-links", shaders::SKY_LIGHT_RADIOSITY_CULLING_SENDERS_LINKS_COMP)?,
-            culling_compact: compute("rcc-compact", shaders::SKY_LIGHT_RADIOSITY_CULLING_COMPACT_COMP)?,
-            culling_gather_args: compute("rcc-gather-args", shaders::SKY_LIGHT_RADIOSITY_CULLING_GATHER_ARGS_COMP)?,
-        })
-    }
-}
 
 /// Mirrors the push constants of `shaders/sky_light/occlusion.comp`.
 #[repr(C)]
@@ -210,7 +156,7 @@ pub fn policy(scene: &Scene, policy: &mut crate::graph::EffectPolicy) {
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     ids: &SkyLightIds,
     sky_sh: ResourceId,
@@ -226,7 +172,7 @@ pub fn add(
         north: north.extend(0.0).to_array(),
         counts: [count, scene.file.sky_light.rays, 0, 0],
     };
-    let sky = pipes.map(|p| &p.sky_light);
+    let pipeline = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
     let note = format!(
         "{} elements x 2 sides x {} rays (patch {:.2} m)",
         count,
@@ -237,7 +183,7 @@ pub fn add(
         g,
         "sky-occlusion",
         Effect::SkyOcclusion,
-        sky.map(|s| s.occlusion.clone()),
+        pipeline("sky-occlusion", shaders::SKY_LIGHT_OCCLUSION_COMP),
         &[
             (ids.elements, Access::ComputeRead),
             (ids.bvh_nodes, Access::ComputeRead),
@@ -259,7 +205,7 @@ pub fn add(
         g,
         "sky-element-irradiance",
         Effect::SkyOcclusion,
-        sky.map(|s| s.element_irradiance.clone()),
+        pipeline("sky-element-irradiance", shaders::SKY_LIGHT_OCCLUSION_ELEMENT_IRRADIANCE_COMP),
         &[(ids.transfer, Access::ComputeRead), (sky_sh, Access::ComputeRead), (irradiance, Access::ComputeWrite)],
         ElementIrradianceConstants { counts: [2 * count, 0, 0, 0] },
         Dispatch::Linear(2 * count as u64),
@@ -286,7 +232,7 @@ pub fn add(
                 g,
                 "ambient-radiosity",
                 Effect::SkyOcclusion,
-                sky.map(|s| s.ambient_radiosity.clone()),
+                pipeline("ambient-radiosity", shaders::SKY_LIGHT_AMBIENT_BOUNCE_COMP),
                 &bindings,
                 ambient,
                 Dispatch::Grid(w, h),
@@ -298,7 +244,7 @@ pub fn add(
                 g,
                 "ambient-occluded",
                 Effect::SkyOcclusion,
-                sky.map(|s| s.ambient_occluded.clone()),
+                pipeline("ambient-occluded", shaders::SKY_LIGHT_AMBIENT_COMP),
                 &bindings,
                 ambient,
                 Dispatch::Grid(w, h),

@@ -31,9 +31,9 @@ use bytemuck::{Pod, Zeroable};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::gbuffer::{Gbuffer, GeometryIds};
-use crate::renderer::Pipelines;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
-use crate::gpu::{shaders, Device, GpuError};
+use crate::gpu::{shaders, Shader};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::{Scene, ShadowTechnique, Vertex};
 use crate::renderer::shadows::maps::twin::filter::{layer_blocks, MomentKind};
@@ -151,75 +151,38 @@ pub struct LayerBoundsConstants {
 /// Texels between histogram samples in `layer-bounds` (each way): 1/16 of the tile's texels.
 pub const LAYER_STRIDE: u32 = 4;
 
-/// Pipelines of the family; moment passes in both storage formats ([fp32, fp16]).
-pub struct MapPipelines {
-    pub depth: Arc<Pipeline>,
-    pub layer_bounds: Arc<Pipeline>,
-    pub moments: [Arc<Pipeline>; 2],
-    pub blur: [Arc<Pipeline>; 2],
-    pub ssm: Arc<Pipeline>,
-    pub pcf: Arc<Pipeline>,
-    pub pcss: Arc<Pipeline>,
-    pub vsm: [Arc<Pipeline>; 2],
-    pub layered: [Arc<Pipeline>; 2],
-    pub evsm: [Arc<Pipeline>; 2],
-    pub msm: [Arc<Pipeline>; 2],
+/// The lookup pass's shader, in the moments' storage format.
+fn lookup_shader(lookup: Lookup, format: MomentFormat) -> (&'static str, Shader) {
+    use shaders as s;
+    let fp16 = format == MomentFormat::Fp16;
+    let pick = |fp32: Shader, half: Shader| if fp16 { half } else { fp32 };
+    match lookup {
+        Lookup::Ssm => ("shadow-ssm", s::SHADOWS_MAPS_SSM_COMP),
+        Lookup::Pcf => ("shadow-pcf", s::SHADOWS_MAPS_PCF_COMP),
+        Lookup::Pcss => ("shadow-pcss", s::SHADOWS_MAPS_PCSS_COMP),
+        Lookup::Vsm => ("shadow-vsm", pick(s::SHADOWS_MAPS_VSM_COMP, s::SHADOWS_MAPS_VSM_FP16_COMP)),
+        Lookup::Layered => {
+            ("shadow-layered-vsm", pick(s::SHADOWS_MAPS_LAYERED_VSM_COMP, s::SHADOWS_MAPS_LAYERED_VSM_FP16_COMP))
+        }
+        Lookup::Evsm => ("shadow-evsm", pick(s::SHADOWS_MAPS_EVSM_COMP, s::SHADOWS_MAPS_EVSM_FP16_COMP)),
+        Lookup::Msm => ("shadow-msm", pick(s::SHADOWS_MAPS_MSM_COMP, s::SHADOWS_MAPS_MSM_FP16_COMP)),
+    }
 }
 
-impl MapPipelines {
-    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
-        let c = |name, spirv| Pipeline::compute(device, name, spirv).map(Arc::new);
-        let depth = Pipeline::graphics(
-            device,
-            "shadow-depth",
-            shaders::SHADOWS_MAPS_DEPTH_VERT,
-            Some(shaders::SHADOWS_MAPS_DEPTH_FRAG),
-            &GraphicsDesc {
-                colour_formats: &[DEPTH_ATLAS_FORMAT],
-                depth_format: Some(DEPTH_BUFFER_FORMAT),
-                depth_compare: vk::CompareOp::LESS,
-                depth_write: true,
-                stencil: None,
-                cull_mode: vk::CullModeFlags::NONE,
-                vertex_stride: std::mem::size_of::<Vertex>() as u32,
-                additive: false,
-                dynamic_stencil_reference: false,
-            },
-        )?;
-        use shaders as s;
-        Ok(Self {
-            depth: Arc::new(depth),
-            layer_bounds: c("layer-bounds", s::SHADOWS_MAPS_LAYER_BOUNDS_COMP)?,
-            moments: [
-                c("shadow-moments", s::SHADOWS_MAPS_MOMENTS_GEN_COMP)?,
-                c("shadow-moments", s::SHADOWS_MAPS_MOMENTS_GEN_FP16_COMP)?,
-            ],
-            blur: [c("shadow-blur", s::SHADOWS_MAPS_BLUR_COMP)?, c("shadow-blur", s::SHADOWS_MAPS_BLUR_FP16_COMP)?],
-            ssm: c("shadow-ssm", s::SHADOWS_MAPS_SSM_COMP)?,
-            pcf: c("shadow-pcf", s::SHADOWS_MAPS_PCF_COMP)?,
-            pcss: c("shadow-pcss", s::SHADOWS_MAPS_PCSS_COMP)?,
-            vsm: [c("shadow-vsm", s::SHADOWS_MAPS_VSM_COMP)?, c("shadow-vsm", s::SHADOWS_MAPS_VSM_FP16_COMP)?],
-            layered: [
-                c("shadow-layered-vsm", s::SHADOWS_MAPS_LAYERED_VSM_COMP)?,
-                c("shadow-layered-vsm", s::SHADOWS_MAPS_LAYERED_VSM_FP16_COMP)?,
-            ],
-            evsm: [c("shadow-evsm", s::SHADOWS_MAPS_EVSM_COMP)?, c("shadow-evsm", s::SHADOWS_MAPS_EVSM_FP16_COMP)?],
-            msm: [c("shadow-msm", s::SHADOWS_MAPS_MSM_COMP)?, c("shadow-msm", s::SHADOWS_MAPS_MSM_FP16_COMP)?],
-        })
-    }
-
-    fn lookup(&self, lookup: Lookup, format: MomentFormat) -> Arc<Pipeline> {
-        let f = (format == MomentFormat::Fp16) as usize;
-        match lookup {
-            Lookup::Ssm => self.ssm.clone(),
-            Lookup::Pcf => self.pcf.clone(),
-            Lookup::Pcss => self.pcss.clone(),
-            Lookup::Vsm => self.vsm[f].clone(),
-            Lookup::Layered => self.layered[f].clone(),
-            Lookup::Evsm => self.evsm[f].clone(),
-            Lookup::Msm => self.msm[f].clone(),
-        }
-    }
+/// The depth pass's pipeline: the atlas's colour target and a depth buffer, nearest wins.
+fn depth_pipeline(pipes: &PipelineCache) -> Option<Arc<Pipeline>> {
+    let desc = GraphicsDesc {
+        colour_formats: &[DEPTH_ATLAS_FORMAT],
+        depth_format: Some(DEPTH_BUFFER_FORMAT),
+        depth_compare: vk::CompareOp::LESS,
+        depth_write: true,
+        stencil: None,
+        cull_mode: vk::CullModeFlags::NONE,
+        vertex_stride: std::mem::size_of::<Vertex>() as u32,
+        additive: false,
+        dynamic_stencil_reference: false,
+    };
+    pipes.graphics("shadow-depth", shaders::SHADOWS_MAPS_DEPTH_VERT, Some(shaders::SHADOWS_MAPS_DEPTH_FRAG), &desc)
 }
 
 pub fn moment_format(format: MomentFormat) -> vk::Format {
@@ -240,7 +203,7 @@ pub struct MapTargets<'a> {
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     targets: MapTargets,
     plan: Plan,
     captures: crate::renderer::Captures,
@@ -251,7 +214,7 @@ pub fn add(
     let params = frame::params(scene, &plan, &fitted);
     let res = s.resolution;
     let (atlas_w, cascades) = (res * plan.cascades, plan.cascades);
-    let mp = pipes.map(|p| &p.maps);
+    let fp16 = s.moment_format == MomentFormat::Fp16;
     let format = s.moment_format;
     let mut uploads = Vec::new();
 
@@ -269,7 +232,7 @@ pub fn add(
             g,
             "layer-bounds",
             Effect::Shadows,
-            mp.map(|p| p.layer_bounds.clone()),
+            pipes.and_then(|p| p.compute("layer-bounds", shaders::SHADOWS_MAPS_LAYER_BOUNDS_COMP)),
             &[(atlas, Access::ComputeRead), (b, Access::ComputeWrite)],
             c,
             Dispatch::Linear(cascades as u64 * 256),
@@ -303,12 +266,14 @@ pub fn add(
                 size: [atlas_w, res, plan.layers, kind as u32],
                 params: [c_pos, c_neg, s.layer_overlap as f32, 0.0],
             };
-            let f = (format == MomentFormat::Fp16) as usize;
             compute_pass::add(
                 g,
                 "shadow-moments",
                 Effect::Shadows,
-                mp.map(|p| p.moments[f].clone()),
+                pipes.and_then(|p| {
+                    let shader = if fp16 { shaders::SHADOWS_MAPS_MOMENTS_GEN_FP16_COMP } else { shaders::SHADOWS_MAPS_MOMENTS_GEN_COMP };
+                    p.compute("shadow-moments", shader)
+                }),
                 &[(atlas, Access::ComputeRead), (moments, Access::ComputeWrite), (bounds, Access::ComputeRead)],
                 c,
                 Dispatch::Grid(atlas_w, res),
@@ -327,7 +292,10 @@ pub fn add(
                         g,
                         name,
                         Effect::Shadows,
-                        mp.map(|p| p.blur[f].clone()),
+                        pipes.and_then(|p| {
+                            let shader = if fp16 { shaders::SHADOWS_MAPS_BLUR_FP16_COMP } else { shaders::SHADOWS_MAPS_BLUR_COMP };
+                            p.compute("shadow-blur", shader)
+                        }),
                         &[(src, Access::ComputeRead), (dst, Access::ComputeWrite)],
                         c,
                         Dispatch::Grid(atlas_w, rows),
@@ -363,7 +331,10 @@ pub fn add(
         g,
         &name,
         Effect::Shadows,
-        mp.map(|p| p.lookup(plan.lookup, format)),
+        pipes.and_then(|p| {
+            let (name, shader) = lookup_shader(plan.lookup, format);
+            p.compute(name, shader)
+        }),
         &bindings,
         MapLookupConstants { size: [w, h, 0, 0] },
         Dispatch::Grid(w, h),
@@ -385,7 +356,7 @@ pub fn add(
 fn add_depth_pass(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     geometry: &GeometryIds,
     atlas: ResourceId,
     depth_buffer: ResourceId,
@@ -399,7 +370,7 @@ fn add_depth_pass(
         .reads(ib, Access::IndexBuffer)
         .writes(atlas, Access::ColorAttachmentWrite)
         .writes(depth_buffer, Access::DepthAttachmentCleared);
-    let Some(pipes) = pipes.cloned() else { return };
+    let Some(depth_pipeline) = pipes.and_then(|p| depth_pipeline(p)) else { return };
     let res = scene.file.shadows.resolution;
     let width = res * plan.cascades;
     // Per cascade: its clip transform and the index ranges of the casters it needs.
@@ -460,7 +431,7 @@ fn add_depth_pass(
                 offset: vk::Offset2D { x: (i as u32 * res) as i32, y: 0 },
                 extent: vk::Extent2D { width: res, height: res },
             };
-            result = result.and_then(|_| pipes.maps.depth.bind(cmd, &[], &ShadowDepthConstants { world_to_clip: *m }));
+            result = result.and_then(|_| depth_pipeline.bind(cmd, &[], &ShadowDepthConstants { world_to_clip: *m }));
             if result.is_err() {
                 break;
             }

@@ -22,11 +22,11 @@ use glam::{DMat4, DVec3, DVec4, Vec3};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::gbuffer::{self, Gbuffer, GeometryIds};
-use crate::renderer::Pipelines;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::shadows::facing;
 use crate::renderer::shadows::volumes::stencil;
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
-use crate::gpu::{shaders, Device, GpuError};
+use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::shadow_settings::SoftProjection;
 use crate::scene::{Scene, ShadowTechnique, Vertex};
@@ -50,16 +50,12 @@ pub struct ProjectionResolveConstants {
     pub size: [u32; 4],
 }
 
-pub struct ProjectionPipelines {
-    pub hard: Arc<Pipeline>,
-    pub soft: Arc<Pipeline>,
-    pub resolve: Arc<Pipeline>,
-}
-
 const SUM_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
 
-impl ProjectionPipelines {
-    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
+/// The projection draw's pipeline: hard (stencil counts the casters flattened onto the
+/// plane) or soft (each light sample adds its coverage into the sum image).
+fn projection_pipeline(pipes: &PipelineCache, soft: bool) -> Option<Arc<Pipeline>> {
+    {
         let op = |compare, pass| vk::StencilOpState {
             fail_op: vk::StencilOp::KEEP,
             pass_op: pass,
@@ -83,21 +79,15 @@ impl ProjectionPipelines {
             dynamic_stencil_reference: additive,
         };
         let vert = shaders::SHADOWS_PROJECTION_VERT;
-        Ok(Self {
-            hard: Arc::new(Pipeline::graphics(device, "projection-hard", vert, None, &desc(&[], hard_op, false))?),
-            soft: Arc::new(Pipeline::graphics(
-                device,
+        match soft {
+            false => pipes.graphics("projection-hard", vert, None, &desc(&[], hard_op, false)),
+            true => pipes.graphics(
                 "projection-soft",
                 vert,
                 Some(shaders::SHADOWS_PROJECTION_SOFT_FRAG),
                 &desc(&[SUM_FORMAT], soft_op, true),
-            )?),
-            resolve: Arc::new(Pipeline::compute(
-                device,
-                "projection-resolve",
-                shaders::SHADOWS_PROJECTION_RESOLVE_COMP,
-            )?),
-        })
+            ),
+        }
     }
 }
 
@@ -142,7 +132,7 @@ pub fn light_samples(scene: &Scene) -> Vec<Vec3> {
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     geometry: &GeometryIds,
     visibility: ResourceId,
@@ -188,7 +178,7 @@ pub fn add(
         -plane.w,
         if soft { format!(" ({:?} scheme)", scene.file.shadows.projection_soft) } else { String::new() }
     ));
-    if let Some(pipes) = pipes.cloned() {
+    if let Some(pipeline) = pipes.and_then(|p| projection_pipeline(p, soft)) {
         pass.record(move |ctx| {
             let d = ctx.device.clone();
             let cmd = ctx.cmd;
@@ -216,7 +206,6 @@ pub fn add(
                 .depth_attachment(&ds)
                 .stencil_attachment(&ds);
             let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
-            let pipeline = if soft { &pipes.projection.soft } else { &pipes.projection.hard };
             // SAFETY: attachments are in the layouts the graph set; buffers live with the renderer.
             unsafe {
                 d.raw.cmd_begin_rendering(cmd, &info);
@@ -270,7 +259,7 @@ pub fn add(
             g,
             "projection-resolve",
             Effect::Shadows,
-            pipes.map(|p| p.projection.resolve.clone()),
+            pipes.and_then(|p| p.compute("projection-resolve", shaders::SHADOWS_PROJECTION_RESOLVE_COMP)),
             &[
                 (gb.geometric_normal, Access::ComputeRead),
                 (sum, Access::ComputeRead),
@@ -286,7 +275,7 @@ pub fn add(
                 g,
                 "volume-resolve",
                 Effect::Shadows,
-                pipes.map(|p| p.volumes.resolve.clone()),
+                pipes.and_then(|p| p.compute("volume-resolve", shaders::SHADOWS_VOLUMES_RESOLVE_COMP)),
                 &[
                     (gb.geometric_normal, Access::ComputeRead),
                     (values, Access::ComputeRead),

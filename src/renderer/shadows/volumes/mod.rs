@@ -19,19 +19,19 @@ pub mod twin;
 
 use std::sync::Arc;
 
-use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::gbuffer::{self, Gbuffer};
+use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::frame::readback::{self, Readback, ReadbackKind};
 use crate::renderer::sky::NoConstants;
-use crate::renderer::{Pipelines, SceneBuffer};
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::SceneBuffer;
 use crate::renderer::shadows::facing;
-use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
-use crate::gpu::{shaders, Device, GpuError};
+use crate::gpu::shaders;
+
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::{Scene, SilhouetteMethod};
 use crate::renderer::shadows::volumes::twin::{classify, CasterMode, FrameVolumes, VolumeMesh};
@@ -108,71 +108,6 @@ impl VolumeStats {
     }
 }
 
-/// The compute and graphics pipelines of the technique.
-pub struct VolumePipelines {
-    pub cull: Arc<Pipeline>,
-    pub silhouette_edges: Arc<Pipeline>,
-    pub silhouette_facing: Arc<Pipeline>,
-    pub silhouette_triangle_edges: Arc<Pipeline>,
-    pub extrude_args: Arc<Pipeline>,
-    pub extrude: Arc<Pipeline>,
-    pub caps: Arc<Pipeline>,
-    pub draw_args: Arc<Pipeline>,
-    pub resolve: Arc<Pipeline>,
-    /// Stencil pipelines: side quads and caps, counted by depth-pass or depth-fail.
-    pub sides_pass: Arc<Pipeline>,
-    pub sides_fail: Arc<Pipeline>,
-    pub caps_pass: Arc<Pipeline>,
-    pub caps_fail: Arc<Pipeline>,
-    /// The device's `maxStorageBufferRange`: the most any one list may hold.
-    pub max_storage_range: u64,
-}
-
-impl VolumePipelines {
-    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
-        let compute = |name, spirv| Pipeline::compute(device, name, spirv).map(Arc::new);
-        let stencil = |name, vertex, (front, back)| {
-            Pipeline::graphics(
-                device,
-                name,
-                vertex,
-                None,
-                &GraphicsDesc {
-                    colour_formats: &[],
-                    depth_format: Some(gbuffer::DEPTH_FORMAT),
-                    depth_compare: vk::CompareOp::GREATER,
-                    depth_write: false,
-                    stencil: Some((front, back)),
-                    cull_mode: vk::CullModeFlags::NONE,
-                    vertex_stride: 16,
-                    additive: false,
-                    dynamic_stencil_reference: false,
-                },
-            )
-            .map(Arc::new)
-        };
-        Ok(Self {
-            cull: compute("volume-cull", shaders::SHADOWS_VOLUMES_CULL_COMP)?,
-            silhouette_edges: compute("silhouettes", shaders::SHADOWS_VOLUMES_SILHOUETTE_EDGES_COMP)?,
-            silhouette_facing: compute("silhouette-facing", shaders::SHADOWS_VOLUMES_SILHOUETTE_FACING_COMP)?,
-            silhouette_triangle_edges: compute(
-                "silhouette-triangle-edges",
-                shaders::SHADOWS_VOLUMES_SILHOUETTE_TRIANGLE_EDGES_COMP,
-            )?,
-            extrude_args: compute("volume-extrude-args", shaders::SHADOWS_VOLUMES_EXTRUDE_ARGS_COMP)?,
-            extrude: compute("volume-extrude", shaders::SHADOWS_VOLUMES_EXTRUDE_COMP)?,
-            caps: compute("volume-caps", shaders::SHADOWS_VOLUMES_CAPS_COMP)?,
-            draw_args: compute("volume-draw-args", shaders::SHADOWS_VOLUMES_DRAW_ARGS_COMP)?,
-            resolve: compute("volume-resolve", shaders::SHADOWS_VOLUMES_RESOLVE_COMP)?,
-            sides_pass: stencil("volume-sides-depth-pass", shaders::SHADOWS_VOLUMES_SIDES_VERT, stencil::depth_pass())?,
-            sides_fail: stencil("volume-sides-depth-fail", shaders::SHADOWS_VOLUMES_SIDES_VERT, stencil::depth_fail())?,
-            caps_pass: stencil("volume-caps-depth-pass", shaders::SHADOWS_VOLUMES_CAPS_VERT, stencil::depth_pass())?,
-            caps_fail: stencil("volume-caps-depth-fail", shaders::SHADOWS_VOLUMES_CAPS_VERT, stencil::depth_fail())?,
-            max_storage_range: device.info.max_storage_buffer_range as u64,
-        })
-    }
-}
-
 /// The casters' static buffers (uploaded once with the scene) as bytes.
 pub fn scene_buffer_bytes(mesh: &VolumeMesh, which: SceneBuffer) -> Option<Vec<u8>> {
     Some(match which {
@@ -240,15 +175,15 @@ pub struct VolumePlan {
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     visibility: ResourceId,
     imports: &mut Vec<(ResourceId, SceneBuffer)>,
     captures: crate::renderer::Captures,
 ) -> VolumePlan {
     let mesh = crate::renderer::shadows::volumes::twin::volume_mesh(&scene);
-    let vp = pipes.map(|p| &p.volumes);
-    let range = vp.map_or(128 << 20, |p| p.max_storage_range);
+    // The device's `maxStorageBufferRange`: the most any one list may hold.
+    let range = pipes.map_or(128 << 20, |p| p.device.info.max_storage_buffer_range as u64);
     let capacity = capacities(&mesh, range);
     let (params, frame) = frame_params(scene, &mesh, capacity);
     let (w, h) = (scene.camera.width, scene.camera.height);
@@ -279,13 +214,13 @@ pub fn add(
     let stencil_values = g.buffer("stencil-values", (w as u64 * h as u64).div_ceil(4) * 4);
 
     use Access::{ComputeRead as R, ComputeReadWrite as RW, ComputeWrite as W};
-    let pipe = |f: fn(&VolumePipelines) -> &Arc<Pipeline>| vp.map(|p| f(p).clone());
+    let pipe = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
     compute_pass::add_clear(g, "volume-reset", Effect::Shadows, counters);
     compute_pass::add(
         g,
         "volume-cull",
         Effect::Shadows,
-        pipe(|p| &p.cull),
+        pipe("volume-cull", shaders::SHADOWS_VOLUMES_CULL_COMP),
         &[(frame_buf, R), (casters, R), (states, W), (counters, RW)],
         NoConstants,
         Dispatch::Linear(mesh.casters.len() as u64),
@@ -305,7 +240,7 @@ pub fn add(
             g,
             "silhouettes",
             Effect::Shadows,
-            pipe(|p| &p.silhouette_edges),
+            pipe("silhouettes", shaders::SHADOWS_VOLUMES_SILHOUETTE_EDGES_COMP),
             &[
                 (frame_buf, R),
                 (positions, R),
@@ -325,7 +260,7 @@ pub fn add(
                 g,
                 "silhouette-facing",
                 Effect::Shadows,
-                pipe(|p| &p.silhouette_facing),
+                pipe("silhouette-facing", shaders::SHADOWS_VOLUMES_SILHOUETTE_FACING_COMP),
                 &[(frame_buf, R), (positions, R), (triangles, R), (states, R), (facing, W)],
                 NoConstants,
                 Dispatch::Linear(mesh.triangles.len() as u64),
@@ -334,7 +269,7 @@ pub fn add(
                 g,
                 "silhouette-triangle-edges",
                 Effect::Shadows,
-                pipe(|p| &p.silhouette_triangle_edges),
+                pipe("silhouette-triangle-edges", shaders::SHADOWS_VOLUMES_SILHOUETTE_TRIANGLE_EDGES_COMP),
                 &[
                     (frame_buf, R),
                     (triangle_edges, R),
@@ -354,7 +289,7 @@ pub fn add(
         g,
         "volume-extrude-args",
         Effect::Shadows,
-        pipe(|p| &p.extrude_args),
+        pipe("volume-extrude-args", shaders::SHADOWS_VOLUMES_EXTRUDE_ARGS_COMP),
         &[(frame_buf, R), (casters, R), (states, R), (counters, RW), (dispatch_args, W)],
         NoConstants,
         Dispatch::Linear(1),
@@ -363,7 +298,7 @@ pub fn add(
         g,
         "volume-extrude",
         Effect::Shadows,
-        pipe(|p| &p.extrude),
+        pipe("volume-extrude", shaders::SHADOWS_VOLUMES_EXTRUDE_COMP),
         &[
             (frame_buf, R),
             (positions, R),
@@ -381,7 +316,7 @@ pub fn add(
         g,
         "volume-caps",
         Effect::Shadows,
-        pipe(|p| &p.caps),
+        pipe("volume-caps", shaders::SHADOWS_VOLUMES_CAPS_COMP),
         &[
             (frame_buf, R),
             (positions, R),
@@ -399,7 +334,7 @@ pub fn add(
         g,
         "volume-draw-args",
         Effect::Shadows,
-        pipe(|p| &p.draw_args),
+        pipe("volume-draw-args", shaders::SHADOWS_VOLUMES_DRAW_ARGS_COMP),
         &[(frame_buf, R), (counters, RW), (draw_args, W)],
         NoConstants,
         Dispatch::Linear(1),
@@ -412,7 +347,7 @@ pub fn add(
         g,
         "volume-resolve",
         Effect::Shadows,
-        pipe(|p| &p.resolve),
+        pipe("volume-resolve", shaders::SHADOWS_VOLUMES_RESOLVE_COMP),
         &[(gb.geometric_normal, R), (stencil_values, R), (visibility, W)],
         resolve,
         Dispatch::Grid(w, h),

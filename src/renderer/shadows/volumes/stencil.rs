@@ -13,7 +13,10 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
 use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::Pipelines;
+use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
+use crate::gpu::shaders;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::gbuffer;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 
@@ -83,10 +86,43 @@ const NEAR_CAPS: u64 = 32;
 const DARK_CAPS_PASS: u64 = 52;
 const DARK_CAPS_FAIL: u64 = 72;
 
+/// The stencil draws' pipelines: side quads and caps, counted by depth-pass or depth-fail.
+struct StencilPipelines {
+    sides_pass: Arc<Pipeline>,
+    sides_fail: Arc<Pipeline>,
+    caps_pass: Arc<Pipeline>,
+    caps_fail: Arc<Pipeline>,
+}
+
+impl StencilPipelines {
+    fn get(pipes: &PipelineCache) -> Option<Self> {
+        let stencil = |name, vertex, (front, back)| {
+            let desc = GraphicsDesc {
+                colour_formats: &[],
+                depth_format: Some(gbuffer::DEPTH_FORMAT),
+                depth_compare: vk::CompareOp::GREATER,
+                depth_write: false,
+                stencil: Some((front, back)),
+                cull_mode: vk::CullModeFlags::NONE,
+                vertex_stride: 16,
+                additive: false,
+                dynamic_stencil_reference: false,
+            };
+            pipes.graphics(name, vertex, None, &desc)
+        };
+        Some(Self {
+            sides_pass: stencil("volume-sides-depth-pass", shaders::SHADOWS_VOLUMES_SIDES_VERT, depth_pass())?,
+            sides_fail: stencil("volume-sides-depth-fail", shaders::SHADOWS_VOLUMES_SIDES_VERT, depth_fail())?,
+            caps_pass: stencil("volume-caps-depth-pass", shaders::SHADOWS_VOLUMES_CAPS_VERT, depth_pass())?,
+            caps_fail: stencil("volume-caps-depth-fail", shaders::SHADOWS_VOLUMES_CAPS_VERT, depth_fail())?,
+        })
+    }
+}
+
 pub fn add_draws(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     depth: ResourceId,
     l: Lists,
 ) {
@@ -99,14 +135,13 @@ pub fn add_draws(
         .reads(l.states, Access::VertexStorageRead)
         .reads(l.draw_args, Access::IndirectArgs)
         .writes(depth, Access::StencilCount);
-    let Some(pipes) = pipes.cloned() else { return };
+    let Some(v) = pipes.and_then(|p| StencilPipelines::get(p)) else { return };
     let (w, h) = (scene.camera.width, scene.camera.height);
     let view_projection = scene.camera.view_projection().to_cols_array_2d();
     let to_sun = scene.lighting.sun_direction.0.extend(0.0).to_array();
     pass.record(move |ctx| {
         let d = ctx.device.clone();
         let cmd = ctx.cmd;
-        let v = &pipes.volumes;
         let extent = vk::Extent2D { width: w, height: h };
         let attachment = vk::RenderingAttachmentInfo::default()
             .image_view(ctx.image(depth).view)

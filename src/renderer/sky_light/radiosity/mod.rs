@@ -24,7 +24,9 @@ use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::sky_light::SkyLightIds;
-use crate::renderer::{Pipelines, SceneBuffer};
+use crate::gpu::shaders;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::SceneBuffer;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::description::SkyLightMode;
 use crate::scene::Scene;
@@ -280,7 +282,7 @@ pub struct RadiosityOutputs {
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     ids: &SkyLightIds,
     r: &RadiosityIds,
@@ -289,14 +291,14 @@ pub fn add(
     plan: &RadiosityPlan,
     uploads: &mut Vec<(ResourceId, Vec<u8>)>,
 ) -> RadiosityOutputs {
-    let sky = pipes.map(|p| &p.sky_light);
+    let pipeline = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
     let count = ids.element_count;
     let sides = 2 * count as u64;
     compute_pass::add_with(
         g,
         "radiosity-links",
         Effect::SkyOcclusion,
-        sky.map(|s| s.radiosity_links.clone()),
+        pipeline("radiosity-links", shaders::SKY_LIGHT_RADIOSITY_LINKS_COMP),
         &[
             (ids.elements, Access::ComputeRead),
             (ids.bvh_nodes, Access::ComputeRead),
@@ -324,7 +326,7 @@ pub fn add(
         g,
         "radiosity-sources",
         Effect::SkyOcclusion,
-        sky.map(|s| s.radiosity_sources.clone()),
+        pipeline("radiosity-sources", shaders::SKY_LIGHT_RADIOSITY_SOURCES_COMP),
         &[
             (ids.elements, Access::ComputeRead),
             (ids.bvh_nodes, Access::ComputeRead),
@@ -383,7 +385,7 @@ pub fn add(
                     g,
                     &name,
                     Effect::SkyOcclusion,
-                    sky.map(|s| s.radiosity_gather_culled.clone()),
+                    pipeline("radiosity-gather-culled", shaders::SKY_LIGHT_RADIOSITY_GATHER_CULLED_COMP),
                     &bindings,
                     constants,
                     Dispatch::Indirect(c.args),
@@ -393,7 +395,7 @@ pub fn add(
                 g,
                 &name,
                 Effect::SkyOcclusion,
-                sky.map(|s| s.radiosity_gather.clone()),
+                pipeline("radiosity-gather", shaders::SKY_LIGHT_RADIOSITY_GATHER_COMP),
                 &bindings,
                 constants,
                 Dispatch::Linear(sides),
@@ -403,7 +405,7 @@ pub fn add(
             g,
             &format!("radiosity-residual-{}", i + 1),
             Effect::SkyOcclusion,
-            sky.map(|s| s.radiosity_residual.clone()),
+            pipeline("radiosity-residual", shaders::SKY_LIGHT_RADIOSITY_RESIDUAL_COMP),
             &[(partials, Access::ComputeRead), (state, Access::ComputeReadWrite)],
             RadiosityResidualConstants { counts: [all_groups, i, 0, 0], tolerance: [tolerance, 0.0, 0.0, 0.0] },
             Dispatch::Linear(1),

@@ -13,7 +13,8 @@ use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::sky_light::radiosity::RadiosityIds;
 use crate::renderer::sky_light::SkyLightIds;
-use crate::renderer::Pipelines;
+use crate::gpu::shaders;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::description::CullingMask;
 use crate::scene::Scene;
@@ -73,13 +74,13 @@ pub struct CulledList {
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
-    pipes: Option<&Arc<Pipelines>>,
+    pipes: Option<&Arc<PipelineCache>>,
     ids: &SkyLightIds,
     r: &RadiosityIds,
     inputs: &CullingIds,
     uploads: &mut Vec<(ResourceId, Vec<u8>)>,
 ) -> CulledList {
-    let sky = pipes.map(|p| &p.sky_light);
+    let pipeline = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
     let count = ids.element_count;
     let sides = 2 * count as u64;
     let mask = scene.file.sky_light.mask;
@@ -110,9 +111,9 @@ pub fn add(
             bytes.resize(bytes.len().max(16), 0);
             uploads.push((object_bounds, bytes));
             let (name, pipeline) = if mask == CullingMask::Bv {
-                ("rcc-receivers-bv", sky.map(|s| s.culling_receivers_bv.clone()))
+                ("rcc-receivers-bv", pipeline("rcc-receivers-bv", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_BV_COMP))
             } else {
-                ("rcc-receivers-geometry", sky.map(|s| s.culling_receivers_geometry.clone()))
+                ("rcc-receivers-geometry", pipeline("rcc-receivers-geometry", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_COMP))
             };
             compute_pass::add_with(
                 g,
@@ -137,7 +138,7 @@ pub fn add(
                 g,
                 "rcc-receivers-fragment",
                 Effect::SkyOcclusion,
-                sky.map(|s| s.culling_receivers_fragment.clone()),
+                pipeline("rcc-receivers-fragment", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_FRAGMENT_COMP),
                 &[
                     (surface, Access::ComputeRead),
                     (ids.triangles, Access::ComputeRead),
@@ -155,7 +156,7 @@ pub fn add(
             g,
             "rcc-senders-links",
             Effect::SkyOcclusion,
-            sky.map(|s| s.culling_senders_links.clone()),
+            pipeline("rcc-senders-links", shaders::SKY_LIGHT_RADIOSITY_CULLING_SENDERS_LINKS_COMP),
             &[(r.links, Access::ComputeRead), (ids.triangles, Access::ComputeRead), (flags, Access::ComputeReadWrite)],
             per_side,
             Dispatch::Linear(sides),
@@ -167,7 +168,7 @@ pub fn add(
             g,
             "rcc-receiver-bounds",
             Effect::SkyOcclusion,
-            sky.map(|s| s.culling_receiver_bounds.clone()),
+            pipeline("rcc-receiver-bounds", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVER_BOUNDS_COMP),
             &[
                 (ids.elements, Access::ComputeRead),
                 (r.element_objects, Access::ComputeRead),
@@ -181,7 +182,7 @@ pub fn add(
             g,
             "rcc-senders-bounds",
             Effect::SkyOcclusion,
-            sky.map(|s| s.culling_senders_bounds.clone()),
+            pipeline("rcc-senders-bounds", shaders::SKY_LIGHT_RADIOSITY_CULLING_SENDERS_BOUNDS_COMP),
             &[(ids.elements, Access::ComputeRead), (bounds, Access::ComputeRead), (flags, Access::ComputeReadWrite)],
             per_side,
             Dispatch::Linear(sides),
@@ -193,7 +194,7 @@ pub fn add(
         g,
         "rcc-compact",
         Effect::SkyOcclusion,
-        sky.map(|s| s.culling_compact.clone()),
+        pipeline("rcc-compact", shaders::SKY_LIGHT_RADIOSITY_CULLING_COMPACT_COMP),
         &[
             (flags, Access::ComputeRead),
             (r.materials, Access::ComputeRead),
@@ -213,7 +214,7 @@ pub fn add(
         g,
         "rcc-gather-args",
         Effect::SkyOcclusion,
-        sky.map(|s| s.culling_gather_args.clone()),
+        pipeline("rcc-gather-args", shaders::SKY_LIGHT_RADIOSITY_CULLING_GATHER_ARGS_COMP),
         &[(list, Access::ComputeRead), (args, Access::ComputeWrite)],
         CullingArgsConstants { limits: [compute_pass::max_groups_x(), 0, 0, 0] },
         Dispatch::Linear(1),
