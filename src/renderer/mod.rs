@@ -19,6 +19,7 @@ use crate::scene::{Aov, Scene};
 
 use frame::compute_pass;
 use frame::context::RecordCtx;
+use frame::persistent::{Imports, PersistentBuffer};
 use frame::pipeline_cache::PipelineCache;
 pub use frame::executor::FrameContext;
 use frame::readback::{self, Readback, ReadbackKind};
@@ -38,117 +39,14 @@ pub fn effect_policy(scene: &Scene) -> EffectPolicy {
     policy
 }
 
-/// Buffers the renderer owns for the scene's lifetime and imports into every frame's graph.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum SceneBuffer {
-    Vertices,
-    Indices,
-    FaceNormals,
-    VolumePositions,
-    VolumeTriangles,
-    VolumeEdges,
-    VolumeTriangleEdges,
-    VolumeEdgeCaster,
-    VolumeCasters,
-    SkyElements,
-    SkyTriangles,
-    SkyBvhNodes,
-    SkyBvhTriangles,
-    /// Written on the GPU by `sky-occlusion` and kept while the geometry stays.
-    SkyTransfer,
-    SkyMaterials,
-    SkyBvhIds,
-    /// Written on the GPU by `radiosity-links` and kept while the geometry stays.
-    SkyLinks,
-    SkyElementObjects,
-    /// The sky-view LUT and the sky's SH, kept while the sky stays.
-    SkyLut,
-    SkySh,
-    /// Radiosity's solution (the two Jacobi buffers and the bounce), kept across frames.
-    RadiosityB0,
-    RadiosityB1,
-    RadiosityBounce,
-}
-
-impl SceneBuffer {
-    /// The buffer's contents and usage, from the scene.
-    fn contents(self, scene: &Scene) -> (Vec<u8>, ash::vk::BufferUsageFlags) {
-        use ash::vk::BufferUsageFlags as U;
-        let g = &scene.geometry;
-        match self {
-            SceneBuffer::Vertices => (bytemuck::cast_slice(&g.vertices).to_vec(), U::VERTEX_BUFFER),
-            SceneBuffer::Indices => (bytemuck::cast_slice(&g.indices).to_vec(), U::INDEX_BUFFER),
-            SceneBuffer::FaceNormals => (bytemuck::cast_slice(&g.face_normals).to_vec(), U::STORAGE_BUFFER),
-            SceneBuffer::SkyElements
-            | SceneBuffer::SkyTriangles
-            | SceneBuffer::SkyBvhNodes
-            | SceneBuffer::SkyBvhTriangles
-            | SceneBuffer::SkyTransfer
-            | SceneBuffer::SkyMaterials
-            | SceneBuffer::SkyBvhIds
-            | SceneBuffer::SkyLinks
-            | SceneBuffer::SkyElementObjects
-            | SceneBuffer::RadiosityB0
-            | SceneBuffer::RadiosityB1
-            | SceneBuffer::RadiosityBounce => {
-                let bytes = sky_light::scene_buffer_bytes(scene, self).unwrap_or_default();
-                // The transfer is read back by tests (TRANSFER_SRC); a fresh solve clears the
-                // radiosity buffers (TRANSFER_DST).
-                (bytes, U::STORAGE_BUFFER | U::TRANSFER_SRC | U::TRANSFER_DST)
-            }
-            SceneBuffer::SkyLut | SceneBuffer::SkySh => {
-                let bytes = vec![0; sky::buffer_bytes(scene, self) as usize];
-                (bytes, U::STORAGE_BUFFER | U::TRANSFER_SRC)
-            }
-            other => {
-                let bytes = shadows::volumes::scene_buffer_bytes(&crate::renderer::shadows::volumes::twin::volume_mesh(&scene), other).unwrap_or_default();
-                let usage = if other == SceneBuffer::VolumePositions {
-                    U::STORAGE_BUFFER | U::VERTEX_BUFFER
-                } else {
-                    U::STORAGE_BUFFER
-                };
-                (bytes, usage)
-            }
-        }
-    }
-
-    fn name(self) -> &'static str {
-        match self {
-            SceneBuffer::Vertices => "vertices",
-            SceneBuffer::Indices => "indices",
-            SceneBuffer::FaceNormals => "face-normals",
-            SceneBuffer::VolumePositions => "volume-positions",
-            SceneBuffer::VolumeTriangles => "volume-triangles",
-            SceneBuffer::VolumeEdges => "volume-edges",
-            SceneBuffer::VolumeTriangleEdges => "volume-triangle-edges",
-            SceneBuffer::VolumeEdgeCaster => "volume-edge-caster",
-            SceneBuffer::VolumeCasters => "volume-casters",
-            SceneBuffer::SkyElements => "sky-elements",
-            SceneBuffer::SkyTriangles => "sky-triangles",
-            SceneBuffer::SkyBvhNodes => "sky-bvh-nodes",
-            SceneBuffer::SkyBvhTriangles => "sky-bvh-triangles",
-            SceneBuffer::SkyTransfer => "sky-transfer",
-            SceneBuffer::SkyMaterials => "sky-materials",
-            SceneBuffer::SkyBvhIds => "sky-bvh-ids",
-            SceneBuffer::SkyLinks => "radiosity-links",
-            SceneBuffer::SkyElementObjects => "sky-element-objects",
-            SceneBuffer::SkyLut => "sky-lut",
-            SceneBuffer::SkySh => "sky-sh",
-            SceneBuffer::RadiosityB0 => "radiosity-b0",
-            SceneBuffer::RadiosityB1 => "radiosity-b1",
-            SceneBuffer::RadiosityBounce => "radiosity-bounce",
-        }
-    }
-}
-
 /// A graph and what the executor needs to bind and read it back.
 pub struct FrameGraph {
     pub graph: GraphBuilder<RecordCtx>,
     pub readbacks: Vec<Readback>,
     /// Imported buffers the executor fills from the host before the frame runs.
     pub uploads: Vec<(crate::graph::ResourceId, Vec<u8>)>,
-    /// The renderer's scene buffers, by the id each has in this graph.
-    pub imports: Vec<(crate::graph::ResourceId, SceneBuffer)>,
+    /// The persistent buffers this graph imports, by the id each has in it.
+    pub imports: Imports,
     /// What the frame does with the radiosity solve.
     pub radiosity_plan: Option<radiosity::RadiosityPlan>,
 }
@@ -212,17 +110,17 @@ pub fn build_frame_graph(
 ) -> FrameGraph {
     let mut g = GraphBuilder::<RecordCtx>::default();
     let geo = &scene.geometry;
+    let mut imports = Imports::new();
     let geometry = gbuffer::GeometryIds {
-        vertices: g.import_buffer("vertices", std::mem::size_of_val(geo.vertices.as_slice()) as u64),
-        indices: g.import_buffer("indices", std::mem::size_of_val(geo.indices.as_slice()) as u64),
-        face_normals: g.import_buffer("face-normals", std::mem::size_of_val(geo.face_normals.as_slice()) as u64),
+        vertices: gbuffer::VERTICES.import(&mut g, std::mem::size_of_val(geo.vertices.as_slice()) as u64, &mut imports),
+        indices: gbuffer::INDICES.import(&mut g, std::mem::size_of_val(geo.indices.as_slice()) as u64, &mut imports),
+        face_normals: gbuffer::FACE_NORMALS.import(
+            &mut g,
+            std::mem::size_of_val(geo.face_normals.as_slice()) as u64,
+            &mut imports,
+        ),
         index_count: geo.indices.len() as u32,
     };
-    let mut imports = vec![
-        (geometry.vertices, SceneBuffer::Vertices),
-        (geometry.indices, SceneBuffer::Indices),
-        (geometry.face_normals, SceneBuffer::FaceNormals),
-    ];
     let sky_light = if scene.file.sky_light.mode == SkyLightMode::Unoccluded {
         // Declared so that `--explain` says why it does not run.
         g.pass("sky-occlusion", Effect::SkyOcclusion);
@@ -256,7 +154,7 @@ pub fn build_frame_graph(
         }
     }
     if let (Some(lut), true) = (sky.lut, captures.sky_lut) {
-        let bytes = sky::buffer_bytes(scene, SceneBuffer::SkyLut);
+        let bytes = sky::lut_bytes(scene);
         readbacks.push(readback::add_buffer(&mut g, ReadbackKind::SkyLut, lut, bytes));
     }
     if let (Some(s), true) = (&sky_light, captures.sky_transfer) {
@@ -290,7 +188,7 @@ pub fn build_frame_graph(
         };
         readbacks.push(readback::add(&mut g, ReadbackKind::Aov(aov), image));
     }
-    imports.sort();
+    imports.sort_by_key(|(_, b)| b.name);
     let radiosity_plan = sky_outputs.radiosity.map(|(plan, _)| plan);
     if let Some(frame) = reuse.unchanged_since {
         g.reuse_all(&format!("nothing changed since frame {frame}"));
@@ -308,7 +206,8 @@ pub struct GpuRenderer {
     /// What frames also read back (tests).
     pub captures: Captures,
     pipes: Arc<PipelineCache>,
-    scene_buffers: std::collections::BTreeMap<SceneBuffer, Buffer>,
+    /// The techniques' persistent buffers, by name (`frame::persistent`).
+    scene_buffers: std::collections::BTreeMap<&'static str, Buffer>,
     frames: Vec<FrameContext>,
     frame_number: u32,
     /// What earlier frames left that later ones reuse.
@@ -340,16 +239,16 @@ impl GpuRenderer {
             reuse_unchanged_frames: true,
         };
         // The buffers every frame draws; a technique's own are made when a frame first asks.
-        r.ensure_scene_buffers(scene, &[SceneBuffer::Vertices, SceneBuffer::Indices, SceneBuffer::FaceNormals])?;
+        r.ensure_scene_buffers(scene, &[gbuffer::VERTICES, gbuffer::INDICES, gbuffer::FACE_NORMALS])?;
         Ok(r)
     }
 
     /// Uploads the scene buffers in `which` that do not exist yet (staged, device-local).
-    fn ensure_scene_buffers(&mut self, scene: &Scene, which: &[SceneBuffer]) -> Result<(), GpuError> {
-        for &b in which {
-            if !self.scene_buffers.contains_key(&b) {
-                let (bytes, usage) = b.contents(scene);
-                self.scene_buffers.insert(b, Buffer::with_data(&self.device, b.name(), usage, &bytes)?);
+    fn ensure_scene_buffers(&mut self, scene: &Scene, which: &[PersistentBuffer]) -> Result<(), GpuError> {
+        for b in which {
+            if !self.scene_buffers.contains_key(b.name) {
+                let bytes = (b.contents)(scene);
+                self.scene_buffers.insert(b.name, Buffer::with_data(&self.device, b.name, b.usage, &bytes)?);
             }
         }
         Ok(())

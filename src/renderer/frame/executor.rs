@@ -250,7 +250,7 @@ impl GpuRenderer {
         let wanted: Vec<_> = fg.imports.iter().map(|(_, which)| *which).collect();
         self.ensure_scene_buffers(scene, &wanted)?;
         let imports: BTreeMap<ResourceId, vk::Buffer> =
-            fg.imports.iter().filter_map(|(id, which)| Some((*id, self.scene_buffers.get(which)?.raw))).collect();
+            fg.imports.iter().filter_map(|(id, which)| Some((*id, self.scene_buffers.get(which.name)?.raw))).collect();
         let radiosity_plan = fg.radiosity_plan.clone();
         let (graph, readbacks, uploads) = profiler
             .cpu("compile frame graph", |_| (fg.graph.compile(&effect_policy(scene)), fg.readbacks, fg.uploads));

@@ -7,5 +7,6 @@ pub mod context;
 pub(crate) mod executor;
 pub mod formats;
 pub mod images;
+pub mod persistent;
 pub mod pipeline_cache;
 pub mod readback;

@@ -10,6 +10,7 @@ use bytemuck::{Pod, Zeroable};
 use crate::renderer::frame::context::RecordCtx;
 use crate::gpu::pipeline::GraphicsDesc;
 use crate::gpu::shaders;
+use crate::renderer::frame::persistent::PersistentBuffer;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::scene::Vertex;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
@@ -53,6 +54,24 @@ pub struct GeometryIds {
     pub face_normals: ResourceId,
     pub index_count: u32,
 }
+
+/// The scene's vertices, indices and per-triangle face normals (xyz, and w: receives shadows),
+/// uploaded once; every technique that draws or traces the geometry imports them.
+pub const VERTICES: PersistentBuffer = PersistentBuffer {
+    name: "vertices",
+    usage: vk::BufferUsageFlags::VERTEX_BUFFER,
+    contents: |s| bytemuck::cast_slice(&s.geometry.vertices).to_vec(),
+};
+pub const INDICES: PersistentBuffer = PersistentBuffer {
+    name: "indices",
+    usage: vk::BufferUsageFlags::INDEX_BUFFER,
+    contents: |s| bytemuck::cast_slice(&s.geometry.indices).to_vec(),
+};
+pub const FACE_NORMALS: PersistentBuffer = PersistentBuffer {
+    name: "face-normals",
+    usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+    contents: |s| bytemuck::cast_slice(&s.geometry.face_normals).to_vec(),
+};
 
 /// The colour attachments, in binding order; the last (surface) only in the sky light's modes.
 const FORMATS: [vk::Format; 5] = [NORMAL_FORMAT, ALBEDO_FORMAT, VIEW_DEPTH_FORMAT, GEOMETRIC_NORMAL_FORMAT, SURFACE_FORMAT];

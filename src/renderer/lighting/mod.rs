@@ -63,7 +63,7 @@ pub fn add(
     visibility: ResourceId,
     sky_light: Option<&crate::renderer::sky_light::SkyLightIds>,
     reuse: &crate::renderer::Reuse,
-    imports: &mut Vec<(ResourceId, crate::renderer::SceneBuffer)>,
+    imports: &mut crate::renderer::frame::persistent::Imports,
 ) -> (ResourceId, crate::renderer::sky::SkyIds, crate::renderer::sky::SkyParams, crate::renderer::sky_light::SkyLightOutputs) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let l = &scene.lighting;

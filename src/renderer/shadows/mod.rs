@@ -39,7 +39,7 @@ pub fn add(
     pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     geometry: &crate::renderer::gbuffer::GeometryIds,
-    imports: &mut Vec<(ResourceId, crate::renderer::SceneBuffer)>,
+    imports: &mut crate::renderer::frame::persistent::Imports,
     captures: crate::renderer::Captures,
 ) -> (ResourceId, ShadowPlan) {
     let (w, h) = (scene.camera.width, scene.camera.height);

@@ -5,6 +5,7 @@
 
 use std::sync::Arc;
 
+use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
@@ -13,7 +14,7 @@ use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::gbuffer::Gbuffer;
 use crate::gpu::shaders;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
-use crate::renderer::SceneBuffer;
+use crate::renderer::frame::persistent::{usage, zeros, Imports, PersistentBuffer};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::description::SkyLutMode;
 use crate::scene::Scene;
@@ -144,16 +145,17 @@ pub struct SkyIds {
     pub lut: Option<ResourceId>,
 }
 
-/// Bytes of the sky's kept buffers.
-pub fn buffer_bytes(scene: &Scene, which: SceneBuffer) -> u64 {
-    match which {
-        SceneBuffer::SkyLut => {
-            let [w, h] = scene.file.sky.lut_size;
-            (w as u64 * h as u64 * 16).max(16)
-        }
-        _ => SH_BYTES,
-    }
+/// Bytes of the sky-view LUT (a vec4 per texel).
+pub fn lut_bytes(scene: &Scene) -> u64 {
+    let [w, h] = scene.file.sky.lut_size;
+    (w as u64 * h as u64 * 16).max(16)
 }
+
+/// The sky-view LUT and the sky's SH, written on the GPU and kept while the sky stays (read
+/// back by tests and for the frame's report: TRANSFER_SRC).
+const KEPT: vk::BufferUsageFlags = usage(&[vk::BufferUsageFlags::STORAGE_BUFFER, vk::BufferUsageFlags::TRANSFER_SRC]);
+pub const LUT: PersistentBuffer = PersistentBuffer { name: "sky-lut", usage: KEPT, contents: |s| zeros(lut_bytes(s)) };
+pub const SH: PersistentBuffer = PersistentBuffer { name: "sky-sh", usage: KEPT, contents: |_| zeros(SH_BYTES) };
 
 /// What the sky's LUT and SH depend on: the model's parameters (sun, turbidity, model), the
 /// LUT's layout and whether it is used.
@@ -174,11 +176,10 @@ pub fn add(
     gb: &Gbuffer,
     hdr: ResourceId,
     reuse: &crate::renderer::Reuse,
-    imports: &mut Vec<(ResourceId, SceneBuffer)>,
+    imports: &mut Imports,
 ) -> (SkyIds, SkyParams) {
     let params = SkyParams::of(scene);
-    let sh = g.import_buffer("sky-sh", SH_BYTES);
-    imports.push((sh, SceneBuffer::SkySh));
+    let sh = SH.import(g, SH_BYTES, imports);
     let mut ids =
         SkyIds { params: g.import_buffer("sky-params", std::mem::size_of::<SkyParams>() as u64), sh, lut: None };
     let unchanged = match reuse.sky_since {
@@ -196,8 +197,7 @@ pub fn add(
     }
     let lut = (scene.file.sky.lut == SkyLutMode::On).then(|| {
         let [w, h] = scene.file.sky.lut_size;
-        let lut = g.import_buffer("sky-lut", buffer_bytes(scene, SceneBuffer::SkyLut));
-        imports.push((lut, SceneBuffer::SkyLut));
+        let lut = LUT.import(g, lut_bytes(scene), imports);
         compute_pass::add_with(
             g,
             "sky-lut",

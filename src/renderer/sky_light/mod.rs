@@ -12,6 +12,7 @@ pub mod twin;
 
 use std::sync::Arc;
 
+use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
 use crate::renderer::frame::compute_pass::{self, Dispatch};
@@ -19,7 +20,8 @@ use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::sky_light::radiosity::RadiosityIds;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
-use crate::renderer::SceneBuffer;
+use crate::renderer::frame::persistent::{usage, Imports, PersistentBuffer};
+use crate::renderer::sky_light::twin::sky_geometry;
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
@@ -69,71 +71,68 @@ pub struct SkyLightIds {
 
 pub const TRANSFER_BYTES_PER_ELEMENT: u64 = (COEFFICIENTS * 4) as u64;
 
-/// Bytes of each scene buffer of the sky light.
-pub fn scene_buffer_bytes(scene: &Scene, which: SceneBuffer) -> Option<Vec<u8>> {
-    let sky = crate::renderer::sky_light::twin::sky_geometry(&scene);
-    Some(match which {
-        SceneBuffer::SkyElements => bytemuck::cast_slice(&sky.elements.elements).to_vec(),
-        SceneBuffer::SkyTriangles => bytemuck::cast_slice(&sky.triangles).to_vec(),
-        SceneBuffer::SkyBvhNodes => bytemuck::cast_slice(&sky.bvh.nodes).to_vec(),
-        SceneBuffer::SkyBvhTriangles => bytemuck::cast_slice(&sky.bvh.triangles).to_vec(),
-        SceneBuffer::SkyTransfer => vec![0; (2 * sky.elements.count() as u64 * TRANSFER_BYTES_PER_ELEMENT) as usize],
-        SceneBuffer::SkyMaterials => bytemuck::cast_slice(&sky.elements.materials).to_vec(),
-        SceneBuffer::SkyBvhIds => bytemuck::cast_slice(&sky.bvh.ids).to_vec(),
-        other => return crate::renderer::sky_light::radiosity::scene_buffer_bytes(scene, other),
-    })
-}
+/// The sky light's receiver elements, the surface triangles that find them and the
+/// occluder BVH, built from the geometry and uploaded once. Its modes read the transfer
+/// buffer back in tests and clear the radiosity solution for a fresh solve (TRANSFER_SRC,
+/// TRANSFER_DST).
+pub const KEPT: vk::BufferUsageFlags = usage(&[
+    vk::BufferUsageFlags::STORAGE_BUFFER,
+    vk::BufferUsageFlags::TRANSFER_SRC,
+    vk::BufferUsageFlags::TRANSFER_DST,
+]);
+const ELEMENTS: PersistentBuffer = PersistentBuffer {
+    name: "sky-elements",
+    usage: KEPT,
+    contents: |s| bytemuck::cast_slice(&sky_geometry(s).elements.elements).to_vec(),
+};
+const TRIANGLES: PersistentBuffer =
+    PersistentBuffer { name: "sky-triangles", usage: KEPT, contents: |s| bytemuck::cast_slice(&sky_geometry(s).triangles).to_vec() };
+const BVH_NODES: PersistentBuffer =
+    PersistentBuffer { name: "sky-bvh-nodes", usage: KEPT, contents: |s| bytemuck::cast_slice(&sky_geometry(s).bvh.nodes).to_vec() };
+const BVH_TRIANGLES: PersistentBuffer = PersistentBuffer {
+    name: "sky-bvh-triangles",
+    usage: KEPT,
+    contents: |s| bytemuck::cast_slice(&sky_geometry(s).bvh.triangles).to_vec(),
+};
 
 /// Imports the sky light's scene buffers.
 pub fn import(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
     face_normals: ResourceId,
-    imports: &mut Vec<(ResourceId, SceneBuffer)>,
+    imports: &mut Imports,
 ) -> SkyLightIds {
     let sky = crate::renderer::sky_light::twin::sky_geometry(&scene);
     let count = sky.elements.count() as u64;
-    let mut import = |name: &str, which: SceneBuffer, bytes: usize| {
-        let id = g.import_buffer(name, (bytes as u64).max(16));
-        imports.push((id, which));
-        id
-    };
+    let mut import = |buffer: PersistentBuffer, bytes: usize| buffer.import(g, (bytes as u64).max(16), imports);
     SkyLightIds {
-        elements: import(
-            "sky-elements",
-            SceneBuffer::SkyElements,
+        elements: import(ELEMENTS,
             std::mem::size_of_val(sky.elements.elements.as_slice()),
         ),
-        triangles: import("sky-triangles", SceneBuffer::SkyTriangles, std::mem::size_of_val(sky.triangles.as_slice())),
-        bvh_nodes: import("sky-bvh-nodes", SceneBuffer::SkyBvhNodes, std::mem::size_of_val(sky.bvh.nodes.as_slice())),
-        bvh_triangles: import(
-            "sky-bvh-triangles",
-            SceneBuffer::SkyBvhTriangles,
+        triangles: import(TRIANGLES, std::mem::size_of_val(sky.triangles.as_slice())),
+        bvh_nodes: import(BVH_NODES, std::mem::size_of_val(sky.bvh.nodes.as_slice())),
+        bvh_triangles: import(BVH_TRIANGLES,
             std::mem::size_of_val(sky.bvh.triangles.as_slice()),
         ),
-        transfer: import("sky-transfer", SceneBuffer::SkyTransfer, (2 * count * TRANSFER_BYTES_PER_ELEMENT) as usize),
+        transfer: import(occlusion::TRANSFER, (2 * count * TRANSFER_BYTES_PER_ELEMENT) as usize),
         face_normals,
         element_count: count as u32,
         radiosity: scene.file.sky_light.mode.radiosity().then(|| {
             let side_bytes = crate::renderer::sky_light::radiosity::side_buffer_bytes(scene) as usize;
             RadiosityIds {
-                materials: import(
-                    "sky-materials",
-                    SceneBuffer::SkyMaterials,
+                materials: import(radiosity::MATERIALS,
                     std::mem::size_of_val(sky.elements.materials.as_slice()),
                 ),
-                bvh_ids: import("sky-bvh-ids", SceneBuffer::SkyBvhIds, std::mem::size_of_val(sky.bvh.ids.as_slice())),
-                links: import("radiosity-links", SceneBuffer::SkyLinks, crate::renderer::sky_light::radiosity::links_bytes(scene) as usize),
-                element_objects: import(
-                    "sky-element-objects",
-                    SceneBuffer::SkyElementObjects,
+                bvh_ids: import(radiosity::BVH_IDS, std::mem::size_of_val(sky.bvh.ids.as_slice())),
+                links: import(radiosity::LINKS, crate::renderer::sky_light::radiosity::links_bytes(scene) as usize),
+                element_objects: import(radiosity::ELEMENT_OBJECTS,
                     std::mem::size_of_val(sky.elements.objects.as_slice()),
                 ),
                 radiance: [
-                    import("radiosity-b0", SceneBuffer::RadiosityB0, side_bytes),
-                    import("radiosity-b1", SceneBuffer::RadiosityB1, side_bytes),
+                    import(radiosity::B0, side_bytes),
+                    import(radiosity::B1, side_bytes),
                 ],
-                bounce: import("radiosity-bounce", SceneBuffer::RadiosityBounce, side_bytes),
+                bounce: import(radiosity::BOUNCE, side_bytes),
                 rays: scene.file.sky_light.bounce_rays,
             }
         }),

@@ -28,7 +28,10 @@ use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::frame::readback::{self, Readback, ReadbackKind};
 use crate::renderer::sky::NoConstants;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
-use crate::renderer::SceneBuffer;
+use ash::vk;
+
+use crate::renderer::frame::persistent::{usage, Imports, PersistentBuffer};
+use crate::renderer::shadows::volumes::twin::volume_mesh;
 use crate::renderer::shadows::facing;
 use crate::gpu::shaders;
 
@@ -108,18 +111,37 @@ impl VolumeStats {
     }
 }
 
-/// The casters' static buffers (uploaded once with the scene) as bytes.
-pub fn scene_buffer_bytes(mesh: &VolumeMesh, which: SceneBuffer) -> Option<Vec<u8>> {
-    Some(match which {
-        SceneBuffer::VolumePositions => bytemuck::cast_slice(&mesh.positions).to_vec(),
-        SceneBuffer::VolumeTriangles => bytemuck::cast_slice(&mesh.triangles).to_vec(),
-        SceneBuffer::VolumeEdges => bytemuck::cast_slice(&mesh.edges).to_vec(),
-        SceneBuffer::VolumeTriangleEdges => bytemuck::cast_slice(&mesh.triangle_edges).to_vec(),
-        SceneBuffer::VolumeEdgeCaster => bytemuck::cast_slice(&mesh.edge_caster).to_vec(),
-        SceneBuffer::VolumeCasters => bytemuck::cast_slice(&caster_infos(mesh)).to_vec(),
-        _ => return None,
-    })
-}
+/// The casters' static buffers, uploaded once with the scene: the welded positions (also a
+/// vertex buffer for the caps), triangles, edges, each edge's caster, the casters' bounds and
+/// (per-triangle silhouettes) each triangle's edges.
+const STORAGE: vk::BufferUsageFlags = vk::BufferUsageFlags::STORAGE_BUFFER;
+pub const POSITIONS: PersistentBuffer = PersistentBuffer {
+    name: "volume-positions",
+    usage: usage(&[STORAGE, vk::BufferUsageFlags::VERTEX_BUFFER]),
+    contents: |s| bytemuck::cast_slice(&volume_mesh(s).positions).to_vec(),
+};
+pub const TRIANGLES: PersistentBuffer = PersistentBuffer {
+    name: "volume-triangles",
+    usage: STORAGE,
+    contents: |s| bytemuck::cast_slice(&volume_mesh(s).triangles).to_vec(),
+};
+pub const EDGES: PersistentBuffer =
+    PersistentBuffer { name: "volume-edges", usage: STORAGE, contents: |s| bytemuck::cast_slice(&volume_mesh(s).edges).to_vec() };
+pub const TRIANGLE_EDGES: PersistentBuffer = PersistentBuffer {
+    name: "volume-triangle-edges",
+    usage: STORAGE,
+    contents: |s| bytemuck::cast_slice(&volume_mesh(s).triangle_edges).to_vec(),
+};
+pub const EDGE_CASTER: PersistentBuffer = PersistentBuffer {
+    name: "volume-edge-caster",
+    usage: STORAGE,
+    contents: |s| bytemuck::cast_slice(&volume_mesh(s).edge_caster).to_vec(),
+};
+pub const CASTERS: PersistentBuffer = PersistentBuffer {
+    name: "volume-casters",
+    usage: STORAGE,
+    contents: |s| bytemuck::cast_slice(&caster_infos(&volume_mesh(s))).to_vec(),
+};
 
 fn caster_infos(mesh: &VolumeMesh) -> Vec<CasterInfo> {
     mesh.casters
@@ -178,7 +200,7 @@ pub fn add(
     pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     visibility: ResourceId,
-    imports: &mut Vec<(ResourceId, SceneBuffer)>,
+    imports: &mut Imports,
     captures: crate::renderer::Captures,
 ) -> VolumePlan {
     let mesh = crate::renderer::shadows::volumes::twin::volume_mesh(&scene);
@@ -189,18 +211,13 @@ pub fn add(
     let (w, h) = (scene.camera.width, scene.camera.height);
     let per_triangle = scene.file.shadows.silhouette == SilhouetteMethod::PerTriangle;
 
-    let mut import = |name: &str, which: SceneBuffer, bytes: usize| {
-        let id = g.import_buffer(name, bytes as u64);
-        imports.push((id, which));
-        id
-    };
-    let positions = import("volume-positions", SceneBuffer::VolumePositions, mesh.positions.len() * 16);
-    let triangles = import("volume-triangles", SceneBuffer::VolumeTriangles, mesh.triangles.len() * 16);
-    let edges = import("volume-edges", SceneBuffer::VolumeEdges, mesh.edges.len() * 16);
-    let edge_caster = import("volume-edge-caster", SceneBuffer::VolumeEdgeCaster, mesh.edge_caster.len() * 4);
-    let casters = import("volume-casters", SceneBuffer::VolumeCasters, mesh.casters.len() * 48);
-    let triangle_edges = per_triangle
-        .then(|| import("volume-triangle-edges", SceneBuffer::VolumeTriangleEdges, mesh.triangle_edges.len() * 16));
+    let mut import = |buffer: PersistentBuffer, bytes: usize| buffer.import(g, bytes as u64, imports);
+    let positions = import(POSITIONS, mesh.positions.len() * 16);
+    let triangles = import(TRIANGLES, mesh.triangles.len() * 16);
+    let edges = import(EDGES, mesh.edges.len() * 16);
+    let edge_caster = import(EDGE_CASTER, mesh.edge_caster.len() * 4);
+    let casters = import(CASTERS, mesh.casters.len() * 48);
+    let triangle_edges = per_triangle.then(|| import(TRIANGLE_EDGES, mesh.triangle_edges.len() * 16));
 
     let frame_buf = g.import_buffer("volume-frame", std::mem::size_of::<VolumeFrameParams>() as u64);
     let states = g.buffer("caster-states", (mesh.casters.len().max(1) * 16) as u64);

@@ -3,3 +3,15 @@
 //! the CPU twin.
 
 pub mod twin;
+
+use crate::renderer::frame::persistent::{zeros, PersistentBuffer};
+use crate::renderer::sky_light::twin::sky_geometry;
+use crate::renderer::sky_light::{KEPT, TRANSFER_BYTES_PER_ELEMENT};
+
+/// The visible sky's SH transfer per element side, written by `sky-occlusion` and kept while
+/// the geometry stays.
+pub const TRANSFER: PersistentBuffer = PersistentBuffer {
+    name: "sky-transfer",
+    usage: KEPT,
+    contents: |s| zeros(2 * sky_geometry(s).elements.count() as u64 * TRANSFER_BYTES_PER_ELEMENT),
+};

@@ -26,7 +26,9 @@ use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::sky_light::SkyLightIds;
 use crate::gpu::shaders;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
-use crate::renderer::SceneBuffer;
+use crate::renderer::frame::persistent::{zeros, PersistentBuffer};
+use crate::renderer::sky_light::twin::sky_geometry;
+use crate::renderer::sky_light::KEPT;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::description::SkyLightMode;
 use crate::scene::Scene;
@@ -252,17 +254,29 @@ impl RadiosityState {
     }
 }
 
-/// Scene buffers radiosity keeps.
-pub fn scene_buffer_bytes(scene: &Scene, which: SceneBuffer) -> Option<Vec<u8>> {
-    Some(match which {
-        SceneBuffer::SkyLinks => vec![0; links_bytes(scene) as usize],
-        SceneBuffer::RadiosityB0 | SceneBuffer::RadiosityB1 | SceneBuffer::RadiosityBounce => {
-            vec![0; side_buffer_bytes(scene) as usize]
-        }
-        SceneBuffer::SkyElementObjects => bytemuck::cast_slice(&crate::renderer::sky_light::twin::sky_geometry(&scene).elements.objects).to_vec(),
-        _ => return None,
-    })
-}
+/// What radiosity keeps: the elements' materials and objects and the BVH's triangle ids
+/// (uploaded once), the links (written by `radiosity-links`, kept while the geometry stays) and
+/// the solution: the two Jacobi buffers and the bounce, kept across frames.
+pub const MATERIALS: PersistentBuffer = PersistentBuffer {
+    name: "sky-materials",
+    usage: KEPT,
+    contents: |s| bytemuck::cast_slice(&sky_geometry(s).elements.materials).to_vec(),
+};
+pub const BVH_IDS: PersistentBuffer =
+    PersistentBuffer { name: "sky-bvh-ids", usage: KEPT, contents: |s| bytemuck::cast_slice(&sky_geometry(s).bvh.ids).to_vec() };
+pub const ELEMENT_OBJECTS: PersistentBuffer = PersistentBuffer {
+    name: "sky-element-objects",
+    usage: KEPT,
+    contents: |s| bytemuck::cast_slice(&sky_geometry(s).elements.objects).to_vec(),
+};
+pub const LINKS: PersistentBuffer =
+    PersistentBuffer { name: "radiosity-links", usage: KEPT, contents: |s| zeros(links_bytes(s)) };
+pub const B0: PersistentBuffer =
+    PersistentBuffer { name: "radiosity-b0", usage: KEPT, contents: |s| zeros(side_buffer_bytes(s)) };
+pub const B1: PersistentBuffer =
+    PersistentBuffer { name: "radiosity-b1", usage: KEPT, contents: |s| zeros(side_buffer_bytes(s)) };
+pub const BOUNCE: PersistentBuffer =
+    PersistentBuffer { name: "radiosity-bounce", usage: KEPT, contents: |s| zeros(side_buffer_bytes(s)) };
 
 /// Work groups of a 64-wide 1D pass over `sides` sides (as dispatched).
 fn groups(sides: u64) -> u32 {
