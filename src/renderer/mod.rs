@@ -22,7 +22,7 @@ use frame::context::RecordCtx;
 use frame::persistent::{Imports, PersistentBuffer};
 use frame::pipeline_cache::PipelineCache;
 pub use frame::executor::FrameContext;
-use frame::readback::{self, Readback, ReadbackKind};
+use frame::readback::{self, Readback};
 use sky_light::radiosity;
 
 /// The effects this scene calls for, and why the others are left out.
@@ -137,29 +137,29 @@ pub fn build_frame_graph(
     uploads.extend(std::mem::take(&mut sky_outputs.uploads));
     let ldr = lighting::add_tonemap(&mut g, scene, pipes, hdr);
     let mut readbacks = vec![
-        readback::add(&mut g, ReadbackKind::Hdr, hdr),
-        readback::add(&mut g, ReadbackKind::Ldr, ldr),
+        readback::add(&mut g, "hdr", hdr, readback::into(|_, b, _, f| Ok(f.hdr = bytemuck::pod_collect_to_vec(b)))),
+        readback::add(&mut g, "ldr", ldr, readback::into(|_, b, _, f| Ok(f.ldr = bytemuck::pod_collect_to_vec(b)))),
         // 144 bytes: always read back so the frame reports the sky light it used.
-        readback::add_buffer(&mut g, ReadbackKind::SkySh, sky.sh, sky::SH_BYTES),
+        readback::add_buffer(&mut g, "sky-sh", sky.sh, sky::SH_BYTES, sky::read_sh()),
     ];
     readbacks.extend(shadow_plan.readbacks);
     if let (Some((plan, solve)), Some(s)) = (&sky_outputs.radiosity, &sky_light) {
         if let Some(state) = solve.state {
             let bytes = radiosity::state_bytes(scene.file.sky_light.iterations);
-            readbacks.push(readback::add_buffer(&mut g, ReadbackKind::RadiosityState(plan.key), state, bytes));
+            readbacks.push(readback::add_buffer(&mut g, "radiosity-state", state, bytes, radiosity::read_state()).tagged(plan.key));
         }
         if let (Some(flags), true) = (solve.flags, captures.culling_flags) {
             let bytes = (2 * s.element_count as u64 * 4).max(16);
-            readbacks.push(readback::add_buffer(&mut g, ReadbackKind::CullingFlags, flags, bytes));
+            readbacks.push(readback::add_buffer(&mut g, "culling-flags", flags, bytes, radiosity::culling::read_flags()));
         }
     }
     if let (Some(lut), true) = (sky.lut, captures.sky_lut) {
         let bytes = sky::lut_bytes(scene);
-        readbacks.push(readback::add_buffer(&mut g, ReadbackKind::SkyLut, lut, bytes));
+        readbacks.push(readback::add_buffer(&mut g, "sky-lut", lut, bytes, sky::read_lut()));
     }
     if let (Some(s), true) = (&sky_light, captures.sky_transfer) {
         let bytes = 2 * s.element_count as u64 * sky_light::TRANSFER_BYTES_PER_ELEMENT;
-        readbacks.push(readback::add_buffer(&mut g, ReadbackKind::SkyTransfer, s.transfer, bytes.max(16)));
+        readbacks.push(readback::add_buffer(&mut g, "sky-transfer", s.transfer, bytes.max(16), sky_light::occlusion::read_transfer()));
     }
     for &aov in aovs {
         let image = match aov {
@@ -186,7 +186,7 @@ pub fn build_frame_graph(
                 }
             },
         };
-        readbacks.push(readback::add(&mut g, ReadbackKind::Aov(aov), image));
+        readbacks.push(readback::add(&mut g, aov.name(), image, readback::aov(aov)));
     }
     imports.sort_by_key(|(_, b)| b.name);
     let radiosity_plan = sky_outputs.radiosity.map(|(plan, _)| plan);

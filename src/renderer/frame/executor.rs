@@ -9,7 +9,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::renderer::frame::context::{ImageHandle, RecordCtx};
-use crate::renderer::frame::readback::{Readback, ReadbackKind};
+use crate::renderer::frame::readback::Readback;
 use crate::renderer::{build_frame_graph, effect_policy, GpuRenderer};
 use crate::renderer::frame::images::FrameImages;
 use crate::gpu::commands::{begin_label, command_pool_with_buffer, end_label, pipeline_barrier};
@@ -213,11 +213,9 @@ impl GpuRenderer {
         let culled = scene.file.sky_light.mode == crate::scene::description::SkyLightMode::RadiosityCulled;
         let sides = 2 * crate::renderer::sky_light::twin::sky_geometry(&scene).elements.count() as u32;
         for (rb, buffer) in &ctx.readbacks {
-            if let (ReadbackKind::RadiosityState(k), Some(bytes)) = (rb.kind, buffer.mapped()) {
-                if k == key {
-                    let state = crate::renderer::sky_light::radiosity::RadiosityState::parse(bytes, culled, sides);
-                    self.reuse.radiosity.retired(key, ctx.frame_number, &state);
-                }
+            if let (true, Some(bytes)) = (crate::renderer::sky_light::radiosity::is_state(rb, key), buffer.mapped()) {
+                let state = crate::renderer::sky_light::radiosity::RadiosityState::parse(bytes, culled, sides);
+                self.reuse.radiosity.retired(key, ctx.frame_number, &state);
             }
         }
     }
@@ -342,7 +340,7 @@ impl FrameContext {
                 usage: vk::BufferUsageFlags::TRANSFER_DST,
                 location: MemoryLocation::GpuToCpu,
             };
-            let buffer = Buffer::new(&device, &format!("readback {:?}", rb.kind), desc)?;
+            let buffer = Buffer::new(&device, &format!("readback {}", rb.what), desc)?;
             buffers.insert(rb.buffer, buffer.raw);
             self.readbacks.push((rb, buffer));
         }
@@ -462,90 +460,7 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
     };
     for (rb, buffer) in &ctx.readbacks {
         let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;
-        let floats = || -> Vec<f32> { bytemuck::pod_collect_to_vec(bytes) };
-        match rb.kind {
-            ReadbackKind::Hdr => frame.hdr = bytemuck::pod_collect_to_vec(bytes),
-            ReadbackKind::SkyTransfer => frame.sky_transfer = Some(floats()),
-            ReadbackKind::SkyLut => frame.sky_lut = Some(floats()),
-            ReadbackKind::RadiosityState(_) => {
-                let culled = scene.file.sky_light.mode == crate::scene::description::SkyLightMode::RadiosityCulled;
-                let sides = 2 * crate::renderer::sky_light::twin::sky_geometry(&scene).elements.count() as u32;
-                let state = crate::renderer::sky_light::radiosity::RadiosityState::parse(bytes, culled, sides);
-                frame.radiosity = Some(crate::renderer::frame::images::RadiosityReport {
-                    residuals: state.rows.iter().map(|r| r.0).collect(),
-                    totals: state.rows.iter().map(|r| r.1).collect(),
-                    converged: state.converged,
-                    culling: state.culling,
-                });
-            }
-            ReadbackKind::CullingFlags => frame.culling_flags = Some(bytemuck::pod_collect_to_vec(bytes)),
-            ReadbackKind::Ldr => frame.ldr = bytemuck::pod_collect_to_vec(bytes),
-            ReadbackKind::SkySh => {
-                let f = floats();
-                let mut sh = [[0.0; 3]; 9];
-                for (k, c) in sh.iter_mut().enumerate() {
-                    *c = [f[4 * k], f[4 * k + 1], f[4 * k + 2]];
-                }
-                frame.sky_sh = Some(sh);
-            }
-            ReadbackKind::VolumeCounters => {
-                let counters: Vec<u32> = bytemuck::pod_collect_to_vec(bytes);
-                let stats = crate::renderer::shadows::volumes::VolumeStats::from_counters(&counters);
-                if stats.overflowed {
-                    return Err(GpuError::Limit {
-                        what: format!(
-                            "shadow volumes: {} side quads and {} cap triangles this frame",
-                            stats.depth_pass_quads + stats.depth_fail_quads,
-                            stats.near_cap_triangles.max(stats.dark_cap_triangles)
-                        ),
-                        value: (stats.depth_pass_quads + stats.depth_fail_quads) as u64,
-                        limit: 0,
-                        limit_name: "the lists one storage buffer holds (maxStorageBufferRange)",
-                    });
-                }
-                frame.volume_stats = Some(stats);
-            }
-            ReadbackKind::Silhouettes => {
-                let words: Vec<u32> = bytemuck::pod_collect_to_vec(bytes);
-                frame.silhouettes = Some(words.chunks_exact(2).map(|p| (p[0], p[1] as i32)).collect());
-            }
-            ReadbackKind::ShadowDepthAtlas => {
-                let c = frame.shadow_maps.get_or_insert_with(Default::default);
-                c.depth = floats();
-                c.depth_size = (rb.width, rb.height);
-            }
-            ReadbackKind::ShadowMoments => {
-                let c = frame.shadow_maps.get_or_insert_with(Default::default);
-                c.moments = if rb.format == vk::Format::R16G16B16A16_SFLOAT {
-                    let halves: Vec<u16> = bytemuck::pod_collect_to_vec(bytes);
-                    halves
-                        .chunks_exact(4)
-                        .map(|h| std::array::from_fn(|k| crate::renderer::shadows::maps::twin::moments::f16_to_f32(h[k])))
-                        .collect()
-                } else {
-                    floats().chunks_exact(4).map(|v| [v[0], v[1], v[2], v[3]]).collect()
-                };
-                c.moments_size = (rb.width, rb.height);
-            }
-            ReadbackKind::ShadowLayerBounds => {
-                let c = frame.shadow_maps.get_or_insert_with(Default::default);
-                c.layer_bounds = floats().chunks_exact(4).map(|v| [v[0], v[1], v[2], v[3]]).collect();
-            }
-            ReadbackKind::Aov(aov) => {
-                let f = floats();
-                let plane = match aov {
-                    Aov::Depth | Aov::Visibility => f,
-                    Aov::Normal | Aov::Albedo | Aov::Indirect => {
-                        f.chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect()
-                    }
-                };
-                frame.aovs.insert(aov, plane);
-            }
-        }
-    }
-    // The silhouette buffer holds as many records as the counters say were written.
-    if let (Some(s), Some(stats)) = (frame.silhouettes.as_mut(), frame.volume_stats) {
-        s.truncate(stats.silhouettes as usize);
+        (rb.into)(rb, bytes, scene, &mut frame)?;
     }
     Ok(frame)
 }

@@ -1,50 +1,72 @@
 //! Copies of output images into host-visible buffers: ordinary graph passes, so they are
 //! timed and synchronised like any other work.
 
+use std::sync::Arc;
+
 use ash::vk;
 
 use crate::renderer::frame::context::RecordCtx;
 use crate::gpu::memory::{aspect_of, texel_size};
+use crate::gpu::GpuError;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceDesc, ResourceId};
+use crate::renderer::frame::images::FrameImages;
+use crate::scene::{Aov, Scene};
 
-/// What a readback buffer holds once the frame is done.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum ReadbackKind {
-    Hdr,
-    Ldr,
-    Aov(crate::scene::Aov),
-    /// The sky's SH coefficients (9 x vec4).
-    SkySh,
-    /// The shadow volumes' counters.
-    VolumeCounters,
-    /// The shadow volumes' silhouette records (2 x u32 each), for tests.
-    Silhouettes,
-    /// The shadow maps' depth atlas, moments (after any blur) and layer bounds, for tests.
-    ShadowDepthAtlas,
-    ShadowMoments,
-    ShadowLayerBounds,
-    /// The sky occlusion's transfer buffer (9 floats per element and side), for tests.
-    SkyTransfer,
-    /// Radiosity's state (`radiosity::RadiosityState`) of a frame solving for this key.
-    RadiosityState(u64),
-    /// Radiosity caster culling's flags per element side, for tests.
-    CullingFlags,
-    /// The sky-view LUT's texels (vec4 each), for tests.
-    SkyLut,
-}
+/// How a readback's bytes go into the frame's images, given by the technique that asked for
+/// it (the executor only copies and maps). `Readback` gives the shape (width, height, format).
+pub type ReadInto = Arc<dyn Fn(&Readback, &[u8], &Scene, &mut FrameImages) -> Result<(), GpuError> + Send + Sync>;
 
-#[derive(Debug, Clone, Copy)]
+#[derive(Clone)]
 pub struct Readback {
-    pub kind: ReadbackKind,
+    /// What it holds, for messages and debuggers.
+    pub what: &'static str,
+    /// A technique's own tag (radiosity: the solve's key).
+    pub tag: u64,
     /// Bytes of a buffer readback (images: from the format and size).
     pub bytes: u64,
     pub buffer: ResourceId,
     pub format: vk::Format,
     pub width: u32,
     pub height: u32,
+    pub into: ReadInto,
+}
+
+impl std::fmt::Debug for Readback {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Readback({}, {} bytes)", self.what, self.size())
+    }
+}
+
+/// A parser in a `ReadInto`.
+pub fn into(f: impl Fn(&Readback, &[u8], &Scene, &mut FrameImages) -> Result<(), GpuError> + Send + Sync + 'static) -> ReadInto {
+    Arc::new(f)
+}
+
+/// An AOV plane: vec4 texels cut to the AOV's channels.
+pub fn aov(aov: Aov) -> ReadInto {
+    into(move |_, bytes, _, frame| {
+        let f = floats(bytes);
+        let plane = match aov {
+            Aov::Depth | Aov::Visibility => f,
+            Aov::Normal | Aov::Albedo | Aov::Indirect => f.chunks_exact(4).flat_map(|c| [c[0], c[1], c[2]]).collect(),
+        };
+        frame.aovs.insert(aov, plane);
+        Ok(())
+    })
+}
+
+/// The bytes as f32s.
+pub fn floats(bytes: &[u8]) -> Vec<f32> {
+    bytemuck::pod_collect_to_vec(bytes)
 }
 
 impl Readback {
+    /// Tagged with `tag` (a technique tells its readbacks of different frames apart).
+    pub fn tagged(mut self, tag: u64) -> Readback {
+        self.tag = tag;
+        self
+    }
+
     pub fn size(&self) -> u64 {
         if self.bytes > 0 {
             return self.bytes;
@@ -54,7 +76,7 @@ impl Readback {
 }
 
 /// Declares a host buffer for `image`, the pass that fills it, and requests it.
-pub fn add(g: &mut GraphBuilder<RecordCtx>, kind: ReadbackKind, image: ResourceId) -> Readback {
+pub fn add(g: &mut GraphBuilder<RecordCtx>, what: &'static str, image: ResourceId, into: ReadInto) -> Readback {
     let decl = g.resources[image.0 as usize].clone();
     let ResourceDesc::Image { width, height, format } = decl.desc else {
         panic!("readback of a non-image resource {}", decl.name);
@@ -82,11 +104,17 @@ pub fn add(g: &mut GraphBuilder<RecordCtx>, kind: ReadbackKind, image: ResourceI
             };
         });
     g.request(buffer);
-    Readback { kind, bytes: 0, buffer, format, width, height }
+    Readback { what, tag: 0, bytes: 0, buffer, format, width, height, into }
 }
 
 /// Declares a host copy of a device buffer and requests it.
-pub fn add_buffer(g: &mut GraphBuilder<RecordCtx>, kind: ReadbackKind, source: ResourceId, size: u64) -> Readback {
+pub fn add_buffer(
+    g: &mut GraphBuilder<RecordCtx>,
+    what: &'static str,
+    source: ResourceId,
+    size: u64,
+    into: ReadInto,
+) -> Readback {
     let name = g.resources[source.0 as usize].name.clone();
     let buffer = g.import_buffer(&format!("{name}-host"), size);
     g.pass(&format!("readback-{name}"), Effect::Readback)
@@ -98,5 +126,5 @@ pub fn add_buffer(g: &mut GraphBuilder<RecordCtx>, kind: ReadbackKind, source: R
             unsafe { ctx.device.raw.cmd_copy_buffer(ctx.cmd, ctx.buffer(source), ctx.buffer(buffer), &[region]) };
         });
     g.request(buffer);
-    Readback { kind, bytes: size, buffer, format: vk::Format::UNDEFINED, width: 0, height: 0 }
+    Readback { what, tag: 0, bytes: size, buffer, format: vk::Format::UNDEFINED, width: 0, height: 0, into }
 }

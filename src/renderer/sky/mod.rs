@@ -14,6 +14,7 @@ use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::gbuffer::Gbuffer;
 use crate::gpu::shaders;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::frame::readback::{self, ReadInto};
 use crate::renderer::frame::persistent::{usage, zeros, Imports, PersistentBuffer};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::description::SkyLutMode;
@@ -156,6 +157,24 @@ pub fn lut_bytes(scene: &Scene) -> u64 {
 const KEPT: vk::BufferUsageFlags = usage(&[vk::BufferUsageFlags::STORAGE_BUFFER, vk::BufferUsageFlags::TRANSFER_SRC]);
 pub const LUT: PersistentBuffer = PersistentBuffer { name: "sky-lut", usage: KEPT, contents: |s| zeros(lut_bytes(s)) };
 pub const SH: PersistentBuffer = PersistentBuffer { name: "sky-sh", usage: KEPT, contents: |_| zeros(SH_BYTES) };
+
+/// The sky's SH as the frame reports it (9 vec4, RGB used).
+pub fn read_sh() -> ReadInto {
+    readback::into(|_, bytes, _, frame| {
+        let f = readback::floats(bytes);
+        let mut sh = [[0.0; 3]; 9];
+        for (k, c) in sh.iter_mut().enumerate() {
+            *c = [f[4 * k], f[4 * k + 1], f[4 * k + 2]];
+        }
+        frame.sky_sh = Some(sh);
+        Ok(())
+    })
+}
+
+/// The sky-view LUT's texels (tests).
+pub fn read_lut() -> ReadInto {
+    readback::into(|_, bytes, _, frame| Ok(frame.sky_lut = Some(readback::floats(bytes))))
+}
 
 /// What the sky's LUT and SH depend on: the model's parameters (sun, turbidity, model), the
 /// LUT's layout and whether it is used.

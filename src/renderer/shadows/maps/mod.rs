@@ -11,6 +11,7 @@
 //!
 //! The compute filters' CPU twins are in `shadowmap::filter`.
 
+pub mod capture;
 pub mod csm;
 pub mod evsm;
 pub mod frame;
@@ -319,12 +320,12 @@ pub fn add(
     }
     let mut readbacks = Vec::new();
     if captures.shadow_maps {
-        use crate::renderer::frame::readback::{self as rb, ReadbackKind};
-        readbacks.push(rb::add(g, ReadbackKind::ShadowDepthAtlas, atlas));
+        use crate::renderer::frame::readback as rb;
+        readbacks.push(rb::add(g, "shadow-depth-atlas", atlas, capture::depth_atlas()));
         if plan.moments.is_some() {
-            readbacks.push(rb::add(g, ReadbackKind::ShadowMoments, technique_input));
+            readbacks.push(rb::add(g, "shadow-moments", technique_input, capture::moments()));
         }
-        readbacks.push(rb::add_buffer(g, ReadbackKind::ShadowLayerBounds, bounds, 64));
+        readbacks.push(rb::add_buffer(g, "shadow-layer-bounds", bounds, 64, capture::layer_bounds()));
     }
     let name = format!("shadow-{}", plan.technique.name());
     compute_pass::add(

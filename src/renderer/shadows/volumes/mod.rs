@@ -25,7 +25,7 @@ use glam::Vec3;
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::gbuffer::Gbuffer;
-use crate::renderer::frame::readback::{self, Readback, ReadbackKind};
+use crate::renderer::frame::readback::{self, ReadInto, Readback};
 use crate::renderer::sky::NoConstants;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use ash::vk;
@@ -33,7 +33,7 @@ use ash::vk;
 use crate::renderer::frame::persistent::{usage, Imports, PersistentBuffer};
 use crate::renderer::shadows::volumes::twin::volume_mesh;
 use crate::renderer::shadows::facing;
-use crate::gpu::shaders;
+use crate::gpu::{shaders, GpuError};
 
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::{Scene, SilhouetteMethod};
@@ -162,6 +162,47 @@ pub fn capacities(mesh: &VolumeMesh, max_storage_range: u64) -> (u32, u32) {
     let quads = quads.min(max_storage_range / QUAD_BYTES).max(1);
     let caps = (mesh.triangles.len() as u64).min(max_storage_range / 12).max(1);
     (quads as u32, caps as u32)
+}
+
+/// The counters as `VolumeStats`; lists that overflowed their buffers fail the frame.
+fn read_counters() -> ReadInto {
+    readback::into(|_, bytes, _, frame| {
+        let counters: Vec<u32> = bytemuck::pod_collect_to_vec(bytes);
+        let stats = VolumeStats::from_counters(&counters);
+        if stats.overflowed {
+            return Err(GpuError::Limit {
+                what: format!(
+                    "shadow volumes: {} side quads and {} cap triangles this frame",
+                    stats.depth_pass_quads + stats.depth_fail_quads,
+                    stats.near_cap_triangles.max(stats.dark_cap_triangles)
+                ),
+                value: (stats.depth_pass_quads + stats.depth_fail_quads) as u64,
+                limit: 0,
+                limit_name: "the lists one storage buffer holds (maxStorageBufferRange)",
+            });
+        }
+        frame.volume_stats = Some(stats);
+        keep_written_silhouettes(frame);
+        Ok(())
+    })
+}
+
+/// The silhouette records (edge, multiplicity) in the GPU's append order (tests).
+fn read_silhouettes() -> ReadInto {
+    readback::into(|_, bytes, _, frame| {
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(bytes);
+        frame.silhouettes = Some(words.chunks_exact(2).map(|p| (p[0], p[1] as i32)).collect());
+        keep_written_silhouettes(frame);
+        Ok(())
+    })
+}
+
+/// The silhouette buffer holds as many records as the counters say were written (whichever
+/// of the two readbacks is read last cuts it).
+fn keep_written_silhouettes(frame: &mut crate::renderer::frame::images::FrameImages) {
+    if let (Some(s), Some(stats)) = (frame.silhouettes.as_mut(), frame.volume_stats) {
+        s.truncate(stats.silhouettes as usize);
+    }
 }
 
 /// This frame's parameters for the GPU and the same for the CPU twin.
@@ -369,10 +410,10 @@ pub fn add(
         resolve,
         Dispatch::Grid(w, h),
     );
-    let mut readbacks = vec![readback::add_buffer(g, ReadbackKind::VolumeCounters, counters, COUNTER_BYTES)];
+    let mut readbacks = vec![readback::add_buffer(g, "volume-counters", counters, COUNTER_BYTES, read_counters())];
     if captures.silhouettes {
         let bytes = (mesh.edges.len().max(1) * 8) as u64;
-        readbacks.push(readback::add_buffer(g, ReadbackKind::Silhouettes, silhouettes, bytes));
+        readbacks.push(readback::add_buffer(g, "silhouettes", silhouettes, bytes, read_silhouettes()));
     }
     VolumePlan { upload: (frame_buf, bytemuck::bytes_of(&params).to_vec()), readbacks }
 }

@@ -5,6 +5,7 @@
 pub mod twin;
 
 use crate::renderer::frame::persistent::{zeros, PersistentBuffer};
+use crate::renderer::frame::readback::{self, ReadInto};
 use crate::renderer::sky_light::twin::sky_geometry;
 use crate::renderer::sky_light::{KEPT, TRANSFER_BYTES_PER_ELEMENT};
 
@@ -15,3 +16,8 @@ pub const TRANSFER: PersistentBuffer = PersistentBuffer {
     usage: KEPT,
     contents: |s| zeros(2 * sky_geometry(s).elements.count() as u64 * TRANSFER_BYTES_PER_ELEMENT),
 };
+
+/// The transfers as floats, 9 per element side (tests hold them to the twin's).
+pub fn read_transfer() -> ReadInto {
+    readback::into(|_, bytes, _, frame| Ok(frame.sky_transfer = Some(readback::floats(bytes))))
+}

@@ -27,6 +27,7 @@ use crate::renderer::sky_light::SkyLightIds;
 use crate::gpu::shaders;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::persistent::{zeros, PersistentBuffer};
+use crate::renderer::frame::readback::{self, ReadInto, Readback};
 use crate::renderer::sky_light::twin::sky_geometry;
 use crate::renderer::sky_light::KEPT;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
@@ -252,6 +253,29 @@ impl RadiosityState {
             rows,
         }
     }
+}
+
+/// The solve's state as the frame reports it: residuals and totals per iteration, whether it
+/// converged, and caster culling's counts.
+pub fn read_state() -> ReadInto {
+    readback::into(|_, bytes, scene, frame| {
+        let culled = scene.file.sky_light.mode == SkyLightMode::RadiosityCulled;
+        let sides = 2 * sky_geometry(scene).elements.count() as u32;
+        let state = RadiosityState::parse(bytes, culled, sides);
+        frame.radiosity = Some(crate::renderer::frame::images::RadiosityReport {
+            residuals: state.rows.iter().map(|r| r.0).collect(),
+            totals: state.rows.iter().map(|r| r.1).collect(),
+            converged: state.converged,
+            culling: state.culling,
+        });
+        Ok(())
+    })
+}
+
+/// Whether `rb` is the state readback of the solve `key` (the renderer takes it into the
+/// solve's progress when its frame retires).
+pub fn is_state(rb: &Readback, key: u64) -> bool {
+    rb.what == "radiosity-state" && rb.tag == key
 }
 
 /// What radiosity keeps: the elements' materials and objects and the BVH's triangle ids

@@ -11,6 +11,7 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::readback::{self, ReadInto};
 use crate::renderer::sky_light::radiosity::RadiosityIds;
 use crate::renderer::sky_light::SkyLightIds;
 use crate::gpu::shaders;
@@ -69,6 +70,11 @@ pub struct CulledList {
     pub args: ResourceId,
     /// The flags per side (tests read them back).
     pub flags: ResourceId,
+}
+
+/// Caster culling's flags per element side (tests).
+pub fn read_flags() -> ReadInto {
+    readback::into(|_, bytes, _, frame| Ok(frame.culling_flags = Some(bytemuck::pod_collect_to_vec(bytes))))
 }
 
 pub fn add(
