@@ -1,5 +1,5 @@
 //! Entry points for the fuzz targets in `fuzz/` and for the test that replays their corpus on
-//! stable Rust (`tests/fuzz_corpus.rs`). Each takes arbitrary bytes and must return, never
+//! stable Rust (`tests/cli/fuzz_corpus.rs`). Each takes arbitrary bytes and must return, never
 //! panic: an `Err` is a correct answer to a bad input. Nothing here touches the disk.
 
 use std::path::Path;

@@ -28,7 +28,7 @@ pub enum SunSampling {
 }
 
 /// Strata per side for `--sun disc`: 16 x 16 = 256 rays. Stratified, the estimate of a
-/// straight penumbra edge has a standard error near 0.5 / 256^(3/4) = 0.008; `tests/shadow_truth.rs`
+/// straight penumbra edge has a standard error near 0.5 / 256^(3/4) = 0.008; `tests/shadows/truth.rs`
 /// measures the RMS difference between two seeds over a penumbra (0.008, so 0.006 per
 /// estimate) and holds it below 0.02: far below the 0.5 threshold and the 5% tolerances the
 /// shadow tests use.

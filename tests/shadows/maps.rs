@@ -3,6 +3,7 @@
 //! with the point-sun truth (hard techniques, >= 97% of pixels) or the disc-sun truth (soft
 //! ones, >= 95%).
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use common::shadows::{agreement, dump};

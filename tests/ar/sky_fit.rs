@@ -2,6 +2,7 @@
 //! a white balance of its own: the fit recovers the turbidity, the exposure and the white
 //! balance (lavapipe, full validation).
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use daylit::ar::pose::Pose;

@@ -2,6 +2,7 @@
 //! Ctrl-C during a bench), memory stays flat over many frames, sizes beyond the device's limits
 //! are refused before anything is submitted, and an interrupted write never leaves a torn file.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use std::io::Read;

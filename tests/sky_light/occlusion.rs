@@ -1,6 +1,7 @@
 //! Sky light on the objects: sky occlusion against the path-traced truth, its CPU twin's
 //! conventions, and the hard cases.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use common::cases::{cuboid, open_box, Case, Object};

@@ -1,6 +1,7 @@
 //! The CPU twin's shadow truth: its conventions, the disc sun's noise, and when the frame graph
 //! leaves shadow passes out (with the reason `--explain` prints).
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use common::cases::{cuboid, Case, Object};

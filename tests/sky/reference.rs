@@ -1,6 +1,7 @@
 //! Sky models against independent implementations (tests/data/reference/sky), and a dense sweep
 //! of what the renderer uses.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use daylit::sky::hosek::HosekSky;

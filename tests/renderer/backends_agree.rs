@@ -2,6 +2,7 @@
 //! on silhouette and crease pixels, where the rasteriser's tie-breaking and the ray caster's
 //! f32 triangle tests may pick different triangles.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use daylit::cpu::CpuRenderer;

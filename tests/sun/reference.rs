@@ -1,6 +1,7 @@
 //! Sun positions and events against NREL SPA values computed by an independent implementation
 //! (pvlib 0.16.1; see tests/data/reference/README.md).
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use chrono::{DateTime, NaiveDate, Utc};

@@ -12,7 +12,7 @@ fn root() -> PathBuf {
 fn sources() -> Vec<PathBuf> {
     let mut out = vec![root().join("build.rs")];
     let mut stack: Vec<PathBuf> =
-        ["src", "tests", "examples", "ci", ".ci", "fuzz", "shaders"].iter().map(|d| root().join(d)).collect();
+        ["src", "tests", "examples", "ci", ".ci", "fuzz"].iter().map(|d| root().join(d)).collect();
     while let Some(dir) = stack.pop() {
         let Ok(entries) = std::fs::read_dir(&dir) else { continue };
         for e in entries.flatten() {

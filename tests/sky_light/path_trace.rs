@@ -2,6 +2,7 @@
 //! deterministic for a seed, honest about its own noise, unbiased under Russian roulette, and
 //! bounded by its sources when nothing absorbs.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use common::cases::{cuboid, open_box, Case, Object};

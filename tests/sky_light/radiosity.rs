@@ -2,6 +2,7 @@
 //! solve spread over frames and reused once converged, a warm restart after the sun moves,
 //! and dispatches spread over y. Every GPU run is under validation with zero messages.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use daylit::cpu::CpuRenderer;

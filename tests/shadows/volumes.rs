@@ -3,6 +3,7 @@
 //! edge in the truth, and the GPU's silhouette records identical to the CPU twin's (per edge
 //! and per triangle).
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use common::cases::{cuboid, fin, open_box, sheet, soup_box, Case, Object};

@@ -6,6 +6,7 @@
 //! shadow points (within 2°). A proxy of the real box takes the virtual shadows and hides
 //! the virtual objects behind it.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use daylit::ar::composite::{composite_frame, ExposureMode, PixelKind};

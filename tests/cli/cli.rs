@@ -1,5 +1,6 @@
 //! The `daylit` binary as a user runs it.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use std::process::Command;

@@ -1,6 +1,7 @@
 //! The GPU renderer on lavapipe under full validation: several frames in flight, per-pass
 //! timestamps, the sun below the horizon, and staging transfers.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use ash::vk;

@@ -1,6 +1,7 @@
 //! The shadow-map family on the hard cases, each under validation with no NaN or Inf in any
 //! AOV, with the agreement each case states against the CPU truth.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use common::cases::{cuboid, open_box, sheet, Case, Object};

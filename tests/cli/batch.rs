@@ -1,5 +1,6 @@
 //! The command-line contracts of `daylit sun`, `daylit sun events` and `daylit sky`.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use std::process::Command;
