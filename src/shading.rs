@@ -1,5 +1,5 @@
 //! The shading model, written once in Rust for the CPU twin and mirrored line for line in
-//! `shaders/include/shading.glsl` for the GPU. Keep the two in step: the backend agreement test
+//! `src/renderer/glsl/shading.glsl` for the GPU. Keep the two in step: the backend agreement test
 //! compares them pixel by pixel.
 
 use glam::Vec3;

@@ -11,7 +11,7 @@
 //! (x and y from 0 to 1 inclusive), so bilinear interpolation never leaves the grid. A view
 //! below the horizon takes the horizon's value, as the model does.
 //!
-//! `shaders/include/sky_lut.glsl` (lookup) and `shaders/sky_lut.comp` (build) mirror this.
+//! `src/renderer/sky/sky_lut.glsl` (lookup) and `src/renderer/sky/lut.comp` (build) mirror this.
 
 use glam::{DVec3, Vec3};
 

@@ -1,6 +1,6 @@
 //! Order-2 (9-coefficient) real spherical harmonics: projection of the sky's radiance and the
 //! irradiance it gives a surface (Ramamoorthi & Hanrahan 2001). The GPU pass
-//! `shaders/sky_sh.comp` does the same projection over the same sample grid.
+//! `src/renderer/sky/sh.comp` does the same projection over the same sample grid.
 
 use glam::DVec3;
 

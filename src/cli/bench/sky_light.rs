@@ -166,7 +166,7 @@ struct Row {
     memory_bytes: u64,
     /// The still frame: everything from nothing to the converged solve.
     first_frame_ms: f64,
-    /// Its parts: culling's masks (`rcc-*`) and the solve (gathers and residual sums).
+    /// Its parts: culling's masks (`radiosity-culling-*`) and the solve (gathers and residual sums).
     mask_ms: f64,
     solve_ms: f64,
     iterations: usize,
@@ -235,7 +235,7 @@ fn indirect_error(image: &FrameImages, truth: &Truth) -> f64 {
 
 /// The sky light's GPU passes (effects sky light and sky occlusion, by name).
 fn is_sky_light_pass(name: &str) -> bool {
-    ["sky-occlusion", "sky-element-irradiance", "ambient-", "radiosity-", "rcc-", "indirect-none"]
+    ["sky-occlusion", "sky-element-irradiance", "ambient-", "radiosity-", "indirect-none"]
         .iter()
         .any(|p| name.starts_with(p))
 }
@@ -305,7 +305,7 @@ fn measure(base: &Scene, name: &str, config: &Config, truth: &Truth, args: &Benc
         },
         memory_bytes: memory(&scene),
         first_frame_ms: sum(first.gpu_ms_per_frame_where(is_sky_light_pass)),
-        mask_ms: sum(first.gpu_ms_per_frame_where(|n| n.starts_with("rcc-"))),
+        mask_ms: sum(first.gpu_ms_per_frame_where(|n| n.starts_with("radiosity-culling-"))),
         solve_ms: sum(
             first.gpu_ms_per_frame_where(|n| n.starts_with("radiosity-gather") || n.starts_with("radiosity-residual"))
         ),
@@ -362,7 +362,7 @@ fn write(args: &BenchSkyLightArgs, rows: &[Row], noise: &[(String, f64)], skippe
         "scene,config,mode,elements,memory_bytes,first_frame_ms,mask_ms,solve_ms,iterations,frame_ms,receivers,senders,gathered,culled_fraction,relative_error,rmse,flip_mean,indirect_error,pareto\n",
     );
     let mut md = format!(
-        "# daylit bench sky-light\n\n{}x{}. GPU ms: the sky-light passes' timestamps (effects sky light and sky occlusion). Still frame (to convergence): a fresh renderer's first frame, with the geometry-only precomputations (occlusion transfers, radiosity links), culling's masks and the solve to its tolerance; of it, mask ms (the `rcc-*` passes) and solve ms (gathers and residual sums). Frame: median of {} later frames with nothing changed (a converged solve is reused). Culled: the fraction of element sides that do not gather; every side has the same number of links, so it is also the fraction of form factors skipped. Truth: the CPU path tracer, every bounce, {} samples per pixel (relative noise {}). Errors over the pixels that see a surface: mean relative error and RMSE of HDR luminance, LDR-FLIP; indirect: mean |indirect AOV - truth's bounce| over the truth's mean.\n",
+        "# daylit bench sky-light\n\n{}x{}. GPU ms: the sky-light passes' timestamps (effects sky light and sky occlusion). Still frame (to convergence): a fresh renderer's first frame, with the geometry-only precomputations (occlusion transfers, radiosity links), culling's masks and the solve to its tolerance; of it, mask ms (the `radiosity-culling-*` passes) and solve ms (gathers and residual sums). Frame: median of {} later frames with nothing changed (a converged solve is reused). Culled: the fraction of element sides that do not gather; every side has the same number of links, so it is also the fraction of form factors skipped. Truth: the CPU path tracer, every bounce, {} samples per pixel (relative noise {}). Errors over the pixels that see a surface: mean relative error and RMSE of HDR luminance, LDR-FLIP; indirect: mean |indirect AOV - truth's bounce| over the truth's mean.\n",
         args.width,
         args.height,
         args.frames,

@@ -17,7 +17,7 @@ pub enum Dispatch {
     /// One invocation per pixel of a `width` x `height` image.
     Grid(u32, u32),
     /// `n` invocations of a 1D shader; past 65535 groups in x the groups spread over y and
-    /// the shader rebuilds the index (`linear_invocation` in `shaders/include/dispatch.glsl`).
+    /// the shader rebuilds the index (`linear_invocation` in `src/renderer/glsl/dispatch.glsl`).
     Linear(u64),
     /// Group counts read from a buffer the GPU wrote (`VkDispatchIndirectCommand` at offset 0).
     Indirect(ResourceId),

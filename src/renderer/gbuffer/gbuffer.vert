@@ -15,7 +15,7 @@ void main() {
     world_position = in_position;
     world_normal = in_normal;
     albedo = in_albedo;
-    // Shadow-volume caps are the same triangles drawn again by shaders/shadows/volume.vert with
+    // Shadow-volume caps are the same triangles drawn again by src/renderer/shadows/volumes/caps.vert with
     // this same `precise` expression, so both draws compute bit-identical depths and a cap never
     // fights the surface it lies on.
     precise vec4 clip = pc.view_projection * vec4(in_position, 1.0);

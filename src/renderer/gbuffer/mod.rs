@@ -16,7 +16,7 @@ use crate::scene::Vertex;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 
-/// Mirrors `shaders/include/gbuffer_constants.glsl`.
+/// Mirrors `src/renderer/gbuffer/gbuffer_constants.glsl`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GbufferConstants {

@@ -16,7 +16,7 @@ use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 
 
-/// Mirrors the push constants of `shaders/ambient_light.comp`.
+/// Mirrors the push constants of `src/renderer/lighting/ambient_light.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct AmbientLightConstants {
@@ -26,7 +26,7 @@ pub struct AmbientLightConstants {
     pub size: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/sun_shading.comp`.
+/// Mirrors the push constants of `src/renderer/lighting/sun_shading.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct SunShadingConstants {
@@ -37,14 +37,14 @@ pub struct SunShadingConstants {
     pub size: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/clear_image.comp`.
+/// Mirrors the push constants of `src/renderer/frame/clear_image.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct ClearImageConstants {
     pub size: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/tonemap.comp`.
+/// Mirrors the push constants of `src/renderer/lighting/tonemap.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct TonemapConstants {

@@ -14,7 +14,7 @@ use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 
-/// Mirrors the push constants of `shaders/shadows/visibility_facing.comp`.
+/// Mirrors the push constants of `src/renderer/shadows/visibility_facing.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct VisibilityFacingConstants {

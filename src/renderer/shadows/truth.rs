@@ -34,7 +34,7 @@ pub enum SunSampling {
 /// shadow tests use.
 pub const DISC_STRATA: u32 = 16;
 
-/// The sun-facing test; mirrors `facing_visibility` in `shaders/include/facing.glsl` operation
+/// The sun-facing test; mirrors `facing_visibility` in `src/renderer/shadows/facing.glsl` operation
 /// for operation so both backends take the same branch on the same f32 inputs.
 pub fn facing_visibility(hit: bool, geometric_normal: Vec3, to_sun: Vec3, sun_up: bool) -> f32 {
     if !hit {

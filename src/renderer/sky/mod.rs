@@ -22,7 +22,7 @@ use crate::scene::Scene;
 use crate::sky::hosek::{self, SOLAR_RGB_SCALE};
 use crate::sky::model::{Evaluator, Sky, HOSEK_TO_KCD, NIGHT};
 
-/// Mirrors `SkyParams` in `shaders/include/sky.glsl`.
+/// Mirrors `SkyParams` in `src/renderer/sky/sky.glsl`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct SkyParams {
@@ -39,7 +39,7 @@ pub struct SkyParams {
     pub lut: [f32; 4],
 }
 
-/// Mirrors `shaders/include/view_constants.glsl`.
+/// Mirrors `src/renderer/sky/view_constants.glsl`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct ViewConstants {
@@ -266,5 +266,5 @@ pub fn add(
     (ids, params)
 }
 
-/// `shaders/sky_sh.comp` runs one workgroup of this many invocations.
+/// `src/renderer/sky/sh.comp` runs one workgroup of this many invocations.
 pub const SH_THREADS: u32 = 128;

@@ -27,7 +27,7 @@ use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 use crate::renderer::sky_light::occlusion::twin::COEFFICIENTS;
 
-/// Mirrors the push constants of `shaders/sky_light/occlusion.comp`.
+/// Mirrors the push constants of `src/renderer/sky_light/occlusion/occlusion.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct SkyOcclusionConstants {
@@ -38,7 +38,7 @@ pub struct SkyOcclusionConstants {
     pub counts: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/sky_light/element_irradiance.comp`.
+/// Mirrors the push constants of `src/renderer/sky_light/occlusion/element_irradiance.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct ElementIrradianceConstants {
@@ -46,7 +46,7 @@ pub struct ElementIrradianceConstants {
     pub counts: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/include/ambient_elements.glsl`.
+/// Mirrors the push constants of `src/renderer/sky_light/ambient.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct AmbientElementsConstants {

@@ -1,5 +1,5 @@
 //! The per-frame parameters every shadow-map pass reads (`MapFrame` in
-//! `shaders/include/shadowmap.glsl`), built from the fitted frusta, the scene's settings and the
+//! `src/renderer/shadows/maps/shadowmap.glsl`), built from the fitted frusta, the scene's settings and the
 //! camera.
 
 use bytemuck::{Pod, Zeroable};

@@ -111,7 +111,7 @@ impl Plan {
     }
 }
 
-/// Push constants of the depth pass (`shaders/shadows/maps/depth.vert`).
+/// Push constants of the depth pass (`src/renderer/shadows/maps/depth.vert`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct ShadowDepthConstants {

@@ -32,7 +32,7 @@ use crate::scene::shadow_settings::SoftProjection;
 use crate::scene::{Scene, ShadowTechnique, Vertex};
 use crate::renderer::shadows::maps::twin::kernels::{geometric_rings, uniform_disc};
 
-/// Mirrors the push constants of `shaders/shadows/projection.vert`.
+/// Mirrors the push constants of `src/renderer/shadows/projection/projection.vert`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct ProjectionConstants {
@@ -42,7 +42,7 @@ pub struct ProjectionConstants {
     pub weight: [f32; 4],
 }
 
-/// Mirrors the push constants of `shaders/shadows/projection_resolve.comp`.
+/// Mirrors the push constants of `src/renderer/shadows/projection/resolve.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct ProjectionResolveConstants {

@@ -39,7 +39,7 @@ use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::{Scene, SilhouetteMethod};
 use crate::renderer::shadows::volumes::twin::{classify, CasterMode, FrameVolumes, VolumeMesh};
 
-/// Mirrors `VolumeFrame` in `shaders/include/volumes.glsl`.
+/// Mirrors `VolumeFrame` in `src/renderer/shadows/volumes/volumes.glsl`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct VolumeFrameParams {
@@ -57,7 +57,7 @@ pub struct VolumeFrameParams {
     pub capacity: [u32; 4],
 }
 
-/// Mirrors `Caster` in `shaders/include/volumes.glsl`.
+/// Mirrors `Caster` in `src/renderer/shadows/volumes/volumes.glsl`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct CasterInfo {
@@ -67,7 +67,7 @@ pub struct CasterInfo {
     pub info: [u32; 4],
 }
 
-/// The frame's counters, as `shaders/include/volumes.glsl` numbers them.
+/// The frame's counters, as `src/renderer/shadows/volumes/volumes.glsl` numbers them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Counter {
     Silhouettes = 0,

@@ -20,7 +20,7 @@ use crate::renderer::gbuffer;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 
-/// Mirrors the push constants of `shaders/shadows/volume_resolve.comp`.
+/// Mirrors the push constants of `src/renderer/shadows/volumes/resolve.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct VolumeResolveConstants {
@@ -28,14 +28,14 @@ pub struct VolumeResolveConstants {
     pub size: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/shadows/volume_sides.vert`.
+/// Mirrors the push constants of `src/renderer/shadows/volumes/sides.vert`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct VolumeSidesConstants {
     pub view_projection: [[f32; 4]; 4],
 }
 
-/// Mirrors the push constants of `shaders/shadows/volume_caps.vert`.
+/// Mirrors the push constants of `src/renderer/shadows/volumes/caps.vert`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct VolumeCapsConstants {

@@ -12,7 +12,7 @@
 //!
 //!   T_k ≈ Â_l Y_k(n) - (π / N) Σ_{blocked j} Y_k(ω_j),   ω_j cosine-distributed about n.
 //!
-//! `shaders/sky_light/occlusion.comp` is the GPU twin and mirrors `ray_direction` and
+//! `src/renderer/sky_light/occlusion/occlusion.comp` is the GPU twin and mirrors `ray_direction` and
 //! `transfer` here line for line (f32 throughout).
 
 use glam::{DVec3, Vec3};
@@ -138,7 +138,7 @@ pub fn transfers(occluder: &impl Occluder, elements: &[SkyElement], rays: u32, f
 }
 
 /// E = max(Σ T_k L_k, 0) per channel, from the sky's SH (east-north-up). Mirrors
-/// `shaders/sky_light/vertex_irradiance.comp`.
+/// `src/renderer/sky_light/occlusion/element_irradiance.comp`.
 pub fn irradiance(t: &[f32; 9], sky_sh: &[DVec3; 9]) -> Vec3 {
     let mut e = Vec3::ZERO;
     for k in 0..COEFFICIENTS {

@@ -46,7 +46,7 @@ pub struct RadiosityIds {
     pub rays: u32,
 }
 
-/// Mirrors the push constants of `shaders/sky_light/radiosity_links.comp`.
+/// Mirrors the push constants of `src/renderer/sky_light/radiosity/links.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct RadiosityLinksConstants {
@@ -54,7 +54,7 @@ pub struct RadiosityLinksConstants {
     pub counts: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/sky_light/radiosity_sources.comp`.
+/// Mirrors the push constants of `src/renderer/sky_light/radiosity/sources.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct RadiositySourcesConstants {
@@ -66,7 +66,7 @@ pub struct RadiositySourcesConstants {
     pub counts: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/include/radiosity_gather.glsl`.
+/// Mirrors the push constants of `src/renderer/sky_light/radiosity/gather.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct RadiosityGatherConstants {
@@ -74,7 +74,7 @@ pub struct RadiosityGatherConstants {
     pub counts: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/sky_light/radiosity_residual.comp`.
+/// Mirrors the push constants of `src/renderer/sky_light/radiosity/residual.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct RadiosityResidualConstants {

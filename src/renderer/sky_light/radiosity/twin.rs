@@ -7,7 +7,7 @@
 //! with S_k the element's direct light (the sun through its shadow ray, the occluded sky) and
 //! B(hit) interpolated over the hit's element cell. B and G are radiances in the renderer's
 //! unit. With ρ ≤ 1 and some rays escaping, the iteration contracts: the residual Σ|ΔB| falls
-//! geometrically and B stays below the sources'. `shaders/sky_light/radiosity_*.comp` are
+//! geometrically and B stays below the sources'. `src/renderer/sky_light/radiosity/*.comp` are
 //! the GPU twins and mirror `links`, `sources` and `gather` (f32 throughout).
 
 use glam::Vec3;

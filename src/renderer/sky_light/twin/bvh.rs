@@ -1,5 +1,5 @@
 //! A flat binary BVH over the scene's triangles that a compute shader and the CPU twin
-//! traverse the same way (`shaders/include/bvh.glsl` mirrors `Bvh::occluded`), so that sky
+//! traverse the same way (`src/renderer/sky_light/bvh.glsl` mirrors `Bvh::occluded`), so that sky
 //! occlusion computed on either agrees ray for ray. The CPU twin's own wide BVH (obvhs) is
 //! faster on the CPU but has no GPU counterpart.
 //!
@@ -10,7 +10,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
-/// Mirrors `BvhNode` in `shaders/include/bvh.glsl` (std430: 32 bytes).
+/// Mirrors `BvhNode` in `src/renderer/sky_light/bvh.glsl` (std430: 32 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
 pub struct BvhNode {

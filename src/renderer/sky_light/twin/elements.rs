@@ -26,7 +26,7 @@ const INSET: f32 = 1e-3;
 /// Most elements (one side); a finer request coarsens the patch size until it fits.
 pub const MAX_ELEMENTS: usize = 1 << 21;
 
-/// Mirrors `SkyElement` in `shaders/include/sky_elements.glsl`: position (w: the ray origin's
+/// Mirrors `SkyElement` in `src/renderer/sky_light/sky_elements.glsl`: position (w: the ray origin's
 /// offset along the normal) and unit normal, front side.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
@@ -77,7 +77,7 @@ pub fn element_of(i: u32, j: u32, grid: TriangleGrid, corners: [u32; 3]) -> u32 
 }
 
 /// The three elements of the grid cell holding barycentrics (u, v) (weights of corners 1 and
-/// 2) and their weights. Mirrors `sky_cell` in `shaders/include/sky_elements.glsl`.
+/// 2) and their weights. Mirrors `sky_cell` in `src/renderer/sky_light/sky_elements.glsl`.
 pub fn cell(u: f32, v: f32, grid: TriangleGrid, corners: [u32; 3]) -> ([u32; 3], [f32; 3]) {
     let n = grid.steps as f32;
     let (s, r) = (u.clamp(0.0, 1.0) * n, v.clamp(0.0, 1.0) * n);

@@ -41,7 +41,7 @@ pub fn occluder_bvh(g: &SceneGeometry) -> Bvh {
 
 /// Per triangle, what the G-buffer and the ambient pass need to find a pixel's elements:
 /// the corners' positions and vertex indices, and the grid. Mirrors `SkyTriangle` in
-/// `shaders/include/sky_triangle.glsl`.
+/// `src/renderer/glsl/sky_triangle.glsl`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SkyTriangle {

@@ -1,5 +1,5 @@
-//! CPU twins of the shadow maps' compute filters (`shaders/include/maps/moments_gen.glsl`,
-//! `blur.glsl`, `shaders/shadows/maps/layer_bounds.comp`), on an atlas of `tiles` square tiles
+//! CPU twins of the shadow maps' compute filters (`src/renderer/shadows/maps/moments_gen.comp`,
+//! `blur.glsl`, `src/renderer/shadows/maps/layer_bounds.comp`), on an atlas of `tiles` square tiles
 //! side by side (cascades in x; layers stacked in y for moments). The operations run in the
 //! shaders' order, so the results agree to f32 rounding.
 

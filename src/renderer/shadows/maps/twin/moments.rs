@@ -1,5 +1,5 @@
 //! The math of filterable shadow maps, written once in Rust and mirrored in
-//! `shaders/include/moments.glsl`: VSM's Chebyshev bound with a minimum variance and
+//! `src/renderer/shadows/maps/moments.glsl`: VSM's Chebyshev bound with a minimum variance and
 //! light-bleeding reduction, EVSM's exponential warps with exponents clamped to what the
 //! storage format can hold, and MSM's four-moment Hamburger reconstruction with moment bias.
 //! The functions take f32 as the shaders do; `f16_round` emulates half-float storage so the
@@ -113,7 +113,7 @@ pub fn msm_moments(d: f32) -> [f32; 4] {
 /// fraction at depth `z` is bounded below by the smallest shadow intensity any distribution
 /// with the moments `b` allows. The moments are first biased towards (0.5, 0.5, 0.5, 0.5) by
 /// `alpha`, which keeps the Hankel matrix positive definite (and absorbs quantisation).
-/// Mirrors `msm_hamburger` in `shaders/include/moments.glsl`.
+/// Mirrors `msm_hamburger` in `src/renderer/shadows/maps/moments.glsl`.
 pub fn msm_hamburger(moments: [f32; 4], z: f32, alpha: f32) -> f32 {
     let b: [f32; 4] = std::array::from_fn(|k| moments[k] * (1.0 - alpha) + 0.5 * alpha);
     // Cholesky factorisation of the Hankel matrix [[1, b0, b1], [b0, b1, b2], [b1, b2, b3]].

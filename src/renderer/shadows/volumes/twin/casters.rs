@@ -1,5 +1,5 @@
 //! Which casters need a shadow volume this frame, and how each is counted: the CPU twin of
-//! `shaders/shadows/volume_cull.comp`, and what `--explain` prints per caster.
+//! `src/renderer/shadows/volumes/cull.comp`, and what `--explain` prints per caster.
 //!
 //! A caster's volume is its bounding box swept away from the sun. It is culled when that swept
 //! box misses the view frustum or the box of the receivers in view (nothing it could shadow is

@@ -1,4 +1,4 @@
-//! Silhouette extraction, the CPU twin of `shaders/shadows/silhouette_*.comp`, in both forms the
+//! Silhouette extraction, the CPU twin of `src/renderer/shadows/volumes/silhouette_*.comp`, in both forms the
 //! seed research compares:
 //! - per edge (extended edges): each record classifies its own triangles from their opposite
 //!   vertices and sums the signed multiplicity m = Σ w·F (w: +1 if the triangle runs a -> b,
@@ -25,7 +25,7 @@ pub struct Silhouette {
 
 /// +1 if triangle (x, y, z) (winding order) faces `to_sun`, -1 if it faces away, 0 if the sun
 /// lies in its plane or it has no area. Mirrors `triangle_facing` in
-/// `shaders/include/volumes.glsl` operation for operation.
+/// `src/renderer/shadows/volumes/volumes.glsl` operation for operation.
 pub fn triangle_facing(mesh: &VolumeMesh, x: u32, y: u32, z: u32, to_sun: Vec3) -> i32 {
     // Rotate so the smallest index leads (rotations keep the winding), then sort the other two.
     let (i, j, k) = if x < y && x < z {

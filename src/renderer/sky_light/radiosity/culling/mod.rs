@@ -1,7 +1,7 @@
 //! Radiosity caster culling's GPU passes (`mode = "radiosity-culled"`, `skylight::culling`
 //! is the CPU twin): the receiver mask of `sky_light.mask`, the senders that can light it,
 //! and the list of sides the gathers run over (with its indirect dispatch). Every pass is
-//! named `rcc-*`, so the profile shows what the mask costs.
+//! named `radiosity-culling-*`, so the profile shows what the mask costs.
 
 pub mod twin;
 
@@ -21,7 +21,7 @@ use crate::scene::description::CullingMask;
 use crate::scene::Scene;
 use crate::renderer::sky_light::radiosity::culling::twin::{CullingView, BOUND_SLOTS};
 
-/// Mirrors the push constants of `shaders/include/culling_receivers_triangles.glsl`.
+/// Mirrors the push constants of `src/renderer/sky_light/radiosity/culling/receivers.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct CullingReceiversConstants {
@@ -32,7 +32,7 @@ pub struct CullingReceiversConstants {
     pub counts: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/sky_light/culling/receivers_fragment.comp`.
+/// Mirrors the push constants of `src/renderer/sky_light/radiosity/culling/receivers_fragment.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct CullingFragmentConstants {
@@ -49,7 +49,7 @@ pub struct CullingSidesConstants {
     pub counts: [u32; 4],
 }
 
-/// Mirrors the push constants of `shaders/sky_light/culling/gather_args.comp`.
+/// Mirrors the push constants of `src/renderer/sky_light/radiosity/culling/gather_args.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct CullingArgsConstants {
@@ -90,8 +90,8 @@ pub fn add(
     let count = ids.element_count;
     let sides = 2 * count as u64;
     let mask = scene.file.sky_light.mask;
-    let flags = g.buffer("rcc-flags", (sides * 4).max(16));
-    compute_pass::add_clear(g, "rcc-flags-clear", Effect::SkyOcclusion, flags);
+    let flags = g.buffer("radiosity-culling-flags", (sides * 4).max(16));
+    compute_pass::add_clear(g, "radiosity-culling-flags-clear", Effect::SkyOcclusion, flags);
     let geo = &scene.geometry;
     let triangles = (geo.indices.len() / 3) as u32;
     let cam = &scene.camera;
@@ -112,14 +112,14 @@ pub fn add(
                     [lo.extend(0.0).to_array(), hi.extend(0.0).to_array()]
                 })
                 .collect();
-            let object_bounds = g.import_buffer("rcc-object-bounds", (bounds.len() as u64 * 16).max(16));
+            let object_bounds = g.import_buffer("radiosity-culling-object-bounds", (bounds.len() as u64 * 16).max(16));
             let mut bytes = bytemuck::cast_slice(&bounds).to_vec();
             bytes.resize(bytes.len().max(16), 0);
             uploads.push((object_bounds, bytes));
             let (name, pipeline) = if mask == CullingMask::Bv {
-                ("rcc-receivers-bv", pipeline("rcc-receivers-bv", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_BV_COMP))
+                ("radiosity-culling-receivers-bv", pipeline("radiosity-culling-receivers-bv", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_BV_COMP))
             } else {
-                ("rcc-receivers-geometry", pipeline("rcc-receivers-geometry", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_COMP))
+                ("radiosity-culling-receivers-geometry", pipeline("radiosity-culling-receivers-geometry", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_COMP))
             };
             compute_pass::add_with(
                 g,
@@ -142,9 +142,9 @@ pub fn add(
             let (w, h) = (cam.width, cam.height);
             compute_pass::add_with(
                 g,
-                "rcc-receivers-fragment",
+                "radiosity-culling-receivers-fragment",
                 Effect::SkyOcclusion,
-                pipeline("rcc-receivers-fragment", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_FRAGMENT_COMP),
+                pipeline("radiosity-culling-receivers-fragment", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_FRAGMENT_COMP),
                 &[
                     (surface, Access::ComputeRead),
                     (ids.triangles, Access::ComputeRead),
@@ -160,21 +160,21 @@ pub fn add(
     if mask == CullingMask::Cafrag {
         compute_pass::add(
             g,
-            "rcc-senders-links",
+            "radiosity-culling-senders-links",
             Effect::SkyOcclusion,
-            pipeline("rcc-senders-links", shaders::SKY_LIGHT_RADIOSITY_CULLING_SENDERS_LINKS_COMP),
+            pipeline("radiosity-culling-senders-links", shaders::SKY_LIGHT_RADIOSITY_CULLING_SENDERS_LINKS_COMP),
             &[(r.links, Access::ComputeRead), (ids.triangles, Access::ComputeRead), (flags, Access::ComputeReadWrite)],
             per_side,
             Dispatch::Linear(sides),
         );
     } else {
-        let bounds = g.buffer("rcc-receiver-bounds", BOUND_SLOTS as u64 * 6 * 4);
-        compute_pass::add_clear(g, "rcc-receiver-bounds-clear", Effect::SkyOcclusion, bounds);
+        let bounds = g.buffer("radiosity-culling-receiver-bounds", BOUND_SLOTS as u64 * 6 * 4);
+        compute_pass::add_clear(g, "radiosity-culling-receiver-bounds-clear", Effect::SkyOcclusion, bounds);
         compute_pass::add(
             g,
-            "rcc-receiver-bounds",
+            "radiosity-culling-receiver-bounds",
             Effect::SkyOcclusion,
-            pipeline("rcc-receiver-bounds", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVER_BOUNDS_COMP),
+            pipeline("radiosity-culling-receiver-bounds", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVER_BOUNDS_COMP),
             &[
                 (ids.elements, Access::ComputeRead),
                 (r.element_objects, Access::ComputeRead),
@@ -186,21 +186,21 @@ pub fn add(
         );
         compute_pass::add(
             g,
-            "rcc-senders-bounds",
+            "radiosity-culling-senders-bounds",
             Effect::SkyOcclusion,
-            pipeline("rcc-senders-bounds", shaders::SKY_LIGHT_RADIOSITY_CULLING_SENDERS_BOUNDS_COMP),
+            pipeline("radiosity-culling-senders-bounds", shaders::SKY_LIGHT_RADIOSITY_CULLING_SENDERS_BOUNDS_COMP),
             &[(ids.elements, Access::ComputeRead), (bounds, Access::ComputeRead), (flags, Access::ComputeReadWrite)],
             per_side,
             Dispatch::Linear(sides),
         );
     }
-    let list = g.buffer("rcc-list", (sides + 1) * 4);
-    compute_pass::add_clear(g, "rcc-list-clear", Effect::SkyOcclusion, list);
+    let list = g.buffer("radiosity-culling-list", (sides + 1) * 4);
+    compute_pass::add_clear(g, "radiosity-culling-list-clear", Effect::SkyOcclusion, list);
     compute_pass::add(
         g,
-        "rcc-compact",
+        "radiosity-culling-compact",
         Effect::SkyOcclusion,
-        pipeline("rcc-compact", shaders::SKY_LIGHT_RADIOSITY_CULLING_COMPACT_COMP),
+        pipeline("radiosity-culling-compact", shaders::SKY_LIGHT_RADIOSITY_CULLING_COMPACT_COMP),
         &[
             (flags, Access::ComputeRead),
             (r.materials, Access::ComputeRead),
@@ -215,12 +215,12 @@ pub fn add(
         per_side,
         Dispatch::Linear(sides),
     );
-    let args = g.buffer("rcc-gather-args", 16);
+    let args = g.buffer("radiosity-culling-gather-args", 16);
     compute_pass::add(
         g,
-        "rcc-gather-args",
+        "radiosity-culling-gather-args",
         Effect::SkyOcclusion,
-        pipeline("rcc-gather-args", shaders::SKY_LIGHT_RADIOSITY_CULLING_GATHER_ARGS_COMP),
+        pipeline("radiosity-culling-gather-args", shaders::SKY_LIGHT_RADIOSITY_CULLING_GATHER_ARGS_COMP),
         &[(list, Access::ComputeRead), (args, Access::ComputeWrite)],
         CullingArgsConstants { limits: [compute_pass::max_groups_x(), 0, 0, 0] },
         Dispatch::Linear(1),

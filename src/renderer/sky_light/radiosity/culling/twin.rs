@@ -16,7 +16,7 @@
 //! (B = ρS) and no bounce, which is where culling can add error: bounce that reaches a
 //! receiver only through a culled side's own bounce (third order and up) is left out.
 //!
-//! Mirrors `shaders/sky_light/culling/*.comp` (f32 throughout, same tests).
+//! Mirrors `src/renderer/sky_light/radiosity/culling/*.comp` (f32 throughout, same tests).
 
 use glam::{DVec3, Vec3};
 
@@ -59,7 +59,7 @@ impl CullingView {
     }
 }
 
-/// Mirrors `plane_margin` in `shaders/sky_light/culling/culling.glsl`.
+/// Mirrors `plane_margin` in `src/renderer/sky_light/radiosity/culling/culling.glsl`.
 pub fn plane_margin(d: f32) -> f32 {
     1e-3 + 1e-6 * d.abs()
 }
