@@ -218,7 +218,7 @@ pub struct ShadowsDesc {
     pub cascades: u32,
     /// The practical split's blend: 1 logarithmic, 0 uniform. Default: 0.85, raised towards 1
     /// where the uniform part would put the first split past twice the logarithmic one (long
-    /// views: 0.1 m to 5 km), see `shadowmap::frusta::auto_lambda`.
+    /// views: 0.1 m to 5 km), see `shadows::maps::twin::frusta::auto_lambda`.
     #[serde(default, deserialize_with = "lambda")]
     pub lambda: Option<f64>,
     /// Stable cascades: radius quantised, origin snapped to texels (no shimmer).

@@ -11,14 +11,14 @@ pub enum SkyLightMode {
     #[default]
     Unoccluded,
     /// Only the sky each receiver element can see: the SH irradiance through a precomputed,
-    /// per-element transfer of the visible sky (`src/skylight/`).
+    /// per-element transfer of the visible sky (`src/renderer/sky_light/twin/`).
     Occluded,
     /// Occluded sky light plus the light surfaces pass on to each other, by radiosity over the
-    /// same elements (`skylight::radiosity`).
+    /// same elements (`sky_light::radiosity::twin`).
     Radiosity,
     /// Radiosity that gathers only the element sides the camera's receivers need: the
     /// receivers of `sky_light.mask` and the senders that can light them
-    /// (`skylight::culling`, radiosity caster culling).
+    /// (`sky_light::radiosity::culling::twin`, radiosity caster culling).
     RadiosityCulled,
 }
 

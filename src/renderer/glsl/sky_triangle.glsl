@@ -1,4 +1,4 @@
-// Per triangle of the scene: where its sky-light elements are (`skylight::SkyTriangle`).
+// Per triangle of the scene: where its sky-light elements are (`sky_light::twin::SkyTriangle`).
 #ifndef DAYLIT_SKY_TRIANGLE_GLSL
 #define DAYLIT_SKY_TRIANGLE_GLSL
 struct SkyTriangle {

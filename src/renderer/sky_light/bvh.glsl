@@ -1,4 +1,4 @@
-// Traversal of the flat BVH of src/skylight/bvh.rs: any hit (mirrors `Bvh::occluded`) and,
+// Traversal of the flat BVH of src/renderer/sky_light/twin/bvh.rs: any hit (mirrors `Bvh::occluded`) and,
 // with BVH_IDS_BINDING defined, any hit on shadow casters only and the closest hit. The
 // includer defines BVH_NODES_BINDING and BVH_TRIANGLES_BINDING.
 #ifndef DAYLIT_BVH_GLSL

@@ -1,10 +1,12 @@
-//! The occluded sky light's GPU passes (`[sky_light] mode = "occluded"`):
-//! - `sky-occlusion`: per element, the visible sky's SH transfer, traced through the flat BVH
-//!   (`skylight::occlusion` is its twin). It depends on the geometry alone, so it runs in the
-//!   renderer's first frame and later frames reuse its buffer (`--explain` says since when);
-//! - `sky-element-irradiance`: each element's irradiance under this frame's sky SH;
-//! - `ambient-occluded`: each pixel interpolates its element cell's irradiance, through the
-//!   G-buffer's `surface` attachment (triangle and barycentrics).
+//! Sky light beyond the SH at the normal (`[sky_light] mode = "occluded"`, `"radiosity"`,
+//! `"radiosity-culled"`): the receiver elements and occluder BVH every mode imports, then
+//! - `occlusion/`: `sky-occlusion` (the visible sky's SH transfer per element) and
+//!   `sky-element-irradiance` (each element's irradiance under this frame's sky);
+//! - `radiosity/`: the bounce between elements (links, sources, Jacobi gathers), with
+//!   `radiosity/culling/`, which leaves out the senders that cannot reach what the camera sees;
+//! - here: `ambient-occluded` / `ambient-radiosity`, each pixel interpolating its element
+//!   cell's light through the G-buffer's `surface` attachment (triangle and barycentrics).
+//! `twin/` holds what the CPU twin and the GPU share: elements, the BVH, the twin's frame.
 
 pub mod occlusion;
 pub mod radiosity;
@@ -26,25 +28,6 @@ use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 use crate::renderer::sky_light::occlusion::twin::COEFFICIENTS;
-
-/// Mirrors the push constants of `src/renderer/sky_light/occlusion/occlusion.comp`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct SkyOcclusionConstants {
-    /// Scene-space east and north (xyz): ray directions into the SH's east-north-up frame.
-    pub east: [f32; 4],
-    pub north: [f32; 4],
-    /// x: elements per side, y: rays per element.
-    pub counts: [u32; 4],
-}
-
-/// Mirrors the push constants of `src/renderer/sky_light/occlusion/element_irradiance.comp`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct ElementIrradianceConstants {
-    /// x: elements, both sides.
-    pub counts: [u32; 4],
-}
 
 /// Mirrors the push constants of `src/renderer/sky_light/ambient.comp`.
 #[repr(C)]
@@ -165,50 +148,8 @@ pub fn add(
     let (transfer_since, links_since) = (reuse.sky_transfer_since, reuse.radiosity_links_since);
     let surface = gb.surface.expect("the occluded sky light draws the G-buffer with its surface attachment");
     let count = ids.element_count;
-    let (east, north) = scene.lighting.east_north();
-    let occlusion = SkyOcclusionConstants {
-        east: east.extend(0.0).to_array(),
-        north: north.extend(0.0).to_array(),
-        counts: [count, scene.file.sky_light.rays, 0, 0],
-    };
     let pipeline = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
-    let note = format!(
-        "{} elements x 2 sides x {} rays (patch {:.2} m)",
-        count,
-        scene.file.sky_light.rays,
-        crate::renderer::sky_light::twin::sky_geometry(&scene).elements.patch_size
-    );
-    compute_pass::add_with(
-        g,
-        "sky-occlusion",
-        Effect::SkyOcclusion,
-        pipeline("sky-occlusion", shaders::SKY_LIGHT_OCCLUSION_COMP),
-        &[
-            (ids.elements, Access::ComputeRead),
-            (ids.bvh_nodes, Access::ComputeRead),
-            (ids.bvh_triangles, Access::ComputeRead),
-            (ids.transfer, Access::ComputeWrite),
-        ],
-        occlusion,
-        Dispatch::Linear(2 * count as u64),
-        |pass| {
-            let pass = pass.note(note);
-            match transfer_since {
-                Some(frame) => pass.reused(format!("geometry unchanged since frame {frame}")),
-                None => pass,
-            }
-        },
-    );
-    let irradiance = g.buffer("sky-element-irradiance", (2 * count as u64 * 16).max(16));
-    compute_pass::add(
-        g,
-        "sky-element-irradiance",
-        Effect::SkyOcclusion,
-        pipeline("sky-element-irradiance", shaders::SKY_LIGHT_OCCLUSION_ELEMENT_IRRADIANCE_COMP),
-        &[(ids.transfer, Access::ComputeRead), (sky_sh, Access::ComputeRead), (irradiance, Access::ComputeWrite)],
-        ElementIrradianceConstants { counts: [2 * count, 0, 0, 0] },
-        Dispatch::Linear(2 * count as u64),
-    );
+    let irradiance = occlusion::add(g, scene, pipes, ids, sky_sh, transfer_since);
     let (w, h) = (scene.camera.width, scene.camera.height);
     let ambient = AmbientElementsConstants { size: [w, h, count, 0] };
     let mut bindings = vec![

@@ -1,5 +1,5 @@
 // The three elements of a triangle's grid cell holding barycentrics (u, v), and their
-// weights; mirrors `skylight::elements::cell`.
+// weights; mirrors `sky_light::twin::elements::cell`.
 #ifndef DAYLIT_SKY_CELL_GLSL
 #define DAYLIT_SKY_CELL_GLSL
 

@@ -1,4 +1,4 @@
-// The sky light's elements (`skylight::elements::SkyElement`) and their materials.
+// The sky light's elements (`sky_light::twin::elements::SkyElement`) and their materials.
 #ifndef DAYLIT_SKY_ELEMENTS_GLSL
 #define DAYLIT_SKY_ELEMENTS_GLSL
 struct SkyElement {

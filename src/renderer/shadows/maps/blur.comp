@@ -2,7 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 // variant fp16: MOMENT_FORMAT=rgba16f
 // One direction of the separable Gaussian blur of the moments, kept inside each tile (cascade,
-// layer) so no tile bleeds into its neighbour. Mirrors `shadowmap::filter::blur`.
+// layer) so no tile bleeds into its neighbour. Mirrors `shadows::maps::twin::filter::blur`.
 #ifndef MOMENT_FORMAT
 #define MOMENT_FORMAT rgba32f
 #endif

@@ -3,7 +3,7 @@
 // cascade's tile (every `stride`-th texel each way; empty texels at depth 1 left out), then
 // the layer bounds at its quantiles: the median for two layers ("medium bounding"), the
 // quartiles for four. Uniform bounds when asked or when the tile is empty. Mirrors
-// `shadowmap::filter::layer_bounds`.
+// `shadows::maps::twin::filter::layer_bounds`.
 #define BINS 256
 layout(push_constant, std430) uniform LayerBoundsConstants {
     uvec4 size;  // tile size, layers, mode (0 uniform, 1 quantiles), stride

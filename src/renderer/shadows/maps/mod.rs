@@ -2,14 +2,14 @@
 //! `lvsm`, `csm`, `hsm`, `evsm`, `msm`, `pcss`) that this module turns into passes:
 //!
 //! 1. `shadow-depth`: the casters each cascade needs, rasterised from the sun into a tile of a
-//!    depth atlas (frusta fitted to the casters and the receivers in view: `shadowmap::frusta`).
+//!    depth atlas (frusta fitted to the casters and the receivers in view: `shadows::maps::twin::frusta`).
 //! 2. `layer-bounds` (layered techniques with quantile bounds): the cascades' layer bounds from
 //!    their caster-depth histograms, in compute.
 //! 3. `shadow-moments`: the moments each texel stores (filterable techniques), in compute.
 //! 4. `shadow-blur-x`, `shadow-blur-y`: the separable Gaussian over the moments, in compute.
 //! 5. `shadow-<technique>`: the lookup per pixel, writing the `visibility` image.
 //!
-//! The compute filters' CPU twins are in `shadowmap::filter`.
+//! The compute filters' CPU twins are in `shadows::maps::twin::filter`.
 
 pub mod capture;
 pub mod csm;

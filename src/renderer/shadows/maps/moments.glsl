@@ -1,4 +1,4 @@
-// The math of filterable shadow maps; mirrors src/shadowmap/moments.rs function for function.
+// The math of filterable shadow maps; mirrors src/renderer/shadows/maps/twin/moments.rs function for function.
 #ifndef DAYLIT_MOMENTS_GLSL
 #define DAYLIT_MOMENTS_GLSL
 

@@ -2,7 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 // variant fp16: MOMENT_FORMAT=rgba16f
 // Moment generation: one invocation per depth texel of the atlas, writing its moments (and,
-// for layered maps, one warped pair per layer). Mirrors `shadowmap::filter::moments`.
+// for layered maps, one warped pair per layer). Mirrors `shadows::maps::twin::filter::moments`.
 #ifndef MOMENT_FORMAT
 #define MOMENT_FORMAT rgba32f
 #endif

@@ -3,7 +3,7 @@
 // Caps: one invocation per caster triangle. Near caps (depth-fail casters) turned towards the
 // light; dark caps (clamped casters) turned away, drawn at the clamp by the cap vertex shader.
 // A closed caster contributes its light-facing triangles only. Mirrors the caps part of
-// `volumes::extrude::extrude`. Dark caps of depth-pass casters fill their list from the start,
+// `shadows::volumes::twin::extrude::extrude`. Dark caps of depth-pass casters fill their list from the start,
 // of depth-fail ones from the end.
 #include "volumes.glsl"
 #include "dispatch.glsl"

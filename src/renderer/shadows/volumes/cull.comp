@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // One invocation per caster: is its volume (bounding box swept away from the sun) needed, how
-// far to extrude it, and depth-pass or depth-fail. Mirrors `volumes::casters::classify`.
+// far to extrude it, and depth-pass or depth-fail. Mirrors `shadows::volumes::twin::casters::classify`.
 #include "volumes.glsl"
 layout(local_size_x = 64) in;
 layout(binding = 0, std430) readonly buffer Frame { VolumeFrame frame; };
@@ -67,7 +67,7 @@ void main() {
     states[c].reason = forced != 0u ? 5u : (near_inside ? 4u : 3u);
     atomicAdd(counters[mode == MODE_DEPTH_PASS ? COUNT_CASTERS_PASS : COUNT_CASTERS_FAIL], 1u);
     // Dark caps: depth-fail always; depth-pass only if the cap (the box moved by -L clamp) can
-    // meet an eye-to-surface segment. Mirrors `volumes::casters::classify`.
+    // meet an eye-to-surface segment. Mirrors `shadows::volumes::twin::casters::classify`.
     vec3 cap_lo = lo - l * clamp_d, cap_hi = hi - l * clamp_d;
     bool cap_seen = all(lessThanEqual(cap_lo, frame.view_hi.xyz)) && all(greaterThanEqual(cap_hi, frame.view_lo.xyz));
     states[c].dark_caps = (!isinf(clamp_d) && (mode == MODE_DEPTH_FAIL || cap_seen)) ? 1u : 0u;

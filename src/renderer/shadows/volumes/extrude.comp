@@ -4,7 +4,7 @@
 // homogeneous vertices) |m| times, oriented by the sign of m, into the depth-pass list (from
 // the start of the buffer) or the depth-fail list (from its end). The far side is the edge
 // moved by -L times the caster's clamp, or the points at infinity (-L, 0). Mirrors
-// `volumes::extrude::side_quad`.
+// `shadows::volumes::twin::extrude::side_quad`.
 #include "volumes.glsl"
 #include "dispatch.glsl"
 layout(local_size_x = 64) in;

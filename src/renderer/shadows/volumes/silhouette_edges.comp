@@ -3,7 +3,7 @@
 // Silhouette extraction, per edge: one invocation per extended-edge record. The record's own
 // opposite vertices give its triangles; their facings, signed by the direction each runs the
 // edge, sum to the multiplicity m. A silhouette (m != 0) is appended with its multiplicity
-// (halved for a closed caster). Mirrors `volumes::silhouette::extract_per_edge`.
+// (halved for a closed caster). Mirrors `shadows::volumes::twin::silhouette::extract_per_edge`.
 #include "volumes.glsl"
 #include "dispatch.glsl"
 layout(local_size_x = 64) in;

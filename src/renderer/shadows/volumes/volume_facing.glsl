@@ -5,7 +5,7 @@
 
 // +1 if triangle (x, y, z) faces the sun, -1 if away, 0 in its plane. The canonical vertex
 // order (smallest index first, the rest ascending) makes every edge that shares the triangle
-// evaluate the very same operations; mirrors `volumes::silhouette::triangle_facing`.
+// evaluate the very same operations; mirrors `shadows::volumes::twin::silhouette::triangle_facing`.
 int triangle_facing(uint x, uint y, uint z, vec3 l) {
     uint i, j, k;
     if (x < y && x < z) { i = x; j = y; k = z; }

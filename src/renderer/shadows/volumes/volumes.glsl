@@ -1,11 +1,11 @@
-// Shared by the shadow-volume passes; the CPU twins are in src/volumes/.
+// Shared by the shadow-volume passes; the CPU twins are in src/renderer/shadows/volumes/twin/.
 #ifndef DAYLIT_VOLUMES_GLSL
 #define DAYLIT_VOLUMES_GLSL
 
 #define NO_TRIANGLE 0xFFFFFFFFu
 #define REVERSED 0x80000000u
 
-// Caster modes and reasons, as `volumes::casters::{CasterMode, Reason}` number them.
+// Caster modes and reasons, as `shadows::volumes::twin::casters::{CasterMode, Reason}` number them.
 #define MODE_CULLED 0u
 #define MODE_DEPTH_PASS 1u
 #define MODE_DEPTH_FAIL 2u
@@ -52,7 +52,7 @@ struct CasterState {
 };
 
 
-// A triangle's weight in its caster's volume; mirrors `volumes::silhouette::weight`: an open
+// A triangle's weight in its caster's volume; mirrors `shadows::volumes::twin::silhouette::weight`: an open
 // caster sums every prism (edge-on: 0), a closed one its light-facing prisms only (edge-on
 // counts as facing away, so every edge carries 0 or +-2 and halves exactly).
 int facing_weight(int f, bool closed) {

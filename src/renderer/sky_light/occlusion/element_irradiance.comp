@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Each element's occluded sky irradiance under this frame's sky: E = max(Σ T_k L_k, 0)
-// (`skylight::occlusion::irradiance`). Cheap, so it runs every frame the sky light is drawn.
+// (`sky_light::occlusion::twin::irradiance`). Cheap, so it runs every frame the sky light is drawn.
 layout(push_constant, std430) uniform ElementIrradianceConstants {
     uvec4 counts;  // x: elements, both sides
 } pc;

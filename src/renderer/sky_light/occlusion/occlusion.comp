@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Sky occlusion: per receiver element and side, the transfer of its visible sky onto the 9 SH
-// coefficients (src/skylight/occlusion.rs is the CPU twin and says why). Depends on the
+// coefficients (src/renderer/sky_light/occlusion/twin.rs is the CPU twin and says why). Depends on the
 // geometry only: run once, reused while the sun and sky change.
 layout(push_constant, std430) uniform SkyOcclusionConstants {
     vec4 east;     // scene-space east and north: directions into the SH's east-north-up frame

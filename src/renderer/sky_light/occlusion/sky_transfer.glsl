@@ -1,4 +1,4 @@
-// Sky occlusion's ray set and SH basis; mirrors src/skylight/occlusion.rs line for line (f32).
+// Sky occlusion's ray set and SH basis; mirrors src/renderer/sky_light/occlusion/twin.rs line for line (f32).
 #ifndef DAYLIT_SKY_TRANSFER_GLSL
 #define DAYLIT_SKY_TRANSFER_GLSL
 

@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // variant culled: CULLED
-// One Jacobi iteration of radiosity (`skylight::radiosity::gather`): each element side
+// One Jacobi iteration of radiosity (`sky_light::radiosity::twin::gather`): each element side
 // gathers the radiance its links see, G = mean B(hit), and B' = ρ (S + G). Each workgroup
 // writes its share of the residual Σ|B' - B| and of Σ|B'| (luminance), which
 // `radiosity_residual.comp` sums. Once the solve has converged (the state's flag, set by the

@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Radiosity's links: per element side, the surfaces its cosine-distributed rays first meet
-// (`skylight::radiosity::links`). Depends on the geometry only: run once, then reused.
+// (`sky_light::radiosity::twin::links`). Depends on the geometry only: run once, then reused.
 layout(push_constant, std430) uniform RadiosityLinksConstants {
     uvec4 counts;  // x: elements per side, y: rays per element side
 } pc;

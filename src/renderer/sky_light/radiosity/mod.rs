@@ -84,7 +84,7 @@ pub struct RadiosityResidualConstants {
     pub tolerance: [f32; 4],
 }
 
-/// Bytes of a link (`skylight::radiosity::Link`).
+/// Bytes of a link (`sky_light::radiosity::twin::Link`).
 pub const LINK_BYTES: u64 = 16;
 
 pub fn links_bytes(scene: &Scene) -> u64 {

@@ -2,7 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 // Each element side's direct light before its albedo: the sun through a shadow ray (casters
 // only, where the object receives shadows) plus the occluded sky irradiance / π
-// (`skylight::radiosity::sources`).
+// (`sky_light::radiosity::twin::sources`).
 layout(push_constant, std430) uniform RadiositySourcesConstants {
     vec4 to_sun;      // xyz; w: 1 when the sun is above the horizon
     vec4 sun_colour;  // rgb: E_sun / π

@@ -108,7 +108,7 @@ pub fn at_link(link: &Link, e: &SkyElements, corners: &[u32], b: &[Vec3]) -> Vec
 
 /// One Jacobi iteration: the new B and G from the old B, and this iteration's residual
 /// Σ|ΔB| and total Σ|B'| (luminance) over the sides that gather. With `flags`
-/// (`skylight::culling`) only the sides with a flag gather; the others keep their direct
+/// (`sky_light::radiosity::culling::twin`) only the sides with a flag gather; the others keep their direct
 /// light (B = ρS) and no bounce.
 pub fn gather(
     links: &[Link],

@@ -1,5 +1,5 @@
 //! The CPU twin of sky occlusion: the same elements, BVH and transfer as the GPU passes
-//! (`skylight`), and the per-pixel interpolation the ambient pass does.
+//! (`sky_light::twin`), and the per-pixel interpolation the ambient pass does.
 
 use glam::Vec3;
 use rayon::prelude::*;

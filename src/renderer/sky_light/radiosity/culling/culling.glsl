@@ -1,4 +1,4 @@
-// Radiosity caster culling's shared parts (`skylight::culling`): the flags per element side,
+// Radiosity caster culling's shared parts (`sky_light::radiosity::culling::twin`): the flags per element side,
 // the view volume, the order-keeping float bits of the receiver bounds.
 #ifndef DAYLIT_CULLING_GLSL
 #define DAYLIT_CULLING_GLSL

@@ -1,4 +1,4 @@
-//! Radiosity caster culling's GPU passes (`mode = "radiosity-culled"`, `skylight::culling`
+//! Radiosity caster culling's GPU passes (`mode = "radiosity-culled"`, `sky_light::radiosity::culling::twin`
 //! is the CPU twin): the receiver mask of `sky_light.mask`, the senders that can light it,
 //! and the list of sides the gathers run over (with its indirect dispatch). Every pass is
 //! named `radiosity-culling-*`, so the profile shows what the mask costs.
