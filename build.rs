@@ -90,7 +90,8 @@ fn variants_of(path: &Path, text: &str) -> Result<Vec<Variant>, String> {
     for (number, line) in text.lines().enumerate() {
         let Some(rest) = line.trim().strip_prefix("// variant ") else { continue };
         let at = |msg: &str| format!("{}:{}: {msg}", path.display(), number + 1);
-        let (name, defines) = rest.split_once(':').ok_or_else(|| at("expected `// variant NAME: DEFINE[=VALUE] ...`"))?;
+        let (name, defines) =
+            rest.split_once(':').ok_or_else(|| at("expected `// variant NAME: DEFINE[=VALUE] ...`"))?;
         let name = name.trim();
         if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
             return Err(at(&format!("variant name `{name}` must be letters, digits and _")));
@@ -122,8 +123,7 @@ fn compile(compiler: &Compiler, path: &Path, text: &str, variant: &Variant, shar
         version_profile: None,
         ..Default::default()
     };
-    let defines: Vec<(&str, Option<&str>)> =
-        variant.defines.iter().map(|(k, v)| (k.as_str(), v.as_deref())).collect();
+    let defines: Vec<(&str, Option<&str>)> = variant.defines.iter().map(|(k, v)| (k.as_str(), v.as_deref())).collect();
     let mut includes = Includes { top_level: path.to_path_buf(), shared: shared.to_path_buf() };
     let defines = (!defines.is_empty()).then_some(defines.as_slice());
     let input = ShaderInput::new(&source, stage, &options, defines, Some(&mut includes))
@@ -205,7 +205,7 @@ fn main() {
         for variant in &variants {
             match compile(compiler, rel, &text, variant, Path::new(SHARED_HEADERS)) {
                 Ok(words) => {
-                                        let full = constant_path(&name, &variant.name);
+                    let full = constant_path(&name, &variant.name);
                     let ident = full.replace(['.', '-', '/'], "_").to_uppercase();
                     let what = if variant.name.is_empty() {
                         format!("`{SHADER_ROOT}/{name}`")

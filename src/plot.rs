@@ -161,7 +161,8 @@ impl LineChart<'_> {
             }
             root.present().map_err(|e| e.to_string())?;
         }
-        let img = image::RgbImage::from_raw(width, height, buffer).ok_or(OutputError::Encode("plot buffer has the wrong size".into()))?;
+        let img = image::RgbImage::from_raw(width, height, buffer)
+            .ok_or(OutputError::Encode("plot buffer has the wrong size".into()))?;
         crate::output::atomic::write_with(path, |w| {
             img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}")))
         })

@@ -32,10 +32,15 @@ pub struct Distortion {
 impl Distortion {
     pub fn from_coefficients(c: &[f64]) -> Result<Self, ArError> {
         if !(4..=5).contains(&c.len()) && c.len() != 8 {
-            return Err(ArError::Calibration(format!("{} distortion coefficients; expected k1, k2, p1, p2[, k3]", c.len())));
+            return Err(ArError::Calibration(format!(
+                "{} distortion coefficients; expected k1, k2, p1, p2[, k3]",
+                c.len()
+            )));
         }
         if c.len() == 8 && c[5..].iter().any(|&v| v != 0.0) {
-            return Err(ArError::Calibration("the rational model (k4, k5, k6) is not supported; calibrate with 5 coefficients".into()));
+            return Err(ArError::Calibration(
+                "the rational model (k4, k5, k6) is not supported; calibrate with 5 coefficients".into(),
+            ));
         }
         if let Some(v) = c.iter().find(|v| !v.is_finite()) {
             return Err(ArError::Calibration(format!("a distortion coefficient of {v}")));
@@ -156,7 +161,9 @@ pub fn parse(text: &str) -> Result<Calibration, ArError> {
                 break;
             }
         }
-        let n = data_line.ok_or_else(|| ArError::Calibration(format!("line {}: {key} ({}) has no data: [...]", line + 1, start.trim())))?;
+        let n = data_line.ok_or_else(|| {
+            ArError::Calibration(format!("line {}: {key} ({}) has no data: [...]", line + 1, start.trim()))
+        })?;
         let inner = data
             .trim()
             .strip_prefix('[')
@@ -166,28 +173,43 @@ pub fn parse(text: &str) -> Result<Calibration, ArError> {
             .split(',')
             .map(str::trim)
             .filter(|v| !v.is_empty())
-            .map(|v| v.parse::<f64>().map_err(|_| ArError::Calibration(format!("line {}: {key}: `{v}` is not a number", n + 1))))
+            .map(|v| {
+                v.parse::<f64>()
+                    .map_err(|_| ArError::Calibration(format!("line {}: {key}: `{v}` is not a number", n + 1)))
+            })
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Some((n + 1, values)))
     };
-    let (line, m) = matrix("camera_matrix")?.ok_or(ArError::Calibration("no camera_matrix (an OpenCV calibration has one)".into()))?;
+    let (line, m) = matrix("camera_matrix")?
+        .ok_or(ArError::Calibration("no camera_matrix (an OpenCV calibration has one)".into()))?;
     if m.len() != 9 {
-        return Err(ArError::Calibration(format!("line {line}: camera_matrix has {} values; expected 9 (3x3)", m.len())));
+        return Err(ArError::Calibration(format!(
+            "line {line}: camera_matrix has {} values; expected 9 (3x3)",
+            m.len()
+        )));
     }
     let k = [m[0], m[4], m[2], m[5]];
     if m[1].abs() > 1e-9 * m[0].abs() || m[3] != 0.0 || m[6] != 0.0 || m[7] != 0.0 || (m[8] - 1.0).abs() > 1e-12 {
-        return Err(ArError::Calibration(format!("line {line}: camera_matrix must be [fx 0 cx; 0 fy cy; 0 0 1] (no skew)")));
+        return Err(ArError::Calibration(format!(
+            "line {line}: camera_matrix must be [fx 0 cx; 0 fy cy; 0 0 1] (no skew)"
+        )));
     }
-    Intrinsics::new(k[0], k[1], k[2], k[3]).map_err(|e| ArError::Calibration(format!("line {line}: camera_matrix: {e}")))?;
+    Intrinsics::new(k[0], k[1], k[2], k[3])
+        .map_err(|e| ArError::Calibration(format!("line {line}: camera_matrix: {e}")))?;
     let distortion = match matrix("distortion_coefficients")? {
-        Some((line, d)) => Distortion::from_coefficients(&d).map_err(|e| ArError::Calibration(format!("line {line}: {e}")))?,
+        Some((line, d)) => {
+            Distortion::from_coefficients(&d).map_err(|e| ArError::Calibration(format!("line {line}: {e}")))?
+        }
         None => Distortion::default(),
     };
     let scalar = |key: &str| -> Result<Option<u32>, ArError> {
         for (n, l) in text.lines().enumerate() {
             if top_level_key(l) == Some(key) {
                 let v = l.split_once(':').map(|(_, v)| v.trim()).unwrap_or("");
-                return v.parse().map(Some).map_err(|_| ArError::Calibration(format!("line {}: {key}: `{v}` is not a pixel count", n + 1)));
+                return v
+                    .parse()
+                    .map(Some)
+                    .map_err(|_| ArError::Calibration(format!("line {}: {key}: `{v}` is not a pixel count", n + 1)));
             }
         }
         Ok(None)

@@ -64,7 +64,8 @@ pub fn package_of(element: &str) -> &'static str {
 
 /// Initialises GStreamer once (later calls are free) and checks that `elements` exist.
 pub(super) fn require(what: &str, elements: &[&str]) -> Result<(), ArError> {
-    gst::init().map_err(|e| ArError::Capture(format!("{what}: GStreamer does not start: {e} (install libgstreamer1.0-0)")))?;
+    gst::init()
+        .map_err(|e| ArError::Capture(format!("{what}: GStreamer does not start: {e} (install libgstreamer1.0-0)")))?;
     for e in elements {
         if gst::ElementFactory::find(e).is_none() {
             return Err(ArError::Capture(format!(
@@ -145,7 +146,8 @@ impl GstSource {
         require(&what, &[source, "decodebin", "videoconvert", "appsink"])?;
         let pipeline =
             launch(&what, &format!("{source} name=src ! decodebin ! videoconvert name=convert ! appsink name=sink"))?;
-        let src = pipeline.by_name("src").ok_or_else(|| ArError::Capture(format!("{what}: the pipeline lost its source")))?;
+        let src =
+            pipeline.by_name("src").ok_or_else(|| ArError::Capture(format!("{what}: the pipeline lost its source")))?;
         match &capture {
             Capture::Webcam(device) => {
                 src.set_property("device", device.to_string_lossy().as_ref());
@@ -181,9 +183,9 @@ impl GstSource {
         }
         let source = GstSource { capture, pipeline, sink, next: 0, first_pts: None, fps: 30.0, pixel_format: None };
         if source.pipeline.set_state(gst::State::Playing).is_err() {
-            return Err(
-                ArError::Capture(bus_error(&what, &source.pipeline).unwrap_or_else(|| format!("{what}: GStreamer cannot start it")))
-            );
+            return Err(ArError::Capture(
+                bus_error(&what, &source.pipeline).unwrap_or_else(|| format!("{what}: GStreamer cannot start it")),
+            ));
         }
         Ok(source)
     }
@@ -216,13 +218,16 @@ impl GstSource {
         if info.fps().numer() > 0 && info.fps().denom() > 0 {
             self.fps = f64::from(info.fps().numer()) / f64::from(info.fps().denom());
         }
-        let mapped =
-            gst_video::VideoFrameRef::from_buffer_ref_readable(buffer, &info).map_err(|e| ArError::Capture(format!("{what}: {e}")))?;
+        let mapped = gst_video::VideoFrameRef::from_buffer_ref_readable(buffer, &info)
+            .map_err(|e| ArError::Capture(format!("{what}: {e}")))?;
         let (width, height) = (info.width() as usize, info.height() as usize);
         let stride = mapped.plane_stride()[0] as usize;
         let data = mapped.plane_data(0).map_err(|e| ArError::Capture(format!("{what}: {e}")))?;
         if stride < width * 3 || data.len() < stride * (height.max(1) - 1) + width * 3 {
-            return Err(ArError::Capture(format!("{what}: a {width}x{height} frame with {} bytes, stride {stride}", data.len())));
+            return Err(ArError::Capture(format!(
+                "{what}: a {width}x{height} frame with {} bytes, stride {stride}",
+                data.len()
+            )));
         }
         let mut rgb = Vec::with_capacity(width * height * 3);
         for row in 0..height {
@@ -263,12 +268,9 @@ impl FrameSource for GstSource {
                 Some(e) if self.next == 0 => Err(ArError::Capture(e)),
                 _ => Ok(None),
             },
-            None => {
-                Err(ArError::Capture(
-                    bus_error(&what, &self.pipeline)
-                        .unwrap_or_else(|| format!("{what}: no frame in {} s", wait.seconds())),
-                ))
-            }
+            None => Err(ArError::Capture(
+                bus_error(&what, &self.pipeline).unwrap_or_else(|| format!("{what}: no frame in {} s", wait.seconds())),
+            )),
         }
     }
 
@@ -288,7 +290,8 @@ impl Drop for GstSource {
 
 /// `frame_%04d.png` must name at least its frame 0; a clear message beats an empty stream.
 fn check_first_numbered(pattern: &str) -> Result<(), ArError> {
-    let first = format_index(pattern, 0).ok_or(ArError::Capture("expected one %d (or %0Nd) in the file name".into()))?;
+    let first =
+        format_index(pattern, 0).ok_or(ArError::Capture("expected one %d (or %0Nd) in the file name".into()))?;
     std::fs::metadata(&first).map(|_| ()).map_err(|e| ArError::Capture(format!("{first}: {e}")))
 }
 

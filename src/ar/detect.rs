@@ -51,15 +51,23 @@ pub fn detect_grey(
     options: &DetectOptions,
 ) -> Result<Vec<TagDetection>, ArError> {
     if width == 0 || height == 0 || stride < width || pixels.len() < stride * (height - 1) + width {
-        return Err(ArError::Image(format!("detect: a {width}x{height} image needs {} bytes, got {}", stride * height, pixels.len())));
+        return Err(ArError::Image(format!(
+            "detect: a {width}x{height} image needs {} bytes, got {}",
+            stride * height,
+            pixels.len()
+        )));
     }
     if width < 8 || height < 8 {
         return Ok(Vec::new());
     }
     if !(options.decimate >= 1.0 && options.decimate.is_finite() && options.sigma >= 0.0 && options.sigma.is_finite()) {
-        return Err(ArError::Image(format!("detect: decimate {} must be ≥ 1 and sigma {} ≥ 0", options.decimate, options.sigma)));
+        return Err(ArError::Image(format!(
+            "detect: decimate {} must be ≥ 1 and sigma {} ≥ 0",
+            options.decimate, options.sigma
+        )));
     }
-    let mut image = apriltag::Image::zeros_with_alignment(width, height, 96).map_err(|e| ArError::Image(format!("detect: {e}")))?;
+    let mut image =
+        apriltag::Image::zeros_with_alignment(width, height, 96).map_err(|e| ArError::Image(format!("detect: {e}")))?;
     let image_stride = image.stride();
     {
         let dst = image.as_slice_mut();

@@ -2,8 +2,8 @@
 //! sequences and test clip, `capture`'s GStreamer pipelines) implement. Apart from both so that
 //! neither imports the other.
 
-use crate::ar::ArError;
 use crate::ar::pose::Pose;
+use crate::ar::ArError;
 
 /// One frame: 8-bit RGB rows, its time from the start of the source, the pixel format the
 /// source delivered it in (before conversion to RGB), and (test source) the true pose of the

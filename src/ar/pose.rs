@@ -28,7 +28,9 @@ pub struct Intrinsics {
 impl Intrinsics {
     pub fn new(fx: f64, fy: f64, cx: f64, cy: f64) -> Result<Self, ArError> {
         if ![fx, fy, cx, cy].iter().all(|v| v.is_finite()) || fx <= 0.0 || fy <= 0.0 {
-            return Err(ArError::Pose(format!("intrinsics: fx {fx}, fy {fy} must be positive and cx {cx}, cy {cy} finite")));
+            return Err(ArError::Pose(format!(
+                "intrinsics: fx {fx}, fy {fy} must be positive and cx {cx}, cy {cy} finite"
+            )));
         }
         Ok(Intrinsics { fx, fy, cx, cy })
     }

@@ -33,7 +33,8 @@ impl VideoWriter {
                 quality.clamp(1, 100)
             ),
         )?;
-        let sink = pipeline.by_name("sink").ok_or_else(|| ArError::Capture(format!("{what}: the pipeline lost its sink")))?;
+        let sink =
+            pipeline.by_name("sink").ok_or_else(|| ArError::Capture(format!("{what}: the pipeline lost its sink")))?;
         sink.set_property("location", path.to_string_lossy().as_ref());
         let src = pipeline
             .by_name("src")
@@ -45,9 +46,9 @@ impl VideoWriter {
             .map_err(|e| ArError::Capture(format!("{what}: {e}")))?;
         src.set_caps(Some(&info.to_caps().map_err(|e| ArError::Capture(format!("{what}: {e}")))?));
         if pipeline.set_state(gst::State::Playing).is_err() {
-            return Err(
-                ArError::Capture(bus_error(&what, &pipeline).unwrap_or_else(|| format!("{what}: GStreamer cannot start the encoder")))
-            );
+            return Err(ArError::Capture(
+                bus_error(&what, &pipeline).unwrap_or_else(|| format!("{what}: GStreamer cannot start the encoder")),
+            ));
         }
         Ok(VideoWriter { path: path.to_path_buf(), pipeline, src, info, fps, frames: 0 })
     }

@@ -40,7 +40,11 @@ fn open_capture(spec: &str, lock_exposure: bool) -> Result<Box<dyn FrameSource>,
     use crate::ar::capture::{is_numbered, Capture, GstSource};
     let capture = match spec.strip_prefix("images:") {
         Some(p) if is_numbered(p) => Capture::Numbered(p.to_string()),
-        Some(p) => return Err(ArError::Capture(format!("--source images:{p}: expected one %d or %0Nd in the file name, or a *"))),
+        Some(p) => {
+            return Err(ArError::Capture(format!(
+                "--source images:{p}: expected one %d or %0Nd in the file name, or a *"
+            )))
+        }
         None => Capture::parse(spec).ok_or_else(|| {
             format!("--source {spec}: expected test, images:PATTERN, file:PATH or webcam[:/dev/videoN]")
         })?,
@@ -70,11 +74,14 @@ impl ImageSequence {
     pub fn new(pattern: &Path, fps: f64) -> Result<Self, ArError> {
         let shown = pattern.display().to_string();
         let dir = pattern.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let name =
-            pattern.file_name().and_then(|n| n.to_str()).ok_or_else(|| ArError::Capture(format!("images:{shown}: no file name")))?;
+        let name = pattern
+            .file_name()
+            .and_then(|n| n.to_str())
+            .ok_or_else(|| ArError::Capture(format!("images:{shown}: no file name")))?;
         let (head, tail) = name.split_once('*').unwrap_or((name, ""));
         let exact = !name.contains('*');
-        let entries = std::fs::read_dir(dir).map_err(|e| ArError::Capture(format!("images:{shown}: {}: {e}", dir.display())))?;
+        let entries =
+            std::fs::read_dir(dir).map_err(|e| ArError::Capture(format!("images:{shown}: {}: {e}", dir.display())))?;
         let mut paths: Vec<PathBuf> = entries
             .flatten()
             .map(|e| e.path())

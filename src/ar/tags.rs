@@ -80,7 +80,9 @@ impl Board {
     /// centred on the origin; ids run along +x, then rows towards +y.
     pub fn grid(first_id: u32, columns: usize, rows: usize, tag_size: f64, pitch: f64) -> Result<Board, ArError> {
         if !(tag_size > 0.0 && pitch >= tag_size * 1.25 && pitch.is_finite()) {
-            return Err(ArError::Image(format!("board: tag size {tag_size} m and pitch {pitch} m (at least 1.25 x the size)")));
+            return Err(ArError::Image(format!(
+                "board: tag size {tag_size} m and pitch {pitch} m (at least 1.25 x the size)"
+            )));
         }
         let mut tags = Vec::new();
         for r in 0..rows {
@@ -156,9 +158,9 @@ pub fn render_view(
 
 #[cfg(test)]
 mod tests {
-    use crate::ar::tags::*;
     use crate::ar::detect::{detect_grey, DetectOptions};
     use crate::ar::pose;
+    use crate::ar::tags::*;
 
     #[test]
     fn the_library_draws_tag36h11_with_its_borders() {

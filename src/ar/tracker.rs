@@ -57,8 +57,8 @@ fn blend(last: &Pose, fit: &Fit, weight: f64) -> Pose {
 
 #[cfg(test)]
 mod tests {
-    use crate::ar::tracker::*;
     use crate::ar::pose::{estimate, tag_corners, Intrinsics};
+    use crate::ar::tracker::*;
     use glam::{DVec2, DVec3};
 
     const K: Intrinsics = Intrinsics { fx: 800.0, fy: 800.0, cx: 320.0, cy: 240.0 };

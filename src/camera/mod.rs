@@ -3,7 +3,6 @@
 
 use glam::{DMat4, DVec3, Mat4, Vec3};
 
-
 #[derive(Debug, Clone, Copy)]
 pub struct Camera {
     pub position: DVec3,
@@ -191,8 +190,8 @@ fn clip_polygon(poly: &[DVec3], n: DVec3, d: f64) -> Vec<DVec3> {
 
 #[cfg(test)]
 mod tests {
-    use crate::scene::description::CameraDesc;
     use crate::camera::*;
+    use crate::scene::description::CameraDesc;
 
     fn camera() -> Camera {
         let desc = CameraDesc {
@@ -289,8 +288,8 @@ mod tests {
 
 #[cfg(test)]
 mod straight_up_and_down {
-    use crate::scene::description::CameraDesc;
     use crate::camera::*;
+    use crate::scene::description::CameraDesc;
 
     #[test]
     fn camera_looking_straight_down_or_up_has_a_finite_orthonormal_frame() {

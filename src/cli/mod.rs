@@ -2,8 +2,8 @@
 
 mod ar;
 pub(crate) mod batch;
-pub mod fuzzing;
 mod bench;
+pub mod fuzzing;
 mod info;
 mod progress;
 mod render;

@@ -3,11 +3,11 @@ use std::sync::Arc;
 
 use crate::cli::{parse_aovs, report, scene_path, Backend, DeviceArgs};
 use crate::cpu::path::PathSettings;
-use crate::renderer::shadows::truth::SunSampling;
 use crate::cpu::CpuRenderer;
-use crate::renderer::frame::images::FrameImages;
 use crate::gpu::{Device, GpuError, Instance, ValidationSettings};
 use crate::profile::Profiler;
+use crate::renderer::frame::images::FrameImages;
+use crate::renderer::shadows::truth::SunSampling;
 use crate::renderer::GpuRenderer;
 use crate::scene::{Aov, Scene};
 
@@ -113,7 +113,9 @@ pub fn load_scene(path: &Path, o: &SceneOverrides) -> Result<Scene, String> {
         scene.relight();
     }
     if scene.file.shadows.technique == crate::scene::ShadowTechnique::Volumes {
-        for line in crate::renderer::shadows::volumes::twin::mesh::describe(&crate::renderer::shadows::volumes::twin::volume_mesh(&scene)) {
+        for line in crate::renderer::shadows::volumes::twin::mesh::describe(
+            &crate::renderer::shadows::volumes::twin::volume_mesh(&scene),
+        ) {
             eprintln!("{line}");
         }
     }

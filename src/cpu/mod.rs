@@ -9,14 +9,14 @@ use std::collections::BTreeMap;
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::renderer::frame::images::FrameImages;
 use crate::profile::Profiler;
-use crate::scene::description::SkyLightMode;
-use crate::scene::{Aov, Scene};
+use crate::raycast::SceneRays;
+pub use crate::raycast::SurfaceSample;
+use crate::renderer::frame::images::FrameImages;
 use crate::renderer::shadows::truth;
 use crate::renderer::sky_light::twin::frame::CpuSkyLight;
-pub use crate::raycast::SurfaceSample;
-use crate::raycast::SceneRays;
+use crate::scene::description::SkyLightMode;
+use crate::scene::{Aov, Scene};
 use crate::shading;
 use crate::sky::sh;
 
@@ -173,7 +173,10 @@ impl CpuRenderer {
                     residuals: b.residuals.clone(),
                     totals: b.totals.clone(),
                     converged: b.converged,
-                    culling: f.culling.as_deref().map(crate::renderer::sky_light::radiosity::culling::twin::CullingCounts::of),
+                    culling: f
+                        .culling
+                        .as_deref()
+                        .map(crate::renderer::sky_light::radiosity::culling::twin::CullingCounts::of),
                 })
             }),
             culling_flags: sky_frame.as_ref().and_then(|f| f.culling.clone()),

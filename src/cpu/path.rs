@@ -16,10 +16,10 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::renderer::shadows::truth::{concentric_disc, facing_visibility, ray_offset, SplitMix64, SunSampling};
 use crate::cpu::{CpuRenderer, SurfaceSample};
-use crate::renderer::frame::images::FrameImages;
 use crate::profile::Profiler;
+use crate::renderer::frame::images::FrameImages;
+use crate::renderer::shadows::truth::{concentric_disc, facing_visibility, ray_offset, SplitMix64, SunSampling};
 use crate::scene::{Aov, Scene};
 use crate::shading;
 

@@ -67,7 +67,11 @@ pub fn reflect(spirv: &[u32]) -> Result<Reflection, ReflectError> {
             TypeInner::BindingArray { base, size } => {
                 let n = match size {
                     naga::ArraySize::Constant(n) => n.get(),
-                    _ => return Err(ReflectError::Unsupported("runtime-sized descriptor arrays are not supported (no bindless)".into())),
+                    _ => {
+                        return Err(ReflectError::Unsupported(
+                            "runtime-sized descriptor arrays are not supported (no bindless)".into(),
+                        ))
+                    }
                 };
                 (&module.types[*base].inner, n)
             }
@@ -88,7 +92,8 @@ pub fn reflect(spirv: &[u32]) -> Result<Reflection, ReflectError> {
             }
             _ => continue,
         };
-        let b = var.binding.as_ref().ok_or(ReflectError::Unsupported("resource without a binding decoration".into()))?;
+        let b =
+            var.binding.as_ref().ok_or(ReflectError::Unsupported("resource without a binding decoration".into()))?;
         bindings.insert((b.group, b.binding), (ty, count));
     }
     let mut vertex_inputs = Vec::new();
@@ -96,8 +101,11 @@ pub fn reflect(spirv: &[u32]) -> Result<Reflection, ReflectError> {
     if ep.stage == ShaderStage::Vertex {
         for arg in &ep.function.arguments {
             if let Some(Binding::Location { location, .. }) = arg.binding {
-                let (format, size) = vertex_format(&module.types[arg.ty].inner)
-                    .ok_or_else(|| ReflectError::Unsupported(format!("vertex input at location {location} is not a float scalar or vector")))?;
+                let (format, size) = vertex_format(&module.types[arg.ty].inner).ok_or_else(|| {
+                    ReflectError::Unsupported(format!(
+                        "vertex input at location {location} is not a float scalar or vector"
+                    ))
+                })?;
                 vertex_inputs.push((location, format, size));
             }
         }

@@ -29,7 +29,8 @@ impl AtomicFile {
         let name = target.file_name().and_then(|n| n.to_str()).unwrap_or("output");
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let temp = target.with_file_name(format!(".{name}{PARTIAL_MARK}{}-{n}", std::process::id()));
-        let file = File::create(&temp).map_err(|e| OutputError::Io(format!("{}: cannot create: {e}", temp.display())))?;
+        let file =
+            File::create(&temp).map_err(|e| OutputError::Io(format!("{}: cannot create: {e}", temp.display())))?;
         Ok((BufWriter::new(file), AtomicFile { temp, target: target.to_path_buf(), committed: false }))
     }
 
@@ -75,7 +76,10 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
 }
 
 /// Writes `path` atomically with `f` filling the file.
-pub fn write_with(path: &Path, f: impl FnOnce(&mut BufWriter<File>) -> Result<(), OutputError>) -> Result<(), OutputError> {
+pub fn write_with(
+    path: &Path,
+    f: impl FnOnce(&mut BufWriter<File>) -> Result<(), OutputError>,
+) -> Result<(), OutputError> {
     let (mut w, guard) = AtomicFile::create(path)?;
     f(&mut w).map_err(|e| e.at(path))?;
     guard.commit(w)

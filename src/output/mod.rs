@@ -51,7 +51,10 @@ impl From<OutputError> for String {
 /// writing it would hide that.
 pub fn write_exr(frame: &FrameImages, path: &Path) -> Result<(), OutputError> {
     if let Some((what, x, y)) = frame.find_non_finite() {
-        return Err(OutputError::Encode(format!("refusing to write {}: {what} is not finite at pixel ({x}, {y})", path.display())));
+        return Err(OutputError::Encode(format!(
+            "refusing to write {}: {what} is not finite at pixel ({x}, {y})",
+            path.display()
+        )));
     }
     let n = (frame.width * frame.height) as usize;
     let plane = |f: &dyn Fn(usize) -> f32| FlatSamples::F32((0..n).map(f).collect());
@@ -80,7 +83,10 @@ pub fn write_exr(frame: &FrameImages, path: &Path) -> Result<(), OutputError> {
         AnyChannels::sort(channels.into()),
     );
     atomic::write_with(path, |w| {
-        Image::from_layer(layer).write().to_buffered(w).map_err(|e| OutputError::Encode(format!("cannot write EXR: {e}")))
+        Image::from_layer(layer)
+            .write()
+            .to_buffered(w)
+            .map_err(|e| OutputError::Encode(format!("cannot write EXR: {e}")))
     })
 }
 
@@ -88,12 +94,16 @@ pub fn write_png(frame: &FrameImages, path: &Path) -> Result<(), OutputError> {
     let bytes: Vec<u8> = frame.ldr.iter().flat_map(|p| *p).collect();
     let img = image::RgbaImage::from_raw(frame.width, frame.height, bytes)
         .ok_or_else(|| OutputError::Encode(format!("{}: image buffer has the wrong size", path.display())))?;
-    atomic::write_with(path, |w| img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}"))))
+    atomic::write_with(path, |w| {
+        img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}")))
+    })
 }
 
 /// Writes 8-bit sRGB RGB rows as PNG (AR's composited frames).
 pub fn write_rgb_png(width: u32, height: u32, rgb: &[u8], path: &Path) -> Result<(), OutputError> {
     let img = image::RgbImage::from_raw(width, height, rgb.to_vec())
         .ok_or_else(|| OutputError::Encode(format!("{}: image buffer has the wrong size", path.display())))?;
-    atomic::write_with(path, |w| img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}"))))
+    atomic::write_with(path, |w| {
+        img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}")))
+    })
 }

@@ -19,9 +19,9 @@ use crate::scene::{Aov, Scene};
 
 use frame::compute_pass;
 use frame::context::RecordCtx;
+pub use frame::executor::FrameContext;
 use frame::persistent::{Imports, PersistentBuffer};
 use frame::pipeline_cache::PipelineCache;
-pub use frame::executor::FrameContext;
 use frame::readback::{self, Readback};
 use sky_light::radiosity;
 
@@ -146,11 +146,19 @@ pub fn build_frame_graph(
     if let (Some((plan, solve)), Some(s)) = (&sky_outputs.radiosity, &sky_light) {
         if let Some(state) = solve.state {
             let bytes = radiosity::state_bytes(scene.file.sky_light.iterations);
-            readbacks.push(readback::add_buffer(&mut g, "radiosity-state", state, bytes, radiosity::read_state()).tagged(plan.key));
+            readbacks.push(
+                readback::add_buffer(&mut g, "radiosity-state", state, bytes, radiosity::read_state()).tagged(plan.key),
+            );
         }
         if let (Some(flags), true) = (solve.flags, captures.culling_flags) {
             let bytes = (2 * s.element_count as u64 * 4).max(16);
-            readbacks.push(readback::add_buffer(&mut g, "culling-flags", flags, bytes, radiosity::culling::read_flags()));
+            readbacks.push(readback::add_buffer(
+                &mut g,
+                "culling-flags",
+                flags,
+                bytes,
+                radiosity::culling::read_flags(),
+            ));
         }
     }
     if let (Some(lut), true) = (sky.lut, captures.sky_lut) {
@@ -159,7 +167,13 @@ pub fn build_frame_graph(
     }
     if let (Some(s), true) = (&sky_light, captures.sky_transfer) {
         let bytes = 2 * s.element_count as u64 * sky_light::TRANSFER_BYTES_PER_ELEMENT;
-        readbacks.push(readback::add_buffer(&mut g, "sky-transfer", s.transfer, bytes.max(16), sky_light::occlusion::read_transfer()));
+        readbacks.push(readback::add_buffer(
+            &mut g,
+            "sky-transfer",
+            s.transfer,
+            bytes.max(16),
+            sky_light::occlusion::read_transfer(),
+        ));
     }
     for &aov in aovs {
         let image = match aov {

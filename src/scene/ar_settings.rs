@@ -119,14 +119,15 @@ impl CameraIntrinsicsDesc {
         if self.distortion.is_empty() {
             return Ok(Distortion::default());
         }
-        Distortion::from_coefficients(&self.distortion).map_err(|e| InvalidScene::Value(format!("ar.camera.distortion: {e}")))
+        Distortion::from_coefficients(&self.distortion)
+            .map_err(|e| InvalidScene::Value(format!("ar.camera.distortion: {e}")))
     }
 
     /// Fills the intrinsics and the distortion from `calibration`, if there is one.
     pub fn load_calibration(&mut self, scene_dir: &Path) -> Result<(), InvalidScene> {
         let Some(file) = &self.calibration else { return Ok(()) };
-        let c =
-            crate::ar::calibration::read(&scene_dir.join(file)).map_err(|e| InvalidScene::Value(format!("ar.camera.calibration: {e}")))?;
+        let c = crate::ar::calibration::read(&scene_dir.join(file))
+            .map_err(|e| InvalidScene::Value(format!("ar.camera.calibration: {e}")))?;
         [self.fx, self.fy, self.cx, self.cy] = c.k;
         let d = c.distortion;
         self.distortion = vec![d.k1, d.k2, d.p1, d.p2, d.k3];
@@ -224,7 +225,10 @@ impl ArDesc {
         }
         if let Some(p) = m.pitch_m {
             if !(p.is_finite() && p >= 1.25 * m.size_m) {
-                return Err(InvalidScene::Value(format!("ar.marker.pitch_m {p} must be at least 1.25 x size_m ({})", m.size_m)));
+                return Err(InvalidScene::Value(format!(
+                    "ar.marker.pitch_m {p} must be at least 1.25 x size_m ({})",
+                    m.size_m
+                )));
             }
         }
         self.camera.lens()?;

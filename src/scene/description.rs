@@ -231,7 +231,6 @@ fn default_ground_albedo() -> [f32; 3] {
     [0.32, 0.3, 0.27]
 }
 
-
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IntrinsicsDesc {
@@ -265,7 +264,9 @@ impl crate::camera::Camera {
     pub fn from_desc(desc: &CameraDesc, width: u32, height: u32) -> Result<Self, InvalidScene> {
         let position = glam::DVec3::from_array(desc.position);
         let target = glam::DVec3::from_array(desc.target);
-        let forward = (target - position).try_normalize().ok_or(InvalidScene::Value("camera.target must differ from camera.position".into()))?;
+        let forward = (target - position)
+            .try_normalize()
+            .ok_or(InvalidScene::Value("camera.target must differ from camera.position".into()))?;
         // A camera looking straight up or down has no horizon to align with; use scene -Z as up.
         let world_up = if forward.y.abs() > 0.999 { glam::DVec3::NEG_Z } else { glam::DVec3::Y };
         let right = forward.cross(world_up).normalize();
@@ -277,7 +278,19 @@ impl crate::camera::Camera {
                 (fy, fy, 0.5 * width as f64, 0.5 * height as f64)
             }
         };
-        Ok(crate::camera::Camera { position, forward, right, up, fx, fy, cx, cy, near: desc.near_m.unwrap_or(0.05), width, height })
+        Ok(crate::camera::Camera {
+            position,
+            forward,
+            right,
+            up,
+            fx,
+            fy,
+            cx,
+            cy,
+            near: desc.near_m.unwrap_or(0.05),
+            width,
+            height,
+        })
     }
 }
 

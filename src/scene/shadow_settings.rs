@@ -3,7 +3,6 @@
 
 use serde::{Deserialize, Deserializer};
 
-
 #[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ShadowTechnique {
@@ -342,4 +341,3 @@ pub enum MomentFormat {
     Fp32,
     Fp16,
 }
-

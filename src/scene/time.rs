@@ -43,14 +43,17 @@ pub fn resolve(desc: &TimeDesc) -> Result<DateTime<Utc>, TimeError> {
             let naive = parse_naive(local).map_err(key("time.local"))?;
             local_to_utc(naive, zone).map_err(key("time.local"))
         }
-        (Some(_), None, None) => Err(TimeError::Incomplete("time.local needs time.tz (an IANA zone such as \"Asia/Kuala_Lumpur\")")),
-        _ => Err(TimeError::Incomplete("[time] needs either `utc = \"YYYY-MM-DDTHH:MM:SSZ\"` or both `local` and `tz`")),
+        (Some(_), None, None) => {
+            Err(TimeError::Incomplete("time.local needs time.tz (an IANA zone such as \"Asia/Kuala_Lumpur\")"))
+        }
+        _ => {
+            Err(TimeError::Incomplete("[time] needs either `utc = \"YYYY-MM-DDTHH:MM:SSZ\"` or both `local` and `tz`"))
+        }
     }
 }
 
 pub fn parse_zone(name: &str) -> Result<Tz, TimeError> {
-    name.parse::<Tz>()
-        .map_err(|_| TimeError::UnknownZone(name.to_string()))
+    name.parse::<Tz>().map_err(|_| TimeError::UnknownZone(name.to_string()))
 }
 
 pub fn parse_naive(text: &str) -> Result<NaiveDateTime, TimeError> {
@@ -68,9 +71,7 @@ pub fn parse_utc(text: &str) -> Result<DateTime<Utc>, TimeError> {
         return Ok(t.with_timezone(&Utc));
     }
     let trimmed = text.strip_suffix('Z').unwrap_or(text);
-    parse_naive(trimmed)
-        .map(|n| Utc.from_utc_datetime(&n))
-        .map_err(|_| TimeError::NotAnInstant(text.to_string()))
+    parse_naive(trimmed).map(|n| Utc.from_utc_datetime(&n)).map_err(|_| TimeError::NotAnInstant(text.to_string()))
 }
 
 /// A wall-clock time that occurs twice (the hour repeated when clocks go back) takes the

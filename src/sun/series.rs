@@ -24,8 +24,8 @@ use chrono::{DateTime, Utc};
 use solar_positioning::time::JulianDate;
 use solar_positioning::{Location, PreparedPositions, SolarPositions};
 
-use crate::sun::{Atmosphere, Site, SunPosition};
 use crate::sun::SunError;
+use crate::sun::{Atmosphere, Site, SunPosition};
 
 /// Node spacing, days (see the module's error bound).
 pub const NODE_SPACING_DAYS: f64 = 0.25;
@@ -179,7 +179,9 @@ impl SunSeries {
     /// Nodes covering `[from_jd, to_jd]` (with one more on each side for the cubic).
     pub fn new(from_jd: f64, to_jd: f64, delta_t_s: f64) -> Result<Self, SunError> {
         if !(from_jd.is_finite() && to_jd.is_finite() && from_jd <= to_jd) {
-            return Err(SunError::OutOfRange(format!("sun series: the span {from_jd}..{to_jd} is not a finite interval")));
+            return Err(SunError::OutOfRange(format!(
+                "sun series: the span {from_jd}..{to_jd} is not a finite interval"
+            )));
         }
         let first = ((from_jd / NODE_SPACING_DAYS).floor() - 1.0) * NODE_SPACING_DAYS;
         let count = ((to_jd - first) / NODE_SPACING_DAYS).floor() as usize + 3;

@@ -6,8 +6,8 @@
 use chrono::{DateTime, Utc};
 use solar_positioning::{Location, SolarPositions};
 
-use crate::sun::{Atmosphere, Site, SunPosition};
 use crate::sun::SunError;
+use crate::sun::{Atmosphere, Site, SunPosition};
 
 pub fn position(site: &Site, when: &DateTime<Utc>, atmosphere: &Atmosphere) -> Result<SunPosition, SunError> {
     let location = Location { latitude: site.latitude, longitude: site.longitude };

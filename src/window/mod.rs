@@ -115,7 +115,10 @@ impl Window {
         let mut surface = vk::SurfaceKHR::null();
         let r = self.window.create_window_surface(instance.raw.handle(), std::ptr::null(), &mut surface);
         if r != vk::Result::SUCCESS {
-            return Err(WindowError::Surface(format!("cannot make a Vulkan surface for the window: {r:?} ({})", last_error())));
+            return Err(WindowError::Surface(format!(
+                "cannot make a Vulkan surface for the window: {r:?} ({})",
+                last_error()
+            )));
         }
         Ok(surface)
     }

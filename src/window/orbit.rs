@@ -3,8 +3,8 @@
 
 use glam::DVec3;
 
-use crate::window::Input;
 use crate::scene::Scene;
+use crate::window::Input;
 
 /// The camera circling the scene camera's target.
 pub struct Orbit {

@@ -15,7 +15,8 @@ pub struct Overlay {
 
 impl Overlay {
     pub fn new(px: f32) -> Result<Overlay, WindowError> {
-        let font = FontRef::try_from_slice(FONT).map_err(|e| WindowError::Surface(format!("the overlay's font: {e}")))?;
+        let font =
+            FontRef::try_from_slice(FONT).map_err(|e| WindowError::Surface(format!("the overlay's font: {e}")))?;
         Ok(Overlay { font, scale: PxScale::from(px) })
     }
 

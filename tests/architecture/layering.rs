@@ -208,7 +208,10 @@ fn load() -> BTreeMap<String, Module> {
 /// The deepest module a path names.
 fn resolve<'a>(modules: &'a BTreeMap<String, Module>, path: &str) -> Option<&'a str> {
     let segs: Vec<&str> = path.split("::").collect();
-    (1..=segs.len()).rev().map(|k| segs[..k].join("::")).find_map(|c| modules.get_key_value(&c).map(|(k, _)| k.as_str()))
+    (1..=segs.len())
+        .rev()
+        .map(|k| segs[..k].join("::"))
+        .find_map(|c| modules.get_key_value(&c).map(|(k, _)| k.as_str()))
 }
 
 /// Each module's imports: `crate::` paths, `super::` paths and paths through its own children.
@@ -232,7 +235,9 @@ fn imports(modules: &BTreeMap<String, Module>) -> BTreeMap<String, BTreeSet<Stri
                 if m.children.contains(first) {
                     let mut local = Vec::new();
                     expand(rest, String::new(), &mut local);
-                    named.extend(local.into_iter().map(|p| if m.path.is_empty() { p } else { format!("{}::{p}", m.path) }));
+                    named.extend(
+                        local.into_iter().map(|p| if m.path.is_empty() { p } else { format!("{}::{p}", m.path) }),
+                    );
                 }
             }
         }
@@ -397,7 +402,11 @@ fn device_free_modules_reach_no_vulkan_code() {
                     chain.push(prev);
                 }
                 chain.reverse();
-                panic!("device-free `{}` reaches Vulkan code (`{what}` in `{n}`) through {}", m.path, chain.join(" -> "));
+                panic!(
+                    "device-free `{}` reaches Vulkan code (`{what}` in `{n}`) through {}",
+                    m.path,
+                    chain.join(" -> ")
+                );
             }
             for t in &edges[n] {
                 if !via.contains_key(t.as_str()) && t != &m.path {

@@ -5,11 +5,11 @@
 
 use std::path::Path;
 
-use daylit::scene::gltf::GltfError;
 use daylit::camera::Camera;
 use daylit::scene::description::CameraDesc;
 use daylit::scene::generate::append_box;
 use daylit::scene::geometry::{smooth_normals, MeshData, SceneGeometry};
+use daylit::scene::gltf::GltfError;
 use daylit::scene::{object_transform, Scene, ShadowTechnique};
 use glam::{DVec3, Mat4, Vec3};
 
@@ -74,7 +74,8 @@ position = [10.0, 5.0, 10.0]
 target = [0.0, 0.0, 0.0]
 "#;
         // The file only sets site and time; geometry, camera and sun are replaced below.
-        let mesh = |_: &Path| -> Result<MeshData, GltfError> { Err(GltfError::File("no files in a built case".into())) };
+        let mesh =
+            |_: &Path| -> Result<MeshData, GltfError> { Err(GltfError::File("no files in a built case".into())) };
         let mut scene = Scene::from_toml_with(Path::new("case.toml"), text, &mesh).unwrap();
         let mut g = SceneGeometry::default();
         if let Some(size) = self.ground {

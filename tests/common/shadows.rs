@@ -2,10 +2,10 @@
 
 #![allow(dead_code)]
 
-use daylit::renderer::shadows::truth::SunSampling;
 use daylit::cpu::CpuRenderer;
-use daylit::renderer::frame::images::FrameImages;
 use daylit::profile::Profiler;
+use daylit::renderer::frame::images::FrameImages;
+use daylit::renderer::shadows::truth::SunSampling;
 use daylit::renderer::GpuRenderer;
 use daylit::scene::{Aov, Scene};
 

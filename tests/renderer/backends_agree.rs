@@ -6,8 +6,8 @@
 mod common;
 
 use daylit::cpu::CpuRenderer;
-use daylit::renderer::frame::images::FrameImages;
 use daylit::profile::Profiler;
+use daylit::renderer::frame::images::FrameImages;
 use daylit::renderer::GpuRenderer;
 use daylit::scene::Aov;
 

@@ -5,15 +5,15 @@
 mod common;
 
 use common::cases::{cuboid, open_box, sheet, Case, Object};
-use daylit::renderer::shadows::truth::{SunSampling, DISC_STRATA};
 use daylit::cpu::CpuRenderer;
-use daylit::renderer::frame::images::FrameImages;
 use daylit::metrics::{agreement, shadow_error, shimmer, ShadowError, ShimmerFrame};
 use daylit::profile::Profiler;
+use daylit::renderer::frame::images::FrameImages;
+use daylit::renderer::shadows::maps::twin::moments::MomentFormat;
 use daylit::renderer::shadows::maps::{frame::fitted, Plan};
+use daylit::renderer::shadows::truth::{SunSampling, DISC_STRATA};
 use daylit::renderer::GpuRenderer;
 use daylit::scene::{Aov, Scene, ShadowTechnique};
-use daylit::renderer::shadows::maps::twin::moments::MomentFormat;
 use glam::Vec3;
 
 const HARD: [ShadowTechnique; 8] = [

@@ -7,9 +7,9 @@
 mod common;
 
 use common::shadows::{agreement, dump};
-use daylit::renderer::shadows::truth::{SunSampling, DISC_STRATA};
 use daylit::cpu::CpuRenderer;
 use daylit::profile::Profiler;
+use daylit::renderer::shadows::truth::{SunSampling, DISC_STRATA};
 use daylit::renderer::GpuRenderer;
 use daylit::scene::{Aov, ShadowTechnique};
 

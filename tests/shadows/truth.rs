@@ -5,9 +5,9 @@
 mod common;
 
 use common::cases::{cuboid, Case, Object};
-use daylit::renderer::shadows::truth::{SunSampling, DISC_STRATA};
 use daylit::cpu::CpuRenderer;
 use daylit::profile::Profiler;
+use daylit::renderer::shadows::truth::{SunSampling, DISC_STRATA};
 use daylit::scene::{Aov, ShadowTechnique};
 use daylit::sun::SunPosition;
 use glam::Vec3;

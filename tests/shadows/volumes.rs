@@ -8,15 +8,15 @@ mod common;
 
 use common::cases::{cuboid, fin, open_box, sheet, soup_box, Case, Object};
 use common::shadows::{agreement, assert_matches_truth, render_with_truth};
-use daylit::renderer::shadows::truth::SunSampling;
 use daylit::cpu::CpuRenderer;
 use daylit::profile::Profiler;
+use daylit::renderer::shadows::truth::SunSampling;
+use daylit::renderer::shadows::volumes::twin::silhouette::{extract_per_edge, Silhouette};
+use daylit::renderer::shadows::volumes::twin::{classify, cpu_frame, CasterMode};
 use daylit::renderer::shadows::volumes::{capacities, frame_params};
 use daylit::renderer::GpuRenderer;
 use daylit::scene::generate::sphere;
 use daylit::scene::{Aov, Scene, ShadowTechnique, SilhouetteMethod};
-use daylit::renderer::shadows::volumes::twin::silhouette::{extract_per_edge, Silhouette};
-use daylit::renderer::shadows::volumes::twin::{classify, cpu_frame, CasterMode};
 use glam::Vec3;
 
 /// The CPU twin's silhouettes for the casters its classification keeps this frame.
@@ -172,7 +172,10 @@ fn sphere_of_a_million_triangles() {
     case.size = (128, 96);
     case.objects.push(Object::caster("sphere", sphere(1_000_000, Vec3::splat(0.7))));
     let scene = case.scene();
-    assert!(scene.geometry.triangle_count() > 950_000 && daylit::renderer::shadows::volumes::twin::volume_mesh(&scene).casters[0].closed());
+    assert!(
+        scene.geometry.triangle_count() > 950_000
+            && daylit::renderer::shadows::volumes::twin::volume_mesh(&scene).casters[0].closed()
+    );
     let (_, shadowed) = check("1M sphere", &scene);
     assert!(shadowed > 1000);
 }

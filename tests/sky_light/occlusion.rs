@@ -7,10 +7,10 @@ mod common;
 use common::cases::{cuboid, open_box, Case, Object};
 
 use daylit::cpu::path::PathSettings;
-use daylit::renderer::shadows::truth::SunSampling;
 use daylit::cpu::CpuRenderer;
-use daylit::renderer::frame::images::FrameImages;
 use daylit::profile::Profiler;
+use daylit::renderer::frame::images::FrameImages;
+use daylit::renderer::shadows::truth::SunSampling;
 use daylit::renderer::GpuRenderer;
 use daylit::scene::description::SkyLightMode;
 use daylit::scene::{Aov, Scene};

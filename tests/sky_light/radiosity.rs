@@ -8,10 +8,10 @@ mod common;
 use daylit::cpu::CpuRenderer;
 use daylit::profile::Profiler;
 use daylit::renderer::frame::compute_pass;
+use daylit::renderer::sky_light::radiosity::culling::twin::{CullingCounts, RECEIVER, SENDER};
 use daylit::renderer::GpuRenderer;
 use daylit::scene::description::{CullingMask, SkyLightMode};
 use daylit::scene::Aov;
-use daylit::renderer::sky_light::radiosity::culling::twin::{CullingCounts, RECEIVER, SENDER};
 
 use common::sky_light_scene as default_scene;
 

@@ -10,9 +10,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
+use crate::ar::source::{FrameSource, TestSource};
 use crate::cli::ar::pose_json;
 use crate::cli::render::{check_validation, open_device};
-use crate::ar::source::{FrameSource, TestSource};
 use crate::output::atomic::AtomicFile;
 
 #[derive(Debug, Args)]

@@ -12,8 +12,6 @@ use std::time::Instant;
 
 use glam::{DMat3, DVec2};
 
-use crate::cli::ar::{pose_json, ArRunArgs};
-use crate::cli::render::{check_validation, open_device};
 use crate::ar::calibration::Distortion;
 use crate::ar::composite::{composite_frame, Composited, ExposureMode, PixelKind};
 use crate::ar::detect::{detect_grey, DetectOptions, TagDetection};
@@ -22,11 +20,13 @@ use crate::ar::sky_fit::{self, SkyFit};
 use crate::ar::source::{self, Frame, FrameSource, TestSource};
 use crate::ar::tags::Board;
 use crate::ar::tracker::PoseTracker;
-use crate::renderer::ar::view::{camera_from_pose, marker_to_scene, pose_from_camera, scale_intrinsics};
+use crate::cli::ar::{pose_json, ArRunArgs};
+use crate::cli::render::{check_validation, open_device};
 use crate::gpu::Device;
 use crate::output::atomic::AtomicFile;
 use crate::profile::{Profiler, Track};
 use crate::renderer::ar::clip::TestClip;
+use crate::renderer::ar::view::{camera_from_pose, marker_to_scene, pose_from_camera, scale_intrinsics};
 use crate::renderer::ar::DifferentialRenderer;
 use crate::scene::ar_settings::{ArExposure, ArPoseSource, ArSky, ArTime};
 use crate::scene::{Scene, ShadowTechnique};

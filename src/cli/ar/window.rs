@@ -6,8 +6,8 @@
 use std::io::Write as _;
 use std::time::Instant;
 
-use crate::cli::ar::ArRunArgs;
 use crate::cli::ar::run::{ms_since, summary, ArFrame, ArSession, StageTimes};
+use crate::cli::ar::ArRunArgs;
 use crate::cli::render::{check_validation, validation_for};
 use crate::output::atomic::AtomicFile;
 use crate::scene::Scene;

@@ -55,7 +55,6 @@ pub enum BenchWhat {
     SkyLight(crate::cli::bench::sky_light::BenchSkyLightArgs),
 }
 
-
 #[derive(serde::Serialize)]
 struct Row {
     backend: String,

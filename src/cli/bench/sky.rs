@@ -8,10 +8,10 @@ use std::time::Instant;
 use glam::DVec3;
 use rayon::prelude::*;
 
+use crate::camera::Camera;
 use crate::cli::render::{load_scene, open_gpu};
 use crate::cli::{scene_path, DeviceArgs};
 use crate::profile::{summarise, Profiler, Track};
-use crate::camera::Camera;
 use crate::scene::description::CameraDesc;
 use crate::scene::Scene;
 use crate::sky::cie;

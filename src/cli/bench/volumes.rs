@@ -9,18 +9,20 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::scene::gltf::GltfError;
 use crate::cli::progress::progress;
 use crate::cli::render::{check_validation, open_gpu};
 use crate::cli::DeviceArgs;
 use crate::cpu::CpuRenderer;
 use crate::plot::{fitted_exponent, LineChart, Series};
 use crate::profile::{summarise, Profiler, Track};
-use crate::scene::generate::Shape;
-use crate::scene::{Aov, Scene, SilhouetteMethod};
 use crate::renderer::shadows::volumes::twin::fill::covered_pixels;
-use crate::renderer::shadows::volumes::twin::silhouette::{extract_per_edge, extract_per_triangle, operations_per_edge};
+use crate::renderer::shadows::volumes::twin::silhouette::{
+    extract_per_edge, extract_per_triangle, operations_per_edge,
+};
 use crate::renderer::shadows::volumes::twin::{cpu_frame, CasterMode};
+use crate::scene::generate::Shape;
+use crate::scene::gltf::GltfError;
+use crate::scene::{Aov, Scene, SilhouetteMethod};
 
 #[derive(Debug, clap::Args)]
 pub struct BenchVolumesArgs {
@@ -130,8 +132,9 @@ pub fn run(args: BenchVolumesArgs) -> Result<(), String> {
             return Err(crate::interrupt::MESSAGE.into());
         }
         let text = scene_text(&args.shape, n, args.width, args.height);
-        let no_files =
-            |p: &Path| -> Result<_, GltfError> { Err(GltfError::File(format!("{}: the bench scene reads no files", p.display()))) };
+        let no_files = |p: &Path| -> Result<_, GltfError> {
+            Err(GltfError::File(format!("{}: the bench scene reads no files", p.display())))
+        };
         let scene = Scene::from_toml_with(Path::new("bench-shadow-volumes.toml"), &text, &no_files)
             .map_err(|e| e.to_string())?;
         let mesh = crate::renderer::shadows::volumes::twin::volume_mesh(&scene);

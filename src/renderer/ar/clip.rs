@@ -12,16 +12,16 @@ use std::sync::Arc;
 
 use glam::{DMat3, DVec2, Vec3};
 
-use crate::ar::ArError;
-use crate::renderer::ar::ArRenderError;
-use crate::renderer::ar::{with_objects, RenderedScene};
 use crate::ar::pose::{Intrinsics, Pose};
 use crate::ar::source::ClipRenderer;
 use crate::ar::tags::Board;
-use crate::renderer::ar::view::{camera_from_pose, ground_point, to_marker_plane};
-use crate::renderer::frame::images::FrameImages;
+use crate::ar::ArError;
 use crate::gpu::Device;
 use crate::profile::Profiler;
+use crate::renderer::ar::view::{camera_from_pose, ground_point, to_marker_plane};
+use crate::renderer::ar::ArRenderError;
+use crate::renderer::ar::{with_objects, RenderedScene};
+use crate::renderer::frame::images::FrameImages;
 use crate::scene::{Aov, Scene};
 use crate::shading::srgb_encode;
 
@@ -43,7 +43,8 @@ pub struct TestClip {
 
 impl TestClip {
     pub fn new(device: &Arc<Device>, scene: &Scene, board: Board) -> Result<Self, ArRenderError> {
-        let ar = scene.file.ar.as_ref().ok_or_else(|| ArRenderError::Missing("the test clip needs an [ar] table".into()))?;
+        let ar =
+            scene.file.ar.as_ref().ok_or_else(|| ArRenderError::Missing("the test clip needs an [ar] table".into()))?;
         let to_scene = crate::renderer::ar::view::marker_to_scene(&ar.marker, scene.file.site.north_heading_deg);
         let clip = with_objects(scene, ar.test_objects.clone())?;
         let ground = scene.file.ground.as_ref().map_or([0.45; 3], |g| g.albedo);
@@ -76,7 +77,8 @@ impl ClipRenderer for TestClip {
     fn render(&mut self, k: &Intrinsics, truth: &Pose, width: usize, height: usize) -> Result<Vec<u8>, ArError> {
         let camera = camera_from_pose(truth, k, self.to_scene, width as u32, height as u32);
         let frame = self.rendered.render(camera, &[Aov::Depth, Aov::Visibility], &mut self.profiler)?;
-        let depth = frame.aovs.get(&Aov::Depth).ok_or_else(|| ArError::Capture("the clip's rendering has no depth".into()))?;
+        let depth =
+            frame.aovs.get(&Aov::Depth).ok_or_else(|| ArError::Capture("the clip's rendering has no depth".into()))?;
         let mut rgb = vec![0u8; 3 * width * height];
         for (i, px) in rgb.chunks_exact_mut(3).enumerate() {
             let (x, y) = ((i % width) as f64, (i / width) as f64);

@@ -13,9 +13,9 @@ pub mod view;
 use std::sync::Arc;
 
 use crate::ar::composite::Rendering;
-use crate::renderer::frame::images::FrameImages;
 use crate::gpu::Device;
 use crate::profile::Profiler;
+use crate::renderer::frame::images::FrameImages;
 use crate::scene::object::ObjectDesc;
 use crate::scene::{Aov, Camera, Scene};
 
@@ -78,7 +78,12 @@ impl RenderedScene {
     }
 
     /// One frame from `camera` with the AOVs asked for (a still camera reuses the last frame).
-    pub fn render(&mut self, camera: Camera, aovs: &[Aov], profiler: &mut Profiler) -> Result<FrameImages, ArRenderError> {
+    pub fn render(
+        &mut self,
+        camera: Camera,
+        aovs: &[Aov],
+        profiler: &mut Profiler,
+    ) -> Result<FrameImages, ArRenderError> {
         self.scene.camera = camera;
         Ok(self.renderer.render(&self.scene, aovs, 1, profiler)?)
     }
@@ -104,7 +109,8 @@ impl Renderings {
 }
 
 fn view(f: &FrameImages) -> Result<Rendering<'_>, ArRenderError> {
-    let depth = f.aovs.get(&Aov::Depth).ok_or_else(|| ArRenderError::Missing("a rendering without its depth AOV".into()))?;
+    let depth =
+        f.aovs.get(&Aov::Depth).ok_or_else(|| ArRenderError::Missing("a rendering without its depth AOV".into()))?;
     Ok(Rendering { hdr: &f.hdr, depth })
 }
 

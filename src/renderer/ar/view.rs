@@ -10,8 +10,8 @@
 use glam::{DMat3, DVec2, DVec3};
 
 use crate::ar::pose::{Intrinsics, Pose};
-use crate::scene::ar_settings::MarkerDesc;
 use crate::camera::Camera;
+use crate::scene::ar_settings::MarkerDesc;
 
 /// Marker frame to scene space (a rotation; the origins coincide).
 pub fn marker_to_scene(marker: &MarkerDesc, north_heading_deg: f64) -> DMat3 {

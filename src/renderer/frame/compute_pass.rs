@@ -7,9 +7,9 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::Pod;
 
-use crate::renderer::frame::context::RecordCtx;
 use crate::gpu::pipeline::Pipeline;
 use crate::graph::{Access, Effect, GraphBuilder, PassBuilder, ResourceId};
+use crate::renderer::frame::context::RecordCtx;
 
 /// How many invocations a compute pass runs.
 #[derive(Debug, Clone, Copy)]

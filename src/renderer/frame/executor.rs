@@ -8,16 +8,16 @@ use std::sync::Arc;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use crate::renderer::frame::context::{ImageHandle, RecordCtx};
-use crate::renderer::frame::readback::Readback;
-use crate::renderer::{build_frame_graph, effect_policy, GpuRenderer};
-use crate::renderer::frame::images::FrameImages;
 use crate::gpu::commands::{begin_label, command_pool_with_buffer, end_label, pipeline_barrier};
 use crate::gpu::memory::{aspect_of, subresource_range, Buffer, BufferDesc, Image, ImageDesc};
 use crate::gpu::timing::TimestampPool;
 use crate::gpu::{Device, GpuError};
 use crate::graph::{CompiledGraph, ResourceDesc, ResourceId};
 use crate::profile::{Profiler, Track};
+use crate::renderer::frame::context::{ImageHandle, RecordCtx};
+use crate::renderer::frame::images::FrameImages;
+use crate::renderer::frame::readback::Readback;
+use crate::renderer::{build_frame_graph, effect_policy, GpuRenderer};
 use crate::scene::{Aov, Scene};
 
 const MAX_PASSES: u32 = 64;

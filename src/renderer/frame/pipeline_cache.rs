@@ -24,7 +24,12 @@ pub struct PipelineCache {
 
 impl PipelineCache {
     pub fn new(device: &Arc<Device>) -> Self {
-        Self { device: device.clone(), compute: Default::default(), graphics: Default::default(), error: Default::default() }
+        Self {
+            device: device.clone(),
+            compute: Default::default(),
+            graphics: Default::default(),
+            error: Default::default(),
+        }
     }
 
     /// The compute pipeline of `shader` (`name` labels it in debuggers and messages).

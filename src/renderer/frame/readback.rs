@@ -5,10 +5,10 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::renderer::frame::context::RecordCtx;
 use crate::gpu::memory::{aspect_of, texel_size};
 use crate::gpu::GpuError;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceDesc, ResourceId};
+use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::images::FrameImages;
 use crate::scene::{Aov, Scene};
 
@@ -38,7 +38,9 @@ impl std::fmt::Debug for Readback {
 }
 
 /// A parser in a `ReadInto`.
-pub fn into(f: impl Fn(&Readback, &[u8], &Scene, &mut FrameImages) -> Result<(), GpuError> + Send + Sync + 'static) -> ReadInto {
+pub fn into(
+    f: impl Fn(&Readback, &[u8], &Scene, &mut FrameImages) -> Result<(), GpuError> + Send + Sync + 'static,
+) -> ReadInto {
     Arc::new(f)
 }
 

@@ -7,14 +7,14 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use crate::renderer::frame::context::RecordCtx;
 use crate::gpu::pipeline::GraphicsDesc;
 use crate::gpu::shaders;
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::persistent::PersistentBuffer;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
-use crate::scene::Vertex;
-use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
+use crate::scene::Vertex;
 
 /// Mirrors `src/renderer/gbuffer/gbuffer_constants.glsl`.
 #[repr(C)]
@@ -74,7 +74,8 @@ pub const FACE_NORMALS: PersistentBuffer = PersistentBuffer {
 };
 
 /// The colour attachments, in binding order; the last (surface) only in the sky light's modes.
-const FORMATS: [vk::Format; 5] = [NORMAL_FORMAT, ALBEDO_FORMAT, VIEW_DEPTH_FORMAT, GEOMETRIC_NORMAL_FORMAT, SURFACE_FORMAT];
+const FORMATS: [vk::Format; 5] =
+    [NORMAL_FORMAT, ALBEDO_FORMAT, VIEW_DEPTH_FORMAT, GEOMETRIC_NORMAL_FORMAT, SURFACE_FORMAT];
 
 /// Reversed-Z depth test and write, both faces drawn, one interleaved vertex buffer.
 fn desc(colour_formats: &[vk::Format]) -> GraphicsDesc<'_> {
@@ -133,7 +134,9 @@ pub fn add(
         pass = pass.reads(triangles, Access::FragmentStorageRead).writes(image, Access::ColorAttachmentWrite);
     }
     let pipeline = pipes.and_then(|p| match surface {
-        Some(_) => p.graphics("gbuffer-surface", shaders::GBUFFER_VERT, Some(shaders::GBUFFER_SURFACE_FRAG), &desc(&FORMATS)),
+        Some(_) => {
+            p.graphics("gbuffer-surface", shaders::GBUFFER_VERT, Some(shaders::GBUFFER_SURFACE_FRAG), &desc(&FORMATS))
+        }
         None => p.graphics("gbuffer", shaders::GBUFFER_VERT, Some(shaders::GBUFFER_FRAG), &desc(&FORMATS[..4])),
     });
     let Some(pipeline) = pipeline else { return gb };

@@ -6,15 +6,14 @@ use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
 
-use crate::renderer::frame::compute_pass::{self, Dispatch};
-use crate::renderer::gbuffer::Gbuffer;
 use crate::gpu::shaders;
-use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::frame::pipeline_cache::PipelineCache;
-use crate::renderer::frame::formats::HDR_FORMAT;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::formats::HDR_FORMAT;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::gbuffer::Gbuffer;
 use crate::scene::Scene;
-
 
 /// Mirrors the push constants of `src/renderer/lighting/ambient_light.comp`.
 #[repr(C)]
@@ -64,7 +63,12 @@ pub fn add(
     sky_light: Option<&crate::renderer::sky_light::SkyLightIds>,
     reuse: &crate::renderer::Reuse,
     imports: &mut crate::renderer::frame::persistent::Imports,
-) -> (ResourceId, crate::renderer::sky::SkyIds, crate::renderer::sky::SkyParams, crate::renderer::sky_light::SkyLightOutputs) {
+) -> (
+    ResourceId,
+    crate::renderer::sky::SkyIds,
+    crate::renderer::sky::SkyParams,
+    crate::renderer::sky_light::SkyLightOutputs,
+) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let l = &scene.lighting;
     let hdr = g.image("hdr", w, h, HDR_FORMAT);

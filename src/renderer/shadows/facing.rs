@@ -6,12 +6,12 @@ use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::gpu::shaders;
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::gbuffer::Gbuffer;
-use crate::gpu::shaders;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
-use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer::gbuffer::Gbuffer;
 use crate::scene::Scene;
 
 /// Mirrors the push constants of `src/renderer/shadows/visibility_facing.comp`.

@@ -16,13 +16,12 @@ pub mod volumes;
 
 use std::sync::Arc;
 
-use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::gbuffer::Gbuffer;
-use crate::renderer::frame::pipeline_cache::PipelineCache;
-use crate::renderer::frame::formats::VISIBILITY_FORMAT;
 use crate::graph::{EffectPolicy, GraphBuilder, ResourceId};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::formats::VISIBILITY_FORMAT;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::gbuffer::Gbuffer;
 use crate::scene::{Scene, ShadowTechnique};
-
 
 /// What the technique adds to the frame beyond its passes.
 #[derive(Default)]

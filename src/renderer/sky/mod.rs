@@ -9,14 +9,14 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
+use crate::gpu::shaders;
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::gbuffer::Gbuffer;
-use crate::gpu::shaders;
+use crate::renderer::frame::persistent::{usage, zeros, Imports, PersistentBuffer};
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::readback::{self, ReadInto};
-use crate::renderer::frame::persistent::{usage, zeros, Imports, PersistentBuffer};
-use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer::gbuffer::Gbuffer;
 use crate::scene::description::SkyLutMode;
 use crate::scene::Scene;
 use crate::sky::hosek::{self, SOLAR_RGB_SCALE};

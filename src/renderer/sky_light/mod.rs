@@ -17,17 +17,17 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use crate::renderer::frame::compute_pass::{self, Dispatch};
-use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::gbuffer::Gbuffer;
-use crate::renderer::sky_light::radiosity::RadiosityIds;
-use crate::renderer::frame::pipeline_cache::PipelineCache;
-use crate::renderer::frame::persistent::{usage, Imports, PersistentBuffer};
-use crate::renderer::sky_light::twin::sky_geometry;
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
-use crate::scene::Scene;
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::persistent::{usage, Imports, PersistentBuffer};
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::sky_light::occlusion::twin::COEFFICIENTS;
+use crate::renderer::sky_light::radiosity::RadiosityIds;
+use crate::renderer::sky_light::twin::sky_geometry;
+use crate::scene::Scene;
 
 /// Mirrors the push constants of `src/renderer/sky_light/ambient.comp`.
 #[repr(C)]
@@ -68,10 +68,16 @@ const ELEMENTS: PersistentBuffer = PersistentBuffer {
     usage: KEPT,
     contents: |s| bytemuck::cast_slice(&sky_geometry(s).elements.elements).to_vec(),
 };
-const TRIANGLES: PersistentBuffer =
-    PersistentBuffer { name: "sky-triangles", usage: KEPT, contents: |s| bytemuck::cast_slice(&sky_geometry(s).triangles).to_vec() };
-const BVH_NODES: PersistentBuffer =
-    PersistentBuffer { name: "sky-bvh-nodes", usage: KEPT, contents: |s| bytemuck::cast_slice(&sky_geometry(s).bvh.nodes).to_vec() };
+const TRIANGLES: PersistentBuffer = PersistentBuffer {
+    name: "sky-triangles",
+    usage: KEPT,
+    contents: |s| bytemuck::cast_slice(&sky_geometry(s).triangles).to_vec(),
+};
+const BVH_NODES: PersistentBuffer = PersistentBuffer {
+    name: "sky-bvh-nodes",
+    usage: KEPT,
+    contents: |s| bytemuck::cast_slice(&sky_geometry(s).bvh.nodes).to_vec(),
+};
 const BVH_TRIANGLES: PersistentBuffer = PersistentBuffer {
     name: "sky-bvh-triangles",
     usage: KEPT,
@@ -89,32 +95,24 @@ pub fn import(
     let count = sky.elements.count() as u64;
     let mut import = |buffer: PersistentBuffer, bytes: usize| buffer.import(g, (bytes as u64).max(16), imports);
     SkyLightIds {
-        elements: import(ELEMENTS,
-            std::mem::size_of_val(sky.elements.elements.as_slice()),
-        ),
+        elements: import(ELEMENTS, std::mem::size_of_val(sky.elements.elements.as_slice())),
         triangles: import(TRIANGLES, std::mem::size_of_val(sky.triangles.as_slice())),
         bvh_nodes: import(BVH_NODES, std::mem::size_of_val(sky.bvh.nodes.as_slice())),
-        bvh_triangles: import(BVH_TRIANGLES,
-            std::mem::size_of_val(sky.bvh.triangles.as_slice()),
-        ),
+        bvh_triangles: import(BVH_TRIANGLES, std::mem::size_of_val(sky.bvh.triangles.as_slice())),
         transfer: import(occlusion::TRANSFER, (2 * count * TRANSFER_BYTES_PER_ELEMENT) as usize),
         face_normals,
         element_count: count as u32,
         radiosity: scene.file.sky_light.mode.radiosity().then(|| {
             let side_bytes = crate::renderer::sky_light::radiosity::side_buffer_bytes(scene) as usize;
             RadiosityIds {
-                materials: import(radiosity::MATERIALS,
-                    std::mem::size_of_val(sky.elements.materials.as_slice()),
-                ),
+                materials: import(radiosity::MATERIALS, std::mem::size_of_val(sky.elements.materials.as_slice())),
                 bvh_ids: import(radiosity::BVH_IDS, std::mem::size_of_val(sky.bvh.ids.as_slice())),
                 links: import(radiosity::LINKS, crate::renderer::sky_light::radiosity::links_bytes(scene) as usize),
-                element_objects: import(radiosity::ELEMENT_OBJECTS,
+                element_objects: import(
+                    radiosity::ELEMENT_OBJECTS,
                     std::mem::size_of_val(sky.elements.objects.as_slice()),
                 ),
-                radiance: [
-                    import(radiosity::B0, side_bytes),
-                    import(radiosity::B1, side_bytes),
-                ],
+                radiance: [import(radiosity::B0, side_bytes), import(radiosity::B1, side_bytes)],
                 bounce: import(radiosity::BOUNCE, side_bytes),
                 rays: scene.file.sky_light.bounce_rays,
             }
@@ -163,8 +161,18 @@ pub fn add(
         Some(r) => {
             let plan = crate::renderer::sky_light::radiosity::plan(scene, &reuse.radiosity, links_since, reuse.still);
             let mut uploads = Vec::new();
-            let solve =
-                crate::renderer::sky_light::radiosity::add(g, scene, pipes, gb, ids, r, irradiance, links_since, &plan, &mut uploads);
+            let solve = crate::renderer::sky_light::radiosity::add(
+                g,
+                scene,
+                pipes,
+                gb,
+                ids,
+                r,
+                irradiance,
+                links_since,
+                &plan,
+                &mut uploads,
+            );
             let indirect = g.image("indirect", w, h, crate::renderer::frame::formats::HDR_FORMAT);
             bindings.push((r.bounce, Access::ComputeRead));
             bindings.push((indirect, Access::ComputeWrite));
@@ -198,7 +206,10 @@ pub fn add(
 #[derive(Debug, Clone, Default)]
 pub struct SkyLightOutputs {
     /// Radiosity's plan for this frame and what its solve leaves to read back.
-    pub radiosity: Option<(crate::renderer::sky_light::radiosity::RadiosityPlan, crate::renderer::sky_light::radiosity::RadiosityOutputs)>,
+    pub radiosity: Option<(
+        crate::renderer::sky_light::radiosity::RadiosityPlan,
+        crate::renderer::sky_light::radiosity::RadiosityOutputs,
+    )>,
     /// The `indirect` image (radiosity).
     pub indirect: Option<ResourceId>,
     /// Buffers the host fills for this frame.

@@ -73,10 +73,9 @@ struct Layout<'a> {
 
 fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) -> Result<Layout<'a>, GltfError> {
     let n_acc = root.accessors.len();
-    let acc = root
-        .accessors
-        .get(index as usize)
-        .ok_or_else(|| GltfError::Invalid(format!("accessor {index} does not exist (the file has {n_acc} accessors)")))?;
+    let acc = root.accessors.get(index as usize).ok_or_else(|| {
+        GltfError::Invalid(format!("accessor {index} does not exist (the file has {n_acc} accessors)"))
+    })?;
     let at = format!("accessors[{index}]");
     let component = match acc.component_type {
         Checked::Valid(c) => c.0,
@@ -102,7 +101,9 @@ fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) 
     }
     let count = acc.count.0;
     if count > MAX_ELEMENTS {
-        return Err(GltfError::Invalid(format!("{at}.count {count} is more than the {MAX_ELEMENTS} elements daylit reads per accessor")));
+        return Err(GltfError::Invalid(format!(
+            "{at}.count {count} is more than the {MAX_ELEMENTS} elements daylit reads per accessor"
+        )));
     }
     let csize = component_size(component);
     let elem = csize * component_count(ty);
@@ -121,15 +122,14 @@ fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) 
     };
     let vi = view_index.value();
     let n_views = root.buffer_views.len();
-    let view = root
-        .buffer_views
-        .get(vi)
-        .ok_or_else(|| GltfError::Invalid(format!("{at}.bufferView {vi} does not exist (the file has {n_views} buffer views)")))?;
+    let view = root.buffer_views.get(vi).ok_or_else(|| {
+        GltfError::Invalid(format!("{at}.bufferView {vi} does not exist (the file has {n_views} buffer views)"))
+    })?;
     let vat = format!("bufferViews[{vi}]");
     let bi = view.buffer.value();
-    let buffer = buffers
-        .get(bi)
-        .ok_or_else(|| GltfError::Invalid(format!("{vat}.buffer {bi} does not exist (the file has {} buffers)", buffers.len())))?;
+    let buffer = buffers.get(bi).ok_or_else(|| {
+        GltfError::Invalid(format!("{vat}.buffer {bi} does not exist (the file has {} buffers)", buffers.len()))
+    })?;
     let view_offset = view.byte_offset.map_or(0, |o| o.0);
     let view_len = view.byte_length.0;
     let view_end = view_offset.checked_add(view_len).filter(|&e| e <= buffer.len() as u64).ok_or_else(|| {
@@ -143,12 +143,17 @@ fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) 
         None => elem,
     };
     if stride < elem || stride > 252 {
-        return Err(GltfError::Invalid(format!("{vat}.byteStride {stride} must be at least the element size {elem} and at most 252")));
+        return Err(GltfError::Invalid(format!(
+            "{vat}.byteStride {stride} must be at least the element size {elem} and at most 252"
+        )));
     }
     if acc_offset % csize != 0 {
-        return Err(GltfError::Invalid(format!("{at}.byteOffset {acc_offset} is not a multiple of the component size {csize}")));
+        return Err(GltfError::Invalid(format!(
+            "{at}.byteOffset {acc_offset} is not a multiple of the component size {csize}"
+        )));
     }
-    let start = view_offset.checked_add(acc_offset).ok_or_else(|| GltfError::Invalid(format!("{at}.byteOffset overflows")))?;
+    let start =
+        view_offset.checked_add(acc_offset).ok_or_else(|| GltfError::Invalid(format!("{at}.byteOffset overflows")))?;
     if count > 0 {
         let last_end = (count - 1)
             .checked_mul(stride)

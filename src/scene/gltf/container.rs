@@ -31,13 +31,18 @@ pub fn split(bytes: &[u8]) -> Result<Container<'_>, GltfError> {
     if !bytes.starts_with(GLB_MAGIC) {
         return Ok(Container { json: bytes, bin: None });
     }
-    let version = u32_at(bytes, 4).ok_or(GltfError::Format("GLB header: truncated before its version (byte 4)".into()))?;
+    let version =
+        u32_at(bytes, 4).ok_or(GltfError::Format("GLB header: truncated before its version (byte 4)".into()))?;
     if version != 2 {
         return Err(GltfError::Format(format!("GLB header: version {version}, expected 2")));
     }
-    let length = u32_at(bytes, 8).ok_or(GltfError::Format("GLB header: truncated before its length (byte 8)".into()))? as usize;
+    let length =
+        u32_at(bytes, 8).ok_or(GltfError::Format("GLB header: truncated before its length (byte 8)".into()))? as usize;
     if length > bytes.len() {
-        return Err(GltfError::Format(format!("GLB header: says the file is {length} bytes, it is {} (truncated)", bytes.len())));
+        return Err(GltfError::Format(format!(
+            "GLB header: says the file is {length} bytes, it is {} (truncated)",
+            bytes.len()
+        )));
     }
     let body = &bytes[..length];
     let mut at = 12usize;
@@ -45,9 +50,10 @@ pub fn split(bytes: &[u8]) -> Result<Container<'_>, GltfError> {
     let mut bin = None;
     let mut index = 0;
     while at < body.len() {
-        let chunk_len = u32_at(body, at).ok_or_else(|| GltfError::Format(format!("GLB chunk {index}: truncated header at byte {at}")))?;
-        let kind =
-            u32_at(body, at + 4).ok_or_else(|| GltfError::Format(format!("GLB chunk {index}: truncated header at byte {}", at + 4)))?;
+        let chunk_len = u32_at(body, at)
+            .ok_or_else(|| GltfError::Format(format!("GLB chunk {index}: truncated header at byte {at}")))?;
+        let kind = u32_at(body, at + 4)
+            .ok_or_else(|| GltfError::Format(format!("GLB chunk {index}: truncated header at byte {}", at + 4)))?;
         let start = at + 8;
         let end = start.checked_add(chunk_len as usize).filter(|&e| e <= body.len()).ok_or_else(|| {
             format!("GLB chunk {index}: {chunk_len} bytes from byte {start} run past the end ({})", body.len())
@@ -55,7 +61,9 @@ pub fn split(bytes: &[u8]) -> Result<Container<'_>, GltfError> {
         let data = &body[start..end];
         match (index, kind) {
             (0, CHUNK_JSON) => json = Some(data),
-            (0, other) => return Err(GltfError::Format(format!("GLB chunk 0: type 0x{other:08X}, expected JSON (0x4E4F534A)"))),
+            (0, other) => {
+                return Err(GltfError::Format(format!("GLB chunk 0: type 0x{other:08X}, expected JSON (0x4E4F534A)")))
+            }
             (1, CHUNK_BIN) => bin = Some(data),
             // Unknown chunk types are to be ignored (glTF 2.0, 4.4.3.1).
             _ => {}
@@ -142,19 +150,32 @@ pub fn buffer_bytes(
 ) -> Result<Vec<u8>, GltfError> {
     let what = format!("buffers[{index}]");
     if declared > MAX_FILE_BYTES {
-        return Err(GltfError::Invalid(format!("{what}: byteLength {declared} is larger than the {MAX_FILE_BYTES} bytes daylit loads")));
+        return Err(GltfError::Invalid(format!(
+            "{what}: byteLength {declared} is larger than the {MAX_FILE_BYTES} bytes daylit loads"
+        )));
     }
     let data = match uri {
         None => match (index, glb_bin) {
             (0, Some(bin)) => bin.to_vec(),
-            (0, None) => return Err(GltfError::Invalid(format!("{what}: has no uri and the file has no GLB binary chunk"))),
-            _ => return Err(GltfError::Invalid(format!("{what}: has no uri (only buffer 0 of a GLB may use the binary chunk)"))),
+            (0, None) => {
+                return Err(GltfError::Invalid(format!("{what}: has no uri and the file has no GLB binary chunk")))
+            }
+            _ => {
+                return Err(GltfError::Invalid(format!(
+                    "{what}: has no uri (only buffer 0 of a GLB may use the binary chunk)"
+                )))
+            }
         },
-        Some(uri) if uri.starts_with("data:") => decode_data_uri(uri).map_err(|e| GltfError::Invalid(format!("{what}: {e}")))?,
+        Some(uri) if uri.starts_with("data:") => {
+            decode_data_uri(uri).map_err(|e| GltfError::Invalid(format!("{what}: {e}")))?
+        }
         Some(uri) => files.read(uri).map_err(|e| GltfError::Invalid(format!("{what}: {e}")))?,
     };
     if (data.len() as u64) < declared {
-        return Err(GltfError::Invalid(format!("{what}: byteLength is {declared} but the data holds only {} bytes", data.len())));
+        return Err(GltfError::Invalid(format!(
+            "{what}: byteLength is {declared} but the data holds only {} bytes",
+            data.len()
+        )));
     }
     Ok(data)
 }
@@ -163,7 +184,10 @@ fn decode_data_uri(uri: &str) -> Result<Vec<u8>, GltfError> {
     let comma = uri.find(',').ok_or(GltfError::Invalid("data URI without a ',' before its data".into()))?;
     let (header, payload) = (&uri[5..comma], &uri[comma + 1..]);
     if !header.ends_with(";base64") {
-        return Err(GltfError::Invalid(format!("data URI '{}...' is not base64 (only base64 data URIs are supported)", &uri[..comma])));
+        return Err(GltfError::Invalid(format!(
+            "data URI '{}...' is not base64 (only base64 data URIs are supported)",
+            &uri[..comma]
+        )));
     }
     base64::engine::general_purpose::STANDARD
         .decode(payload.trim_end())
@@ -211,7 +235,9 @@ mod tests {
     fn data_uris_decode_and_short_buffers_are_refused() {
         let ok = buffer_bytes(0, Some("data:application/octet-stream;base64,AAECAw=="), 4, None, &NoFiles).unwrap();
         assert_eq!(ok, vec![0, 1, 2, 3]);
-        let e = buffer_bytes(0, Some("data:application/octet-stream;base64,AAECAw=="), 8, None, &NoFiles).unwrap_err().to_string();
+        let e = buffer_bytes(0, Some("data:application/octet-stream;base64,AAECAw=="), 8, None, &NoFiles)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("byteLength is 8") && e.contains("only 4 bytes"), "{e}");
         let e = buffer_bytes(0, None, 1 << 40, None, &NoFiles).unwrap_err().to_string();
         assert!(e.contains("larger than"), "{e}");

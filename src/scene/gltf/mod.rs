@@ -106,15 +106,18 @@ pub fn load_gltf_bytes(
         while let Some((n, parent, path)) = stack.pop() {
             visits += 1;
             if visits > MAX_NODE_VISITS {
-                return Err(GltfError::Invalid(format!("the node hierarchy instances more than {MAX_NODE_VISITS} nodes")));
+                return Err(GltfError::Invalid(format!(
+                    "the node hierarchy instances more than {MAX_NODE_VISITS} nodes"
+                )));
             }
             let at = format!("scenes[{scene_index}].nodes[{k}] -> nodes[{n}]");
-            let node = root
-                .nodes
-                .get(n)
-                .ok_or_else(|| GltfError::Invalid(format!("{at}: node {n} does not exist (the file has {} nodes)", root.nodes.len())))?;
+            let node = root.nodes.get(n).ok_or_else(|| {
+                GltfError::Invalid(format!("{at}: node {n} does not exist (the file has {} nodes)", root.nodes.len()))
+            })?;
             if path.contains(&n) {
-                return Err(GltfError::Invalid(format!("nodes[{n}] is its own ancestor (the node hierarchy has a cycle)")));
+                return Err(GltfError::Invalid(format!(
+                    "nodes[{n}] is its own ancestor (the node hierarchy has a cycle)"
+                )));
             }
             if path.len() >= MAX_NODE_DEPTH {
                 return Err(GltfError::Invalid(format!("{at}: the node hierarchy is deeper than {MAX_NODE_DEPTH}")));
@@ -171,10 +174,9 @@ fn add_mesh(
     warn: &mut dyn FnMut(String),
     textured_warned: &mut bool,
 ) -> Result<(), GltfError> {
-    let mesh = root
-        .meshes
-        .get(mesh_index)
-        .ok_or_else(|| GltfError::Invalid(format!("mesh {mesh_index} does not exist (the file has {} meshes)", root.meshes.len())))?;
+    let mesh = root.meshes.get(mesh_index).ok_or_else(|| {
+        GltfError::Invalid(format!("mesh {mesh_index} does not exist (the file has {} meshes)", root.meshes.len()))
+    })?;
     for (pi, prim) in mesh.primitives.iter().enumerate() {
         let at = format!("meshes[{mesh_index}].primitives[{pi}]");
         let mode = match prim.mode {
@@ -186,21 +188,27 @@ fn add_mesh(
             continue;
         }
         let attribute = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|i| i.value() as u32);
-        let pos_index = attribute(Semantic::Positions).ok_or_else(|| GltfError::Invalid(format!("{at}: has no POSITION attribute")))?;
+        let pos_index = attribute(Semantic::Positions)
+            .ok_or_else(|| GltfError::Invalid(format!("{at}: has no POSITION attribute")))?;
         let positions: Vec<[f32; 3]> = accessor::read_vectors(root, buffers, pos_index, &POSITION)
             .map_err(|e| GltfError::Invalid(format!("{at}.attributes.POSITION: {e}")))?;
         if let Some(bad) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-            return Err(GltfError::Invalid(format!("{at}: vertex {bad} has a non-finite position {:?}", positions[bad])));
+            return Err(GltfError::Invalid(format!(
+                "{at}: vertex {bad} has a non-finite position {:?}",
+                positions[bad]
+            )));
         }
         let raw_indices = match prim.indices {
-            Some(ix) => {
-                accessor::read_indices(root, buffers, ix.value() as u32).map_err(|e| GltfError::Invalid(format!("{at}.indices: {e}")))?
-            }
+            Some(ix) => accessor::read_indices(root, buffers, ix.value() as u32)
+                .map_err(|e| GltfError::Invalid(format!("{at}.indices: {e}")))?,
             None => (0..positions.len() as u32).collect(),
         };
         let indices = triangle_list(mode, &raw_indices).map_err(|e| GltfError::Invalid(format!("{at}: {e}")))?;
         if let Some(bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-            return Err(GltfError::Invalid(format!("{at}.indices: index {bad} is past the {} vertices", positions.len())));
+            return Err(GltfError::Invalid(format!(
+                "{at}.indices: index {bad} is past the {} vertices",
+                positions.len()
+            )));
         }
         let vertex_count = positions.len();
         let same_count = |what: &str, n: usize| {

@@ -12,20 +12,20 @@ pub mod sweep;
 
 use std::path::{Path, PathBuf};
 
-use crate::scene::gltf::GltfError;
+use crate::camera::Camera;
 use crate::cli::progress::progress;
 use crate::cli::render::{check_validation, load_scene, open_gpu, SceneOverrides};
 use crate::cli::DeviceArgs;
-use crate::renderer::shadows::truth::{SunSampling, DISC_STRATA};
 use crate::cpu::CpuRenderer;
-use crate::renderer::frame::images::FrameImages;
 use crate::graph::Effect;
 use crate::metrics::{agreement, flip_mean, shadow_error, shimmer, ShadowError, ShimmerFrame};
 use crate::profile::{summarise, Profiler};
+use crate::renderer::frame::images::FrameImages;
 use crate::renderer::shadows::maps::Plan;
+use crate::renderer::shadows::truth::{SunSampling, DISC_STRATA};
 use crate::renderer::{compile_for_explain, GpuRenderer};
-use crate::camera::Camera;
 use crate::scene::description::CameraDesc;
+use crate::scene::gltf::GltfError;
 use crate::scene::{Aov, Scene, ShadowTechnique};
 use sweep::Config;
 
@@ -111,8 +111,9 @@ fn load(name: &str, width: u32, height: u32) -> Result<Scene, String> {
     let mut scene = match name {
         "default" => load_scene(Path::new(crate::cli::DEFAULT_SCENE), &SceneOverrides::default())?,
         "long-view" => {
-            let no_files =
-                |p: &Path| -> Result<_, GltfError> { Err(GltfError::File(format!("{}: the long-view scene reads no files", p.display()))) };
+            let no_files = |p: &Path| -> Result<_, GltfError> {
+                Err(GltfError::File(format!("{}: the long-view scene reads no files", p.display())))
+            };
             Scene::from_toml_with(Path::new("bench-long-view.toml"), LONG_VIEW, &no_files).map_err(|e| e.to_string())?
         }
         other => return Err(format!("--scenes: unknown scene '{other}' (expected default or long-view)")),

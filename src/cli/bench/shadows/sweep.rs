@@ -2,9 +2,9 @@
 //! main parameters swept one at a time around them (resolution 512..4096, cascades 1..4,
 //! layers 1..4, blur radius, kernel and its taps, sample sets, fp16 and fp32 moments).
 
+use crate::renderer::shadows::maps::twin::moments::MomentFormat;
 use crate::scene::shadow_settings::{CsmFilter, PcfKernel, ShadowsDesc, SoftProjection};
 use crate::scene::ShadowTechnique;
-use crate::renderer::shadows::maps::twin::moments::MomentFormat;
 
 /// Adds a configuration: its label and how it changes the defaults.
 type AddConfig<'a> = dyn FnMut(&str, &dyn Fn(&mut ShadowsDesc)) + 'a;

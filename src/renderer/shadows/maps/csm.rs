@@ -3,10 +3,10 @@
 //! `stable = false`, blended across seams (`cascade_blend`), with PCF or VSM inside each
 //! (`csm_filter`).
 
+use crate::renderer::shadows::maps::twin::filter::MomentKind;
 use crate::renderer::shadows::maps::{LayerBounds, Lookup, Plan};
 use crate::scene::shadow_settings::{CsmFilter, ShadowsDesc};
 use crate::scene::ShadowTechnique;
-use crate::renderer::shadows::maps::twin::filter::MomentKind;
 
 pub fn plan(s: &ShadowsDesc) -> Plan {
     let vsm = s.csm_filter == CsmFilter::Vsm;

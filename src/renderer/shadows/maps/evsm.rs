@@ -2,11 +2,11 @@
 //! exponential warps of depth, exponents clamped to what the storage format holds (c < 44.36 in
 //! fp32, < 5.54 in fp16; `evsm_exponents` overrides); the smaller of the two bounds.
 
+#[allow(unused_imports)]
+use crate::renderer::shadows::maps::twin::filter::MomentKind;
 use crate::renderer::shadows::maps::{LayerBounds, Lookup, Plan};
 use crate::scene::shadow_settings::ShadowsDesc;
 use crate::scene::ShadowTechnique;
-#[allow(unused_imports)]
-use crate::renderer::shadows::maps::twin::filter::MomentKind;
 
 pub fn plan(s: &ShadowsDesc) -> Plan {
     let _ = s;

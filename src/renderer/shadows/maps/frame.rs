@@ -5,11 +5,11 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, DVec4, Vec3};
 
-use crate::renderer::shadows::maps::Plan;
-use crate::scene::Scene;
 use crate::renderer::shadows::maps::twin::frusta::{fit, FitInput, FitSettings, Fitted};
 use crate::renderer::shadows::maps::twin::kernels::poisson_disc;
 use crate::renderer::shadows::maps::twin::moments::{max_exponent, msm_bias};
+use crate::renderer::shadows::maps::Plan;
+use crate::scene::Scene;
 
 /// Mirrors `MapCascade`.
 #[repr(C)]

@@ -4,11 +4,11 @@
 //! histogram), layers overlapping and blended across their boundaries ("layer overlapping"),
 //! moments Gaussian-filtered in compute.
 
+#[allow(unused_imports)]
+use crate::renderer::shadows::maps::twin::filter::MomentKind;
 use crate::renderer::shadows::maps::{LayerBounds, Lookup, Plan};
 use crate::scene::shadow_settings::ShadowsDesc;
 use crate::scene::ShadowTechnique;
-#[allow(unused_imports)]
-use crate::renderer::shadows::maps::twin::filter::MomentKind;
 
 pub fn plan(s: &ShadowsDesc) -> Plan {
     let _ = s;

@@ -29,16 +29,16 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use crate::renderer::frame::compute_pass::{self, Dispatch};
-use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::gbuffer::{Gbuffer, GeometryIds};
-use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::{shaders, Shader};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
-use crate::scene::{Scene, ShadowTechnique, Vertex};
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::gbuffer::{Gbuffer, GeometryIds};
 use crate::renderer::shadows::maps::twin::filter::{layer_blocks, MomentKind};
 use crate::renderer::shadows::maps::twin::moments::MomentFormat;
+use crate::scene::{Scene, ShadowTechnique, Vertex};
 
 pub const DEPTH_ATLAS_FORMAT: vk::Format = vk::Format::R32_SFLOAT;
 pub const DEPTH_BUFFER_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -272,7 +272,11 @@ pub fn add(
                 "shadow-moments",
                 Effect::Shadows,
                 pipes.and_then(|p| {
-                    let shader = if fp16 { shaders::SHADOWS_MAPS_MOMENTS_GEN_FP16_COMP } else { shaders::SHADOWS_MAPS_MOMENTS_GEN_COMP };
+                    let shader = if fp16 {
+                        shaders::SHADOWS_MAPS_MOMENTS_GEN_FP16_COMP
+                    } else {
+                        shaders::SHADOWS_MAPS_MOMENTS_GEN_COMP
+                    };
                     p.compute("shadow-moments", shader)
                 }),
                 &[(atlas, Access::ComputeRead), (moments, Access::ComputeWrite), (bounds, Access::ComputeRead)],
@@ -294,7 +298,11 @@ pub fn add(
                         name,
                         Effect::Shadows,
                         pipes.and_then(|p| {
-                            let shader = if fp16 { shaders::SHADOWS_MAPS_BLUR_FP16_COMP } else { shaders::SHADOWS_MAPS_BLUR_COMP };
+                            let shader = if fp16 {
+                                shaders::SHADOWS_MAPS_BLUR_FP16_COMP
+                            } else {
+                                shaders::SHADOWS_MAPS_BLUR_COMP
+                            };
                             p.compute("shadow-blur", shader)
                         }),
                         &[(src, Access::ComputeRead), (dst, Access::ComputeWrite)],

@@ -1,11 +1,11 @@
 //! `msm`: moment shadow maps. Four moments of depth, blurred; the Hamburger reconstruction
 //! (Peters & Klein 2015) with a moment bias per storage format (`msm_bias` overrides).
 
+#[allow(unused_imports)]
+use crate::renderer::shadows::maps::twin::filter::MomentKind;
 use crate::renderer::shadows::maps::{LayerBounds, Lookup, Plan};
 use crate::scene::shadow_settings::ShadowsDesc;
 use crate::scene::ShadowTechnique;
-#[allow(unused_imports)]
-use crate::renderer::shadows::maps::twin::filter::MomentKind;
 
 pub fn plan(s: &ShadowsDesc) -> Plan {
     let _ = s;

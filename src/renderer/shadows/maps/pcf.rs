@@ -2,11 +2,11 @@
 //! (`pcf_kernel`: a Poisson disc rotated per pixel, or a grid; `pcf_taps`, `pcf_radius_texels`),
 //! each tap's depth moved along the receiver plane so wide kernels do not self-shadow.
 
+#[allow(unused_imports)]
+use crate::renderer::shadows::maps::twin::filter::MomentKind;
 use crate::renderer::shadows::maps::{LayerBounds, Lookup, Plan};
 use crate::scene::shadow_settings::ShadowsDesc;
 use crate::scene::ShadowTechnique;
-#[allow(unused_imports)]
-use crate::renderer::shadows::maps::twin::filter::MomentKind;
 
 pub fn plan(s: &ShadowsDesc) -> Plan {
     let _ = s;

@@ -3,11 +3,11 @@
 //! implies for the sun's real angular size (`[sun] angular_diameter_deg`; `pcss_filter_taps`).
 //! Measured against the disc-sun truth.
 
+#[allow(unused_imports)]
+use crate::renderer::shadows::maps::twin::filter::MomentKind;
 use crate::renderer::shadows::maps::{LayerBounds, Lookup, Plan};
 use crate::scene::shadow_settings::ShadowsDesc;
 use crate::scene::ShadowTechnique;
-#[allow(unused_imports)]
-use crate::renderer::shadows::maps::twin::filter::MomentKind;
 
 pub fn plan(s: &ShadowsDesc) -> Plan {
     let _ = s;

@@ -2,11 +2,11 @@
 //! compute (`blur_radius_texels`), read bilinearly; Chebyshev's bound with a variance floor
 //! (`min_variance`) and light-bleeding reduction (`light_bleeding`).
 
+#[allow(unused_imports)]
+use crate::renderer::shadows::maps::twin::filter::MomentKind;
 use crate::renderer::shadows::maps::{LayerBounds, Lookup, Plan};
 use crate::scene::shadow_settings::ShadowsDesc;
 use crate::scene::ShadowTechnique;
-#[allow(unused_imports)]
-use crate::renderer::shadows::maps::twin::filter::MomentKind;
 
 pub fn plan(s: &ShadowsDesc) -> Plan {
     let _ = s;

@@ -19,18 +19,18 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, DVec3, DVec4, Vec3};
 
-use crate::renderer::frame::compute_pass::{self, Dispatch};
-use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::gbuffer::{self, Gbuffer, GeometryIds};
-use crate::renderer::frame::pipeline_cache::PipelineCache;
-use crate::renderer::shadows::facing;
-use crate::renderer::shadows::volumes::stencil;
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::gbuffer::{self, Gbuffer, GeometryIds};
+use crate::renderer::shadows::facing;
+use crate::renderer::shadows::maps::twin::kernels::{geometric_rings, uniform_disc};
+use crate::renderer::shadows::volumes::stencil;
 use crate::scene::shadow_settings::SoftProjection;
 use crate::scene::{Scene, ShadowTechnique, Vertex};
-use crate::renderer::shadows::maps::twin::kernels::{geometric_rings, uniform_disc};
 
 /// Mirrors the push constants of `src/renderer/shadows/projection/projection.vert`.
 #[repr(C)]

@@ -24,20 +24,20 @@ use glam::Vec3;
 
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::gbuffer::Gbuffer;
-use crate::renderer::frame::readback::{self, ReadInto, Readback};
-use crate::renderer::sky::NoConstants;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::frame::readback::{self, ReadInto, Readback};
+use crate::renderer::gbuffer::Gbuffer;
+use crate::renderer::sky::NoConstants;
 use ash::vk;
 
-use crate::renderer::frame::persistent::{usage, Imports, PersistentBuffer};
-use crate::renderer::shadows::volumes::twin::volume_mesh;
-use crate::renderer::shadows::facing;
 use crate::gpu::{shaders, GpuError};
+use crate::renderer::frame::persistent::{usage, Imports, PersistentBuffer};
+use crate::renderer::shadows::facing;
+use crate::renderer::shadows::volumes::twin::volume_mesh;
 
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
-use crate::scene::{Scene, SilhouetteMethod};
 use crate::renderer::shadows::volumes::twin::{classify, CasterMode, FrameVolumes, VolumeMesh};
+use crate::scene::{Scene, SilhouetteMethod};
 
 /// Mirrors `VolumeFrame` in `src/renderer/shadows/volumes/volumes.glsl`.
 #[repr(C)]
@@ -125,8 +125,11 @@ pub const TRIANGLES: PersistentBuffer = PersistentBuffer {
     usage: STORAGE,
     contents: |s| bytemuck::cast_slice(&volume_mesh(s).triangles).to_vec(),
 };
-pub const EDGES: PersistentBuffer =
-    PersistentBuffer { name: "volume-edges", usage: STORAGE, contents: |s| bytemuck::cast_slice(&volume_mesh(s).edges).to_vec() };
+pub const EDGES: PersistentBuffer = PersistentBuffer {
+    name: "volume-edges",
+    usage: STORAGE,
+    contents: |s| bytemuck::cast_slice(&volume_mesh(s).edges).to_vec(),
+};
 pub const TRIANGLE_EDGES: PersistentBuffer = PersistentBuffer {
     name: "volume-triangle-edges",
     usage: STORAGE,
@@ -425,7 +428,13 @@ pub fn fill_note(scene: &Scene, mesh: &VolumeMesh) -> String {
         let mut s = scene.clone();
         s.file.shadows.volume_clamp = clamp;
         let v = crate::renderer::shadows::volumes::twin::cpu_frame(&s, mesh);
-        crate::renderer::shadows::volumes::twin::fill::covered_pixels(&v.geometry, mesh, &v.states, s.lighting.sun_direction.0, &s.camera)
+        crate::renderer::shadows::volumes::twin::fill::covered_pixels(
+            &v.geometry,
+            mesh,
+            &v.states,
+            s.lighting.sun_direction.0,
+            &s.camera,
+        )
     };
     let (clamped, infinite) = (fill(true), fill(false));
     let saved = if infinite > 0.0 { 100.0 * (1.0 - clamped / infinite) } else { 0.0 };

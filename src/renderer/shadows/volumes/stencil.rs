@@ -12,12 +12,12 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use crate::renderer::frame::context::RecordCtx;
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::shaders;
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::gbuffer;
-use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::Scene;
 
 /// Mirrors the push constants of `src/renderer/shadows/volumes/resolve.comp`.

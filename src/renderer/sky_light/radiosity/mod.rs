@@ -20,17 +20,17 @@ use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::gpu::shaders;
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::gbuffer::Gbuffer;
-use crate::renderer::sky_light::SkyLightIds;
-use crate::gpu::shaders;
-use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::persistent::{zeros, PersistentBuffer};
+use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::readback::{self, ReadInto, Readback};
+use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::sky_light::twin::sky_geometry;
+use crate::renderer::sky_light::SkyLightIds;
 use crate::renderer::sky_light::KEPT;
-use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::description::SkyLightMode;
 use crate::scene::Scene;
 
@@ -286,8 +286,11 @@ pub const MATERIALS: PersistentBuffer = PersistentBuffer {
     usage: KEPT,
     contents: |s| bytemuck::cast_slice(&sky_geometry(s).elements.materials).to_vec(),
 };
-pub const BVH_IDS: PersistentBuffer =
-    PersistentBuffer { name: "sky-bvh-ids", usage: KEPT, contents: |s| bytemuck::cast_slice(&sky_geometry(s).bvh.ids).to_vec() };
+pub const BVH_IDS: PersistentBuffer = PersistentBuffer {
+    name: "sky-bvh-ids",
+    usage: KEPT,
+    contents: |s| bytemuck::cast_slice(&sky_geometry(s).bvh.ids).to_vec(),
+};
 pub const ELEMENT_OBJECTS: PersistentBuffer = PersistentBuffer {
     name: "sky-element-objects",
     usage: KEPT,

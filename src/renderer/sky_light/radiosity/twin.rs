@@ -13,8 +13,8 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::renderer::sky_light::twin::elements::{self, SkyElements};
 use crate::renderer::sky_light::occlusion::twin::{hash, ray_direction};
+use crate::renderer::sky_light::twin::elements::{self, SkyElements};
 
 /// Where a link's ray first met a surface: triangle + 1 (0: it escaped to the sky), the
 /// barycentrics of the triangle's corners 1 and 2 (f32 bits), 1 where it met the back.

@@ -5,12 +5,12 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::raycast::SurfaceSample;
-use crate::scene::description::SkyLightMode;
-use crate::scene::Scene;
 use crate::renderer::sky_light::occlusion::twin as occlusion;
 use crate::renderer::sky_light::radiosity::culling::twin as culling;
 use crate::renderer::sky_light::radiosity::twin as radiosity;
 use crate::renderer::sky_light::twin::{self, elements, SkyGeometry};
+use crate::scene::description::SkyLightMode;
+use crate::scene::Scene;
 
 pub struct CpuSkyLight {
     pub geometry: std::sync::Arc<SkyGeometry>,

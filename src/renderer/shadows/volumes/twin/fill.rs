@@ -4,10 +4,10 @@
 
 use glam::{DMat4, DVec4, Vec3};
 
+use crate::camera::Camera;
 use crate::renderer::shadows::volumes::twin::casters::CasterState;
 use crate::renderer::shadows::volumes::twin::extrude::VolumeGeometry;
 use crate::renderer::shadows::volumes::twin::mesh::VolumeMesh;
-use crate::camera::Camera;
 
 /// Clips a polygon in clip space to 0 <= z <= w and |x|, |y| <= w (Sutherland-Hodgman; points at
 /// infinity, w = 0, clip like any other).

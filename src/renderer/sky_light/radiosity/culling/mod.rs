@@ -9,17 +9,17 @@ use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::gpu::shaders;
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::readback::{self, ReadInto};
+use crate::renderer::sky_light::radiosity::culling::twin::{CullingView, BOUND_SLOTS};
 use crate::renderer::sky_light::radiosity::RadiosityIds;
 use crate::renderer::sky_light::SkyLightIds;
-use crate::gpu::shaders;
-use crate::renderer::frame::pipeline_cache::PipelineCache;
-use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::scene::description::CullingMask;
 use crate::scene::Scene;
-use crate::renderer::sky_light::radiosity::culling::twin::{CullingView, BOUND_SLOTS};
 
 /// Mirrors the push constants of `src/renderer/sky_light/radiosity/culling/receivers.comp`.
 #[repr(C)]
@@ -117,9 +117,18 @@ pub fn add(
             bytes.resize(bytes.len().max(16), 0);
             uploads.push((object_bounds, bytes));
             let (name, pipeline) = if mask == CullingMask::Bv {
-                ("radiosity-culling-receivers-bv", pipeline("radiosity-culling-receivers-bv", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_BV_COMP))
+                (
+                    "radiosity-culling-receivers-bv",
+                    pipeline("radiosity-culling-receivers-bv", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_BV_COMP),
+                )
             } else {
-                ("radiosity-culling-receivers-geometry", pipeline("radiosity-culling-receivers-geometry", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_COMP))
+                (
+                    "radiosity-culling-receivers-geometry",
+                    pipeline(
+                        "radiosity-culling-receivers-geometry",
+                        shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_COMP,
+                    ),
+                )
             };
             compute_pass::add_with(
                 g,
@@ -144,7 +153,10 @@ pub fn add(
                 g,
                 "radiosity-culling-receivers-fragment",
                 Effect::SkyOcclusion,
-                pipeline("radiosity-culling-receivers-fragment", shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_FRAGMENT_COMP),
+                pipeline(
+                    "radiosity-culling-receivers-fragment",
+                    shaders::SKY_LIGHT_RADIOSITY_CULLING_RECEIVERS_FRAGMENT_COMP,
+                ),
                 &[
                     (surface, Access::ComputeRead),
                     (ids.triangles, Access::ComputeRead),

@@ -20,9 +20,9 @@
 
 use glam::{DVec3, Vec3};
 
-use crate::renderer::sky_light::twin::elements::{self, SkyElements};
-use crate::renderer::sky_light::radiosity::twin::Link;
 use crate::camera::Frustum;
+use crate::renderer::sky_light::radiosity::twin::Link;
+use crate::renderer::sky_light::twin::elements::{self, SkyElements};
 use crate::scene::description::CullingMask;
 use crate::scene::SceneGeometry;
 
