@@ -1,9 +1,22 @@
 //! daylit: a renderer on raw Vulkan for outdoor scenes and outdoor AR.
 //!
-//! Layers, from the bottom: plain math (`sun`, `scene::camera`, `shading`) that knows nothing
-//! of Vulkan; `scene` (the description and its geometry); `graph` (the device-free frame
-//! graph); `gpu` (a small explicit Vulkan layer that knows nothing of scenes); `renderer` (the
-//! passes, one file each, built into a graph per frame); `cpu` (the CPU twin); and the CLI.
+//! Layers, from the bottom (ARCHITECTURE.md draws them; `tests/architecture/layering.rs` holds
+//! them): device-free math (`sun`, `sky`, `shading`, `camera`); `scene` (the description and its
+//! geometry); `raycast` (rays through the scene); `ar`; `graph` (the device-free frame graph);
+//! `gpu` (a small explicit Vulkan layer that knows nothing of scenes); `renderer` (one folder per
+//! technique: passes, shaders, CPU twin); `cpu` (the CPU twin of the frame); and the CLI.
+
+/// Lets the command line, which reports errors as one line of text, take a typed error with `?`.
+macro_rules! message_of {
+    ($error:ty) => {
+        impl From<$error> for String {
+            fn from(e: $error) -> String {
+                e.to_string()
+            }
+        }
+    };
+}
+pub(crate) use message_of;
 
 pub mod ar;
 pub mod camera;

@@ -51,8 +51,4 @@ impl From<String> for ArError {
     }
 }
 
-impl From<ArError> for String {
-    fn from(e: ArError) -> String {
-        e.to_string()
-    }
-}
+crate::message_of!(ArError);

@@ -41,11 +41,7 @@ impl From<String> for OutputError {
     }
 }
 
-impl From<OutputError> for String {
-    fn from(e: OutputError) -> String {
-        e.to_string()
-    }
-}
+crate::message_of!(OutputError);
 
 /// Refuses to write an image with NaN or Inf in it: a renderer that produced one has a bug, and
 /// writing it would hide that.

@@ -227,11 +227,7 @@ pub enum InvalidScene {
     Value(String),
 }
 
-impl From<InvalidScene> for String {
-    fn from(e: InvalidScene) -> String {
-        e.to_string()
-    }
-}
+crate::message_of!(InvalidScene);
 
 /// A scene that could not be loaded; the message names the file and what was wrong.
 #[derive(Debug, thiserror::Error)]

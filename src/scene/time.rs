@@ -24,11 +24,7 @@ pub enum TimeError {
     Incomplete(&'static str),
 }
 
-impl From<TimeError> for String {
-    fn from(e: TimeError) -> String {
-        e.to_string()
-    }
-}
+crate::message_of!(TimeError);
 
 fn key(key: &'static str) -> impl Fn(TimeError) -> TimeError {
     move |e| TimeError::Key { key, error: Box::new(e) }

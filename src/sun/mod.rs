@@ -22,11 +22,7 @@ pub enum SunError {
     Spa(String),
 }
 
-impl From<SunError> for String {
-    fn from(e: SunError) -> String {
-        e.to_string()
-    }
-}
+crate::message_of!(SunError);
 
 /// A sun position in the horizontal system, degrees. Azimuth is east of north.
 #[derive(Debug, Clone, Copy, PartialEq)]

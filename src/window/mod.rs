@@ -192,11 +192,7 @@ pub enum WindowError {
     Gpu(#[from] crate::gpu::GpuError),
 }
 
-impl From<WindowError> for String {
-    fn from(e: WindowError) -> String {
-        e.to_string()
-    }
-}
+crate::message_of!(WindowError);
 
 pub fn open_gpu(
     title: &str,

@@ -35,11 +35,7 @@ pub enum ArRenderError {
     Missing(String),
 }
 
-impl From<ArRenderError> for String {
-    fn from(e: ArRenderError) -> String {
-        e.to_string()
-    }
-}
+crate::message_of!(ArRenderError);
 
 impl From<ArRenderError> for crate::ar::ArError {
     fn from(e: ArRenderError) -> crate::ar::ArError {

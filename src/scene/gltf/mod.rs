@@ -52,11 +52,7 @@ impl From<String> for GltfError {
     }
 }
 
-impl From<GltfError> for String {
-    fn from(e: GltfError) -> String {
-        e.to_string()
-    }
-}
+crate::message_of!(GltfError);
 
 /// The most triangles daylit builds from one file (all instances of all meshes).
 pub const MAX_TRIANGLES: usize = 1 << 26;
