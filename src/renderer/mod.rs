@@ -257,6 +257,11 @@ impl GpuRenderer {
         Ok(r)
     }
 
+    /// The pipelines the passes have asked for so far.
+    pub fn pipelines(&self) -> &PipelineCache {
+        &self.pipes
+    }
+
     /// Uploads the scene buffers in `which` that do not exist yet (staged, device-local).
     fn ensure_scene_buffers(&mut self, scene: &Scene, which: &[PersistentBuffer]) -> Result<(), GpuError> {
         for b in which {

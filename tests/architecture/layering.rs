@@ -478,3 +478,38 @@ fn no_shader_only_includes_another() {
     // Nothing is left in the old shader folder.
     assert!(!root().join("shaders").exists(), "shaders live beside their technique's Rust, not in shaders/");
 }
+
+#[test]
+fn every_shader_is_compiled_where_it_lives_with_its_variants() {
+    use daylit::gpu::shaders::ALL;
+    let mut files = Vec::new();
+    fn walk(dir: &Path, out: &mut Vec<String>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "comp" || x == "vert" || x == "frag") {
+                let rel = p.strip_prefix(root().join("src/renderer")).unwrap();
+                out.push(rel.to_string_lossy().replace('\\', "/"));
+            }
+        }
+    }
+    walk(&root().join("src/renderer"), &mut files);
+    let keys: BTreeSet<(&str, &str)> = ALL.iter().map(|s| (s.path, s.variant)).collect();
+    assert_eq!(keys.len(), ALL.len(), "each shader and variant once");
+    for f in &files {
+        assert!(keys.contains(&(f.as_str(), "")), "{f} is not in the shader table");
+    }
+    // The variants the techniques ask for, from the tables at the top of their shaders.
+    for (path, variant) in [
+        ("shadows/maps/blur.comp", "fp16"),
+        ("shadows/maps/moments_gen.comp", "fp16"),
+        ("sky/background.comp", "lut"),
+        ("sky/sh.comp", "lut"),
+        ("gbuffer/gbuffer.frag", "surface"),
+        ("sky_light/radiosity/gather.comp", "culled"),
+    ] {
+        assert!(keys.contains(&(path, variant)), "{path} has no variant {variant}");
+    }
+    assert!(ALL.iter().all(|s| !s.spirv.is_empty() && s.spirv[0] == 0x0723_0203), "SPIR-V magic");
+}

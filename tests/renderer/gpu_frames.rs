@@ -43,6 +43,33 @@ fn frames_in_flight_time_every_scheduled_pass_without_validation_messages() {
 }
 
 #[test]
+fn pipelines_are_made_once_per_shader_and_variant_when_a_pass_first_asks() {
+    let mut scene = common::default_scene(64, 36);
+    scene.file.shadows.technique = daylit::scene::ShadowTechnique::Vsm;
+    let (instance, device) = common::gpu();
+    {
+        let mut r = GpuRenderer::new(device, &scene).unwrap();
+        assert!(r.pipelines().is_empty(), "nothing is made before a pass asks");
+        r.reuse_unchanged_frames = false;
+        r.render(&scene, &[], 1, &mut Profiler::default()).unwrap();
+        let first = r.pipelines().len();
+        // The same passes again: every pipeline comes from the cache.
+        r.render(&scene, &[], 2, &mut Profiler::default()).unwrap();
+        assert_eq!(r.pipelines().len(), first);
+        // Moments in half floats: the fp16 variants of the moment, blur and lookup shaders
+        // are other pipelines; nothing else is new.
+        let mut half = scene.clone();
+        half.file.shadows.moment_format = daylit::scene::shadow_settings::MomentFormat::Fp16;
+        r.render(&half, &[], 1, &mut Profiler::default()).unwrap();
+        assert_eq!(r.pipelines().len(), first + 3);
+        // Back to fp32: nothing is made again.
+        r.render(&scene, &[], 1, &mut Profiler::default()).unwrap();
+        assert_eq!(r.pipelines().len(), first + 3);
+    }
+    common::assert_no_validation_messages(&instance);
+}
+
+#[test]
 fn sun_below_horizon_skips_sun_shading_and_says_why() {
     let mut scene = common::default_scene(96, 54);
     scene.set_sun(SunPosition::from_elevation_azimuth(-4.2, 80.0));
