@@ -6,6 +6,7 @@ use std::sync::Once;
 
 use plotters::prelude::*;
 
+use crate::output::atomic;
 use crate::output::OutputError;
 
 const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
@@ -163,7 +164,7 @@ impl LineChart<'_> {
         }
         let img = image::RgbImage::from_raw(width, height, buffer)
             .ok_or(OutputError::Encode("plot buffer has the wrong size".into()))?;
-        crate::output::atomic::write_with(path, |w| {
+        atomic::write_with(path, |w| {
             img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}")))
         })
     }

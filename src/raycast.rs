@@ -12,6 +12,7 @@ use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 
+use crate::scene;
 use crate::scene::Scene;
 
 /// What a primary ray found: the CPU counterpart of the GPU's G-buffer texel.
@@ -147,7 +148,7 @@ impl SceneRays {
         let idx = &g.indices[tri * 3..tri * 3 + 3];
         let vert = |k: usize| &g.vertices[idx[k] as usize];
         let w = 1.0 - u - v;
-        let lerp = |f: fn(&crate::scene::Vertex) -> [f32; 3]| {
+        let lerp = |f: fn(&scene::Vertex) -> [f32; 3]| {
             Vec3::from(f(vert(0))) * w + Vec3::from(f(vert(1))) * u + Vec3::from(f(vert(2))) * v
         };
         let (t_hit, position) = (t, origin + dir * t);

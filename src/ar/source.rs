@@ -13,6 +13,7 @@ use crate::ar::calibration::Distortion;
 use crate::ar::pose::{Intrinsics, Pose};
 use crate::ar::tags::{render_view, Board};
 
+use crate::ar::detect;
 pub use crate::ar::frame::{Frame, FrameSource};
 
 /// Parses `--source`: `test`, `images:PATTERN` (a `*` in the file name matches any text, files
@@ -105,7 +106,7 @@ impl ImageSequence {
 impl FrameSource for ImageSequence {
     fn next_frame(&mut self) -> Result<Option<Frame>, ArError> {
         let Some(path) = self.paths.get(self.next) else { return Ok(None) };
-        let image = crate::ar::detect::read_image(path)?.into_rgb8();
+        let image = detect::read_image(path)?.into_rgb8();
         let frame = Frame {
             index: self.next,
             timestamp_s: self.next as f64 / self.fps,

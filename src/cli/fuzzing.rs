@@ -9,6 +9,7 @@ use glam::{Mat4, Vec3};
 use crate::cli::batch::{Batch, Columns, Get};
 use crate::cli::sky::BatchModel;
 use crate::scene::geometry::{MeshData, SceneGeometry};
+use crate::scene::gltf;
 use crate::scene::gltf::container::NoFiles;
 use crate::scene::Scene;
 use crate::sun::Algorithm;
@@ -17,7 +18,7 @@ use crate::sun::Algorithm;
 /// geometry checks run without reading files.
 pub fn scene_toml(bytes: &[u8]) -> Result<(), String> {
     let text = std::str::from_utf8(bytes).map_err(|e| e.to_string())?;
-    let mesh = |_: &Path| -> Result<MeshData, crate::scene::gltf::GltfError> {
+    let mesh = |_: &Path| -> Result<MeshData, gltf::GltfError> {
         Ok(MeshData {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
             normals: vec![Vec3::Z; 3],
@@ -44,7 +45,7 @@ fn check_scene(scene: &Scene) -> Result<(), String> {
 
 /// A glTF or GLB file, loaded and flattened into scene geometry.
 pub fn gltf(bytes: &[u8]) -> Result<(), String> {
-    let mesh = crate::scene::gltf::load_gltf_bytes(bytes, &NoFiles, &mut |_| {})?;
+    let mesh = gltf::load_gltf_bytes(bytes, &NoFiles, &mut |_| {})?;
     let mut g = SceneGeometry::default();
     g.push_object("fuzz", &mesh, Mat4::IDENTITY, true, true);
     g.check_extent()?;

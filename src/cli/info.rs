@@ -1,6 +1,7 @@
 use std::sync::Arc;
 
 use crate::cli::DeviceArgs;
+use crate::gpu;
 use crate::gpu::{device::list_devices, Instance, ValidationSettings};
 
 pub fn run(args: DeviceArgs) -> Result<(), String> {
@@ -8,7 +9,7 @@ pub fn run(args: DeviceArgs) -> Result<(), String> {
     let instance = Arc::new(Instance::new(settings).map_err(|e| e.to_string())?);
     let devices = list_devices(&instance).map_err(|e| e.to_string())?;
     if devices.is_empty() {
-        return Err(crate::gpu::GpuError::NoDevice.to_string());
+        return Err(gpu::GpuError::NoDevice.to_string());
     }
     for d in &devices {
         println!("device {}: {} ({:?})", d.index, d.name, d.kind);

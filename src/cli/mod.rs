@@ -14,6 +14,7 @@ mod view;
 
 use std::path::PathBuf;
 
+use crate::scene;
 use clap::{Parser, Subcommand, ValueEnum};
 
 pub const DEFAULT_SCENE: &str = "assets/scenes/default.toml";
@@ -85,10 +86,10 @@ pub fn run(cli: Cli) -> Result<(), String> {
 }
 
 /// Parses `--aov depth,normal`.
-pub fn parse_aovs(list: &[String]) -> Result<Vec<crate::scene::Aov>, String> {
+pub fn parse_aovs(list: &[String]) -> Result<Vec<scene::Aov>, String> {
     let mut out = Vec::new();
     for item in list.iter().flat_map(|s| s.split(',')).map(str::trim).filter(|s| !s.is_empty()) {
-        let aov = crate::scene::Aov::parse(item).map_err(|e| format!("--aov: {e}"))?;
+        let aov = scene::Aov::parse(item).map_err(|e| format!("--aov: {e}"))?;
         if !out.contains(&aov) {
             out.push(aov);
         }

@@ -1,15 +1,29 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use crate::cli::progress;
 use crate::cli::{parse_aovs, report, scene_path, Backend, DeviceArgs};
 use crate::cpu::path::PathSettings;
 use crate::cpu::CpuRenderer;
+use crate::gpu;
 use crate::gpu::{Device, GpuError, Instance, ValidationSettings};
+use crate::graph;
+use crate::interrupt;
+use crate::output;
+use crate::output::atomic;
 use crate::profile::Profiler;
+use crate::renderer;
 use crate::renderer::frame::images::FrameImages;
+use crate::renderer::shadows::truth;
 use crate::renderer::shadows::truth::SunSampling;
+use crate::renderer::shadows::volumes::twin;
+use crate::renderer::shadows::volumes::twin::mesh;
 use crate::renderer::GpuRenderer;
+use crate::scene;
+use crate::scene::description;
 use crate::scene::{Aov, Scene};
+use crate::sky::colour;
+use crate::sky::sh;
 
 #[derive(Debug, clap::Args)]
 pub struct RenderArgs {
@@ -78,15 +92,15 @@ pub struct SceneOverrides {
     pub height: Option<u32>,
     /// Shadow technique, overriding `[shadows] technique`.
     #[arg(long, value_enum)]
-    pub shadows: Option<crate::scene::ShadowTechnique>,
+    pub shadows: Option<scene::ShadowTechnique>,
     /// How sky light reaches surfaces, overriding `[sky_light] mode`: `unoccluded` (the SH
     /// irradiance at the normal), `occluded` (only the sky each surface sees) or `radiosity`
     /// (that and the light surfaces pass on to each other).
     #[arg(long, value_enum)]
-    pub sky_light: Option<crate::scene::description::SkyLightMode>,
+    pub sky_light: Option<description::SkyLightMode>,
     /// The sky from its LUT (`on`) or evaluated per pixel (`off`), overriding `[sky] lut`.
     #[arg(long, value_enum)]
-    pub sky_lut: Option<crate::scene::description::SkyLutMode>,
+    pub sky_lut: Option<description::SkyLutMode>,
 }
 
 /// Validation is always on in debug builds and on request in release builds.
@@ -112,10 +126,8 @@ pub fn load_scene(path: &Path, o: &SceneOverrides) -> Result<Scene, String> {
         // The lighting (LUT and SH) follows the setting.
         scene.relight();
     }
-    if scene.file.shadows.technique == crate::scene::ShadowTechnique::Volumes {
-        for line in crate::renderer::shadows::volumes::twin::mesh::describe(
-            &crate::renderer::shadows::volumes::twin::volume_mesh(&scene),
-        ) {
+    if scene.file.shadows.technique == scene::ShadowTechnique::Volumes {
+        for line in mesh::describe(&twin::volume_mesh(&scene)) {
             eprintln!("{line}");
         }
     }
@@ -131,7 +143,7 @@ pub fn open_gpu(args: &DeviceArgs, scene: &Scene) -> Result<(Arc<Instance>, GpuR
 }
 
 /// Opens the GPU: instance (with validation when asked) and device.
-pub fn open_device(args: &DeviceArgs) -> Result<(Arc<Instance>, Arc<crate::gpu::Device>), String> {
+pub fn open_device(args: &DeviceArgs) -> Result<(Arc<Instance>, Arc<gpu::Device>), String> {
     let settings = validation_for(args);
     let instance = match Instance::new(settings) {
         // A debug build without the layer installed still renders, but says so.
@@ -190,18 +202,18 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
         scene.lighting.sun.azimuth_deg
     );
     let l = &scene.lighting;
-    let e_sky = crate::sky::colour::luminance(crate::sky::sh::irradiance(&l.sky_sh, glam::DVec3::Z));
+    let e_sky = colour::luminance(sh::irradiance(&l.sky_sh, glam::DVec3::Z));
     eprintln!(
         "light: {} sky (T {}), sun {:.1} klux at normal incidence, sky {:.1} klux on the ground, exposure x{:.4}",
         scene.file.sky.model.name(),
         scene.file.sky.turbidity,
-        crate::sky::colour::luminance(l.sun_colour.as_dvec3()) * std::f64::consts::PI,
+        colour::luminance(l.sun_colour.as_dvec3()) * std::f64::consts::PI,
         e_sky,
         l.exposure_scale
     );
     if args.explain {
-        let compiled = crate::renderer::compile_for_explain(&scene, &aovs);
-        print!("{}", crate::graph::explain(&compiled));
+        let compiled = renderer::compile_for_explain(&scene, &aovs);
+        print!("{}", graph::explain(&compiled));
     }
     let frame = match args.backend {
         Backend::Gpu => {
@@ -215,7 +227,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
         Backend::Cpu => {
             let sun = match args.sun.unwrap_or(SunModel::Point) {
                 SunModel::Point => SunSampling::Point,
-                SunModel::Disc => SunSampling::Disc { strata: crate::renderer::shadows::truth::DISC_STRATA, seed: 1 },
+                SunModel::Disc => SunSampling::Disc { strata: truth::DISC_STRATA, seed: 1 },
             };
             if args.gi == Some(GiMode::Path) {
                 let settings =
@@ -230,7 +242,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     println!("{}", report::timing_table(&profiler));
     if let Some(trace) = &args.trace {
         let json = serde_json::to_string(&profiler.chrome_trace()).map_err(|e| e.to_string())?;
-        crate::output::atomic::write(trace, json.as_bytes())?;
+        atomic::write(trace, json.as_bytes())?;
         eprintln!("trace: {}", trace.display());
     }
     Ok(())
@@ -244,11 +256,11 @@ fn path_trace(
     profiler: &mut Profiler,
 ) -> Result<FrameImages, String> {
     let cpu = profiler.cpu("cpu build bvh", |_| CpuRenderer::new(scene));
-    let bar = crate::cli::progress::progress(scene.camera.height as u64, "path tracing rows");
+    let bar = progress::progress(scene.camera.height as u64, "path tracing rows");
     let tick = || bar.inc(1);
     let result = cpu.path_trace(scene, aovs, settings, &tick, profiler);
     bar.finish_and_clear();
-    let (frame, noise) = result.ok_or(crate::interrupt::MESSAGE)?;
+    let (frame, noise) = result.ok_or(interrupt::MESSAGE)?;
     eprintln!(
         "path tracing: {} samples per pixel, bounces {}; standard error of luminance {:.4} rms over pixels ({:.2}% of the mean)",
         settings.samples_per_pixel,
@@ -268,12 +280,12 @@ pub fn render_cpu(
     profiler: &mut Profiler,
 ) -> Result<FrameImages, String> {
     let cpu = profiler.cpu("cpu build bvh", |_| CpuRenderer::new(scene));
-    let bar = crate::cli::progress::progress(frames as u64, "cpu frames");
+    let bar = progress::progress(frames as u64, "cpu frames");
     let mut frame = profiler.cpu("cpu frame", |p| cpu.render_with(scene, aovs, sun, p));
     bar.inc(1);
     for i in 1..frames {
-        if crate::interrupt::requested() {
-            return Err(crate::interrupt::MESSAGE.into());
+        if interrupt::requested() {
+            return Err(interrupt::MESSAGE.into());
         }
         profiler.frame = i;
         frame = profiler.cpu("cpu frame", |p| cpu.render_with(scene, aovs, sun, p));
@@ -288,8 +300,8 @@ fn write_outputs(frame: &FrameImages, dir: &Path, scene_path: &Path, profiler: &
     let stem = scene_path.file_stem().and_then(|s| s.to_str()).unwrap_or("frame");
     let png = dir.join(format!("{stem}.png"));
     let exr = dir.join(format!("{stem}.exr"));
-    profiler.cpu("write exr", |_| crate::output::write_exr(frame, &exr))?;
-    profiler.cpu("write png", |_| crate::output::write_png(frame, &png))?;
+    profiler.cpu("write exr", |_| output::write_exr(frame, &exr))?;
+    profiler.cpu("write png", |_| output::write_png(frame, &png))?;
     eprintln!("wrote {} and {}", png.display(), exr.display());
     Ok(())
 }

@@ -2,10 +2,12 @@
 
 use std::fmt::Write as _;
 
+use crate::output::atomic;
+use crate::profile;
 use crate::profile::{summarise, Profiler, Track};
 
 /// One row per (track, span name): min / median / max in ms, in first-seen order.
-pub fn timing_rows(profiler: &Profiler) -> Vec<(Track, String, crate::profile::Summary)> {
+pub fn timing_rows(profiler: &Profiler) -> Vec<(Track, String, profile::Summary)> {
     let durations = profiler.durations_ms();
     let mut order: Vec<(Track, String)> = Vec::new();
     for s in &profiler.spans {
@@ -50,8 +52,8 @@ pub fn timing_table(profiler: &Profiler) -> String {
 pub fn write_report(dir: &std::path::Path, stem: &str, csv: &str, md: &str) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let (c, m) = (dir.join(format!("{stem}.csv")), dir.join(format!("{stem}.md")));
-    crate::output::atomic::write(&c, csv.as_bytes())?;
-    crate::output::atomic::write(&m, md.as_bytes())?;
+    atomic::write(&c, csv.as_bytes())?;
+    atomic::write(&m, md.as_bytes())?;
     print!("{md}");
     eprintln!("wrote {} and {}", c.display(), m.display());
     Ok(())

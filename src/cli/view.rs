@@ -10,11 +10,14 @@ use std::time::Instant;
 
 use clap::Args;
 
+use crate::cli;
 use crate::cli::render::{check_validation, validation_for};
 use crate::cli::DeviceArgs;
+use crate::output;
 use crate::profile::{Profiler, Track};
 use crate::renderer::GpuRenderer;
 use crate::scene::{Camera, Scene};
+use crate::window;
 use crate::window::overlay::Overlay;
 use crate::window::present::{PresentMode, Presented, Presenter};
 use crate::window::{Input, Window};
@@ -50,15 +53,10 @@ pub struct ViewArgs {
 }
 
 pub fn run(args: ViewArgs) -> Result<(), String> {
-    let path = crate::cli::scene_path(args.scene.clone());
+    let path = cli::scene_path(args.scene.clone());
     let mut scene = Scene::load(&path).map_err(|e| e.to_string())?;
-    let (mut window, instance, device) = crate::window::open_gpu(
-        "daylit view",
-        args.width,
-        args.height,
-        validation_for(&args.device),
-        args.device.device,
-    )?;
+    let (mut window, instance, device) =
+        window::open_gpu("daylit view", args.width, args.height, validation_for(&args.device), args.device.device)?;
     let (w, h) = window.framebuffer_size();
     scene.set_output_size(w.max(1), h.max(1));
     let result = (|| {
@@ -162,7 +160,7 @@ fn view_loop(
             }
             lines.push("H: help".into());
             if help {
-                lines.extend(crate::window::HELP.iter().map(|l| l.to_string()));
+                lines.extend(window::HELP.iter().map(|l| l.to_string()));
                 lines.push("drag: orbit, scroll: zoom".into());
             }
             overlay.draw(&mut rgba, frame.width, frame.height, &lines);
@@ -173,7 +171,7 @@ fn view_loop(
         if let Some((sw, sh, rgb)) = shot {
             std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
             let path = args.output.join(format!("screenshot_{presented:04}.png"));
-            crate::output::write_rgb_png(sw, sh, &rgb, &path)?;
+            output::write_rgb_png(sw, sh, &rgb, &path)?;
             eprintln!("daylit view: screenshot {}", path.display());
             shot_wanted = false;
         }

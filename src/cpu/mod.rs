@@ -12,8 +12,10 @@ use rayon::prelude::*;
 use crate::profile::Profiler;
 use crate::raycast::SceneRays;
 pub use crate::raycast::SurfaceSample;
+use crate::renderer::frame::images;
 use crate::renderer::frame::images::FrameImages;
 use crate::renderer::shadows::truth;
+use crate::renderer::sky_light::radiosity::twin;
 use crate::renderer::sky_light::twin::frame::CpuSkyLight;
 use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene};
@@ -27,7 +29,7 @@ pub struct CpuRenderer {
     sky_light: Option<CpuSkyLight>,
 }
 
-impl crate::renderer::sky_light::radiosity::twin::Tracer for CpuRenderer {
+impl twin::Tracer for CpuRenderer {
     fn closest(&self, origin: Vec3, dir: Vec3) -> Option<(u32, f32, f32, bool)> {
         let (tri, _, u, v) = self.closest_hit_from(origin, dir, 0.0)?;
         let t = &self.rays.triangles[tri];
@@ -169,7 +171,7 @@ impl CpuRenderer {
             sky_transfer: None,
             sky_lut: None,
             radiosity: sky_frame.as_ref().and_then(|f| {
-                f.bounce.as_ref().map(|b| crate::renderer::frame::images::RadiosityReport {
+                f.bounce.as_ref().map(|b| images::RadiosityReport {
                     residuals: b.residuals.clone(),
                     totals: b.totals.clone(),
                     converged: b.converged,

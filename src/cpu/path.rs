@@ -17,11 +17,13 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::cpu::{CpuRenderer, SurfaceSample};
+use crate::interrupt;
 use crate::profile::Profiler;
 use crate::renderer::frame::images::FrameImages;
 use crate::renderer::shadows::truth::{concentric_disc, facing_visibility, ray_offset, SplitMix64, SunSampling};
 use crate::scene::{Aov, Scene};
 use crate::shading;
+use crate::sky::colour;
 
 /// What the path tracer does.
 #[derive(Debug, Clone, Copy)]
@@ -53,7 +55,7 @@ pub struct PathNoise {
 
 /// Luminance of linear sRGB (`sky::colour::luminance`).
 fn luminance(c: Vec3) -> f64 {
-    crate::sky::colour::luminance(c.as_dvec3())
+    colour::luminance(c.as_dvec3())
 }
 
 /// A direction about `n` with density cos θ / π.
@@ -187,7 +189,7 @@ impl CpuRenderer {
             (0..h)
                 .into_par_iter()
                 .map(|y| {
-                    if crate::interrupt::requested() {
+                    if interrupt::requested() {
                         return Vec::new();
                     }
                     let row = (0..w).map(|x| self.pixel(&tracer, scene, x, y, n, &sky_seen)).collect();
@@ -196,7 +198,7 @@ impl CpuRenderer {
                 })
                 .collect()
         });
-        if crate::interrupt::requested() || rows.iter().any(|r| r.len() != w as usize) {
+        if interrupt::requested() || rows.iter().any(|r| r.len() != w as usize) {
             return None;
         }
         let exposure = scene.lighting.exposure_scale;

@@ -6,6 +6,7 @@ use std::ffi::CString;
 use ash::vk;
 
 use crate::gpu::device::Device;
+use crate::gpu::limits;
 use crate::gpu::GpuError;
 
 /// A transient command pool on the device's queue family, with one primary command buffer.
@@ -72,7 +73,7 @@ pub fn submit_and_wait(device: &Device, cmd: vk::CommandBuffer) -> Result<(), Gp
 
 /// Waits for `fence`, but not forever: a lost or hung device ends in an error naming `what`.
 pub fn wait_fence(device: &Device, fence: vk::Fence, what: &str) -> Result<(), GpuError> {
-    let timeout_s = crate::gpu::limits::fence_timeout_s();
+    let timeout_s = limits::fence_timeout_s();
     // SAFETY: the fence belongs to this device and was submitted.
     match unsafe { device.raw.wait_for_fences(&[fence], true, timeout_s.saturating_mul(1_000_000_000)) } {
         Ok(()) => Ok(()),

@@ -8,8 +8,10 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
+use crate::gpu::commands;
 use crate::gpu::commands::one_time_submit;
 use crate::gpu::device::Device;
+use crate::gpu::limits;
 use crate::gpu::GpuError;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -54,7 +56,7 @@ impl Buffer {
     /// Checks the size against the device's limits first; on any failure, nothing created is
     /// left behind.
     pub fn new(device: &Arc<Device>, name: &str, desc: BufferDesc) -> Result<Self, GpuError> {
-        crate::gpu::limits::check_buffer(device, name, desc.size, desc.usage)?;
+        limits::check_buffer(device, name, desc.size, desc.usage)?;
         let info = vk::BufferCreateInfo::default().size(desc.size.max(4)).usage(desc.usage);
         // SAFETY: valid create info; the buffer is destroyed in Drop (or below on failure).
         let raw = unsafe { device.raw.create_buffer(&info, None) }?;
@@ -65,7 +67,7 @@ impl Buffer {
         let bound = unsafe { device.raw.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) };
         buffer.allocation = Some(allocation);
         bound?;
-        crate::gpu::commands::set_name(device, raw, name);
+        commands::set_name(device, raw, name);
         Ok(buffer)
     }
 
@@ -181,7 +183,7 @@ impl Image {
     pub fn new(device: &Arc<Device>, name: &str, desc: ImageDesc) -> Result<Self, GpuError> {
         let texel = texel_size(desc.format).unwrap_or(16);
         let bytes = desc.width as u64 * desc.height as u64 * texel;
-        crate::gpu::limits::check_image(device, name, desc.width, desc.height, bytes)?;
+        limits::check_image(device, name, desc.width, desc.height, bytes)?;
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(desc.format)
@@ -196,7 +198,7 @@ impl Image {
         let raw = unsafe { device.raw.create_image(&info, None) }?;
         let mut image = Self { raw, view: vk::ImageView::null(), desc, allocation: None, device: device.clone() };
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
-        crate::gpu::limits::check_allocation(device, &format!("image '{name}'"), requirements.size)?;
+        limits::check_allocation(device, &format!("image '{name}'"), requirements.size)?;
         let allocation = allocate(device, name, requirements, MemoryLocation::GpuOnly, false)?;
         let bound = unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) };
         image.allocation = Some(allocation);
@@ -207,7 +209,7 @@ impl Image {
             .format(desc.format)
             .subresource_range(subresource_range(desc.aspect()));
         image.view = unsafe { device.raw.create_image_view(&view_info, None) }?;
-        crate::gpu::commands::set_name(device, raw, name);
+        commands::set_name(device, raw, name);
         Ok(image)
     }
 }

@@ -8,7 +8,9 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::Pod;
 
+use crate::gpu::commands;
 use crate::gpu::device::Device;
+use crate::gpu::limits;
 use crate::gpu::reflect::{reflect, Reflection};
 use crate::gpu::GpuError;
 
@@ -161,7 +163,7 @@ impl Pipeline {
         let result = unsafe { device.raw.create_compute_pipelines(vk::PipelineCache::null(), &[info], None) };
         unsafe { device.raw.destroy_shader_module(module, None) };
         let raw = result.map_err(|(_, e)| GpuError::Vulkan(e))?[0];
-        crate::gpu::commands::set_name(device, raw, name);
+        commands::set_name(device, raw, name);
         Ok(Self {
             name: name.into(),
             raw,
@@ -307,7 +309,7 @@ impl Pipeline {
             }
         }
         let raw = result.map_err(|(_, e)| GpuError::Vulkan(e))?[0];
-        crate::gpu::commands::set_name(device, raw, name);
+        commands::set_name(device, raw, name);
         Ok(Self {
             name: name.into(),
             raw,
@@ -401,7 +403,7 @@ impl Pipeline {
 
     /// Dispatches `groups` work groups, checked against the device's limits.
     pub fn dispatch_groups(&self, cmd: vk::CommandBuffer, groups: [u32; 3]) -> Result<(), GpuError> {
-        crate::gpu::limits::check_dispatch(&self.device, &self.name, groups)?;
+        limits::check_dispatch(&self.device, &self.name, groups)?;
         // SAFETY: the pipeline was bound by `bind` on this command buffer.
         unsafe { self.device.raw.cmd_dispatch(cmd, groups[0], groups[1], groups[2]) };
         Ok(())

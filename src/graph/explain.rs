@@ -2,11 +2,12 @@
 
 use std::fmt::Write as _;
 
+use crate::graph;
 use crate::graph::CompiledGraph;
 
 pub fn explain<C>(graph: &CompiledGraph<C>) -> String {
     let mut rows: Vec<(u32, String)> = Vec::new();
-    let name = |r: &crate::graph::ResourceId| graph.resources[r.0 as usize].name.clone();
+    let name = |r: &graph::ResourceId| graph.resources[r.0 as usize].name.clone();
     for p in &graph.scheduled {
         let reads: Vec<String> =
             p.accesses.iter().filter(|(_, a)| a.info().reads && !a.info().writes).map(|(r, _)| name(r)).collect();

@@ -8,6 +8,7 @@ use std::path::Path;
 use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, WritableImage};
 
 use crate::renderer::frame::images::FrameImages;
+use crate::scene;
 
 /// Why an output file was not written; messages name the file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -62,10 +63,10 @@ pub fn write_exr(frame: &FrameImages, path: &Path) -> Result<(), OutputError> {
     for (aov, data) in &frame.aovs {
         let k = aov.channels();
         let names = match aov {
-            crate::scene::Aov::Depth => suffix[0],
-            crate::scene::Aov::Normal => suffix[1],
-            crate::scene::Aov::Albedo | crate::scene::Aov::Indirect => suffix[2],
-            crate::scene::Aov::Visibility => suffix[3],
+            scene::Aov::Depth => suffix[0],
+            scene::Aov::Normal => suffix[1],
+            scene::Aov::Albedo | scene::Aov::Indirect => suffix[2],
+            scene::Aov::Visibility => suffix[3],
         };
         for (c, s) in names.iter().take(k).enumerate() {
             let name = format!("{}.{}", aov.name(), s);

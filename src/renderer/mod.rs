@@ -17,6 +17,7 @@ use crate::graph::{CompiledGraph, Effect, EffectPolicy, GraphBuilder};
 use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene};
 
+use crate::graph;
 use frame::compute_pass;
 use frame::context::RecordCtx;
 pub use frame::executor::FrameContext;
@@ -44,7 +45,7 @@ pub struct FrameGraph {
     pub graph: GraphBuilder<RecordCtx>,
     pub readbacks: Vec<Readback>,
     /// Imported buffers the executor fills from the host before the frame runs.
-    pub uploads: Vec<(crate::graph::ResourceId, Vec<u8>)>,
+    pub uploads: Vec<(graph::ResourceId, Vec<u8>)>,
     /// The persistent buffers this graph imports, by the id each has in it.
     pub imports: Imports,
     /// What the frame does with the radiosity solve.
@@ -192,7 +193,7 @@ pub fn build_frame_graph(
                         "indirect-none",
                         Effect::Aov,
                         pipes.and_then(|p| p.compute("clear-image", shaders::FRAME_CLEAR_IMAGE_COMP)),
-                        &[(image, crate::graph::Access::ComputeWrite)],
+                        &[(image, graph::Access::ComputeWrite)],
                         lighting::ClearImageConstants { size: [w, h, 0, 0] },
                         compute_pass::Dispatch::Grid(w, h),
                     );

@@ -9,8 +9,10 @@ use serde::{Deserialize, Deserializer};
 
 use std::path::Path;
 
+use crate::ar::calibration;
 use crate::ar::calibration::Distortion;
 use crate::ar::pose::Intrinsics;
+use crate::scene::object;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -35,13 +37,13 @@ pub struct ArDesc {
     /// `[[object]]`: rendered into the camera frames with their real shadows, never drawn as
     /// virtual objects.
     #[serde(default, rename = "test_object")]
-    pub test_objects: Vec<crate::scene::object::ObjectDesc>,
+    pub test_objects: Vec<object::ObjectDesc>,
     /// Stand-ins for real objects the camera sees (`[[ar.proxy]]`: boxes, planes, glTF meshes,
     /// in scene space like `[[object]]`), never drawn themselves: in both renderings, so the
     /// virtual objects' shadows fall on them as on the ground (r = with / without on their
     /// pixels) and they hide the virtual objects behind them.
     #[serde(default, rename = "proxy")]
-    pub proxies: Vec<crate::scene::object::ObjectDesc>,
+    pub proxies: Vec<object::ObjectDesc>,
 }
 
 impl ArDesc {
@@ -126,7 +128,7 @@ impl CameraIntrinsicsDesc {
     /// Fills the intrinsics and the distortion from `calibration`, if there is one.
     pub fn load_calibration(&mut self, scene_dir: &Path) -> Result<(), InvalidScene> {
         let Some(file) = &self.calibration else { return Ok(()) };
-        let c = crate::ar::calibration::read(&scene_dir.join(file))
+        let c = calibration::read(&scene_dir.join(file))
             .map_err(|e| InvalidScene::Value(format!("ar.camera.calibration: {e}")))?;
         [self.fx, self.fy, self.cx, self.cy] = c.k;
         let d = c.distortion;

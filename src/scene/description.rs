@@ -28,7 +28,7 @@ pub struct SceneFile {
     #[serde(default)]
     pub output: OutputDesc,
     /// Augmented reality: the ground marker, the camera, time and exposure (`daylit ar`).
-    pub ar: Option<crate::scene::ar_settings::ArDesc>,
+    pub ar: Option<ar_settings::ArDesc>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -75,7 +75,7 @@ pub struct SunDesc {
     pub fixed_azimuth_deg: Option<f64>,
     /// Sun position algorithm: "spa" (default), "psa" or "preetham".
     #[serde(default)]
-    pub algorithm: crate::sun::Algorithm,
+    pub algorithm: sun::Algorithm,
     /// Scene-space vector towards the sun, overriding the computed position (normalised; the
     /// sky follows its elevation and azimuth). For exact hard cases: a face plane, grazing.
     #[serde(default, deserialize_with = "opt_direction")]
@@ -142,7 +142,7 @@ fn exposure<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
 pub struct SkyDesc {
     /// "preetham" (default), "preetham-reference-code", "hosek" or "constant".
     #[serde(default)]
-    pub model: crate::sky::model::SkyModel,
+    pub model: model::SkyModel,
     /// Atmospheric turbidity (2 = very clear, 3 = clear, 6 = hazy, 10 = very hazy).
     #[serde(default = "default_turbidity", deserialize_with = "turbidity")]
     pub turbidity: f64,
@@ -175,7 +175,7 @@ pub enum SkyLutMode {
 }
 
 fn default_lut_size() -> [u32; 2] {
-    crate::sky::lut::DEFAULT_SIZE
+    lut::DEFAULT_SIZE
 }
 
 fn lut_size<'de, D: Deserializer<'de>>(d: D) -> Result<[u32; 2], D::Error> {
@@ -210,8 +210,13 @@ impl Default for SkyDesc {
     }
 }
 
+use crate::camera;
+use crate::scene::ar_settings;
 pub use crate::scene::shadow_settings::{ShadowTechnique, ShadowsDesc, SilhouetteMethod, VolumeCounting};
 pub use crate::scene::sky_light_settings::{CullingMask, SkyLightDesc, SkyLightMode};
+use crate::sky::lut;
+use crate::sky::model;
+use crate::sun;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -260,7 +265,7 @@ pub struct CameraDesc {
 }
 
 /// The scene file's camera made a `Camera` (here, so the camera module knows no scene file).
-impl crate::camera::Camera {
+impl camera::Camera {
     pub fn from_desc(desc: &CameraDesc, width: u32, height: u32) -> Result<Self, InvalidScene> {
         let position = glam::DVec3::from_array(desc.position);
         let target = glam::DVec3::from_array(desc.target);
@@ -278,7 +283,7 @@ impl crate::camera::Camera {
                 (fy, fy, 0.5 * width as f64, 0.5 * height as f64)
             }
         };
-        Ok(crate::camera::Camera {
+        Ok(camera::Camera {
             position,
             forward,
             right,

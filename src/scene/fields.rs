@@ -2,6 +2,7 @@
 //! shared by the tables of `description`, `object` and the settings: serde `deserialize_with`
 //! functions whose errors name what was wrong.
 
+use crate::scene::geometry;
 use serde::{Deserialize, Deserializer};
 
 /// Reads an `f64` and rejects values outside `[lo, hi]` (and NaN) with a message naming the range.
@@ -76,7 +77,7 @@ pub(crate) fn opt_finite<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>,
 /// A point in scene space: finite and within the coordinate limit on every axis.
 pub(crate) fn coordinate3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
     let v = finite3(d)?;
-    let limit = crate::scene::geometry::MAX_COORDINATE_M as f64;
+    let limit = geometry::MAX_COORDINATE_M as f64;
     if v.iter().any(|c| c.abs() > limit) {
         return Err(serde::de::Error::custom(format!("{v:?} lies beyond {limit:e} m of the origin")));
     }

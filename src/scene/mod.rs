@@ -22,6 +22,7 @@ pub use crate::camera::Camera;
 pub use description::{SceneFile, ShadowTechnique, SilhouetteMethod};
 pub use geometry::{SceneGeometry, Vertex};
 
+use crate::sky::lut;
 use crate::sky::model::{Sky, SkyModel, SkySettings};
 use crate::sky::{colour, sh};
 use crate::sun::{self, Atmosphere, SunDirection, SunError, SunPosition};
@@ -87,7 +88,7 @@ pub struct Lighting {
     /// the CPU twin lights with and auto exposure meters. The GPU projects its own.
     pub sky_sh: [DVec3; 9],
     /// The sky-view LUT (`[sky] lut = "on"`): the CPU twin's sky, and the SH's source.
-    pub sky_lut: Option<std::sync::Arc<crate::sky::lut::SkyLut>>,
+    pub sky_lut: Option<std::sync::Arc<lut::SkyLut>>,
     /// The HDR image is multiplied by this before tone mapping.
     pub exposure_scale: f32,
     /// The sun's angular diameter, degrees: the disc of soft shadows and the CPU twin's
@@ -120,8 +121,8 @@ impl Lighting {
             None => (sky.sun_irradiance() / std::f64::consts::PI).as_vec3(),
         };
         // With the LUT on, both twins project the sampled sky (as the GPU's `sky-sh` does).
-        let sky_lut = (file.sky.lut == crate::scene::description::SkyLutMode::On)
-            .then(|| std::sync::Arc::new(crate::sky::lut::SkyLut::build(&sky, file.sky.lut_size)));
+        let sky_lut = (file.sky.lut == description::SkyLutMode::On)
+            .then(|| std::sync::Arc::new(lut::SkyLut::build(&sky, file.sky.lut_size)));
         let sky_sh = match &sky_lut {
             Some(lut) => sh::project(|d| if d.z > 0.0 { lut.sample(d.as_vec3()).as_dvec3() } else { DVec3::ZERO }),
             None => sh::project(|d| if d.z > 0.0 { sky.radiance(d) } else { DVec3::ZERO }),

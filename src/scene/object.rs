@@ -5,6 +5,7 @@
 use serde::Deserialize;
 
 use crate::scene::fields::{albedo, coordinate3, opt_finite, opt_finite3, positive, yes};
+use crate::scene::generate;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -13,7 +14,7 @@ pub struct ObjectDesc {
     /// Path to a glTF 2.0 file (`.gltf` or `.glb`), relative to the scene file.
     pub gltf: Option<String>,
     /// A mesh made in code instead of a file: `{ shape = "sphere", triangles = 1000000 }`.
-    pub generate: Option<crate::scene::generate::GenerateDesc>,
+    pub generate: Option<generate::GenerateDesc>,
     /// Base colour of a generated mesh.
     #[serde(default = "default_generated_albedo", deserialize_with = "albedo")]
     pub albedo: [f32; 3],

@@ -15,6 +15,7 @@
 
 use glam::{DVec3, Vec3};
 
+use crate::sky::colour;
 use crate::sky::model::Sky;
 
 /// The LUT's size unless `[sky] lut_size` says otherwise.
@@ -105,7 +106,7 @@ pub struct LutError {
 }
 
 pub fn error(lut: &SkyLut, sky: &Sky, samples: u32) -> LutError {
-    let lum = |c: DVec3| crate::sky::colour::luminance(c);
+    let lum = |c: DVec3| colour::luminance(c);
     let mut acc = [(0.0f64, 0.0f64, 0u32); 3];
     let mut all = (0.0f64, 0.0f64, 0u32);
     let n = samples.max(8);

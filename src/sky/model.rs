@@ -20,6 +20,7 @@ use glam::DVec3;
 use crate::sky::colour::gamut_map_constant_luminance;
 use crate::sky::hosek::{self, HosekSky};
 use crate::sky::preetham::{CoefficientSet, PreethamSky};
+use crate::sun;
 use crate::sun::SunPosition;
 
 /// Night-sky radiance in kcd/m² (a moonless sky is 0.2-1 mcd/m²), slightly blue.
@@ -108,7 +109,7 @@ impl Sky {
         Self {
             settings,
             evaluator,
-            sun_true: crate::sun::enu(true_elevation, sun.azimuth_deg),
+            sun_true: sun::enu(true_elevation, sun.azimuth_deg),
             sun_apparent: sun.enu(),
             fade: if settings.model == SkyModel::Constant { 1.0 } else { twilight_fade(true_elevation) },
             solar_turbidity: settings.turbidity.clamp(1.0, 10.0),

@@ -24,6 +24,7 @@ use chrono::{DateTime, Utc};
 use solar_positioning::time::JulianDate;
 use solar_positioning::{Location, PreparedPositions, SolarPositions};
 
+use crate::sun;
 use crate::sun::SunError;
 use crate::sun::{Atmosphere, Site, SunPosition};
 
@@ -152,7 +153,7 @@ pub fn site_part_with(terms: &SiteTerms, t: &TimePart, atmosphere: &Atmosphere) 
     let azimuth_deg = if azimuth_deg >= 360.0 { azimuth_deg - 360.0 } else { azimuth_deg };
     SunPosition {
         zenith_deg,
-        apparent_zenith_deg: zenith_deg - crate::sun::spa_refraction_deg(90.0 - zenith_deg, atmosphere),
+        apparent_zenith_deg: zenith_deg - sun::spa_refraction_deg(90.0 - zenith_deg, atmosphere),
         azimuth_deg,
     }
 }

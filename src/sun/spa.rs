@@ -6,6 +6,7 @@
 use chrono::{DateTime, Utc};
 use solar_positioning::{Location, SolarPositions};
 
+use crate::sun;
 use crate::sun::SunError;
 use crate::sun::{Atmosphere, Site, SunPosition};
 
@@ -25,7 +26,7 @@ fn refracted(geometric: &solar_positioning::SolarPosition, atmosphere: &Atmosphe
     let zenith = geometric.zenith_angle();
     SunPosition {
         zenith_deg: zenith,
-        apparent_zenith_deg: zenith - crate::sun::spa_refraction_deg(90.0 - zenith, atmosphere),
+        apparent_zenith_deg: zenith - sun::spa_refraction_deg(90.0 - zenith, atmosphere),
         azimuth_deg: geometric.azimuth(),
     }
 }

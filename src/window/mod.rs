@@ -12,6 +12,7 @@ pub mod present;
 use std::ffi::CString;
 use std::sync::{Arc, Mutex};
 
+use crate::gpu;
 use ash::vk;
 
 /// What the user asked for, from the keyboard, the mouse or the window manager.
@@ -111,7 +112,7 @@ impl Window {
     }
 
     /// A surface for this window on `instance` (the presenter owns and destroys it).
-    pub fn create_surface(&self, instance: &crate::gpu::Instance) -> Result<vk::SurfaceKHR, WindowError> {
+    pub fn create_surface(&self, instance: &gpu::Instance) -> Result<vk::SurfaceKHR, WindowError> {
         let mut surface = vk::SurfaceKHR::null();
         let r = self.window.create_window_surface(instance.raw.handle(), std::ptr::null(), &mut surface);
         if r != vk::Result::SUCCESS {
@@ -189,7 +190,7 @@ pub enum WindowError {
     #[error("{0}")]
     Surface(String),
     #[error(transparent)]
-    Gpu(#[from] crate::gpu::GpuError),
+    Gpu(#[from] gpu::GpuError),
 }
 
 crate::message_of!(WindowError);
@@ -198,13 +199,13 @@ pub fn open_gpu(
     title: &str,
     width: u32,
     height: u32,
-    settings: crate::gpu::ValidationSettings,
+    settings: gpu::ValidationSettings,
     device: Option<usize>,
-) -> Result<(Window, Arc<crate::gpu::Instance>, Arc<crate::gpu::Device>), WindowError> {
+) -> Result<(Window, Arc<gpu::Instance>, Arc<gpu::Device>), WindowError> {
     let window = Window::open(title, width, height)?;
     let extensions = window.required_extensions();
     let names: Vec<&std::ffi::CStr> = extensions.iter().map(|e| e.as_c_str()).collect();
-    let instance = Arc::new(crate::gpu::Instance::with_extensions(settings, &names)?);
-    let device = crate::gpu::Device::with_swapchain(instance.clone(), device, true)?;
+    let instance = Arc::new(gpu::Instance::with_extensions(settings, &names)?);
+    let device = gpu::Device::with_swapchain(instance.clone(), device, true)?;
     Ok((window, instance, device))
 }

@@ -11,8 +11,11 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::ar::source::{FrameSource, TestSource};
+use crate::cli;
 use crate::cli::ar::pose_json;
+use crate::cli::progress;
 use crate::cli::render::{check_validation, open_device};
+use crate::output;
 use crate::output::atomic::AtomicFile;
 
 #[derive(Debug, Args)]
@@ -34,7 +37,7 @@ pub struct ClipArgs {
     #[arg(long, default_value_t = 95)]
     pub quality: u32,
     #[command(flatten)]
-    pub device: crate::cli::DeviceArgs,
+    pub device: cli::DeviceArgs,
 }
 
 pub fn run(args: ClipArgs) -> Result<(), String> {
@@ -60,10 +63,10 @@ fn write_clip(args: &ClipArgs, source: &mut TestSource) -> Result<(), String> {
         None => None,
     };
     let k = source.k;
-    let bar = crate::cli::progress::progress(args.frames as u64, "clip frames");
+    let bar = progress::progress(args.frames as u64, "clip frames");
     while let Some(f) = source.next_frame()? {
         let png = args.output.join(format!("frame_{:04}.png", f.index));
-        crate::output::write_rgb_png(f.width as u32, f.height as u32, &f.rgb, &png)?;
+        output::write_rgb_png(f.width as u32, f.height as u32, &f.rgb, &png)?;
         if let Some(v) = video.as_mut() {
             push_frame(v, &f.rgb)?;
         }

@@ -13,6 +13,8 @@ use glam::DVec2;
 
 use crate::ar::detect::{self, DetectOptions};
 use crate::ar::pose::{self, Intrinsics};
+use crate::cli;
+use crate::window::present;
 
 #[derive(Debug, Args)]
 #[command(args_conflicts_with_subcommands = true)]
@@ -50,7 +52,7 @@ pub struct ArRunArgs {
     /// The window's present mode: `fifo` (vsync, the default) or `mailbox` (FIFO where the
     /// surface lacks it).
     #[arg(long, value_enum, default_value = "fifo")]
-    pub present: crate::window::present::PresentMode,
+    pub present: present::PresentMode,
     /// Window: save OUTPUT/screenshot_NNNN.png when frame N is presented (repeatable).
     #[arg(long)]
     pub screenshot_at: Vec<usize>,
@@ -61,7 +63,7 @@ pub struct ArRunArgs {
     #[arg(long)]
     pub no_overlay: bool,
     #[command(flatten)]
-    pub device: crate::cli::DeviceArgs,
+    pub device: cli::DeviceArgs,
 }
 
 #[derive(Debug, Subcommand)]
@@ -71,7 +73,7 @@ pub enum ArCommand {
     Detect(DetectArgs),
     /// Write daylit's AR test clip (the GPU-rendered board, ground and real test objects along
     /// the test source's camera path) as PNG frames with their true poses, and as a video.
-    Clip(crate::cli::ar::clip::ClipArgs),
+    Clip(clip::ClipArgs),
 }
 
 #[derive(Debug, Args)]
@@ -99,12 +101,12 @@ pub struct DetectArgs {
 pub fn run(args: ArArgs) -> Result<(), String> {
     match args.command {
         Some(ArCommand::Detect(a)) => detect_images(a),
-        Some(ArCommand::Clip(a)) => crate::cli::ar::clip::run(a),
+        Some(ArCommand::Clip(a)) => clip::run(a),
         None => {
-            let scene = crate::cli::ar::run::prepare(&args.run)?;
+            let scene = run::prepare(&args.run)?;
             match args.run.headless {
-                true => crate::cli::ar::run::run_headless_command(args.run, scene),
-                false => crate::cli::ar::window::run(&args.run, scene),
+                true => run::run_headless_command(args.run, scene),
+                false => window::run(&args.run, scene),
             }
         }
     }

@@ -20,16 +20,23 @@ use crate::ar::sky_fit::{self, SkyFit};
 use crate::ar::source::{self, Frame, FrameSource, TestSource};
 use crate::ar::tags::Board;
 use crate::ar::tracker::PoseTracker;
+use crate::cli;
 use crate::cli::ar::{pose_json, ArRunArgs};
 use crate::cli::render::{check_validation, open_device};
 use crate::gpu::Device;
+use crate::output;
 use crate::output::atomic::AtomicFile;
+use crate::profile;
 use crate::profile::{Profiler, Track};
+use crate::renderer::ar;
 use crate::renderer::ar::clip::TestClip;
+use crate::renderer::ar::view;
 use crate::renderer::ar::view::{camera_from_pose, marker_to_scene, pose_from_camera, scale_intrinsics};
 use crate::renderer::ar::DifferentialRenderer;
+use crate::scene;
 use crate::scene::ar_settings::{ArExposure, ArPoseSource, ArSky, ArTime};
 use crate::scene::{Scene, ShadowTechnique};
+use crate::window;
 use crate::window::orbit::Orbit;
 
 /// `daylit ar --headless`.
@@ -62,7 +69,7 @@ pub(in crate::cli) fn load(args: &ArRunArgs) -> Result<Scene, String> {
 /// The AR scene (default `assets/scenes/ar.toml`), which must have an `[ar]` table; a live
 /// camera films the sun of this moment, a recording the scene's `[time]` (`[ar] time`).
 pub(in crate::cli) fn load_scene(path: Option<std::path::PathBuf>, live: bool) -> Result<Scene, String> {
-    let path = path.unwrap_or_else(|| crate::cli::DEFAULT_AR_SCENE.into());
+    let path = path.unwrap_or_else(|| cli::DEFAULT_AR_SCENE.into());
     let mut scene = Scene::load(&path).map_err(|e| e.to_string())?;
     let Some(ar) = &scene.file.ar else {
         return Err(format!("{}: no [ar] table (the marker and the camera)", path.display()));
@@ -277,7 +284,7 @@ impl ArSession {
     }
 
     /// Markerless: moves the camera for a drag or a scroll (false otherwise, or with a marker).
-    pub fn adjust_pose(&mut self, input: crate::window::Input) -> bool {
+    pub fn adjust_pose(&mut self, input: window::Input) -> bool {
         self.markerless.as_mut().is_some_and(|o| o.apply(input))
     }
 
@@ -350,7 +357,7 @@ impl ArSession {
     fn fit_sky(&mut self, frame: &Frame, pose: &Pose) -> Result<SkyFit, String> {
         let scene = &self.renderer.with.scene;
         let camera = camera_from_pose(pose, &self.k, self.to_scene, frame.width as u32, frame.height as u32);
-        let to_enu = crate::renderer::ar::view::enu_to_scene(scene.file.site.north_heading_deg).transpose();
+        let to_enu = view::enu_to_scene(scene.file.site.north_heading_deg).transpose();
         let samples = sky_fit::sky_samples(&frame.rgb, &camera, to_enu, scene.lighting.sun.enu(), 6000);
         let sky = &scene.file.sky;
         let f = sky_fit::fit(&samples, sky.model, sky.ground_albedo, &scene.lighting.sun)?;
@@ -376,8 +383,8 @@ impl ArSession {
         let t = Instant::now();
         let (mut with_profile, mut without_profile) = (Profiler::default(), Profiler::default());
         let r = &mut self.renderer;
-        let with = r.with.render(camera, &[crate::scene::Aov::Depth], &mut with_profile)?;
-        let without = r.without.render(camera, &[crate::scene::Aov::Depth], &mut without_profile)?;
+        let with = r.with.render(camera, &[scene::Aov::Depth], &mut with_profile)?;
+        let without = r.without.render(camera, &[scene::Aov::Depth], &mut without_profile)?;
         times.render = ms_since(t);
         for (prefix, profile) in [("with", &with_profile), ("without", &without_profile)] {
             for s in profile.spans.iter().filter(|s| s.track == Track::Gpu) {
@@ -387,7 +394,7 @@ impl ArSession {
             }
         }
         let t = Instant::now();
-        let renderings = crate::renderer::ar::Renderings { with, without };
+        let renderings = ar::Renderings { with, without };
         let (with, without) = renderings.views()?;
         let out = composite_frame(&frame.rgb, with, without, self.exposure_mode)?;
         times.composition = ms_since(t);
@@ -447,7 +454,7 @@ fn run_headless(args: &ArRunArgs, scene: &Scene, device: &Arc<Device>) -> Result
         let Some(mut f) = session.step()? else { break };
         let t = Instant::now();
         let png = args.output.join(format!("frame_{:04}.png", f.frame.index));
-        crate::output::write_rgb_png(f.frame.width as u32, f.frame.height as u32, &f.rgb, &png)?;
+        output::write_rgb_png(f.frame.width as u32, f.frame.height as u32, &f.rgb, &png)?;
         f.times.output = ms_since(t);
         seen += usize::from(f.candidates.is_some());
         let mut line = f.json(session.exposure_mode);
@@ -467,7 +474,7 @@ fn run_headless(args: &ArRunArgs, scene: &Scene, device: &Arc<Device>) -> Result
 
 /// "capture 1.00, detection 2.00, ...": each stage's median.
 pub(in crate::cli) fn summary(stages: &[StageTimes]) -> String {
-    let median = |i: usize| crate::profile::summarise(&stages.iter().map(|s| s.values()[i]).collect::<Vec<_>>()).median;
+    let median = |i: usize| profile::summarise(&stages.iter().map(|s| s.values()[i]).collect::<Vec<_>>()).median;
     StageTimes::NAMES.iter().enumerate().map(|(i, n)| format!("{n} {:.2}", median(i))).collect::<Vec<_>>().join(", ")
 }
 

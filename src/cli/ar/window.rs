@@ -9,8 +9,11 @@ use std::time::Instant;
 use crate::cli::ar::run::{ms_since, summary, ArFrame, ArSession, StageTimes};
 use crate::cli::ar::ArRunArgs;
 use crate::cli::render::{check_validation, validation_for};
+use crate::gpu;
+use crate::output;
 use crate::output::atomic::AtomicFile;
 use crate::scene::Scene;
+use crate::window;
 use crate::window::overlay::Overlay;
 use crate::window::present::{Presented, Presenter};
 use crate::window::{Input, Window};
@@ -18,7 +21,7 @@ use crate::window::{Input, Window};
 pub fn run(args: &ArRunArgs, scene: Scene) -> Result<(), String> {
     let (w, h) = (args.width as u32, args.height as u32);
     let (mut window, instance, device) =
-        crate::window::open_gpu("daylit ar", w, h, validation_for(&args.device), args.device.device)?;
+        window::open_gpu("daylit ar", w, h, validation_for(&args.device), args.device.device)?;
     let result = run_window(args, &scene, &mut window, &instance, &device);
     drop(device);
     check_validation(&instance)?;
@@ -72,8 +75,8 @@ fn run_window(
     args: &ArRunArgs,
     scene: &Scene,
     window: &mut Window,
-    instance: &crate::gpu::Instance,
-    device: &std::sync::Arc<crate::gpu::Device>,
+    instance: &gpu::Instance,
+    device: &std::sync::Arc<gpu::Device>,
 ) -> Result<(), String> {
     let resize = args.resize_at.as_deref().map(parse_resize).transpose()?;
     let surface = window.create_surface(instance)?;
@@ -130,7 +133,7 @@ fn run_window(
         if !args.no_overlay {
             let mut lines = overlay_lines(f, ms_since(last_present), last_present_ms, paused, &message);
             if help {
-                lines.extend(crate::window::HELP.iter().map(|l| l.to_string()));
+                lines.extend(window::HELP.iter().map(|l| l.to_string()));
             }
             overlay.draw(&mut rgba, w, h, &lines);
         }
@@ -141,7 +144,7 @@ fn run_window(
         last_present_ms = f.times.output;
         if let Some((sw, sh, rgb)) = shot {
             let path = args.output.join(format!("screenshot_{presented:04}.png"));
-            crate::output::write_rgb_png(sw, sh, &rgb, &path)?;
+            output::write_rgb_png(sw, sh, &rgb, &path)?;
             eprintln!("daylit ar: screenshot {}", path.display());
             shot_wanted = false;
         }

@@ -12,9 +12,15 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use crate::cli::progress::progress;
+use crate::cli::render;
 use crate::cli::render::{load_scene, open_gpu, render_cpu};
 use crate::cli::{parse_aovs, report, scene_path, Backend, DeviceArgs};
+use crate::gpu;
+use crate::interrupt;
+use crate::output::atomic;
 use crate::profile::{Profiler, Track};
+use crate::renderer::frame::images;
+use crate::scene;
 
 #[derive(Debug, clap::Args)]
 #[command(args_conflicts_with_subcommands = true)]
@@ -32,7 +38,7 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',')]
     pub aov: Vec<String>,
     #[command(flatten)]
-    pub scene_overrides: crate::cli::render::SceneOverrides,
+    pub scene_overrides: render::SceneOverrides,
     /// Directory for bench.csv, bench.json and bench.md.
     #[arg(long, default_value = "out/bench")]
     pub output: PathBuf,
@@ -41,18 +47,18 @@ pub struct BenchArgs {
 #[derive(Debug, clap::Subcommand)]
 pub enum BenchWhat {
     /// Sun algorithms: error against SPA and nanoseconds per evaluation.
-    Sun(crate::cli::bench::sun::BenchSunArgs),
+    Sun(sun::BenchSunArgs),
     /// Sky models: GPU and CPU time for a full-frame sky, deviation from CIE clear skies.
-    Sky(crate::cli::bench::sky::BenchSkyArgs),
+    Sky(sky::BenchSkyArgs),
     /// Shadow volumes over triangle counts: pass times, silhouettes, agreement with the truth.
-    ShadowVolumes(crate::cli::bench::volumes::BenchVolumesArgs),
+    ShadowVolumes(volumes::BenchVolumesArgs),
     /// Every shadow technique over a sweep of its parameters: GPU time, memory, error against
     /// the truth (edge and interior), FLIP, shimmer, and the Pareto front of error against time.
-    Shadows(crate::cli::bench::shadows::BenchShadowsArgs),
+    Shadows(shadows::BenchShadowsArgs),
     /// Every sky-light mode over its knobs on the default and a dense scene: GPU time, memory,
     /// error against the path-traced truth, the indirect AOV's error, the Pareto front and the
     /// radiosity residual by iteration.
-    SkyLight(crate::cli::bench::sky_light::BenchSkyLightArgs),
+    SkyLight(sky_light::BenchSkyLightArgs),
 }
 
 #[derive(serde::Serialize)]
@@ -68,11 +74,11 @@ struct Row {
 
 pub fn run(args: BenchArgs) -> Result<(), String> {
     match args.what {
-        Some(BenchWhat::Sun(a)) => return crate::cli::bench::sun::run(a),
-        Some(BenchWhat::Sky(a)) => return crate::cli::bench::sky::run(a),
-        Some(BenchWhat::ShadowVolumes(a)) => return crate::cli::bench::volumes::run(a),
-        Some(BenchWhat::Shadows(a)) => return crate::cli::bench::shadows::run(a),
-        Some(BenchWhat::SkyLight(a)) => return crate::cli::bench::sky_light::run(a),
+        Some(BenchWhat::Sun(a)) => return sun::run(a),
+        Some(BenchWhat::Sky(a)) => return sky::run(a),
+        Some(BenchWhat::ShadowVolumes(a)) => return volumes::run(a),
+        Some(BenchWhat::Shadows(a)) => return shadows::run(a),
+        Some(BenchWhat::SkyLight(a)) => return sky_light::run(a),
         None => {}
     }
     let path = scene_path(args.scene.clone());
@@ -96,8 +102,8 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
                 let frames = renderer.render(&scene, &aovs, 1, &mut Profiler::default()).and_then(|_| {
                     let mut frame = None;
                     for _ in 0..args.frames {
-                        if crate::interrupt::requested() {
-                            return Err(crate::gpu::GpuError::Interrupted);
+                        if interrupt::requested() {
+                            return Err(gpu::GpuError::Interrupted);
                         }
                         frame = Some(renderer.render(&scene, &aovs, 1, &mut profiler)?);
                         bar.inc(1);
@@ -107,7 +113,7 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
                 bar.finish_and_clear();
                 // On success, error or Ctrl-C alike: every object destroyed, validation checked.
                 drop(renderer);
-                crate::cli::render::check_validation(&instance)?;
+                render::check_validation(&instance)?;
                 last_frames.extend(frames.map_err(|e| e.to_string())?.map(|f| ("gpu", f)));
                 add_gpu_frame_totals(&mut profiler);
                 "gpu"
@@ -149,7 +155,7 @@ struct TwinError {
     pixels: usize,
 }
 
-fn compare_with_twin(frames: &[(&str, crate::renderer::frame::images::FrameImages)]) -> Option<TwinError> {
+fn compare_with_twin(frames: &[(&str, images::FrameImages)]) -> Option<TwinError> {
     let gpu = &frames.iter().find(|f| f.0 == "gpu")?.1;
     let cpu = &frames.iter().find(|f| f.0 == "cpu")?.1;
     let peak = cpu.hdr.iter().flat_map(|p| p[..3].iter()).fold(0f32, |m, v| m.max(*v)) as f64;
@@ -189,7 +195,7 @@ fn add_gpu_frame_totals(profiler: &mut Profiler) {
 fn write_files(
     args: &BenchArgs,
     path: &std::path::Path,
-    scene: &crate::scene::Scene,
+    scene: &scene::Scene,
     device: &str,
     rows: &[Row],
     accuracy: Option<TwinError>,
@@ -206,7 +212,7 @@ fn write_files(
         .unwrap();
     }
     let csv_path = dir.join("bench.csv");
-    crate::output::atomic::write(&csv_path, csv.as_bytes())?;
+    atomic::write(&csv_path, csv.as_bytes())?;
     let json = serde_json::json!({
         "scene": path.display().to_string(),
         "width": scene.camera.width,
@@ -217,7 +223,7 @@ fn write_files(
         "gpu_vs_cpu_twin": accuracy,
     });
     let json_path = dir.join("bench.json");
-    crate::output::atomic::write(&json_path, serde_json::to_string_pretty(&json).unwrap_or_default().as_bytes())?;
+    atomic::write(&json_path, serde_json::to_string_pretty(&json).unwrap_or_default().as_bytes())?;
     let mut md = format!(
         "# daylit bench\n\nScene `{}` at {}x{}, {} frames, GPU device: {}.\n\n| backend | track | span | min ms | median ms | max ms |\n|---|---|---|---:|---:|---:|\n",
         path.display(),
@@ -243,7 +249,7 @@ fn write_files(
         .unwrap();
     }
     let md_path = dir.join("bench.md");
-    crate::output::atomic::write(&md_path, md.as_bytes())?;
+    atomic::write(&md_path, md.as_bytes())?;
     print!("{md}");
     eprintln!("wrote {}, {}, {}", csv_path.display(), json_path.display(), md_path.display());
     Ok(())

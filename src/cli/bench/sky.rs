@@ -9,14 +9,20 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::camera::Camera;
+use crate::cli::render;
 use crate::cli::render::{load_scene, open_gpu};
+use crate::cli::report;
 use crate::cli::{scene_path, DeviceArgs};
+use crate::interrupt;
 use crate::profile::{summarise, Profiler, Track};
+use crate::scene;
 use crate::scene::description::CameraDesc;
 use crate::scene::Scene;
 use crate::sky::cie;
 use crate::sky::colour::luminance;
+use crate::sky::lut;
 use crate::sky::model::{Sky, SkyModel, SkySettings};
+use crate::sun;
 use crate::sun::{enu, SunPosition};
 
 #[derive(Debug, clap::Args)]
@@ -72,10 +78,10 @@ fn cie_fit(model: SkyModel, sky_type: u32, sun_elevation: f64) -> (f64, f64) {
 }
 
 pub fn run(args: BenchSkyArgs) -> Result<(), String> {
-    let overrides = crate::cli::render::SceneOverrides {
+    let overrides = render::SceneOverrides {
         width: Some(args.width),
         height: Some(args.height),
-        shadows: Some(crate::scene::ShadowTechnique::None),
+        shadows: Some(scene::ShadowTechnique::None),
         sky_light: None,
         sky_lut: None,
     };
@@ -110,7 +116,7 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
                 .render(&scene, &[], 1, &mut Profiler::default())
                 .and_then(|_| renderer.render(&scene, &[], args.frames, &mut profiler));
             drop(renderer);
-            crate::cli::render::check_validation(&instance)?;
+            render::check_validation(&instance)?;
             rendered.map_err(|e| e.to_string())?;
             let times: Vec<f64> = profiler
                 .spans
@@ -125,8 +131,8 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
         let cam = scene.camera;
         let mut cpu = Vec::new();
         for _ in 0..args.frames {
-            if crate::interrupt::requested() {
-                return Err(crate::interrupt::MESSAGE.into());
+            if interrupt::requested() {
+                return Err(interrupt::MESSAGE.into());
             }
             let t = Instant::now();
             let px: Vec<DVec3> = (0..cam.width * cam.height)
@@ -160,11 +166,11 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
     )
     .unwrap();
     lut_section(&args, &scene, &mut md, &mut csv)?;
-    crate::cli::report::write_report(&args.output, "bench_sky", &csv, &md)
+    report::write_report(&args.output, "bench_sky", &csv, &md)
 }
 
 /// LUT sizes `bench sky` compares (the default among them).
-const LUT_SIZES: [[u32; 2]; 4] = [[64, 32], [128, 64], crate::sky::lut::DEFAULT_SIZE, [512, 256]];
+const LUT_SIZES: [[u32; 2]; 4] = [[64, 32], [128, 64], lut::DEFAULT_SIZE, [512, 256]];
 
 /// GPU ms per frame (median) of `sky-lut` and `sky-background` over frames whose sun moves
 /// by a hundredth of a degree each, so that every frame rebuilds the LUT.
@@ -176,10 +182,7 @@ fn lut_gpu_ms(args: &BenchSkyArgs, scene: &Scene) -> Result<(f64, f64), String> 
     let sun = scene.lighting.sun;
     let mut result = Ok(());
     for k in 0..=args.frames {
-        s.set_sun(crate::sun::SunPosition::from_elevation_azimuth(
-            sun.elevation_deg(),
-            sun.azimuth_deg + 0.01 * k as f64,
-        ));
+        s.set_sun(sun::SunPosition::from_elevation_azimuth(sun.elevation_deg(), sun.azimuth_deg + 0.01 * k as f64));
         // Frame 0 warms up (the driver compiles the pipelines on first use).
         let mut p = Profiler::default();
         result = renderer.render(&s, &[], 1, if k == 0 { &mut p } else { &mut profiler }).map(|_| ());
@@ -188,7 +191,7 @@ fn lut_gpu_ms(args: &BenchSkyArgs, scene: &Scene) -> Result<(f64, f64), String> 
         }
     }
     drop(renderer);
-    crate::cli::render::check_validation(&instance)?;
+    render::check_validation(&instance)?;
     result.map_err(|e| e.to_string())?;
     let durations = profiler.durations_ms();
     let ms = |name: &str| durations.get(&(Track::Gpu, name.to_string())).map_or(0.0, |v| summarise(v).median);
@@ -215,13 +218,8 @@ fn lut_section(args: &BenchSkyArgs, base: &Scene, md: &mut String, csv: &mut Str
             scene.relight();
             let (build, background) = if args.no_gpu { (f64::NAN, f64::NAN) } else { lut_gpu_ms(args, &scene)? };
             let lut = scene.lighting.sky_lut.clone().ok_or("the LUT is on")?;
-            let e = crate::sky::lut::error(&lut, &scene.lighting.sky, 20_000);
-            let label = format!(
-                "{}x{}{}",
-                size[0],
-                size[1],
-                if size == crate::sky::lut::DEFAULT_SIZE { " (default)" } else { "" }
-            );
+            let e = lut::error(&lut, &scene.lighting.sky, 20_000);
+            let label = format!("{}x{}{}", size[0], size[1], if size == lut::DEFAULT_SIZE { " (default)" } else { "" });
             writeln!(
                 md,
                 "| {} | {label} | {build:.2} | {background:.2} | {:.2}x | {:.3}% | {:.3}% | {:.3}% | {:.3}% | {:.3}% | {:.3}% |",

@@ -13,17 +13,23 @@ use std::path::PathBuf;
 
 use crate::cli::progress::progress;
 use crate::cli::render::{check_validation, open_gpu};
+use crate::cli::report;
 use crate::cli::DeviceArgs;
 use crate::cpu::path::PathSettings;
 use crate::cpu::CpuRenderer;
+use crate::gpu;
+use crate::interrupt;
 use crate::metrics::{flip_mean, pareto_front};
+use crate::output::atomic;
 use crate::plot::{LineChart, Series};
 use crate::profile::{summarise, Profiler, Track};
 use crate::renderer::frame::images::FrameImages;
 use crate::renderer::shadows::truth::SunSampling;
+use crate::renderer::sky_light::twin;
 use crate::renderer::GpuRenderer;
 use crate::scene::description::{CullingMask, SkyLightDesc, SkyLightMode};
 use crate::scene::{Aov, Scene};
+use crate::sky::colour;
 
 #[derive(Debug, clap::Args)]
 pub struct BenchSkyLightArgs {
@@ -207,7 +213,7 @@ fn truth(scene: &Scene, spp: u32) -> Option<Truth> {
 }
 
 fn luminance(p: &[f32]) -> f64 {
-    crate::sky::colour::luminance(glam::Vec3::new(p[0], p[1], p[2]).as_dvec3())
+    colour::luminance(glam::Vec3::new(p[0], p[1], p[2]).as_dvec3())
 }
 
 /// Mean relative error and RMSE of the HDR luminance over the pixels that see a surface.
@@ -258,7 +264,7 @@ fn memory(scene: &Scene) -> u64 {
     if s.mode == SkyLightMode::Unoccluded {
         return 0;
     }
-    let sky = crate::renderer::sky_light::twin::sky_geometry(&scene);
+    let sky = twin::sky_geometry(&scene);
     let sides = 2 * sky.elements.count() as u64;
     let mut bytes = (sky.elements.count() * 32 + sky.triangles.len() * 80) as u64
         + (sky.bvh.nodes.len() * 32 + sky.bvh.triangles.len() * 48) as u64
@@ -279,7 +285,7 @@ fn measure(base: &Scene, name: &str, config: &Config, truth: &Truth, args: &Benc
     // Every frame is timed: each runs every pass.
     renderer.reuse_unchanged_frames = false;
     let aovs = [Aov::Depth, Aov::Indirect];
-    let gpu = |e: crate::gpu::GpuError| format!("{name} {}: {e}", config.label);
+    let gpu = |e: gpu::GpuError| format!("{name} {}: {e}", config.label);
     let mut first = Profiler::default();
     let first_frame = renderer.render(&scene, &aovs, 1, &mut first).map_err(gpu)?;
     let mut profiler = Profiler::default();
@@ -301,7 +307,7 @@ fn measure(base: &Scene, name: &str, config: &Config, truth: &Truth, args: &Benc
         elements: if config.sky_light.mode == SkyLightMode::Unoccluded {
             0
         } else {
-            crate::renderer::sky_light::twin::sky_geometry(&scene).elements.count()
+            twin::sky_geometry(&scene).elements.count()
         },
         memory_bytes: memory(&scene),
         first_frame_ms: sum(first.gpu_ms_per_frame_where(is_sky_light_pass)),
@@ -333,12 +339,12 @@ pub fn run(args: BenchSkyLightArgs) -> Result<(), String> {
     for name in &args.scenes {
         let scene = load(name, args.width, args.height)?;
         eprintln!("{name}: path tracing the truth ({} samples per pixel, every bounce and direct only)", args.spp);
-        let t = truth(&scene, args.spp).ok_or(crate::interrupt::MESSAGE)?;
+        let t = truth(&scene, args.spp).ok_or(interrupt::MESSAGE)?;
         noise.push((name.clone(), t.noise));
         let bar = progress(configs.len() as u64, name);
         for config in &configs {
-            if crate::interrupt::requested() {
-                return Err(crate::interrupt::MESSAGE.into());
+            if interrupt::requested() {
+                return Err(interrupt::MESSAGE.into());
             }
             match measure(&scene, name, config, &t, &args) {
                 Ok(row) => rows.push(row),
@@ -534,9 +540,9 @@ fn write(args: &BenchSkyLightArgs, rows: &[Row], noise: &[(String, f64)], skippe
         }
     }
     let json = serde_json::json!({ "skipped": skipped, "width": args.width, "height": args.height, "frames": args.frames, "spp": args.spp, "rows": rows });
-    crate::output::atomic::write(
+    atomic::write(
         &dir.join("bench_sky_light.json"),
         serde_json::to_string_pretty(&json).unwrap_or_default().as_bytes(),
     )?;
-    crate::cli::report::write_report(dir, "bench_sky_light", &csv, &md)
+    report::write_report(dir, "bench_sky_light", &csv, &md)
 }

@@ -8,6 +8,8 @@ use std::time::Instant;
 
 use chrono::{DateTime, Datelike, Utc};
 
+use crate::cli::bench::sun_series;
+use crate::cli::report;
 use crate::profile::summarise;
 use crate::scene::time::parse_utc;
 use crate::sun::{self, Algorithm, Atmosphere, Site, SunPosition};
@@ -159,16 +161,16 @@ pub fn run(args: BenchSunArgs) -> Result<(), String> {
         .filter(|&&n| n >= 4)
         .map(|&n| {
             eprintln!("time series: {n} instants");
-            crate::cli::bench::sun_series::measure(n, args.repeats.min(5))
+            sun_series::measure(n, args.repeats.min(5))
         })
         .collect();
     let mut e2e = Vec::new();
     for &n in args.cli_rows.iter().filter(|&&n| n >= 4) {
         eprintln!("end to end: daylit sun --batch on {n} rows, and pvlib");
-        e2e.push(crate::cli::bench::sun_series::end_to_end(n, args.repeats.min(5), &args.output.join("sun_series"))?);
+        e2e.push(sun_series::end_to_end(n, args.repeats.min(5), &args.output.join("sun_series"))?);
     }
     if !series.is_empty() || !e2e.is_empty() {
-        crate::cli::bench::sun_series::report(&series, &e2e, &mut md, &mut csv);
+        sun_series::report(&series, &e2e, &mut md, &mut csv);
     }
-    crate::cli::report::write_report(&args.output, "bench_sun", &csv, &md)
+    report::write_report(&args.output, "bench_sun", &csv, &md)
 }

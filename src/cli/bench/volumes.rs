@@ -11,10 +11,15 @@ use std::time::Instant;
 
 use crate::cli::progress::progress;
 use crate::cli::render::{check_validation, open_gpu};
+use crate::cli::report;
 use crate::cli::DeviceArgs;
 use crate::cpu::CpuRenderer;
+use crate::interrupt;
+use crate::metrics;
+use crate::output::atomic;
 use crate::plot::{fitted_exponent, LineChart, Series};
 use crate::profile::{summarise, Profiler, Track};
+use crate::renderer::shadows::volumes::twin;
 use crate::renderer::shadows::volumes::twin::fill::covered_pixels;
 use crate::renderer::shadows::volumes::twin::silhouette::{
     extract_per_edge, extract_per_triangle, operations_per_edge,
@@ -128,8 +133,8 @@ pub fn run(args: BenchVolumesArgs) -> Result<(), String> {
         if !(12..=16_000_000).contains(&n) {
             return Err(format!("--triangles {n} is outside 12..16000000"));
         }
-        if crate::interrupt::requested() {
-            return Err(crate::interrupt::MESSAGE.into());
+        if interrupt::requested() {
+            return Err(interrupt::MESSAGE.into());
         }
         let text = scene_text(&args.shape, n, args.width, args.height);
         let no_files = |p: &Path| -> Result<_, GltfError> {
@@ -137,7 +142,7 @@ pub fn run(args: BenchVolumesArgs) -> Result<(), String> {
         };
         let scene = Scene::from_toml_with(Path::new("bench-shadow-volumes.toml"), &text, &no_files)
             .map_err(|e| e.to_string())?;
-        let mesh = crate::renderer::shadows::volumes::twin::volume_mesh(&scene);
+        let mesh = twin::volume_mesh(&scene);
         let truth = CpuRenderer::new(&scene).render(&scene, &[Aov::Visibility], &mut Profiler::default());
         let fill = |clamp: bool| {
             let mut s = scene.clone();
@@ -185,7 +190,7 @@ pub fn run(args: BenchVolumesArgs) -> Result<(), String> {
                 })
                 .skip(1)
                 .collect();
-            let a = crate::metrics::agreement(
+            let a = metrics::agreement(
                 &frame.aovs[&Aov::Visibility],
                 &truth.aovs[&Aov::Visibility],
                 frame.width,
@@ -321,11 +326,11 @@ fn write_reports(args: &BenchVolumesArgs, device: &str, rows: &[Row]) -> Result<
         front: Vec::new(),
     }
     .write_png(&png, 900, 600)?;
-    crate::output::atomic::write(
+    atomic::write(
         &dir.join("bench_shadow_volumes.json"),
         serde_json::to_string_pretty(&json).unwrap_or_default().as_bytes(),
     )?;
-    crate::cli::report::write_report(dir, "bench_shadow_volumes", &csv, &md)?;
+    report::write_report(dir, "bench_shadow_volumes", &csv, &md)?;
     eprintln!("wrote {}", png.display());
     Ok(())
 }

@@ -269,7 +269,7 @@ fn run_batch(
     exact: bool,
 ) -> Result<(), String> {
     let fast = match algorithm {
-        Algorithm::Spa => crate::cli::sun::fast_batch::run(input, output, keep_going, exact)?,
+        Algorithm::Spa => fast_batch::run(input, output, keep_going, exact)?,
         _ => None,
     };
     let n = match fast {

@@ -18,12 +18,14 @@ use crate::ar::tags::Board;
 use crate::ar::ArError;
 use crate::gpu::Device;
 use crate::profile::Profiler;
+use crate::renderer::ar::view;
 use crate::renderer::ar::view::{camera_from_pose, ground_point, to_marker_plane};
 use crate::renderer::ar::ArRenderError;
 use crate::renderer::ar::{with_objects, RenderedScene};
 use crate::renderer::frame::images::FrameImages;
 use crate::scene::{Aov, Scene};
 use crate::shading::srgb_encode;
+use crate::sky::colour;
 
 /// The print's albedo: paper white and ink black.
 const PAPER: f64 = 0.85;
@@ -45,10 +47,10 @@ impl TestClip {
     pub fn new(device: &Arc<Device>, scene: &Scene, board: Board) -> Result<Self, ArRenderError> {
         let ar =
             scene.file.ar.as_ref().ok_or_else(|| ArRenderError::Missing("the test clip needs an [ar] table".into()))?;
-        let to_scene = crate::renderer::ar::view::marker_to_scene(&ar.marker, scene.file.site.north_heading_deg);
+        let to_scene = view::marker_to_scene(&ar.marker, scene.file.site.north_heading_deg);
         let clip = with_objects(scene, ar.test_objects.clone())?;
         let ground = scene.file.ground.as_ref().map_or([0.45; 3], |g| g.albedo);
-        let ground_albedo = crate::sky::colour::luminance(Vec3::from(ground).as_dvec3()).max(1e-3);
+        let ground_albedo = colour::luminance(Vec3::from(ground).as_dvec3()).max(1e-3);
         // The scene's auto exposure puts white ground at 1; the camera keeps headroom below.
         let exposure = 0.8 * clip.lighting.exposure_scale;
         Ok(TestClip {

@@ -19,17 +19,21 @@ use crate::renderer::frame::images::FrameImages;
 use crate::scene::object::ObjectDesc;
 use crate::scene::{Aov, Camera, Scene};
 
+use crate::ar;
+use crate::gpu;
 use crate::renderer::GpuRenderer;
+use crate::scene;
+use crate::scene::gltf;
 
 /// Why an AR rendering could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum ArRenderError {
     #[error(transparent)]
-    Gpu(#[from] crate::gpu::GpuError),
+    Gpu(#[from] gpu::GpuError),
     #[error(transparent)]
-    Scene(#[from] crate::scene::SceneError),
+    Scene(#[from] scene::SceneError),
     #[error(transparent)]
-    Ar(#[from] crate::ar::ArError),
+    Ar(#[from] ar::ArError),
     /// The scene or a rendering lacks what AR needs (an `[ar]` table, a depth AOV).
     #[error("{0}")]
     Missing(String),
@@ -37,11 +41,11 @@ pub enum ArRenderError {
 
 crate::message_of!(ArRenderError);
 
-impl From<ArRenderError> for crate::ar::ArError {
-    fn from(e: ArRenderError) -> crate::ar::ArError {
+impl From<ArRenderError> for ar::ArError {
+    fn from(e: ArRenderError) -> ar::ArError {
         match e {
             ArRenderError::Ar(e) => e,
-            other => crate::ar::ArError::Capture(other.to_string()),
+            other => ar::ArError::Capture(other.to_string()),
         }
     }
 }
@@ -56,7 +60,7 @@ pub fn with_objects(scene: &Scene, objects: Vec<ObjectDesc>) -> Result<Scene, Ar
     }
     let mut file = scene.file.clone();
     file.objects = objects;
-    let mut derived = Scene::from_file(&scene.path, file, &crate::scene::gltf::load_gltf)?;
+    let mut derived = Scene::from_file(&scene.path, file, &gltf::load_gltf)?;
     derived.camera = scene.camera;
     Ok(derived)
 }

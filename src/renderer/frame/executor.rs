@@ -8,16 +8,24 @@ use std::sync::Arc;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use crate::gpu::commands;
 use crate::gpu::commands::{begin_label, command_pool_with_buffer, end_label, pipeline_barrier};
 use crate::gpu::memory::{aspect_of, subresource_range, Buffer, BufferDesc, Image, ImageDesc};
 use crate::gpu::timing::TimestampPool;
 use crate::gpu::{Device, GpuError};
+use crate::graph;
 use crate::graph::{CompiledGraph, ResourceDesc, ResourceId};
+use crate::interrupt;
 use crate::profile::{Profiler, Track};
+use crate::renderer;
 use crate::renderer::frame::context::{ImageHandle, RecordCtx};
 use crate::renderer::frame::images::FrameImages;
 use crate::renderer::frame::readback::Readback;
+use crate::renderer::sky;
+use crate::renderer::sky_light::radiosity;
+use crate::renderer::sky_light::twin;
 use crate::renderer::{build_frame_graph, effect_policy, GpuRenderer};
+use crate::scene::description;
 use crate::scene::{Aov, Scene};
 
 const MAX_PASSES: u32 = 64;
@@ -78,8 +86,7 @@ impl FrameContext {
         if !self.in_flight {
             return Ok(());
         }
-        let waited =
-            crate::gpu::commands::wait_fence(&self.device, self.fence, &format!("frame {}", self.frame_number));
+        let waited = commands::wait_fence(&self.device, self.fence, &format!("frame {}", self.frame_number));
         // Whatever happened, this frame is over: a lost device will not signal it later.
         self.in_flight = false;
         waited?;
@@ -122,7 +129,7 @@ impl Drop for FrameContext {
         // Wait for the GPU before destroying what it may still use (bounded: a lost device
         // must not hang the exit).
         if self.in_flight {
-            let _ = crate::gpu::commands::wait_fence(&self.device, self.fence, "the last frame");
+            let _ = commands::wait_fence(&self.device, self.fence, "the last frame");
         }
         // SAFETY: the frame has retired (or the device is lost, when nothing runs any more).
         unsafe {
@@ -145,12 +152,12 @@ impl GpuRenderer {
         for i in 0..frames.max(1) {
             // Ctrl-C: stop between frames; the caller drops the renderer, which waits for the
             // frames in flight and destroys everything.
-            if i > 0 && crate::interrupt::requested() {
+            if i > 0 && interrupt::requested() {
                 return Err(GpuError::Interrupted);
             }
             profiler.frame = self.frame_number;
             self.reuse.still = i + 1 == frames.max(1);
-            let key = crate::renderer::frame_key(scene, aovs, self.captures);
+            let key = renderer::frame_key(scene, aovs, self.captures);
             if let Some(since) = self.unchanged_since(scene, key) {
                 // Nothing to redo: the last frame that ran holds this frame's images.
                 self.reuse.unchanged_since = Some(since);
@@ -193,12 +200,8 @@ impl GpuRenderer {
             return None;
         }
         if scene.file.sky_light.mode.radiosity() {
-            let plan = crate::renderer::sky_light::radiosity::plan(
-                scene,
-                &self.reuse.radiosity,
-                self.reuse.radiosity_links_since,
-                self.reuse.still,
-            );
+            let plan =
+                radiosity::plan(scene, &self.reuse.radiosity, self.reuse.radiosity_links_since, self.reuse.still);
             if plan.gathers > 0 {
                 return None;
             }
@@ -210,11 +213,11 @@ impl GpuRenderer {
     fn note_radiosity(&mut self, index: usize, scene: &Scene) {
         let ctx = &mut self.frames[index];
         let Some(key) = ctx.radiosity_key.take() else { return };
-        let culled = scene.file.sky_light.mode == crate::scene::description::SkyLightMode::RadiosityCulled;
-        let sides = 2 * crate::renderer::sky_light::twin::sky_geometry(&scene).elements.count() as u32;
+        let culled = scene.file.sky_light.mode == description::SkyLightMode::RadiosityCulled;
+        let sides = 2 * twin::sky_geometry(&scene).elements.count() as u32;
         for (rb, buffer) in &ctx.readbacks {
-            if let (true, Some(bytes)) = (crate::renderer::sky_light::radiosity::is_state(rb, key), buffer.mapped()) {
-                let state = crate::renderer::sky_light::radiosity::RadiosityState::parse(bytes, culled, sides);
+            if let (true, Some(bytes)) = (radiosity::is_state(rb, key), buffer.mapped()) {
+                let state = radiosity::RadiosityState::parse(bytes, culled, sides);
                 self.reuse.radiosity.retired(key, ctx.frame_number, &state);
             }
         }
@@ -228,7 +231,7 @@ impl GpuRenderer {
     /// The compiled graph of the frame, for `--explain` and tests.
     pub fn compile(&self, scene: &Scene, aovs: &[Aov]) -> CompiledGraph<RecordCtx> {
         let mut reuse = self.reuse;
-        reuse.unchanged_since = self.unchanged_since(scene, crate::renderer::frame_key(scene, aovs, self.captures));
+        reuse.unchanged_since = self.unchanged_since(scene, renderer::frame_key(scene, aovs, self.captures));
         build_frame_graph(scene, aovs, Some(&self.pipes), self.captures, reuse).graph.compile(&effect_policy(scene))
     }
 
@@ -272,7 +275,7 @@ impl GpuRenderer {
             self.reuse.radiosity_links_since = Some(profiler.frame);
         }
         if computes_sky {
-            self.reuse.sky_since = Some((crate::renderer::sky::sky_key(scene), profiler.frame));
+            self.reuse.sky_since = Some((sky::sky_key(scene), profiler.frame));
         }
         if let Some(plan) = radiosity_plan {
             self.reuse.radiosity.submitted(&plan, profiler.frame);
@@ -408,7 +411,7 @@ impl FrameContext {
     }
 }
 
-fn record_barriers(device: &Device, ctx: &RecordCtx, barriers: &[crate::graph::Barrier]) {
+fn record_barriers(device: &Device, ctx: &RecordCtx, barriers: &[graph::Barrier]) {
     let mut images = Vec::new();
     let mut buffers = Vec::new();
     for b in barriers {

@@ -2,6 +2,7 @@
 
 use std::collections::BTreeMap;
 
+use crate::renderer::shadows::volumes::twin;
 use crate::scene::Aov;
 
 #[derive(Debug, Clone)]
@@ -17,7 +18,7 @@ pub struct FrameImages {
     /// The sky light the frame used: 9 SH coefficients (east-north-up) of RGB radiance.
     pub sky_sh: Option<[[f32; 3]; 9]>,
     /// What the shadow volumes counted (GPU, technique `volumes`).
-    pub volume_stats: Option<crate::renderer::shadows::volumes::twin::VolumeStats>,
+    pub volume_stats: Option<twin::VolumeStats>,
     /// The silhouette records (edge record, multiplicity) in the GPU's append order, when the
     /// renderer was asked to capture them.
     pub silhouettes: Option<Vec<(u32, i32)>>,

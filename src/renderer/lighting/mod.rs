@@ -8,11 +8,15 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer;
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::formats::HDR_FORMAT;
+use crate::renderer::frame::persistent;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::gbuffer::Gbuffer;
+use crate::renderer::sky;
+use crate::renderer::sky_light;
 use crate::scene::Scene;
 
 /// Mirrors the push constants of `src/renderer/lighting/ambient_light.comp`.
@@ -60,23 +64,18 @@ pub fn add(
     pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     visibility: ResourceId,
-    sky_light: Option<&crate::renderer::sky_light::SkyLightIds>,
-    reuse: &crate::renderer::Reuse,
-    imports: &mut crate::renderer::frame::persistent::Imports,
-) -> (
-    ResourceId,
-    crate::renderer::sky::SkyIds,
-    crate::renderer::sky::SkyParams,
-    crate::renderer::sky_light::SkyLightOutputs,
-) {
+    sky_light: Option<&sky_light::SkyLightIds>,
+    reuse: &renderer::Reuse,
+    imports: &mut persistent::Imports,
+) -> (ResourceId, sky::SkyIds, sky::SkyParams, sky_light::SkyLightOutputs) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let l = &scene.lighting;
     let hdr = g.image("hdr", w, h, HDR_FORMAT);
-    let (sky, params) = crate::renderer::sky::add(g, scene, pipes, gb, hdr, reuse, imports);
+    let (sky, params) = sky::add(g, scene, pipes, gb, hdr, reuse, imports);
 
-    let mut outputs = crate::renderer::sky_light::SkyLightOutputs::default();
+    let mut outputs = sky_light::SkyLightOutputs::default();
     if let Some(ids) = sky_light {
-        outputs = crate::renderer::sky_light::add(g, scene, pipes, gb, ids, sky.sh, hdr, reuse);
+        outputs = sky_light::add(g, scene, pipes, gb, ids, sky.sh, hdr, reuse);
     } else {
         add_unoccluded(g, scene, pipes, gb, hdr, sky.sh);
     }

@@ -17,17 +17,22 @@ pub mod volumes;
 use std::sync::Arc;
 
 use crate::graph::{EffectPolicy, GraphBuilder, ResourceId};
+use crate::renderer;
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::formats::VISIBILITY_FORMAT;
+use crate::renderer::frame::persistent;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::frame::readback;
+use crate::renderer::gbuffer;
 use crate::renderer::gbuffer::Gbuffer;
+use crate::scene::geometry;
 use crate::scene::{Scene, ShadowTechnique};
 
 /// What the technique adds to the frame beyond its passes.
 #[derive(Default)]
 pub struct ShadowPlan {
     pub uploads: Vec<(ResourceId, Vec<u8>)>,
-    pub readbacks: Vec<crate::renderer::frame::readback::Readback>,
+    pub readbacks: Vec<readback::Readback>,
 }
 
 /// Declares the visibility image and the passes that fill it; returns the image. Scene
@@ -37,9 +42,9 @@ pub fn add(
     scene: &Scene,
     pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
-    geometry: &crate::renderer::gbuffer::GeometryIds,
-    imports: &mut crate::renderer::frame::persistent::Imports,
-    captures: crate::renderer::Captures,
+    geometry: &gbuffer::GeometryIds,
+    imports: &mut persistent::Imports,
+    captures: renderer::Captures,
 ) -> (ResourceId, ShadowPlan) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let visibility = g.image("visibility", w, h, VISIBILITY_FORMAT);
@@ -83,7 +88,7 @@ pub fn policy(scene: &Scene, policy: &mut EffectPolicy) {
 }
 
 /// Whether any part of an object's bounding box can be in the camera's view.
-pub(crate) fn visible(scene: &Scene, object: &crate::scene::geometry::ObjectRange) -> bool {
+pub(crate) fn visible(scene: &Scene, object: &geometry::ObjectRange) -> bool {
     let (lo, hi) = scene.geometry.object_bounds(object);
     scene.camera.frustum().intersects_box(lo.as_dvec3(), hi.as_dvec3())
 }

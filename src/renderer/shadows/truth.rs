@@ -14,6 +14,7 @@
 use glam::Vec3;
 
 use crate::raycast::{SceneRays, SurfaceSample};
+use crate::scene;
 use crate::scene::Scene;
 
 /// How the sun is sampled.
@@ -88,7 +89,7 @@ impl<'a> ShadowTracer<'a> {
             disc_u: u * radius,
             disc_v: v * radius,
             sampling,
-            occlusion: scene.file.shadows.technique != crate::scene::ShadowTechnique::None,
+            occlusion: scene.file.shadows.technique != scene::ShadowTechnique::None,
         }
     }
 

@@ -10,7 +10,9 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
 use crate::gpu::shaders;
+use crate::graph;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer;
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::persistent::{usage, zeros, Imports, PersistentBuffer};
@@ -20,6 +22,7 @@ use crate::renderer::gbuffer::Gbuffer;
 use crate::scene::description::SkyLutMode;
 use crate::scene::Scene;
 use crate::sky::hosek::{self, SOLAR_RGB_SCALE};
+use crate::sky::lut;
 use crate::sky::model::{Evaluator, Sky, HOSEK_TO_KCD, NIGHT};
 
 /// Mirrors `SkyParams` in `src/renderer/sky/sky.glsl`.
@@ -57,7 +60,7 @@ impl SkyParams {
     pub fn of(scene: &Scene) -> Self {
         let mut p = SkyParams::new(&scene.lighting.sky);
         let [w, h] = scene.file.sky.lut_size;
-        let sun = crate::sky::lut::sun_horizontal(scene.lighting.sky.sun_true);
+        let sun = lut::sun_horizontal(scene.lighting.sky.sun_true);
         p.lut = [w as f32, h as f32, sun[0], sun[1]];
         p
     }
@@ -194,7 +197,7 @@ pub fn add(
     pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     hdr: ResourceId,
-    reuse: &crate::renderer::Reuse,
+    reuse: &renderer::Reuse,
     imports: &mut Imports,
 ) -> (SkyIds, SkyParams) {
     let params = SkyParams::of(scene);
@@ -205,10 +208,7 @@ pub fn add(
         Some((key, frame)) if key == sky_key(scene) => Some(frame),
         _ => None,
     };
-    fn reused(
-        pass: crate::graph::PassBuilder<'_, RecordCtx>,
-        since: Option<u32>,
-    ) -> crate::graph::PassBuilder<'_, RecordCtx> {
+    fn reused(pass: graph::PassBuilder<'_, RecordCtx>, since: Option<u32>) -> graph::PassBuilder<'_, RecordCtx> {
         match since {
             Some(frame) => pass.reused(format!("sky unchanged since frame {frame}")),
             None => pass,

@@ -18,15 +18,20 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
 use crate::gpu::shaders;
+use crate::graph;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer;
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::formats;
 use crate::renderer::frame::persistent::{usage, Imports, PersistentBuffer};
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::gbuffer::Gbuffer;
+use crate::renderer::shadows;
 use crate::renderer::sky_light::occlusion::twin::COEFFICIENTS;
 use crate::renderer::sky_light::radiosity::RadiosityIds;
 use crate::renderer::sky_light::twin::sky_geometry;
+use crate::scene::description;
 use crate::scene::Scene;
 
 /// Mirrors the push constants of `src/renderer/sky_light/ambient.comp`.
@@ -91,7 +96,7 @@ pub fn import(
     face_normals: ResourceId,
     imports: &mut Imports,
 ) -> SkyLightIds {
-    let sky = crate::renderer::sky_light::twin::sky_geometry(&scene);
+    let sky = twin::sky_geometry(&scene);
     let count = sky.elements.count() as u64;
     let mut import = |buffer: PersistentBuffer, bytes: usize| buffer.import(g, (bytes as u64).max(16), imports);
     SkyLightIds {
@@ -103,11 +108,11 @@ pub fn import(
         face_normals,
         element_count: count as u32,
         radiosity: scene.file.sky_light.mode.radiosity().then(|| {
-            let side_bytes = crate::renderer::sky_light::radiosity::side_buffer_bytes(scene) as usize;
+            let side_bytes = radiosity::side_buffer_bytes(scene) as usize;
             RadiosityIds {
                 materials: import(radiosity::MATERIALS, std::mem::size_of_val(sky.elements.materials.as_slice())),
                 bvh_ids: import(radiosity::BVH_IDS, std::mem::size_of_val(sky.bvh.ids.as_slice())),
-                links: import(radiosity::LINKS, crate::renderer::sky_light::radiosity::links_bytes(scene) as usize),
+                links: import(radiosity::LINKS, radiosity::links_bytes(scene) as usize),
                 element_objects: import(
                     radiosity::ELEMENT_OBJECTS,
                     std::mem::size_of_val(sky.elements.objects.as_slice()),
@@ -121,12 +126,12 @@ pub fn import(
 }
 
 /// Leaves the occluded sky light's passes out, with the reason, where nothing needs them.
-pub fn policy(scene: &Scene, policy: &mut crate::graph::EffectPolicy) {
-    if scene.file.sky_light.mode == crate::scene::description::SkyLightMode::Unoccluded {
+pub fn policy(scene: &Scene, policy: &mut graph::EffectPolicy) {
+    if scene.file.sky_light.mode == description::SkyLightMode::Unoccluded {
         policy.disable(Effect::SkyOcclusion, "sky_light.mode is \"unoccluded\": the SH irradiance at the normal");
     }
     let g = &scene.geometry;
-    if !g.objects.iter().any(|o| o.index_count > 0 && crate::renderer::shadows::visible(scene, o)) {
+    if !g.objects.iter().any(|o| o.index_count > 0 && shadows::visible(scene, o)) {
         policy.disable(Effect::SkyOcclusion, "no surface in view receives sky light");
     }
 }
@@ -141,7 +146,7 @@ pub fn add(
     ids: &SkyLightIds,
     sky_sh: ResourceId,
     hdr: ResourceId,
-    reuse: &crate::renderer::Reuse,
+    reuse: &renderer::Reuse,
 ) -> SkyLightOutputs {
     let (transfer_since, links_since) = (reuse.sky_transfer_since, reuse.radiosity_links_since);
     let surface = gb.surface.expect("the occluded sky light draws the G-buffer with its surface attachment");
@@ -159,21 +164,10 @@ pub fn add(
     ];
     match &ids.radiosity {
         Some(r) => {
-            let plan = crate::renderer::sky_light::radiosity::plan(scene, &reuse.radiosity, links_since, reuse.still);
+            let plan = radiosity::plan(scene, &reuse.radiosity, links_since, reuse.still);
             let mut uploads = Vec::new();
-            let solve = crate::renderer::sky_light::radiosity::add(
-                g,
-                scene,
-                pipes,
-                gb,
-                ids,
-                r,
-                irradiance,
-                links_since,
-                &plan,
-                &mut uploads,
-            );
-            let indirect = g.image("indirect", w, h, crate::renderer::frame::formats::HDR_FORMAT);
+            let solve = radiosity::add(g, scene, pipes, gb, ids, r, irradiance, links_since, &plan, &mut uploads);
+            let indirect = g.image("indirect", w, h, formats::HDR_FORMAT);
             bindings.push((r.bounce, Access::ComputeRead));
             bindings.push((indirect, Access::ComputeWrite));
             compute_pass::add(
@@ -206,10 +200,7 @@ pub fn add(
 #[derive(Debug, Clone, Default)]
 pub struct SkyLightOutputs {
     /// Radiosity's plan for this frame and what its solve leaves to read back.
-    pub radiosity: Option<(
-        crate::renderer::sky_light::radiosity::RadiosityPlan,
-        crate::renderer::sky_light::radiosity::RadiosityOutputs,
-    )>,
+    pub radiosity: Option<(radiosity::RadiosityPlan, radiosity::RadiosityOutputs)>,
     /// The `indirect` image (radiosity).
     pub indirect: Option<ResourceId>,
     /// Buffers the host fills for this frame.

@@ -13,11 +13,14 @@ pub mod sweep;
 use std::path::{Path, PathBuf};
 
 use crate::camera::Camera;
+use crate::cli;
 use crate::cli::progress::progress;
 use crate::cli::render::{check_validation, load_scene, open_gpu, SceneOverrides};
 use crate::cli::DeviceArgs;
 use crate::cpu::CpuRenderer;
+use crate::gpu;
 use crate::graph::Effect;
+use crate::interrupt;
 use crate::metrics::{agreement, flip_mean, shadow_error, shimmer, ShadowError, ShimmerFrame};
 use crate::profile::{summarise, Profiler};
 use crate::renderer::frame::images::FrameImages;
@@ -26,6 +29,7 @@ use crate::renderer::shadows::truth::{SunSampling, DISC_STRATA};
 use crate::renderer::{compile_for_explain, GpuRenderer};
 use crate::scene::description::CameraDesc;
 use crate::scene::gltf::GltfError;
+use crate::scene::shadow_settings;
 use crate::scene::{Aov, Scene, ShadowTechnique};
 use sweep::Config;
 
@@ -109,7 +113,7 @@ near_m = 0.1
 
 fn load(name: &str, width: u32, height: u32) -> Result<Scene, String> {
     let mut scene = match name {
-        "default" => load_scene(Path::new(crate::cli::DEFAULT_SCENE), &SceneOverrides::default())?,
+        "default" => load_scene(Path::new(cli::DEFAULT_SCENE), &SceneOverrides::default())?,
         "long-view" => {
             let no_files = |p: &Path| -> Result<_, GltfError> {
                 Err(GltfError::File(format!("{}: the long-view scene reads no files", p.display())))
@@ -225,7 +229,7 @@ fn measure(
     let aovs = [Aov::Visibility];
     let mut s = scene.clone();
     s.file.shadows = config.shadows.clone();
-    let gpu = |e: crate::gpu::GpuError| format!("{} {}: {e}", config.technique.name(), config.label);
+    let gpu = |e: gpu::GpuError| format!("{} {}: {e}", config.technique.name(), config.label);
     renderer.render(&s, &aovs, 1, &mut Profiler::default()).map_err(gpu)?;
     let mut profiler = Profiler::default();
     let frame = renderer.render(&s, &aovs, frames, &mut profiler).map_err(gpu)?;
@@ -270,8 +274,8 @@ fn measure(
         sun_sample_set: (config.technique == ShadowTechnique::ProjectionSoft)
             .then(|| sweep::sample_set_name(sh.projection_soft)),
         sun_samples: (config.technique == ShadowTechnique::ProjectionSoft).then_some(match sh.projection_soft {
-            crate::scene::shadow_settings::SoftProjection::Uniform => 360,
-            crate::scene::shadow_settings::SoftProjection::Geometric => 255,
+            shadow_settings::SoftProjection::Uniform => 360,
+            shadow_settings::SoftProjection::Geometric => 255,
         }),
     })
 }
@@ -306,8 +310,8 @@ pub fn run(args: BenchShadowsArgs) -> Result<(), String> {
         let bar = progress(configs.len() as u64, name);
         let mut result = Ok(());
         for config in &configs {
-            if crate::interrupt::requested() {
-                result = Err(crate::interrupt::MESSAGE.to_string());
+            if interrupt::requested() {
+                result = Err(interrupt::MESSAGE.to_string());
                 break;
             }
             match measure(&mut renderer, &scene, name, config, &truths, &path, args.frames) {

@@ -4,7 +4,9 @@
 use std::fmt::Write as _;
 
 use crate::cli::bench::shadows::{BenchShadowsArgs, Row};
+use crate::cli::report;
 use crate::metrics::pareto_front;
+use crate::output::atomic;
 use crate::plot::{LineChart, Series};
 
 const CSV_HEADER: &str =
@@ -143,11 +145,8 @@ pub fn write(args: &BenchShadowsArgs, device: &str, rows: &[Row]) -> Result<(), 
         "device": device, "width": args.width, "height": args.height, "frames": args.frames,
         "path_frames": args.path_frames, "rows": rows,
     });
-    crate::output::atomic::write(
-        &dir.join("bench_shadows.json"),
-        serde_json::to_string_pretty(&json).unwrap_or_default().as_bytes(),
-    )?;
-    crate::cli::report::write_report(dir, "bench_shadows", &csv, &md)
+    atomic::write(&dir.join("bench_shadows.json"), serde_json::to_string_pretty(&json).unwrap_or_default().as_bytes())?;
+    report::write_report(dir, "bench_shadows", &csv, &md)
 }
 
 /// HSM at its defaults against the other filtered families at theirs, and the two soft

@@ -16,6 +16,7 @@ use std::path::Path;
 
 use self::parse::parse_piece;
 use crate::cli::sun::POSITION_COLUMNS;
+use crate::output::atomic;
 use crate::output::atomic::AtomicFile;
 use crate::sun;
 use crate::sun::series::{SiteTerms, SunSeries};
@@ -239,7 +240,7 @@ fn write_in_order(
                 }
                 if offset - flushed_to >= 1 << 20 {
                     writer.flush().map_err(io)?;
-                    crate::output::atomic::start_writeback(writer.get_ref(), flushed_to, offset - flushed_to);
+                    atomic::start_writeback(writer.get_ref(), flushed_to, offset - flushed_to);
                     flushed_to = offset;
                 }
             }

@@ -4,6 +4,7 @@
 
 use chrono::{DateTime, Utc};
 
+use crate::cli::batch;
 use crate::cli::sun::POSITION_COLUMNS;
 use crate::scene::time::parse_utc;
 use crate::sun::series;
@@ -187,7 +188,7 @@ fn parse_conditions(text: &[&str; 6]) -> Result<(Site, Atmosphere), String> {
     const NAMES: [&str; 6] = ["latitude", "longitude", "elevation_m", "pressure_hPa", "temperature_C", "delta_t"];
     let mut v = [0.0; 6];
     for k in 0..6 {
-        v[k] = crate::cli::batch::parse_number(NAMES[k], text[k])?;
+        v[k] = batch::parse_number(NAMES[k], text[k])?;
     }
     let site = Site::new(v[0], v[1], v[2])?;
     let atm = Atmosphere { pressure_hpa: v[3], temperature_c: v[4], delta_t_s: v[5] };

@@ -9,6 +9,8 @@ use crate::renderer::shadows::maps::twin::frusta::{fit, FitInput, FitSettings, F
 use crate::renderer::shadows::maps::twin::kernels::poisson_disc;
 use crate::renderer::shadows::maps::twin::moments::{max_exponent, msm_bias};
 use crate::renderer::shadows::maps::Plan;
+use crate::renderer::shadows::volumes::twin;
+use crate::scene::shadow_settings;
 use crate::scene::Scene;
 
 /// Mirrors `MapCascade`.
@@ -57,12 +59,7 @@ pub fn fit_input(scene: &Scene) -> FitInput {
             frustum.range_over_box(lo.as_dvec3(), hi.as_dvec3(), &near_corners, depth)
         })
         .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)));
-    FitInput {
-        to_sun: scene.lighting.sun_direction.0,
-        casters,
-        receivers: crate::renderer::shadows::volumes::twin::receivers_in_view(scene),
-        view_depths,
-    }
+    FitInput { to_sun: scene.lighting.sun_direction.0, casters, receivers: twin::receivers_in_view(scene), view_depths }
 }
 
 pub fn fitted(scene: &Scene, plan: &Plan) -> Fitted {
@@ -143,7 +140,7 @@ pub fn params(scene: &Scene, plan: &Plan, f: &Fitted) -> MapFrameParams {
         evsm: [c_pos, c_neg, tan_radius, s.layer_overlap as f32],
         taps: [
             s.pcf_taps,
-            matches!(s.pcf_kernel, crate::scene::shadow_settings::PcfKernel::Grid) as u32,
+            matches!(s.pcf_kernel, shadow_settings::PcfKernel::Grid) as u32,
             s.pcss_blocker_taps,
             s.pcss_filter_taps,
         ],

@@ -32,9 +32,11 @@ use bytemuck::{Pod, Zeroable};
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::{shaders, Shader};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer;
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::frame::readback;
 use crate::renderer::gbuffer::{Gbuffer, GeometryIds};
 use crate::renderer::shadows::maps::twin::filter::{layer_blocks, MomentKind};
 use crate::renderer::shadows::maps::twin::moments::MomentFormat;
@@ -207,8 +209,8 @@ pub fn add(
     pipes: Option<&Arc<PipelineCache>>,
     targets: MapTargets,
     plan: Plan,
-    captures: crate::renderer::Captures,
-) -> (Vec<(ResourceId, Vec<u8>)>, Vec<crate::renderer::frame::readback::Readback>) {
+    captures: renderer::Captures,
+) -> (Vec<(ResourceId, Vec<u8>)>, Vec<readback::Readback>) {
     let MapTargets { gbuffer: gb, geometry, visibility } = targets;
     let s = &scene.file.shadows;
     let fitted = frame::fitted(scene, &plan);
@@ -370,7 +372,7 @@ fn add_depth_pass(
     atlas: ResourceId,
     depth_buffer: ResourceId,
     plan: &Plan,
-    fitted: &crate::renderer::shadows::maps::twin::frusta::Fitted,
+    fitted: &twin::frusta::Fitted,
 ) {
     let (vb, ib) = (geometry.vertices, geometry.indices);
     let pass = g

@@ -29,6 +29,7 @@ use crate::renderer::gbuffer::{self, Gbuffer, GeometryIds};
 use crate::renderer::shadows::facing;
 use crate::renderer::shadows::maps::twin::kernels::{geometric_rings, uniform_disc};
 use crate::renderer::shadows::volumes::stencil;
+use crate::renderer::shadows::volumes::twin;
 use crate::scene::shadow_settings::SoftProjection;
 use crate::scene::{Scene, ShadowTechnique, Vertex};
 
@@ -94,7 +95,7 @@ fn projection_pipeline(pipes: &PipelineCache, soft: bool) -> Option<Arc<Pipeline
 /// The receiving plane: horizontal, at the lowest receiver (the ground), as (n, d) with
 /// n · x + d = 0.
 pub fn receiving_plane(scene: &Scene) -> DVec4 {
-    let (lo, _) = crate::renderer::shadows::volumes::twin::receivers_in_view(scene);
+    let (lo, _) = twin::receivers_in_view(scene);
     let y = if lo.y.is_finite() && lo.y < f32::MAX { lo.y as f64 } else { 0.0 };
     DVec4::new(0.0, 1.0, 0.0, -y)
 }

@@ -90,6 +90,8 @@ const DRAW_ARGS_BYTES: u64 = 23 * 4;
 /// One side quad: six homogeneous vertices.
 const QUAD_BYTES: u64 = 6 * 16;
 
+use crate::renderer;
+use crate::renderer::frame::images;
 pub use twin::VolumeStats;
 
 /// The counters as the GPU writes them (`Counter`'s order).
@@ -202,7 +204,7 @@ fn read_silhouettes() -> ReadInto {
 
 /// The silhouette buffer holds as many records as the counters say were written (whichever
 /// of the two readbacks is read last cuts it).
-fn keep_written_silhouettes(frame: &mut crate::renderer::frame::images::FrameImages) {
+fn keep_written_silhouettes(frame: &mut images::FrameImages) {
     if let (Some(s), Some(stats)) = (frame.silhouettes.as_mut(), frame.volume_stats) {
         s.truncate(stats.silhouettes as usize);
     }
@@ -210,7 +212,7 @@ fn keep_written_silhouettes(frame: &mut crate::renderer::frame::images::FrameIma
 
 /// This frame's parameters for the GPU and the same for the CPU twin.
 pub fn frame_params(scene: &Scene, mesh: &VolumeMesh, capacity: (u32, u32)) -> (VolumeFrameParams, FrameVolumes) {
-    let f = crate::renderer::shadows::volumes::twin::frame_volumes(scene);
+    let f = twin::frame_volumes(scene);
     let (to_sun, clamp) = (f.to_sun, f.clamp);
     // sizes.w: bit 0 clamps; bits 1-2 force a counting mode (the CasterMode code).
     let flags = clamp as u32 | f.force.map_or(0, |m| (m as u32) << 1);
@@ -245,9 +247,9 @@ pub fn add(
     gb: &Gbuffer,
     visibility: ResourceId,
     imports: &mut Imports,
-    captures: crate::renderer::Captures,
+    captures: renderer::Captures,
 ) -> VolumePlan {
-    let mesh = crate::renderer::shadows::volumes::twin::volume_mesh(&scene);
+    let mesh = twin::volume_mesh(&scene);
     // The device's `maxStorageBufferRange`: the most any one list may hold.
     let range = pipes.map_or(128 << 20, |p| p.device.info.max_storage_buffer_range as u64);
     let capacity = capacities(&mesh, range);
@@ -427,14 +429,8 @@ pub fn fill_note(scene: &Scene, mesh: &VolumeMesh) -> String {
     let fill = |clamp: bool| {
         let mut s = scene.clone();
         s.file.shadows.volume_clamp = clamp;
-        let v = crate::renderer::shadows::volumes::twin::cpu_frame(&s, mesh);
-        crate::renderer::shadows::volumes::twin::fill::covered_pixels(
-            &v.geometry,
-            mesh,
-            &v.states,
-            s.lighting.sun_direction.0,
-            &s.camera,
-        )
+        let v = twin::cpu_frame(&s, mesh);
+        twin::fill::covered_pixels(&v.geometry, mesh, &v.states, s.lighting.sun_direction.0, &s.camera)
     };
     let (clamped, infinite) = (fill(true), fill(false));
     let saved = if infinite > 0.0 { 100.0 * (1.0 - clamped / infinite) } else { 0.0 };

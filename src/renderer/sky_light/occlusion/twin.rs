@@ -20,6 +20,7 @@ use rayon::prelude::*;
 
 use crate::renderer::sky_light::twin::bvh::Bvh;
 use crate::renderer::sky_light::twin::elements::SkyElement;
+use crate::sky::sh;
 
 /// Coefficients per element.
 pub const COEFFICIENTS: usize = 9;
@@ -30,7 +31,7 @@ const GOLDEN: f32 = 0.618_034;
 
 /// The real SH basis (`sky::sh::basis`) rounded to f32, as the shader evaluates it.
 pub fn basis(d: Vec3) -> [f32; 9] {
-    crate::sky::sh::basis(d.as_dvec3()).map(|y| y as f32)
+    sh::basis(d.as_dvec3()).map(|y| y as f32)
 }
 
 /// Â_l of the clamped cosine per coefficient.

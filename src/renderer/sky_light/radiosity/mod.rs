@@ -24,6 +24,7 @@ use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::images;
 use crate::renderer::frame::persistent::{zeros, PersistentBuffer};
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::readback::{self, ReadInto, Readback};
@@ -224,7 +225,7 @@ impl RadiosityProgress {
 pub struct RadiosityState {
     pub iterations: u32,
     pub converged: bool,
-    pub culling: Option<crate::renderer::sky_light::radiosity::culling::twin::CullingCounts>,
+    pub culling: Option<culling::twin::CullingCounts>,
     /// Per iteration run this frame: Σ|ΔB| and Σ|B| (luminance) over the sides that gather.
     pub rows: Vec<(f64, f64)>,
 }
@@ -244,7 +245,7 @@ impl RadiosityState {
         RadiosityState {
             iterations,
             converged: words.get(1).copied().unwrap_or(0) != 0,
-            culling: culled.then(|| crate::renderer::sky_light::radiosity::culling::twin::CullingCounts {
+            culling: culled.then(|| culling::twin::CullingCounts {
                 receivers: words[2],
                 senders: words[3],
                 gathered: words[4],
@@ -262,7 +263,7 @@ pub fn read_state() -> ReadInto {
         let culled = scene.file.sky_light.mode == SkyLightMode::RadiosityCulled;
         let sides = 2 * sky_geometry(scene).elements.count() as u32;
         let state = RadiosityState::parse(bytes, culled, sides);
-        frame.radiosity = Some(crate::renderer::frame::images::RadiosityReport {
+        frame.radiosity = Some(images::RadiosityReport {
             residuals: state.rows.iter().map(|r| r.0).collect(),
             totals: state.rows.iter().map(|r| r.1).collect(),
             converged: state.converged,
@@ -397,8 +398,8 @@ pub fn add(
     let partials = g.buffer("radiosity-partials", all_groups as u64 * 8);
     compute_pass::add_clear(g, "radiosity-partials-clear", Effect::SkyOcclusion, partials);
     let culled = (scene.file.sky_light.mode == SkyLightMode::RadiosityCulled).then(|| {
-        let inputs = crate::renderer::sky_light::radiosity::culling::CullingIds { sources, state, surface: gb.surface };
-        crate::renderer::sky_light::radiosity::culling::add(g, scene, pipes, ids, r, &inputs, uploads)
+        let inputs = culling::CullingIds { sources, state, surface: gb.surface };
+        culling::add(g, scene, pipes, ids, r, &inputs, uploads)
     });
     let tolerance = scene.file.sky_light.tolerance as f32;
     for i in 0..plan.gathers {

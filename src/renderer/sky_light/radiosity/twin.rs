@@ -15,6 +15,7 @@ use rayon::prelude::*;
 
 use crate::renderer::sky_light::occlusion::twin::{hash, ray_direction};
 use crate::renderer::sky_light::twin::elements::{self, SkyElements};
+use crate::sky::colour;
 
 /// Where a link's ray first met a surface: triangle + 1 (0: it escaped to the sky), the
 /// barycentrics of the triangle's corners 1 and 2 (f32 bits), 1 where it met the back.
@@ -147,7 +148,7 @@ fn gathers(flags: Option<&[u32]>, k: usize) -> bool {
 }
 
 fn luminance(c: Vec3) -> f64 {
-    crate::sky::colour::luminance(c.as_dvec3())
+    colour::luminance(c.as_dvec3())
 }
 
 /// How long a solve runs: at most `max_iterations` gathers, stopping after the first whose

@@ -9,6 +9,7 @@ pub mod frame;
 
 use glam::Vec3;
 
+use crate::renderer::sky_light::occlusion::twin;
 use crate::scene::{Scene, SceneGeometry};
 use bvh::Bvh;
 use elements::SkyElements;
@@ -76,9 +77,9 @@ pub fn sky_triangles(g: &SceneGeometry, elements: &SkyElements) -> Vec<SkyTriang
 }
 
 /// The east-north-up frame of the scene's sky.
-pub fn enu_frame(scene: &Scene) -> crate::renderer::sky_light::occlusion::twin::EnuFrame {
+pub fn enu_frame(scene: &Scene) -> twin::EnuFrame {
     let (east, north) = scene.lighting.east_north();
-    crate::renderer::sky_light::occlusion::twin::EnuFrame { east, north }
+    twin::EnuFrame { east, north }
 }
 
 /// The scene's receiver elements and occluder BVH at `[sky_light] patch_size_m`, built once per
