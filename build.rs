@@ -47,7 +47,8 @@ impl IncludeHandler for Includes {
     }
 }
 
-/// `a/b/../c` -> `a/c`, so messages and includer names stay short and stable.
+/// The path with each parent step folded into the folder before it, so messages and includer
+/// names stay short and stable.
 fn normalise(path: &Path) -> PathBuf {
     let mut out = PathBuf::new();
     for c in path.components() {
