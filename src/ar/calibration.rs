@@ -4,10 +4,10 @@
 //! camera_calibration write them), and the undistortion of frames: everything after capture
 //! (detection, pose, the renderer's pinhole camera, composition) sees an ideal pinhole image.
 
-use crate::ar::ArError;
 use std::path::Path;
 
 use crate::ar::pose::Intrinsics;
+use crate::ar::ArError;
 
 /// What a calibration file says.
 #[derive(Debug, Clone, PartialEq)]

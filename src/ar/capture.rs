@@ -8,7 +8,6 @@
 //! A missing camera, file or plugin gives one line that names the device or file and the
 //! Debian package to install; nothing here panics on what a source delivers.
 
-use crate::ar::ArError;
 use std::path::PathBuf;
 
 use gstreamer as gst;
@@ -18,6 +17,7 @@ use gstreamer_video as gst_video;
 use gstreamer_video::prelude::*;
 
 use crate::ar::frame::{Frame, FrameSource};
+use crate::ar::ArError;
 
 /// Where the frames come from.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -11,10 +11,10 @@
 //! one at sunset warm, with no tuning knob. The camera's auto exposure is met by a per-frame
 //! scale estimated from lit ground pixels against the modelled ground radiance.
 
-use crate::ar::ArError;
 use glam::Vec3;
 use rayon::prelude::*;
 
+use crate::ar::ArError;
 use crate::shading::srgb_decode;
 
 /// The light the ground gets without the virtual objects (linear RGB irradiance).

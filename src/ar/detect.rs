@@ -3,10 +3,11 @@
 //! tag's bottom left, as `pose::tag_corners` lists them in the marker frame), its centre and
 //! the decoder's confidence.
 
-use crate::ar::ArError;
 use std::path::Path;
 
 use serde::Serialize;
+
+use crate::ar::ArError;
 
 /// One detected tag.
 #[derive(Debug, Clone, PartialEq, Serialize)]

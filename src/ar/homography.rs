@@ -4,8 +4,9 @@
 //! the eigenvector of AᵀA with the smallest eigenvalue (Jacobi's method: exact enough and
 //! small for 9×9).
 
-use crate::ar::ArError;
 use glam::{DMat3, DVec2, DVec3};
+
+use crate::ar::ArError;
 
 /// H with `image ~ H · (plane, 1)`, scaled so that H[2][2] is 1 where it is not near zero.
 pub fn fit(plane: &[DVec2], image: &[DVec2]) -> Result<DMat3, ArError> {

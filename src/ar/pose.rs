@@ -11,10 +11,10 @@
 //! way. `choose` keeps a solution whose ground faces the camera, then the clearly better fit,
 //! then (when the two fit alike) the one nearer the previous frame's pose.
 
-use crate::ar::ArError;
 use glam::{DMat3, DVec2, DVec3};
 
 use crate::ar::homography;
+use crate::ar::ArError;
 
 /// A pinhole camera, in pixels (points are undistorted before they get here).
 #[derive(Debug, Clone, Copy, PartialEq)]

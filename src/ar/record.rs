@@ -2,7 +2,6 @@
 //! avimux ! filesink`, Motion JPEG in AVI, which GStreamer's good plugins both write and read
 //! (`daylit ar clip --video`, played back by `--source file:`).
 
-use crate::ar::ArError;
 use std::path::{Path, PathBuf};
 
 use gstreamer as gst;
@@ -11,6 +10,7 @@ use gstreamer_app as gst_app;
 use gstreamer_video as gst_video;
 
 use crate::ar::capture::{bus_error, launch, require};
+use crate::ar::ArError;
 
 pub struct VideoWriter {
     path: PathBuf,

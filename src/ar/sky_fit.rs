@@ -9,9 +9,9 @@
 //! trees, buildings: what the model is not) are dropped once and the fit repeated. Exposure is
 //! k_g, white balance k_c / k_g.
 
-use crate::ar::ArError;
 use glam::{DMat3, DVec3};
 
+use crate::ar::ArError;
 use crate::camera::Camera;
 use crate::shading::srgb_decode;
 use crate::sky::model::{Sky, SkyModel, SkySettings};

@@ -4,16 +4,16 @@
 //! it with real objects and their shadows, `renderer::ar::clip`). Webcams, video files and
 //! printf-numbered images come through GStreamer (`capture`) behind the same trait.
 
-use crate::ar::ArError;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
 use crate::ar::calibration::Distortion;
+use crate::ar::detect;
 use crate::ar::pose::{Intrinsics, Pose};
 use crate::ar::tags::{render_view, Board};
+use crate::ar::ArError;
 
-use crate::ar::detect;
 pub use crate::ar::frame::{Frame, FrameSource};
 
 /// Parses `--source`: `test`, `images:PATTERN` (a `*` in the file name matches any text, files

@@ -2,10 +2,10 @@
 //! (`apriltag_to_image`), a board of tags on the ground, and a camera's view of it rendered on
 //! the CPU (for tests and the synthetic source: a known pose behind every pixel).
 
-use crate::ar::ArError;
 use glam::{DVec2, DVec3};
 
 use crate::ar::pose::{tag_corners, Intrinsics, Pose};
+use crate::ar::ArError;
 
 /// One tag's cells, row by row from the top, `true` white; `width` cells a side (for
 /// tag36h11: 10, a white border around the 8-cell black-bordered square the tag's size names).

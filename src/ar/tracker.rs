@@ -3,10 +3,10 @@
 //! 1 follows every frame exactly, lower smooths jitter at the cost of lag). A frame without
 //! the marker keeps the last pose for `hold_frames` frames, then forgets it.
 
-use crate::ar::ArError;
 use glam::DQuat;
 
 use crate::ar::pose::{self, Candidates, Fit, Pose};
+use crate::ar::ArError;
 
 #[derive(Debug, Clone)]
 pub struct PoseTracker {

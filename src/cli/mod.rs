@@ -14,8 +14,9 @@ mod view;
 
 use std::path::PathBuf;
 
-use crate::scene;
 use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::scene;
 
 pub const DEFAULT_SCENE: &str = "assets/scenes/default.toml";
 /// `daylit ar`'s: a board, a virtual box, and the test clip's real box.

@@ -4,7 +4,6 @@
 //! technique, the exposure (E steps it by 1 EV, -2 to +2 round the automatic one), pause,
 //! screenshot, help. A frame where nothing changed reuses the last one's images.
 
-use crate::window::orbit::Orbit;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -18,6 +17,7 @@ use crate::profile::{Profiler, Track};
 use crate::renderer::GpuRenderer;
 use crate::scene::{Camera, Scene};
 use crate::window;
+use crate::window::orbit::Orbit;
 use crate::window::overlay::Overlay;
 use crate::window::present::{PresentMode, Presented, Presenter};
 use crate::window::{Input, Window};

@@ -11,7 +11,6 @@ use rayon::prelude::*;
 
 use crate::profile::Profiler;
 use crate::raycast::SceneRays;
-pub use crate::raycast::SurfaceSample;
 use crate::renderer::frame::images;
 use crate::renderer::frame::images::FrameImages;
 use crate::renderer::shadows::truth;
@@ -21,6 +20,8 @@ use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene};
 use crate::shading;
 use crate::sky::sh;
+
+pub use crate::raycast::SurfaceSample;
 
 pub struct CpuRenderer {
     /// The scene's triangles in a BVH: what primary, shadow and sky rays are cast against.

@@ -13,18 +13,18 @@ use std::sync::Arc;
 
 use crate::gpu::memory::Buffer;
 use crate::gpu::{shaders, Device, GpuError};
+use crate::graph;
 use crate::graph::{CompiledGraph, Effect, EffectPolicy, GraphBuilder};
 use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene};
-
-use crate::graph;
 use frame::compute_pass;
 use frame::context::RecordCtx;
-pub use frame::executor::FrameContext;
 use frame::persistent::{Imports, PersistentBuffer};
 use frame::pipeline_cache::PipelineCache;
 use frame::readback::{self, Readback};
 use sky_light::radiosity;
+
+pub use frame::executor::FrameContext;
 
 /// The effects this scene calls for, and why the others are left out.
 pub fn effect_policy(scene: &Scene) -> EffectPolicy {

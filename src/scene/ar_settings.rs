@@ -3,16 +3,16 @@
 //! how exposure and the sky are matched to the camera. Every value is checked as the file is
 //! read; the marker-to-ENU rotation follows from the heading.
 
-use crate::scene::InvalidScene;
+use std::path::Path;
+
 use glam::DMat3;
 use serde::{Deserialize, Deserializer};
-
-use std::path::Path;
 
 use crate::ar::calibration;
 use crate::ar::calibration::Distortion;
 use crate::ar::pose::Intrinsics;
 use crate::scene::object;
+use crate::scene::InvalidScene;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]

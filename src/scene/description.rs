@@ -2,10 +2,11 @@
 //! number range-checked while it is read so that an error carries the file, line and key.
 //! Nothing here loads meshes or touches Vulkan; `scene::load` turns this into a `Scene`.
 
-use crate::scene::InvalidScene;
 use serde::{Deserialize, Deserializer};
 
 use crate::scene::fields::*;
+use crate::scene::InvalidScene;
+
 pub use crate::scene::object::ObjectDesc;
 
 #[derive(Debug, Clone, Deserialize)]

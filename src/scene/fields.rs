@@ -2,8 +2,9 @@
 //! shared by the tables of `description`, `object` and the settings: serde `deserialize_with`
 //! functions whose errors name what was wrong.
 
-use crate::scene::geometry;
 use serde::{Deserialize, Deserializer};
+
+use crate::scene::geometry;
 
 /// Reads an `f64` and rejects values outside `[lo, hi]` (and NaN) with a message naming the range.
 pub(crate) fn ranged<'de, D: Deserializer<'de>>(d: D, lo: f64, hi: f64, what: &str) -> Result<f64, D::Error> {

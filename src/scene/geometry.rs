@@ -1,9 +1,10 @@
 //! Scene geometry flattened into world space: one vertex and index array for everything, with
 //! per-object ranges kept so that later passes (shadow casters, receivers) can select objects.
 
-use crate::scene::InvalidScene;
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec3};
+
+use crate::scene::InvalidScene;
 
 /// The farthest a vertex may lie from the scene origin on any axis, metres. f32 spacing there
 /// is 6 cm; outdoor scenes (and the 10 km hard case) fit easily.

@@ -18,15 +18,15 @@ use std::sync::Arc;
 use chrono::{DateTime, Utc};
 use glam::{DMat4, DQuat, DVec3, Mat4, Vec3};
 
-pub use crate::camera::Camera;
-pub use description::{SceneFile, ShadowTechnique, SilhouetteMethod};
-pub use geometry::{SceneGeometry, Vertex};
-
 use crate::sky::lut;
 use crate::sky::model::{Sky, SkyModel, SkySettings};
 use crate::sky::{colour, sh};
 use crate::sun::{self, Atmosphere, SunDirection, SunError, SunPosition};
 use time::TimeError;
+
+pub use crate::camera::Camera;
+pub use description::{SceneFile, ShadowTechnique, SilhouetteMethod};
+pub use geometry::{SceneGeometry, Vertex};
 
 /// Extra output channels. Each is written to the EXR next to RGBA.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]

@@ -12,8 +12,9 @@ pub mod present;
 use std::ffi::CString;
 use std::sync::{Arc, Mutex};
 
-use crate::gpu;
 use ash::vk;
+
+use crate::gpu;
 
 /// What the user asked for, from the keyboard, the mouse or the window manager.
 #[derive(Debug, Clone, Copy, PartialEq)]

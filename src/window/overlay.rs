@@ -3,8 +3,9 @@
 //! top-left corner. The glyphs come from the bundled DejaVu Sans (`assets/fonts`), rasterised
 //! with ab_glyph; drawn on the CPU, the overlay costs no GPU pass.
 
-use crate::window::WindowError;
 use ab_glyph::{Font, FontRef, PxScale, ScaleFont};
+
+use crate::window::WindowError;
 
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 

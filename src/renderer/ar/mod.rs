@@ -12,18 +12,17 @@ pub mod view;
 
 use std::sync::Arc;
 
+use crate::ar;
 use crate::ar::composite::Rendering;
+use crate::gpu;
 use crate::gpu::Device;
 use crate::profile::Profiler;
 use crate::renderer::frame::images::FrameImages;
-use crate::scene::object::ObjectDesc;
-use crate::scene::{Aov, Camera, Scene};
-
-use crate::ar;
-use crate::gpu;
 use crate::renderer::GpuRenderer;
 use crate::scene;
 use crate::scene::gltf;
+use crate::scene::object::ObjectDesc;
+use crate::scene::{Aov, Camera, Scene};
 
 /// Why an AR rendering could not be made.
 #[derive(Debug, thiserror::Error)]

@@ -2,10 +2,11 @@
 //! against its buffer view, the view against its buffer, the stride against the element size,
 //! the count against daylit's limit. A message names the accessor and the number that is wrong.
 
-use crate::scene::gltf::GltfError;
 use ::gltf::json::accessor::{ComponentType, Type};
 use ::gltf::json::validation::Checked;
 use ::gltf::json::Root;
+
+use crate::scene::gltf::GltfError;
 
 /// The most elements daylit reads from one accessor (vertices or indices).
 pub const MAX_ELEMENTS: u64 = 1 << 27;

@@ -3,10 +3,11 @@
 //! checked before it is used, so a truncated or lying file ends in an error, never a panic or
 //! an allocation sized by a number the file made up.
 
-use crate::scene::gltf::GltfError;
 use std::path::Path;
 
 use base64::Engine as _;
+
+use crate::scene::gltf::GltfError;
 
 /// Largest file daylit reads into memory: a glTF, a GLB or one external buffer.
 pub const MAX_FILE_BYTES: u64 = 2 << 30;

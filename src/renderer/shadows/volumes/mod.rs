@@ -19,24 +19,22 @@ pub mod twin;
 
 use std::sync::Arc;
 
+use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
+use crate::gpu::{shaders, GpuError};
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::persistent::{usage, Imports, PersistentBuffer};
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::readback::{self, ReadInto, Readback};
 use crate::renderer::gbuffer::Gbuffer;
-use crate::renderer::sky::NoConstants;
-use ash::vk;
-
-use crate::gpu::{shaders, GpuError};
-use crate::renderer::frame::persistent::{usage, Imports, PersistentBuffer};
 use crate::renderer::shadows::facing;
 use crate::renderer::shadows::volumes::twin::volume_mesh;
-
-use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::shadows::volumes::twin::{classify, CasterMode, FrameVolumes, VolumeMesh};
+use crate::renderer::sky::NoConstants;
 use crate::scene::{Scene, SilhouetteMethod};
 
 /// Mirrors `VolumeFrame` in `src/renderer/shadows/volumes/volumes.glsl`.

@@ -13,14 +13,13 @@ use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::frame::pipeline_cache::PipelineCache;
-use crate::renderer::sky_light::SkyLightIds;
-use crate::scene::Scene;
-
 use crate::renderer::frame::persistent::{zeros, PersistentBuffer};
+use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::readback::{self, ReadInto};
 use crate::renderer::sky_light::twin::sky_geometry;
+use crate::renderer::sky_light::SkyLightIds;
 use crate::renderer::sky_light::{KEPT, TRANSFER_BYTES_PER_ELEMENT};
+use crate::scene::Scene;
 
 /// The visible sky's SH transfer per element side, written by `sky-occlusion` and kept while
 /// the geometry stays.

@@ -10,13 +10,13 @@ pub mod fill;
 pub mod mesh;
 pub mod silhouette;
 
-pub use casters::{classify, CasterMode, CasterState, FrameVolumes};
-pub use mesh::VolumeMesh;
-
 use glam::Vec3;
 
 use crate::scene::description::VolumeCounting;
 use crate::scene::{Scene, SilhouetteMethod};
+
+pub use casters::{classify, CasterMode, CasterState, FrameVolumes};
+pub use mesh::VolumeMesh;
 
 /// The bounds of every object that receives shadows and may be in view.
 pub fn receivers_in_view(scene: &Scene) -> (Vec3, Vec3) {
