@@ -105,6 +105,63 @@ fn the_good_files_load_as_text_and_as_glb() {
     assert_eq!(m.positions.len(), 3);
 }
 
+/// A roof of two triangles meeting at the x axis at a right angle: ABC faces +z, BAD faces +y.
+fn roof(with_normals: bool) -> Value {
+    let mut b = Vec::new();
+    let positions = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for v in positions.iter().flatten() {
+        b.extend(v.to_le_bytes());
+    }
+    for i in [0u16, 1, 2, 1, 0, 3] {
+        b.extend(i.to_le_bytes());
+    }
+    // Smooth normals, as a file would give them: the shared edge halfway between the faces.
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    for n in [[0.0f32, h, h], [0.0, h, h], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]].iter().flatten() {
+        b.extend(n.to_le_bytes());
+    }
+    let mut attributes = json!({ "POSITION": 0 });
+    if with_normals {
+        attributes["NORMAL"] = json!(2);
+    }
+    json!({
+        "asset": { "version": "2.0" },
+        "scene": 0,
+        "scenes": [{ "nodes": [0] }],
+        "nodes": [{ "mesh": 0 }],
+        "meshes": [{ "primitives": [{ "attributes": attributes, "indices": 1 }] }],
+        "accessors": [
+            { "bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 1] },
+            { "bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR" },
+            { "bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC3" }
+        ],
+        "bufferViews": [
+            { "buffer": 0, "byteOffset": 0, "byteLength": 48 },
+            { "buffer": 0, "byteOffset": 48, "byteLength": 12 },
+            { "buffer": 0, "byteOffset": 60, "byteLength": 48 }
+        ],
+        "buffers": [{ "byteLength": 108, "uri": data_uri(&b) }]
+    })
+}
+
+#[test]
+fn a_mesh_without_normals_is_flat_shaded_and_one_with_normals_keeps_them() {
+    let flat = load_gltf(&write("roof-flat.gltf", roof(false).to_string().as_bytes())).unwrap();
+    // Each triangle has corners of its own, all with its face normal.
+    assert_eq!(flat.positions.len(), 6);
+    assert_eq!(flat.indices, (0..6).collect::<Vec<u32>>());
+    let (z, y) = (glam::Vec3::Z, glam::Vec3::Y);
+    for (k, n) in flat.normals.iter().enumerate() {
+        let face = if k < 3 { z } else { y };
+        assert!((*n - face).length() < 1e-6, "corner {k}: {n} is not the face normal {face}");
+    }
+    assert_eq!(flat.positions[3..6], [glam::Vec3::X, glam::Vec3::ZERO, glam::Vec3::Z]);
+    // The file's own normals are used as given, on the shared vertices.
+    let smooth = load_gltf(&write("roof-smooth.gltf", roof(true).to_string().as_bytes())).unwrap();
+    assert_eq!(smooth.positions.len(), 4);
+    assert!((smooth.normals[0] - glam::Vec3::new(0.0, 1.0, 1.0).normalize()).length() < 1e-6);
+}
+
 #[test]
 fn malformed_json_names_line_and_column() {
     let e = error_of_path(&write("malformed.gltf", b"{ \"asset\": { \"version\": \"2.0\" }, \"meshes\": [ {"));

@@ -20,7 +20,7 @@ use ::gltf::json::validation::Checked;
 use ::gltf::json::Root;
 use glam::{Mat4, Quat, Vec3};
 
-use crate::scene::geometry::{smooth_normals, MeshData};
+use crate::scene::geometry::MeshData;
 use accessor::Expect;
 use container::ExternalFiles;
 
@@ -215,14 +215,14 @@ fn add_mesh(
             }
         };
         let positions: Vec<Vec3> = positions.into_iter().map(Vec3::from).collect();
-        let normals: Vec<Vec3> = match attribute(Semantic::Normals) {
+        let normals: Option<Vec<Vec3>> = match attribute(Semantic::Normals) {
             Some(i) => {
                 let n: Vec<[f32; 3]> = accessor::read_vectors(root, buffers, i, &NORMAL)
                     .map_err(|e| GltfError::Invalid(format!("{at}.attributes.NORMAL: {e}")))?;
                 same_count("NORMAL", n.len())?;
-                n.into_iter().map(Vec3::from).collect()
+                Some(n.into_iter().map(Vec3::from).collect())
             }
-            None => smooth_normals(&positions, &indices),
+            None => None,
         };
         let colours: Option<Vec<[f32; 4]>> = match attribute(Semantic::Colors(0)) {
             Some(i) => {
@@ -232,6 +232,10 @@ fn add_mesh(
                 Some(c)
             }
             None => None,
+        };
+        let (positions, normals, colours, indices) = match normals {
+            Some(normals) => (positions, normals, colours, indices),
+            None => flat_shaded(&positions, colours, &indices),
         };
         let factor = match prim.material {
             None => Vec3::ONE,
@@ -269,6 +273,21 @@ fn add_mesh(
         out.indices.extend(indices.iter().map(|i| i + base));
     }
     Ok(())
+}
+
+/// A primitive without normals is flat shaded (glTF 2.0, 3.7.2.1: "When normals are not
+/// specified, client implementations MUST calculate flat normals"): every triangle gets corners
+/// of its own carrying its face normal, and its vertex colours follow them.
+fn flat_shaded(
+    positions: &[Vec3],
+    colours: Option<Vec<[f32; 4]>>,
+    indices: &[u32],
+) -> (Vec<Vec3>, Vec<Vec3>, Option<Vec<[f32; 4]>>, Vec<u32>) {
+    let corners: Vec<Vec3> = indices.iter().map(|&i| positions[i as usize]).collect();
+    let normals =
+        corners.chunks_exact(3).flat_map(|t| [(t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero(); 3]).collect();
+    let colours = colours.map(|c| indices.iter().map(|&i| c[i as usize]).collect());
+    (corners, normals, colours, (0..indices.len() as u32).collect())
 }
 
 /// Triangle list indices for a list, strip or fan (glTF 2.0, 3.7.2.1).
