@@ -138,18 +138,31 @@ pub fn build_frame_graph(
     uploads.extend(std::mem::take(&mut sky_outputs.uploads));
     let ldr = lighting::add_tonemap(&mut g, scene, pipes, hdr);
     let mut readbacks = vec![
-        readback::add(&mut g, "hdr", hdr, readback::into(|_, b, _, f| Ok(f.hdr = bytemuck::pod_collect_to_vec(b)))),
-        readback::add(&mut g, "ldr", ldr, readback::into(|_, b, _, f| Ok(f.ldr = bytemuck::pod_collect_to_vec(b)))),
+        readback::add(
+            &mut g,
+            "hdr",
+            hdr,
+            readback::into(|_, b, _, f| {
+                f.hdr = bytemuck::pod_collect_to_vec(b);
+                Ok(())
+            }),
+        ),
+        readback::add(
+            &mut g,
+            "ldr",
+            ldr,
+            readback::into(|_, b, _, f| {
+                f.ldr = bytemuck::pod_collect_to_vec(b);
+                Ok(())
+            }),
+        ),
         // 144 bytes: always read back so the frame reports the sky light it used.
         readback::add_buffer(&mut g, "sky-sh", sky.sh, sky::SH_BYTES, sky::read_sh()),
     ];
     readbacks.extend(shadow_plan.readbacks);
     if let (Some((plan, solve)), Some(s)) = (&sky_outputs.radiosity, &sky_light) {
         if let Some(state) = solve.state {
-            let bytes = radiosity::state_bytes(scene.file.sky_light.iterations);
-            readbacks.push(
-                readback::add_buffer(&mut g, "radiosity-state", state, bytes, radiosity::read_state()).tagged(plan.key),
-            );
+            readbacks.push(radiosity::state_readback(&mut g, scene, state, plan.key));
         }
         if let (Some(flags), true) = (solve.flags, captures.culling_flags) {
             let bytes = (2 * s.element_count as u64 * 4).max(16);
@@ -203,7 +216,7 @@ pub fn build_frame_graph(
         };
         readbacks.push(readback::add(&mut g, aov.name(), image, readback::aov(aov)));
     }
-    imports.sort_by_key(|(_, b)| b.name);
+    imports.sort_by_key(|(id, _)| *id);
     let radiosity_plan = sky_outputs.radiosity.map(|(plan, _)| plan);
     if let Some(frame) = reuse.unchanged_since {
         g.reuse_all(&format!("nothing changed since frame {frame}"));

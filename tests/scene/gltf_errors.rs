@@ -1,5 +1,6 @@
 //! Hostile glTF and GLB files: each ends in an error naming the file and what is wrong in it,
-//! never a panic. The files are built here from one good triangle mesh, broken one way each.
+//! never a panic. The files are built here from one good triangle mesh, broken one way each;
+//! and a mesh without normals, which glTF says must be flat shaded.
 
 use std::path::{Path, PathBuf};
 

@@ -21,7 +21,7 @@ use glam::Vec3;
 
 /// The CPU twin's silhouettes for the casters its classification keeps this frame.
 fn cpu_silhouettes(scene: &Scene) -> Vec<(u32, i32)> {
-    let mesh = daylit::renderer::shadows::volumes::twin::volume_mesh(&scene);
+    let mesh = daylit::renderer::shadows::volumes::twin::volume_mesh(scene);
     let (_, frame) = frame_params(scene, &mesh, capacities(&mesh, u64::MAX));
     let modes: Vec<CasterMode> = mesh.casters.iter().map(|c| classify(c.lo, c.hi, &frame).mode).collect();
     let mut s: Vec<(u32, i32)> =

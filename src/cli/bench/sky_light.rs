@@ -264,7 +264,7 @@ fn memory(scene: &Scene) -> u64 {
     if s.mode == SkyLightMode::Unoccluded {
         return 0;
     }
-    let sky = twin::sky_geometry(&scene);
+    let sky = twin::sky_geometry(scene);
     let sides = 2 * sky.elements.count() as u64;
     let mut bytes = (sky.elements.count() * 32 + sky.triangles.len() * 80) as u64
         + (sky.bvh.nodes.len() * 32 + sky.bvh.triangles.len() * 48) as u64

@@ -23,9 +23,7 @@ use crate::renderer::frame::images::FrameImages;
 use crate::renderer::frame::readback::Readback;
 use crate::renderer::sky;
 use crate::renderer::sky_light::radiosity;
-use crate::renderer::sky_light::twin;
 use crate::renderer::{build_frame_graph, effect_policy, GpuRenderer};
-use crate::scene::description;
 use crate::scene::{Aov, Scene};
 
 const MAX_PASSES: u32 = 64;
@@ -213,11 +211,9 @@ impl GpuRenderer {
     fn note_radiosity(&mut self, index: usize, scene: &Scene) {
         let ctx = &mut self.frames[index];
         let Some(key) = ctx.radiosity_key.take() else { return };
-        let culled = scene.file.sky_light.mode == description::SkyLightMode::RadiosityCulled;
-        let sides = 2 * twin::sky_geometry(&scene).elements.count() as u32;
         for (rb, buffer) in &ctx.readbacks {
             if let (true, Some(bytes)) = (radiosity::is_state(rb, key), buffer.mapped()) {
-                let state = radiosity::RadiosityState::parse(bytes, culled, sides);
+                let state = radiosity::parse_state(bytes, scene);
                 self.reuse.radiosity.retired(key, ctx.frame_number, &state);
             }
         }

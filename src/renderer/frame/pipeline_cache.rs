@@ -13,11 +13,13 @@ use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::{Device, GpuError, Shader};
 
 type ShaderKey = (&'static str, &'static str);
+/// A graphics pipeline's name (its fixed-function state) and its vertex and fragment shaders.
+type GraphicsKey = (&'static str, ShaderKey, Option<ShaderKey>);
 
 pub struct PipelineCache {
     pub device: Arc<Device>,
     compute: Mutex<HashMap<ShaderKey, Arc<Pipeline>>>,
-    graphics: Mutex<HashMap<(&'static str, ShaderKey, Option<ShaderKey>), Arc<Pipeline>>>,
+    graphics: Mutex<HashMap<GraphicsKey, Arc<Pipeline>>>,
     /// The first pipeline that could not be made, until the executor takes it.
     error: Mutex<Option<GpuError>>,
 }

@@ -176,7 +176,10 @@ pub fn read_sh() -> ReadInto {
 
 /// The sky-view LUT's texels (tests).
 pub fn read_lut() -> ReadInto {
-    readback::into(|_, bytes, _, frame| Ok(frame.sky_lut = Some(readback::floats(bytes))))
+    readback::into(|_, bytes, _, frame| {
+        frame.sky_lut = Some(readback::floats(bytes));
+        Ok(())
+    })
 }
 
 /// What the sky's LUT and SH depend on: the model's parameters (sun, turbidity, model), the

@@ -6,6 +6,7 @@
 //!   `radiosity/culling/`, which leaves out the senders that cannot reach what the camera sees;
 //! - here: `ambient-occluded` / `ambient-radiosity`, each pixel interpolating its element
 //!   cell's light through the G-buffer's `surface` attachment (triangle and barycentrics).
+//!
 //! `twin/` holds what the CPU twin and the GPU share: elements, the BVH, the twin's frame.
 
 pub mod occlusion;
@@ -96,7 +97,7 @@ pub fn import(
     face_normals: ResourceId,
     imports: &mut Imports,
 ) -> SkyLightIds {
-    let sky = twin::sky_geometry(&scene);
+    let sky = twin::sky_geometry(scene);
     let count = sky.elements.count() as u64;
     let mut import = |buffer: PersistentBuffer, bytes: usize| buffer.import(g, (bytes as u64).max(16), imports);
     SkyLightIds {

@@ -275,14 +275,13 @@ fn add_mesh(
     Ok(())
 }
 
+/// A primitive's vertices (positions, normals, colours) and its triangle list.
+type Primitive = (Vec<Vec3>, Vec<Vec3>, Option<Vec<[f32; 4]>>, Vec<u32>);
+
 /// A primitive without normals is flat shaded (glTF 2.0, 3.7.2.1: "When normals are not
 /// specified, client implementations MUST calculate flat normals"): every triangle gets corners
 /// of its own carrying its face normal, and its vertex colours follow them.
-fn flat_shaded(
-    positions: &[Vec3],
-    colours: Option<Vec<[f32; 4]>>,
-    indices: &[u32],
-) -> (Vec<Vec3>, Vec<Vec3>, Option<Vec<[f32; 4]>>, Vec<u32>) {
+fn flat_shaded(positions: &[Vec3], colours: Option<Vec<[f32; 4]>>, indices: &[u32]) -> Primitive {
     let corners: Vec<Vec3> = indices.iter().map(|&i| positions[i as usize]).collect();
     let normals =
         corners.chunks_exact(3).flat_map(|t| [(t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero(); 3]).collect();

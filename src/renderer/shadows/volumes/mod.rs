@@ -247,7 +247,7 @@ pub fn add(
     imports: &mut Imports,
     captures: renderer::Captures,
 ) -> VolumePlan {
-    let mesh = twin::volume_mesh(&scene);
+    let mesh = twin::volume_mesh(scene);
     // The device's `maxStorageBufferRange`: the most any one list may hold.
     let range = pipes.map_or(128 << 20, |p| p.device.info.max_storage_buffer_range as u64);
     let capacity = capacities(&mesh, range);

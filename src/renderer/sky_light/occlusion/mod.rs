@@ -31,7 +31,10 @@ pub const TRANSFER: PersistentBuffer = PersistentBuffer {
 
 /// The transfers as floats, 9 per element side (tests hold them to the twin's).
 pub fn read_transfer() -> ReadInto {
-    readback::into(|_, bytes, _, frame| Ok(frame.sky_transfer = Some(readback::floats(bytes))))
+    readback::into(|_, bytes, _, frame| {
+        frame.sky_transfer = Some(readback::floats(bytes));
+        Ok(())
+    })
 }
 
 /// Mirrors the push constants of `src/renderer/sky_light/occlusion/occlusion.comp`.
@@ -75,7 +78,7 @@ pub fn add(
         "{} elements x 2 sides x {} rays (patch {:.2} m)",
         count,
         scene.file.sky_light.rays,
-        crate::renderer::sky_light::twin::sky_geometry(&scene).elements.patch_size
+        crate::renderer::sky_light::twin::sky_geometry(scene).elements.patch_size
     );
     compute_pass::add_with(
         g,

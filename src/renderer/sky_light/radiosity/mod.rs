@@ -93,7 +93,7 @@ pub fn links_bytes(scene: &Scene) -> u64 {
 }
 
 fn sides(scene: &Scene) -> u64 {
-    2 * crate::renderer::sky_light::twin::sky_geometry(&scene).elements.count() as u64
+    2 * crate::renderer::sky_light::twin::sky_geometry(scene).elements.count() as u64
 }
 
 /// Bytes of one per-side vec4 buffer (B, G).
@@ -256,13 +256,26 @@ impl RadiosityState {
     }
 }
 
+/// What a state readback holds (the tag is the solve's key).
+const STATE_READBACK: &str = "radiosity-state";
+
+/// Reads the state of the solve `key` back with the frame.
+pub fn state_readback(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, state: ResourceId, key: u64) -> Readback {
+    let bytes = state_bytes(scene.file.sky_light.iterations);
+    readback::add_buffer(g, STATE_READBACK, state, bytes, read_state()).tagged(key)
+}
+
+/// A state readback's bytes, in this scene's mode and element count.
+pub fn parse_state(bytes: &[u8], scene: &Scene) -> RadiosityState {
+    let culled = scene.file.sky_light.mode == SkyLightMode::RadiosityCulled;
+    RadiosityState::parse(bytes, culled, 2 * sky_geometry(scene).elements.count() as u32)
+}
+
 /// The solve's state as the frame reports it: residuals and totals per iteration, whether it
 /// converged, and caster culling's counts.
-pub fn read_state() -> ReadInto {
+fn read_state() -> ReadInto {
     readback::into(|_, bytes, scene, frame| {
-        let culled = scene.file.sky_light.mode == SkyLightMode::RadiosityCulled;
-        let sides = 2 * sky_geometry(scene).elements.count() as u32;
-        let state = RadiosityState::parse(bytes, culled, sides);
+        let state = parse_state(bytes, scene);
         frame.radiosity = Some(images::RadiosityReport {
             residuals: state.rows.iter().map(|r| r.0).collect(),
             totals: state.rows.iter().map(|r| r.1).collect(),
@@ -276,7 +289,7 @@ pub fn read_state() -> ReadInto {
 /// Whether `rb` is the state readback of the solve `key` (the renderer takes it into the
 /// solve's progress when its frame retires).
 pub fn is_state(rb: &Readback, key: u64) -> bool {
-    rb.what == "radiosity-state" && rb.tag == key
+    rb.what == STATE_READBACK && rb.tag == key
 }
 
 /// What radiosity keeps: the elements' materials and objects and the BVH's triangle ids

@@ -35,7 +35,7 @@ impl CpuSkyLight {
     /// Traces the elements' rays through the twin's own BVH (`occluder`), which finds the
     /// same hits as the GPU's flat BVH with the same ray-triangle test.
     pub fn new(scene: &Scene, occluder: &impl occlusion::Occluder, tracer: &impl radiosity::Tracer) -> Self {
-        let geometry = twin::sky_geometry(&scene);
+        let geometry = twin::sky_geometry(scene);
         let settings = &scene.file.sky_light;
         let transfers =
             occlusion::transfers(occluder, &geometry.elements.elements, settings.rays, twin::enu_frame(scene));

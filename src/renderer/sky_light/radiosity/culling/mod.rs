@@ -74,7 +74,10 @@ pub struct CulledList {
 
 /// Caster culling's flags per element side (tests).
 pub fn read_flags() -> ReadInto {
-    readback::into(|_, bytes, _, frame| Ok(frame.culling_flags = Some(bytemuck::pod_collect_to_vec(bytes))))
+    readback::into(|_, bytes, _, frame| {
+        frame.culling_flags = Some(bytemuck::pod_collect_to_vec(bytes));
+        Ok(())
+    })
 }
 
 pub fn add(
