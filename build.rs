@@ -120,7 +120,9 @@ fn compile(compiler: &Compiler, path: &Path, text: &str, variant: &Variant, shar
     let source = ShaderSource::from(text.to_string());
     let options = CompilerOptions {
         source_language: SourceLanguage::GLSL,
-        target: Target::Vulkan { version: VulkanVersion::Vulkan1_3, spirv_version: SpirvVersion::SPIRV1_6 },
+        // SPIR-V 1.5, the newest Vulkan 1.2 accepts: daylit also runs on 1.2 devices with the
+        // dynamic rendering and synchronization2 extensions (RenderDoc's layer on lavapipe is one).
+        target: Target::Vulkan { version: VulkanVersion::Vulkan1_2, spirv_version: SpirvVersion::SPIRV1_5 },
         version_profile: None,
         ..Default::default()
     };

@@ -38,6 +38,9 @@ pub fn run(args: DeviceArgs) -> Result<(), String> {
         for (name, ok) in &d.features {
             println!("  {} {name}", if *ok { "yes" } else { "NO " });
         }
+        let yes = |b: bool| if b { "yes" } else { "no " };
+        println!("  {} pipeline statistics per pass (optional, for profiling)", yes(d.profiling.pipeline_statistics));
+        println!("  {} calibrated timestamps (optional, for traces)", yes(d.profiling.calibrated_timestamps));
         println!("  usable by daylit: {}", if d.usable() { "yes" } else { "no" });
     }
     Ok(())

@@ -36,6 +36,18 @@ pub struct RenderArgs {
     /// Print each pass of the frame graph as scheduled or skipped, with the reason.
     #[arg(long)]
     pub explain: bool,
+    /// After the frames, print per GPU pass the pipeline statistics the device counted
+    /// (vertex, fragment and compute invocations, primitives in and out of clipping) and the
+    /// memory its graph declares (read, written, transient alive), and the frame's peak.
+    #[arg(long)]
+    pub stats: bool,
+    /// Capture a frame with RenderDoc (Debian's librenderdoc, loaded at run time) into the
+    /// output directory; open it in qrenderdoc. Every frame then runs its passes.
+    #[arg(long)]
+    pub renderdoc: bool,
+    /// The frame `--renderdoc` captures, counting from 0.
+    #[arg(long, requires = "renderdoc", default_value_t = 0)]
+    pub capture_frame: u32,
     /// Render this many frames and report per-pass min/median/max.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100000))]
     pub frames: u32,
@@ -215,10 +227,32 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
         let compiled = renderer::compile_for_explain(&scene, &aovs);
         print!("{}", graph::explain(&compiled));
     }
+    if args.renderdoc && args.backend != Backend::Gpu {
+        return Err("--renderdoc captures the GPU's frame (--backend gpu)".into());
+    }
+    if args.renderdoc && args.capture_frame >= args.frames {
+        return Err(format!(
+            "--capture-frame {} is past the last frame (--frames {} renders frames 0 to {})",
+            args.capture_frame,
+            args.frames,
+            args.frames - 1
+        ));
+    }
     let frame = match args.backend {
         Backend::Gpu => {
+            // RenderDoc first: its layer only wraps instances created after it is loaded.
+            let mut capture = match args.renderdoc {
+                true => Some(load_renderdoc(&args.output, &path)?),
+                false => None,
+            };
             let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
-            let frame = renderer.render(&scene, &aovs, args.frames, &mut profiler);
+            let frame = match &mut capture {
+                None => renderer.render(&scene, &aovs, args.frames, &mut profiler),
+                Some(rd) => {
+                    renderer.reuse_unchanged_frames = false;
+                    render_with_capture(&mut renderer, rd, &instance, &scene, &aovs, &args, &mut profiler)
+                }
+            };
             // Whatever the frame's outcome, every object goes and validation has its say.
             drop(renderer);
             check_validation(&instance)?;
@@ -240,12 +274,51 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     };
     write_outputs(&frame, &args.output, &path, &mut profiler)?;
     println!("{}", report::timing_table(&profiler));
+    if args.stats {
+        println!("{}", report::statistics_table(&profiler));
+    }
     if let Some(trace) = &args.trace {
         let json = serde_json::to_string(&profiler.chrome_trace()).map_err(|e| e.to_string())?;
         atomic::write(trace, json.as_bytes())?;
         eprintln!("trace: {}", trace.display());
     }
     Ok(())
+}
+
+fn load_renderdoc(dir: &Path, scene_path: &Path) -> Result<gpu::renderdoc::RenderDoc, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let stem = scene_path.file_stem().and_then(|s| s.to_str()).unwrap_or("frame");
+    let rd = gpu::renderdoc::RenderDoc::load(&dir.join(stem)).map_err(|e| e.to_string())?;
+    eprintln!("renderdoc: {} loaded", rd.version());
+    Ok(rd)
+}
+
+/// Renders `args.frames` frames one at a time, capturing `args.capture_frame` with RenderDoc.
+fn render_with_capture(
+    renderer: &mut GpuRenderer,
+    rd: &mut gpu::renderdoc::RenderDoc,
+    instance: &Instance,
+    scene: &Scene,
+    aovs: &[Aov],
+    args: &RenderArgs,
+    profiler: &mut Profiler,
+) -> Result<FrameImages, GpuError> {
+    let mut last = None;
+    for i in 0..args.frames {
+        if i > 0 && interrupt::requested() {
+            return Err(GpuError::Interrupted);
+        }
+        if i == args.capture_frame {
+            rd.start(&instance.raw);
+            let frame = renderer.render(scene, aovs, 1, profiler);
+            let written = rd.end(&instance.raw, i);
+            last = Some(frame?);
+            eprintln!("renderdoc: frame {i} captured in {}", written?.display());
+        } else {
+            last = Some(renderer.render(scene, aovs, 1, profiler)?);
+        }
+    }
+    last.ok_or(GpuError::Interrupted)
 }
 
 /// The path-traced truth, with a progress bar over rows and its noise reported.

@@ -1,6 +1,8 @@
 //! Physical device choice and the logical device: one queue that does graphics, compute and
-//! transfer (lavapipe has exactly one), Vulkan 1.3 dynamic rendering and synchronization2,
-//! push descriptors (lavapipe has no descriptor indexing, so no bindless), gpu-allocator.
+//! transfer (lavapipe has exactly one), dynamic rendering and synchronization2 (Vulkan 1.3, or
+//! a 1.2 device with `VK_KHR_dynamic_rendering` and `VK_KHR_synchronization2`: RenderDoc's layer
+//! reports lavapipe as one), push descriptors (lavapipe has no descriptor indexing, so no
+//! bindless), gpu-allocator.
 
 use std::mem::ManuallyDrop;
 use std::sync::{Arc, Mutex};
@@ -35,12 +37,29 @@ pub struct DeviceInfo {
     pub subgroup_size: u32,
     /// Features daylit uses, with whether the device has them.
     pub features: Vec<(&'static str, bool)>,
+    /// What profiling uses where the device has it (a device without them still renders).
+    pub profiling: ProfilingSupport,
     pub queue_family: Option<u32>,
+}
+
+/// Optional capabilities behind the profiling: pipeline statistics queries per pass, and
+/// device timestamps calibrated against the host's monotonic clock (so a trace can put GPU
+/// passes and CPU spans on one time base).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ProfilingSupport {
+    pub pipeline_statistics: bool,
+    pub calibrated_timestamps: bool,
 }
 
 impl DeviceInfo {
     pub fn usable(&self) -> bool {
-        self.api_version >= vk::API_VERSION_1_3 && self.queue_family.is_some() && self.features.iter().all(|f| f.1)
+        self.queue_family.is_some() && self.features.iter().all(|f| f.1)
+    }
+
+    /// Dynamic rendering and synchronization2 come from their KHR extensions (a Vulkan 1.2
+    /// device), not from the core.
+    pub fn promoted_from_extensions(&self) -> bool {
+        self.api_version < vk::API_VERSION_1_3
     }
     pub fn missing(&self) -> Vec<&'static str> {
         self.features.iter().filter(|f| !f.1).map(|f| f.0).collect()
@@ -66,17 +85,31 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             .map(|h| h.size)
             .max()
             .unwrap_or(0);
-        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
-        let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+        let exts = instance.enumerate_device_extension_properties(pd).unwrap_or_default();
+        let has_ext = |name: &std::ffi::CStr| exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(name));
+        // The promoted structures, valid to query on 1.3 and on 1.2 with the extensions.
+        let core_1_3 = props.api_version >= vk::API_VERSION_1_3;
+        let with_extensions = props.api_version >= vk::API_VERSION_1_2
+            && has_ext(khr::dynamic_rendering::NAME)
+            && has_ext(khr::synchronization2::NAME);
+        let mut dynamic_rendering = vk::PhysicalDeviceDynamicRenderingFeatures::default();
+        let mut synchronization2 = vk::PhysicalDeviceSynchronization2Features::default();
+        let mut f2 = vk::PhysicalDeviceFeatures2::default();
+        if core_1_3 || with_extensions {
+            f2 = f2.push_next(&mut dynamic_rendering).push_next(&mut synchronization2);
+        }
         instance.get_physical_device_features2(pd, &mut f2);
         let geometry_shader = f2.features.geometry_shader == vk::TRUE;
         let clip_distance = f2.features.shader_clip_distance == vk::TRUE;
-        let exts = instance.enumerate_device_extension_properties(pd).unwrap_or_default();
-        let has_ext = |name: &std::ffi::CStr| exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(name));
+        let pipeline_statistics = f2.features.pipeline_statistics_query == vk::TRUE;
+        let dynamic_rendering = dynamic_rendering.dynamic_rendering == vk::TRUE;
+        let synchronization2 = synchronization2.synchronization2 == vk::TRUE;
         let families = instance.get_physical_device_queue_family_properties(pd);
         let wanted = vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE;
         let family = families.iter().position(|f| f.queue_flags.contains(wanted));
         let valid_bits = family.map(|f| families[f].timestamp_valid_bits).unwrap_or(0);
+        let profiling =
+            ProfilingSupport { pipeline_statistics, calibrated_timestamps: has_ext(ext::calibrated_timestamps::NAME) };
         DeviceInfo {
             index,
             name: props.device_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
@@ -100,9 +133,12 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
             max_draw_indirect_count: props.limits.max_draw_indirect_count,
             subgroup_size: subgroup.subgroup_size,
             features: vec![
-                ("Vulkan 1.3", props.api_version >= vk::API_VERSION_1_3),
-                ("dynamicRendering", f13.dynamic_rendering == vk::TRUE),
-                ("synchronization2", f13.synchronization2 == vk::TRUE),
+                (
+                    "Vulkan 1.3, or 1.2 with VK_KHR_dynamic_rendering and VK_KHR_synchronization2",
+                    core_1_3 || with_extensions,
+                ),
+                ("dynamicRendering", dynamic_rendering),
+                ("synchronization2", synchronization2),
                 // gl_PrimitiveID in the G-buffer's fragment shader (the exact face normal).
                 ("geometryShader", geometry_shader),
                 // Projection shadows clip casters below the receiving plane.
@@ -110,8 +146,34 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
                 ("VK_KHR_push_descriptor", has_ext(khr::push_descriptor::NAME)),
                 ("timestamps on the graphics+compute queue", valid_bits > 0 && props.limits.timestamp_period > 0.0),
             ],
+            profiling,
             queue_family: family.map(|f| f as u32),
         }
+    }
+}
+
+/// The device's function table with the Vulkan 1.3 entry points daylit calls (dynamic
+/// rendering, synchronization2) taken from their KHR extensions, so one code path records for
+/// both kinds of device.
+fn with_extension_entry_points(instance: &ash::Instance, device: ash::Device) -> ash::Device {
+    let get = instance.fp_v1_0().get_device_proc_addr;
+    let handle = device.handle();
+    // SAFETY: names are valid C strings; a null pointer means "not offered", which ash's
+    // loader turns into a panicking stub for functions daylit never calls.
+    unsafe {
+        ash::Device::load_with(
+            |name| {
+                let mut khr_name = name.to_bytes().to_vec();
+                khr_name.extend_from_slice(b"KHR\0");
+                let promoted = get(handle, khr_name.as_ptr().cast());
+                let f = match promoted {
+                    Some(f) => Some(f),
+                    None => get(handle, name.as_ptr()),
+                };
+                f.map_or(std::ptr::null(), |f| f as *const std::ffi::c_void)
+            },
+            handle,
+        )
     }
 }
 
@@ -140,6 +202,9 @@ pub struct Device {
     pub info: DeviceInfo,
     pub push_descriptor: khr::push_descriptor::Device,
     pub debug_utils: Option<ext::debug_utils::Device>,
+    /// Device and host clocks read together (`VK_EXT_calibrated_timestamps` with both the
+    /// device and the monotonic clock), where the device has them.
+    pub calibration: Option<ext::calibrated_timestamps::Device>,
     pub allocator: ManuallyDrop<Mutex<Allocator>>,
 }
 
@@ -202,20 +267,46 @@ impl Device {
             }
             extensions.push(khr::swapchain::NAME.as_ptr());
         }
-        let mut f13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
+        let calibrated = info.profiling.calibrated_timestamps && {
+            let domains = ext::calibrated_timestamps::Instance::new(&instance.entry, &instance.raw);
+            // SAFETY: `physical` belongs to this instance and offers the extension.
+            let offered =
+                unsafe { domains.get_physical_device_calibrateable_time_domains(physical) }.unwrap_or_default();
+            offered.contains(&vk::TimeDomainEXT::DEVICE) && offered.contains(&vk::TimeDomainEXT::CLOCK_MONOTONIC)
+        };
+        if calibrated {
+            extensions.push(ext::calibrated_timestamps::NAME.as_ptr());
+        }
+        if info.promoted_from_extensions() {
+            extensions.push(khr::dynamic_rendering::NAME.as_ptr());
+            extensions.push(khr::synchronization2::NAME.as_ptr());
+        }
+        let mut dynamic_rendering = vk::PhysicalDeviceDynamicRenderingFeatures::default().dynamic_rendering(true);
+        let mut synchronization2 = vk::PhysicalDeviceSynchronization2Features::default().synchronization2(true);
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(true);
-        let core = vk::PhysicalDeviceFeatures::default().geometry_shader(true).shader_clip_distance(true);
+        let core = vk::PhysicalDeviceFeatures::default()
+            .geometry_shader(true)
+            .shader_clip_distance(true)
+            .pipeline_statistics_query(info.profiling.pipeline_statistics);
         let create = vk::DeviceCreateInfo::default()
             .enabled_features(&core)
             .queue_create_infos(&queues)
             .enabled_extension_names(&extensions)
-            .push_next(&mut f13)
+            .push_next(&mut dynamic_rendering)
+            .push_next(&mut synchronization2)
             .push_next(&mut f12);
         // SAFETY: the features and extensions were checked in `describe`.
         let raw = unsafe { instance.raw.create_device(physical, &create, None) }?;
+        let raw = match info.promoted_from_extensions() {
+            true => with_extension_entry_points(&instance.raw, raw),
+            false => raw,
+        };
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
         let push_descriptor = khr::push_descriptor::Device::new(&instance.raw, &raw);
         let debug_utils = instance.debug_utils.as_ref().map(|_| ext::debug_utils::Device::new(&instance.raw, &raw));
+        let calibration = calibrated.then(|| ext::calibrated_timestamps::Device::new(&instance.raw, &raw));
+        let mut info = info;
+        info.profiling.calibrated_timestamps = calibrated;
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.raw.clone(),
             device: raw.clone(),
@@ -234,6 +325,7 @@ impl Device {
             info,
             push_descriptor,
             debug_utils,
+            calibration,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
         }))
     }
@@ -248,6 +340,19 @@ impl Device {
             }
             Err(_) => (0, 0, 0),
         }
+    }
+
+    /// The device's timestamp counter and the host's monotonic clock (ns) read together, or
+    /// None where the device cannot calibrate.
+    pub fn calibrated_now(&self) -> Option<(u64, u64)> {
+        let calibration = self.calibration.as_ref()?;
+        let infos = [
+            vk::CalibratedTimestampInfoEXT::default().time_domain(vk::TimeDomainEXT::DEVICE),
+            vk::CalibratedTimestampInfoEXT::default().time_domain(vk::TimeDomainEXT::CLOCK_MONOTONIC),
+        ];
+        // SAFETY: both domains were offered for this device.
+        let (t, _deviation) = unsafe { calibration.get_calibrated_timestamps(&infos) }.ok()?;
+        Some((t[0], t[1]))
     }
 
     pub fn wait_idle(&self) {

@@ -8,6 +8,8 @@ pub mod limits;
 pub mod memory;
 pub mod pipeline;
 pub mod reflect;
+pub mod renderdoc;
+pub mod statistics;
 pub mod timing;
 
 pub use device::{Device, DeviceInfo};
@@ -84,4 +86,7 @@ pub enum GpuError {
     Allocation(String),
     #[error("shader: {0}")]
     Shader(String),
+    /// A RenderDoc capture asked for and not made.
+    #[error(transparent)]
+    Capture(#[from] renderdoc::RenderDocError),
 }

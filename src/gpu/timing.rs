@@ -15,6 +15,14 @@ pub struct TimestampPool {
     device: Arc<Device>,
 }
 
+/// A frame's measured scopes, and the device tick of its first timestamp (what a calibration
+/// of device against host clock places on the host's time line).
+#[derive(Debug, Clone, Default)]
+pub struct FrameScopes {
+    pub origin_ticks: u64,
+    pub scopes: Vec<GpuScope>,
+}
+
 /// One measured scope, in nanoseconds relative to the first timestamp of the frame.
 #[derive(Debug, Clone)]
 pub struct GpuScope {
@@ -59,12 +67,18 @@ impl TimestampPool {
         }
     }
 
+    /// The mask of the valid timestamp bits and nanoseconds per tick.
+    pub fn clock(&self) -> (u64, f64) {
+        let bits = self.device.info.timestamp_valid_bits;
+        (if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 }, self.device.info.timestamp_period_ns as f64)
+    }
+
     /// Reads the scopes after the frame's fence has signalled. Scopes whose queries are not
     /// available are left out rather than reported as garbage.
-    pub fn read(&self) -> Result<Vec<GpuScope>, GpuError> {
+    pub fn read(&self) -> Result<FrameScopes, GpuError> {
         let n = self.names.len();
         if n == 0 {
-            return Ok(Vec::new());
+            return Ok(FrameScopes::default());
         }
         let mut data = vec![[0u64; 2]; 2 * n];
         // SAFETY: `data` has room for 2n (value, availability) pairs of u64.
@@ -90,7 +104,7 @@ impl TimestampPool {
             let (begin, end) = (ns(b[0]), ns(e[0]));
             out.push(GpuScope { name: name.clone(), begin_ns: begin as u64, end_ns: end.max(begin) as u64 });
         }
-        Ok(out)
+        Ok(FrameScopes { origin_ticks: origin, scopes: out })
     }
 }
 

@@ -1,14 +1,17 @@
-//! `--explain`: each pass as scheduled or skipped, with the reason.
+//! `--explain`: each pass as scheduled or skipped, with the reason, and the memory each
+//! scheduled pass touches (from the declarations).
 
 use std::fmt::Write as _;
 
 use crate::graph;
+use crate::graph::memory::human_bytes;
 use crate::graph::CompiledGraph;
 
 pub fn explain<C>(graph: &CompiledGraph<C>) -> String {
     let mut rows: Vec<(u32, String)> = Vec::new();
     let name = |r: &graph::ResourceId| graph.resources[r.0 as usize].name.clone();
-    for p in &graph.scheduled {
+    let memory = graph.memory();
+    for (p, (_, m)) in graph.scheduled.iter().zip(&memory.passes) {
         let reads: Vec<String> =
             p.accesses.iter().filter(|(_, a)| a.info().reads && !a.info().writes).map(|(r, _)| name(r)).collect();
         let writes: Vec<String> = p.accesses.iter().filter(|(_, a)| a.info().writes).map(|(r, _)| name(r)).collect();
@@ -25,6 +28,15 @@ pub fn explain<C>(graph: &CompiledGraph<C>) -> String {
         for note in &p.notes {
             write!(line, "\n          {:<24} {note}", "").unwrap();
         }
+        write!(
+            line,
+            "\n          {:<24} memory: reads {}, writes {}, transient alive {}",
+            "",
+            human_bytes(m.read),
+            human_bytes(m.written),
+            human_bytes(m.transient_alive)
+        )
+        .unwrap();
         rows.push((p.id.0, line));
     }
     for p in &graph.skipped {
@@ -34,5 +46,15 @@ pub fn explain<C>(graph: &CompiledGraph<C>) -> String {
         rows.push((p.id.0, format!("reused    {:<24} [{}] {}", p.name, p.effect.name(), p.reason)));
     }
     rows.sort_by_key(|(id, _)| *id);
-    rows.into_iter().map(|(_, l)| l + "\n").collect()
+    let mut out: String = rows.into_iter().map(|(_, l)| l + "\n").collect();
+    writeln!(
+        out,
+        "memory: {} transient ({} at the peak, during {}), {} persistent",
+        human_bytes(memory.transient_total),
+        human_bytes(memory.peak.saturating_sub(memory.persistent_total)),
+        memory.peak_pass.as_deref().unwrap_or("-"),
+        human_bytes(memory.persistent_total)
+    )
+    .unwrap();
+    out
 }

@@ -9,6 +9,7 @@
 pub mod access;
 mod barriers;
 mod explain;
+pub mod memory;
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -17,6 +18,7 @@ use ash::vk;
 pub use access::{Access, AccessInfo};
 pub use barriers::Barrier;
 pub use explain::explain;
+pub use memory::{FrameMemory, PassMemory};
 
 /// What a pass is for. The scene decides which effects it calls for (`EffectPolicy`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]

@@ -168,3 +168,29 @@ fn reused_pass_is_not_run_and_its_readers_read_the_imported_result() {
     assert!(c.skipped.is_empty());
     assert!(explain::explain(&c).contains("reused    precompute"));
 }
+
+#[test]
+fn memory_per_pass_counts_declared_bytes_and_lifetimes() {
+    let (mut g, out, _) = frame();
+    g.request(out);
+    let c = g.compile(&EffectPolicy::default());
+    let m = c.memory();
+    let image = 8 * 8 * 16;
+    // gbuffer writes normal only; normal lives until sun-shading (readback-normal is culled).
+    let gbuffer = m.pass("gbuffer").unwrap();
+    assert_eq!((gbuffer.read, gbuffer.written), (0, image));
+    assert_eq!(gbuffer.transient_alive, image);
+    let shading = m.pass("sun-shading").unwrap();
+    assert_eq!((shading.read, shading.written), (2 * image, image));
+    // normal, visibility and hdr alive; ldr not yet.
+    assert_eq!(shading.transient_alive, 3 * image);
+    let tonemap = m.pass("tonemap").unwrap();
+    assert_eq!(tonemap.transient_alive, 2 * image, "normal and visibility are dead by then");
+    assert_eq!(m.transient_total, 4 * image);
+    // Only the requested host buffer is used: the culled AOV readback's is not.
+    assert_eq!(m.persistent_total, 256);
+    assert_eq!(m.peak, 3 * image + 256);
+    assert_eq!(m.peak_pass.as_deref(), Some("sun-shading"));
+    assert!(m.pass("readback-normal").is_none());
+    assert!(explain(&c).contains("memory: reads 2.0 KiB, writes 1.0 KiB, transient alive 3.0 KiB"), "{}", explain(&c));
+}

@@ -1,6 +1,7 @@
 //! Runs compiled frame graphs: per frame in flight a command buffer, fence, timestamp pool,
-//! transient images and readback buffers; barriers recorded from the graph; a timestamp scope
-//! and a debug label around every pass (barriers inside the scope, so no pass hides work).
+//! pipeline statistics pool, transient images and readback buffers; barriers recorded from the
+//! graph; a timestamp scope, a statistics query and a debug label around every pass (barriers
+//! inside them, so no pass hides work).
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -11,12 +12,13 @@ use gpu_allocator::MemoryLocation;
 use crate::gpu::commands;
 use crate::gpu::commands::{begin_label, command_pool_with_buffer, end_label, pipeline_barrier};
 use crate::gpu::memory::{aspect_of, subresource_range, Buffer, BufferDesc, Image, ImageDesc};
+use crate::gpu::statistics::StatisticsPool;
 use crate::gpu::timing::TimestampPool;
 use crate::gpu::{Device, GpuError};
 use crate::graph;
 use crate::graph::{CompiledGraph, ResourceDesc, ResourceId};
 use crate::interrupt;
-use crate::profile::{Profiler, Track};
+use crate::profile::{GpuClock, Profiler, Track};
 use crate::renderer;
 use crate::renderer::frame::context::{ImageHandle, RecordCtx};
 use crate::renderer::frame::images::FrameImages;
@@ -35,6 +37,10 @@ pub struct FrameContext {
     fence: vk::Fence,
     in_flight: bool,
     timestamps: TimestampPool,
+    /// None where the device cannot count.
+    statistics: Option<StatisticsPool>,
+    /// The device tick and the profiler's host time read together just before the submission.
+    calibration: Option<(u64, u64)>,
     /// Transient images, reused from frame to frame while the graph asks for the same ones.
     transient: Vec<(String, ImageDesc, Image)>,
     readbacks: Vec<(Readback, Buffer)>,
@@ -52,6 +58,7 @@ impl FrameContext {
     pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
         // The timestamp pool first: it cleans up after itself, so a failure below leaks nothing.
         let timestamps = TimestampPool::new(device, MAX_PASSES)?;
+        let statistics = StatisticsPool::new(device, MAX_PASSES)?;
         let (pool, cmd) = command_pool_with_buffer(device)?;
         // SAFETY: plain object creation; destroyed in Drop after the fence is waited on.
         let fence = match unsafe { device.raw.create_fence(&vk::FenceCreateInfo::default(), None) } {
@@ -68,6 +75,8 @@ impl FrameContext {
             fence,
             in_flight: false,
             timestamps,
+            statistics,
+            calibration: None,
             transient: Vec::new(),
             readbacks: Vec::new(),
             transient_buffers: Vec::new(),
@@ -90,11 +99,37 @@ impl FrameContext {
         waited?;
         let frame = profiler.frame;
         profiler.frame = self.frame_number;
-        for s in self.timestamps.read()? {
-            profiler.record(&s.name, Track::Gpu, self.submitted_at_ns + s.begin_ns, s.end_ns - s.begin_ns);
+        let scopes = self.timestamps.read()?;
+        let origin = self.gpu_origin_ns(scopes.origin_ticks, profiler);
+        for s in scopes.scopes {
+            profiler.record(&s.name, Track::Gpu, origin + s.begin_ns, s.end_ns - s.begin_ns);
+        }
+        if let Some(pool) = &self.statistics {
+            for (name, stats) in pool.read()? {
+                profiler.statistics(&name, stats);
+            }
         }
         profiler.frame = frame;
         Ok(())
+    }
+
+    /// Where the frame's first timestamp sits on the profiler's time line: from the
+    /// calibration taken at submission where the device has one, else the submission's time.
+    fn gpu_origin_ns(&self, origin_ticks: u64, profiler: &mut Profiler) -> u64 {
+        if let Some((ticks, host_ns)) = self.calibration {
+            let (mask, period) = self.timestamps.clock();
+            let since = (origin_ticks.wrapping_sub(ticks) & mask) as f64 * period;
+            // A frame starts after its submission; anything else (a counter that wrapped, a
+            // device that reset its clock) is not trusted.
+            if since < 60e9 {
+                if profiler.gpu_clock.is_none() {
+                    profiler.gpu_clock = Some(GpuClock::Calibrated);
+                }
+                return host_ns + since as u64;
+            }
+        }
+        profiler.gpu_clock = Some(GpuClock::Submission);
+        self.submitted_at_ns
     }
 
     fn image_for(&mut self, name: &str, desc: ImageDesc) -> Result<ImageHandle, GpuError> {
@@ -251,6 +286,7 @@ impl GpuRenderer {
         let radiosity_plan = fg.radiosity_plan.clone();
         let (graph, readbacks, uploads) = profiler
             .cpu("compile frame graph", |_| (fg.graph.compile(&effect_policy(scene)), fg.readbacks, fg.uploads));
+        profiler.memory.insert(profiler.frame, graph.memory());
         // What this frame computes that later frames keep (the submission's end-of-frame
         // barrier makes its writes visible to them).
         let computes_transfer = graph.is_scheduled("sky-occlusion");
@@ -360,12 +396,19 @@ impl FrameContext {
             )?;
         }
         self.timestamps.reset(cmd);
+        if let Some(pool) = &mut self.statistics {
+            pool.reset(cmd);
+        }
         for pass in graph.scheduled {
             begin_label(&device, cmd, &pass.name);
             let scope = self.timestamps.begin(cmd, &pass.name);
+            let query = self.statistics.as_mut().and_then(|pool| pool.begin(cmd, &pass.name));
             record_barriers(&device, record, &pass.barriers);
             if let Some(f) = pass.record {
                 f(record);
+            }
+            if let Some(pool) = &mut self.statistics {
+                pool.end(cmd, query);
             }
             self.timestamps.end(cmd, scope);
             end_label(&device, cmd);
@@ -399,6 +442,7 @@ impl FrameContext {
         // SAFETY: the command buffer is complete; the fence is unsignalled after the reset.
         unsafe {
             device.raw.reset_fences(&[self.fence])?;
+            self.calibration = device.calibrated_now().map(|(ticks, host)| (ticks, profiler.from_monotonic_ns(host)));
             self.submitted_at_ns = profiler.now_ns();
             device.raw.queue_submit2(device.queue, &submit, self.fence)?;
         }
