@@ -21,6 +21,7 @@ pub(crate) use message_of;
 pub mod ar;
 pub mod camera;
 pub mod cli;
+pub mod comparison;
 pub mod cpu;
 /// The fuzz targets' entry points (`fuzz/`): they drive the command line's parsers.
 pub use cli::fuzzing;

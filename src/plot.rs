@@ -223,3 +223,95 @@ mod tests {
         assert!(img.to_rgb8().pixels().any(|p| p.0 != [255, 255, 255]));
     }
 }
+
+/// One row of an interval chart: a value with its interval; `highlight` Some(true) draws it
+/// red (worse), Some(false) green (better), None grey.
+pub struct IntervalRow {
+    pub label: String,
+    pub low: f64,
+    pub value: f64,
+    pub high: f64,
+    pub highlight: Option<bool>,
+}
+
+/// Horizontal intervals, one row each, over a shaded band of values that count as unchanged
+/// (a comparison's ratios with their confidence intervals).
+pub struct IntervalChart<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub rows: Vec<IntervalRow>,
+    pub band: (f64, f64),
+}
+
+impl IntervalChart<'_> {
+    /// Writes the chart as a PNG, as tall as its rows need.
+    pub fn write_png(&self, path: &Path) -> Result<(), OutputError> {
+        register_font();
+        let (width, row_px) = (900u32, 22u32);
+        let height = 120 + row_px * self.rows.len().max(1) as u32;
+        let mut buffer = vec![0u8; (width * height * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buffer, (width, height)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| e.to_string())?;
+            let values = self.rows.iter().flat_map(|r| [r.low, r.high]).chain([self.band.0, self.band.1]);
+            let (x0, x1) = range(values, false);
+            let n = self.rows.len().max(1) as f64;
+            let mut chart = ChartBuilder::on(&root)
+                .caption(self.title, ("sans-serif", 20))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(260)
+                .build_cartesian_2d(x0..x1, -0.5..n - 0.5)
+                .map_err(|e| e.to_string())?;
+            let labels: Vec<String> = self.rows.iter().map(|r| r.label.clone()).collect();
+            let label_of = |y: &f64| {
+                let k = y.round();
+                if (y - k).abs() < 1e-6 && k >= 0.0 {
+                    labels.get(k as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            };
+            chart
+                .configure_mesh()
+                .x_desc(self.x_label)
+                .y_labels(self.rows.len().max(1) + 1)
+                .y_label_formatter(&label_of)
+                .x_label_formatter(&compact)
+                .disable_y_mesh()
+                .label_style(("sans-serif", 13))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            let shade = RGBColor(220, 220, 220);
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(self.band.0, -0.5), (self.band.1, n - 0.5)],
+                    shade.filled(),
+                )))
+                .map_err(|e| e.to_string())?;
+            chart
+                .draw_series(LineSeries::new(vec![(1.0, -0.5), (1.0, n - 0.5)], BLACK.stroke_width(1)))
+                .map_err(|e| e.to_string())?;
+            for (k, r) in self.rows.iter().enumerate() {
+                let colour = match r.highlight {
+                    Some(true) => RGBColor(214, 39, 40),
+                    Some(false) => RGBColor(44, 160, 44),
+                    None => RGBColor(90, 90, 90),
+                };
+                let y = k as f64;
+                chart
+                    .draw_series(LineSeries::new(vec![(r.low, y), (r.high, y)], colour.stroke_width(3)))
+                    .map_err(|e| e.to_string())?;
+                chart
+                    .draw_series(std::iter::once(Circle::new((r.value, y), 4, colour.filled())))
+                    .map_err(|e| e.to_string())?;
+            }
+            root.present().map_err(|e| e.to_string())?;
+        }
+        let img = image::RgbImage::from_raw(width, height, buffer)
+            .ok_or(OutputError::Encode("plot buffer has the wrong size".into()))?;
+        atomic::write_with(path, |w| {
+            img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}")))
+        })
+    }
+}

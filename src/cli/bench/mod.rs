@@ -1,6 +1,7 @@
 //! `daylit bench`: a scene for N frames on each chosen backend, per-pass medians written as
 //! CSV, JSON and a Markdown table. Later techniques add their sweeps here.
 
+mod compare;
 mod shadows;
 mod sky;
 mod sky_light;
@@ -15,10 +16,13 @@ use crate::cli::progress::progress;
 use crate::cli::render;
 use crate::cli::render::{load_scene, open_gpu, render_cpu};
 use crate::cli::{parse_aovs, report, scene_path, Backend, DeviceArgs};
+use crate::comparison;
 use crate::gpu;
+use crate::graph::memory::human_bytes;
+use crate::graph::PassMemory;
 use crate::interrupt;
 use crate::output::atomic;
-use crate::profile::{Profiler, Track};
+use crate::profile::{PipelineStatistics, Profiler, Track};
 use crate::renderer::frame::images;
 use crate::scene;
 
@@ -39,9 +43,17 @@ pub struct BenchArgs {
     pub aov: Vec<String>,
     #[command(flatten)]
     pub scene_overrides: render::SceneOverrides,
-    /// Directory for bench.csv, bench.json and bench.md.
+    /// Directory for bench.csv, bench.json, bench.md and bench_samples.csv (every frame's time
+    /// per span); with `--compare`, for bench_compare.{csv,md,json,png}.
     #[arg(long, default_value = "out/bench")]
     pub output: PathBuf,
+    /// Compare two runs instead of timing: BASE and NEW are bench output directories (their
+    /// bench_samples.csv) or samples CSVs. Per span the ratio of medians with a bootstrap
+    /// confidence interval and a verdict: faster, slower or no change.
+    #[arg(long, num_args = 2, value_names = ["BASE", "NEW"])]
+    pub compare: Option<Vec<PathBuf>>,
+    #[command(flatten)]
+    pub comparison: compare::CompareArgs,
 }
 
 #[derive(Debug, clap::Subcommand)]
@@ -70,6 +82,10 @@ struct Row {
     median_ms: f64,
     max_ms: f64,
     samples: usize,
+    /// GPU passes: what the device counted (median frame), where it can count.
+    statistics: Option<PipelineStatistics>,
+    /// GPU passes: the memory the graph declares for the pass.
+    memory: Option<PassMemory>,
 }
 
 pub fn run(args: BenchArgs) -> Result<(), String> {
@@ -81,12 +97,16 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
         Some(BenchWhat::SkyLight(a)) => return sky_light::run(a),
         None => {}
     }
+    if let Some(runs) = &args.compare {
+        return compare::run(&runs[0], &runs[1], &args.comparison, &args.output);
+    }
     let path = scene_path(args.scene.clone());
     let scene = load_scene(&path, &args.scene_overrides)?;
     let aovs = parse_aovs(&args.aov)?;
     let mut rows = Vec::new();
     let mut device_name = String::from("-");
     let mut last_frames = Vec::new();
+    let mut samples = comparison::Samples::new();
     for &backend in &args.backends {
         let mut profiler = Profiler::default();
         let name = match backend {
@@ -123,7 +143,10 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
                 "cpu"
             }
         };
+        let statistics = profiler.median_statistics();
+        let memory = profiler.last_memory();
         for (track, span, s) in report::timing_rows(&profiler) {
+            let on_gpu = track == Track::Gpu;
             let track = match track {
                 Track::Cpu => "cpu",
                 Track::Gpu => "gpu",
@@ -131,6 +154,8 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
             rows.push(Row {
                 backend: name.into(),
                 track: track.into(),
+                statistics: statistics.get(&span).copied().filter(|_| on_gpu),
+                memory: memory.and_then(|m| m.pass(&span)).copied().filter(|_| on_gpu),
                 span,
                 min_ms: s.min,
                 median_ms: s.median,
@@ -138,9 +163,21 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
                 samples: s.count,
             });
         }
+        for sp in &profiler.spans {
+            let track = match sp.track {
+                Track::Cpu => "cpu",
+                Track::Gpu => "gpu",
+            };
+            let key = (name.to_string(), track.to_string(), sp.name.clone());
+            samples.entry(key).or_default().push(sp.duration_ns as f64 * 1e-6);
+        }
     }
     let accuracy = compare_with_twin(&last_frames);
-    write_files(&args, &path, &scene, &device_name, &rows, accuracy)
+    write_files(&args, &path, &scene, &device_name, &rows, accuracy)?;
+    let samples_path = args.output.join("bench_samples.csv");
+    atomic::write(&samples_path, comparison::samples_csv(&samples).as_bytes())?;
+    eprintln!("wrote {} (every frame's time per span, for bench --compare)", samples_path.display());
+    Ok(())
 }
 
 /// How far the GPU frame is from the CPU twin's (the ground truth), per pixel: the largest
@@ -188,7 +225,7 @@ fn add_gpu_frame_totals(profiler: &mut Profiler) {
     }
     for (frame, (start, end)) in per_frame {
         profiler.frame = frame;
-        profiler.record("gpu frame (all passes)", Track::Gpu, start, end - start);
+        profiler.record(comparison::FRAME_TOTAL, Track::Gpu, start, end - start);
     }
 }
 
@@ -202,14 +239,28 @@ fn write_files(
 ) -> Result<(), String> {
     let dir = &args.output;
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let mut csv = String::from("backend,track,span,min_ms,median_ms,max_ms,samples\n");
+    let mut csv = String::from("backend,track,span,min_ms,median_ms,max_ms,samples");
+    let counters = PipelineStatistics::default().named().map(|(n, _)| n);
+    for c in counters {
+        write!(csv, ",{c}").unwrap();
+    }
+    csv.push_str(",bytes_read,bytes_written,transient_alive_bytes,persistent_bytes\n");
     for r in rows {
-        writeln!(
+        write!(
             csv,
             "{},{},{},{:.4},{:.4},{:.4},{}",
             r.backend, r.track, r.span, r.min_ms, r.median_ms, r.max_ms, r.samples
         )
         .unwrap();
+        // Empty where not counted (CPU spans, a device without statistics).
+        match r.statistics {
+            Some(st) => st.named().iter().for_each(|(_, v)| write!(csv, ",{v}").unwrap()),
+            None => counters.iter().for_each(|_| csv.push(',')),
+        }
+        match r.memory {
+            Some(m) => writeln!(csv, ",{},{},{},{}", m.read, m.written, m.transient_alive, m.persistent).unwrap(),
+            None => csv.push_str(",,,,\n"),
+        }
     }
     let csv_path = dir.join("bench.csv");
     atomic::write(&csv_path, csv.as_bytes())?;
@@ -225,7 +276,7 @@ fn write_files(
     let json_path = dir.join("bench.json");
     atomic::write(&json_path, serde_json::to_string_pretty(&json).unwrap_or_default().as_bytes())?;
     let mut md = format!(
-        "# daylit bench\n\nScene `{}` at {}x{}, {} frames, GPU device: {}.\n\n| backend | track | span | min ms | median ms | max ms |\n|---|---|---|---:|---:|---:|\n",
+        "# daylit bench\n\nScene `{}` at {}x{}, {} frames, GPU device: {}.\n\n| backend | track | span | min ms | median ms | max ms | invocations | declared |\n|---|---|---|---:|---:|---:|---:|---:|\n",
         path.display(),
         scene.camera.width,
         scene.camera.height,
@@ -233,13 +284,23 @@ fn write_files(
         device
     );
     for r in rows {
+        let invocations = r
+            .statistics
+            .map(|s| (s.vertex_invocations + s.fragment_invocations + s.compute_invocations).to_string())
+            .unwrap_or_default();
+        let declared = r.memory.map(|m| human_bytes(m.read + m.written)).unwrap_or_default();
         writeln!(
             md,
-            "| {} | {} | {} | {:.3} | {:.3} | {:.3} |",
+            "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {invocations} | {declared} |",
             r.backend, r.track, r.span, r.min_ms, r.median_ms, r.max_ms
         )
         .unwrap();
     }
+    writeln!(
+        md,
+        "\nInvocations: vertex + fragment + compute shader invocations the device counted (pipeline statistics, the median frame; per counter in bench.csv). Declared: the bytes of the resources the pass declares it reads and writes (an upper bound: a declaration names a whole resource)."
+    )
+    .unwrap();
     if let Some(e) = accuracy {
         writeln!(
             md,
