@@ -5,12 +5,15 @@
 # xauth (the window's test runs under xvfb-run); GStreamer's libraries and its base and good
 # plugins (capture from webcams, video files and numbered images; the test clip's video:
 # v4l2src, decodebin, videoconvert, appsink/appsrc, jpegenc/jpegdec, avimux/avidemux,
-# multifilesrc, pngdec). Prints the versions the tests will run on.
+# multifilesrc, pngdec); RenderDoc's library and command-line tool (`render --renderdoc`
+# loads librenderdoc.so at run time; its test opens the capture with renderdoccmd). Prints the
+# versions the tests will run on.
 set -euo pipefail
 
 need=()
 for pkg in libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools g++ libglfw3-dev xvfb xauth \
-  libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev gstreamer1.0-plugins-base gstreamer1.0-plugins-good; do
+  libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev gstreamer1.0-plugins-base gstreamer1.0-plugins-good \
+  librenderdoc renderdoccmd; do
   dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || need+=("$pkg")
 done
 if ((${#need[@]})); then
@@ -27,4 +30,4 @@ if ! command -v cargo >/dev/null; then
 fi
 
 dpkg-query -W -f='ci/install.sh: ${Package} ${Version}\n' libvulkan1 mesa-vulkan-drivers vulkan-validationlayers libglfw3-dev xvfb \
-  libgstreamer1.0-dev gstreamer1.0-plugins-good
+  libgstreamer1.0-dev gstreamer1.0-plugins-good librenderdoc
