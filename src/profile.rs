@@ -5,7 +5,38 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use crate::graph::FrameMemory;
+/// One scheduled pass's memory in bytes, from its graph's declarations (`graph::memory`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct PassMemory {
+    /// Resources the pass reads (a read-write access counts here and in `written`).
+    pub read: u64,
+    pub written: u64,
+    /// Transient resources whose lifetime (first to last scheduled use) spans this pass: what
+    /// an allocator that aliases transients would need at this point of the frame.
+    pub transient_alive: u64,
+    /// Imported (persistent) buffers the frame uses: alive for the whole frame.
+    pub persistent: u64,
+}
+
+/// The frame's memory, from its compiled graph.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct FrameMemory {
+    /// Per scheduled pass, in schedule order.
+    pub passes: Vec<(String, PassMemory)>,
+    /// Every transient resource the frame uses (what the executor allocates: it keeps a
+    /// resource per name and does not alias).
+    pub transient_total: u64,
+    pub persistent_total: u64,
+    /// The largest transient-alive plus persistent memory over the passes, and where.
+    pub peak: u64,
+    pub peak_pass: Option<String>,
+}
+
+impl FrameMemory {
+    pub fn pass(&self, name: &str) -> Option<&PassMemory> {
+        self.passes.iter().find(|(n, _)| n == name).map(|(_, m)| m)
+    }
+}
 
 /// What the device counted during one pass (`VK_QUERY_TYPE_PIPELINE_STATISTICS`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]

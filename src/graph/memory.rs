@@ -7,6 +7,7 @@
 use ash::vk;
 
 use crate::graph::{CompiledGraph, ResourceDesc};
+use crate::profile::{FrameMemory, PassMemory};
 
 /// Bytes one texel of `format` takes (0 for formats the graph never declares).
 pub fn texel_bytes(format: vk::Format) -> u64 {
@@ -30,39 +31,6 @@ pub fn resource_bytes(desc: &ResourceDesc) -> u64 {
     match *desc {
         ResourceDesc::Image { width, height, format } => width as u64 * height as u64 * texel_bytes(format),
         ResourceDesc::Buffer { size } | ResourceDesc::ImportedBuffer { size } => size,
-    }
-}
-
-/// One scheduled pass's memory, in bytes.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
-pub struct PassMemory {
-    /// Resources the pass reads (a read-write access counts here and in `written`).
-    pub read: u64,
-    pub written: u64,
-    /// Transient resources whose lifetime (first to last scheduled use) spans this pass: what
-    /// an allocator that aliases transients would need at this point of the frame.
-    pub transient_alive: u64,
-    /// Imported (persistent) buffers the frame uses: alive for the whole frame.
-    pub persistent: u64,
-}
-
-/// The frame's memory, from its compiled graph.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
-pub struct FrameMemory {
-    /// Per scheduled pass, in schedule order.
-    pub passes: Vec<(String, PassMemory)>,
-    /// Every transient resource the frame uses (what the executor allocates: it keeps a
-    /// resource per name and does not alias).
-    pub transient_total: u64,
-    pub persistent_total: u64,
-    /// The largest transient-alive plus persistent memory over the passes, and where.
-    pub peak: u64,
-    pub peak_pass: Option<String>,
-}
-
-impl FrameMemory {
-    pub fn pass(&self, name: &str) -> Option<&PassMemory> {
-        self.passes.iter().find(|(n, _)| n == name).map(|(_, m)| m)
     }
 }
 

@@ -15,10 +15,10 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use ash::vk;
 
+pub use crate::profile::{FrameMemory, PassMemory};
 pub use access::{Access, AccessInfo};
 pub use barriers::Barrier;
 pub use explain::explain;
-pub use memory::{FrameMemory, PassMemory};
 
 /// What a pass is for. The scene decides which effects it calls for (`EffectPolicy`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]

@@ -168,7 +168,7 @@ fn write(c: &Comparison, base: &Path, new: &Path, dir: &Path) -> Result<(), Stri
         .iter()
         .filter(|r| r.verdict != Verdict::TooFewSamples && r.low.is_finite() && r.high.is_finite())
         .map(|r| IntervalRow {
-            label: format!("{} {}", r.backend, r.span),
+            label: format!("{}/{} {}", r.backend, r.track, r.span),
             low: r.low,
             value: r.relative,
             high: r.high,
