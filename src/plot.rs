@@ -183,47 +183,6 @@ pub fn fitted_exponent(points: &[(f64, f64)]) -> Option<f64> {
     (sxx > 0.0).then(|| sxy / sxx)
 }
 
-#[cfg(test)]
-mod tests {
-    use crate::plot::*;
-
-    #[test]
-    fn tick_labels_are_short() {
-        assert_eq!(compact(&1500.0), "1.5k");
-        assert_eq!(compact(&4e6), "4M");
-        assert_eq!(compact(&0.25), "0.25");
-        assert_eq!(compact(&10.0), "10");
-        assert_eq!(compact(&1e-4), "1e-4");
-    }
-
-    #[test]
-    fn exponent_of_a_power_law_is_recovered() {
-        let pts: Vec<(f64, f64)> = (1..8).map(|i| (10f64.powi(i), 3.0 * 10f64.powi(i).powf(0.75))).collect();
-        assert!((fitted_exponent(&pts).unwrap() - 0.75).abs() < 1e-12);
-    }
-
-    #[test]
-    fn a_chart_is_written_as_png() {
-        let dir = std::env::temp_dir().join(format!("daylit-plot-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("chart.png");
-        let chart = LineChart {
-            title: "test",
-            x_label: "triangles",
-            y_label: "ms",
-            log_log: true,
-            series: vec![Series { name: "a".into(), points: vec![(1e3, 0.1), (1e6, 10.0)] }],
-            points_only: true,
-            front: vec![(1e3, 0.1), (1e6, 10.0)],
-        };
-        chart.write_png(&path, 320, 240).unwrap();
-        let img = image::open(&path).unwrap();
-        assert_eq!((img.width(), img.height()), (320, 240));
-        // Something other than the white background was drawn.
-        assert!(img.to_rgb8().pixels().any(|p| p.0 != [255, 255, 255]));
-    }
-}
-
 /// One row of an interval chart: a value with its interval; `highlight` Some(true) draws it
 /// red (worse), Some(false) green (better), None grey.
 pub struct IntervalRow {
@@ -313,5 +272,46 @@ impl IntervalChart<'_> {
         atomic::write_with(path, |w| {
             img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}")))
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::plot::*;
+
+    #[test]
+    fn tick_labels_are_short() {
+        assert_eq!(compact(&1500.0), "1.5k");
+        assert_eq!(compact(&4e6), "4M");
+        assert_eq!(compact(&0.25), "0.25");
+        assert_eq!(compact(&10.0), "10");
+        assert_eq!(compact(&1e-4), "1e-4");
+    }
+
+    #[test]
+    fn exponent_of_a_power_law_is_recovered() {
+        let pts: Vec<(f64, f64)> = (1..8).map(|i| (10f64.powi(i), 3.0 * 10f64.powi(i).powf(0.75))).collect();
+        assert!((fitted_exponent(&pts).unwrap() - 0.75).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_chart_is_written_as_png() {
+        let dir = std::env::temp_dir().join(format!("daylit-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("chart.png");
+        let chart = LineChart {
+            title: "test",
+            x_label: "triangles",
+            y_label: "ms",
+            log_log: true,
+            series: vec![Series { name: "a".into(), points: vec![(1e3, 0.1), (1e6, 10.0)] }],
+            points_only: true,
+            front: vec![(1e3, 0.1), (1e6, 10.0)],
+        };
+        chart.write_png(&path, 320, 240).unwrap();
+        let img = image::open(&path).unwrap();
+        assert_eq!((img.width(), img.height()), (320, 240));
+        // Something other than the white background was drawn.
+        assert!(img.to_rgb8().pixels().any(|p| p.0 != [255, 255, 255]));
     }
 }
