@@ -37,6 +37,29 @@ pub(crate) fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error>
     }
     Ok(v)
 }
+/// An object's scale: one positive factor, or one per axis (`[sx, sy, sz]`), where a negative
+/// factor mirrors along that axis. Every factor is finite and at least 1e-6 in size, so the
+/// transform stays invertible.
+pub(crate) fn scale3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Scale {
+        Uniform(f64),
+        PerAxis([f64; 3]),
+    }
+    match Scale::deserialize(d).map_err(|_| {
+        serde::de::Error::custom("scale is a positive number or [sx, sy, sz] (a negative factor mirrors)")
+    })? {
+        Scale::Uniform(v) if v > 0.0 && v.is_finite() => Ok([v; 3]),
+        Scale::Uniform(v) => Err(serde::de::Error::custom(format!(
+            "scale {v} must be a positive finite number (to mirror, give [sx, sy, sz] with a negative factor)"
+        ))),
+        Scale::PerAxis(v) if v.iter().all(|c| c.is_finite() && c.abs() >= 1e-6) => Ok(v),
+        Scale::PerAxis(v) => {
+            Err(serde::de::Error::custom(format!("scale {v:?} must have finite factors of at least 1e-6 in size")))
+        }
+    }
+}
 pub(crate) fn colour<'de, D: Deserializer<'de>>(d: D) -> Result<[f32; 3], D::Error> {
     let v = <[f32; 3]>::deserialize(d)?;
     if v.iter().any(|c| !(c.is_finite() && *c >= 0.0)) {

@@ -68,7 +68,8 @@ impl SceneGeometry {
     /// Appends `mesh` transformed by `transform`. Normals go through the inverse transpose and
     /// are renormalised; a normal that cannot be (zero, or NaN from a degenerate file) is
     /// replaced by the face normal, or straight up for a zero-area face, so that no shading
-    /// input is ever NaN.
+    /// input is ever NaN. A mirroring transform (negative determinant) turns the triangles'
+    /// winding around with it, so that they keep facing the way their normals say.
     pub fn push_object(
         &mut self,
         name: &str,
@@ -89,7 +90,13 @@ impl SceneGeometry {
                 albedo: mesh.albedo[i].to_array(),
             });
         }
-        self.indices.extend(mesh.indices.iter().map(|i| i + base));
+        let mirrored = transform.determinant() < 0.0;
+        self.indices.extend(
+            mesh.indices
+                .chunks_exact(3)
+                .flat_map(|t| if mirrored { [t[0], t[2], t[1]] } else { [t[0], t[1], t[2]] })
+                .map(|i| i + base),
+        );
         // Repair normals that did not survive the transform.
         for tri in self.indices[first_index as usize..].chunks_exact(3) {
             let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| Vec3::from(self.vertices[i as usize].position));

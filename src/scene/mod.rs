@@ -403,10 +403,10 @@ fn resolve_sun(file: &SceneFile, instant: &DateTime<Utc>) -> Result<SunPosition,
 
 /// world = T · R · S with R = Rz · Ry · Rx (column vectors; right-handed rotations about the
 /// fixed world axes, X first). Built in f64 so a large translation keeps its precision.
-pub fn object_transform(translation: [f64; 3], rotation_deg: [f64; 3], scale: f64) -> Mat4 {
+pub fn object_transform(translation: [f64; 3], rotation_deg: [f64; 3], scale: [f64; 3]) -> Mat4 {
     let [rx, ry, rz] = rotation_deg.map(f64::to_radians);
     let r = DQuat::from_rotation_z(rz) * DQuat::from_rotation_y(ry) * DQuat::from_rotation_x(rx);
-    DMat4::from_scale_rotation_translation(DVec3::splat(scale), r, DVec3::from_array(translation)).as_mat4()
+    DMat4::from_scale_rotation_translation(DVec3::from_array(scale), r, DVec3::from_array(translation)).as_mat4()
 }
 
 /// Reads the mesh of one `[[object]]` from its path.

@@ -4,7 +4,7 @@
 
 use serde::Deserialize;
 
-use crate::scene::fields::{albedo, coordinate3, opt_finite, opt_finite3, positive, yes};
+use crate::scene::fields::{albedo, coordinate3, opt_finite, opt_finite3, scale3, yes};
 use crate::scene::generate;
 
 #[derive(Debug, Clone, Deserialize)]
@@ -28,16 +28,18 @@ pub struct ObjectDesc {
     /// R = Rz Ry Rx on column vectors.
     #[serde(default, deserialize_with = "opt_finite3")]
     pub rotation_deg: Option<[f64; 3]>,
-    #[serde(default = "one", deserialize_with = "positive")]
-    pub scale: f64,
+    /// One factor, or `[sx, sy, sz]`; a negative factor mirrors the object along that axis (its
+    /// triangles' winding is flipped so that they still face out).
+    #[serde(default = "one", deserialize_with = "scale3")]
+    pub scale: [f64; 3],
     #[serde(default = "yes")]
     pub casts_shadows: bool,
     #[serde(default = "yes")]
     pub receives_shadows: bool,
 }
 
-fn one() -> f64 {
-    1.0
+fn one() -> [f64; 3] {
+    [1.0; 3]
 }
 fn default_generated_albedo() -> [f32; 3] {
     [0.7, 0.7, 0.7]

@@ -27,7 +27,7 @@ impl Object {
         Object { name, mesh, transform: Mat4::IDENTITY, casts: true, receives: true }
     }
     pub fn at(mut self, translation: [f64; 3]) -> Self {
-        self.transform = object_transform(translation, [0.0; 3], 1.0) * self.transform;
+        self.transform = object_transform(translation, [0.0; 3], [1.0; 3]) * self.transform;
         self
     }
 }

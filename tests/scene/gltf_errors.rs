@@ -358,3 +358,40 @@ fn a_non_finite_transform_is_named() {
     let e = daylit::scene::Scene::load(&scene).map(|_| ()).unwrap_err().to_string();
     assert!(e.contains("huge.toml") && e.contains("object 'giant'") && e.contains("of the origin"), "{e}");
 }
+
+/// Each triangle's winding normal, in a loaded mesh.
+fn winding_normals(m: &daylit::scene::geometry::MeshData) -> Vec<glam::Vec3> {
+    m.indices
+        .chunks_exact(3)
+        .map(|t| {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| m.positions[i as usize]);
+            (b - a).cross(c - a).normalize()
+        })
+        .collect()
+}
+
+#[test]
+fn a_mirroring_node_flips_the_winding_so_triangles_face_their_normals() {
+    for with_normals in [false, true] {
+        for (scale, mirrored) in [([1.0, 1.0, 1.0], false), ([-1.0, 1.0, 1.0], true), ([1.0, -2.0, -1.0], false)] {
+            let mut doc = roof(with_normals);
+            doc["nodes"][0]["scale"] = json!(scale);
+            let m = load_gltf(&write("roof-mirror.gltf", doc.to_string().as_bytes())).unwrap();
+            let plain = load_gltf(&write("roof-plain.gltf", roof(with_normals).to_string().as_bytes())).unwrap();
+            for (k, w) in winding_normals(&m).iter().enumerate() {
+                // Every corner's normal lies on the side the winding faces.
+                for &i in &m.indices[3 * k..3 * k + 3] {
+                    let n = m.normals[i as usize];
+                    assert!(w.dot(n) > 0.0, "scale {scale:?}: triangle {k} faces {w}, its corner's normal is {n}");
+                }
+            }
+            // A mirror reverses the order of each triangle's corners, nothing else.
+            let (first, first_plain) = (&m.indices[..3], &plain.indices[..3]);
+            if mirrored {
+                assert_eq!([first[0], first[2], first[1]], [first_plain[0], first_plain[1], first_plain[2]]);
+            } else {
+                assert_eq!(first, first_plain, "scale {scale:?} (determinant > 0) keeps the winding");
+            }
+        }
+    }
+}

@@ -203,14 +203,14 @@ fn shadow_keys_are_read_and_checked() {
 #[test]
 fn rotation_is_rz_ry_rx_about_fixed_axes_x_first() {
     // X first, then Z: right-handed, 90 deg about X takes +Y to +Z, which Z then keeps.
-    let m = daylit::scene::object_transform([0.0; 3], [90.0, 0.0, 90.0], 1.0);
+    let m = daylit::scene::object_transform([0.0; 3], [90.0, 0.0, 90.0], [1.0; 3]);
     let y = m.transform_vector3(glam::Vec3::Y);
     assert!((y - glam::Vec3::Z).length() < 1e-6, "{y}");
     // +X: unchanged by X, then to +Y by Z.
     let x = m.transform_vector3(glam::Vec3::X);
     assert!((x - glam::Vec3::Y).length() < 1e-6, "{x}");
     // yaw_deg = [0, yaw, 0]: counter-clockwise seen from above takes +X towards -Z.
-    let yaw = daylit::scene::object_transform([0.0; 3], [0.0, 90.0, 0.0], 1.0).transform_vector3(glam::Vec3::X);
+    let yaw = daylit::scene::object_transform([0.0; 3], [0.0, 90.0, 0.0], [1.0; 3]).transform_vector3(glam::Vec3::X);
     assert!((yaw - glam::Vec3::NEG_Z).length() < 1e-6, "{yaw}");
 }
 

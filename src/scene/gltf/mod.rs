@@ -263,6 +263,10 @@ fn add_mesh(
         }
         let base = out.positions.len() as u32;
         let normal_matrix = world.inverse().transpose();
+        // A mirroring node transform flips the winding (glTF 2.0, 3.7.4: "When a mesh primitive
+        // uses any triangle-based topology, the determinant of the node's global transform
+        // defines the winding order").
+        let mirrored = world.determinant() < 0.0;
         for i in 0..positions.len() {
             out.positions.push(world.transform_point3(positions[i]));
             out.normals.push(normal_matrix.transform_vector3(normals[i]).normalize_or_zero());
@@ -270,7 +274,12 @@ fn add_mesh(
             let albedo = (factor * c).clamp(Vec3::ZERO, Vec3::ONE);
             out.albedo.push(if albedo.is_finite() { albedo } else { Vec3::ONE });
         }
-        out.indices.extend(indices.iter().map(|i| i + base));
+        out.indices.extend(
+            indices
+                .chunks_exact(3)
+                .flat_map(|t| if mirrored { [t[0], t[2], t[1]] } else { [t[0], t[1], t[2]] })
+                .map(|i| i + base),
+        );
     }
     Ok(())
 }
