@@ -70,6 +70,47 @@ struct Layout<'a> {
     components: usize,
     component: ComponentType,
     normalized: bool,
+    /// A sparse accessor's substitutions (glTF 2.0, 3.6.2.3): the elements replaced, in
+    /// increasing order, and their new values (tightly packed, same element type).
+    sparse: Option<(Vec<u32>, Box<Layout<'a>>)>,
+}
+
+/// `count` tightly packed elements of `elem` bytes from byte `offset` of buffer view `view`:
+/// the buffer and where they start, with every bound checked.
+fn packed<'a>(
+    root: &Root,
+    buffers: &'a [Vec<u8>],
+    view: usize,
+    offset: u64,
+    count: u64,
+    elem: u64,
+    at: &str,
+) -> Result<(&'a [u8], usize), GltfError> {
+    let v = root.buffer_views.get(view).ok_or_else(|| {
+        GltfError::Invalid(format!(
+            "{at}.bufferView {view} does not exist (the file has {} buffer views)",
+            root.buffer_views.len()
+        ))
+    })?;
+    let bi = v.buffer.value();
+    let buffer = buffers.get(bi).ok_or_else(|| {
+        GltfError::Invalid(format!(
+            "bufferViews[{view}].buffer {bi} does not exist (the file has {} buffers)",
+            buffers.len()
+        ))
+    })?;
+    let view_offset = v.byte_offset.map_or(0, |o| o.0);
+    let view_len = v.byte_length.0;
+    let need = count.checked_mul(elem).and_then(|n| n.checked_add(offset));
+    if view_offset.checked_add(view_len).is_none_or(|e| e > buffer.len() as u64) {
+        return Err(GltfError::Invalid(format!("bufferViews[{view}] runs past buffer {bi}'s {} bytes", buffer.len())));
+    }
+    match need {
+        Some(n) if n <= view_len => Ok((buffer.as_slice(), (view_offset + offset) as usize)),
+        _ => Err(GltfError::Invalid(format!(
+            "{at}: {count} elements of {elem} bytes from byte {offset} run past bufferViews[{view}]'s {view_len} bytes"
+        ))),
+    }
 }
 
 fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) -> Result<Layout<'a>, GltfError> {
@@ -97,9 +138,6 @@ fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) 
             comps.join(" or ")
         )));
     }
-    if acc.sparse.is_some() {
-        return Err(GltfError::Invalid(format!("{at}: sparse accessors are not supported")));
-    }
     let count = acc.count.0;
     if count > MAX_ELEMENTS {
         return Err(GltfError::Invalid(format!(
@@ -109,8 +147,13 @@ fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) 
     let csize = component_size(component);
     let elem = csize * component_count(ty);
     let acc_offset = acc.byte_offset.map_or(0, |o| o.0);
+    let sparse = match &acc.sparse {
+        Some(sp) => Some(sparse_of(root, buffers, sp, count, component, ty, acc.normalized, &at)?),
+        None => None,
+    };
     let Some(view_index) = acc.buffer_view else {
-        // No buffer view: every element is zero (glTF 2.0, 3.6.2.1).
+        // No buffer view: every element is zero (glTF 2.0, 3.6.2.1), or what the sparse
+        // substitutions put there.
         return Ok(Layout {
             bytes: &[],
             offset: 0,
@@ -119,6 +162,7 @@ fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) 
             components: component_count(ty) as usize,
             component,
             normalized: acc.normalized,
+            sparse,
         });
     };
     let vi = view_index.value();
@@ -176,7 +220,66 @@ fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) 
         components: component_count(ty) as usize,
         component,
         normalized: acc.normalized,
+        sparse,
     })
+}
+
+/// A sparse accessor's substitutions, checked: at most `count` of them, indices strictly
+/// increasing and below `count`.
+#[allow(clippy::too_many_arguments)]
+fn sparse_of<'a>(
+    root: &Root,
+    buffers: &'a [Vec<u8>],
+    sp: &::gltf::json::accessor::sparse::Sparse,
+    count: u64,
+    component: ComponentType,
+    ty: Type,
+    normalized: bool,
+    at: &str,
+) -> Result<(Vec<u32>, Box<Layout<'a>>), GltfError> {
+    let n = sp.count.0;
+    if n == 0 || n > count {
+        return Err(GltfError::Invalid(format!("{at}.sparse.count {n} must be 1 to the accessor's count {count}")));
+    }
+    let ic = match sp.indices.component_type {
+        Checked::Valid(c) if matches!(c.0, ComponentType::U8 | ComponentType::U16 | ComponentType::U32) => c.0,
+        _ => return Err(GltfError::Invalid(format!("{at}.sparse.indices.componentType must be an unsigned integer"))),
+    };
+    let isize = component_size(ic);
+    let iat = format!("{at}.sparse.indices");
+    let (ib, istart) = packed(root, buffers, sp.indices.buffer_view.value(), sp.indices.byte_offset.0, n, isize, &iat)?;
+    let index_layout = Layout {
+        bytes: ib,
+        offset: istart,
+        stride: isize as usize,
+        count: n as usize,
+        components: 1,
+        component: ic,
+        normalized: false,
+        sparse: None,
+    };
+    let indices: Vec<u32> = (0..n as usize).map(|j| index_layout.get(j, 0) as u32).collect();
+    if let Some(j) = (0..indices.len()).find(|&j| indices[j] as u64 >= count || (j > 0 && indices[j] <= indices[j - 1]))
+    {
+        return Err(GltfError::Invalid(format!(
+            "{iat}: index {} (entry {j}) is not below the count {count} and above the one before it",
+            indices[j]
+        )));
+    }
+    let elem = component_size(component) * component_count(ty);
+    let vat = format!("{at}.sparse.values");
+    let (vb, vstart) = packed(root, buffers, sp.values.buffer_view.value(), sp.values.byte_offset.0, n, elem, &vat)?;
+    let values = Layout {
+        bytes: vb,
+        offset: vstart,
+        stride: elem as usize,
+        count: n as usize,
+        components: component_count(ty) as usize,
+        component,
+        normalized,
+        sparse: None,
+    };
+    Ok((indices, Box::new(values)))
 }
 
 impl Layout<'_> {
@@ -232,6 +335,13 @@ pub fn read_vectors<const N: usize>(
         }
         out.push(v);
     }
+    if let Some((indices, values)) = &l.sparse {
+        for (j, &i) in indices.iter().enumerate() {
+            for (k, c) in out[i as usize].iter_mut().enumerate().take(l.components.min(N)) {
+                *c = values.get(j, k) as f32;
+            }
+        }
+    }
     Ok(out)
 }
 
@@ -244,5 +354,11 @@ pub fn read_indices(root: &Root, buffers: &[Vec<u8>], index: u32) -> Result<Vec<
         return Err(GltfError::Invalid(format!("accessors[{index}]: index accessors must not be normalized")));
     }
     l.normalized = false;
-    Ok((0..l.count).map(|i| l.get(i, 0) as u32).collect())
+    let mut out: Vec<u32> = (0..l.count).map(|i| l.get(i, 0) as u32).collect();
+    if let Some((indices, values)) = &l.sparse {
+        for (j, &i) in indices.iter().enumerate() {
+            out[i as usize] = values.get(j, 0) as u32;
+        }
+    }
+    Ok(out)
 }

@@ -64,7 +64,8 @@ const MAX_NODE_VISITS: usize = 1 << 20;
 
 /// Extensions that change how geometry is stored; a file that requires one cannot be read
 /// correctly without it.
-const SUPPORTED_REQUIRED: &[&str] = &["KHR_materials_emissive_strength", "KHR_texture_transform"];
+const SUPPORTED_REQUIRED: &[&str] =
+    &["KHR_materials_emissive_strength", "KHR_texture_transform", "KHR_mesh_quantization"];
 
 /// Loads `path` (`.gltf` or `.glb`) with external buffers from its folder.
 pub fn load_gltf(path: &Path) -> Result<MeshData, GltfError> {
@@ -154,8 +155,19 @@ fn node_transform(node: &::gltf::json::Node) -> Result<Mat4, GltfError> {
     Ok(m)
 }
 
+/// With `KHR_mesh_quantization`, positions may be (normalised or plain) 8- or 16-bit integers
+/// (the node's transform usually scales them back) and normals normalised 8- or 16-bit
+/// integers; the reader turns each into f32 as the accessor's `normalized` flag says.
+/// Without the extension, both are floats.
+const QUANTIZED_POSITION: Expect = Expect {
+    types: &[Type::Vec3],
+    components: &[ComponentType::F32, ComponentType::I8, ComponentType::U8, ComponentType::I16, ComponentType::U16],
+};
+const QUANTIZED_NORMAL: Expect =
+    Expect { types: &[Type::Vec3], components: &[ComponentType::F32, ComponentType::I8, ComponentType::I16] };
 const POSITION: Expect = Expect { types: &[Type::Vec3], components: &[ComponentType::F32] };
 const NORMAL: Expect = Expect { types: &[Type::Vec3], components: &[ComponentType::F32] };
+const QUANTIZATION: &str = "KHR_mesh_quantization";
 const COLOUR: Expect = Expect {
     types: &[Type::Vec3, Type::Vec4],
     components: &[ComponentType::F32, ComponentType::U8, ComponentType::U16],
@@ -186,8 +198,12 @@ fn add_mesh(
         let attribute = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|i| i.value() as u32);
         let pos_index = attribute(Semantic::Positions)
             .ok_or_else(|| GltfError::Invalid(format!("{at}: has no POSITION attribute")))?;
-        let positions: Vec<[f32; 3]> = accessor::read_vectors(root, buffers, pos_index, &POSITION)
-            .map_err(|e| GltfError::Invalid(format!("{at}.attributes.POSITION: {e}")))?;
+        let quantized = root.extensions_used.iter().any(|e| e == QUANTIZATION);
+        let (position_types, normal_types) =
+            if quantized { (&QUANTIZED_POSITION, &QUANTIZED_NORMAL) } else { (&POSITION, &NORMAL) };
+        let hint = if quantized { "" } else { " (integer attributes need KHR_mesh_quantization in extensionsUsed)" };
+        let positions: Vec<[f32; 3]> = accessor::read_vectors(root, buffers, pos_index, position_types)
+            .map_err(|e| GltfError::Invalid(format!("{at}.attributes.POSITION: {e}{hint}")))?;
         if let Some(bad) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
             return Err(GltfError::Invalid(format!(
                 "{at}: vertex {bad} has a non-finite position {:?}",
@@ -217,8 +233,8 @@ fn add_mesh(
         let positions: Vec<Vec3> = positions.into_iter().map(Vec3::from).collect();
         let normals: Option<Vec<Vec3>> = match attribute(Semantic::Normals) {
             Some(i) => {
-                let n: Vec<[f32; 3]> = accessor::read_vectors(root, buffers, i, &NORMAL)
-                    .map_err(|e| GltfError::Invalid(format!("{at}.attributes.NORMAL: {e}")))?;
+                let n: Vec<[f32; 3]> = accessor::read_vectors(root, buffers, i, normal_types)
+                    .map_err(|e| GltfError::Invalid(format!("{at}.attributes.NORMAL: {e}{hint}")))?;
                 same_count("NORMAL", n.len())?;
                 Some(n.into_iter().map(Vec3::from).collect())
             }
