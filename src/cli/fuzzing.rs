@@ -18,7 +18,7 @@ use crate::sun::Algorithm;
 /// geometry checks run without reading files.
 pub fn scene_toml(bytes: &[u8]) -> Result<(), String> {
     let text = std::str::from_utf8(bytes).map_err(|e| e.to_string())?;
-    let mesh = |_: &Path| -> Result<MeshData, gltf::GltfError> {
+    let mesh = |_: &Path, _: &gltf::NodeFilter| -> Result<MeshData, gltf::GltfError> {
         Ok(MeshData {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
             normals: vec![Vec3::Z; 3],

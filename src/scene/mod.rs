@@ -244,7 +244,7 @@ impl Scene {
 
     /// `path` names the file in messages and anchors relative glTF paths.
     pub fn from_toml(path: &Path, text: &str) -> Result<Scene, SceneError> {
-        Self::from_toml_with(path, text, &gltf::load_gltf)
+        Self::from_toml_with(path, text, &gltf::load_gltf_nodes)
     }
 
     /// As `from_toml`, with `load_mesh` reading each object's glTF (the fuzzer supplies one
@@ -410,7 +410,7 @@ pub fn object_transform(translation: [f64; 3], rotation_deg: [f64; 3], scale: [f
 }
 
 /// Reads the mesh of one `[[object]]` from its path.
-pub type MeshLoader = dyn Fn(&Path) -> Result<geometry::MeshData, gltf::GltfError>;
+pub type MeshLoader = dyn Fn(&Path, &gltf::NodeFilter) -> Result<geometry::MeshData, gltf::GltfError>;
 
 fn load_geometry(path: &Path, file: &SceneFile, load_mesh: &MeshLoader) -> Result<SceneGeometry, SceneError> {
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -425,7 +425,13 @@ fn load_geometry(path: &Path, file: &SceneFile, load_mesh: &MeshLoader) -> Resul
             (None, None) => [0.0; 3],
         };
         let mesh = match (&obj.gltf, &obj.generate) {
-            (Some(gltf), None) => load_mesh(&dir.join(gltf)).map_err(|e| at(&e.to_string()))?,
+            (Some(gltf), None) => {
+                let filter = gltf::NodeFilter { include: obj.nodes.clone(), exclude: obj.exclude_nodes.clone() };
+                load_mesh(&dir.join(gltf), &filter).map_err(|e| at(&e.to_string()))?
+            }
+            (None, Some(_)) if obj.nodes.is_some() || !obj.exclude_nodes.is_empty() => {
+                return Err(at("nodes and exclude_nodes choose nodes of a glTF file; a generated mesh has none"))
+            }
             (None, Some(g)) => generate::generate(g, Vec3::from(obj.albedo)),
             (Some(_), Some(_)) => return Err(at("give gltf or generate, not both")),
             (None, None) => return Err(at("needs gltf = \"FILE\" or generate = { shape = ..., triangles = N }")),

@@ -13,6 +13,11 @@ pub struct ObjectDesc {
     pub name: Option<String>,
     /// Path to a glTF 2.0 file (`.gltf` or `.glb`), relative to the scene file.
     pub gltf: Option<String>,
+    /// Only the subtrees under the file's nodes of these names.
+    pub nodes: Option<Vec<String>>,
+    /// Leave out the subtrees under the file's nodes of these names (a model's sky box).
+    #[serde(default)]
+    pub exclude_nodes: Vec<String>,
     /// A mesh made in code instead of a file: `{ shape = "sphere", triangles = 1000000 }`.
     pub generate: Option<generate::GenerateDesc>,
     /// Base colour of a generated mesh.

@@ -141,7 +141,7 @@ fn the_virtual_shadow_matches_the_direct_render_and_points_with_the_real_one() {
 
             // The clip's real shadow, and the direction of both on the ground.
             let real: Vec<bool> = (0..n).map(|i| cv[i] < 0.5 && (cd[i] - dd[i]).abs() <= 1e-3 * cd[i]).collect();
-            let tip = 0.8 * scene.file.objects[0].scale;
+            let tip = 0.8 * scene.file.objects[0].scale[1];
             let real_deg = shadow_direction_deg(&true_camera, to_scene, &real, w, real_centre, tip);
             let virtual_deg = shadow_direction_deg(&true_camera, to_scene, &darkened, w, virtual_centre, tip);
             let between = angle_between_deg(real_deg, virtual_deg);
@@ -182,7 +182,7 @@ fn a_proxy_takes_virtual_shadows_and_hides_what_stands_behind_it() {
         let sun = scene.lighting.sun_direction.0.as_dvec3();
         let towards_sun = DVec3::new(sun.x, 0.0, sun.z).normalize();
         let mut behind = ar.proxies[0].clone();
-        (behind.name, behind.scale) = (Some("behind".into()), 0.16);
+        (behind.name, behind.scale) = (Some("behind".into()), [0.16; 3]);
         behind.translation = (real + 0.22 * away).to_array();
         let mut caster = ar.proxies[0].clone();
         caster.name = Some("caster".into());

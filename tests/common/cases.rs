@@ -74,8 +74,9 @@ position = [10.0, 5.0, 10.0]
 target = [0.0, 0.0, 0.0]
 "#;
         // The file only sets site and time; geometry, camera and sun are replaced below.
-        let mesh =
-            |_: &Path| -> Result<MeshData, GltfError> { Err(GltfError::File("no files in a built case".into())) };
+        let mesh = |_: &Path, _: &daylit::scene::gltf::NodeFilter| -> Result<MeshData, GltfError> {
+            Err(GltfError::File("no files in a built case".into()))
+        };
         let mut scene = Scene::from_toml_with(Path::new("case.toml"), text, &mesh).unwrap();
         let mut g = SceneGeometry::default();
         if let Some(size) = self.ground {

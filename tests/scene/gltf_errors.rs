@@ -395,3 +395,59 @@ fn a_mirroring_node_flips_the_winding_so_triangles_face_their_normals() {
         }
     }
 }
+
+/// Three roofs under named nodes: "Building" with a child "Chimney", and "SkyBox".
+fn named_nodes() -> Value {
+    let mut doc = roof(true);
+    doc["scenes"] = json!([{ "nodes": [0, 2] }]);
+    doc["nodes"] = json!([
+        { "name": "Building", "mesh": 0, "children": [1] },
+        { "name": "Chimney", "mesh": 0, "translation": [0.0, 2.0, 0.0] },
+        { "name": "SkyBox", "mesh": 0, "scale": [50.0, 50.0, 50.0] }
+    ]);
+    doc
+}
+
+fn with_nodes(filter: daylit::scene::gltf::NodeFilter) -> Result<daylit::scene::geometry::MeshData, String> {
+    let path = write("named-nodes.gltf", named_nodes().to_string().as_bytes());
+    daylit::scene::gltf::load_gltf_nodes(&path, &filter).map_err(|e| e.to_string())
+}
+
+#[test]
+fn nodes_are_chosen_and_left_out_by_name_with_their_subtrees() {
+    use daylit::scene::gltf::NodeFilter;
+    let triangles = |f: NodeFilter| with_nodes(f).unwrap().indices.len() / 3;
+    let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    assert_eq!(triangles(NodeFilter::default()), 6, "three roofs of two triangles");
+    let no_sky = NodeFilter { include: None, exclude: names(&["SkyBox"]) };
+    assert_eq!(triangles(no_sky.clone()), 4);
+    assert!(with_nodes(no_sky).unwrap().positions.iter().all(|p| p.max_element() <= 3.0), "the sky box is gone");
+    // A chosen node brings its children; an excluded child goes with its subtree.
+    assert_eq!(triangles(NodeFilter { include: Some(names(&["Building"])), exclude: vec![] }), 4);
+    assert_eq!(triangles(NodeFilter { include: Some(names(&["Building"])), exclude: names(&["Chimney"]) }), 2);
+    assert_eq!(triangles(NodeFilter { include: Some(names(&["Chimney"])), exclude: vec![] }), 2);
+    // A name the file does not have is an error that lists the names it has.
+    let e = with_nodes(NodeFilter { include: None, exclude: names(&["Skybox"]) }).unwrap_err();
+    assert!(e.contains("no node is named 'Skybox'") && e.contains("'SkyBox'") && e.contains("'Building'"), "{e}");
+    let e = with_nodes(NodeFilter { include: Some(names(&["SkyBox"])), exclude: names(&["SkyBox"]) }).unwrap_err();
+    assert!(e.contains("no triangles (after the node selection)"), "{e}");
+}
+
+#[test]
+fn a_scene_object_takes_nodes_and_exclude_nodes() {
+    let dir = dir();
+    write("named-nodes.gltf", named_nodes().to_string().as_bytes());
+    let scene = |keys: &str| {
+        let text = format!(
+            "[site]\nlatitude = 48.0\nlongitude = 11.0\n[time]\nutc = \"2024-06-21T10:00:00Z\"\n[camera]\nposition = [6.0, 3.0, 6.0]\ntarget = [0.0, 0.5, 0.0]\n[[object]]\ngltf = \"named-nodes.gltf\"\n{keys}\n"
+        );
+        let path = dir.join("nodes.toml");
+        std::fs::write(&path, text).unwrap();
+        daylit::scene::Scene::load(&path).map_err(|e| e.to_string())
+    };
+    assert_eq!(scene("").unwrap().geometry.triangle_count(), 6);
+    assert_eq!(scene("exclude_nodes = [\"SkyBox\"]").unwrap().geometry.triangle_count(), 4);
+    assert_eq!(scene("nodes = [\"Chimney\"]").unwrap().geometry.triangle_count(), 2);
+    let e = scene("exclude_nodes = [\"Sky\"]").unwrap_err();
+    assert!(e.contains("object 1 (named-nodes.gltf)") && e.contains("no node is named 'Sky'"), "{e}");
+}

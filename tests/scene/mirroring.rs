@@ -90,10 +90,11 @@ fn scale_takes_per_axis_factors_and_refuses_zero_and_a_negative_uniform_factor()
         let text = format!(
             "[site]\nlatitude = 48.0\nlongitude = 11.0\n[time]\nutc = \"2024-06-21T10:00:00Z\"\n[camera]\nposition = [6.0, 3.0, 6.0]\ntarget = [0.0, 0.5, 0.0]\n[[object]]\ngenerate = {{ shape = \"sphere\", triangles = 200 }}\nscale = {scale}\n"
         );
-        let no_files =
-            |_: &std::path::Path| -> Result<daylit::scene::geometry::MeshData, daylit::scene::gltf::GltfError> {
-                Err(daylit::scene::gltf::GltfError::File("none".into()))
-            };
+        let no_files = |_: &std::path::Path,
+                        _: &daylit::scene::gltf::NodeFilter|
+         -> Result<daylit::scene::geometry::MeshData, daylit::scene::gltf::GltfError> {
+            Err(daylit::scene::gltf::GltfError::File("none".into()))
+        };
         Scene::from_toml_with(std::path::Path::new("mirror.toml"), &text, &no_files)
             .map(|_| ())
             .map_err(|e| e.to_string())

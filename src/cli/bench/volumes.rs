@@ -137,7 +137,7 @@ pub fn run(args: BenchVolumesArgs) -> Result<(), String> {
             return Err(interrupt::MESSAGE.into());
         }
         let text = scene_text(&args.shape, n, args.width, args.height);
-        let no_files = |p: &Path| -> Result<_, GltfError> {
+        let no_files = |p: &Path, _: &crate::scene::gltf::NodeFilter| -> Result<_, GltfError> {
             Err(GltfError::File(format!("{}: the bench scene reads no files", p.display())))
         };
         let scene = Scene::from_toml_with(Path::new("bench-shadow-volumes.toml"), &text, &no_files)

@@ -59,7 +59,7 @@ pub fn with_objects(scene: &Scene, objects: Vec<ObjectDesc>) -> Result<Scene, Ar
     }
     let mut file = scene.file.clone();
     file.objects = objects;
-    let mut derived = Scene::from_file(&scene.path, file, &gltf::load_gltf)?;
+    let mut derived = Scene::from_file(&scene.path, file, &gltf::load_gltf_nodes)?;
     derived.camera = scene.camera;
     Ok(derived)
 }

@@ -67,18 +67,49 @@ const MAX_NODE_VISITS: usize = 1 << 20;
 const SUPPORTED_REQUIRED: &[&str] =
     &["KHR_materials_emissive_strength", "KHR_texture_transform", "KHR_mesh_quantization"];
 
+/// Which nodes of a file to load, by name: with `include`, only the subtrees under nodes of
+/// those names; never the subtrees under nodes named in `exclude` (a model's sky box, a
+/// ground plate the scene has its own of). Every name must occur in the file.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct NodeFilter {
+    pub include: Option<Vec<String>>,
+    pub exclude: Vec<String>,
+}
+
+impl NodeFilter {
+    fn names(&self) -> impl Iterator<Item = &String> {
+        self.include.iter().flatten().chain(&self.exclude)
+    }
+}
+
 /// Loads `path` (`.gltf` or `.glb`) with external buffers from its folder.
 pub fn load_gltf(path: &Path) -> Result<MeshData, GltfError> {
+    load_gltf_nodes(path, &NodeFilter::default())
+}
+
+/// As `load_gltf`, with only the nodes `filter` keeps.
+pub fn load_gltf_nodes(path: &Path, filter: &NodeFilter) -> Result<MeshData, GltfError> {
     let at = |e: GltfError| GltfError::In { path: path.display().to_string(), error: Box::new(e) };
     let bytes = container::read_limited(path).map_err(|e| GltfError::File(format!("cannot read glTF: {e}")))?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    load_gltf_bytes(&bytes, &container::Beside(dir), &mut |w| eprintln!("warning: {}: {w}", path.display())).map_err(at)
+    let mut warn = |w| eprintln!("warning: {}: {w}", path.display());
+    load_gltf_bytes_with(&bytes, &container::Beside(dir), filter, &mut warn).map_err(at)
 }
 
 /// Loads a glTF from memory. `files` supplies external buffers; `warn` hears what was skipped.
 pub fn load_gltf_bytes(
     bytes: &[u8],
     files: &dyn ExternalFiles,
+    warn: &mut dyn FnMut(String),
+) -> Result<MeshData, GltfError> {
+    load_gltf_bytes_with(bytes, files, &NodeFilter::default(), warn)
+}
+
+/// As `load_gltf_bytes`, with only the nodes `filter` keeps.
+pub fn load_gltf_bytes_with(
+    bytes: &[u8],
+    files: &dyn ExternalFiles,
+    filter: &NodeFilter,
     warn: &mut dyn FnMut(String),
 ) -> Result<MeshData, GltfError> {
     let c = container::split(bytes)?;
@@ -95,12 +126,26 @@ pub fn load_gltf_bytes(
         Some(_) => format!("scene {scene_index} does not exist (the file has {} scenes)", root.scenes.len()),
         None => "the file has no scene".to_string(),
     })?;
+    let names: Vec<&str> = root.nodes.iter().filter_map(|n| n.name.as_deref()).collect();
+    if let Some(missing) = filter.names().find(|f| !names.contains(&f.as_str())) {
+        let mut known: Vec<&str> = names.clone();
+        known.sort_unstable();
+        known.dedup();
+        let shown = known.iter().take(12).map(|n| format!("'{n}'")).collect::<Vec<_>>().join(", ");
+        let more = if known.len() > 12 { format!(" and {} more", known.len() - 12) } else { String::new() };
+        return Err(GltfError::Invalid(format!(
+            "no node is named '{missing}' (the file's node names: {}{more})",
+            if shown.is_empty() { "none".to_string() } else { shown }
+        )));
+    }
+    let named = |node: &::gltf::json::Node, list: &[String]| node.name.as_ref().is_some_and(|n| list.contains(n));
     let mut out = MeshData::default();
     let mut textured_warned = false;
     let mut visits = 0usize;
     for (k, &node) in scene.nodes.iter().enumerate() {
-        let mut stack = vec![(node.value(), Mat4::IDENTITY, vec![])];
-        while let Some((n, parent, path)) = stack.pop() {
+        // (node, parent transform, ancestors, whether an ancestor is one `include` names)
+        let mut stack = vec![(node.value(), Mat4::IDENTITY, vec![], filter.include.is_none())];
+        while let Some((n, parent, path, included)) = stack.pop() {
             visits += 1;
             if visits > MAX_NODE_VISITS {
                 return Err(GltfError::Invalid(format!(
@@ -119,20 +164,25 @@ pub fn load_gltf_bytes(
             if path.len() >= MAX_NODE_DEPTH {
                 return Err(GltfError::Invalid(format!("{at}: the node hierarchy is deeper than {MAX_NODE_DEPTH}")));
             }
+            if named(node, &filter.exclude) {
+                continue;
+            }
+            let included = included || filter.include.as_deref().is_some_and(|list| named(node, list));
             let world = parent * node_transform(node).map_err(|e| GltfError::Invalid(format!("nodes[{n}]: {e}")))?;
-            if let Some(mesh) = node.mesh {
+            if let (Some(mesh), true) = (node.mesh, included) {
                 add_mesh(&root, &buffers, mesh.value(), world, &mut out, warn, &mut textured_warned)
                     .map_err(|e| GltfError::Invalid(format!("nodes[{n}] -> {e}")))?;
             }
             let mut child_path = path.clone();
             child_path.push(n);
             for child in node.children.iter().flatten() {
-                stack.push((child.value(), world, child_path.clone()));
+                stack.push((child.value(), world, child_path.clone(), included));
             }
         }
     }
     if out.indices.is_empty() {
-        return Err(GltfError::Invalid("the scene has no triangles".into()));
+        let why = if *filter == NodeFilter::default() { "" } else { " (after the node selection)" };
+        return Err(GltfError::Invalid(format!("the scene has no triangles{why}")));
     }
     Ok(out)
 }

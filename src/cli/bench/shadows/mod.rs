@@ -115,7 +115,7 @@ fn load(name: &str, width: u32, height: u32) -> Result<Scene, String> {
     let mut scene = match name {
         "default" => load_scene(Path::new(cli::DEFAULT_SCENE), &SceneOverrides::default())?,
         "long-view" => {
-            let no_files = |p: &Path| -> Result<_, GltfError> {
+            let no_files = |p: &Path, _: &crate::scene::gltf::NodeFilter| -> Result<_, GltfError> {
                 Err(GltfError::File(format!("{}: the long-view scene reads no files", p.display())))
             };
             Scene::from_toml_with(Path::new("bench-long-view.toml"), LONG_VIEW, &no_files).map_err(|e| e.to_string())?
