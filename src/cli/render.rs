@@ -143,6 +143,9 @@ pub fn load_scene(path: &Path, o: &SceneOverrides) -> Result<Scene, String> {
             eprintln!("{line}");
         }
     }
+    for line in renderer::shadows::maps::reach::beyond_reach(&scene) {
+        eprintln!("warning: {line}");
+    }
     Ok(scene)
 }
 

@@ -7,9 +7,11 @@ use serde::{Deserialize, Deserializer};
 #[serde(rename_all = "kebab-case")]
 pub enum ShadowTechnique {
     /// No occlusion: visibility is the sun-facing test alone.
-    #[default]
     None,
-    /// Stencil shadow volumes, silhouettes and extrusion in compute: exact hard shadows.
+    /// Stencil shadow volumes, silhouettes and extrusion in compute: exact hard shadows. The
+    /// default, for a scene without `[shadows]` too: it agrees with the ray-traced truth on
+    /// every scene tried, has no resolution, bias or reach to tune, and drops no caster.
+    #[default]
     Volumes,
     /// One shadow map, one comparison per pixel.
     Ssm,

@@ -20,6 +20,7 @@ pub mod lvsm;
 pub mod msm;
 pub mod pcf;
 pub mod pcss;
+pub mod reach;
 pub mod ssm;
 pub mod twin;
 pub mod vsm;
