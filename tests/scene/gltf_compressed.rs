@@ -186,3 +186,58 @@ fn sparse_accessors_substitute_their_elements_and_bad_ones_are_named() {
     let e = load("sparse-range.gltf", &sparse_pyramid(true, [2, 7])).unwrap_err();
     assert!(e.contains("index 7"), "{e}");
 }
+
+/// The pyramid with positions and indices as meshoptimizer streams (`EXT_meshopt_compression`),
+/// over a fallback buffer with no data, as gltfpack writes it.
+fn meshopt_pyramid(corrupt: bool) -> Value {
+    let vertices = meshopt::encoding::encode_vertex_buffer(&POSITIONS).unwrap();
+    let indices: Vec<u32> = INDICES.iter().map(|&i| i as u32).collect();
+    let triangles = meshopt::encoding::encode_index_buffer(&indices, POSITIONS.len()).unwrap();
+    let mut b = vertices.clone();
+    pad4(&mut b);
+    let triangles_at = b.len();
+    b.extend(&triangles);
+    if corrupt {
+        b[1] ^= 0xff;
+        b[2] ^= 0xff;
+    }
+    let ext = |offset: usize, length: usize, stride: u32, count: u32, mode: &str| {
+        json!({ "EXT_meshopt_compression": {
+            "buffer": 0, "byteOffset": offset, "byteLength": length, "byteStride": stride, "count": count, "mode": mode
+        }})
+    };
+    json!({
+        "asset": { "version": "2.0" },
+        "extensionsUsed": ["EXT_meshopt_compression"],
+        "extensionsRequired": ["EXT_meshopt_compression"],
+        "scene": 0,
+        "scenes": [{ "nodes": [0] }],
+        "nodes": [{ "mesh": 0 }],
+        "meshes": [{ "primitives": [{ "attributes": { "POSITION": 0 }, "indices": 1 }] }],
+        "accessors": [
+            { "bufferView": 0, "componentType": 5126, "count": 5, "type": "VEC3" },
+            { "bufferView": 1, "componentType": 5123, "count": 12, "type": "SCALAR" }
+        ],
+        "bufferViews": [
+            { "buffer": 1, "byteOffset": 0, "byteLength": 60, "byteStride": 12,
+              "extensions": ext(0, vertices.len(), 12, 5, "ATTRIBUTES") },
+            { "buffer": 1, "byteOffset": 60, "byteLength": 24,
+              "extensions": ext(triangles_at, triangles.len(), 2, 12, "TRIANGLES") }
+        ],
+        "buffers": [
+            { "byteLength": b.len(), "uri": uri(&b) },
+            { "byteLength": 84, "extensions": { "EXT_meshopt_compression": { "fallback": true } } }
+        ]
+    })
+}
+
+#[test]
+fn meshopt_compressed_views_load_as_the_float_mesh() {
+    let float = load("float-for-meshopt.gltf", &pyramid(5126)).unwrap();
+    let compressed = load("meshopt.gltf", &meshopt_pyramid(false)).unwrap();
+    assert_same_positions(&float, &compressed, 0.0);
+    assert_eq!(float.indices, compressed.indices);
+    // A stream that does not decode is named, never garbage rendered silently.
+    let e = load("meshopt-corrupt.gltf", &meshopt_pyramid(true)).unwrap_err();
+    assert!(e.contains("bufferViews[0].extensions.EXT_meshopt_compression") && e.contains("does not decode"), "{e}");
+}

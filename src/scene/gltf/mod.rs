@@ -11,6 +11,7 @@
 
 pub mod accessor;
 pub mod container;
+pub mod meshopt;
 
 use std::path::Path;
 
@@ -65,7 +66,7 @@ const MAX_NODE_VISITS: usize = 1 << 20;
 /// Extensions that change how geometry is stored; a file that requires one cannot be read
 /// correctly without it.
 const SUPPORTED_REQUIRED: &[&str] =
-    &["KHR_materials_emissive_strength", "KHR_texture_transform", "KHR_mesh_quantization"];
+    &["KHR_materials_emissive_strength", "KHR_texture_transform", "KHR_mesh_quantization", meshopt::EXTENSION];
 
 /// Which nodes of a file to load, by name: with `include`, only the subtrees under nodes of
 /// those names; never the subtrees under nodes named in `exclude` (a model's sky box, a
@@ -113,14 +114,22 @@ pub fn load_gltf_bytes_with(
     warn: &mut dyn FnMut(String),
 ) -> Result<MeshData, GltfError> {
     let c = container::split(bytes)?;
-    let root = Root::from_slice(c.json).map_err(|e| GltfError::Format(format!("invalid glTF JSON: {e}")))?;
+    let mut root = Root::from_slice(c.json).map_err(|e| GltfError::Format(format!("invalid glTF JSON: {e}")))?;
     if let Some(ext) = root.extensions_required.iter().find(|e| !SUPPORTED_REQUIRED.contains(&e.as_str())) {
         return Err(GltfError::Unsupported(format!("extensionsRequired names '{ext}', which daylit does not support")));
     }
+    // The extensions' own fields, which the typed model does not keep (it parsed, so this does).
+    let json: serde_json::Value = serde_json::from_slice(c.json).unwrap_or_default();
     let mut buffers = Vec::with_capacity(root.buffers.len());
     for (i, b) in root.buffers.iter().enumerate() {
+        if meshopt::is_fallback(&json, i) {
+            // Stands in for compressed views that are decoded below: nothing to load.
+            buffers.push(Vec::new());
+            continue;
+        }
         buffers.push(container::buffer_bytes(i, b.uri.as_deref(), b.byte_length.0, c.bin, files)?);
     }
+    meshopt::decode_views(&json, &mut root, &mut buffers)?;
     let scene_index = root.scene.map(|s| s.value()).unwrap_or(0);
     let scene = root.scenes.get(scene_index).ok_or_else(|| match root.scene {
         Some(_) => format!("scene {scene_index} does not exist (the file has {} scenes)", root.scenes.len()),
