@@ -228,21 +228,6 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize]
 }
 
-/// Percentile-bootstrap interval of median(new) / median(base) at `confidence`.
-pub fn ratio_interval(base: &[f64], new: &[f64], confidence: f64, resamples: usize, seed: u64) -> (f64, f64) {
-    let mut rng = SplitMix(seed);
-    let mut scratch = Vec::new();
-    let mut ratios: Vec<f64> = (0..resamples.max(1))
-        .map(|_| {
-            let b = resampled_median(base, &mut rng, &mut scratch);
-            ratio_of(b, resampled_median(new, &mut rng, &mut scratch))
-        })
-        .collect();
-    ratios.sort_by(f64::total_cmp);
-    let tail = 0.5 * (1.0 - confidence);
-    (percentile(&ratios, tail), percentile(&ratios, 1.0 - tail))
-}
-
 /// One track's spans: their relative ratios' intervals and the common factor, from one joint
 /// bootstrap (every replicate resamples every span and recomputes the factor).
 struct TrackBootstrap {

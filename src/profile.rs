@@ -33,6 +33,18 @@ pub struct FrameMemory {
 }
 
 impl FrameMemory {
+    /// One line: the transient memory as allocated, what is alive at the peak and where, and the
+    /// persistent memory.
+    pub fn summary(&self) -> String {
+        format!(
+            "{} transient (as allocated; {} alive at the peak, during {}), {} persistent",
+            human_bytes(self.transient_total),
+            human_bytes(self.peak.saturating_sub(self.persistent_total)),
+            self.peak_pass.as_deref().unwrap_or("-"),
+            human_bytes(self.persistent_total)
+        )
+    }
+
     pub fn pass(&self, name: &str) -> Option<&PassMemory> {
         self.passes.iter().find(|(n, _)| n == name).map(|(_, m)| m)
     }
@@ -324,6 +336,20 @@ pub fn summarise(values: &[f64]) -> Summary {
         0.5 * (v[n / 2 - 1] + v[n / 2])
     };
     Summary { min: v.first().copied().unwrap_or(0.0), median, max: v.last().copied().unwrap_or(0.0), count: n }
+}
+
+/// Bytes as a short human figure (KiB, MiB, GiB).
+pub fn human_bytes(b: u64) -> String {
+    let b = b as f64;
+    if b >= 1024.0 * 1024.0 * 1024.0 {
+        format!("{:.2} GiB", b / (1024.0 * 1024.0 * 1024.0))
+    } else if b >= 1024.0 * 1024.0 {
+        format!("{:.1} MiB", b / (1024.0 * 1024.0))
+    } else if b >= 1024.0 {
+        format!("{:.1} KiB", b / 1024.0)
+    } else {
+        format!("{b:.0} B")
+    }
 }
 
 #[cfg(test)]

@@ -2,10 +2,9 @@
 
 use std::fmt::Write as _;
 
-use crate::graph::memory::human_bytes;
 use crate::output::atomic;
 use crate::profile;
-use crate::profile::{summarise, Profiler, Track};
+use crate::profile::{human_bytes, summarise, Profiler, Track};
 
 /// One row per (track, span name): min / median / max in ms, in first-seen order.
 pub fn timing_rows(profiler: &Profiler) -> Vec<(Track, String, profile::Summary)> {
@@ -106,15 +105,7 @@ pub fn statistics_table(profiler: &Profiler) -> String {
         .unwrap();
     }
     if let Some(m) = memory {
-        writeln!(
-            out,
-            "memory: {} transient (as allocated; {} alive at the peak, during {}), {} persistent",
-            human_bytes(m.transient_total),
-            human_bytes(m.peak.saturating_sub(m.persistent_total)),
-            m.peak_pass.as_deref().unwrap_or("-"),
-            human_bytes(m.persistent_total)
-        )
-        .unwrap();
+        writeln!(out, "memory: {}", m.summary()).unwrap();
     }
     out
 }

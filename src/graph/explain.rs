@@ -4,8 +4,8 @@
 use std::fmt::Write as _;
 
 use crate::graph;
-use crate::graph::memory::human_bytes;
 use crate::graph::CompiledGraph;
+use crate::profile::human_bytes;
 
 pub fn explain<C>(graph: &CompiledGraph<C>) -> String {
     let mut rows: Vec<(u32, String)> = Vec::new();
@@ -47,14 +47,6 @@ pub fn explain<C>(graph: &CompiledGraph<C>) -> String {
     }
     rows.sort_by_key(|(id, _)| *id);
     let mut out: String = rows.into_iter().map(|(_, l)| l + "\n").collect();
-    writeln!(
-        out,
-        "memory: {} transient ({} at the peak, during {}), {} persistent",
-        human_bytes(memory.transient_total),
-        human_bytes(memory.peak.saturating_sub(memory.persistent_total)),
-        memory.peak_pass.as_deref().unwrap_or("-"),
-        human_bytes(memory.persistent_total)
-    )
-    .unwrap();
+    writeln!(out, "memory: {}", memory.summary()).unwrap();
     out
 }

@@ -18,11 +18,10 @@ use crate::cli::render::{load_scene, open_gpu, render_cpu};
 use crate::cli::{parse_aovs, report, scene_path, Backend, DeviceArgs};
 use crate::comparison;
 use crate::gpu;
-use crate::graph::memory::human_bytes;
 use crate::graph::PassMemory;
 use crate::interrupt;
 use crate::output::atomic;
-use crate::profile::{PipelineStatistics, Profiler, Track};
+use crate::profile::{human_bytes, PipelineStatistics, Profiler, Track};
 use crate::renderer::frame::images;
 use crate::scene;
 
