@@ -5,7 +5,7 @@
 
 use std::time::Duration;
 
-use glam::{Vec3, Vec3A};
+use glam::{Vec2, Vec3, Vec3A};
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::cwbvh::CwBvh;
 use obvhs::ray::{Ray, RayHit};
@@ -13,6 +13,7 @@ use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 
 use crate::scene;
+use crate::scene::material::sampling::{footprint_lod, MaterialTables};
 use crate::scene::Scene;
 
 /// What a primary ray found: the CPU counterpart of the GPU's G-buffer texel.
@@ -44,6 +45,41 @@ pub struct SceneRays {
     bvh: CwBvh,
     /// Per triangle: whether it occludes the sun (its object casts shadows).
     casts: Vec<bool>,
+    /// The scene's materials, as the GPU reads them.
+    pub materials: MaterialTables,
+    /// Per triangle, where its material tests alpha: what the test needs at a hit.
+    alpha_tested: Vec<Option<AlphaTriangle>>,
+}
+
+/// What a ray's alpha test reads of a triangle: its corners' texture coordinates and alpha,
+/// its material and texel density.
+#[derive(Debug, Clone, Copy)]
+struct AlphaTriangle {
+    uv: [Vec2; 3],
+    alpha: [f32; 3],
+    material: u32,
+    density_log2: f32,
+}
+
+/// How wide a ray is, for the level of detail its texture lookups use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Footprint {
+    /// A ray of no width (shadow, sky and bounce rays): level 0, magnified.
+    Point,
+    /// A camera ray through a pixel of this angular size (radians), as the G-buffer's
+    /// rasteriser sees it (`sampling::footprint_lod`).
+    Pixel { angle: f32 },
+}
+
+impl Footprint {
+    /// The level of detail at a hit `distance` along a unit `dir` on a triangle of geometric
+    /// normal `face` and texel density `density_log2`.
+    pub fn lod(self, density_log2: f32, distance: f32, dir: Vec3, face: Vec3) -> f32 {
+        match self {
+            Footprint::Point => f32::NEG_INFINITY,
+            Footprint::Pixel { angle } => footprint_lod(density_log2, distance, angle, face.dot(dir)),
+        }
+    }
 }
 
 /// Möller-Trumbore returning (t, u, v) with u, v the weights of vertices 1 and 2.
@@ -78,7 +114,51 @@ impl SceneRays {
             g.indices.chunks_exact(3).map(|t| Triangle { v0: pos(t[0]), v1: pos(t[1]), v2: pos(t[2]) }).collect();
         let bvh = build_cwbvh_from_tris(&triangles, BvhBuildParams::medium_build(), &mut Duration::default());
         let casts = g.triangle_object.iter().map(|&o| g.objects[o as usize].casts_shadows).collect();
-        Self { triangles, bvh, casts }
+        let materials = MaterialTables::new(&g.materials);
+        let alpha_tested = if g.materials.any_alpha_tested() {
+            g.indices
+                .chunks_exact(3)
+                .enumerate()
+                .map(|(i, t)| {
+                    let v = [t[0], t[1], t[2]].map(|k| &g.vertices[k as usize]);
+                    materials.alpha_tested(v[0].material).then(|| AlphaTriangle {
+                        uv: v.map(|v| Vec2::from(v.uv)),
+                        alpha: v.map(|v| v.alpha),
+                        material: v[0].material,
+                        density_log2: g.texel_density_log2[i],
+                    })
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Self { triangles, bvh, casts, materials, alpha_tested }
+    }
+
+    /// Whether triangle `index` is there at barycentrics (u, v) (alpha tested at `lod`).
+    fn covers(&self, index: usize, u: f32, v: f32, lod: f32) -> bool {
+        let Some(Some(a)) = self.alpha_tested.get(index) else { return true };
+        let w = 1.0 - u - v;
+        let uv = a.uv[0] * w + a.uv[1] * u + a.uv[2] * v;
+        let alpha = a.alpha[0] * w + a.alpha[1] * u + a.alpha[2] * v;
+        self.materials.covers(a.material, alpha * self.materials.sample(a.material, uv, lod).w)
+    }
+
+    /// A hit at (t, u, v) on triangle `index` that the alpha test keeps, for a ray of
+    /// `footprint` along `dir`.
+    fn kept(&self, index: usize, hit: (f32, f32, f32), dir: Vec3A, footprint: Footprint) -> bool {
+        let Some(Some(a)) = self.alpha_tested.get(index) else { return true };
+        let (t, u, v) = hit;
+        let lod = match footprint {
+            Footprint::Point => f32::NEG_INFINITY,
+            Footprint::Pixel { .. } => {
+                let tri = &self.triangles[index];
+                let face = Vec3::from((tri.v1 - tri.v0).cross(tri.v2 - tri.v0)).normalize_or(Vec3::Y);
+                let len = dir.length();
+                footprint.lod(a.density_log2, t * len, Vec3::from(dir) / len.max(1e-30), face)
+            }
+        };
+        self.covers(index, u, v, lod)
     }
 
     /// Whether anything that casts shadows lies along the ray within `t_max`.
@@ -94,7 +174,7 @@ impl SceneRays {
                 return f32::INFINITY;
             }
             match intersect(&tris[index], r.origin, r.direction) {
-                Some((t, _, _)) if t >= r.tmin && t <= r.tmax => t,
+                Some(hit) if hit.0 >= r.tmin && hit.0 <= r.tmax && self.kept(index, hit, d, Footprint::Point) => hit.0,
                 _ => f32::INFINITY,
             }
         })
@@ -106,9 +186,12 @@ impl SceneRays {
         let ray = Ray::new(o, d, 0.0, t_max);
         let tris = &self.triangles;
         let ids = &self.bvh.primitive_indices;
-        !self.bvh.ray_traverse_miss(ray, |r, id| match intersect(&tris[ids[id] as usize], r.origin, r.direction) {
-            Some((t, _, _)) if t >= r.tmin && t <= r.tmax => t,
-            _ => f32::INFINITY,
+        !self.bvh.ray_traverse_miss(ray, |r, id| {
+            let index = ids[id] as usize;
+            match intersect(&tris[index], r.origin, r.direction) {
+                Some(hit) if hit.0 >= r.tmin && hit.0 <= r.tmax && self.kept(index, hit, d, Footprint::Point) => hit.0,
+                _ => f32::INFINITY,
+            }
         })
     }
 
@@ -117,17 +200,28 @@ impl SceneRays {
         self.closest_hit_from(origin, dir, 0.0)
     }
 
-    /// Closest hit at t >= `t_min`.
+    /// Closest hit at t >= `t_min` (alpha tested as a ray of no width).
     pub fn closest_hit_from(&self, origin: Vec3, dir: Vec3, t_min: f32) -> Option<(usize, f32, f32, f32)> {
+        self.closest_hit_seen(origin, dir, t_min, Footprint::Point)
+    }
+
+    /// Closest hit at t >= `t_min` that the alpha test keeps for a ray of `footprint`.
+    pub fn closest_hit_seen(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_min: f32,
+        footprint: Footprint,
+    ) -> Option<(usize, f32, f32, f32)> {
         let (o, d) = (Vec3A::from(origin), Vec3A::from(dir));
         let ray = Ray::new(o, d, t_min, f32::INFINITY);
         let mut hit = RayHit::none();
         let tris = &self.triangles;
         let ids = &self.bvh.primitive_indices;
         if self.bvh.ray_traverse(ray, &mut hit, |r, id| {
-            let tri = &tris[ids[id] as usize];
-            match intersect(tri, r.origin, r.direction) {
-                Some((t, _, _)) if t >= r.tmin && t <= r.tmax => t,
+            let index = ids[id] as usize;
+            match intersect(&tris[index], r.origin, r.direction) {
+                Some(hit) if hit.0 >= r.tmin && hit.0 <= r.tmax && self.kept(index, hit, d, footprint) => hit.0,
                 _ => f32::INFINITY,
             }
         }) {
@@ -138,10 +232,11 @@ impl SceneRays {
         None
     }
 
-    /// The surface a ray meets first at t >= `t_min`: position, normals on the ray's side,
-    /// albedo (`depth` is left 0: a view depth only means something for primary rays).
-    pub fn surface(&self, scene: &Scene, origin: Vec3, dir: Vec3, t_min: f32) -> SurfaceSample {
-        let Some((tri, t, u, v)) = self.closest_hit_from(origin, dir, t_min) else {
+    /// The surface a ray of `footprint` meets first at t >= `t_min`: position, normals on the
+    /// ray's side, albedo with its texture (`depth` is left 0: a view depth only means
+    /// something for primary rays).
+    pub fn surface(&self, scene: &Scene, origin: Vec3, dir: Vec3, t_min: f32, footprint: Footprint) -> SurfaceSample {
+        let Some((tri, t, u, v)) = self.closest_hit_seen(origin, dir, t_min, footprint) else {
             return SurfaceSample::default();
         };
         let g = &scene.geometry;
@@ -160,6 +255,19 @@ impl SceneRays {
         let [gx, gy, gz, receives] = g.face_normals[tri];
         let mut geometric_normal = Vec3::new(gx, gy, gz);
         let back = face.dot(dir) > 0.0;
+        // The texture at the G-buffer's level of detail: the distance and slope from the
+        // point, the scene's face normal (as gbuffer.frag reads them).
+        let material = vert(0).material;
+        let texel = if self.materials.base_texels(material) > 0.0 {
+            let uv = Vec2::from(vert(0).uv) * w + Vec2::from(vert(1).uv) * u + Vec2::from(vert(2).uv) * v;
+            let to_point = position - origin;
+            let distance = to_point.length();
+            let lod =
+                footprint.lod(g.texel_density_log2[tri], distance, to_point / distance.max(1e-30), geometric_normal);
+            self.materials.sample(material, uv, lod).truncate()
+        } else {
+            Vec3::ONE
+        };
         if back {
             normal = -normal;
             geometric_normal = -geometric_normal;
@@ -170,7 +278,7 @@ impl SceneRays {
             normal,
             geometric_normal,
             receives: receives > 0.5,
-            albedo: lerp(|v| v.albedo),
+            albedo: lerp(|v| v.albedo) * texel,
             depth: 0.0,
             ray_length: t_hit,
             triangle_extent: (t.v1 - t.v0).length().max((t.v2 - t.v1).length()).max((t.v0 - t.v2).length()),

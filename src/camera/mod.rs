@@ -102,6 +102,12 @@ impl Camera {
     }
 
     /// Distance along the optical axis: the `depth` AOV.
+    /// One pixel's angular size at the image centre, radians (its height over the focal
+    /// length): how wide a pixel's cone opens, for the textures' level of detail.
+    pub fn pixel_angle(&self) -> f32 {
+        (1.0 / self.fy.max(1e-9)) as f32
+    }
+
     pub fn view_depth(&self, point: Vec3) -> f32 {
         (point.as_dvec3() - self.position).dot(self.forward) as f32
     }

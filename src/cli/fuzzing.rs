@@ -24,6 +24,7 @@ pub fn scene_toml(bytes: &[u8]) -> Result<(), String> {
             normals: vec![Vec3::Z; 3],
             albedo: vec![Vec3::splat(0.5); 3],
             indices: vec![0, 1, 2],
+            ..MeshData::default()
         })
     };
     let scene = Scene::from_toml_with(Path::new("fuzz.toml"), text, &mesh).map_err(|e| e.to_string())?;

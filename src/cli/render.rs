@@ -143,7 +143,8 @@ pub fn load_scene(path: &Path, o: &SceneOverrides) -> Result<Scene, String> {
             eprintln!("{line}");
         }
     }
-    for line in renderer::shadows::maps::reach::beyond_reach(&scene) {
+    let solid = renderer::shadows::alpha_rule::solid_casters(&scene);
+    for line in renderer::shadows::maps::reach::beyond_reach(&scene).into_iter().chain(solid) {
         eprintln!("warning: {line}");
     }
     Ok(scene)

@@ -10,7 +10,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::profile::Profiler;
-use crate::raycast::SceneRays;
+use crate::raycast::{Footprint, SceneRays};
 use crate::renderer::frame::images;
 use crate::renderer::frame::images::FrameImages;
 use crate::renderer::shadows::truth;
@@ -79,7 +79,8 @@ impl CpuRenderer {
         // The rasteriser clips at the near plane: surfaces closer along the optical axis than
         // `near` are not seen, so the twin starts its rays there too.
         let t_near = (cam.near / dir.as_dvec3().dot(cam.forward)) as f32;
-        let mut s = self.surface(scene, cam.position.as_vec3(), dir, t_near);
+        let footprint = Footprint::Pixel { angle: cam.pixel_angle() };
+        let mut s = self.surface(scene, cam.position.as_vec3(), dir, t_near, footprint);
         if s.hit {
             s.depth = cam.view_depth(s.position);
         }

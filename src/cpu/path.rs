@@ -19,6 +19,7 @@ use rayon::prelude::*;
 use crate::cpu::{CpuRenderer, SurfaceSample};
 use crate::interrupt;
 use crate::profile::Profiler;
+use crate::raycast::Footprint;
 use crate::renderer::frame::images::FrameImages;
 use crate::renderer::shadows::truth::{concentric_disc, facing_visibility, ray_offset, SplitMix64, SunSampling};
 use crate::scene::{Aov, Scene};
@@ -143,7 +144,7 @@ impl<'a> Tracer<'a> {
                 break;
             }
             throughput *= s.albedo;
-            let next = self.cpu.surface(self.scene, Self::offset_origin(&s), dir, 0.0);
+            let next = self.cpu.surface(self.scene, Self::offset_origin(&s), dir, 0.0, Footprint::Point);
             if !next.hit {
                 // The sky is a light source: reaching it is direct light, counted at every
                 // vertex, bounce cap or not.

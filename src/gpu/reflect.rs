@@ -24,6 +24,7 @@ pub struct Reflection {
 fn vertex_format(inner: &TypeInner) -> Option<(vk::Format, u32)> {
     match inner {
         TypeInner::Scalar(s) if s.kind == ScalarKind::Float && s.width == 4 => Some((vk::Format::R32_SFLOAT, 4)),
+        TypeInner::Scalar(s) if s.kind == ScalarKind::Uint && s.width == 4 => Some((vk::Format::R32_UINT, 4)),
         TypeInner::Vector { size, scalar } if scalar.kind == ScalarKind::Float && scalar.width == 4 => {
             let n = *size as u32;
             let f = match n {
@@ -103,7 +104,7 @@ pub fn reflect(spirv: &[u32]) -> Result<Reflection, ReflectError> {
             if let Some(Binding::Location { location, .. }) = arg.binding {
                 let (format, size) = vertex_format(&module.types[arg.ty].inner).ok_or_else(|| {
                     ReflectError::Unsupported(format!(
-                        "vertex input at location {location} is not a float scalar or vector"
+                        "vertex input at location {location} is not a float scalar or vector or a uint"
                     ))
                 })?;
                 vertex_inputs.push((location, format, size));

@@ -121,6 +121,7 @@ pub fn build_frame_graph(
             &mut imports,
         ),
         index_count: geo.indices.len() as u32,
+        materials: gbuffer::materials::MaterialIds::import(&mut g, scene, &mut imports),
     };
     let sky_light = if scene.file.sky_light.mode == SkyLightMode::Unoccluded {
         // Declared so that `--explain` says why it does not run.

@@ -86,7 +86,7 @@ pub fn sphere(triangles: u32, albedo: Vec3) -> MeshData {
     }
     let normals = positions.iter().map(|p| (*p - Vec3::Y).normalize_or(Vec3::Y)).collect();
     let n = positions.len();
-    MeshData { positions, normals, albedo: vec![albedo; n], indices }
+    MeshData { positions, normals, albedo: vec![albedo; n], indices, ..MeshData::default() }
 }
 
 /// A square height field of `2 n²` triangles, heights from a few octaves of smooth value noise.
@@ -114,7 +114,7 @@ pub fn terrain(triangles: u32, seed: u32, albedo: Vec3) -> MeshData {
     }
     let normals = smooth_normals(&positions, &indices);
     let count = positions.len();
-    MeshData { positions, normals, albedo: vec![albedo; count], indices }
+    MeshData { positions, normals, albedo: vec![albedo; count], indices, ..MeshData::default() }
 }
 
 /// Value noise in 0..1: a hashed lattice, smoothly interpolated.

@@ -1,22 +1,33 @@
 //! Scene geometry flattened into world space: one vertex and index array for everything, with
 //! per-object ranges kept so that later passes (shadow casters, receivers) can select objects.
 
-use bytemuck::{Pod, Zeroable};
-use glam::{Mat3, Mat4, Vec3};
+use std::sync::Arc;
 
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat3, Mat4, Vec2, Vec3};
+
+use crate::scene::material::{sampling, Material, Materials, Texture};
 use crate::scene::InvalidScene;
 
 /// The farthest a vertex may lie from the scene origin on any axis, metres. f32 spacing there
 /// is 6 cm; outdoor scenes (and the 10 km hard case) fit easily.
 pub const MAX_COORDINATE_M: f32 = 1e6;
 
-/// The vertex layout the GPU reads (location 0, 1, 2) and the CPU twin interpolates.
+/// The vertex layout the GPU reads (locations 0 to 5, in this order) and the CPU twin
+/// interpolates.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
 pub struct Vertex {
     pub position: [f32; 3],
     pub normal: [f32; 3],
+    /// Base colour factor times `COLOR_0` (linear); the material's texture multiplies it.
     pub albedo: [f32; 3],
+    /// The factor's and `COLOR_0`'s alpha; the texture's multiplies it.
+    pub alpha: f32,
+    /// The material's texture coordinate (its set chosen and `KHR_texture_transform` applied).
+    pub uv: [f32; 2],
+    /// Index into `SceneGeometry::materials`; 0 is the plain material.
+    pub material: u32,
 }
 
 #[derive(Debug, Clone)]
@@ -42,6 +53,11 @@ pub struct SceneGeometry {
     pub face_normals: Vec<[f32; 4]>,
     /// Per triangle: the index of its object in `objects`.
     pub triangle_object: Vec<u32>,
+    /// The materials vertices name, and their textures.
+    pub materials: Materials,
+    /// Per triangle: log2 of its texels per metre (`sampling::texel_density_log2`), what the
+    /// level of detail of its texture starts from; 0 for an untextured one.
+    pub texel_density_log2: Vec<f32>,
 }
 
 /// The unit normal of triangle (a, b, c) by its winding, computed in f64 so that long thin
@@ -51,14 +67,25 @@ pub fn face_normal(a: Vec3, b: Vec3, c: Vec3) -> Option<Vec3> {
     (b - a).cross(c - a).try_normalize().map(|n| n.as_vec3())
 }
 
-/// One mesh in its own space, before placement.
+/// One mesh in its own space, before placement. `uvs`, `alpha` and `material` may be left
+/// empty (texture coordinate 0, alpha 1, the plain material).
 #[derive(Debug, Clone, Default)]
 pub struct MeshData {
     pub positions: Vec<Vec3>,
     pub normals: Vec<Vec3>,
     pub albedo: Vec<Vec3>,
     pub indices: Vec<u32>,
+    pub uvs: Vec<Vec2>,
+    pub alpha: Vec<f32>,
+    /// Per vertex: an index into `materials`, or `NO_MATERIAL` for the plain one.
+    pub material: Vec<u32>,
+    pub materials: Vec<Material>,
+    /// The textures `materials` name by index.
+    pub textures: Vec<Arc<Texture>>,
 }
+
+/// A vertex of a primitive without a material.
+pub const NO_MATERIAL: u32 = u32::MAX;
 
 impl SceneGeometry {
     pub fn triangle_count(&self) -> usize {
@@ -81,13 +108,21 @@ impl SceneGeometry {
         let base = self.vertices.len() as u32;
         let normal_matrix = Mat3::from_mat4(transform).inverse().transpose();
         let first_index = self.indices.len() as u32;
+        let first_material = self.materials.append(&mesh.materials, &mesh.textures);
         for i in 0..mesh.positions.len() {
             let p = transform.transform_point3(mesh.positions[i]);
             let n = (normal_matrix * mesh.normals[i]).normalize_or_zero();
+            let material = match mesh.material.get(i) {
+                Some(&m) if (m as usize) < mesh.materials.len() => first_material + m,
+                _ => 0,
+            };
             self.vertices.push(Vertex {
                 position: p.to_array(),
                 normal: n.to_array(),
                 albedo: mesh.albedo[i].to_array(),
+                alpha: mesh.alpha.get(i).copied().unwrap_or(1.0),
+                uv: mesh.uvs.get(i).copied().unwrap_or(Vec2::ZERO).to_array(),
+                material,
             });
         }
         let mirrored = transform.determinant() < 0.0;
@@ -115,6 +150,17 @@ impl SceneGeometry {
             let n = face_normal(a, b, c).unwrap_or(Vec3::Y);
             self.face_normals.push(n.extend(receives).to_array());
             self.triangle_object.push(object);
+            let first = &self.vertices[tri[0] as usize];
+            let texels = match self.materials.materials[first.material as usize].texture {
+                Some(t) => {
+                    self.materials.textures[t].levels[0].width as f32
+                        * self.materials.textures[t].levels[0].height as f32
+                }
+                None => 0.0,
+            };
+            let uv = [tri[0], tri[1], tri[2]].map(|i| Vec2::from(self.vertices[i as usize].uv));
+            let density = if texels > 0.0 { sampling::texel_density_log2([a, b, c], uv, texels) } else { 0.0 };
+            self.texel_density_log2.push(density);
         }
         self.objects.push(ObjectRange {
             name: name.to_string(),
@@ -257,6 +303,7 @@ mod tests {
             normals: vec![Vec3::ZERO, Vec3::NAN, Vec3::Z, Vec3::Z],
             albedo: vec![Vec3::ONE; 4],
             indices: vec![0, 1, 2, 0, 1, 3],
+            ..MeshData::default()
         };
         let mut g = SceneGeometry::default();
         g.push_object("degenerate", &mesh, Mat4::from_scale(Vec3::new(1.0, 2.0, 3.0)), true, true);

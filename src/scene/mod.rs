@@ -7,6 +7,7 @@ pub mod fields;
 pub mod generate;
 pub mod geometry;
 pub mod gltf;
+pub mod material;
 pub mod object;
 pub mod shadow_settings;
 pub mod sky_light_settings;
@@ -467,5 +468,14 @@ fn load_geometry(path: &Path, file: &SceneFile, load_mesh: &MeshLoader) -> Resul
         return Err(SceneError(format!("{}: the scene has no geometry (no ground and no objects)", path.display())));
     }
     geometry.check_extent().map_err(|e| SceneError(format!("{}: {e}", path.display())))?;
+    let texture_bytes = geometry.materials.texture_bytes();
+    if texture_bytes > material::image::MAX_TEXTURE_BYTES {
+        return Err(SceneError(format!(
+            "{}: the objects' textures take {} MiB with their mips, more than the {} MiB daylit loads",
+            path.display(),
+            texture_bytes >> 20,
+            material::image::MAX_TEXTURE_BYTES >> 20
+        )));
+    }
     Ok(geometry)
 }

@@ -92,6 +92,7 @@ target = [0.0, 0.0, 0.0]
                 normals: vec![Vec3::Y; 4],
                 albedo: vec![Vec3::splat(0.3); 4],
                 indices: vec![0, 1, 2, 0, 2, 3],
+                ..MeshData::default()
             };
             g.push_object("ground", &ground, Mat4::IDENTITY, false, true);
         }
@@ -116,7 +117,7 @@ target = [0.0, 0.0, 0.0]
 fn mesh(positions: Vec<Vec3>, indices: Vec<u32>) -> MeshData {
     let normals = smooth_normals(&positions, &indices);
     let n = positions.len();
-    MeshData { positions, normals, albedo: vec![Vec3::splat(0.7); n], indices }
+    MeshData { positions, normals, albedo: vec![Vec3::splat(0.7); n], indices, ..MeshData::default() }
 }
 
 /// A box from `min` of `size` with flat faces (24 vertices, welded by position later).

@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 
 pub mod cases;
+pub mod gltf_assets;
 pub mod images;
 pub mod shadows;
 

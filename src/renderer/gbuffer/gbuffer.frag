@@ -1,14 +1,19 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // variant surface: GBUFFER_SURFACE
-// The G-buffer's fragment stage; `gbuffer.frag` includes it as is, `gbuffer_surface.frag`
-// with GBUFFER_SURFACE defined, which also writes which triangle the pixel sees and where on
-// it (for the sky light's element lookup).
+// variant textured: MATERIALS
+// variant surface_textured: GBUFFER_SURFACE MATERIALS
+// The G-buffer's fragment stage. GBUFFER_SURFACE also writes which triangle the pixel sees and
+// where on it (for the sky light's element lookup); MATERIALS samples each material's base
+// colour texture and cuts alpha-tested surfaces where their alpha is under the cutoff.
 #include "gbuffer_constants.glsl"
 
 layout(location = 0) in vec3 world_position;
 layout(location = 1) in vec3 world_normal;
 layout(location = 2) in vec3 albedo;
+layout(location = 3) in float alpha;
+layout(location = 4) in vec2 uv;
+layout(location = 5) flat in uint material;
 
 // One entry per triangle of the scene's index buffer: the triangle's geometric normal (unit,
 // from its winding) and, in w, 1 if its object receives shadows. The CPU twin reads the same.
@@ -18,6 +23,13 @@ layout(location = 0) out vec4 out_normal;
 layout(location = 1) out vec4 out_albedo;
 layout(location = 2) out float out_view_depth;
 layout(location = 3) out vec4 out_geometric_normal;
+
+#ifdef MATERIALS
+#define MATERIAL_BINDING 2
+#include "material.glsl"
+// Per triangle: log2 of its texels per metre (SceneGeometry::texel_density_log2).
+layout(binding = 5, std430) readonly buffer TexelDensity { float texel_density[]; };
+#endif
 
 #ifdef GBUFFER_SURFACE
 #include "sky_triangle.glsl"
@@ -40,13 +52,25 @@ vec2 barycentric(vec3 p, vec3 a, vec3 b, vec3 c) {
 void main() {
     vec3 n = normalize(world_normal);
     vec4 face = face_normal[gl_PrimitiveID];
+    vec3 base = albedo;
+#ifdef MATERIALS
+    // The level of detail from the pixel's footprint, as the CPU twin computes it (it has no
+    // derivatives): the distance and slope at this point and the triangle's texel density.
+    vec3 to_point = world_position - pc.camera_position.xyz;
+    float distance = length(to_point);
+    float cos_view = dot(face.xyz, to_point) / max(distance, 1e-30);
+    float lod = footprint_lod(texel_density[gl_PrimitiveID], distance, pc.pixel_angle, cos_view);
+    vec4 texel = sample_material(material, uv, lod);
+    if (!material_covers(material, alpha * texel.a)) discard;
+    base *= texel.rgb;
+#endif
     // Two-sided surfaces: shade the side the camera sees (the CPU twin flips by face too).
     if (!gl_FrontFacing) {
         n = -n;
         face.xyz = -face.xyz;
     }
     out_normal = vec4(n, 1.0);
-    out_albedo = vec4(albedo, 1.0);
+    out_albedo = vec4(base, 1.0);
     out_view_depth = dot(world_position - pc.camera_position.xyz, pc.camera_forward.xyz);
     out_geometric_normal = face;
 #ifdef GBUFFER_SURFACE

@@ -2,6 +2,8 @@
 //! reversed-Z depth buffer). Everything after it is compute over these images, the same inputs
 //! the CPU twin gets from its primary rays.
 
+pub mod materials;
+
 use std::sync::Arc;
 
 use ash::vk;
@@ -23,7 +25,15 @@ pub struct GbufferConstants {
     pub view_projection: [[f32; 4]; 4],
     pub camera_position: [f32; 4],
     pub camera_forward: [f32; 4],
+    /// One pixel's angular size at the image centre, radians: the textures' footprint.
+    pub pixel_angle: f32,
+    pub pad: [f32; 3],
 }
+
+/// Where the textured variants bind the material tables (`MATERIAL_BINDING` in gbuffer.frag)
+/// and the texel densities.
+const MATERIAL_BINDING: u32 = 2;
+const TEXEL_DENSITY_BINDING: u32 = 5;
 
 pub const NORMAL_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 pub const ALBEDO_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
@@ -53,6 +63,8 @@ pub struct GeometryIds {
     /// Per-triangle face normals (`SceneGeometry::face_normals`).
     pub face_normals: ResourceId,
     pub index_count: u32,
+    /// The material tables, when some material samples a texture or tests alpha.
+    pub materials: Option<materials::MaterialIds>,
 }
 
 /// The scene's vertices, indices and per-triangle face normals (xyz, and w: receives shadows),
@@ -115,6 +127,8 @@ pub fn add(
         view_projection: cam.view_projection().to_cols_array_2d(),
         camera_position: cam.position.as_vec3().extend(1.0).to_array(),
         camera_forward: cam.forward.as_vec3().extend(0.0).to_array(),
+        pixel_angle: cam.pixel_angle(),
+        pad: [0.0; 3],
     };
     let (normal, albedo, view_depth, geometric, depth) =
         (gb.normal, gb.albedo, gb.view_depth, gb.geometric_normal, gb.depth);
@@ -133,11 +147,19 @@ pub fn add(
     if let Some((image, triangles)) = surface {
         pass = pass.reads(triangles, Access::FragmentStorageRead).writes(image, Access::ColorAttachmentWrite);
     }
-    let pipeline = pipes.and_then(|p| match surface {
-        Some(_) => {
-            p.graphics("gbuffer-surface", shaders::GBUFFER_VERT, Some(shaders::GBUFFER_SURFACE_FRAG), &desc(&FORMATS))
-        }
-        None => p.graphics("gbuffer", shaders::GBUFFER_VERT, Some(shaders::GBUFFER_FRAG), &desc(&FORMATS[..4])),
+    let materials = geo.materials;
+    if let Some(m) = materials {
+        pass = m.read_by(pass, Access::FragmentStorageRead, true);
+    }
+    use shaders::{GBUFFER_FRAG, GBUFFER_SURFACE_FRAG, GBUFFER_SURFACE_TEXTURED_FRAG, GBUFFER_TEXTURED_FRAG};
+    let pipeline = pipes.and_then(|p| {
+        let (name, fragment, formats) = match (surface.is_some(), materials.is_some()) {
+            (true, false) => ("gbuffer-surface", GBUFFER_SURFACE_FRAG, &FORMATS[..]),
+            (true, true) => ("gbuffer-surface-textured", GBUFFER_SURFACE_TEXTURED_FRAG, &FORMATS[..]),
+            (false, false) => ("gbuffer", GBUFFER_FRAG, &FORMATS[..4]),
+            (false, true) => ("gbuffer-textured", GBUFFER_TEXTURED_FRAG, &FORMATS[..4]),
+        };
+        p.graphics(name, shaders::GBUFFER_VERT, Some(fragment), &desc(formats))
     });
     let Some(pipeline) = pipeline else { return gb };
     pass.record(move |ctx| {
@@ -181,12 +203,19 @@ pub fn add(
             d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
             d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
         }
-        let bound = match surface {
-            Some((_, triangles)) => {
-                pipeline.bind(cmd, &[(0, ctx.storage(faces)), (1, ctx.storage(triangles))], &constants)
-            }
-            None => pipeline.bind(cmd, &[(0, ctx.storage(faces))], &constants),
-        };
+        let mut bindings = vec![(0, ctx.storage(faces))];
+        if let Some((_, triangles)) = surface {
+            bindings.push((1, ctx.storage(triangles)));
+        }
+        if let Some(m) = materials {
+            bindings.extend([
+                (MATERIAL_BINDING, ctx.storage(m.materials)),
+                (MATERIAL_BINDING + 1, ctx.storage(m.levels)),
+                (MATERIAL_BINDING + 2, ctx.storage(m.texels)),
+                (TEXEL_DENSITY_BINDING, ctx.storage(m.texel_density)),
+            ]);
+        }
+        let bound = pipeline.bind(cmd, &bindings, &constants);
         // SAFETY: rendering began above; nothing is drawn if binding failed.
         unsafe {
             if bound.is_ok() {

@@ -8,6 +8,7 @@
 //! (sun below the horizon, no casters, no visible receivers) it drops the technique's passes
 //! and the facing pass is what the frame uses, so nothing downstream has to know.
 
+pub mod alpha_rule;
 pub mod facing;
 pub mod maps;
 pub mod projection;

@@ -113,6 +113,13 @@ fn packed<'a>(
     }
 }
 
+/// The bytes of buffer view `view` (an image's).
+pub fn view_bytes<'a>(root: &Root, buffers: &'a [Vec<u8>], view: usize, at: &str) -> Result<&'a [u8], GltfError> {
+    let len = root.buffer_views.get(view).map_or(0, |v| v.byte_length.0);
+    let (buffer, start) = packed(root, buffers, view, 0, len, 1, at)?;
+    Ok(&buffer[start..start + len as usize])
+}
+
 fn layout<'a>(root: &Root, buffers: &'a [Vec<u8>], index: u32, expect: &Expect) -> Result<Layout<'a>, GltfError> {
     let n_acc = root.accessors.len();
     let acc = root.accessors.get(index as usize).ok_or_else(|| {

@@ -181,7 +181,7 @@ pub fn buffer_bytes(
     Ok(data)
 }
 
-fn decode_data_uri(uri: &str) -> Result<Vec<u8>, GltfError> {
+pub fn decode_data_uri(uri: &str) -> Result<Vec<u8>, GltfError> {
     let comma = uri.find(',').ok_or(GltfError::Invalid("data URI without a ',' before its data".into()))?;
     let (header, payload) = (&uri[5..comma], &uri[comma + 1..]);
     if !header.ends_with(";base64") {

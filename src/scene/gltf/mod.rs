@@ -1,6 +1,6 @@
 //! glTF 2.0 meshes (`.gltf` with its buffers, or `.glb`): node transforms, triangle primitives
-//! (lists, strips and fans), base colour factor times COLOR_0. Textures are not sampled yet; a
-//! textured material is used with its factor and a warning.
+//! (lists, strips and fans), base colour factor times COLOR_0 times the base colour texture
+//! (`material`), alpha modes.
 //!
 //! The document is read with `gltf-json` but *not* through the `gltf` crate's validated
 //! document, whose validation indexes arrays with numbers taken from the file and panics on a
@@ -11,6 +11,7 @@
 
 pub mod accessor;
 pub mod container;
+pub mod material;
 pub mod meshopt;
 
 use std::path::Path;
@@ -19,11 +20,12 @@ use ::gltf::json::accessor::{ComponentType, Type};
 use ::gltf::json::mesh::{Mode, Semantic};
 use ::gltf::json::validation::Checked;
 use ::gltf::json::Root;
-use glam::{Mat4, Quat, Vec3};
+use glam::{Mat4, Quat, Vec2, Vec3};
 
-use crate::scene::geometry::MeshData;
+use crate::scene::geometry::{MeshData, NO_MATERIAL};
 use accessor::Expect;
 use container::ExternalFiles;
+use material::FileMaterial;
 
 /// Why a glTF file could not be read. Messages name the file (`load_gltf`), the part of the
 /// file and what was wrong.
@@ -65,8 +67,13 @@ const MAX_NODE_VISITS: usize = 1 << 20;
 
 /// Extensions that change how geometry is stored; a file that requires one cannot be read
 /// correctly without it.
-const SUPPORTED_REQUIRED: &[&str] =
-    &["KHR_materials_emissive_strength", "KHR_texture_transform", "KHR_mesh_quantization", meshopt::EXTENSION];
+const SUPPORTED_REQUIRED: &[&str] = &[
+    "KHR_materials_emissive_strength",
+    material::TEXTURE_TRANSFORM,
+    material::WEBP,
+    "KHR_mesh_quantization",
+    meshopt::EXTENSION,
+];
 
 /// Which nodes of a file to load, by name: with `include`, only the subtrees under nodes of
 /// those names; never the subtrees under nodes named in `exclude` (a model's sky box, a
@@ -148,8 +155,8 @@ pub fn load_gltf_bytes_with(
         )));
     }
     let named = |node: &::gltf::json::Node, list: &[String]| node.name.as_ref().is_some_and(|n| list.contains(n));
+    let materials = material::parse(&json, &root, warn)?;
     let mut out = MeshData::default();
-    let mut textured_warned = false;
     let mut visits = 0usize;
     for (k, &node) in scene.nodes.iter().enumerate() {
         // (node, parent transform, ancestors, whether an ancestor is one `include` names)
@@ -179,7 +186,7 @@ pub fn load_gltf_bytes_with(
             let included = included || filter.include.as_deref().is_some_and(|list| named(node, list));
             let world = parent * node_transform(node).map_err(|e| GltfError::Invalid(format!("nodes[{n}]: {e}")))?;
             if let (Some(mesh), true) = (node.mesh, included) {
-                add_mesh(&root, &buffers, mesh.value(), world, &mut out, warn, &mut textured_warned)
+                add_mesh(&root, &buffers, &materials, mesh.value(), world, &mut out, warn)
                     .map_err(|e| GltfError::Invalid(format!("nodes[{n}] -> {e}")))?;
             }
             let mut child_path = path.clone();
@@ -193,7 +200,37 @@ pub fn load_gltf_bytes_with(
         let why = if *filter == NodeFilter::default() { "" } else { " (after the node selection)" };
         return Err(GltfError::Invalid(format!("the scene has no triangles{why}")));
     }
+    attach_materials(&root, &buffers, files, materials, &mut out)?;
     Ok(out)
+}
+
+/// Gives `out` the file's materials, and decodes the images of those its vertices use.
+fn attach_materials(
+    root: &Root,
+    buffers: &[Vec<u8>],
+    files: &dyn ExternalFiles,
+    materials: Vec<FileMaterial>,
+    out: &mut MeshData,
+) -> Result<(), GltfError> {
+    let mut used = vec![false; materials.len()];
+    for &m in &out.material {
+        if let Some(u) = used.get_mut(m as usize) {
+            *u = true;
+        }
+    }
+    let mut images: Vec<usize> = materials.iter().zip(&used).filter(|(_, &u)| u).filter_map(|(m, _)| m.image).collect();
+    images.sort_unstable();
+    images.dedup();
+    out.textures = material::load_images(root, buffers, files, &images)?;
+    out.materials = materials
+        .into_iter()
+        .map(|m| {
+            let mut material = m.material;
+            material.texture = m.image.and_then(|i| images.binary_search(&i).ok());
+            material
+        })
+        .collect();
+    Ok(())
 }
 
 fn node_transform(node: &::gltf::json::Node) -> Result<Mat4, GltfError> {
@@ -227,6 +264,14 @@ const QUANTIZED_NORMAL: Expect =
 const POSITION: Expect = Expect { types: &[Type::Vec3], components: &[ComponentType::F32] };
 const NORMAL: Expect = Expect { types: &[Type::Vec3], components: &[ComponentType::F32] };
 const QUANTIZATION: &str = "KHR_mesh_quantization";
+/// Texture coordinates: floats, or normalised unsigned 8- and 16-bit integers (glTF 2.0,
+/// 3.7.2.1); with `KHR_mesh_quantization` also signed and unnormalised ones.
+const TEXCOORD: Expect =
+    Expect { types: &[Type::Vec2], components: &[ComponentType::F32, ComponentType::U8, ComponentType::U16] };
+const QUANTIZED_TEXCOORD: Expect = Expect {
+    types: &[Type::Vec2],
+    components: &[ComponentType::F32, ComponentType::I8, ComponentType::U8, ComponentType::I16, ComponentType::U16],
+};
 const COLOUR: Expect = Expect {
     types: &[Type::Vec3, Type::Vec4],
     components: &[ComponentType::F32, ComponentType::U8, ComponentType::U16],
@@ -235,11 +280,11 @@ const COLOUR: Expect = Expect {
 fn add_mesh(
     root: &Root,
     buffers: &[Vec<u8>],
+    materials: &[FileMaterial],
     mesh_index: usize,
     world: Mat4,
     out: &mut MeshData,
     warn: &mut dyn FnMut(String),
-    textured_warned: &mut bool,
 ) -> Result<(), GltfError> {
     let mesh = root.meshes.get(mesh_index).ok_or_else(|| {
         GltfError::Invalid(format!("mesh {mesh_index} does not exist (the file has {} meshes)", root.meshes.len()))
@@ -308,28 +353,52 @@ fn add_mesh(
             }
             None => None,
         };
-        let (positions, normals, colours, indices) = match normals {
-            Some(normals) => (positions, normals, colours, indices),
-            None => flat_shaded(&positions, colours, &indices),
+        let material = match prim.material {
+            None => None,
+            Some(m) => Some((
+                m.value() as u32,
+                materials.get(m.value()).ok_or_else(|| {
+                    format!("{at}.material {} does not exist (the file has {} materials)", m.value(), materials.len())
+                })?,
+            )),
         };
-        let factor = match prim.material {
-            None => Vec3::ONE,
-            Some(m) => {
-                let material = root.materials.get(m.value()).ok_or_else(|| {
-                    format!(
-                        "{at}.material {} does not exist (the file has {} materials)",
-                        m.value(),
-                        root.materials.len()
-                    )
+        let uvs: Option<Vec<Vec2>> = match material.and_then(|(_, m)| m.uv.map(|uv| (uv, m.image.is_some()))) {
+            Some((mapping, true)) => {
+                let set = mapping.set;
+                let i = attribute(Semantic::TexCoords(set)).ok_or_else(|| {
+                    GltfError::Invalid(format!(
+                        "{at}: its material's base colour texture reads TEXCOORD_{set}, which it does not have"
+                    ))
                 })?;
-                let pbr = &material.pbr_metallic_roughness;
-                if pbr.base_color_texture.is_some() && !*textured_warned {
-                    warn(format!("{at}: base colour textures are not sampled yet; using the factor"));
-                    *textured_warned = true;
-                }
-                Vec3::from_slice(&pbr.base_color_factor.0[..3])
+                let expect = if quantized { &QUANTIZED_TEXCOORD } else { &TEXCOORD };
+                let uv: Vec<[f32; 2]> = accessor::read_vectors(root, buffers, i, expect)
+                    .map_err(|e| GltfError::Invalid(format!("{at}.attributes.TEXCOORD_{set}: {e}{hint}")))?;
+                same_count(&format!("TEXCOORD_{set}"), uv.len())?;
+                Some(uv.into_iter().map(|t| mapping.apply(Vec2::from(t))).collect())
+            }
+            _ => None,
+        };
+        let corners = match normals {
+            Some(_) => None,
+            None => Some(indices.clone()),
+        };
+        // A primitive without normals is flat shaded (glTF 2.0, 3.7.2.1: "When normals are not
+        // specified, client implementations MUST calculate flat normals"): every triangle gets
+        // corners of its own carrying its face normal, and its other attributes follow them.
+        let (positions, normals, colours, uvs, indices) = match (normals, &corners) {
+            (Some(normals), _) => (positions, normals, colours, uvs, indices),
+            (None, corners) => {
+                let corners = corners.as_deref().unwrap_or(&[]);
+                let pick = |i: &u32| *i as usize;
+                let p: Vec<Vec3> = corners.iter().map(|i| positions[pick(i)]).collect();
+                let n =
+                    p.chunks_exact(3).flat_map(|t| [(t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero(); 3]).collect();
+                let c = colours.map(|c| corners.iter().map(|i| c[pick(i)]).collect());
+                let u = uvs.map(|u| corners.iter().map(|i| u[pick(i)]).collect());
+                (p, n, c, u, (0..corners.len() as u32).collect())
             }
         };
+        let factor = material.map_or([1.0; 4], |(_, m)| m.factor);
         let triangles_after = out.indices.len() / 3 + indices.len() / 3;
         if triangles_after > MAX_TRIANGLES {
             return Err(GltfError::Invalid(format!(
@@ -342,12 +411,18 @@ fn add_mesh(
         // uses any triangle-based topology, the determinant of the node's global transform
         // defines the winding order").
         let mirrored = world.determinant() < 0.0;
+        let material_index = material.map_or(NO_MATERIAL, |(m, _)| m);
         for i in 0..positions.len() {
             out.positions.push(world.transform_point3(positions[i]));
             out.normals.push(normal_matrix.transform_vector3(normals[i]).normalize_or_zero());
-            let c = colours.as_ref().map_or(Vec3::ONE, |c| Vec3::from_slice(&c[i][..3]));
-            let albedo = (factor * c).clamp(Vec3::ZERO, Vec3::ONE);
+            let c = colours.as_ref().map_or([1.0; 4], |c| c[i]);
+            let albedo = (Vec3::from_slice(&factor[..3]) * Vec3::from_slice(&c[..3])).clamp(Vec3::ZERO, Vec3::ONE);
             out.albedo.push(if albedo.is_finite() { albedo } else { Vec3::ONE });
+            let alpha = (factor[3] * c[3]).clamp(0.0, 1.0);
+            out.alpha.push(if alpha.is_finite() { alpha } else { 1.0 });
+            let uv = uvs.as_ref().map_or(Vec2::ZERO, |u| u[i]);
+            out.uvs.push(if uv.is_finite() { uv } else { Vec2::ZERO });
+            out.material.push(material_index);
         }
         out.indices.extend(
             indices
@@ -357,20 +432,6 @@ fn add_mesh(
         );
     }
     Ok(())
-}
-
-/// A primitive's vertices (positions, normals, colours) and its triangle list.
-type Primitive = (Vec<Vec3>, Vec<Vec3>, Option<Vec<[f32; 4]>>, Vec<u32>);
-
-/// A primitive without normals is flat shaded (glTF 2.0, 3.7.2.1: "When normals are not
-/// specified, client implementations MUST calculate flat normals"): every triangle gets corners
-/// of its own carrying its face normal, and its vertex colours follow them.
-fn flat_shaded(positions: &[Vec3], colours: Option<Vec<[f32; 4]>>, indices: &[u32]) -> Primitive {
-    let corners: Vec<Vec3> = indices.iter().map(|&i| positions[i as usize]).collect();
-    let normals =
-        corners.chunks_exact(3).flat_map(|t| [(t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero(); 3]).collect();
-    let colours = colours.map(|c| indices.iter().map(|&i| c[i as usize]).collect());
-    (corners, normals, colours, (0..indices.len() as u32).collect())
 }
 
 /// Triangle list indices for a list, strip or fan (glTF 2.0, 3.7.2.1).

@@ -173,8 +173,9 @@ fn lookup_shader(lookup: Lookup, format: MomentFormat) -> (&'static str, Shader)
     }
 }
 
-/// The depth pass's pipeline: the atlas's colour target and a depth buffer, nearest wins.
-fn depth_pipeline(pipes: &PipelineCache) -> Option<Arc<Pipeline>> {
+/// The depth pass's pipeline: the atlas's colour target and a depth buffer, nearest wins;
+/// with `alpha_tested`, the variant that cuts what the materials' alpha test cuts.
+fn depth_pipeline(pipes: &PipelineCache, alpha_tested: bool) -> Option<Arc<Pipeline>> {
     let desc = GraphicsDesc {
         colour_formats: &[DEPTH_ATLAS_FORMAT],
         depth_format: Some(DEPTH_BUFFER_FORMAT),
@@ -186,7 +187,11 @@ fn depth_pipeline(pipes: &PipelineCache) -> Option<Arc<Pipeline>> {
         additive: false,
         dynamic_stencil_reference: false,
     };
-    pipes.graphics("shadow-depth", shaders::SHADOWS_MAPS_DEPTH_VERT, Some(shaders::SHADOWS_MAPS_DEPTH_FRAG), &desc)
+    let (name, fragment) = match alpha_tested {
+        true => ("shadow-depth-masked", shaders::SHADOWS_MAPS_DEPTH_MASKED_FRAG),
+        false => ("shadow-depth", shaders::SHADOWS_MAPS_DEPTH_FRAG),
+    };
+    pipes.graphics(name, shaders::SHADOWS_MAPS_DEPTH_VERT, Some(fragment), &desc)
 }
 
 pub fn moment_format(format: MomentFormat) -> vk::Format {
@@ -376,13 +381,18 @@ fn add_depth_pass(
     fitted: &twin::frusta::Fitted,
 ) {
     let (vb, ib) = (geometry.vertices, geometry.indices);
-    let pass = g
+    let mut pass = g
         .pass("shadow-depth", Effect::Shadows)
         .reads(vb, Access::VertexBuffer)
         .reads(ib, Access::IndexBuffer)
         .writes(atlas, Access::ColorAttachmentWrite)
         .writes(depth_buffer, Access::DepthAttachmentCleared);
-    let Some(depth_pipeline) = pipes.and_then(|p| depth_pipeline(p)) else { return };
+    // Only a scene with alpha-tested materials pays for the test.
+    let materials = geometry.materials.filter(|_| scene.geometry.materials.any_alpha_tested());
+    if let Some(m) = materials {
+        pass = m.read_by(pass, Access::FragmentStorageRead, false);
+    }
+    let Some(depth_pipeline) = pipes.and_then(|p| depth_pipeline(p, materials.is_some())) else { return };
     let res = scene.file.shadows.resolution;
     let width = res * plan.cascades;
     // Per cascade: its clip transform and the index ranges of the casters it needs.
@@ -443,7 +453,12 @@ fn add_depth_pass(
                 offset: vk::Offset2D { x: (i as u32 * res) as i32, y: 0 },
                 extent: vk::Extent2D { width: res, height: res },
             };
-            result = result.and_then(|_| depth_pipeline.bind(cmd, &[], &ShadowDepthConstants { world_to_clip: *m }));
+            let tables = match materials {
+                Some(t) => vec![(0, ctx.storage(t.materials)), (1, ctx.storage(t.levels)), (2, ctx.storage(t.texels))],
+                None => Vec::new(),
+            };
+            result =
+                result.and_then(|_| depth_pipeline.bind(cmd, &tables, &ShadowDepthConstants { world_to_clip: *m }));
             if result.is_err() {
                 break;
             }

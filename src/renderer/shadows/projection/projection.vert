@@ -1,4 +1,5 @@
 #version 450
+#extension GL_GOOGLE_include_directive : require
 // Planar projection shadows: the casters flattened onto the receiving plane along the sun with
 // M = (pi . L) I - L pi^T (homogeneous light L = (l, 0)), the plane lifted by a hair so the
 // shadow wins the depth test against the surface it lies on. Casters below the plane are clipped
@@ -8,9 +9,7 @@ layout(push_constant, std430) uniform ProjectionConstants {
     vec4 plane;              // the receiving plane: n.xyz, d (n . x + d = 0)
     vec4 weight;             // x: this sample's weight (soft projection)
 } pc;
-layout(location = 0) in vec3 in_position;
-layout(location = 1) in vec3 in_normal;   // unused: the scene's vertex layout
-layout(location = 2) in vec3 in_albedo;   // unused
+#include "scene_vertex.glsl"
 
 void main() {
     gl_ClipDistance[0] = dot(pc.plane.xyz, in_position) + pc.plane.w;

@@ -13,10 +13,15 @@
 //! for its corners 0, 1, 2. Its three corners are the mesh's vertices (shared with the
 //! neighbours); the other points belong to the triangle. Every element exists once per side
 //! (the second copy faces the other way), as surfaces are two-sided.
+//!
+//! An element's albedo is its vertex colour times its texture's mean over the element: the
+//! texture sampled at the level of detail of the element's size, so that bounce light carries
+//! the colour of a textured wall.
 
 use bytemuck::{Pod, Zeroable};
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
+use crate::scene::material::sampling::MaterialTables;
 use crate::scene::SceneGeometry;
 
 /// Most grid steps along a triangle's side.
@@ -123,6 +128,7 @@ impl SkyElements {
         let mut towards = vec![(Vec3::ZERO, 0u32); g.vertices.len()];
         let mut receives = vec![0.0f32; g.vertices.len()];
         let mut objects = vec![0u32; g.vertices.len()];
+        let mut density = vec![0.0f32; g.vertices.len()];
         for (t, tri) in g.indices.chunks_exact(3).enumerate() {
             let c = tri.iter().map(|&i| Vec3::from(g.vertices[i as usize].position)).sum::<Vec3>() / 3.0;
             let r = g.face_normals[t][3];
@@ -131,10 +137,27 @@ impl SkyElements {
                 towards[i as usize].1 += 1;
                 receives[i as usize] = r;
                 objects[i as usize] = g.triangle_object[t];
+                density[i as usize] = g.texel_density_log2[t];
             }
         }
-        let mut materials: Vec<[f32; 4]> =
-            g.vertices.iter().zip(&receives).map(|(v, &r)| Vec3::from(v.albedo).extend(r).to_array()).collect();
+        let tables = g.materials.any_sampled().then(|| MaterialTables::new(&g.materials));
+        // The texture's mean over an element `size` across: its sample at that footprint.
+        let texture_mean = |material: u32, uv: Vec2, density_log2: f32, size: f32| match &tables {
+            Some(t) if t.base_texels(material) > 0.0 => {
+                t.sample(material, uv, density_log2 + size.max(1e-6).log2()).truncate()
+            }
+            _ => Vec3::ONE,
+        };
+        let mut materials: Vec<[f32; 4]> = g
+            .vertices
+            .iter()
+            .zip(&receives)
+            .zip(&density)
+            .map(|((v, &r), &d)| {
+                let albedo = Vec3::from(v.albedo) * texture_mean(v.material, Vec2::from(v.uv), d, patch);
+                albedo.extend(r).to_array()
+            })
+            .collect();
         let mut elements: Vec<SkyElement> = g
             .vertices
             .iter()
@@ -152,6 +175,7 @@ impl SkyElements {
             let p = vs.map(|v| Vec3::from(v.position));
             let nrm = vs.map(|v| Vec3::from(v.normal));
             let alb = vs.map(|v| Vec3::from(v.albedo));
+            let uvs = vs.map(|v| Vec2::from(v.uv));
             let receives = g.face_normals[t][3];
             let centroid = (p[0] + p[1] + p[2]) / 3.0;
             let longest = (p[1] - p[0]).length().max((p[2] - p[1]).length()).max((p[0] - p[2]).length());
@@ -171,7 +195,9 @@ impl SkyElements {
                     let w = 1.0 - u - v;
                     let at = p[0] * w + p[1] * u + p[2] * v;
                     elements.push(element(at + (centroid - at) * INSET, nrm[0] * w + nrm[1] * u + nrm[2] * v));
-                    materials.push((alb[0] * w + alb[1] * u + alb[2] * v).extend(receives).to_array());
+                    let uv = uvs[0] * w + uvs[1] * u + uvs[2] * v;
+                    let mean = texture_mean(vs[0].material, uv, g.texel_density_log2[t], longest / steps as f32);
+                    materials.push(((alb[0] * w + alb[1] * u + alb[2] * v) * mean).extend(receives).to_array());
                     objects.push(g.triangle_object[t]);
                 }
             }

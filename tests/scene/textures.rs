@@ -1,0 +1,149 @@
+//! Base-colour textures: a box whose faces sample six regions of one atlas shows each face's
+//! texture colour in the `albedo` AOV, decoded from sRGB, on the GPU and in the CPU twin,
+//! which sample the same texels at the same level of detail.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+use common::cases::{Case, Object};
+use common::gltf_assets::{self, srgb, BOX_COLOURS};
+use daylit::cpu::CpuRenderer;
+use daylit::profile::Profiler;
+use daylit::renderer::frame::images::FrameImages;
+use daylit::renderer::GpuRenderer;
+use daylit::scene::{Aov, Scene};
+use glam::Vec3;
+
+fn box_scene() -> Scene {
+    let mesh = gltf_assets::load("textured-box", "box.gltf", &gltf_assets::textured_box([-0.5, 0.0, -0.5], 1.0));
+    assert_eq!((mesh.materials.len(), mesh.textures.len()), (1, 1), "one material, one texture");
+    assert!(mesh.textures[0].levels.len() == 7, "64x32 down to 1x1 is 7 levels");
+    let mut case = Case::new([2.2, 2.0, 2.6], [0.0, 0.5, 0.0], Vec3::new(0.3, 0.9, 0.4));
+    case.size = (96, 72);
+    case.ground = None;
+    case.objects.push(Object::caster("box", mesh));
+    case.scene()
+}
+
+/// Which face (index into `BOX_COLOURS`) a normal belongs to.
+fn face_of(n: Vec3) -> Option<usize> {
+    let axes = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+    axes.iter().position(|a| a.dot(n) > 0.999)
+}
+
+/// Per face: how many face-interior pixels (all eight neighbours on the same face) the frame
+/// has, and the largest relative error of their albedo against the face's texture colour.
+fn albedo_errors(f: &FrameImages) -> [(usize, f32); 6] {
+    let (w, h) = (f.width as usize, f.height as usize);
+    let (albedo, normal) = (&f.aovs[&Aov::Albedo], &f.aovs[&Aov::Normal]);
+    let face = |x: usize, y: usize| {
+        let i = 3 * (y * w + x);
+        face_of(Vec3::new(normal[i], normal[i + 1], normal[i + 2]))
+    };
+    let mut out = [(0usize, 0.0f32); 6];
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let Some(k) = face(x, y) else { continue };
+            if (0..9).any(|d| face(x + d % 3 - 1, y + d / 3 - 1) != Some(k)) {
+                continue;
+            }
+            let expected = Vec3::from(BOX_COLOURS[k].map(srgb));
+            let i = 3 * (y * w + x);
+            let got = Vec3::new(albedo[i], albedo[i + 1], albedo[i + 2]);
+            let error = ((got - expected).abs() / expected).max_element();
+            out[k] = (out[k].0 + 1, out[k].1.max(error));
+        }
+    }
+    out
+}
+
+fn assert_faces_match(which: &str, f: &FrameImages) {
+    let errors = albedo_errors(f);
+    // The camera sees +X, +Y and +Z.
+    for k in [0, 2, 4] {
+        let (pixels, worst) = errors[k];
+        assert!(pixels >= 40, "{which}: face {k} has only {pixels} interior pixels");
+        assert!(worst <= 0.01, "{which}: face {k}'s albedo is {:.2}% off its texture's colour", 100.0 * worst);
+    }
+    assert!([1, 3, 5].iter().all(|&k| errors[k].0 == 0), "{which}: a hidden face is seen: {errors:?}");
+}
+
+#[test]
+fn each_face_of_a_textured_box_shows_its_texture_colour_on_gpu_and_cpu() {
+    let scene = box_scene();
+    let aovs = [Aov::Albedo, Aov::Normal];
+    let cpu = CpuRenderer::new(&scene).render(&scene, &aovs, &mut Profiler::default());
+    assert_faces_match("CPU twin", &cpu);
+    let (instance, device) = common::gpu();
+    {
+        let mut r = GpuRenderer::new(device.clone(), &scene).unwrap();
+        let gpu = r.render(&scene, &aovs, 1, &mut Profiler::default()).unwrap();
+        assert_faces_match("GPU", &gpu);
+        // Pixel by pixel, the two agree wherever both see the box (edges may differ by a pixel).
+        let (a, b) = (&gpu.aovs[&Aov::Albedo], &cpu.aovs[&Aov::Albedo]);
+        let close =
+            a.chunks(3).zip(b.chunks(3)).filter(|(p, q)| p.iter().zip(*q).all(|(x, y)| (x - y).abs() <= 0.01)).count();
+        let fraction = close as f64 / (a.len() / 3) as f64;
+        assert!(fraction >= 0.98, "GPU and CPU albedo agree on {:.1}% of pixels", 100.0 * fraction);
+    }
+    drop(device);
+    common::assert_no_validation_messages(&instance);
+}
+
+/// A floor 8 m square under a texture of random colours repeated 4 times, seen at a slant:
+/// its pixels span level 0 to level 5 or so, so a twin that chose another level (or filtered
+/// between levels differently) would disagree on most of them.
+fn noisy_floor() -> Scene {
+    let t = gltf_assets::Triangles {
+        positions: vec![[-4.0, 0.0, 4.0], [4.0, 0.0, 4.0], [4.0, 0.0, -4.0], [-4.0, 0.0, -4.0]],
+        normals: vec![[0.0, 1.0, 0.0]; 4],
+        uvs: vec![[0.0, 4.0], [4.0, 4.0], [4.0, 0.0], [0.0, 0.0]],
+        indices: vec![0, 1, 2, 0, 2, 3],
+    };
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 24) as u8
+    };
+    let texels: Vec<[u8; 4]> = (0..128 * 128).map(|_| [next(), next(), next(), 255]).collect();
+    let image = gltf_assets::png(128, 128, |x, y| texels[(y * 128 + x) as usize]);
+    let doc =
+        gltf_assets::document(&t, serde_json::json!({ "pbrMetallicRoughness": {} }), &image, serde_json::json!({}));
+    let mesh = gltf_assets::load("noisy-floor", "floor.gltf", &doc);
+    let mut case = Case::new([0.0, 1.2, 4.5], [0.0, 0.0, -1.0], Vec3::new(0.3, 0.9, 0.4));
+    case.size = (96, 72);
+    case.ground = None;
+    case.objects.push(Object::caster("floor", mesh));
+    case.scene()
+}
+
+#[test]
+fn gpu_and_cpu_sample_the_same_mip_levels_of_a_minified_texture() {
+    let scene = noisy_floor();
+    let lods: Vec<f32> = {
+        let g = &scene.geometry;
+        g.texel_density_log2.clone()
+    };
+    assert!(lods.iter().all(|d| (d - 6.0).abs() < 1e-4), "512 texels over 8 m: 2^6 a metre, got {lods:?}");
+    let aovs = [Aov::Albedo];
+    let cpu = CpuRenderer::new(&scene).render(&scene, &aovs, &mut Profiler::default());
+    let (instance, device) = common::gpu();
+    {
+        let mut r = GpuRenderer::new(device.clone(), &scene).unwrap();
+        let gpu = r.render(&scene, &aovs, 1, &mut Profiler::default()).unwrap();
+        let (a, b) = (&gpu.aovs[&Aov::Albedo], &cpu.aovs[&Aov::Albedo]);
+        let seen = b.chunks(3).filter(|p| p.iter().any(|c| *c > 0.0)).count();
+        assert!(seen > a.len() / 3 / 2, "the floor fills most of the frame ({seen} pixels)");
+        let close = a
+            .chunks(3)
+            .zip(b.chunks(3))
+            .filter(|(p, q)| p.iter().zip(*q).all(|(x, y)| (x - y).abs() <= 0.01 * y.max(0.05)))
+            .count();
+        let fraction = close as f64 / (a.len() / 3) as f64;
+        assert!(fraction >= 0.97, "GPU and CPU albedo agree within 1% on {:.1}% of pixels", 100.0 * fraction);
+    }
+    drop(device);
+    common::assert_no_validation_messages(&instance);
+}
