@@ -98,7 +98,10 @@ pub fn load(folder: &str, name: &str, doc: &Value) -> MeshData {
 }
 
 pub fn write(folder: &str, name: &str, doc: &Value) -> PathBuf {
-    let dir = crate::common::temp_dir(folder);
+    // Tests run in parallel: each write gets a folder of its own.
+    static WRITES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = crate::common::temp_dir(&format!("{folder}-{n}"));
     let path = dir.join(name);
     std::fs::write(&path, doc.to_string()).unwrap();
     path
