@@ -128,7 +128,7 @@ pub fn build_frame_graph(
         g.pass("sky-occlusion", Effect::SkyOcclusion);
         None
     } else {
-        Some(sky_light::import(&mut g, scene, geometry.face_normals, &mut imports))
+        Some(sky_light::import(&mut g, scene, geometry.face_normals, geometry.materials, &mut imports))
     };
     let gb = gbuffer::add(&mut g, scene, pipes, &geometry, sky_light.as_ref().map(|s| s.triangles));
     let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &geometry, &mut imports, captures);

@@ -15,7 +15,7 @@ struct TextureLevel {
     uint pad;
 };
 
-layout(binding = MATERIAL_BINDING, std430) readonly buffer Materials { Material materials[]; };
+layout(binding = MATERIAL_BINDING, std430) readonly buffer MaterialTable { Material material_table[]; };
 layout(binding = MATERIAL_BINDING + 1, std430) readonly buffer TextureLevels { TextureLevel texture_levels[]; };
 layout(binding = MATERIAL_BINDING + 2, std430) readonly buffer Texels { uint texels[]; };
 
@@ -73,9 +73,9 @@ vec4 sample_level(uint level, uint flags, vec2 uv, bool linear_filter) {
 
 // The material's texture at uv (linear RGB, alpha), white where it has none.
 vec4 sample_material(uint material, vec2 uv, float lod) {
-    uint count = materials[material].level_count;
+    uint count = material_table[material].level_count;
     if (count == 0u) return vec4(1.0);
-    uint first = materials[material].first_level, flags = materials[material].flags;
+    uint first = material_table[material].first_level, flags = material_table[material].flags;
     uint mip = (flags >> 6) & 3u;
     if (!(lod > 0.0) || mip == 0u) {
         bool linear_filter = lod > 0.0 ? (flags & MATERIAL_MIN_LINEAR) != 0u : (flags & MATERIAL_MAG_LINEAR) != 0u;
@@ -95,7 +95,7 @@ vec4 sample_material(uint material, vec2 uv, float lod) {
 
 // Whether the surface is there at this alpha (always, unless the material tests alpha).
 bool material_covers(uint material, float alpha) {
-    return (materials[material].flags & MATERIAL_ALPHA_TESTED) == 0u || alpha >= materials[material].alpha_cutoff;
+    return (material_table[material].flags & MATERIAL_ALPHA_TESTED) == 0u || alpha >= material_table[material].alpha_cutoff;
 }
 
 // log2 of the texels under one pixel's footprint (sampling.rs `footprint_lod`).

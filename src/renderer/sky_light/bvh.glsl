@@ -1,6 +1,8 @@
 // Traversal of the flat BVH of src/renderer/sky_light/twin/bvh.rs: any hit (mirrors `Bvh::occluded`) and,
 // with BVH_IDS_BINDING defined, any hit on shadow casters only and the closest hit. The
-// includer defines BVH_NODES_BINDING and BVH_TRIANGLES_BINDING.
+// includer defines BVH_NODES_BINDING and BVH_TRIANGLES_BINDING; with BVH_ALPHA_BINDING (the
+// scene has alpha-tested materials) hits are alpha tested (twin/bvh_alpha.rs), the alpha
+// records and the material tables bound there and at the four bindings after it.
 #ifndef DAYLIT_BVH_GLSL
 #define DAYLIT_BVH_GLSL
 
@@ -18,6 +20,51 @@ layout(binding = BVH_IDS_BINDING, std430) readonly buffer BvhIds { uint ids[]; }
 #endif
 
 #define BVH_STACK 49
+
+// Möller-Trumbore's u, v (weights of corners 1 and 2) of a hit.
+vec2 bvh_barycentric(uint tri, vec3 origin, vec3 dir) {
+    vec3 v0 = corners[3u * tri].xyz;
+    vec3 e1 = corners[3u * tri + 1u].xyz - v0;
+    vec3 e2 = corners[3u * tri + 2u].xyz - v0;
+    vec3 p = cross(dir, e2);
+    float inv = 1.0 / dot(e1, p);
+    vec3 s = origin - v0;
+    vec3 q = cross(s, e1);
+    return vec2(dot(s, p) * inv, dot(dir, q) * inv);
+}
+
+#ifdef BVH_ALPHA_BINDING
+struct AlphaTriangle {
+    vec2 uv0;
+    vec2 uv1;
+    vec2 uv2;
+    float alpha0;
+    float alpha1;
+    float alpha2;
+    uint material;
+};
+// Per leaf triangle: its record in alpha_triangles, or 0xFFFFFFFF without an alpha test.
+layout(binding = BVH_ALPHA_BINDING, std430) readonly buffer BvhAlphaIndex { uint alpha_index[]; };
+layout(binding = BVH_ALPHA_BINDING + 1, std430) readonly buffer BvhAlphaTriangles { AlphaTriangle alpha_triangles[]; };
+#define MATERIAL_BINDING (BVH_ALPHA_BINDING + 2)
+#include "material.glsl"
+
+// Whether leaf triangle `tri` is there where the ray meets it (level 0: a ray has no width).
+bool bvh_covers(uint tri, vec3 origin, vec3 dir) {
+    uint a = alpha_index[tri];
+    if (a == 0xFFFFFFFFu) return true;
+    vec2 b = bvh_barycentric(tri, origin, dir);
+    float w = 1.0 - b.x - b.y;
+    vec2 uv = alpha_triangles[a].uv0 * w + alpha_triangles[a].uv1 * b.x + alpha_triangles[a].uv2 * b.y;
+    float alpha = alpha_triangles[a].alpha0 * w + alpha_triangles[a].alpha1 * b.x + alpha_triangles[a].alpha2 * b.y;
+    uint m = alpha_triangles[a].material;
+    return material_covers(m, alpha * sample_material(m, uv, -1.0).a);
+}
+#else
+bool bvh_covers(uint tri, vec3 origin, vec3 dir) {
+    return true;
+}
+#endif
 
 bool slab(vec3 lo, vec3 hi, vec3 origin, vec3 inv, float t_min, float t_max) {
     vec3 a = (lo - origin) * inv;
@@ -66,7 +113,7 @@ bool bvh_occluded_by(vec3 origin, vec3 dir, float t_min, float t_max, bool caste
                 if (casters_only && (ids[link + k] & 0x80000000u) == 0u) continue;
 #endif
                 float t = bvh_intersect(link + k, origin, dir);
-                if (t > t_min && t < t_max) return true;
+                if (t > t_min && t < t_max && bvh_covers(link + k, origin, dir)) return true;
             }
         } else if (top + 2u <= BVH_STACK) {
             stack[top] = link;
@@ -82,18 +129,6 @@ bool bvh_occluded(vec3 origin, vec3 dir, float t_min, float t_max) {
 }
 
 #ifdef BVH_IDS_BINDING
-// Möller-Trumbore's u, v (weights of corners 1 and 2) of a hit.
-vec2 bvh_barycentric(uint tri, vec3 origin, vec3 dir) {
-    vec3 v0 = corners[3u * tri].xyz;
-    vec3 e1 = corners[3u * tri + 1u].xyz - v0;
-    vec3 e2 = corners[3u * tri + 2u].xyz - v0;
-    vec3 p = cross(dir, e2);
-    float inv = 1.0 / dot(e1, p);
-    vec3 s = origin - v0;
-    vec3 q = cross(s, e1);
-    return vec2(dot(s, p) * inv, dot(dir, q) * inv);
-}
-
 // The closest hit at t > 0 (a leaf-order triangle); false when the ray escapes.
 bool bvh_closest(vec3 origin, vec3 dir, out uint hit) {
     hit = 0u;
@@ -112,7 +147,7 @@ bool bvh_closest(vec3 origin, vec3 dir, out uint hit) {
         if (count > 0u) {
             for (uint k = 0u; k < count; k++) {
                 float t = bvh_intersect(link + k, origin, dir);
-                if (t > 0.0 && t < best) {
+                if (t > 0.0 && t < best && bvh_covers(link + k, origin, dir)) {
                     best = t;
                     hit = link + k;
                     found = true;

@@ -27,6 +27,7 @@ use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::formats;
 use crate::renderer::frame::persistent::{usage, Imports, PersistentBuffer};
 use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::gbuffer::materials::MaterialIds;
 use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::shadows;
 use crate::renderer::sky_light::occlusion::twin::COEFFICIENTS;
@@ -56,6 +57,25 @@ pub struct SkyLightIds {
     pub element_count: u32,
     /// Radiosity's buffers (links, solution), kept across frames.
     pub radiosity: Option<RadiosityIds>,
+    /// The BVH rays' alpha test, when some material tests alpha.
+    pub alpha: Option<BvhAlphaIds>,
+}
+
+/// The alpha records of the BVH's triangles and the material tables (`bvh.glsl` with
+/// BVH_ALPHA_BINDING).
+#[derive(Debug, Clone, Copy)]
+pub struct BvhAlphaIds {
+    pub index: ResourceId,
+    pub triangles: ResourceId,
+    pub tables: MaterialIds,
+}
+
+impl BvhAlphaIds {
+    /// The five bindings after a pass's own, in `bvh.glsl`'s order.
+    pub fn bindings(&self) -> [(ResourceId, Access); 5] {
+        let t = &self.tables;
+        [self.index, self.triangles, t.materials, t.levels, t.texels].map(|id| (id, Access::ComputeRead))
+    }
 }
 
 pub const TRANSFER_BYTES_PER_ELEMENT: u64 = (COEFFICIENTS * 4) as u64;
@@ -89,12 +109,32 @@ const BVH_TRIANGLES: PersistentBuffer = PersistentBuffer {
     usage: KEPT,
     contents: |s| bytemuck::cast_slice(&sky_geometry(s).bvh.triangles).to_vec(),
 };
+/// At least 16 bytes: storage buffers may not be empty.
+fn padded(mut bytes: Vec<u8>) -> Vec<u8> {
+    bytes.resize(bytes.len().max(16), 0);
+    bytes
+}
+const BVH_ALPHA_INDEX: PersistentBuffer = PersistentBuffer {
+    name: "sky-bvh-alpha-index",
+    usage: KEPT,
+    contents: |s| {
+        padded(sky_geometry(s).bvh.alpha.as_ref().map_or(Vec::new(), |a| bytemuck::cast_slice(&a.index).to_vec()))
+    },
+};
+const BVH_ALPHA_TRIANGLES: PersistentBuffer = PersistentBuffer {
+    name: "sky-bvh-alpha-triangles",
+    usage: KEPT,
+    contents: |s| {
+        padded(sky_geometry(s).bvh.alpha.as_ref().map_or(Vec::new(), |a| bytemuck::cast_slice(&a.triangles).to_vec()))
+    },
+};
 
 /// Imports the sky light's scene buffers.
 pub fn import(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
     face_normals: ResourceId,
+    materials: Option<MaterialIds>,
     imports: &mut Imports,
 ) -> SkyLightIds {
     let sky = twin::sky_geometry(scene);
@@ -108,6 +148,14 @@ pub fn import(
         transfer: import(occlusion::TRANSFER, (2 * count * TRANSFER_BYTES_PER_ELEMENT) as usize),
         face_normals,
         element_count: count as u32,
+        alpha: match (&sky.bvh.alpha, materials) {
+            (Some(a), Some(tables)) => Some(BvhAlphaIds {
+                index: import(BVH_ALPHA_INDEX, std::mem::size_of_val(a.index.as_slice())),
+                triangles: import(BVH_ALPHA_TRIANGLES, std::mem::size_of_val(a.triangles.as_slice())),
+                tables,
+            }),
+            _ => None,
+        },
         radiosity: scene.file.sky_light.mode.radiosity().then(|| {
             let side_bytes = radiosity::side_buffer_bytes(scene) as usize;
             RadiosityIds {

@@ -22,9 +22,9 @@ void main() {
     // a derivative through it would explode along every triangle edge.
     vec2 du = dFdx(uv), dv = dFdy(uv);
     float lod = -1.0;
-    uint count = materials[material].level_count;
+    uint count = material_table[material].level_count;
     if (count > 0u) {
-        uint first = materials[material].first_level;
+        uint first = material_table[material].first_level;
         vec2 size = vec2(float(texture_levels[first].width), float(texture_levels[first].height));
         vec2 dx = du * size, dy = dv * size;
         lod = 0.5 * log2(max(dot(dx, dx), dot(dy, dy)));

@@ -80,17 +80,25 @@ pub fn add(
         scene.file.sky_light.rays,
         crate::renderer::sky_light::twin::sky_geometry(scene).elements.patch_size
     );
+    let mut bindings = vec![
+        (ids.elements, Access::ComputeRead),
+        (ids.bvh_nodes, Access::ComputeRead),
+        (ids.bvh_triangles, Access::ComputeRead),
+        (ids.transfer, Access::ComputeWrite),
+    ];
+    let shader = match &ids.alpha {
+        Some(alpha) => {
+            bindings.extend(alpha.bindings());
+            shaders::SKY_LIGHT_OCCLUSION_ALPHA_COMP
+        }
+        None => shaders::SKY_LIGHT_OCCLUSION_COMP,
+    };
     compute_pass::add_with(
         g,
         "sky-occlusion",
         Effect::SkyOcclusion,
-        pipeline("sky-occlusion", shaders::SKY_LIGHT_OCCLUSION_COMP),
-        &[
-            (ids.elements, Access::ComputeRead),
-            (ids.bvh_nodes, Access::ComputeRead),
-            (ids.bvh_triangles, Access::ComputeRead),
-            (ids.transfer, Access::ComputeWrite),
-        ],
+        pipeline("sky-occlusion", shader),
+        &bindings,
         occlusion,
         Dispatch::Linear(2 * count as u64),
         |pass| {

@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+// variant alpha: BVH_ALPHA_BINDING=4
 // Sky occlusion: per receiver element and side, the transfer of its visible sky onto the 9 SH
 // coefficients (src/renderer/sky_light/occlusion/twin.rs is the CPU twin and says why). Depends on the
 // geometry only: run once, reused while the sun and sky change.

@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+// variant alpha: BVH_ALPHA_BINDING=5
 // Radiosity's links: per element side, the surfaces its cosine-distributed rays first meet
 // (`sky_light::radiosity::twin::links`). Depends on the geometry only: run once, then reused.
 layout(push_constant, std430) uniform RadiosityLinksConstants {

@@ -349,18 +349,31 @@ pub fn add(
     let pipeline = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
     let count = ids.element_count;
     let sides = 2 * count as u64;
-    compute_pass::add_with(
-        g,
-        "radiosity-links",
-        Effect::SkyOcclusion,
-        pipeline("radiosity-links", shaders::SKY_LIGHT_RADIOSITY_LINKS_COMP),
-        &[
+    // With alpha-tested materials, the variants whose rays test alpha, its tables bound last.
+    let alpha = |mut bindings: Vec<(ResourceId, Access)>, plain, tested| match &ids.alpha {
+        Some(a) => {
+            bindings.extend(a.bindings());
+            (bindings, tested)
+        }
+        None => (bindings, plain),
+    };
+    let (bindings, shader) = alpha(
+        vec![
             (ids.elements, Access::ComputeRead),
             (ids.bvh_nodes, Access::ComputeRead),
             (ids.bvh_triangles, Access::ComputeRead),
             (r.bvh_ids, Access::ComputeRead),
             (r.links, Access::ComputeWrite),
         ],
+        shaders::SKY_LIGHT_RADIOSITY_LINKS_COMP,
+        shaders::SKY_LIGHT_RADIOSITY_LINKS_ALPHA_COMP,
+    );
+    compute_pass::add_with(
+        g,
+        "radiosity-links",
+        Effect::SkyOcclusion,
+        pipeline("radiosity-links", shader),
+        &bindings,
         RadiosityLinksConstants { counts: [count, r.rays, 0, 0] },
         Dispatch::Linear(sides),
         |pass| match links_since {
@@ -377,12 +390,8 @@ pub fn add(
     }
     let l = &scene.lighting;
     let sources = g.buffer("radiosity-sources", (sides * 16).max(16));
-    compute_pass::add(
-        g,
-        "radiosity-sources",
-        Effect::SkyOcclusion,
-        pipeline("radiosity-sources", shaders::SKY_LIGHT_RADIOSITY_SOURCES_COMP),
-        &[
+    let (bindings, shader) = alpha(
+        vec![
             (ids.elements, Access::ComputeRead),
             (ids.bvh_nodes, Access::ComputeRead),
             (ids.bvh_triangles, Access::ComputeRead),
@@ -391,6 +400,15 @@ pub fn add(
             (sky_irradiance, Access::ComputeRead),
             (sources, Access::ComputeWrite),
         ],
+        shaders::SKY_LIGHT_RADIOSITY_SOURCES_COMP,
+        shaders::SKY_LIGHT_RADIOSITY_SOURCES_ALPHA_COMP,
+    );
+    compute_pass::add(
+        g,
+        "radiosity-sources",
+        Effect::SkyOcclusion,
+        pipeline("radiosity-sources", shader),
+        &bindings,
         RadiositySourcesConstants {
             to_sun: l.sun_direction.0.extend(if l.sun_above_horizon() { 1.0 } else { 0.0 }).to_array(),
             sun_colour: l.sun_colour.extend(0.0).to_array(),

@@ -1,5 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+// variant alpha: BVH_ALPHA_BINDING=7
 // Each element side's direct light before its albedo: the sun through a shadow ray (casters
 // only, where the object receives shadows) plus the occluded sky irradiance / π
 // (`sky_light::radiosity::twin::sources`).

@@ -10,6 +10,8 @@
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
+use crate::renderer::sky_light::twin::bvh_alpha::BvhAlpha;
+
 /// Mirrors `BvhNode` in `src/renderer/sky_light/bvh.glsl` (std430: 32 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
@@ -36,6 +38,8 @@ pub struct Bvh {
     /// Per triangle in leaf order: its index in the scene, with CASTS set where its object
     /// casts shadows.
     pub ids: Vec<u32>,
+    /// The alpha test of alpha-tested triangles, when the scene has any.
+    pub alpha: Option<BvhAlpha>,
 }
 
 /// The flag in `Bvh::ids` of triangles that cast shadows.
@@ -123,9 +127,10 @@ impl Bvh {
             }
             if node.count > 0 {
                 let first = node.right_or_first as usize;
-                for t in &self.triangles[first..first + node.count as usize] {
-                    if let Some(t) = intersect(t, origin, dir) {
-                        if t > t_min && t < t_max {
+                for (k, tri) in self.triangles[first..first + node.count as usize].iter().enumerate() {
+                    if let Some(t) = intersect(tri, origin, dir) {
+                        let covers = || self.alpha.as_ref().is_none_or(|a| a.covers(first + k, tri, origin, dir));
+                        if t > t_min && t < t_max && covers() {
                             return true;
                         }
                     }

@@ -4,6 +4,7 @@
 //! `renderer::sky_light`.
 
 pub mod bvh;
+pub mod bvh_alpha;
 pub mod elements;
 pub mod frame;
 
@@ -37,7 +38,9 @@ pub fn occluder_bvh(g: &SceneGeometry) -> Bvh {
     let p = |i: u32| Vec3::from(g.vertices[i as usize].position);
     let tris: Vec<[Vec3; 3]> = g.indices.chunks_exact(3).map(|t| [p(t[0]), p(t[1]), p(t[2])]).collect();
     let casts: Vec<bool> = g.triangle_object.iter().map(|&o| g.objects[o as usize].casts_shadows).collect();
-    Bvh::build(&tris, &casts)
+    let mut bvh = Bvh::build(&tris, &casts);
+    bvh.alpha = bvh_alpha::BvhAlpha::build(g, &bvh.ids);
+    bvh
 }
 
 /// Per triangle, what the G-buffer and the ambient pass need to find a pixel's elements:
