@@ -206,6 +206,7 @@ mod tests {
             vfov_deg: 60.0,
             intrinsics: None,
             near_m: Some(0.1),
+            gltf_camera: None,
         };
         Camera::from_desc(&desc, 64, 48).unwrap()
     }
@@ -219,6 +220,7 @@ mod tests {
             vfov_deg: 60.0,
             intrinsics: None,
             near_m: Some(0.1),
+            gltf_camera: None,
         };
         let cam = Camera::from_desc(&desc, 160, 120).unwrap();
         let f = cam.frustum();
@@ -300,7 +302,14 @@ mod straight_up_and_down {
     #[test]
     fn camera_looking_straight_down_or_up_has_a_finite_orthonormal_frame() {
         for target in [[0.0, -10.0, 0.0], [0.0, 10.0, 0.0]] {
-            let desc = CameraDesc { position: [0.0, 0.0, 0.0], target, vfov_deg: 40.0, intrinsics: None, near_m: None };
+            let desc = CameraDesc {
+                position: [0.0, 0.0, 0.0],
+                target,
+                vfov_deg: 40.0,
+                intrinsics: None,
+                near_m: None,
+                gltf_camera: None,
+            };
             let c = Camera::from_desc(&desc, 32, 32).unwrap();
             for v in [c.forward, c.right, c.up] {
                 assert!(v.is_finite() && (v.length() - 1.0).abs() < 1e-12);

@@ -253,10 +253,15 @@ pub struct IntrinsicsDesc {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
-    #[serde(deserialize_with = "coordinate3")]
+    #[serde(default, deserialize_with = "coordinate3")]
     pub position: [f64; 3],
-    #[serde(deserialize_with = "coordinate3")]
+    #[serde(default, deserialize_with = "coordinate3")]
     pub target: [f64; 3],
+    /// A perspective camera of an object's glTF file, by its name or its node's: it places
+    /// the camera (position, target and roll) and sets its field of view, and its aspect ratio
+    /// the output's width. `position`, `target`, `vfov_deg` and `intrinsics` are not given then.
+    #[serde(default)]
+    pub gltf_camera: Option<String>,
     #[serde(default = "default_fov", deserialize_with = "fov")]
     pub vfov_deg: f64,
     /// Pinhole intrinsics in pixels of the output size; override `vfov_deg` when present.
@@ -268,6 +273,11 @@ pub struct CameraDesc {
 /// The scene file's camera made a `Camera` (here, so the camera module knows no scene file).
 impl camera::Camera {
     pub fn from_desc(desc: &CameraDesc, width: u32, height: u32) -> Result<Self, InvalidScene> {
+        if desc.position == [0.0; 3] && desc.target == [0.0; 3] {
+            return Err(InvalidScene::Value(
+                "give position and target (or gltf_camera = \"NAME\", a camera of an object's file)".into(),
+            ));
+        }
         let position = glam::DVec3::from_array(desc.position);
         let target = glam::DVec3::from_array(desc.target);
         let forward = (target - position)
@@ -303,8 +313,9 @@ impl camera::Camera {
 fn default_fov() -> f64 {
     50.0
 }
+/// Unset: 5 cm, or a glTF camera's own znear.
 fn default_near() -> Option<f64> {
-    Some(0.05)
+    None
 }
 
 #[derive(Debug, Clone, Deserialize)]

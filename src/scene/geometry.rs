@@ -82,6 +82,20 @@ pub struct MeshData {
     pub materials: Vec<Material>,
     /// The textures `materials` name by index.
     pub textures: Vec<Arc<Texture>>,
+    /// The file's perspective cameras, placed by their nodes.
+    pub cameras: Vec<MeshCamera>,
+}
+
+/// A glTF perspective camera: the world transform of its node (it looks down the node's -Z,
+/// +Y up), its vertical field of view and, when the file gives one, its aspect ratio.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshCamera {
+    /// The camera's name, and its node's (either selects it).
+    pub names: Vec<String>,
+    pub node_to_mesh: Mat4,
+    pub yfov_rad: f32,
+    pub aspect_ratio: Option<f32>,
+    pub znear: f32,
 }
 
 /// A vertex of a primitive without a material.

@@ -107,6 +107,7 @@ target = [0.0, 0.0, 0.0]
             vfov_deg: self.vfov_deg,
             intrinsics: None,
             near_m: Some(self.near),
+            gltf_camera: None,
         };
         scene.camera = Camera::from_desc(&desc, self.size.0, self.size.1).unwrap();
         scene.set_sun_direction(self.to_sun);

@@ -168,6 +168,7 @@ fn sun_disc_has_the_solar_model_angular_size_on_both_backends() {
         vfov_deg: 2.0,
         intrinsics: None,
         near_m: Some(0.05),
+        gltf_camera: None,
     };
     scene.camera = Camera::from_desc(&desc, 200, 200).unwrap();
     let (instance, device) = common::gpu();

@@ -47,6 +47,7 @@ fn a_caster_beyond_the_maps_reach_is_named_with_its_distance_and_the_key() {
             vfov_deg: 50.0,
             intrinsics: None,
             near_m: Some(0.05),
+            gltf_camera: None,
         },
         160,
         120,

@@ -109,6 +109,7 @@ fn the_graph_skips_shadow_passes_with_the_reason_when_the_scene_needs_none() {
         vfov_deg: 40.0,
         intrinsics: None,
         near_m: Some(0.1),
+        gltf_camera: None,
     };
     sky.camera = daylit::camera::Camera::from_desc(&desc, 96, 54).unwrap();
     let text = explain(&sky);

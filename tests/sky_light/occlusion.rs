@@ -210,6 +210,7 @@ fn the_graph_says_why_sky_occlusion_does_not_run() {
         vfov_deg: 30.0,
         intrinsics: None,
         near_m: None,
+        gltf_camera: None,
     };
     up.camera = daylit::camera::Camera::from_desc(&desc, 64, 36).unwrap();
     let text = explain(&up);

@@ -93,6 +93,7 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
         vfov_deg: 50.0,
         intrinsics: None,
         near_m: Some(0.05),
+        gltf_camera: None,
     };
     scene.camera = Camera::from_desc(&desc, args.width, args.height)?;
     let mut md = format!(

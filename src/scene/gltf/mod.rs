@@ -22,7 +22,7 @@ use ::gltf::json::validation::Checked;
 use ::gltf::json::Root;
 use glam::{Mat4, Quat, Vec2, Vec3};
 
-use crate::scene::geometry::{MeshData, NO_MATERIAL};
+use crate::scene::geometry::{MeshCamera, MeshData, NO_MATERIAL};
 use accessor::Expect;
 use container::ExternalFiles;
 use material::FileMaterial;
@@ -185,6 +185,11 @@ pub fn load_gltf_bytes_with(
             }
             let included = included || filter.include.as_deref().is_some_and(|list| named(node, list));
             let world = parent * node_transform(node).map_err(|e| GltfError::Invalid(format!("nodes[{n}]: {e}")))?;
+            if let (Some(c), true) = (node.camera, included) {
+                if let Some(camera) = camera_of(&root, c.value(), node, world, warn)? {
+                    out.cameras.push(camera);
+                }
+            }
             if let (Some(mesh), true) = (node.mesh, included) {
                 add_mesh(&root, &buffers, &materials, mesh.value(), world, &mut out, warn)
                     .map_err(|e| GltfError::Invalid(format!("nodes[{n}] -> {e}")))?;
@@ -231,6 +236,32 @@ fn attach_materials(
         })
         .collect();
     Ok(())
+}
+
+/// A node's camera, if it is a perspective one (an orthographic camera is skipped, named).
+fn camera_of(
+    root: &Root,
+    index: usize,
+    node: &::gltf::json::Node,
+    world: Mat4,
+    warn: &mut dyn FnMut(String),
+) -> Result<Option<MeshCamera>, GltfError> {
+    let camera = root.cameras.get(index).ok_or_else(|| {
+        GltfError::Invalid(format!("camera {index} does not exist (the file has {} cameras)", root.cameras.len()))
+    })?;
+    let names: Vec<String> = camera.name.iter().chain(node.name.iter()).cloned().collect();
+    let Some(p) = &camera.perspective else {
+        warn(format!("cameras[{index}] is not a perspective camera; daylit cannot use it"));
+        return Ok(None);
+    };
+    if !(p.yfov > 0.0 && p.yfov < std::f32::consts::PI) {
+        return Err(GltfError::Invalid(format!("cameras[{index}].perspective.yfov {} is not in (0, pi)", p.yfov)));
+    }
+    if let Some(a) = p.aspect_ratio.filter(|a| !(*a > 0.0 && a.is_finite())) {
+        return Err(GltfError::Invalid(format!("cameras[{index}].perspective.aspectRatio {a} is not positive")));
+    }
+    let znear = if p.znear > 0.0 && p.znear.is_finite() { p.znear } else { 0.05 };
+    Ok(Some(MeshCamera { names, node_to_mesh: world, yfov_rad: p.yfov, aspect_ratio: p.aspect_ratio, znear }))
 }
 
 fn node_transform(node: &::gltf::json::Node) -> Result<Mat4, GltfError> {

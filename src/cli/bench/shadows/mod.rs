@@ -179,6 +179,7 @@ fn shimmer_path(scene: &Scene, frames: u32) -> Result<ShimmerPath, String> {
         vfov_deg: vfov,
         intrinsics: None,
         near_m: Some(c.near),
+        gltf_camera: None,
     };
     let first = Camera::from_desc(&desc(glam::DVec3::ZERO), c.width, c.height).map_err(|e| e.to_string())?;
     let step = first.right * (height / first.fx);

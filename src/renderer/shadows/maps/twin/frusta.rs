@@ -254,7 +254,8 @@ mod tests {
     use crate::scene::description::CameraDesc;
 
     fn camera(at: [f64; 3], target: [f64; 3]) -> Camera {
-        let desc = CameraDesc { position: at, target, vfov_deg: 50.0, intrinsics: None, near_m: Some(0.1) };
+        let desc =
+            CameraDesc { position: at, target, vfov_deg: 50.0, intrinsics: None, near_m: Some(0.1), gltf_camera: None };
         Camera::from_desc(&desc, 320, 180).unwrap()
     }
 
