@@ -161,9 +161,24 @@ mod tests {
     fn vertex_shader_reflects_interleaved_inputs_and_fragment_its_outputs() {
         let v = reflect(shaders::GBUFFER_VERT.spirv).unwrap();
         let locations: Vec<u32> = v.vertex_inputs.iter().map(|x| x.0).collect();
-        assert_eq!(locations, vec![0, 1, 2]);
-        assert!(v.vertex_inputs.iter().all(|x| x.1 == vk::Format::R32G32B32_SFLOAT));
-        assert_eq!(v.push_constant_size, 96);
+        assert_eq!(locations, vec![0, 1, 2, 3, 4, 5]);
+        let formats: Vec<vk::Format> = v.vertex_inputs.iter().map(|x| x.1).collect();
+        use vk::Format as F;
+        let expected = [
+            F::R32G32B32_SFLOAT,
+            F::R32G32B32_SFLOAT,
+            F::R32G32B32_SFLOAT,
+            F::R32_SFLOAT,
+            F::R32G32_SFLOAT,
+            F::R32_UINT,
+        ];
+        assert_eq!(formats, expected);
+        // The inputs take exactly the scene's vertex, in its field order.
+        assert_eq!(
+            v.vertex_inputs.iter().map(|x| x.2).sum::<u32>() as usize,
+            std::mem::size_of::<crate::scene::Vertex>()
+        );
+        assert_eq!(v.push_constant_size, 112);
         let f = reflect(shaders::GBUFFER_FRAG.spirv).unwrap();
         assert_eq!(f.colour_outputs, 4);
         let faces: Vec<_> = f.bindings.iter().map(|(k, v)| (*k, v.0)).collect();

@@ -505,7 +505,12 @@ fn load_geometry(
         let mesh = match (&obj.gltf, &obj.generate) {
             (Some(gltf), None) => {
                 let filter = gltf::NodeFilter { include: obj.nodes.clone(), exclude: obj.exclude_nodes.clone() };
-                load_mesh(&dir.join(gltf), &filter).map_err(|e| at(&e.to_string()))?
+                let mut mesh = load_mesh(&dir.join(gltf), &filter).map_err(|e| at(&e.to_string()))?;
+                if obj.materials == object::MaterialUse::Plain {
+                    mesh.materials.clear();
+                    mesh.textures.clear();
+                }
+                mesh
             }
             (None, Some(_)) if obj.nodes.is_some() || !obj.exclude_nodes.is_empty() => {
                 return Err(at("nodes and exclude_nodes choose nodes of a glTF file; a generated mesh has none"))

@@ -37,10 +37,22 @@ pub struct ObjectDesc {
     /// triangles' winding is flipped so that they still face out).
     #[serde(default = "one", deserialize_with = "scale3")]
     pub scale: [f64; 3],
+    /// `"gltf"`: the file's materials (textures, alpha modes); `"plain"`: only their base colour
+    /// factors and vertex colours, opaque (what the materials cost shows against this).
+    #[serde(default)]
+    pub materials: MaterialUse,
     #[serde(default = "yes")]
     pub casts_shadows: bool,
     #[serde(default = "yes")]
     pub receives_shadows: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MaterialUse {
+    #[default]
+    Gltf,
+    Plain,
 }
 
 fn one() -> [f64; 3] {

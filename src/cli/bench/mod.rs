@@ -2,6 +2,7 @@
 //! CSV, JSON and a Markdown table. Later techniques add their sweeps here.
 
 mod compare;
+mod materials;
 mod shadows;
 mod sky;
 mod sky_light;
@@ -70,6 +71,10 @@ pub enum BenchWhat {
     /// error against the path-traced truth, the indirect AOV's error, the Pareto front and the
     /// radiosity residual by iteration.
     SkyLight(sky_light::BenchSkyLightArgs),
+    /// What textures and alpha masks cost: G-buffer and shadow-map depth pass times of a
+    /// generated textured scene with plain, textured and alpha-masked materials, and texture
+    /// memory.
+    Materials(materials::BenchMaterialsArgs),
 }
 
 #[derive(serde::Serialize)]
@@ -94,6 +99,7 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
         Some(BenchWhat::ShadowVolumes(a)) => return volumes::run(a),
         Some(BenchWhat::Shadows(a)) => return shadows::run(a),
         Some(BenchWhat::SkyLight(a)) => return sky_light::run(a),
+        Some(BenchWhat::Materials(a)) => return materials::run(a),
         None => {}
     }
     if let Some(runs) = &args.compare {

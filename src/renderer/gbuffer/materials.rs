@@ -8,7 +8,7 @@ use ash::vk;
 use crate::graph::{Access, GraphBuilder, PassBuilder, ResourceId};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::persistent::{Imports, PersistentBuffer};
-use crate::scene::material::sampling::MaterialTables;
+use crate::scene::material::sampling::{MaterialTables, SRGB_TABLE_LEN};
 use crate::scene::Scene;
 
 /// Storage buffers may not be empty: a table with nothing in it is 16 zero bytes.
@@ -60,7 +60,7 @@ impl MaterialIds {
         Some(MaterialIds {
             materials: MATERIALS.import(g, bytes(std::mem::size_of_val(materials.as_slice())), imports),
             levels: TEXTURE_LEVELS.import(g, bytes(std::mem::size_of_val(levels.as_slice())), imports),
-            texels: TEXELS.import(g, bytes(m.texture_bytes() as usize), imports),
+            texels: TEXELS.import(g, bytes(4 * SRGB_TABLE_LEN + m.texture_bytes() as usize), imports),
             texel_density: TEXEL_DENSITY.import(g, bytes(4 * scene.geometry.texel_density_log2.len()), imports),
         })
     }

@@ -24,13 +24,15 @@ const uint MATERIAL_MIN_LINEAR = 32u;
 const uint MATERIAL_ALPHA_TESTED = 256u;
 const float MIN_FOOTPRINT_COS = 1.0 / 4096.0;
 
-float srgb_to_linear(float c) {
-    return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
+// The texel table starts with the sRGB decode table: 256 floats' bits, one per code (a load is
+// far cheaper than pow() per channel, and these are the twin's numbers exactly).
+float srgb_to_linear(uint code) {
+    return uintBitsToFloat(texels[code]);
 }
 
 vec4 decode_texel(uint t) {
-    vec4 c = vec4(float(t & 255u), float((t >> 8) & 255u), float((t >> 16) & 255u), float(t >> 24)) / 255.0;
-    return vec4(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b), c.a);
+    return vec4(srgb_to_linear(t & 255u), srgb_to_linear((t >> 8) & 255u), srgb_to_linear((t >> 16) & 255u),
+                float(t >> 24) / 255.0);
 }
 
 int floor_clamped(float x) {
@@ -38,34 +40,37 @@ int floor_clamped(float x) {
     return int(clamp(floor(x), -1073741824.0, 1073741824.0));
 }
 
+// Integer division is scalar on a CPU rasteriser: the period is taken in float, exact for the
+// coordinates floor_clamped gives (|i| < 2^30 against sides <= 8192 rounds the same way for all
+// but coordinates no texture lookup produces).
 int wrap_texel(int i, int size, uint mode) {
     if (mode == 1u) return clamp(i, 0, size - 1);
     int period = mode == 2u ? 2 * size : size;
-    int t = i % period;
-    if (t < 0) t += period;
+    int t = i - period * int(floor(float(i) / float(period)));
+    t = clamp(t, 0, period - 1);
     if (mode == 2u && t >= size) t = 2 * size - 1 - t;
     return t;
 }
 
-// Fields are read one by one: a whole-struct copy out of a buffer is an instruction the
-// pipeline reflection does not take.
-vec4 fetch_texel(uint level, uint flags, int x, int y) {
-    uint width = texture_levels[level].width;
-    int xs = wrap_texel(x, int(width), flags & 3u);
-    int ys = wrap_texel(y, int(texture_levels[level].height), (flags >> 2) & 3u);
-    return decode_texel(texels[texture_levels[level].offset + uint(ys) * width + uint(xs)]);
-}
-
-// `level` indexes the level table.
+// `level` indexes the level table. Its fields are read once, one by one: a whole-struct copy
+// out of a buffer is an instruction the pipeline reflection does not take.
 vec4 sample_level(uint level, uint flags, vec2 uv, bool linear_filter) {
-    float u = uv.x * float(texture_levels[level].width), v = uv.y * float(texture_levels[level].height);
-    if (!linear_filter) return fetch_texel(level, flags, floor_clamped(u), floor_clamped(v));
+    uint offset = texture_levels[level].offset;
+    int width = int(texture_levels[level].width), height = int(texture_levels[level].height);
+    uint ws = flags & 3u, wt = (flags >> 2) & 3u;
+    float u = uv.x * float(width), v = uv.y * float(height);
+    if (!linear_filter) {
+        int x = wrap_texel(floor_clamped(u), width, ws), y = wrap_texel(floor_clamped(v), height, wt);
+        return decode_texel(texels[offset + uint(y * width + x)]);
+    }
     u -= 0.5;
     v -= 0.5;
     int x0 = floor_clamped(u), y0 = floor_clamped(v);
     float fx = u - floor(u), fy = v - floor(v);
-    vec4 a = fetch_texel(level, flags, x0, y0), b = fetch_texel(level, flags, x0 + 1, y0);
-    vec4 c = fetch_texel(level, flags, x0, y0 + 1), d = fetch_texel(level, flags, x0 + 1, y0 + 1);
+    int xa = wrap_texel(x0, width, ws), xb = wrap_texel(x0 + 1, width, ws);
+    uint ra = offset + uint(wrap_texel(y0, height, wt) * width), rb = offset + uint(wrap_texel(y0 + 1, height, wt) * width);
+    vec4 a = decode_texel(texels[ra + uint(xa)]), b = decode_texel(texels[ra + uint(xb)]);
+    vec4 c = decode_texel(texels[rb + uint(xa)]), d = decode_texel(texels[rb + uint(xb)]);
     vec4 top = a + (b - a) * fx;
     vec4 bottom = c + (d - c) * fx;
     return top + (bottom - top) * fy;

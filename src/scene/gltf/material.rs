@@ -196,15 +196,19 @@ fn uv_mapping(info: &Value) -> Result<UvMapping, String> {
 }
 
 /// Reads and decodes `images` (indices into the file's images), each once; returns them in
-/// that order. Errors name the image; the scene's texture budget is checked from the headers
-/// before any image is decoded.
+/// that order. An image that cannot be read or decoded (a missing file, a corrupt PNG) is
+/// `None`, and `warn` hears which and why: its materials fall back to their factor, as the
+/// rest of the model is fine. The texture budget is checked from the headers before any image
+/// is decoded, and exceeding it is an error.
 pub fn load_images(
     root: &Root,
     buffers: &[Vec<u8>],
     files: &dyn container::ExternalFiles,
     images: &[usize],
-) -> Result<Vec<Arc<Texture>>, GltfError> {
+    warn: &mut dyn FnMut(String),
+) -> Result<Vec<Option<Arc<Texture>>>, GltfError> {
     let mut sources = Vec::with_capacity(images.len());
+    let fallback = "; its materials use their base colour factor";
     for &i in images {
         let img = &root.images[i];
         let name = match (&img.uri, &img.name) {
@@ -219,27 +223,45 @@ pub fn load_images(
                 accessor::view_bytes(root, buffers, view.value(), &format!("images[{i}]")).map(<[u8]>::to_vec)
             }
             (None, None) => Err(GltfError::Invalid("has neither a uri nor a bufferView".into())),
-        }
-        .map_err(|e| GltfError::Invalid(format!("{name}: {e}")))?;
+        };
+        let bytes = match bytes {
+            Ok(b) => b,
+            Err(e) => {
+                warn(format!("{name}: {e}{fallback}"));
+                sources.push(None);
+                continue;
+            }
+        };
         let mime = img.mime_type.as_ref().map(|m| m.0.as_str());
-        let format = ImageFormat::sniff(&bytes).or_else(|| mime.and_then(ImageFormat::from_mime)).ok_or_else(|| {
-            GltfError::Unsupported(format!(
-                "{name}: is not a PNG, JPEG or WebP image (mimeType {})",
-                mime.unwrap_or("not given")
-            ))
-        })?;
-        sources.push((name, bytes, format));
+        let Some(format) = ImageFormat::sniff(&bytes).or_else(|| mime.and_then(ImageFormat::from_mime)) else {
+            let mime = mime.unwrap_or("not given");
+            warn(format!("{name}: is not a PNG, JPEG or WebP image (mimeType {mime}){fallback}"));
+            sources.push(None);
+            continue;
+        };
+        sources.push(Some((name, bytes, format)));
     }
-    let sizes: Vec<(u32, u32)> = sources
+    let sizes: Vec<Result<(u32, u32), String>> = sources
         .par_iter()
-        .map(|(name, bytes, format)| image::dimensions(bytes, *format).map_err(|e| format!("{name}: {e}")))
-        .collect::<Result<_, _>>()
-        .map_err(GltfError::Invalid)?;
-    let total: u64 = sizes.iter().map(|&(w, h)| image::texture_bytes(w, h)).sum();
+        .map(|s| match s {
+            Some((name, bytes, format)) => image::dimensions(bytes, *format).map_err(|e| format!("{name}: {e}")),
+            None => Ok((0, 0)),
+        })
+        .collect();
+    for (source, size) in sources.iter_mut().zip(&sizes) {
+        if let Err(e) = size {
+            warn(format!("{e}{fallback}"));
+            *source = None;
+        }
+    }
+    let sizes: Vec<(u32, u32)> = sizes.into_iter().map(|s| s.unwrap_or((0, 0))).collect();
+    let total: u64 = sizes.iter().filter(|s| s.0 > 0).map(|&(w, h)| image::texture_bytes(w, h)).sum();
     if total > MAX_TEXTURE_BYTES {
         let mut largest: BTreeMap<u64, &str> = BTreeMap::new();
-        for ((name, _, _), &(w, h)) in sources.iter().zip(&sizes) {
-            largest.insert(image::texture_bytes(w, h), name);
+        for (source, &(w, h)) in sources.iter().zip(&sizes) {
+            if let Some((name, _, _)) = source {
+                largest.insert(image::texture_bytes(w, h), name);
+            }
         }
         let top: Vec<&str> = largest.values().rev().take(3).copied().collect();
         return Err(GltfError::Invalid(format!(
@@ -249,10 +271,20 @@ pub fn load_images(
             top.join(", ")
         )));
     }
-    sources
+    let decoded: Vec<Option<Result<Texture, String>>> = sources
         .into_par_iter()
-        .map(|(name, bytes, format)| {
-            image::decode(&name, &bytes, format).map(Arc::new).map_err(|e| GltfError::Invalid(format!("{name}: {e}")))
+        .map(|s| {
+            s.map(|(name, bytes, format)| image::decode(&name, &bytes, format).map_err(|e| format!("{name}: {e}")))
         })
-        .collect()
+        .collect();
+    Ok(decoded
+        .into_iter()
+        .map(|d| match d? {
+            Ok(t) => Some(Arc::new(t)),
+            Err(e) => {
+                warn(format!("{e}{fallback}"));
+                None
+            }
+        })
+        .collect())
 }

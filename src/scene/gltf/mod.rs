@@ -205,7 +205,7 @@ pub fn load_gltf_bytes_with(
         let why = if *filter == NodeFilter::default() { "" } else { " (after the node selection)" };
         return Err(GltfError::Invalid(format!("the scene has no triangles{why}")));
     }
-    attach_materials(&root, &buffers, files, materials, &mut out)?;
+    attach_materials(&root, &buffers, files, materials, &mut out, warn)?;
     Ok(out)
 }
 
@@ -216,6 +216,7 @@ fn attach_materials(
     files: &dyn ExternalFiles,
     materials: Vec<FileMaterial>,
     out: &mut MeshData,
+    warn: &mut dyn FnMut(String),
 ) -> Result<(), GltfError> {
     let mut used = vec![false; materials.len()];
     for &m in &out.material {
@@ -226,12 +227,18 @@ fn attach_materials(
     let mut images: Vec<usize> = materials.iter().zip(&used).filter(|(_, &u)| u).filter_map(|(m, _)| m.image).collect();
     images.sort_unstable();
     images.dedup();
-    out.textures = material::load_images(root, buffers, files, &images)?;
+    let loaded = material::load_images(root, buffers, files, &images, warn)?;
+    // Where each image's texture lands among those that loaded.
+    let mut slot = Vec::with_capacity(loaded.len());
+    for texture in loaded {
+        slot.push(texture.as_ref().map(|_| out.textures.len()));
+        out.textures.extend(texture);
+    }
     out.materials = materials
         .into_iter()
         .map(|m| {
             let mut material = m.material;
-            material.texture = m.image.and_then(|i| images.binary_search(&i).ok());
+            material.texture = m.image.and_then(|i| images.binary_search(&i).ok()).and_then(|k| slot[k]);
             material
         })
         .collect();

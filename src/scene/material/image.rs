@@ -92,14 +92,12 @@ fn limits_for(w: u32, h: u32) -> ::image::Limits {
     limits
 }
 
-/// sRGB-encoded 8-bit value to linear (IEC 61966-2-1).
+/// sRGB-encoded 8-bit value to linear (IEC 61966-2-1), computed in f64 and rounded once; the
+/// shaders read these values from a table (`sampling::MaterialTables::texels`).
 pub fn srgb_to_linear(c: u8) -> f32 {
-    let c = c as f32 / 255.0;
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
+    let c = c as f64 / 255.0;
+    let l = if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) };
+    l as f32
 }
 
 /// Linear value in 0..1 to the nearest sRGB-encoded 8-bit value.

@@ -46,6 +46,9 @@ pub struct GpuLevel {
     pub pad: u32,
 }
 
+/// Entries of the sRGB decode table at the start of the texel table.
+pub const SRGB_TABLE_LEN: usize = 256;
+
 /// What the shaders bind: materials, levels, texels.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct MaterialTables {
@@ -69,9 +72,11 @@ impl MaterialTables {
         MaterialTables { materials, levels, texels: Self::texels(m) }
     }
 
-    /// Every texture's every level, in the order `headers` places them.
+    /// The sRGB decode table (`SRGB_TABLE_LEN` floats' bits), then every texture's every
+    /// level in the order `headers` places them.
     pub fn texels(m: &Materials) -> Vec<u32> {
-        let mut texels = Vec::with_capacity((m.texture_bytes() / 4) as usize);
+        let mut texels = Vec::with_capacity(SRGB_TABLE_LEN + (m.texture_bytes() / 4) as usize);
+        texels.extend((0..=255u8).map(|c| srgb_to_linear(c).to_bits()));
         for l in m.textures.iter().flat_map(|t| &t.levels) {
             texels.extend_from_slice(&l.texels);
         }
@@ -82,7 +87,7 @@ impl MaterialTables {
     pub fn headers(m: &Materials) -> (Vec<GpuMaterial>, Vec<GpuLevel>) {
         let mut t = MaterialTables::default();
         let mut first_level = Vec::with_capacity(m.textures.len());
-        let mut offset = 0u32;
+        let mut offset = SRGB_TABLE_LEN as u32;
         for tex in &m.textures {
             first_level.push(t.levels.len() as u32);
             for l in &tex.levels {
@@ -157,7 +162,7 @@ impl MaterialTables {
         let texel = |x: i32, y: i32| -> Vec4 {
             let x = wrap(x, l.width as i32, ws);
             let y = wrap(y, l.height as i32, wt);
-            decode(self.texels[(l.offset + y as u32 * l.width + x as u32) as usize])
+            decode(&self.texels, self.texels[(l.offset + y as u32 * l.width + x as u32) as usize])
         };
         let (u, v) = (uv.x * l.width as f32, uv.y * l.height as f32);
         if !linear {
@@ -220,9 +225,12 @@ fn wrap(i: i32, size: i32, mode: u32) -> i32 {
     }
 }
 
-fn decode(texel: u32) -> Vec4 {
+/// Texel to linear RGBA through the decode table at the start of the texel table, as the
+/// shaders read it.
+fn decode(table: &[u32], texel: u32) -> Vec4 {
     let [r, g, b, a] = texel.to_le_bytes();
-    Vec4::new(srgb_to_linear(r), srgb_to_linear(g), srgb_to_linear(b), a as f32 / 255.0)
+    let l = |c: u8| f32::from_bits(table[c as usize]);
+    Vec4::new(l(r), l(g), l(b), a as f32 / 255.0)
 }
 
 /// The level of detail at a surface point: log2 of the texels under one pixel's footprint.
@@ -296,7 +304,8 @@ mod tests {
     #[test]
     fn repeat_and_mirror_wrap_as_vulkan_does() {
         assert_eq!((wrap(-1, 4, 0), wrap(4, 4, 0), wrap(-1, 4, 1), wrap(4, 4, 2), wrap(-1, 4, 2)), (3, 0, 0, 3, 0));
-        assert_eq!(wrap(9, 4, 2), 2);
+        // Mirrored: 0 1 2 3 3 2 1 0 0 1 ...
+        assert_eq!(wrap(9, 4, 2), 1);
     }
 
     #[test]
