@@ -147,3 +147,91 @@ fn gpu_and_cpu_sample_the_same_mip_levels_of_a_minified_texture() {
     drop(device);
     common::assert_no_validation_messages(&instance);
 }
+
+/// The textured box's document with its first texture info and texture replaced.
+fn with_texture_info(info: serde_json::Value, texture: serde_json::Value) -> serde_json::Value {
+    let mut doc = gltf_assets::textured_box([0.0; 3], 1.0);
+    doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = info;
+    doc["textures"][0] = texture;
+    doc
+}
+
+/// Loads `doc` from memory, returning the mesh (or the error) and the warnings.
+fn load_with_warnings(doc: &serde_json::Value) -> (Result<daylit::scene::geometry::MeshData, String>, Vec<String>) {
+    let mut warnings = Vec::new();
+    let files = daylit::scene::gltf::container::NoFiles;
+    let mesh = daylit::scene::gltf::load_gltf_bytes(doc.to_string().as_bytes(), &files, &mut |w| warnings.push(w));
+    (mesh.map_err(|e| e.to_string()), warnings)
+}
+
+#[test]
+fn texture_coordinates_take_their_set_and_the_texture_transform() {
+    let plain = gltf_assets::load("uv-plain", "box.gltf", &gltf_assets::textured_box([0.0; 3], 1.0));
+    // Offset, scale and a quarter turn: u' = cos·sx·u + sin·sy·v + ox, v' = -sin·sx·u + cos·sy·v + oy.
+    let transform =
+        serde_json::json!({ "offset": [0.5, 0.25], "scale": [2.0, 3.0], "rotation": std::f64::consts::FRAC_PI_2 });
+    let info = serde_json::json!({ "index": 0, "extensions": { "KHR_texture_transform": transform } });
+    let doc = with_texture_info(info, serde_json::json!({ "source": 0, "sampler": 0 }));
+    let (moved, warnings) = load_with_warnings(&doc);
+    let moved = moved.unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    for (a, b) in plain.uvs.iter().zip(&moved.uvs) {
+        let expected = glam::Vec2::new(3.0 * a.y + 0.5, -2.0 * a.x + 0.25);
+        assert!((*b - expected).length() < 1e-5, "{a} -> {b}, expected {expected}");
+    }
+    // A texCoord set the primitive does not have is named.
+    let doc = with_texture_info(serde_json::json!({ "index": 0, "texCoord": 1 }), serde_json::json!({ "source": 0 }));
+    let e = load_with_warnings(&doc).0.unwrap_err();
+    assert!(e.contains("TEXCOORD_1") && e.contains("meshes[0].primitives[0]"), "{e}");
+}
+
+#[test]
+fn webp_images_load_through_ext_texture_webp() {
+    let image = image::RgbaImage::from_fn(4, 2, |x, y| image::Rgba([40 * x as u8, 100 * y as u8, 200, 255]));
+    let mut webp = std::io::Cursor::new(Vec::new());
+    image.write_to(&mut webp, image::ImageFormat::WebP).unwrap();
+    let mut doc = gltf_assets::textured_box([0.0; 3], 1.0);
+    doc["images"][0] = serde_json::json!({ "uri": gltf_assets::data_uri("image/webp", webp.get_ref()) });
+    // Only the extension names the image, as a WebP-only file does.
+    doc["textures"][0] = serde_json::json!({ "sampler": 0, "extensions": { "EXT_texture_webp": { "source": 0 } } });
+    doc["extensionsUsed"] = serde_json::json!(["EXT_texture_webp"]);
+    doc["extensionsRequired"] = serde_json::json!(["EXT_texture_webp"]);
+    let (mesh, warnings) = load_with_warnings(&doc);
+    let mesh = mesh.unwrap_or_else(|e| panic!("{e}"));
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let level = &mesh.textures[0].levels[0];
+    assert_eq!((level.width, level.height), (4, 2));
+    assert_eq!(level.texels[5].to_le_bytes(), [40, 100, 200, 255], "lossless WebP keeps texel (1, 1)");
+}
+
+#[test]
+fn bad_materials_are_refused_and_unreadable_images_fall_back_with_a_warning() {
+    let mut doc = gltf_assets::textured_box([0.0; 3], 1.0);
+    doc["materials"][0]["alphaMode"] = serde_json::json!("CUTOUT");
+    let e = load_with_warnings(&doc).0.unwrap_err();
+    assert!(e.contains("materials[0].alphaMode 'CUTOUT'"), "{e}");
+    let mut doc = gltf_assets::textured_box([0.0; 3], 1.0);
+    doc["samplers"][0] = serde_json::json!({ "wrapS": 1234 });
+    let e = load_with_warnings(&doc).0.unwrap_err();
+    assert!(e.contains("samplers[0]") && e.contains("wrapS 1234"), "{e}");
+    let doc = with_texture_info(serde_json::json!({ "index": 0 }), serde_json::json!({ "source": 7 }));
+    let e = load_with_warnings(&doc).0.unwrap_err();
+    assert!(e.contains("textures[0].source 7 does not exist"), "{e}");
+    // An image the loader cannot read leaves the model drawn with its factor, and says which.
+    let mut doc = gltf_assets::textured_box([0.0; 3], 1.0);
+    doc["images"][0] = serde_json::json!({ "uri": "bark.png" });
+    let (mesh, warnings) = load_with_warnings(&doc);
+    let mesh = mesh.unwrap();
+    assert!(mesh.textures.is_empty() && mesh.materials[0].texture.is_none());
+    assert!(
+        warnings.len() == 1 && warnings[0].contains("images[0] ('bark.png')") && warnings[0].contains("factor"),
+        "{warnings:?}"
+    );
+    // So does one over the size limit (named with its size), before any texel is decoded.
+    let wide = gltf_assets::png(9000, 1, |_, _| [255; 4]);
+    let mut doc = gltf_assets::textured_box([0.0; 3], 1.0);
+    doc["images"][0] = serde_json::json!({ "uri": gltf_assets::data_uri("image/png", &wide) });
+    let (mesh, warnings) = load_with_warnings(&doc);
+    assert!(mesh.unwrap().textures.is_empty());
+    assert!(warnings.iter().any(|w| w.contains("9000x1") && w.contains("8192")), "{warnings:?}");
+}
