@@ -125,7 +125,7 @@ impl SceneRays {
                         uv: v.map(|v| Vec2::from(v.uv)),
                         alpha: v.map(|v| v.alpha),
                         material: v[0].material,
-                        density_log2: g.texel_density_log2[i],
+                        density_log2: g.uv_density_log2[i],
                     })
                 })
                 .collect()
@@ -258,12 +258,12 @@ impl SceneRays {
         // The texture at the G-buffer's level of detail: the distance and slope from the
         // point, the scene's face normal (as gbuffer.frag reads them).
         let material = vert(0).material;
-        let texel = if self.materials.base_texels(material) > 0.0 {
+        let texel = if self.materials.textured(material) {
             let uv = Vec2::from(vert(0).uv) * w + Vec2::from(vert(1).uv) * u + Vec2::from(vert(2).uv) * v;
             let to_point = position - origin;
             let distance = to_point.length();
             let lod =
-                footprint.lod(g.texel_density_log2[tri], distance, to_point / distance.max(1e-30), geometric_normal);
+                footprint.lod(g.uv_density_log2[tri], distance, to_point / distance.max(1e-30), geometric_normal);
             self.materials.sample(material, uv, lod).truncate()
         } else {
             Vec3::ONE

@@ -55,9 +55,9 @@ pub struct SceneGeometry {
     pub triangle_object: Vec<u32>,
     /// The materials vertices name, and their textures.
     pub materials: Materials,
-    /// Per triangle: log2 of its texels per metre (`sampling::texel_density_log2`), what the
-    /// level of detail of its texture starts from; 0 for an untextured one.
-    pub texel_density_log2: Vec<f32>,
+    /// Per triangle: log2 of its texture-coordinate units per metre
+    /// (`sampling::uv_density_log2`), what the level of detail of its textures starts from.
+    pub uv_density_log2: Vec<f32>,
 }
 
 /// The unit normal of triangle (a, b, c) by its winding, computed in f64 so that long thin
@@ -164,17 +164,8 @@ impl SceneGeometry {
             let n = face_normal(a, b, c).unwrap_or(Vec3::Y);
             self.face_normals.push(n.extend(receives).to_array());
             self.triangle_object.push(object);
-            let first = &self.vertices[tri[0] as usize];
-            let texels = match self.materials.materials[first.material as usize].texture {
-                Some(t) => {
-                    self.materials.textures[t].levels[0].width as f32
-                        * self.materials.textures[t].levels[0].height as f32
-                }
-                None => 0.0,
-            };
             let uv = [tri[0], tri[1], tri[2]].map(|i| Vec2::from(self.vertices[i as usize].uv));
-            let density = if texels > 0.0 { sampling::texel_density_log2([a, b, c], uv, texels) } else { 0.0 };
-            self.texel_density_log2.push(density);
+            self.uv_density_log2.push(sampling::uv_density_log2([a, b, c], uv));
         }
         self.objects.push(ObjectRange {
             name: name.to_string(),

@@ -124,9 +124,11 @@ fn gpu_and_cpu_sample_the_same_mip_levels_of_a_minified_texture() {
     let scene = noisy_floor();
     let lods: Vec<f32> = {
         let g = &scene.geometry;
-        g.texel_density_log2.clone()
+        g.uv_density_log2.clone()
     };
-    assert!(lods.iter().all(|d| (d - 6.0).abs() < 1e-4), "512 texels over 8 m: 2^6 a metre, got {lods:?}");
+    // 4 texture repeats over 8 m: half a texture coordinate a metre (with 128 texels a side,
+    // 2^6 texels a metre).
+    assert!(lods.iter().all(|d| (d + 1.0).abs() < 1e-4), "got {lods:?}");
     let aovs = [Aov::Albedo];
     let cpu = CpuRenderer::new(&scene).render(&scene, &aovs, &mut Profiler::default());
     let (instance, device) = common::gpu();

@@ -27,7 +27,7 @@ layout(location = 3) out vec4 out_geometric_normal;
 #ifdef MATERIALS
 #define MATERIAL_BINDING 2
 #include "material.glsl"
-// Per triangle: log2 of its texels per metre (SceneGeometry::texel_density_log2).
+// Per triangle: log2 of its texture-coordinate units per metre (SceneGeometry::uv_density_log2).
 layout(binding = 5, std430) readonly buffer TexelDensity { float texel_density[]; };
 #endif
 

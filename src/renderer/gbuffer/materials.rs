@@ -35,7 +35,7 @@ pub const TEXELS: PersistentBuffer = PersistentBuffer {
 pub const TEXEL_DENSITY: PersistentBuffer = PersistentBuffer {
     name: "texel-density",
     usage: vk::BufferUsageFlags::STORAGE_BUFFER,
-    contents: |s| at_least_16(bytemuck::cast_slice(&s.geometry.texel_density_log2).to_vec()),
+    contents: |s| at_least_16(bytemuck::cast_slice(&s.geometry.uv_density_log2).to_vec()),
 };
 
 /// The material tables in this frame's graph, bound at `MATERIAL_BINDING` and the two after
@@ -61,7 +61,7 @@ impl MaterialIds {
             materials: MATERIALS.import(g, bytes(std::mem::size_of_val(materials.as_slice())), imports),
             levels: TEXTURE_LEVELS.import(g, bytes(std::mem::size_of_val(levels.as_slice())), imports),
             texels: TEXELS.import(g, bytes(4 * SRGB_TABLE_LEN + m.texture_bytes() as usize), imports),
-            texel_density: TEXEL_DENSITY.import(g, bytes(4 * scene.geometry.texel_density_log2.len()), imports),
+            texel_density: TEXEL_DENSITY.import(g, bytes(4 * scene.geometry.uv_density_log2.len()), imports),
         })
     }
 

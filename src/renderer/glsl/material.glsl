@@ -3,10 +3,15 @@
 // the materials, levels and texels take that binding and the two after it.
 
 struct Material {
-    uint first_level;   // in the level table
+    uint first_level;   // the base colour texture's level 0 in the level table
     uint level_count;   // 0: no texture
     uint flags;         // wrap S 0-1, wrap T 2-3, mag linear 4, min linear 5, mip 6-7, alpha tested 8
     float alpha_cutoff;
+    vec4 emissive;      // rgb: emitted radiance before the emissive texture
+    uint emissive_first_level;
+    uint emissive_level_count;
+    uint pad0;
+    uint pad1;
 };
 struct TextureLevel {
     uint offset;        // first texel in the texel table
@@ -76,11 +81,11 @@ vec4 sample_level(uint level, uint flags, vec2 uv, bool linear_filter) {
     return top + (bottom - top) * fy;
 }
 
-// The material's texture at uv (linear RGB, alpha), white where it has none.
-vec4 sample_material(uint material, vec2 uv, float lod) {
-    uint count = material_table[material].level_count;
+// A texture at uv (linear RGB, alpha), white where there is none (count 0). uv_lod is the level
+// of detail in texture-coordinate units (footprint_lod); the texture adds its own size.
+vec4 sample_texture(uint first, uint count, uint flags, vec2 uv, float uv_lod) {
     if (count == 0u) return vec4(1.0);
-    uint first = material_table[material].first_level, flags = material_table[material].flags;
+    float lod = uv_lod + 0.5 * log2(float(texture_levels[first].width) * float(texture_levels[first].height));
     uint mip = (flags >> 6) & 3u;
     if (!(lod > 0.0) || mip == 0u) {
         bool linear_filter = lod > 0.0 ? (flags & MATERIAL_MIN_LINEAR) != 0u : (flags & MATERIAL_MAG_LINEAR) != 0u;
@@ -98,12 +103,27 @@ vec4 sample_material(uint material, vec2 uv, float lod) {
     return a + (b - a) * f;
 }
 
+// The material's base colour texture at uv.
+vec4 sample_material(uint material, vec2 uv, float uv_lod) {
+    return sample_texture(material_table[material].first_level, material_table[material].level_count,
+                          material_table[material].flags, uv, uv_lod);
+}
+
+// The material's emitted radiance at uv: its factor times its emissive texture.
+vec3 material_emission(uint material, vec2 uv, float uv_lod) {
+    vec3 factor = material_table[material].emissive.rgb;
+    if (!any(greaterThan(factor, vec3(0.0)))) return vec3(0.0);
+    return factor * sample_texture(material_table[material].emissive_first_level,
+                                   material_table[material].emissive_level_count, material_table[material].flags,
+                                   uv, uv_lod).rgb;
+}
+
 // Whether the surface is there at this alpha (always, unless the material tests alpha).
 bool material_covers(uint material, float alpha) {
     return (material_table[material].flags & MATERIAL_ALPHA_TESTED) == 0u || alpha >= material_table[material].alpha_cutoff;
 }
 
-// log2 of the texels under one pixel's footprint (sampling.rs `footprint_lod`).
+// log2 of the texture coordinates under one pixel's footprint (sampling.rs `footprint_lod`).
 float footprint_lod(float density_log2, float distance, float pixel_angle, float cos_view) {
     float stretch = max(abs(cos_view), MIN_FOOTPRINT_COS);
     return density_log2 + log2(distance * pixel_angle) - 0.5 * log2(stretch);

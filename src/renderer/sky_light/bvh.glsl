@@ -49,7 +49,7 @@ layout(binding = BVH_ALPHA_BINDING + 1, std430) readonly buffer BvhAlphaTriangle
 #define MATERIAL_BINDING (BVH_ALPHA_BINDING + 2)
 #include "material.glsl"
 
-// Whether leaf triangle `tri` is there where the ray meets it (level 0: a ray has no width).
+// Whether leaf triangle `tri` is there where the ray meets it.
 bool bvh_covers(uint tri, vec3 origin, vec3 dir) {
     uint a = alpha_index[tri];
     if (a == 0xFFFFFFFFu) return true;
@@ -58,7 +58,8 @@ bool bvh_covers(uint tri, vec3 origin, vec3 dir) {
     vec2 uv = alpha_triangles[a].uv0 * w + alpha_triangles[a].uv1 * b.x + alpha_triangles[a].uv2 * b.y;
     float alpha = alpha_triangles[a].alpha0 * w + alpha_triangles[a].alpha1 * b.x + alpha_triangles[a].alpha2 * b.y;
     uint m = alpha_triangles[a].material;
-    return material_covers(m, alpha * sample_material(m, uv, -1.0).a);
+    // A ray has no width: far below any level, magnified.
+    return material_covers(m, alpha * sample_material(m, uv, -1e30).a);
 }
 #else
 bool bvh_covers(uint tri, vec3 origin, vec3 dir) {

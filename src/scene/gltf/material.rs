@@ -17,6 +17,10 @@ use crate::scene::material::image::{self, ImageFormat, MAX_TEXTURE_BYTES};
 use crate::scene::material::{AlphaMode, Material, MipFilter, Sampler, Texture, Wrap};
 
 pub const WEBP: &str = "EXT_texture_webp";
+pub const EMISSIVE_STRENGTH: &str = "KHR_materials_emissive_strength";
+/// glTF's emissive values are taken as cd/m² (times `emissiveStrength`); the renderer's
+/// radiance unit is kcd/m².
+const EMISSIVE_UNIT: f64 = 1e-3;
 pub const TEXTURE_TRANSFORM: &str = "KHR_texture_transform";
 
 /// How a primitive's texture coordinates reach its base colour texture.
@@ -43,6 +47,8 @@ pub struct FileMaterial {
     pub uv: Option<UvMapping>,
     /// The base colour factor (linear RGBA).
     pub factor: [f32; 4],
+    /// The emissive texture's image.
+    pub emissive_image: Option<usize>,
 }
 
 fn number(v: &Value, key: &str) -> Option<f64> {
@@ -100,36 +106,11 @@ pub fn parse(json: &Value, root: &Root, warn: &mut dyn FnMut(String)) -> Result<
             }
             other => return Err(GltfError::Invalid(format!("{at}.alphaMode '{other}' is not OPAQUE, MASK or BLEND"))),
         };
-        let mut material = Material { name: name.clone(), texture: None, sampler: Sampler::default(), alpha };
+        let mut material = Material { name: name.clone(), alpha, ..Material::plain() };
         let (mut image, mut uv) = (None, None);
         if let Some(info) = pbr.get("baseColorTexture") {
-            let texture_index = info.get("index").and_then(Value::as_u64).map(|t| t as usize);
-            let texture = texture_index.and_then(|t| textures.get(t)).ok_or_else(|| {
-                GltfError::Invalid(format!(
-                    "{at}.baseColorTexture.index {texture_index:?} does not name one of the file's {} textures",
-                    textures.len()
-                ))
-            })?;
-            let t = texture_index.unwrap_or(0);
-            let webp = texture.pointer(&format!("/extensions/{WEBP}/source")).and_then(Value::as_u64);
-            let core = texture.get("source").and_then(Value::as_u64);
-            match webp.or(core) {
-                Some(source) if (source as usize) < root.images.len() => image = Some(source as usize),
-                Some(source) => {
-                    return Err(GltfError::Invalid(format!(
-                        "textures[{t}].source {source} does not exist (the file has {} images)",
-                        root.images.len()
-                    )))
-                }
-                None => {
-                    let only = texture.get("extensions").and_then(Value::as_object).map(|e| e.keys().cloned());
-                    let only: Vec<String> = only.into_iter().flatten().collect();
-                    warn(format!(
-                        "textures[{t}] (of {name}) has no image daylit reads{}; the material uses its factor",
-                        if only.is_empty() { String::new() } else { format!(" (only {})", only.join(", ")) }
-                    ));
-                }
-            }
+            let (t, texture, source) = texture_source(info, textures, root, &format!("{at}.baseColorTexture"), &name, warn)?;
+            image = source;
             if let Some(s) = texture.get("sampler").and_then(Value::as_u64) {
                 let sampler = samplers.get(s as usize).ok_or_else(|| {
                     GltfError::Invalid(format!(
@@ -140,11 +121,87 @@ pub fn parse(json: &Value, root: &Root, warn: &mut dyn FnMut(String)) -> Result<
                 material.sampler =
                     parse_sampler(sampler).map_err(|e| GltfError::Invalid(format!("samplers[{s}]: {e}")))?;
             }
+            let _ = t;
             uv = Some(uv_mapping(info).map_err(|e| GltfError::Invalid(format!("{at}.baseColorTexture: {e}")))?);
         }
-        out.push(FileMaterial { material, image, uv, factor });
+        let emissive = emissive_factor(m).map_err(|e| GltfError::Invalid(format!("{at}.{e}")))?;
+        material.emissive = emissive;
+        let mut emissive_image = None;
+        if let (Some(info), true) = (m.get("emissiveTexture"), emissive.iter().any(|c| *c > 0.0)) {
+            let (_, _, source) = texture_source(info, textures, root, &format!("{at}.emissiveTexture"), &name, warn)?;
+            let mapping = uv_mapping(info).map_err(|e| GltfError::Invalid(format!("{at}.emissiveTexture: {e}")))?;
+            // Vertices carry one texture coordinate: the emissive texture needs the base colour's.
+            match uv {
+                Some(base) if image.is_some() && base != mapping => warn(format!(
+                    "{name}: emissiveTexture reads other texture coordinates than baseColorTexture; its emissiveFactor is used alone"
+                )),
+                _ => {
+                    emissive_image = source;
+                    if image.is_none() {
+                        uv = Some(mapping);
+                    }
+                }
+            }
+        }
+        out.push(FileMaterial { material, image, uv, factor, emissive_image });
     }
     Ok(out)
+}
+
+/// The image a textureInfo's texture reads (`EXT_texture_webp`'s where given), or `None` with
+/// a warning where it has none daylit reads; with the texture's index and JSON.
+fn texture_source<'a>(
+    info: &Value,
+    textures: &'a [Value],
+    root: &Root,
+    at: &str,
+    name: &str,
+    warn: &mut dyn FnMut(String),
+) -> Result<(usize, &'a Value, Option<usize>), GltfError> {
+    let texture_index = info.get("index").and_then(Value::as_u64).map(|t| t as usize);
+    let texture = texture_index.and_then(|t| textures.get(t)).ok_or_else(|| {
+        GltfError::Invalid(format!(
+            "{at}.index {texture_index:?} does not name one of the file's {} textures",
+            textures.len()
+        ))
+    })?;
+    let t = texture_index.unwrap_or(0);
+    let webp = texture.pointer(&format!("/extensions/{WEBP}/source")).and_then(Value::as_u64);
+    let core = texture.get("source").and_then(Value::as_u64);
+    match webp.or(core) {
+        Some(source) if (source as usize) < root.images.len() => Ok((t, texture, Some(source as usize))),
+        Some(source) => Err(GltfError::Invalid(format!(
+            "textures[{t}].source {source} does not exist (the file has {} images)",
+            root.images.len()
+        ))),
+        None => {
+            let only = texture.get("extensions").and_then(Value::as_object).map(|e| e.keys().cloned());
+            let only: Vec<String> = only.into_iter().flatten().collect();
+            warn(format!(
+                "textures[{t}] (of {name}) has no image daylit reads{}; the material uses its factor",
+                if only.is_empty() { String::new() } else { format!(" (only {})", only.join(", ")) }
+            ));
+            Ok((t, texture, None))
+        }
+    }
+}
+
+/// `emissiveFactor` times `KHR_materials_emissive_strength`, in the renderer's unit.
+fn emissive_factor(m: &Value) -> Result<[f32; 3], String> {
+    let factor = match m.get("emissiveFactor").and_then(Value::as_array) {
+        None => return Ok([0.0; 3]),
+        Some(f) if f.len() == 3 => [0, 1, 2].map(|i| f[i].as_f64().unwrap_or(f64::NAN)),
+        Some(f) => return Err(format!("emissiveFactor has {} numbers, not 3", f.len())),
+    };
+    if !factor.iter().all(|c| (0.0..=1.0).contains(c)) {
+        return Err(format!("emissiveFactor {factor:?} is not three numbers in 0..1"));
+    }
+    let strength = m.pointer(&format!("/extensions/{EMISSIVE_STRENGTH}/emissiveStrength")).and_then(Value::as_f64);
+    let strength = strength.unwrap_or(1.0);
+    if !(strength >= 0.0 && strength.is_finite()) {
+        return Err(format!("extensions.{EMISSIVE_STRENGTH}.emissiveStrength {strength} is not a number >= 0"));
+    }
+    Ok(factor.map(|c| (c * strength * EMISSIVE_UNIT) as f32))
 }
 
 fn parse_sampler(s: &Value) -> Result<Sampler, String> {

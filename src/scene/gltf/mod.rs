@@ -68,7 +68,7 @@ const MAX_NODE_VISITS: usize = 1 << 20;
 /// Extensions that change how geometry is stored; a file that requires one cannot be read
 /// correctly without it.
 const SUPPORTED_REQUIRED: &[&str] = &[
-    "KHR_materials_emissive_strength",
+    material::EMISSIVE_STRENGTH,
     material::TEXTURE_TRANSFORM,
     material::WEBP,
     "KHR_mesh_quantization",
@@ -224,7 +224,12 @@ fn attach_materials(
             *u = true;
         }
     }
-    let mut images: Vec<usize> = materials.iter().zip(&used).filter(|(_, &u)| u).filter_map(|(m, _)| m.image).collect();
+    let mut images: Vec<usize> = materials
+        .iter()
+        .zip(&used)
+        .filter(|(_, &u)| u)
+        .flat_map(|(m, _)| m.image.into_iter().chain(m.emissive_image))
+        .collect();
     images.sort_unstable();
     images.dedup();
     let loaded = material::load_images(root, buffers, files, &images, warn)?;
@@ -238,7 +243,9 @@ fn attach_materials(
         .into_iter()
         .map(|m| {
             let mut material = m.material;
-            material.texture = m.image.and_then(|i| images.binary_search(&i).ok()).and_then(|k| slot[k]);
+            let texture = |image: Option<usize>| image.and_then(|i| images.binary_search(&i).ok()).and_then(|k| slot[k]);
+            material.texture = texture(m.image);
+            material.emissive_texture = texture(m.emissive_image);
             material
         })
         .collect();
@@ -400,7 +407,7 @@ fn add_mesh(
                 })?,
             )),
         };
-        let uvs: Option<Vec<Vec2>> = match material.and_then(|(_, m)| m.uv.map(|uv| (uv, m.image.is_some()))) {
+        let uvs: Option<Vec<Vec2>> = match material.and_then(|(_, m)| m.uv.map(|uv| (uv, m.image.is_some() || m.emissive_image.is_some()))) {
             Some((mapping, true)) => {
                 let set = mapping.set;
                 let i = attribute(Semantic::TexCoords(set)).ok_or_else(|| {

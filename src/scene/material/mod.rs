@@ -102,21 +102,36 @@ impl Texture {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Material {
     pub name: String,
-    /// Index into the owning list's textures.
+    /// The base colour texture: an index into the owning list's textures.
     pub texture: Option<usize>,
     pub sampler: Sampler,
     pub alpha: AlphaMode,
+    /// Emitted radiance (linear RGB, the renderer's kcd/m²) before the emissive texture.
+    pub emissive: [f32; 3],
+    /// The emissive texture (same coordinates and sampler as the base colour's).
+    pub emissive_texture: Option<usize>,
 }
 
 impl Material {
     /// No texture, opaque: what generated meshes and untextured files use.
     pub fn plain() -> Self {
-        Material { name: "plain".into(), texture: None, sampler: Sampler::default(), alpha: AlphaMode::Opaque }
+        Material {
+            name: "plain".into(),
+            texture: None,
+            sampler: Sampler::default(),
+            alpha: AlphaMode::Opaque,
+            emissive: [0.0; 3],
+            emissive_texture: None,
+        }
     }
 
     /// Whether drawing it needs its texture or an alpha test (a plain material needs neither).
     pub fn is_sampled(&self) -> bool {
-        self.texture.is_some() || self.alpha != AlphaMode::Opaque
+        self.texture.is_some() || self.alpha != AlphaMode::Opaque || self.emits()
+    }
+
+    pub fn emits(&self) -> bool {
+        self.emissive.iter().any(|c| *c > 0.0)
     }
 }
 
@@ -151,6 +166,7 @@ impl Materials {
         for m in materials {
             let mut m = m.clone();
             m.texture = m.texture.and_then(|t| remap.get(t).copied());
+            m.emissive_texture = m.emissive_texture.and_then(|t| remap.get(t).copied());
             self.materials.push(m);
         }
         first
@@ -160,6 +176,11 @@ impl Materials {
     /// passes switch to their textured pipelines only then.
     pub fn any_sampled(&self) -> bool {
         self.materials.iter().any(Material::is_sampled)
+    }
+
+    /// Whether any material emits light (the frame then adds an emission pass).
+    pub fn any_emissive(&self) -> bool {
+        self.materials.iter().any(Material::emits)
     }
 
     /// Whether any material cuts holes by alpha.

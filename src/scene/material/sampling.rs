@@ -24,15 +24,29 @@ pub mod flag {
     pub const ALPHA_TESTED: u32 = 1 << 8;
 }
 
-/// One material as the shaders read it (`Material` in material.glsl).
+/// One material as the shaders read it (`Material` in material.glsl, 48 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
 pub struct GpuMaterial {
-    /// The texture's level 0 in the level table; `level_count` 0: no texture.
+    /// The base colour texture's level 0 in the level table; `level_count` 0: no texture.
     pub first_level: u32,
     pub level_count: u32,
     pub flags: u32,
     pub alpha_cutoff: f32,
+    /// Emitted radiance (rgb, the renderer's unit), before the emissive texture; w unused.
+    pub emissive: [f32; 4],
+    /// The emissive texture's level 0 and levels (0: none).
+    pub emissive_first_level: u32,
+    pub emissive_level_count: u32,
+    pub pad: [u32; 2],
+}
+
+/// A texture as one lookup reads it: its levels in the level table and the sampler's flags.
+#[derive(Debug, Clone, Copy)]
+struct TextureRef {
+    first_level: u32,
+    level_count: u32,
+    flags: u32,
 }
 
 /// One mip level (`TextureLevel` in material.glsl).
@@ -113,50 +127,79 @@ impl MaterialTables {
             if cutoff.is_some() {
                 flags |= flag::ALPHA_TESTED;
             }
-            let (first, count) = match mat.texture {
+            let levels = |texture: Option<usize>| match texture {
                 Some(i) => (first_level[i], m.textures[i].levels.len() as u32),
                 None => (0, 0),
             };
+            let ((first, count), (emissive_first, emissive_count)) = (levels(mat.texture), levels(mat.emissive_texture));
             t.materials.push(GpuMaterial {
                 first_level: first,
                 level_count: count,
                 flags,
                 alpha_cutoff: cutoff.unwrap_or(0.0),
+                emissive: Vec3::from(mat.emissive).extend(0.0).to_array(),
+                emissive_first_level: emissive_first,
+                emissive_level_count: emissive_count,
+                pad: [0; 2],
             });
         }
         (t.materials, t.levels)
     }
 
-    /// The material's texture at `uv` (linear RGB, alpha), or white where it has none.
-    pub fn sample(&self, material: u32, uv: Vec2, lod: f32) -> Vec4 {
+    /// The material's base colour texture at `uv` (linear RGB, alpha), or white where it has
+    /// none. `uv_lod` is the level of detail in texture-coordinate units
+    /// (`footprint_lod` of `SceneGeometry::uv_density_log2`): each texture adds its size.
+    pub fn sample(&self, material: u32, uv: Vec2, uv_lod: f32) -> Vec4 {
         let Some(m) = self.materials.get(material as usize) else { return Vec4::ONE };
-        if m.level_count == 0 {
+        self.sample_texture(TextureRef { first_level: m.first_level, level_count: m.level_count, flags: m.flags }, uv, uv_lod)
+    }
+
+    /// The material's emitted radiance at `uv`: its factor times its emissive texture.
+    pub fn emission(&self, material: u32, uv: Vec2, uv_lod: f32) -> Vec3 {
+        let Some(m) = self.materials.get(material as usize) else { return Vec3::ZERO };
+        let factor = Vec4::from(m.emissive).truncate();
+        if factor == Vec3::ZERO {
+            return Vec3::ZERO;
+        }
+        let t = TextureRef { first_level: m.emissive_first_level, level_count: m.emissive_level_count, flags: m.flags };
+        factor * self.sample_texture(t, uv, uv_lod).truncate()
+    }
+
+    /// Whether any material emits.
+    pub fn any_emissive(&self) -> bool {
+        self.materials.iter().any(|m| m.emissive[..3].iter().any(|c| *c > 0.0))
+    }
+
+    fn sample_texture(&self, t: TextureRef, uv: Vec2, uv_lod: f32) -> Vec4 {
+        if t.level_count == 0 {
             return Vec4::ONE;
         }
-        let mip = (m.flags >> flag::MIP_SHIFT) & 3;
+        let base = self.levels[t.first_level as usize];
+        let lod = uv_lod + 0.5 * (base.width as f32 * base.height as f32).log2();
+        let mip = (t.flags >> flag::MIP_SHIFT) & 3;
         // Magnification at lod <= 0 (or NaN), and level 0 for a sampler without mips.
         if !(lod > 0.0) || mip == 0 {
-            let linear = if lod > 0.0 { m.flags & flag::MIN_LINEAR != 0 } else { m.flags & flag::MAG_LINEAR != 0 };
-            return self.sample_level(m, 0, uv, linear);
+            let linear = if lod > 0.0 { t.flags & flag::MIN_LINEAR != 0 } else { t.flags & flag::MAG_LINEAR != 0 };
+            return self.sample_level(t, 0, uv, linear);
         }
-        let linear = m.flags & flag::MIN_LINEAR != 0;
-        let top = (m.level_count - 1) as f32;
+        let linear = t.flags & flag::MIN_LINEAR != 0;
+        let top = (t.level_count - 1) as f32;
         let lod = lod.min(top);
         if mip == 1 {
             let level = (lod + 0.5).floor().min(top) as u32;
-            return self.sample_level(m, level, uv, linear);
+            return self.sample_level(t, level, uv, linear);
         }
         let lo = lod.floor();
         let f = lod - lo;
-        let a = self.sample_level(m, lo as u32, uv, linear);
+        let a = self.sample_level(t, lo as u32, uv, linear);
         if f == 0.0 {
             return a;
         }
-        let b = self.sample_level(m, (lo as u32 + 1).min(m.level_count - 1), uv, linear);
+        let b = self.sample_level(t, (lo as u32 + 1).min(t.level_count - 1), uv, linear);
         a + (b - a) * f
     }
 
-    fn sample_level(&self, m: &GpuMaterial, level: u32, uv: Vec2, linear: bool) -> Vec4 {
+    fn sample_level(&self, m: TextureRef, level: u32, uv: Vec2, linear: bool) -> Vec4 {
         let l = self.levels[(m.first_level + level) as usize];
         let (ws, wt) = (m.flags & 3, (m.flags >> flag::WRAP_T_SHIFT) & 3);
         let texel = |x: i32, y: i32| -> Vec4 {
@@ -188,15 +231,9 @@ impl MaterialTables {
         self.materials.get(material as usize).is_some_and(|m| m.flags & flag::ALPHA_TESTED != 0)
     }
 
-    /// Level 0's texel count per unit of texture coordinate squared (width × height), or 0.
-    pub fn base_texels(&self, material: u32) -> f32 {
-        match self.materials.get(material as usize) {
-            Some(m) if m.level_count > 0 => {
-                let l = self.levels[m.first_level as usize];
-                l.width as f32 * l.height as f32
-            }
-            _ => 0.0,
-        }
+    /// Whether the material has a base colour texture.
+    pub fn textured(&self, material: u32) -> bool {
+        self.materials.get(material as usize).is_some_and(|m| m.level_count > 0)
     }
 }
 
@@ -233,12 +270,14 @@ fn decode(table: &[u32], texel: u32) -> Vec4 {
     Vec4::new(l(r), l(g), l(b), a as f32 / 255.0)
 }
 
-/// The level of detail at a surface point: log2 of the texels under one pixel's footprint.
-/// `density_log2` is the triangle's `SceneGeometry::texel_density_log2` (texels per metre, as
-/// log2), `distance` the camera's distance to the point, `pixel_angle` one pixel's angular
-/// size (radians) and `cos_view` the cosine between the view ray and the surface normal: a
-/// pixel's cone covers distance × angle across, stretched by 1/|cos| along the slope, and the
-/// square root of that stretch is the footprint's mean width. The shaders compute the same.
+/// The level of detail at a surface point in texture-coordinate units: log2 of the texture
+/// coordinates under one pixel's footprint (a texture of W × H texels adds log2 √(W·H)).
+/// `density_log2` is the triangle's `SceneGeometry::uv_density_log2` (texture-coordinate units
+/// per metre, as log2), `distance` the camera's distance to the point, `pixel_angle` one
+/// pixel's angular size (radians) and `cos_view` the cosine between the view ray and the
+/// surface normal: a pixel's cone covers distance × angle across, stretched by 1/|cos| along
+/// the slope, and the square root of that stretch is the footprint's mean width. The shaders
+/// compute the same.
 pub fn footprint_lod(density_log2: f32, distance: f32, pixel_angle: f32, cos_view: f32) -> f32 {
     let stretch = cos_view.abs().max(MIN_FOOTPRINT_COS);
     density_log2 + (distance * pixel_angle).log2() - 0.5 * stretch.log2()
@@ -247,14 +286,14 @@ pub fn footprint_lod(density_log2: f32, distance: f32, pixel_angle: f32, cos_vie
 /// Grazing views stop stretching the footprint here (at about 89.99°).
 pub const MIN_FOOTPRINT_COS: f32 = 1.0 / 4096.0;
 
-/// log2 of a triangle's texels per metre: the square root of its texture-space area in texels
-/// over its world area. 0 for a triangle of no area in either (its level of detail then only
-/// follows the footprint). Both twins read the value this gives.
-pub fn texel_density_log2(world: [Vec3; 3], uv: [Vec2; 3], base_texels: f32) -> f32 {
+/// log2 of a triangle's texture-coordinate units per metre: the square root of its area in
+/// texture coordinates over its world area. 0 for a triangle of no area in either (its level
+/// of detail then only follows the footprint). Both twins read the value this gives.
+pub fn uv_density_log2(world: [Vec3; 3], uv: [Vec2; 3]) -> f32 {
     let (a, b, c) = (world[0].as_dvec3(), world[1].as_dvec3(), world[2].as_dvec3());
     let world_area = 0.5 * (b - a).cross(c - a).length();
     let (p, q, r) = (uv[0].as_dvec2(), uv[1].as_dvec2(), uv[2].as_dvec2());
-    let uv_area = 0.5 * (q - p).perp_dot(r - p).abs() * base_texels as f64;
+    let uv_area = 0.5 * (q - p).perp_dot(r - p).abs();
     if !(world_area > 0.0) || !(uv_area > 0.0) || !world_area.is_finite() || !uv_area.is_finite() {
         return 0.0;
     }
@@ -286,15 +325,16 @@ mod tests {
     #[test]
     fn bilinear_between_texel_centres_and_clamped_at_the_edge() {
         let t = MaterialTables::new(&two_by_one());
+        // Levels of detail in texture-coordinate units: a 2x1 texture adds 0.5.
         let at = |u: f32| t.sample(1, Vec2::new(u, 0.5), -1.0);
         assert!((at(0.25) - Vec4::new(1.0, 0.0, 0.0, 1.0)).length() < 1e-6);
         assert!((at(0.5) - Vec4::new(0.5, 0.0, 0.5, 1.0)).length() < 1e-6);
         // Clamp to edge: beyond the right edge it stays blue.
         assert!((at(1.7) - Vec4::new(0.0, 0.0, 1.0, 1.0)).length() < 1e-6);
         // Level 1 (1x1) is the linear mean; lod 0.5 blends levels 0 and 1 halfway.
-        let mean = t.sample(1, Vec2::new(0.25, 0.5), 1.0);
+        let mean = t.sample(1, Vec2::new(0.25, 0.5), 0.5);
         assert!((mean.x - 0.5).abs() < 0.01 && (mean.z - 0.5).abs() < 0.01, "{mean}");
-        let half = t.sample(1, Vec2::new(0.25, 0.5), 0.5);
+        let half = t.sample(1, Vec2::new(0.25, 0.5), 0.0);
         assert!((half.x - 0.75).abs() < 0.01, "{half}");
         // Material 0 (plain) is white; the mask is at 0.5.
         assert_eq!(t.sample(0, Vec2::ZERO, 0.0), Vec4::ONE);
@@ -314,7 +354,7 @@ mod tests {
         assert!(near.abs() < 1e-6, "256 texels a metre, a 1/256 m pixel: level 0, got {near}");
         assert!((footprint_lod(8.0, 4.0, 1.0 / 256.0, 1.0) - 2.0).abs() < 1e-6);
         assert!((footprint_lod(8.0, 1.0, 1.0 / 256.0, 0.25) - 1.0).abs() < 1e-6);
-        let d = texel_density_log2([Vec3::ZERO, Vec3::X, Vec3::Y], [Vec2::ZERO, Vec2::X, Vec2::Y], 256.0 * 256.0);
-        assert!((d - 8.0).abs() < 1e-6, "{d}");
+        let d = uv_density_log2([Vec3::ZERO, Vec3::X, Vec3::Y * 4.0], [Vec2::ZERO, Vec2::X, Vec2::Y]);
+        assert!((d + 1.0).abs() < 1e-6, "half a texture coordinate a metre: {d}");
     }
 }

@@ -20,16 +20,10 @@ void main() {
     // Derivatives of the interpolated coordinates only, taken first: a value loaded from a
     // buffer is not guaranteed in the quad's helper invocations (llvmpipe gives 0 there), and
     // a derivative through it would explode along every triangle edge.
+    // In texture-coordinate units: the texture adds its size as it samples.
     vec2 du = dFdx(uv), dv = dFdy(uv);
-    float lod = -1.0;
-    uint count = material_table[material].level_count;
-    if (count > 0u) {
-        uint first = material_table[material].first_level;
-        vec2 size = vec2(float(texture_levels[first].width), float(texture_levels[first].height));
-        vec2 dx = du * size, dy = dv * size;
-        lod = 0.5 * log2(max(dot(dx, dx), dot(dy, dy)));
-    }
-    if (!material_covers(material, alpha * sample_material(material, uv, lod).a)) discard;
+    float uv_lod = 0.5 * log2(max(dot(du, du), dot(dv, dv)));
+    if (!material_covers(material, alpha * sample_material(material, uv, uv_lod).a)) discard;
 #endif
     depth = gl_FragCoord.z;
 }

@@ -137,13 +137,13 @@ impl SkyElements {
                 towards[i as usize].1 += 1;
                 receives[i as usize] = r;
                 objects[i as usize] = g.triangle_object[t];
-                density[i as usize] = g.texel_density_log2[t];
+                density[i as usize] = g.uv_density_log2[t];
             }
         }
         let tables = g.materials.any_sampled().then(|| MaterialTables::new(&g.materials));
         // The texture's mean over an element `size` across: its sample at that footprint.
         let texture_mean = |material: u32, uv: Vec2, density_log2: f32, size: f32| match &tables {
-            Some(t) if t.base_texels(material) > 0.0 => {
+            Some(t) if t.textured(material) => {
                 t.sample(material, uv, density_log2 + size.max(1e-6).log2()).truncate()
             }
             _ => Vec3::ONE,
@@ -196,7 +196,7 @@ impl SkyElements {
                     let at = p[0] * w + p[1] * u + p[2] * v;
                     elements.push(element(at + (centroid - at) * INSET, nrm[0] * w + nrm[1] * u + nrm[2] * v));
                     let uv = uvs[0] * w + uvs[1] * u + uvs[2] * v;
-                    let mean = texture_mean(vs[0].material, uv, g.texel_density_log2[t], longest / steps as f32);
+                    let mean = texture_mean(vs[0].material, uv, g.uv_density_log2[t], longest / steps as f32);
                     materials.push(((alb[0] * w + alb[1] * u + alb[2] * v) * mean).extend(receives).to_array());
                     objects.push(g.triangle_object[t]);
                 }
