@@ -27,6 +27,8 @@ pub struct SurfaceSample {
     /// Whether the surface's object receives shadows.
     pub receives: bool,
     pub albedo: Vec3,
+    /// The radiance the surface emits itself (emissive materials).
+    pub emission: Vec3,
     pub depth: f32,
     /// The primary ray's length to the hit and the hit triangle's longest edge: the scales of
     /// the hit point's rounding error (see `truth::ray_offset`).
@@ -258,15 +260,14 @@ impl SceneRays {
         // The texture at the G-buffer's level of detail: the distance and slope from the
         // point, the scene's face normal (as gbuffer.frag reads them).
         let material = vert(0).material;
-        let texel = if self.materials.textured(material) {
+        let (texel, emission) = if g.materials.materials[material as usize].is_sampled() {
             let uv = Vec2::from(vert(0).uv) * w + Vec2::from(vert(1).uv) * u + Vec2::from(vert(2).uv) * v;
             let to_point = position - origin;
             let distance = to_point.length();
-            let lod =
-                footprint.lod(g.uv_density_log2[tri], distance, to_point / distance.max(1e-30), geometric_normal);
-            self.materials.sample(material, uv, lod).truncate()
+            let lod = footprint.lod(g.uv_density_log2[tri], distance, to_point / distance.max(1e-30), geometric_normal);
+            (self.materials.sample(material, uv, lod).truncate(), self.materials.emission(material, uv, lod))
         } else {
-            Vec3::ONE
+            (Vec3::ONE, Vec3::ZERO)
         };
         if back {
             normal = -normal;
@@ -279,6 +280,7 @@ impl SceneRays {
             geometric_normal,
             receives: receives > 0.5,
             albedo: lerp(|v| v.albedo) * texel,
+            emission,
             depth: 0.0,
             ray_length: t_hit,
             triangle_extent: (t.v1 - t.v0).length().max((t.v2 - t.v1).length()).max((t.v0 - t.v2).length()),

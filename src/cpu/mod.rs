@@ -142,7 +142,7 @@ impl CpuRenderer {
                         }
                         _ => (sh::irradiance(&l.sky_sh, l.scene_to_enu(s.normal)).as_vec3(), Vec3::ZERO),
                     };
-                    let mut c = shading::ambient_term(s.albedo, e / std::f32::consts::PI + bounce);
+                    let mut c = shading::ambient_term(s.albedo, e / std::f32::consts::PI + bounce) + s.emission;
                     if sun_on {
                         c += shading::sun_term(s.albedo, s.normal, l.sun_direction.0, l.sun_colour, v);
                     }

@@ -137,7 +137,8 @@ impl<'a> Tracer<'a> {
         let mut sum = Vec3::ZERO;
         let mut bounce = 0u32;
         loop {
-            sum += throughput * self.direct_sun(&s, rng);
+            // What the surface emits is light like the sun's: counted at every vertex.
+            sum += throughput * (self.direct_sun(&s, rng) + s.emission);
             let dir = cosine_direction(s.normal, rng);
             // A shading normal that leans past the face can pick a direction into the surface.
             if dir.dot(s.geometric_normal) <= 0.0 {

@@ -34,6 +34,8 @@ pub enum Effect {
     SkyOcclusion,
     /// Direct sunlight on surfaces.
     SunShading,
+    /// Light the surfaces emit themselves (emissive materials).
+    Emission,
     /// The visibility image: the sun's facing test on every surface (what the frame uses when
     /// no shadow pass runs; shadow techniques then add occlusion).
     Visibility,
@@ -55,6 +57,7 @@ impl Effect {
             Effect::SkyLight => "sky light",
             Effect::SkyOcclusion => "sky occlusion",
             Effect::SunShading => "sun shading",
+            Effect::Emission => "emission",
             Effect::Visibility => "visibility",
             Effect::Shadows => "shadows",
             Effect::Composition => "composition",

@@ -37,6 +37,7 @@ pub fn effect_policy(scene: &Scene) -> EffectPolicy {
     }
     shadows::policy(scene, &mut policy);
     sky_light::policy(scene, &mut policy);
+    lighting::emission::policy(scene, &mut policy);
     policy
 }
 
@@ -137,6 +138,7 @@ pub fn build_frame_graph(
     let mut uploads = vec![(sky.params, bytemuck::bytes_of(&sky_params).to_vec())];
     uploads.extend(shadow_plan.uploads);
     uploads.extend(std::mem::take(&mut sky_outputs.uploads));
+    lighting::emission::add(&mut g, scene, pipes, &gb, &geometry, hdr);
     let ldr = lighting::add_tonemap(&mut g, scene, pipes, hdr);
     let mut readbacks = vec![
         readback::add(

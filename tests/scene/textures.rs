@@ -237,3 +237,81 @@ fn bad_materials_are_refused_and_unreadable_images_fall_back_with_a_warning() {
     assert!(mesh.unwrap().textures.is_empty());
     assert!(warnings.iter().any(|w| w.contains("9000x1") && w.contains("8192")), "{warnings:?}");
 }
+
+/// An upright 2 m quad facing the camera under a dim constant sky (the sun below the horizon),
+/// its texture white on the left half and black on the right; with `emissive`, its material
+/// emits `emissiveFactor` [1, 0.5, 0.25] at strength 2000 through that same texture.
+fn glowing_quad(emissive: bool) -> Scene {
+    let t = gltf_assets::Triangles {
+        positions: vec![[-1.0, 0.5, 0.0], [1.0, 0.5, 0.0], [1.0, 2.5, 0.0], [-1.0, 2.5, 0.0]],
+        normals: vec![[0.0, 0.0, 1.0]; 4],
+        uvs: vec![[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
+        indices: vec![0, 1, 2, 0, 2, 3],
+    };
+    let image = gltf_assets::png(16, 16, |x, _| if x < 8 { [255; 4] } else { [0, 0, 0, 255] });
+    let mut material = serde_json::json!({ "pbrMetallicRoughness": {} });
+    if emissive {
+        material["emissiveFactor"] = serde_json::json!([1.0, 0.5, 0.25]);
+        material["emissiveTexture"] = serde_json::json!({ "index": 0 });
+        material["extensions"] =
+            serde_json::json!({ "KHR_materials_emissive_strength": { "emissiveStrength": 2000.0 } });
+    }
+    let sampler = serde_json::json!({ "magFilter": 9728, "minFilter": 9728 });
+    let doc = gltf_assets::document(&t, material, &image, sampler);
+    let mesh = gltf_assets::load("emissive", "quad.gltf", &doc);
+    let mut case = Case::new([0.0, 1.5, 4.0], [0.0, 1.5, 0.0], Vec3::new(0.2, -0.3, 0.5));
+    case.size = (64, 48);
+    case.objects.push(Object::caster("glow", mesh));
+    let mut s = case.scene();
+    s.file.sky.model = daylit::sky::model::SkyModel::Constant;
+    s.file.sky.background = [0.05, 0.05, 0.05];
+    s.file.sky.exposure_ev = Some(0.0);
+    s.set_sun_direction(Vec3::new(0.2, -0.3, 0.5));
+    s
+}
+
+#[test]
+fn emissive_materials_add_their_light_on_gpu_and_cpu() {
+    let (dark, glowing) = (glowing_quad(false), glowing_quad(true));
+    let m = &glowing.geometry.materials.materials[1];
+    assert!((Vec3::from(m.emissive) - Vec3::new(2.0, 1.0, 0.5)).length() < 1e-6, "2000 cd/m² is 2 kcd/m²: {m:?}");
+    // A scene without emitters schedules no emission pass, and says why.
+    let explain = daylit::graph::explain(&daylit::renderer::compile_for_explain(&dark, &[]));
+    assert!(explain.contains("emission") && explain.contains("no material emits light"), "{explain}");
+    let aovs = [Aov::Albedo, Aov::Depth];
+    let (instance, device) = common::gpu();
+    let frames = {
+        let gpu = |s: &Scene| {
+            let mut r = GpuRenderer::new(device.clone(), s).unwrap();
+            r.render(s, &aovs, 1, &mut Profiler::default()).unwrap()
+        };
+        let cpu = |s: &Scene| CpuRenderer::new(s).render(s, &aovs, &mut Profiler::default());
+        [("GPU", gpu(&dark), gpu(&glowing)), ("CPU twin", cpu(&dark), cpu(&glowing))]
+    };
+    drop(device);
+    common::assert_no_validation_messages(&instance);
+    for (which, dark, glowing) in &frames {
+        let (w, h) = (dark.width as usize, dark.height as usize);
+        let (mut left, mut right) = (0, 0);
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                // On the quad (4 m from the camera): its texture's albedo, white or black.
+                let on_quad = (dark.aovs[&Aov::Depth][i] - 4.0).abs() < 0.01;
+                let a = dark.aovs[&Aov::Albedo][3 * i];
+                let added = Vec3::from_slice(&glowing.hdr[i][..3]) - Vec3::from_slice(&dark.hdr[i][..3]);
+                if on_quad && (a - 1.0).abs() < 1e-3 {
+                    left += 1;
+                    assert!(
+                        (added - Vec3::new(2.0, 1.0, 0.5)).length() < 0.01,
+                        "{which}: pixel ({x}, {y}) adds {added}"
+                    );
+                } else if on_quad && a < 1e-3 {
+                    right += 1;
+                    assert!(added.length() < 1e-3, "{which}: the black half emits {added} at ({x}, {y})");
+                }
+            }
+        }
+        assert!(left > 100 && right > 100, "{which}: {left} white and {right} black quad pixels");
+    }
+}

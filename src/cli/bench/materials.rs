@@ -155,7 +155,13 @@ fn geometry(args: &BenchMaterialsArgs, way: Way) -> SceneGeometry {
         let masked = if way == Way::TexturedMasked { AlphaMode::Mask { cutoff: 0.5 } } else { AlphaMode::Opaque };
         mesh.materials = vec![
             Material { name: "bricks".into(), texture: Some(0), ..Material::plain() },
-            Material { name: "leaf".into(), texture: Some(1), sampler: Sampler::default(), alpha: masked, ..Material::plain() },
+            Material {
+                name: "leaf".into(),
+                texture: Some(1),
+                sampler: Sampler::default(),
+                alpha: masked,
+                ..Material::plain()
+            },
         ];
     }
     // Four 4 m boxes (walls only) behind the foliage.

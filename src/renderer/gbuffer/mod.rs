@@ -30,6 +30,18 @@ pub struct GbufferConstants {
     pub pad: [f32; 3],
 }
 
+/// The G-buffer's push constants for the scene's camera (the emission pass draws with them too).
+pub fn constants(scene: &Scene) -> GbufferConstants {
+    let cam = &scene.camera;
+    GbufferConstants {
+        view_projection: cam.view_projection().to_cols_array_2d(),
+        camera_position: cam.position.as_vec3().extend(1.0).to_array(),
+        camera_forward: cam.forward.as_vec3().extend(0.0).to_array(),
+        pixel_angle: cam.pixel_angle(),
+        pad: [0.0; 3],
+    }
+}
+
 /// Where the textured variants bind the material tables (`MATERIAL_BINDING` in gbuffer.frag)
 /// and the texel densities.
 const MATERIAL_BINDING: u32 = 2;
@@ -122,14 +134,7 @@ pub fn add(
         depth: g.image("depth-buffer", w, h, DEPTH_FORMAT),
         surface: sky_triangles.map(|_| g.image("surface", w, h, SURFACE_FORMAT)),
     };
-    let cam = &scene.camera;
-    let constants = GbufferConstants {
-        view_projection: cam.view_projection().to_cols_array_2d(),
-        camera_position: cam.position.as_vec3().extend(1.0).to_array(),
-        camera_forward: cam.forward.as_vec3().extend(0.0).to_array(),
-        pixel_angle: cam.pixel_angle(),
-        pad: [0.0; 3],
-    };
+    let constants = constants(scene);
     let (normal, albedo, view_depth, geometric, depth) =
         (gb.normal, gb.albedo, gb.view_depth, gb.geometric_normal, gb.depth);
     let (vb, ib, faces, count) = (geo.vertices, geo.indices, geo.face_normals, geo.index_count);

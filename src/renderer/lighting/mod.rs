@@ -2,6 +2,8 @@
 //! image, so the graph can drop any of them (the sun below the horizon drops sun shading) and
 //! the profile times each. Each has its own typed push constants.
 
+pub mod emission;
+
 use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};

@@ -109,7 +109,8 @@ pub fn parse(json: &Value, root: &Root, warn: &mut dyn FnMut(String)) -> Result<
         let mut material = Material { name: name.clone(), alpha, ..Material::plain() };
         let (mut image, mut uv) = (None, None);
         if let Some(info) = pbr.get("baseColorTexture") {
-            let (t, texture, source) = texture_source(info, textures, root, &format!("{at}.baseColorTexture"), &name, warn)?;
+            let (t, texture, source) =
+                texture_source(info, textures, root, &format!("{at}.baseColorTexture"), &name, warn)?;
             image = source;
             if let Some(s) = texture.get("sampler").and_then(Value::as_u64) {
                 let sampler = samplers.get(s as usize).ok_or_else(|| {

@@ -243,7 +243,8 @@ fn attach_materials(
         .into_iter()
         .map(|m| {
             let mut material = m.material;
-            let texture = |image: Option<usize>| image.and_then(|i| images.binary_search(&i).ok()).and_then(|k| slot[k]);
+            let texture =
+                |image: Option<usize>| image.and_then(|i| images.binary_search(&i).ok()).and_then(|k| slot[k]);
             material.texture = texture(m.image);
             material.emissive_texture = texture(m.emissive_image);
             material
@@ -407,22 +408,23 @@ fn add_mesh(
                 })?,
             )),
         };
-        let uvs: Option<Vec<Vec2>> = match material.and_then(|(_, m)| m.uv.map(|uv| (uv, m.image.is_some() || m.emissive_image.is_some()))) {
-            Some((mapping, true)) => {
-                let set = mapping.set;
-                let i = attribute(Semantic::TexCoords(set)).ok_or_else(|| {
-                    GltfError::Invalid(format!(
-                        "{at}: its material's base colour texture reads TEXCOORD_{set}, which it does not have"
-                    ))
-                })?;
-                let expect = if quantized { &QUANTIZED_TEXCOORD } else { &TEXCOORD };
-                let uv: Vec<[f32; 2]> = accessor::read_vectors(root, buffers, i, expect)
-                    .map_err(|e| GltfError::Invalid(format!("{at}.attributes.TEXCOORD_{set}: {e}{hint}")))?;
-                same_count(&format!("TEXCOORD_{set}"), uv.len())?;
-                Some(uv.into_iter().map(|t| mapping.apply(Vec2::from(t))).collect())
-            }
-            _ => None,
-        };
+        let uvs: Option<Vec<Vec2>> =
+            match material.and_then(|(_, m)| m.uv.map(|uv| (uv, m.image.is_some() || m.emissive_image.is_some()))) {
+                Some((mapping, true)) => {
+                    let set = mapping.set;
+                    let i = attribute(Semantic::TexCoords(set)).ok_or_else(|| {
+                        GltfError::Invalid(format!(
+                            "{at}: its material's base colour texture reads TEXCOORD_{set}, which it does not have"
+                        ))
+                    })?;
+                    let expect = if quantized { &QUANTIZED_TEXCOORD } else { &TEXCOORD };
+                    let uv: Vec<[f32; 2]> = accessor::read_vectors(root, buffers, i, expect)
+                        .map_err(|e| GltfError::Invalid(format!("{at}.attributes.TEXCOORD_{set}: {e}{hint}")))?;
+                    same_count(&format!("TEXCOORD_{set}"), uv.len())?;
+                    Some(uv.into_iter().map(|t| mapping.apply(Vec2::from(t))).collect())
+                }
+                _ => None,
+            };
         let corners = match normals {
             Some(_) => None,
             None => Some(indices.clone()),

@@ -131,7 +131,8 @@ impl MaterialTables {
                 Some(i) => (first_level[i], m.textures[i].levels.len() as u32),
                 None => (0, 0),
             };
-            let ((first, count), (emissive_first, emissive_count)) = (levels(mat.texture), levels(mat.emissive_texture));
+            let ((first, count), (emissive_first, emissive_count)) =
+                (levels(mat.texture), levels(mat.emissive_texture));
             t.materials.push(GpuMaterial {
                 first_level: first,
                 level_count: count,
@@ -151,7 +152,11 @@ impl MaterialTables {
     /// (`footprint_lod` of `SceneGeometry::uv_density_log2`): each texture adds its size.
     pub fn sample(&self, material: u32, uv: Vec2, uv_lod: f32) -> Vec4 {
         let Some(m) = self.materials.get(material as usize) else { return Vec4::ONE };
-        self.sample_texture(TextureRef { first_level: m.first_level, level_count: m.level_count, flags: m.flags }, uv, uv_lod)
+        self.sample_texture(
+            TextureRef { first_level: m.first_level, level_count: m.level_count, flags: m.flags },
+            uv,
+            uv_lod,
+        )
     }
 
     /// The material's emitted radiance at `uv`: its factor times its emissive texture.

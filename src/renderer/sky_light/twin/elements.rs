@@ -143,9 +143,7 @@ impl SkyElements {
         let tables = g.materials.any_sampled().then(|| MaterialTables::new(&g.materials));
         // The texture's mean over an element `size` across: its sample at that footprint.
         let texture_mean = |material: u32, uv: Vec2, density_log2: f32, size: f32| match &tables {
-            Some(t) if t.textured(material) => {
-                t.sample(material, uv, density_log2 + size.max(1e-6).log2()).truncate()
-            }
+            Some(t) if t.textured(material) => t.sample(material, uv, density_log2 + size.max(1e-6).log2()).truncate(),
             _ => Vec3::ONE,
         };
         let mut materials: Vec<[f32; 4]> = g

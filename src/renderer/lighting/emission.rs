@@ -1,0 +1,135 @@
+//! Emitted light (glTF `emissiveFactor`, `emissiveTexture`, `KHR_materials_emissive_strength`):
+//! `emission` draws the scene again where the G-buffer's depth says each triangle is the
+//! surface seen and writes its material's emission; `add-emission` adds that to the lit image.
+//! Scheduled only when some material emits. The emitted light reaches the camera directly; it
+//! does not light other surfaces (radiosity's sources are the sun and sky; the path-traced
+//! truth does count it).
+
+use std::sync::Arc;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+
+use crate::gpu::pipeline::GraphicsDesc;
+use crate::gpu::shaders;
+use crate::graph::{Access, Effect, EffectPolicy, GraphBuilder, ResourceId};
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::formats::HDR_FORMAT;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::gbuffer::{self, Gbuffer, GeometryIds};
+use crate::scene::{Scene, Vertex};
+
+/// Mirrors the push constants of `add_emission.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct AddEmissionConstants {
+    pub size: [u32; 4],
+}
+
+/// Leaves emission out, with the reason, where no material emits.
+pub fn policy(scene: &Scene, policy: &mut EffectPolicy) {
+    if !scene.geometry.materials.any_emissive() {
+        policy.disable(Effect::Emission, "no material emits light");
+    }
+}
+
+/// Declares `emission` and `add-emission`, which add the emitted light to `hdr`.
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<PipelineCache>>,
+    gb: &Gbuffer,
+    geo: &GeometryIds,
+    hdr: ResourceId,
+) {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let emission = g.image("emission", w, h, HDR_FORMAT);
+    let (vb, ib, faces, count, depth) = (geo.vertices, geo.indices, geo.face_normals, geo.index_count, gb.depth);
+    let mut pass = g
+        .pass("emission", Effect::Emission)
+        .reads(vb, Access::VertexBuffer)
+        .reads(ib, Access::IndexBuffer)
+        .reads(faces, Access::FragmentStorageRead)
+        .reads(depth, Access::StencilTest)
+        .writes(emission, Access::ColorAttachmentWrite);
+    let materials = geo.materials;
+    if let Some(m) = materials {
+        pass = m.read_by(pass, Access::FragmentStorageRead, true);
+    }
+    let desc = GraphicsDesc {
+        colour_formats: &[HDR_FORMAT],
+        depth_format: Some(gbuffer::DEPTH_FORMAT),
+        depth_compare: vk::CompareOp::EQUAL,
+        depth_write: false,
+        stencil: None,
+        cull_mode: vk::CullModeFlags::NONE,
+        vertex_stride: std::mem::size_of::<Vertex>() as u32,
+        additive: false,
+        dynamic_stencil_reference: false,
+    };
+    let pipeline =
+        pipes.and_then(|p| p.graphics("emission", shaders::GBUFFER_VERT, Some(shaders::LIGHTING_EMISSION_FRAG), &desc));
+    if let (Some(pipeline), Some(m)) = (pipeline, materials) {
+        let constants = gbuffer::constants(scene);
+        pass.record(move |ctx| {
+            let d = ctx.device.clone();
+            let cmd = ctx.cmd;
+            let extent = vk::Extent2D { width: w, height: h };
+            let colour = [vk::RenderingAttachmentInfo::default()
+                .image_view(ctx.image(emission).view)
+                .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })];
+            let ds = vk::RenderingAttachmentInfo::default()
+                .image_view(ctx.image(depth).view)
+                .image_layout(vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::LOAD)
+                .store_op(vk::AttachmentStoreOp::NONE);
+            let info = vk::RenderingInfo::default()
+                .render_area(extent.into())
+                .layer_count(1)
+                .color_attachments(&colour)
+                .depth_attachment(&ds)
+                .stencil_attachment(&ds);
+            let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
+            // SAFETY: attachments are in the layouts the graph's barriers put them in; the
+            // vertex and index buffers live as long as the renderer.
+            unsafe {
+                d.raw.cmd_begin_rendering(cmd, &info);
+                let viewport =
+                    vk::Viewport { x: 0.0, y: 0.0, width: w as f32, height: h as f32, min_depth: 0.0, max_depth: 1.0 };
+                d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
+                d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
+            }
+            let bindings = [
+                (0, ctx.storage(faces)),
+                (1, ctx.storage(m.materials)),
+                (2, ctx.storage(m.levels)),
+                (3, ctx.storage(m.texels)),
+                (4, ctx.storage(m.texel_density)),
+            ];
+            let bound = pipeline.bind(cmd, &bindings, &constants);
+            // SAFETY: rendering began above; nothing is drawn if binding failed.
+            unsafe {
+                if bound.is_ok() {
+                    d.raw.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
+                    d.raw.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
+                    d.raw.cmd_draw_indexed(cmd, count, 1, 0, 0, 0);
+                }
+                d.raw.cmd_end_rendering(cmd);
+            }
+            ctx.fail(bound);
+        });
+    }
+    compute_pass::add(
+        g,
+        "add-emission",
+        Effect::Emission,
+        pipes.and_then(|p| p.compute("add-emission", shaders::LIGHTING_ADD_EMISSION_COMP)),
+        &[(emission, Access::ComputeRead), (hdr, Access::ComputeReadWrite)],
+        AddEmissionConstants { size: [w, h, 0, 0] },
+        Dispatch::Grid(w, h),
+    );
+}
