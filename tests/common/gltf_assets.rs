@@ -49,7 +49,7 @@ pub fn document(t: &Triangles, material: Value, png: &[u8], sampler: Value) -> V
     let mut view = |b: &mut Vec<u8>, data: Vec<u8>| {
         let offset = b.len();
         b.extend(&data);
-        while b.len() % 4 != 0 {
+        while !b.len().is_multiple_of(4) {
             b.push(0);
         }
         views.push(json!({ "buffer": 0, "byteOffset": offset, "byteLength": data.len() }));
@@ -151,7 +151,7 @@ pub fn textured_box(min: [f32; 3], size: f32) -> Value {
 
 /// Whether checkerboard cell (i, j) of `cells` x `cells` is solid; cell (0, 0) is the top left.
 pub fn solid_cell(i: u32, j: u32) -> bool {
-    (i + j) % 2 == 0
+    (i + j).is_multiple_of(2)
 }
 
 /// An upright `width` x `height` quad from `min` (its lower left corner, facing +Z) whose

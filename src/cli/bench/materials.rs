@@ -121,7 +121,7 @@ fn leaf(u: f32, v: f32) -> [u8; 4] {
 /// Brick-like stripes.
 fn bricks(u: f32, v: f32) -> [u8; 4] {
     let row = (v * 16.0) as u32;
-    let shift = if row % 2 == 0 { 0.0 } else { 0.5 };
+    let shift = if row.is_multiple_of(2) { 0.0 } else { 0.5 };
     let mortar = (v * 16.0).fract() < 0.1 || ((u * 8.0 + shift).fract()) < 0.06;
     if mortar {
         [200, 200, 190, 255]

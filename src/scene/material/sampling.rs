@@ -183,7 +183,7 @@ impl MaterialTables {
         let lod = uv_lod + 0.5 * (base.width as f32 * base.height as f32).log2();
         let mip = (t.flags >> flag::MIP_SHIFT) & 3;
         // Magnification at lod <= 0 (or NaN), and level 0 for a sampler without mips.
-        if !(lod > 0.0) || mip == 0 {
+        if lod.is_nan() || lod <= 0.0 || mip == 0 {
             let linear = if lod > 0.0 { t.flags & flag::MIN_LINEAR != 0 } else { t.flags & flag::MAG_LINEAR != 0 };
             return self.sample_level(t, 0, uv, linear);
         }
@@ -299,7 +299,8 @@ pub fn uv_density_log2(world: [Vec3; 3], uv: [Vec2; 3]) -> f32 {
     let world_area = 0.5 * (b - a).cross(c - a).length();
     let (p, q, r) = (uv[0].as_dvec2(), uv[1].as_dvec2(), uv[2].as_dvec2());
     let uv_area = 0.5 * (q - p).perp_dot(r - p).abs();
-    if !(world_area > 0.0) || !(uv_area > 0.0) || !world_area.is_finite() || !uv_area.is_finite() {
+    let usable = |a: f64| a.is_finite() && a > 0.0;
+    if !usable(world_area) || !usable(uv_area) {
         return 0.0;
     }
     (0.5 * (uv_area / world_area).log2()).clamp(-64.0, 64.0) as f32
@@ -322,6 +323,7 @@ mod tests {
             texture: Some(0),
             sampler: Sampler { wrap_s: Wrap::ClampToEdge, ..Sampler::default() },
             alpha: AlphaMode::Mask { cutoff: 0.5 },
+            ..Material::plain()
         };
         m.append(&[mat], &[texture]);
         m
