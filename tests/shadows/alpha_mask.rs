@@ -119,17 +119,8 @@ fn a_masked_quad_casts_the_shadow_of_its_checkerboard_in_the_truth_and_every_sha
     {
         let mut r = GpuRenderer::new(device.clone(), &masked).unwrap();
         let mut r_cut = GpuRenderer::new(device.clone(), &cut).unwrap();
-        for t in [
-            ShadowTechnique::Ssm,
-            ShadowTechnique::Pcf,
-            ShadowTechnique::Vsm,
-            ShadowTechnique::Lvsm,
-            ShadowTechnique::Csm,
-            ShadowTechnique::Hsm,
-            ShadowTechnique::Evsm,
-            ShadowTechnique::Msm,
-            ShadowTechnique::Pcss,
-        ] {
+        // Every technique with a map (each depth pass tests alpha).
+        for t in ShadowTechnique::ALL.into_iter().filter(|t| t.uses_map()) {
             // The technique on the masked quad against the same technique on the cut
             // checkerboard: what the alpha test changes, apart from the technique's own error.
             let (mut s, mut sc) = (masked.clone(), cut.clone());

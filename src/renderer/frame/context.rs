@@ -41,6 +41,25 @@ impl RecordCtx {
     pub fn buffer(&self, id: ResourceId) -> vk::Buffer {
         self.buffers[&id]
     }
+    /// Begins dynamic rendering into `info`'s attachments with the viewport and scissor over
+    /// the whole `extent` (what every full-frame graphics pass starts with).
+    pub fn begin_rendering(&self, info: &vk::RenderingInfo, extent: vk::Extent2D) {
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        // SAFETY: the command buffer is recording (the executor records passes into it) and
+        // the attachments are in the layouts the graph's barriers put them in.
+        unsafe {
+            self.device.raw.cmd_begin_rendering(self.cmd, info);
+            self.device.raw.cmd_set_viewport(self.cmd, 0, &[viewport]);
+            self.device.raw.cmd_set_scissor(self.cmd, 0, &[extent.into()]);
+        }
+    }
     pub fn fail(&mut self, r: Result<(), GpuError>) {
         if let Err(e) = r {
             self.error.get_or_insert(e);

@@ -94,15 +94,7 @@ pub fn add(
                 .depth_attachment(&ds)
                 .stencil_attachment(&ds);
             let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
-            // SAFETY: attachments are in the layouts the graph's barriers put them in; the
-            // vertex and index buffers live as long as the renderer.
-            unsafe {
-                d.raw.cmd_begin_rendering(cmd, &info);
-                let viewport =
-                    vk::Viewport { x: 0.0, y: 0.0, width: w as f32, height: h as f32, min_depth: 0.0, max_depth: 1.0 };
-                d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
-                d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
-            }
+            ctx.begin_rendering(&info, extent);
             let bindings = [
                 (0, ctx.storage(faces)),
                 (1, ctx.storage(m.materials)),

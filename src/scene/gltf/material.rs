@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use serde_json::Value;
 
 use crate::scene::gltf::{accessor, container, GltfError};
-use crate::scene::material::image::{self, ImageFormat, MAX_TEXTURE_BYTES};
+use crate::scene::material::image::{self, ImageError, ImageFormat, MAX_TEXTURE_BYTES};
 use crate::scene::material::{AlphaMode, Material, MipFilter, Sampler, Texture, Wrap};
 
 pub const WEBP: &str = "EXT_texture_webp";
@@ -188,34 +188,40 @@ fn texture_source<'a>(
 }
 
 /// `emissiveFactor` times `KHR_materials_emissive_strength`, in the renderer's unit.
-fn emissive_factor(m: &Value) -> Result<[f32; 3], String> {
+fn emissive_factor(m: &Value) -> Result<[f32; 3], GltfError> {
     let factor = match m.get("emissiveFactor").and_then(Value::as_array) {
         None => return Ok([0.0; 3]),
         Some(f) if f.len() == 3 => [0, 1, 2].map(|i| f[i].as_f64().unwrap_or(f64::NAN)),
-        Some(f) => return Err(format!("emissiveFactor has {} numbers, not 3", f.len())),
+        Some(f) => return Err(GltfError::Invalid(format!("emissiveFactor has {} numbers, not 3", f.len()))),
     };
     if !factor.iter().all(|c| (0.0..=1.0).contains(c)) {
-        return Err(format!("emissiveFactor {factor:?} is not three numbers in 0..1"));
+        return Err(GltfError::Invalid(format!("emissiveFactor {factor:?} is not three numbers in 0..1")));
     }
     let strength = m.pointer(&format!("/extensions/{EMISSIVE_STRENGTH}/emissiveStrength")).and_then(Value::as_f64);
     let strength = strength.unwrap_or(1.0);
     if !(strength >= 0.0 && strength.is_finite()) {
-        return Err(format!("extensions.{EMISSIVE_STRENGTH}.emissiveStrength {strength} is not a number >= 0"));
+        return Err(GltfError::Invalid(format!(
+            "extensions.{EMISSIVE_STRENGTH}.emissiveStrength {strength} is not a number >= 0"
+        )));
     }
     Ok(factor.map(|c| (c * strength * EMISSIVE_UNIT) as f32))
 }
 
-fn parse_sampler(s: &Value) -> Result<Sampler, String> {
+fn parse_sampler(s: &Value) -> Result<Sampler, GltfError> {
     let wrap = |key: &str| match s.get(key).and_then(Value::as_u64) {
         None | Some(10497) => Ok(Wrap::Repeat),
         Some(33071) => Ok(Wrap::ClampToEdge),
         Some(33648) => Ok(Wrap::MirroredRepeat),
-        Some(other) => Err(format!("{key} {other} is not a glTF wrap mode (10497, 33071 or 33648)")),
+        Some(other) => {
+            Err(GltfError::Invalid(format!("{key} {other} is not a glTF wrap mode (10497, 33071 or 33648)")))
+        }
     };
     let mag_linear = match s.get("magFilter").and_then(Value::as_u64) {
         None | Some(9729) => true,
         Some(9728) => false,
-        Some(other) => return Err(format!("magFilter {other} is not NEAREST (9728) or LINEAR (9729)")),
+        Some(other) => {
+            return Err(GltfError::Invalid(format!("magFilter {other} is not NEAREST (9728) or LINEAR (9729)")))
+        }
     };
     let (min_linear, mip) = match s.get("minFilter").and_then(Value::as_u64) {
         None | Some(9987) => (true, MipFilter::Linear),
@@ -225,7 +231,9 @@ fn parse_sampler(s: &Value) -> Result<Sampler, String> {
         Some(9985) => (true, MipFilter::Nearest),
         Some(9986) => (false, MipFilter::Linear),
         Some(other) => {
-            return Err(format!("minFilter {other} is not a glTF minification filter (9728, 9729, 9984-9987)"))
+            return Err(GltfError::Invalid(format!(
+                "minFilter {other} is not a glTF minification filter (9728, 9729, 9984-9987)"
+            )))
         }
     };
     Ok(Sampler { wrap_s: wrap("wrapS")?, wrap_t: wrap("wrapT")?, mag_linear, min_linear, mip })
@@ -234,7 +242,7 @@ fn parse_sampler(s: &Value) -> Result<Sampler, String> {
 /// The texture coordinate set and `KHR_texture_transform` of a textureInfo. The rotation turns
 /// the coordinates as the Khronos sample `TextureTransformTest` expects (u' = cos·u + sin·v,
 /// v' = −sin·u + cos·v, after the scale and before the offset).
-fn uv_mapping(info: &Value) -> Result<UvMapping, String> {
+fn uv_mapping(info: &Value) -> Result<UvMapping, GltfError> {
     let mut set = info.get("texCoord").and_then(Value::as_u64).unwrap_or(0) as u32;
     let mut matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
     if let Some(t) = info.pointer(&format!("/extensions/{TEXTURE_TRANSFORM}")) {
@@ -242,7 +250,7 @@ fn uv_mapping(info: &Value) -> Result<UvMapping, String> {
         let [sx, sy] = pair(t, "scale", [1.0, 1.0]);
         let r = number(t, "rotation").unwrap_or(0.0);
         if ![ox, oy, sx, sy, r].iter().all(|v| v.is_finite()) {
-            return Err(format!("{TEXTURE_TRANSFORM} has a non-finite offset, scale or rotation"));
+            return Err(GltfError::Invalid(format!("{TEXTURE_TRANSFORM} has a non-finite offset, scale or rotation")));
         }
         let (s, c) = r.sin_cos();
         matrix = [[(c * sx) as f32, (s * sy) as f32, ox as f32], [(-s * sx) as f32, (c * sy) as f32, oy as f32]];
@@ -299,10 +307,12 @@ pub fn load_images(
         };
         sources.push(Some((name, bytes, format)));
     }
-    let sizes: Vec<Result<(u32, u32), String>> = sources
+    let sizes: Vec<Result<(u32, u32), ImageError>> = sources
         .par_iter()
         .map(|s| match s {
-            Some((name, bytes, format)) => image::dimensions(bytes, *format).map_err(|e| format!("{name}: {e}")),
+            Some((name, bytes, format)) => {
+                image::dimensions(bytes, *format).map_err(|e| ImageError(format!("{name}: {e}")))
+            }
             None => Ok((0, 0)),
         })
         .collect();
@@ -329,10 +339,12 @@ pub fn load_images(
             top.join(", ")
         )));
     }
-    let decoded: Vec<Option<Result<Texture, String>>> = sources
+    let decoded: Vec<Option<Result<Texture, ImageError>>> = sources
         .into_par_iter()
         .map(|s| {
-            s.map(|(name, bytes, format)| image::decode(&name, &bytes, format).map_err(|e| format!("{name}: {e}")))
+            s.map(|(name, bytes, format)| {
+                image::decode(&name, &bytes, format).map_err(|e| ImageError(format!("{name}: {e}")))
+            })
         })
         .collect();
     Ok(decoded

@@ -13,6 +13,11 @@ pub const MAX_TEXTURE_SIDE: u32 = 8192;
 /// The most texel memory (mips included) one scene's textures may take.
 pub const MAX_TEXTURE_BYTES: u64 = 1 << 30;
 
+/// Why an image could not become a texture (the caller adds which image it is).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct ImageError(pub String);
+
 /// The image formats glTF allows (core PNG and JPEG, `EXT_texture_webp`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ImageFormat {
@@ -54,14 +59,14 @@ impl ImageFormat {
 }
 
 /// The image's size from its header, within the limits.
-pub fn dimensions(bytes: &[u8], format: ImageFormat) -> Result<(u32, u32), String> {
+pub fn dimensions(bytes: &[u8], format: ImageFormat) -> Result<(u32, u32), ImageError> {
     let reader = ::image::ImageReader::with_format(Cursor::new(bytes), format.codec());
-    let (w, h) = reader.into_dimensions().map_err(|e| format!("cannot read the {format:?} header: {e}"))?;
+    let (w, h) = reader.into_dimensions().map_err(|e| ImageError(format!("cannot read the {format:?} header: {e}")))?;
     if w > MAX_TEXTURE_SIDE || h > MAX_TEXTURE_SIDE {
-        return Err(format!("is {w}x{h}; daylit loads images up to {MAX_TEXTURE_SIDE} texels a side"));
+        return Err(ImageError(format!("is {w}x{h}; daylit loads images up to {MAX_TEXTURE_SIDE} texels a side")));
     }
     if w == 0 || h == 0 {
-        return Err(format!("is {w}x{h}, which has no texels"));
+        return Err(ImageError(format!("is {w}x{h}, which has no texels")));
     }
     Ok((w, h))
 }
@@ -73,11 +78,11 @@ pub fn texture_bytes(width: u32, height: u32) -> u64 {
 
 /// Decodes `bytes` and builds the mip chain. The error says what was wrong with the image
 /// (the caller adds which image it is).
-pub fn decode(name: &str, bytes: &[u8], format: ImageFormat) -> Result<Texture, String> {
+pub fn decode(name: &str, bytes: &[u8], format: ImageFormat) -> Result<Texture, ImageError> {
     let (w, h) = dimensions(bytes, format)?;
     let mut reader = ::image::ImageReader::with_format(Cursor::new(bytes), format.codec());
     reader.limits(limits_for(w, h));
-    let image = reader.decode().map_err(|e| format!("cannot decode the {format:?} data: {e}"))?;
+    let image = reader.decode().map_err(|e| ImageError(format!("cannot decode the {format:?} data: {e}")))?;
     let rgba = image.to_rgba8();
     let texels = rgba.pixels().map(|p| u32::from_le_bytes(p.0)).collect();
     Ok(Texture { name: name.to_string(), levels: mip_chain(TextureLevel { width: w, height: h, texels }) })
@@ -180,7 +185,7 @@ mod tests {
 
     #[test]
     fn a_truncated_or_oversized_image_is_refused_with_a_reason() {
-        let e = decode("x", b"\x89PNG\r\n\x1a\nnot really", ImageFormat::Png).unwrap_err();
+        let e = decode("x", b"\x89PNG\r\n\x1a\nnot really", ImageFormat::Png).unwrap_err().to_string();
         assert!(e.contains("Png"), "{e}");
         assert_eq!(ImageFormat::sniff(b"RIFF\0\0\0\0WEBPVP8 "), Some(ImageFormat::Webp));
     }

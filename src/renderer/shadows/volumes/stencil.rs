@@ -158,15 +158,9 @@ pub fn add_draws(
         let states = ctx.storage(l.states);
         let sides = VolumeSidesConstants { view_projection };
         let caps = |dark: bool| VolumeCapsConstants { view_projection, to_sun, flags: [dark as u32, 0, 0, 0] };
-        // SAFETY: the attachment is in the layout the graph put it in; every buffer was written
-        // by an earlier pass the graph ordered before this one (indirect arguments included).
-        unsafe {
-            d.raw.cmd_begin_rendering(cmd, &info);
-            let viewport =
-                vk::Viewport { x: 0.0, y: 0.0, width: w as f32, height: h as f32, min_depth: 0.0, max_depth: 1.0 };
-            d.raw.cmd_set_viewport(cmd, 0, &[viewport]);
-            d.raw.cmd_set_scissor(cmd, 0, &[extent.into()]);
-        }
+        // The attachment is in the layout the graph put it in; every buffer was written by an
+        // earlier pass the graph ordered before this one (indirect arguments included).
+        ctx.begin_rendering(&info, extent);
         let mut result = Ok(());
         for (pipeline, offset) in [(&v.sides_pass, SIDES_PASS), (&v.sides_fail, SIDES_FAIL)] {
             result = result.and_then(|_| pipeline.bind(cmd, &[], &sides));

@@ -129,7 +129,8 @@ impl Bvh {
                 let first = node.right_or_first as usize;
                 for (k, tri) in self.triangles[first..first + node.count as usize].iter().enumerate() {
                     if let Some(t) = intersect(tri, origin, dir) {
-                        let covers = || self.alpha.as_ref().is_none_or(|a| a.covers(first + k, tri, origin, dir));
+                        let corners = [tri.v0, tri.v1, tri.v2].map(|c| Vec3::new(c[0], c[1], c[2]));
+                        let covers = || self.alpha.as_ref().is_none_or(|a| a.covers(first + k, corners, origin, dir));
                         if t > t_min && t < t_max && covers() {
                             return true;
                         }

@@ -6,7 +6,6 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Vec2, Vec3};
 
-use crate::renderer::sky_light::twin::bvh::{BvhTriangle, CASTS};
 use crate::scene::material::sampling::MaterialTables;
 use crate::scene::SceneGeometry;
 
@@ -33,16 +32,16 @@ pub struct BvhAlpha {
 }
 
 impl BvhAlpha {
-    /// The records of the scene's alpha-tested triangles for a BVH of leaf order `ids`; `None`
-    /// when no material tests alpha.
-    pub fn build(g: &SceneGeometry, ids: &[u32]) -> Option<BvhAlpha> {
+    /// The records of the scene's alpha-tested triangles for a BVH whose leaves hold the scene
+    /// triangles `leaf_triangles` in order; `None` when no material tests alpha.
+    pub fn build(g: &SceneGeometry, leaf_triangles: impl ExactSizeIterator<Item = u32>) -> Option<BvhAlpha> {
         if !g.materials.any_alpha_tested() {
             return None;
         }
         let tables = MaterialTables::new(&g.materials);
-        let mut out = BvhAlpha { index: Vec::with_capacity(ids.len()), triangles: Vec::new(), tables };
-        for &id in ids {
-            let t = (id & !CASTS) as usize;
+        let mut out = BvhAlpha { index: Vec::with_capacity(leaf_triangles.len()), triangles: Vec::new(), tables };
+        for t in leaf_triangles {
+            let t = t as usize;
             let v = [0, 1, 2].map(|k| &g.vertices[g.indices[3 * t + k] as usize]);
             if !out.tables.alpha_tested(v[0].material) {
                 out.index.push(OPAQUE);
@@ -59,7 +58,7 @@ impl BvhAlpha {
     }
 
     /// Whether leaf triangle `leaf` (corners `tri`) is there where the ray meets it.
-    pub fn covers(&self, leaf: usize, tri: &BvhTriangle, origin: Vec3, dir: Vec3) -> bool {
+    pub fn covers(&self, leaf: usize, tri: [Vec3; 3], origin: Vec3, dir: Vec3) -> bool {
         let Some(&record) = self.index.get(leaf) else { return true };
         if record == OPAQUE {
             return true;
@@ -74,10 +73,10 @@ impl BvhAlpha {
 }
 
 /// Möller-Trumbore's u, v (weights of corners 1 and 2), as `bvh_barycentric` in bvh.glsl.
-fn barycentric(t: &BvhTriangle, origin: Vec3, dir: Vec3) -> [f32; 2] {
-    let v0 = Vec3::new(t.v0[0], t.v0[1], t.v0[2]);
-    let e1 = Vec3::new(t.v1[0], t.v1[1], t.v1[2]) - v0;
-    let e2 = Vec3::new(t.v2[0], t.v2[1], t.v2[2]) - v0;
+fn barycentric(t: [Vec3; 3], origin: Vec3, dir: Vec3) -> [f32; 2] {
+    let v0 = t[0];
+    let e1 = t[1] - v0;
+    let e2 = t[2] - v0;
     let p = dir.cross(e2);
     let inv = 1.0 / e1.dot(p);
     let s = origin - v0;

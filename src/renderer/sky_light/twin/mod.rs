@@ -39,7 +39,7 @@ pub fn occluder_bvh(g: &SceneGeometry) -> Bvh {
     let tris: Vec<[Vec3; 3]> = g.indices.chunks_exact(3).map(|t| [p(t[0]), p(t[1]), p(t[2])]).collect();
     let casts: Vec<bool> = g.triangle_object.iter().map(|&o| g.objects[o as usize].casts_shadows).collect();
     let mut bvh = Bvh::build(&tris, &casts);
-    bvh.alpha = bvh_alpha::BvhAlpha::build(g, &bvh.ids);
+    bvh.alpha = bvh_alpha::BvhAlpha::build(g, bvh.ids.iter().map(|id| id & !bvh::CASTS));
     bvh
 }
 
