@@ -315,3 +315,65 @@ fn emissive_materials_add_their_light_on_gpu_and_cpu() {
         assert!(left > 100 && right > 100, "{which}: {left} white and {right} black quad pixels");
     }
 }
+
+#[test]
+fn hostile_material_values_end_in_a_mesh_or_an_error_never_a_panic_or_nan() {
+    let hostile = [
+        serde_json::json!(-1),
+        serde_json::json!(1e300),
+        serde_json::json!(u64::MAX),
+        serde_json::json!("text"),
+        serde_json::json!([1e39, -1e39]),
+        serde_json::json!({}),
+        serde_json::json!(null),
+    ];
+    let paths: [&[&str]; 12] = [
+        &["materials", "0", "alphaMode"],
+        &["materials", "0", "alphaCutoff"],
+        &["materials", "0", "emissiveFactor"],
+        &["materials", "0", "pbrMetallicRoughness", "baseColorFactor"],
+        &["materials", "0", "pbrMetallicRoughness", "baseColorTexture", "index"],
+        &["materials", "0", "pbrMetallicRoughness", "baseColorTexture", "texCoord"],
+        &["materials", "0", "pbrMetallicRoughness", "baseColorTexture", "extensions", "KHR_texture_transform", "scale"],
+        &[
+            "materials",
+            "0",
+            "pbrMetallicRoughness",
+            "baseColorTexture",
+            "extensions",
+            "KHR_texture_transform",
+            "rotation",
+        ],
+        &["textures", "0", "source"],
+        &["textures", "0", "sampler"],
+        &["samplers", "0", "minFilter"],
+        &["images", "0", "uri"],
+    ];
+    for path in paths {
+        for value in &hostile {
+            let mut doc = gltf_assets::textured_box([0.0; 3], 1.0);
+            doc["materials"][0]["emissiveFactor"] = serde_json::json!([1.0, 1.0, 1.0]);
+            doc["materials"][0]["extensions"] =
+                serde_json::json!({ "KHR_materials_emissive_strength": { "emissiveStrength": 1e300 } });
+            let mut at = &mut doc;
+            for key in &path[..path.len() - 1] {
+                at = match key.parse::<usize>() {
+                    Ok(i) => &mut at[i],
+                    Err(_) => &mut at[*key],
+                };
+            }
+            at[path[path.len() - 1]] = value.clone();
+            let (mesh, _) = load_with_warnings(&doc);
+            if let Ok(mesh) = mesh {
+                let mut g = daylit::scene::geometry::SceneGeometry::default();
+                g.push_object("box", &mesh, glam::Mat4::IDENTITY, true, true);
+                let tables = daylit::scene::material::sampling::MaterialTables::new(&g.materials);
+                for (v, d) in g.vertices.iter().zip(g.uv_density_log2.iter().cycle()) {
+                    let uv = glam::Vec2::from(v.uv);
+                    let (c, e) = (tables.sample(v.material, uv, *d), tables.emission(v.material, uv, *d));
+                    assert!(c.is_finite() && e.is_finite(), "{path:?} = {value}: sample {c}, emission {e}");
+                }
+            }
+        }
+    }
+}

@@ -21,6 +21,8 @@ pub const EMISSIVE_STRENGTH: &str = "KHR_materials_emissive_strength";
 /// glTF's emissive values are taken as cd/m² (times `emissiveStrength`); the renderer's
 /// radiance unit is kcd/m².
 const EMISSIVE_UNIT: f64 = 1e-3;
+/// The most radiance a material may emit, kcd/m² (the sun's disc is about 2·10⁶).
+const MAX_EMISSION: f64 = 1e9;
 pub const TEXTURE_TRANSFORM: &str = "KHR_texture_transform";
 
 /// How a primitive's texture coordinates reach its base colour texture.
@@ -204,7 +206,8 @@ fn emissive_factor(m: &Value) -> Result<[f32; 3], GltfError> {
             "extensions.{EMISSIVE_STRENGTH}.emissiveStrength {strength} is not a number >= 0"
         )));
     }
-    Ok(factor.map(|c| (c * strength * EMISSIVE_UNIT) as f32))
+    // Bounded so that no product downstream overflows f32: far above the sun's radiance.
+    Ok(factor.map(|c| (c * strength * EMISSIVE_UNIT).min(MAX_EMISSION) as f32))
 }
 
 fn parse_sampler(s: &Value) -> Result<Sampler, GltfError> {
