@@ -7,6 +7,7 @@ pub mod fields;
 pub mod generate;
 pub mod geometry;
 pub mod gltf;
+pub mod gltf_camera;
 pub mod material;
 pub mod object;
 pub mod shadow_settings;
@@ -269,7 +270,9 @@ impl Scene {
         let lighting = Lighting::new(&file, sun, &instant);
         let (geometry, cameras) = load_geometry(path, &file, load_mesh)?;
         let camera = match &file.camera.gltf_camera {
-            Some(name) => gltf_camera(name, &file, &cameras).map_err(|e| at(&format!("camera.gltf_camera: {e}")))?,
+            Some(name) => {
+                gltf_camera::camera(name, &file, &cameras).map_err(|e| at(&format!("camera.gltf_camera: {e}")))?
+            }
             None => Camera::from_desc(&file.camera, file.output.width, file.output.height)
                 .map_err(|e| at(&format!("camera: {e}")))?,
         };
@@ -416,81 +419,11 @@ pub fn object_transform(translation: [f64; 3], rotation_deg: [f64; 3], scale: [f
 /// Reads the mesh of one `[[object]]` from its path.
 pub type MeshLoader = dyn Fn(&Path, &gltf::NodeFilter) -> Result<geometry::MeshData, gltf::GltfError>;
 
-/// A glTF camera of an object, placed in the scene: the object's name and the camera with its
-/// node's transform taken through the object's.
-type PlacedCamera = (String, geometry::MeshCamera);
-
-/// The scene camera from the glTF camera `name` among the objects' files. Its node's -Z is
-/// the view direction and +Y the up direction (glTF 2.0, 3.10.1); scale in the transform is
-/// divided out. With an aspect ratio, the output's width follows it at the output's height.
-fn gltf_camera(name: &str, file: &SceneFile, cameras: &[PlacedCamera]) -> Result<Camera, InvalidScene> {
-    let d = &file.camera;
-    if d.position != [0.0; 3] || d.target != [0.0; 3] || d.intrinsics.is_some() {
-        return Err(InvalidScene::Value(
-            "gltf_camera places the camera; leave out position, target and intrinsics".into(),
-        ));
-    }
-    let found: Vec<&PlacedCamera> = cameras.iter().filter(|(_, c)| c.names.iter().any(|n| n == name)).collect();
-    let (object, c) = match found.as_slice() {
-        [one] => *one,
-        [] => {
-            let mut known: Vec<String> =
-                cameras.iter().flat_map(|(o, c)| c.names.iter().map(move |n| format!("'{n}' ({o})"))).collect();
-            known.dedup();
-            let known = if known.is_empty() {
-                "the objects' files have no perspective camera".to_string()
-            } else {
-                format!("the objects' cameras: {}", known.join(", "))
-            };
-            return Err(InvalidScene::Value(format!("no glTF camera is named '{name}' ({known})")));
-        }
-        more => {
-            let objects: Vec<&str> = more.iter().map(|(o, _)| o.as_str()).collect();
-            return Err(InvalidScene::Value(format!(
-                "'{name}' names a camera in more than one object ({})",
-                objects.join(", ")
-            )));
-        }
-    };
-    let m = c.node_to_mesh.as_dmat4();
-    let position = m.transform_point3(glam::DVec3::ZERO);
-    let forward = m.transform_vector3(glam::DVec3::NEG_Z).try_normalize();
-    let up = m.transform_vector3(glam::DVec3::Y).try_normalize();
-    let (Some(forward), Some(up)) = (forward, up) else {
-        return Err(InvalidScene::Value(format!("camera '{name}' of object '{object}' has a degenerate transform")));
-    };
-    let right = forward.cross(up).try_normalize().ok_or_else(|| {
-        InvalidScene::Value(format!("camera '{name}' of object '{object}': its view and up directions are parallel"))
-    })?;
-    if !position.is_finite() || position.abs().max_element() > geometry::MAX_COORDINATE_M as f64 {
-        return Err(InvalidScene::Value(format!("camera '{name}' of object '{object}' lies at {position}")));
-    }
-    let height = file.output.height;
-    let width = match c.aspect_ratio {
-        Some(a) => ((height as f64 * a as f64).round() as u32).clamp(1, 16384),
-        None => file.output.width,
-    };
-    let fy = 0.5 * height as f64 / (0.5 * c.yfov_rad as f64).tan();
-    Ok(Camera {
-        position,
-        forward,
-        right,
-        up: right.cross(forward),
-        fx: fy,
-        fy,
-        cx: 0.5 * width as f64,
-        cy: 0.5 * height as f64,
-        near: d.near_m.unwrap_or(c.znear as f64),
-        width,
-        height,
-    })
-}
-
 fn load_geometry(
     path: &Path,
     file: &SceneFile,
     load_mesh: &MeshLoader,
-) -> Result<(SceneGeometry, Vec<PlacedCamera>), SceneError> {
+) -> Result<(SceneGeometry, Vec<gltf_camera::PlacedCamera>), SceneError> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut objects = Vec::with_capacity(file.objects.len());
     for (i, obj) in file.objects.iter().enumerate() {

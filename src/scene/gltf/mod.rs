@@ -13,17 +13,14 @@ pub mod accessor;
 pub mod container;
 pub mod material;
 pub mod meshopt;
+mod primitive;
 
 use std::path::Path;
 
-use ::gltf::json::accessor::{ComponentType, Type};
-use ::gltf::json::mesh::{Mode, Semantic};
-use ::gltf::json::validation::Checked;
 use ::gltf::json::Root;
-use glam::{Mat4, Quat, Vec2, Vec3};
+use glam::{Mat4, Quat, Vec3};
 
-use crate::scene::geometry::{MeshCamera, MeshData, NO_MATERIAL};
-use accessor::Expect;
+use crate::scene::geometry::{MeshCamera, MeshData};
 use container::ExternalFiles;
 use material::FileMaterial;
 
@@ -191,7 +188,7 @@ pub fn load_gltf_bytes_with(
                 }
             }
             if let (Some(mesh), true) = (node.mesh, included) {
-                add_mesh(&root, &buffers, &materials, mesh.value(), world, &mut out, warn)
+                primitive::add_mesh(&root, &buffers, &materials, mesh.value(), world, &mut out, warn)
                     .map_err(|e| GltfError::Invalid(format!("nodes[{n}] -> {e}")))?;
             }
             let mut child_path = path.clone();
@@ -295,205 +292,4 @@ fn node_transform(node: &::gltf::json::Node) -> Result<Mat4, GltfError> {
         return Err(GltfError::Invalid("the transform has a non-finite entry".into()));
     }
     Ok(m)
-}
-
-/// With `KHR_mesh_quantization`, positions may be (normalised or plain) 8- or 16-bit integers
-/// (the node's transform usually scales them back) and normals normalised 8- or 16-bit
-/// integers; the reader turns each into f32 as the accessor's `normalized` flag says.
-/// Without the extension, both are floats.
-const QUANTIZED_POSITION: Expect = Expect {
-    types: &[Type::Vec3],
-    components: &[ComponentType::F32, ComponentType::I8, ComponentType::U8, ComponentType::I16, ComponentType::U16],
-};
-const QUANTIZED_NORMAL: Expect =
-    Expect { types: &[Type::Vec3], components: &[ComponentType::F32, ComponentType::I8, ComponentType::I16] };
-const POSITION: Expect = Expect { types: &[Type::Vec3], components: &[ComponentType::F32] };
-const NORMAL: Expect = Expect { types: &[Type::Vec3], components: &[ComponentType::F32] };
-const QUANTIZATION: &str = "KHR_mesh_quantization";
-/// Texture coordinates: floats, or normalised unsigned 8- and 16-bit integers (glTF 2.0,
-/// 3.7.2.1); with `KHR_mesh_quantization` also signed and unnormalised ones.
-const TEXCOORD: Expect =
-    Expect { types: &[Type::Vec2], components: &[ComponentType::F32, ComponentType::U8, ComponentType::U16] };
-const QUANTIZED_TEXCOORD: Expect = Expect {
-    types: &[Type::Vec2],
-    components: &[ComponentType::F32, ComponentType::I8, ComponentType::U8, ComponentType::I16, ComponentType::U16],
-};
-const COLOUR: Expect = Expect {
-    types: &[Type::Vec3, Type::Vec4],
-    components: &[ComponentType::F32, ComponentType::U8, ComponentType::U16],
-};
-
-fn add_mesh(
-    root: &Root,
-    buffers: &[Vec<u8>],
-    materials: &[FileMaterial],
-    mesh_index: usize,
-    world: Mat4,
-    out: &mut MeshData,
-    warn: &mut dyn FnMut(String),
-) -> Result<(), GltfError> {
-    let mesh = root.meshes.get(mesh_index).ok_or_else(|| {
-        GltfError::Invalid(format!("mesh {mesh_index} does not exist (the file has {} meshes)", root.meshes.len()))
-    })?;
-    for (pi, prim) in mesh.primitives.iter().enumerate() {
-        let at = format!("meshes[{mesh_index}].primitives[{pi}]");
-        let mode = match prim.mode {
-            Checked::Valid(m) => m,
-            Checked::Invalid => return Err(GltfError::Invalid(format!("{at}.mode is not a glTF primitive mode"))),
-        };
-        if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
-            warn(format!("{at}: mode {mode:?} is not triangles, skipped"));
-            continue;
-        }
-        let attribute = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|i| i.value() as u32);
-        let pos_index = attribute(Semantic::Positions)
-            .ok_or_else(|| GltfError::Invalid(format!("{at}: has no POSITION attribute")))?;
-        let quantized = root.extensions_used.iter().any(|e| e == QUANTIZATION);
-        let (position_types, normal_types) =
-            if quantized { (&QUANTIZED_POSITION, &QUANTIZED_NORMAL) } else { (&POSITION, &NORMAL) };
-        let hint = if quantized { "" } else { " (integer attributes need KHR_mesh_quantization in extensionsUsed)" };
-        let positions: Vec<[f32; 3]> = accessor::read_vectors(root, buffers, pos_index, position_types)
-            .map_err(|e| GltfError::Invalid(format!("{at}.attributes.POSITION: {e}{hint}")))?;
-        if let Some(bad) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-            return Err(GltfError::Invalid(format!(
-                "{at}: vertex {bad} has a non-finite position {:?}",
-                positions[bad]
-            )));
-        }
-        let raw_indices = match prim.indices {
-            Some(ix) => accessor::read_indices(root, buffers, ix.value() as u32)
-                .map_err(|e| GltfError::Invalid(format!("{at}.indices: {e}")))?,
-            None => (0..positions.len() as u32).collect(),
-        };
-        let indices = triangle_list(mode, &raw_indices).map_err(|e| GltfError::Invalid(format!("{at}: {e}")))?;
-        if let Some(bad) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-            return Err(GltfError::Invalid(format!(
-                "{at}.indices: index {bad} is past the {} vertices",
-                positions.len()
-            )));
-        }
-        let vertex_count = positions.len();
-        let same_count = |what: &str, n: usize| {
-            if n == vertex_count {
-                Ok(())
-            } else {
-                Err(GltfError::Invalid(format!("{at}.attributes.{what}: {n} elements, POSITION has {vertex_count}")))
-            }
-        };
-        let positions: Vec<Vec3> = positions.into_iter().map(Vec3::from).collect();
-        let normals: Option<Vec<Vec3>> = match attribute(Semantic::Normals) {
-            Some(i) => {
-                let n: Vec<[f32; 3]> = accessor::read_vectors(root, buffers, i, normal_types)
-                    .map_err(|e| GltfError::Invalid(format!("{at}.attributes.NORMAL: {e}{hint}")))?;
-                same_count("NORMAL", n.len())?;
-                Some(n.into_iter().map(Vec3::from).collect())
-            }
-            None => None,
-        };
-        let colours: Option<Vec<[f32; 4]>> = match attribute(Semantic::Colors(0)) {
-            Some(i) => {
-                let c = accessor::read_vectors(root, buffers, i, &COLOUR)
-                    .map_err(|e| GltfError::Invalid(format!("{at}.attributes.COLOR_0: {e}")))?;
-                same_count("COLOR_0", c.len())?;
-                Some(c)
-            }
-            None => None,
-        };
-        let material = match prim.material {
-            None => None,
-            Some(m) => Some((
-                m.value() as u32,
-                materials.get(m.value()).ok_or_else(|| {
-                    format!("{at}.material {} does not exist (the file has {} materials)", m.value(), materials.len())
-                })?,
-            )),
-        };
-        let uvs: Option<Vec<Vec2>> =
-            match material.and_then(|(_, m)| m.uv.map(|uv| (uv, m.image.is_some() || m.emissive_image.is_some()))) {
-                Some((mapping, true)) => {
-                    let set = mapping.set;
-                    let i = attribute(Semantic::TexCoords(set)).ok_or_else(|| {
-                        GltfError::Invalid(format!(
-                            "{at}: its material's base colour texture reads TEXCOORD_{set}, which it does not have"
-                        ))
-                    })?;
-                    let expect = if quantized { &QUANTIZED_TEXCOORD } else { &TEXCOORD };
-                    let uv: Vec<[f32; 2]> = accessor::read_vectors(root, buffers, i, expect)
-                        .map_err(|e| GltfError::Invalid(format!("{at}.attributes.TEXCOORD_{set}: {e}{hint}")))?;
-                    same_count(&format!("TEXCOORD_{set}"), uv.len())?;
-                    Some(uv.into_iter().map(|t| mapping.apply(Vec2::from(t))).collect())
-                }
-                _ => None,
-            };
-        let corners = match normals {
-            Some(_) => None,
-            None => Some(indices.clone()),
-        };
-        // A primitive without normals is flat shaded (glTF 2.0, 3.7.2.1: "When normals are not
-        // specified, client implementations MUST calculate flat normals"): every triangle gets
-        // corners of its own carrying its face normal, and its other attributes follow them.
-        let (positions, normals, colours, uvs, indices) = match (normals, &corners) {
-            (Some(normals), _) => (positions, normals, colours, uvs, indices),
-            (None, corners) => {
-                let corners = corners.as_deref().unwrap_or(&[]);
-                let pick = |i: &u32| *i as usize;
-                let p: Vec<Vec3> = corners.iter().map(|i| positions[pick(i)]).collect();
-                let n =
-                    p.chunks_exact(3).flat_map(|t| [(t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero(); 3]).collect();
-                let c = colours.map(|c| corners.iter().map(|i| c[pick(i)]).collect());
-                let u = uvs.map(|u| corners.iter().map(|i| u[pick(i)]).collect());
-                (p, n, c, u, (0..corners.len() as u32).collect())
-            }
-        };
-        let factor = material.map_or([1.0; 4], |(_, m)| m.factor);
-        let triangles_after = out.indices.len() / 3 + indices.len() / 3;
-        if triangles_after > MAX_TRIANGLES {
-            return Err(GltfError::Invalid(format!(
-                "{at}: the file has more than the {MAX_TRIANGLES} triangles daylit loads (counting every instance)"
-            )));
-        }
-        let base = out.positions.len() as u32;
-        let normal_matrix = world.inverse().transpose();
-        // A mirroring node transform flips the winding (glTF 2.0, 3.7.4: "When a mesh primitive
-        // uses any triangle-based topology, the determinant of the node's global transform
-        // defines the winding order").
-        let mirrored = world.determinant() < 0.0;
-        let material_index = material.map_or(NO_MATERIAL, |(m, _)| m);
-        for i in 0..positions.len() {
-            out.positions.push(world.transform_point3(positions[i]));
-            out.normals.push(normal_matrix.transform_vector3(normals[i]).normalize_or_zero());
-            let c = colours.as_ref().map_or([1.0; 4], |c| c[i]);
-            let albedo = (Vec3::from_slice(&factor[..3]) * Vec3::from_slice(&c[..3])).clamp(Vec3::ZERO, Vec3::ONE);
-            out.albedo.push(if albedo.is_finite() { albedo } else { Vec3::ONE });
-            let alpha = (factor[3] * c[3]).clamp(0.0, 1.0);
-            out.alpha.push(if alpha.is_finite() { alpha } else { 1.0 });
-            let uv = uvs.as_ref().map_or(Vec2::ZERO, |u| u[i]);
-            out.uvs.push(if uv.is_finite() { uv } else { Vec2::ZERO });
-            out.material.push(material_index);
-        }
-        out.indices.extend(
-            indices
-                .chunks_exact(3)
-                .flat_map(|t| if mirrored { [t[0], t[2], t[1]] } else { [t[0], t[1], t[2]] })
-                .map(|i| i + base),
-        );
-    }
-    Ok(())
-}
-
-/// Triangle list indices for a list, strip or fan (glTF 2.0, 3.7.2.1).
-fn triangle_list(mode: Mode, ix: &[u32]) -> Result<Vec<u32>, GltfError> {
-    match mode {
-        Mode::Triangles => {
-            if !ix.len().is_multiple_of(3) {
-                return Err(GltfError::Invalid(format!("{} indices is not a whole number of triangles", ix.len())));
-            }
-            Ok(ix.to_vec())
-        }
-        Mode::TriangleStrip => Ok((2..ix.len())
-            .flat_map(|i| if i % 2 == 0 { [ix[i - 2], ix[i - 1], ix[i]] } else { [ix[i - 1], ix[i - 2], ix[i]] })
-            .collect()),
-        Mode::TriangleFan => Ok((2..ix.len()).flat_map(|i| [ix[i - 1], ix[i], ix[0]]).collect()),
-        _ => Ok(Vec::new()),
-    }
 }
