@@ -187,6 +187,22 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
     front
 }
 
+/// Intersection over union of the shadowed pixels (visibility below 0.5) of a technique and
+/// the truth, over the pixels `counted` selects; None where neither has a shadow there (no
+/// shadow to get right).
+pub fn shadow_iou(technique: &[f32], truth: &[f32], counted: impl Fn(usize) -> bool) -> Option<f64> {
+    let (mut both, mut either) = (0usize, 0usize);
+    for (i, (&v, &t)) in technique.iter().zip(truth).enumerate() {
+        if !counted(i) {
+            continue;
+        }
+        let (a, b) = (v < 0.5, t < 0.5);
+        both += (a && b) as usize;
+        either += (a || b) as usize;
+    }
+    (either > 0).then(|| both as f64 / either as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use crate::metrics::*;
@@ -253,5 +269,14 @@ mod tests {
         t[11] = 1.0; // column 3: its neighbours (columns 2, 3) are all shadowed in the truth
         let a = agreement(&t, &truth, 4, 3);
         assert_eq!((a.disagreeing, a.away_from_edges), (1, 1));
+    }
+
+    #[test]
+    fn iou_counts_only_selected_pixels_and_is_none_without_shadow() {
+        let truth = [0.0, 0.0, 1.0, 1.0];
+        let technique = [0.0, 1.0, 0.0, 1.0];
+        assert_eq!(super::shadow_iou(&technique, &truth, |_| true), Some(1.0 / 3.0));
+        assert_eq!(super::shadow_iou(&technique, &truth, |i| i == 0), Some(1.0));
+        assert_eq!(super::shadow_iou(&technique, &truth, |i| i == 3), None);
     }
 }

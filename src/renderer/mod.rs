@@ -257,6 +257,12 @@ pub const FRAMES_IN_FLIGHT: usize = 2;
 impl GpuRenderer {
     pub fn new(device: Arc<Device>, scene: &Scene) -> Result<Self, GpuError> {
         let pipes = Arc::new(PipelineCache::new(&device));
+        Self::with_pipelines(device, pipes, scene)
+    }
+
+    /// A renderer for another scene that reuses the pipelines an earlier one made (sweeps over
+    /// many scenes compile each shader once). The scene's buffers are its own.
+    pub fn with_pipelines(device: Arc<Device>, pipes: Arc<PipelineCache>, scene: &Scene) -> Result<Self, GpuError> {
         let frames = (0..FRAMES_IN_FLIGHT).map(|_| FrameContext::new(&device)).collect::<Result<_, _>>()?;
         let mut r = Self {
             device,
@@ -277,6 +283,11 @@ impl GpuRenderer {
     /// The pipelines the passes have asked for so far.
     pub fn pipelines(&self) -> &PipelineCache {
         &self.pipes
+    }
+
+    /// The pipeline cache, to share with `with_pipelines`.
+    pub fn shared_pipelines(&self) -> Arc<PipelineCache> {
+        self.pipes.clone()
     }
 
     /// Uploads the scene buffers in `which` that do not exist yet (staged, device-local).

@@ -10,6 +10,7 @@ pub mod gltf;
 pub mod gltf_camera;
 pub mod material;
 pub mod object;
+pub mod random_scene;
 pub mod shadow_settings;
 pub mod sky_light_settings;
 pub mod time;

@@ -7,6 +7,7 @@
 //! shimmer along a camera path of sub-texel steps. CSV, JSON, Markdown and a scatter of error
 //! against time per scene with the Pareto front marked.
 
+mod generated;
 mod report;
 pub mod sweep;
 
@@ -44,6 +45,13 @@ pub struct BenchShadowsArgs {
     /// Each technique at its defaults only, no sweep (a quick look, or a smoke test).
     #[arg(long)]
     pub quick: bool,
+    /// Instead of the named scenes: every technique at its defaults on this many generated
+    /// scenes (random casters, suns and cameras) against the truth, IoU per technique.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100000))]
+    pub sweep: Option<u32>,
+    /// The first seed of `--sweep` (scenes use seeds S, S+1, ...).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
     /// GPU frames timed per configuration after a warm-up (medians are reported).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub frames: u32,
@@ -282,6 +290,9 @@ fn measure(
 }
 
 pub fn run(args: BenchShadowsArgs) -> Result<(), String> {
+    if let Some(count) = args.sweep {
+        return generated::run(&args, count, args.seed);
+    }
     let techniques = if args.techniques.is_empty() { sweep::all_techniques() } else { args.techniques.clone() };
     let mut rows = Vec::new();
     let mut device_name = String::from("-");

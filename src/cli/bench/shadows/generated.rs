@@ -1,0 +1,245 @@
+//! `daylit bench shadows --sweep N --seed S`: every shadow technique on N generated scenes
+//! (`scene::random_scene`, seeds S..S+N) against the CPU ray-traced truth. Per technique: the
+//! worst, 5th-percentile and median IoU of its shadow against the truth's, the scene that gave
+//! the worst (so a regression names its case), and the floor it is held to. Files:
+//! `bench_shadows_sweep.{csv,md}`; `tests/shadows/sweep.rs` runs a fixed seed set.
+//!
+//! What is counted: the shadowed pixels (visibility below 0.5) of surfaces that face the sun
+//! (a face turned away is dark under every technique by the same facing test, and counting it
+//! would flatter them all); for projection shadows only the ground's pixels, all they shade.
+//! A scene counts for a technique when the truth's shadow and the technique's together cover
+//! at least 0.2% of the image: below that the IoU measures a few edge pixels.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::cli::bench::shadows::BenchShadowsArgs;
+use crate::cli::progress::progress;
+use crate::cli::render::{check_validation, open_gpu};
+use crate::cpu::CpuRenderer;
+use crate::interrupt;
+use crate::output::atomic;
+use crate::profile::Profiler;
+use crate::renderer::frame::images::FrameImages;
+use crate::renderer::shadows::truth::{SunSampling, DISC_STRATA};
+use crate::renderer::GpuRenderer;
+use crate::scene::random_scene::{random_scene, RandomScene};
+use crate::scene::{Aov, Scene, ShadowTechnique};
+
+/// The IoU each technique is held to over the sweep (issue 23); None: reported, not held.
+pub fn floor(t: ShadowTechnique) -> Option<f64> {
+    use ShadowTechnique::*;
+    match t {
+        Volumes => Some(0.99),
+        Csm | Hsm | Pcf => Some(0.85),
+        Ssm | Vsm | Lvsm | Evsm | Msm | Pcss => Some(0.7),
+        Projection => Some(0.95),
+        ProjectionSoft | None => Option::None,
+    }
+}
+
+/// One technique on one scene.
+struct Outcome {
+    seed: u64,
+    technique: ShadowTechnique,
+    /// None: too little shadow in the scene to count.
+    iou: Option<f64>,
+    counted_pixels: usize,
+}
+
+/// Which pixels count for `technique`: surfaces facing the sun, and for projection shadows
+/// only the ground (up-facing at height 0).
+fn counted(scene: &Scene, truth: &FrameImages, technique: ShadowTechnique) -> Vec<bool> {
+    let to_sun = scene.lighting.sun_direction.0;
+    let (depth, normal) = (&truth.aovs[&Aov::Depth], &truth.aovs[&Aov::Normal]);
+    let c = &scene.camera;
+    let ground_only = matches!(technique, ShadowTechnique::Projection | ShadowTechnique::ProjectionSoft);
+    (0..depth.len())
+        .map(|i| {
+            let n = Vec3::from_slice(&normal[3 * i..3 * i + 3]);
+            if depth[i] <= 0.0 || n.dot(to_sun) <= 0.02 {
+                return false;
+            }
+            if !ground_only {
+                return true;
+            }
+            let (x, y) = ((i as u32) % truth.width, (i as u32) / truth.width);
+            let ray = c.primary_ray(x, y);
+            let along = ray.dot(c.forward.as_vec3()).max(1e-6);
+            let p = c.position.as_vec3() + ray * (depth[i] / along);
+            n.y > 0.999 && p.y.abs() < 0.02 + 1e-4 * depth[i]
+        })
+        .collect()
+}
+
+fn truth(scene: &Scene, sun: SunSampling) -> FrameImages {
+    CpuRenderer::new(scene).render_with(scene, &[Aov::Visibility, Aov::Depth, Aov::Normal], sun, &mut Profiler::default())
+}
+
+fn run_scene(
+    generated: &RandomScene,
+    techniques: &[ShadowTechnique],
+    renderer: &mut GpuRenderer,
+) -> Result<Vec<Outcome>, String> {
+    let scene = &generated.scene;
+    let point = truth(scene, SunSampling::Point);
+    let disc = techniques
+        .iter()
+        .any(|t| t.soft())
+        .then(|| truth(scene, SunSampling::Disc { strata: DISC_STRATA, seed: generated.seed }));
+    let min_pixels = ((point.width * point.height) as usize / 500).max(20);
+    let mut out = Vec::new();
+    for &t in techniques {
+        let mut s = scene.clone();
+        s.file.shadows.technique = t;
+        let frame = renderer
+            .render(&s, &[Aov::Visibility], 1, &mut Profiler::default())
+            .map_err(|e| format!("{}, {}: {e}", generated.describe(), t.name()))?;
+        if let Some((what, x, y)) = frame.find_non_finite() {
+            return Err(format!("{}, {}: non-finite {what} at pixel ({x}, {y})", generated.describe(), t.name()));
+        }
+        let tr = if t.soft() { disc.as_ref().unwrap_or(&point) } else { &point };
+        let mask = counted(scene, &point, t);
+        let (v, tv) = (&frame.aovs[&Aov::Visibility], &tr.aovs[&Aov::Visibility]);
+        let union = (0..v.len()).filter(|&i| mask[i] && (v[i] < 0.5 || tv[i] < 0.5)).count();
+        let iou = (union >= min_pixels).then(|| crate::metrics::shadow_iou(v, tv, |i| mask[i])).flatten();
+        out.push(Outcome { seed: generated.seed, technique: t, iou, counted_pixels: union });
+    }
+    Ok(out)
+}
+
+/// Per technique: the scenes counted, the worst IoU and its seed, the 5th percentile, the
+/// median.
+pub struct Summary {
+    pub technique: ShadowTechnique,
+    pub scenes: usize,
+    pub worst: Option<(f64, u64)>,
+    pub p5: Option<f64>,
+    pub median: Option<f64>,
+}
+
+fn summarise(outcomes: &[Outcome], techniques: &[ShadowTechnique]) -> Vec<Summary> {
+    techniques
+        .iter()
+        .map(|&t| {
+            let mut v: Vec<(f64, u64)> =
+                outcomes.iter().filter(|o| o.technique == t).filter_map(|o| o.iou.map(|i| (i, o.seed))).collect();
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let at = |q: f64| (!v.is_empty()).then(|| v[(q * (v.len() - 1) as f64).round() as usize].0);
+            Summary { technique: t, scenes: v.len(), worst: v.first().copied(), p5: at(0.05), median: at(0.5) }
+        })
+        .collect()
+}
+
+pub fn run(args: &BenchShadowsArgs, count: u32, first_seed: u64) -> Result<(), String> {
+    let techniques =
+        if args.techniques.is_empty() { super::sweep::all_techniques() } else { args.techniques.clone() };
+    let first = random_scene(first_seed, args.width, args.height).map_err(|e| e.to_string())?;
+    let (instance, mut renderer) = open_gpu(&args.device, &first.scene)?;
+    let device_name = renderer.device.info.name.clone();
+    let (device, pipes) = (renderer.device.clone(), renderer.shared_pipelines());
+    let bar = progress(count as u64, "generated scenes");
+    let mut outcomes = Vec::new();
+    let mut described = Vec::new();
+    let mut result = Ok(());
+    for k in 0..count as u64 {
+        if interrupt::requested() {
+            result = Err(interrupt::MESSAGE.to_string());
+            break;
+        }
+        let generated = match k {
+            0 => first.clone(),
+            _ => random_scene(first_seed + k, args.width, args.height).map_err(|e| e.to_string())?,
+        };
+        if k > 0 {
+            renderer = GpuRenderer::with_pipelines(device.clone(), Arc::clone(&pipes), &generated.scene)
+                .map_err(|e| e.to_string())?;
+        }
+        renderer.reuse_unchanged_frames = false;
+        match run_scene(&generated, &techniques, &mut renderer) {
+            Ok(o) => outcomes.extend(o),
+            Err(e) => {
+                result = Err(e);
+                break;
+            }
+        }
+        described.push((generated.seed, generated.describe()));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    drop(renderer);
+    check_validation(&instance)?;
+    result?;
+    let summaries = summarise(&outcomes, &techniques);
+    write(&args.output, args, &device_name, count, first_seed, &outcomes, &summaries, &described)
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map_or("-".into(), |x| format!("{x:.3}"))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write(
+    dir: &Path,
+    args: &BenchShadowsArgs,
+    device: &str,
+    count: u32,
+    first_seed: u64,
+    outcomes: &[Outcome],
+    summaries: &[Summary],
+    described: &[(u64, String)],
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let scene_of = |seed: u64| described.iter().find(|d| d.0 == seed).map_or("", |d| d.1.as_str());
+    let mut csv = String::from("seed,technique,iou,counted_pixels,scene\n");
+    for o in outcomes {
+        let iou = o.iou.map_or(String::new(), |i| format!("{i:.5}"));
+        let _ = writeln!(csv, "{},{},{iou},{},\"{}\"", o.seed, o.technique.name(), o.counted_pixels, scene_of(o.seed));
+    }
+    let mut md = format!(
+        "# daylit bench shadows --sweep {count} --seed {first_seed}\n\n{}x{}, GPU device: {device}. IoU of each technique's shadow (visibility < 0.5) against the CPU truth's (point sun; a disc sun for pcss and projection-soft), over the sun-facing surfaces' pixels (projection: the ground's). A scene counts where the two shadows cover at least 0.2% of the image.\n\n| technique | scenes | worst IoU | 5th percentile | median | floor | worst scene |\n|---|---:|---:|---:|---:|---:|---|\n",
+        args.width, args.height
+    );
+    let mut summary_csv = String::from("technique,scenes,worst_iou,worst_seed,p5_iou,median_iou,floor,meets_floor\n");
+    for s in summaries {
+        let f = floor(s.technique);
+        let meets = match (f, s.worst) {
+            (Some(f), Some((w, _))) => (w >= f).to_string(),
+            _ => String::new(),
+        };
+        let worst_seed = s.worst.map_or(String::new(), |w| w.1.to_string());
+        let _ = writeln!(
+            summary_csv,
+            "{},{},{},{worst_seed},{},{},{},{meets}",
+            s.technique.name(),
+            s.scenes,
+            fmt(s.worst.map(|w| w.0)),
+            fmt(s.p5),
+            fmt(s.median),
+            fmt(f)
+        );
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            s.technique.name(),
+            s.scenes,
+            fmt(s.worst.map(|w| w.0)),
+            fmt(s.p5),
+            fmt(s.median),
+            fmt(f),
+            s.worst.map_or("-", |w| scene_of(w.1))
+        );
+    }
+    for (name, text) in [
+        ("bench_shadows_sweep.csv", &csv),
+        ("bench_shadows_sweep_summary.csv", &summary_csv),
+        ("bench_shadows_sweep.md", &md),
+    ] {
+        atomic::write(&dir.join(name), text.as_bytes()).map_err(|e| format!("{}: {e}", dir.join(name).display()))?;
+    }
+    print!("{md}");
+    Ok(())
+}
