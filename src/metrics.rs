@@ -187,6 +187,25 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
     front
 }
 
+/// Pixels on a shadow edge of `truth`: a 3 x 3 neighbourhood that holds both a lit and a
+/// shadowed pixel (thresholded at 0.5), where a one-pixel shift of the edge is a mismatch.
+pub fn shadow_edge_pixels(truth: &[f32], width: u32, height: u32) -> Vec<bool> {
+    let (w, h) = (width as i64, height as i64);
+    let lit = |x: i64, y: i64| truth[(y * w + x) as usize] >= 0.5;
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let me = lit(x, y);
+            (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let (nx, ny) = (x + dx, y + dy);
+                    nx >= 0 && ny >= 0 && nx < w && ny < h && lit(nx, ny) != me
+                })
+            })
+        })
+        .collect()
+}
+
 /// Intersection over union of the shadowed pixels (visibility below 0.5) of a technique and
 /// the truth, over the pixels `counted` selects; None where neither has a shadow there (no
 /// shadow to get right).

@@ -5,8 +5,8 @@
 //! Each scene is a ground plane (200 m, or 10 km when the camera looks to the horizon) and one
 //! to three casters drawn from closed boxes, open boxes, thin single-sided sheets, triangle
 //! soups and spheres, standing on the ground, floating above it, tilted, or overlapping one
-//! another; a sun from grazing (3°) to the zenith; and a camera close to the casters, far from
-//! them, inside a caster's shadow, or at eye height looking to the horizon. The camera aims
+//! another; a sun from grazing (3°) to the zenith; and a camera close to the casters (4-9 m), far
+//! from them (15-35 m), inside a caster's shadow, or at eye height looking to the horizon. The camera aims
 //! between the casters and their shadow, so the shadow is in view. The same seed gives the
 //! same scene on every machine: the generator is its own SplitMix64, and every number is
 //! drawn in a fixed order.
@@ -103,8 +103,9 @@ pub fn random_scene(seed: u64, width: u32, height: u32) -> Result<RandomScene, S
     let mut meshes = Vec::new();
     let mut centre_sum = Vec3::ZERO;
     for k in 0..count {
-        let kind = [CasterKind::ClosedBox, CasterKind::OpenBox, CasterKind::Sheet, CasterKind::Soup, CasterKind::Sphere]
-            [rng.pick(5)];
+        let kind =
+            [CasterKind::ClosedBox, CasterKind::OpenBox, CasterKind::Sheet, CasterKind::Soup, CasterKind::Sphere]
+                [rng.pick(5)];
         let placement = [Placement::Standing, Placement::Floating, Placement::Tilted][rng.pick(3)];
         let size = Vec3::new(rng.range(0.3, 3.0), rng.range(0.3, 4.0), rng.range(0.3, 3.0));
         // Overlapping: the second and third casters sit within a metre or two of the first.
@@ -142,18 +143,26 @@ pub fn random_scene(seed: u64, width: u32, height: u32) -> Result<RandomScene, S
     let heading = rng.range(0.0, std::f32::consts::TAU);
     let around = Vec3::new(heading.sin(), 0.0, heading.cos());
     let (eye, target, near, ground) = match camera {
-        CameraKind::Close => (middle + around * rng.range(4.0, 9.0) + Vec3::Y * rng.range(1.5, 6.0), middle, 0.05, 200.0),
-        CameraKind::Far => (middle + around * rng.range(30.0, 70.0) + Vec3::Y * rng.range(10.0, 40.0), middle, 0.5, 200.0),
+        CameraKind::Close => {
+            (middle + around * rng.range(4.0, 9.0) + Vec3::Y * rng.range(1.5, 6.0), middle, 0.05, 200.0)
+        }
+        CameraKind::Far => {
+            (middle + around * rng.range(15.0, 35.0) + Vec3::Y * rng.range(5.0, 20.0), middle, 0.5, 200.0)
+        }
         CameraKind::InsideShadow => {
             // On the sun's ray through the casters' centre, low down: the camera's own position
-            // is in shadow (or, for a grazing sun, far down the shadow), looking at the casters.
+            // is in shadow (or, for a grazing sun, far down the shadow). It looks away from the
+            // sun, somewhere within 80° of straight down the shadow, and down at the ground.
             let t = (centre.y - 0.4) / to_sun.y.max(1e-3);
             let eye = centre - to_sun * t.min(run + 1.0).max(3.0);
-            (Vec3::new(eye.x, eye.y.max(0.4), eye.z), centre, 0.05, 200.0)
+            let eye = Vec3::new(eye.x, eye.y.max(0.4), eye.z);
+            let away = Quat::from_rotation_y(rng.range(-1.4, 1.4)) * -flat;
+            let away = if away.length_squared() > 0.5 { away } else { around };
+            (eye, eye + away * 4.0 - Vec3::Y * eye.y.max(1.0), 0.05, 200.0)
         }
         CameraKind::Horizon => {
             let eye = middle + around * rng.range(6.0, 15.0);
-            (Vec3::new(eye.x, 1.7, eye.z), Vec3::new(middle.x, 1.2, middle.z), 0.1, 10_000.0)
+            (Vec3::new(eye.x, 1.7, eye.z), Vec3::new(middle.x, 0.3, middle.z), 0.1, 10_000.0)
         }
     };
     let text = format!(
@@ -242,7 +251,9 @@ mod tests {
     #[test]
     fn every_kind_of_caster_placement_and_camera_comes_up() {
         let scenes: Vec<RandomScene> = (0..60).map(|s| random_scene(s, 32, 18).unwrap()).collect();
-        for kind in [CasterKind::ClosedBox, CasterKind::OpenBox, CasterKind::Sheet, CasterKind::Soup, CasterKind::Sphere] {
+        for kind in
+            [CasterKind::ClosedBox, CasterKind::OpenBox, CasterKind::Sheet, CasterKind::Soup, CasterKind::Sphere]
+        {
             assert!(scenes.iter().any(|s| s.casters.iter().any(|c| c.0 == kind)), "{kind:?}");
         }
         for p in [Placement::Standing, Placement::Floating, Placement::Tilted] {

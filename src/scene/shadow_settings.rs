@@ -170,6 +170,14 @@ ranged!(blur, u32, 0, 8, "shadows.blur_radius_texels");
 ranged!(variance, f64, 0.0, 1e-2, "shadows.min_variance");
 ranged!(bleeding, f64, 0.0, 0.95, "shadows.light_bleeding");
 
+fn plane_height<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    let v = f64::deserialize(d)?;
+    if !(-1e5..=1e5).contains(&v) {
+        return Err(serde::de::Error::custom(format!("shadows.receiving_plane_m {v} is outside -100000..100000")));
+    }
+    Ok(Some(v))
+}
+
 fn exponents<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
     let v = <[f64; 2]>::deserialize(d)?;
     if v.iter().any(|c| !(0.0..=44.0).contains(c)) {
@@ -278,6 +286,10 @@ pub struct ShadowsDesc {
     pub receiver_plane_bias: bool,
     #[serde(default)]
     pub projection_soft: SoftProjection,
+    /// Projection shadows: the height of the horizontal plane they fall on (metres). Default:
+    /// the ground's (0) when the scene has a `[ground]`, else the lowest receiver in view.
+    #[serde(default, deserialize_with = "plane_height")]
+    pub receiving_plane_m: Option<f64>,
 }
 
 fn default_resolution() -> u32 {

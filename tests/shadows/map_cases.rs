@@ -140,24 +140,29 @@ fn overlapping_casters_at_very_different_depths_bleed_light_into_plain_variance_
     case.objects.push(Object::caster("roof", cuboid(Vec3::new(-8.0, 8.0, -6.0), Vec3::new(8.0, 0.2, 12.0))));
     case.objects.push(Object::caster("slab", cuboid(Vec3::new(-2.0, 0.8, -1.5), Vec3::new(5.0, 0.2, 3.0))));
     let mut scene = case.scene();
-    // No light-bleeding reduction, so what each representation leaks shows; 512 texels so the
-    // leak is wider than a pixel.
+    // No light-bleeding reduction, so what each representation leaks shows; 256 texels so the
+    // leak is wider than a pixel (the map covers the casters' footprint, about 17 m).
     scene.file.shadows.light_bleeding = 0.0;
-    scene.file.shadows.resolution = 512;
+    scene.file.shadows.resolution = 128;
     let o = run("overlapping casters", &scene, &HARD);
     for x in &o {
         eprintln!("{:<6} interior RMSE {:.4}", x.technique.name(), x.error.rmse_interior);
     }
-    // Measured: vsm 0.120, lvsm 0.123, hsm 0.018, evsm 0.048, msm 0.038. Layers do not help
-    // LVSM here: the bleeding is worst on the slab's own top, a receiver at its own depth,
-    // where a Chebyshev bound gives the slab's share of the window whatever the warp. HSM's
-    // cascades shrink the window; EVSM's warp and MSM's four moments sharpen the bound.
+    // Measured at 128 texels with maps focused on the casters' footprint: vsm 0.110, lvsm
+    // 0.107, hsm 0.053, evsm 0.074, msm 0.055. Layers do not help LVSM here: the bleeding is
+    // worst on the slab's own top, a receiver at its own depth, where a Chebyshev bound gives
+    // the slab's share of the window whatever the warp. HSM's cascades shrink the window;
+    // EVSM's warp and MSM's four moments sharpen the bound. (Before maps were focused, the
+    // single map spanned the whole ground in view and VSM bled the same at 512 texels, while
+    // HSM's near cascade was 7x finer than it; focused, the single map is nearly as fine as the
+    // cascades, so HSM's lead is 2x.)
     let vsm = get(&o, ShadowTechnique::Vsm).error.rmse_interior;
     assert!(vsm > 0.06, "vsm should bleed light here (interior RMSE {vsm})");
-    assert!(get(&o, ShadowTechnique::Hsm).error.rmse_interior < 0.3 * vsm);
-    for t in [ShadowTechnique::Evsm, ShadowTechnique::Msm] {
+    let hsm = get(&o, ShadowTechnique::Hsm).error.rmse_interior;
+    assert!(hsm < 0.6 * vsm, "hsm bleeds {hsm}, vsm {vsm}");
+    for (t, fraction) in [(ShadowTechnique::Evsm, 0.8), (ShadowTechnique::Msm, 0.6)] {
         let e = get(&o, t).error.rmse_interior;
-        assert!(e < 0.5 * vsm, "{} bleeds {e}, vsm {vsm}", t.name());
+        assert!(e < fraction * vsm, "{} bleeds {e}, vsm {vsm}", t.name());
     }
     for t in [ShadowTechnique::Ssm, ShadowTechnique::Pcf, ShadowTechnique::Csm] {
         assert!(get(&o, t).agreement >= 0.98, "{}", t.name());
@@ -279,7 +284,10 @@ fn stable_cascades_do_not_shimmer_under_sub_texel_camera_steps() {
             for step in 0..8 {
                 let mut case = Case::new([0.0, height, 0.0], [0.0, 0.0, 0.0], OBLIQUE);
                 case.objects.push(Object::caster("post", cuboid(Vec3::new(-0.1, 0.0, -0.1), Vec3::new(0.2, 1.0, 0.2))));
-                case.objects.push(Object::caster("kerb", cuboid(Vec3::new(-3.0, 0.0, 1.0), Vec3::new(6.0, 0.3, 0.25))));
+                // The kerb runs past the view on both sides, so the casters' footprint is wider
+                // than the cascade and the map is not narrowed to it: texels stay three pixels.
+                case.objects
+                    .push(Object::caster("kerb", cuboid(Vec3::new(-12.0, 0.0, 1.0), Vec3::new(24.0, 0.3, 0.25))));
                 let probe = case.scene();
                 let (right, footprint) = (probe.camera.right, height / probe.camera.fx);
                 case.eye += right * footprint * step as f64;

@@ -2,13 +2,17 @@
 //! (`scene::random_scene`, seeds S..S+N) against the CPU ray-traced truth. Per technique: the
 //! worst, 5th-percentile and median IoU of its shadow against the truth's, the scene that gave
 //! the worst (so a regression names its case), and the floor it is held to. Files:
-//! `bench_shadows_sweep.{csv,md}`; `tests/shadows/sweep.rs` runs a fixed seed set.
+//! `bench_shadows_sweep.{csv,md}`, `bench_shadows_sweep_summary.csv`, and per technique its worst
+//! scene's image (`bench_shadows_sweep_worst_<technique>.png`: the technique's visibility with
+//! its mistakes in red and blue beside the truth's); `tests/shadows/sweep.rs` runs a fixed seed set.
 //!
 //! What is counted: the shadowed pixels (visibility below 0.5) of surfaces that face the sun
 //! (a face turned away is dark under every technique by the same facing test, and counting it
 //! would flatter them all); for projection shadows only the ground's pixels, all they shade.
 //! A scene counts for a technique when the truth's shadow and the technique's together cover
-//! at least 0.2% of the image: below that the IoU measures a few edge pixels.
+//! at least 0.5% of the image (288 pixels at 320×180): below that the IoU measures a handful of
+//! edge pixels, where the rasteriser and the ray caster may cover a pixel with different
+//! surfaces.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -21,6 +25,7 @@ use crate::cli::progress::progress;
 use crate::cli::render::{check_validation, open_gpu};
 use crate::cpu::CpuRenderer;
 use crate::interrupt;
+use crate::metrics::{shadow_edge_pixels, shadow_iou};
 use crate::output::atomic;
 use crate::profile::Profiler;
 use crate::renderer::frame::images::FrameImages;
@@ -47,7 +52,28 @@ struct Outcome {
     technique: ShadowTechnique,
     /// None: too little shadow in the scene to count.
     iou: Option<f64>,
+    /// The IoU over the same pixels less those on the truth's shadow edges (`off_edges`).
+    iou_off_edges: Option<f64>,
     counted_pixels: usize,
+}
+
+/// Side by side: the technique's visibility with its mistakes marked (red: lit where the
+/// truth is in shadow; blue: shadowed where the truth is lit; dim: not counted), and the
+/// truth's.
+fn comparison_image(v: &[f32], t: &[f32], mask: &[bool], width: u32, height: u32) -> image::RgbImage {
+    let mut img = image::RgbImage::new(2 * width, height);
+    let grey = |x: f32, on: bool| image::Rgb([((x.clamp(0.0, 1.0) * 200.0) as u8 + 30) / if on { 1 } else { 3 }; 3]);
+    for i in 0..v.len() {
+        let (x, y) = (i as u32 % width, i as u32 / width);
+        let colour = match (mask[i], v[i] >= 0.5, t[i] >= 0.5) {
+            (true, true, false) => image::Rgb([255, 0, 0]),
+            (true, false, true) => image::Rgb([0, 80, 255]),
+            (on, ..) => grey(v[i], on),
+        };
+        img.put_pixel(x, y, colour);
+        img.put_pixel(width + x, y, grey(t[i], mask[i]));
+    }
+    img
 }
 
 /// Which pixels count for `technique`: surfaces facing the sun, and for projection shadows
@@ -76,21 +102,26 @@ fn counted(scene: &Scene, truth: &FrameImages, technique: ShadowTechnique) -> Ve
 }
 
 fn truth(scene: &Scene, sun: SunSampling) -> FrameImages {
-    CpuRenderer::new(scene).render_with(scene, &[Aov::Visibility, Aov::Depth, Aov::Normal], sun, &mut Profiler::default())
+    CpuRenderer::new(scene).render_with(
+        scene,
+        &[Aov::Visibility, Aov::Depth, Aov::Normal],
+        sun,
+        &mut Profiler::default(),
+    )
 }
 
 fn run_scene(
     generated: &RandomScene,
     techniques: &[ShadowTechnique],
     renderer: &mut GpuRenderer,
-) -> Result<Vec<Outcome>, String> {
+) -> Result<Vec<(Outcome, image::RgbImage)>, String> {
     let scene = &generated.scene;
     let point = truth(scene, SunSampling::Point);
     let disc = techniques
         .iter()
         .any(|t| t.soft())
         .then(|| truth(scene, SunSampling::Disc { strata: DISC_STRATA, seed: generated.seed }));
-    let min_pixels = ((point.width * point.height) as usize / 500).max(20);
+    let min_pixels = ((point.width * point.height) as usize / 200).max(20);
     let mut out = Vec::new();
     for &t in techniques {
         let mut s = scene.clone();
@@ -105,44 +136,62 @@ fn run_scene(
         let mask = counted(scene, &point, t);
         let (v, tv) = (&frame.aovs[&Aov::Visibility], &tr.aovs[&Aov::Visibility]);
         let union = (0..v.len()).filter(|&i| mask[i] && (v[i] < 0.5 || tv[i] < 0.5)).count();
-        let iou = (union >= min_pixels).then(|| crate::metrics::shadow_iou(v, tv, |i| mask[i])).flatten();
-        out.push(Outcome { seed: generated.seed, technique: t, iou, counted_pixels: union });
+        let edges = shadow_edge_pixels(tv, frame.width, frame.height);
+        let counts = union >= min_pixels;
+        let iou = counts.then(|| shadow_iou(v, tv, |i| mask[i])).flatten();
+        let iou_off_edges = counts.then(|| shadow_iou(v, tv, |i| mask[i] && !edges[i])).flatten();
+        let image = comparison_image(v, tv, &mask, frame.width, frame.height);
+        out.push((Outcome { seed: generated.seed, technique: t, iou, iou_off_edges, counted_pixels: union }, image));
     }
     Ok(out)
 }
 
-/// Per technique: the scenes counted, the worst IoU and its seed, the 5th percentile, the
-/// median.
-pub struct Summary {
-    pub technique: ShadowTechnique,
-    pub scenes: usize,
+/// Worst (with its seed), 5th percentile and median of one IoU over the scenes counted.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Stats {
     pub worst: Option<(f64, u64)>,
     pub p5: Option<f64>,
     pub median: Option<f64>,
+}
+
+impl Stats {
+    fn of(mut v: Vec<(f64, u64)>) -> Stats {
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let at = |q: f64| (!v.is_empty()).then(|| v[(q * (v.len() - 1) as f64).round() as usize].0);
+        Stats { worst: v.first().copied(), p5: at(0.05), median: at(0.5) }
+    }
+}
+
+/// Per technique: the scenes counted, and the IoU over them off the truth's shadow edges (what
+/// the floors hold) and over every counted pixel.
+pub struct Summary {
+    pub technique: ShadowTechnique,
+    pub scenes: usize,
+    pub off_edges: Stats,
+    pub all_pixels: Stats,
 }
 
 fn summarise(outcomes: &[Outcome], techniques: &[ShadowTechnique]) -> Vec<Summary> {
     techniques
         .iter()
         .map(|&t| {
-            let mut v: Vec<(f64, u64)> =
-                outcomes.iter().filter(|o| o.technique == t).filter_map(|o| o.iou.map(|i| (i, o.seed))).collect();
-            v.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let at = |q: f64| (!v.is_empty()).then(|| v[(q * (v.len() - 1) as f64).round() as usize].0);
-            Summary { technique: t, scenes: v.len(), worst: v.first().copied(), p5: at(0.05), median: at(0.5) }
+            let mine = || outcomes.iter().filter(move |o| o.technique == t);
+            let off: Vec<(f64, u64)> = mine().filter_map(|o| o.iou_off_edges.map(|i| (i, o.seed))).collect();
+            let all: Vec<(f64, u64)> = mine().filter_map(|o| o.iou.map(|i| (i, o.seed))).collect();
+            Summary { technique: t, scenes: all.len(), off_edges: Stats::of(off), all_pixels: Stats::of(all) }
         })
         .collect()
 }
 
 pub fn run(args: &BenchShadowsArgs, count: u32, first_seed: u64) -> Result<(), String> {
-    let techniques =
-        if args.techniques.is_empty() { super::sweep::all_techniques() } else { args.techniques.clone() };
+    let techniques = if args.techniques.is_empty() { super::sweep::all_techniques() } else { args.techniques.clone() };
     let first = random_scene(first_seed, args.width, args.height).map_err(|e| e.to_string())?;
     let (instance, mut renderer) = open_gpu(&args.device, &first.scene)?;
     let device_name = renderer.device.info.name.clone();
     let (device, pipes) = (renderer.device.clone(), renderer.shared_pipelines());
     let bar = progress(count as u64, "generated scenes");
     let mut outcomes = Vec::new();
+    let mut worst = std::collections::BTreeMap::new();
     let mut described = Vec::new();
     let mut result = Ok(());
     for k in 0..count as u64 {
@@ -160,7 +209,17 @@ pub fn run(args: &BenchShadowsArgs, count: u32, first_seed: u64) -> Result<(), S
         }
         renderer.reuse_unchanged_frames = false;
         match run_scene(&generated, &techniques, &mut renderer) {
-            Ok(o) => outcomes.extend(o),
+            Ok(o) => {
+                for (outcome, image) in o {
+                    // Each technique's worst scene so far, to look at.
+                    let iou = outcome.iou_off_edges.unwrap_or(2.0);
+                    let slot = worst.entry(outcome.technique.name()).or_insert((2.0, image::RgbImage::new(0, 0)));
+                    if iou < slot.0 {
+                        *slot = (iou, image);
+                    }
+                    outcomes.push(outcome);
+                }
+            }
             Err(e) => {
                 result = Err(e);
                 break;
@@ -174,7 +233,12 @@ pub fn run(args: &BenchShadowsArgs, count: u32, first_seed: u64) -> Result<(), S
     check_validation(&instance)?;
     result?;
     let summaries = summarise(&outcomes, &techniques);
-    write(&args.output, args, &device_name, count, first_seed, &outcomes, &summaries, &described)
+    write(&args.output, args, &device_name, count, first_seed, &outcomes, &summaries, &described)?;
+    for (name, (_, image)) in worst.iter().filter(|w| w.1 .0 <= 1.0) {
+        let path = args.output.join(format!("bench_shadows_sweep_worst_{name}.png"));
+        image.save(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(())
 }
 
 fn fmt(v: Option<f64>) -> String {
@@ -194,43 +258,58 @@ fn write(
 ) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let scene_of = |seed: u64| described.iter().find(|d| d.0 == seed).map_or("", |d| d.1.as_str());
-    let mut csv = String::from("seed,technique,iou,counted_pixels,scene\n");
+    let mut csv = String::from("seed,technique,iou_off_edges,iou,counted_pixels,scene\n");
     for o in outcomes {
-        let iou = o.iou.map_or(String::new(), |i| format!("{i:.5}"));
-        let _ = writeln!(csv, "{},{},{iou},{},\"{}\"", o.seed, o.technique.name(), o.counted_pixels, scene_of(o.seed));
+        let f = |v: Option<f64>| v.map_or(String::new(), |i| format!("{i:.5}"));
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},\"{}\"",
+            o.seed,
+            o.technique.name(),
+            f(o.iou_off_edges),
+            f(o.iou),
+            o.counted_pixels,
+            scene_of(o.seed)
+        );
     }
     let mut md = format!(
-        "# daylit bench shadows --sweep {count} --seed {first_seed}\n\n{}x{}, GPU device: {device}. IoU of each technique's shadow (visibility < 0.5) against the CPU truth's (point sun; a disc sun for pcss and projection-soft), over the sun-facing surfaces' pixels (projection: the ground's). A scene counts where the two shadows cover at least 0.2% of the image.\n\n| technique | scenes | worst IoU | 5th percentile | median | floor | worst scene |\n|---|---:|---:|---:|---:|---:|---|\n",
+        "# daylit bench shadows --sweep {count} --seed {first_seed}\n\n{}x{}, GPU device: {device}. IoU of each technique's shadow (visibility < 0.5) against the CPU truth's (point sun; a disc sun for pcss and projection-soft), over the sun-facing surfaces' pixels (projection: the ground's), off the truth's shadow edges (pixels whose 3x3 neighbourhood holds both lit and shadow are left out: a one-pixel shift of an edge is no error) and over all of them. A scene counts where the two shadows cover at least 0.5% of the image. The floors hold the worst IoU off edges.\n\n| technique | scenes | worst IoU | 5th percentile | median | worst IoU, edges too | floor | worst scene |\n|---|---:|---:|---:|---:|---:|---:|---|\n",
         args.width, args.height
     );
-    let mut summary_csv = String::from("technique,scenes,worst_iou,worst_seed,p5_iou,median_iou,floor,meets_floor\n");
+    let mut summary_csv = String::from(
+        "technique,scenes,worst_iou,worst_seed,p5_iou,median_iou,worst_iou_all_pixels,p5_iou_all_pixels,floor,meets_floor\n",
+    );
     for s in summaries {
         let f = floor(s.technique);
-        let meets = match (f, s.worst) {
+        let (off, all) = (&s.off_edges, &s.all_pixels);
+        let meets = match (f, off.worst) {
             (Some(f), Some((w, _))) => (w >= f).to_string(),
             _ => String::new(),
         };
-        let worst_seed = s.worst.map_or(String::new(), |w| w.1.to_string());
+        let worst_seed = off.worst.map_or(String::new(), |w| w.1.to_string());
         let _ = writeln!(
             summary_csv,
-            "{},{},{},{worst_seed},{},{},{},{meets}",
+            "{},{},{},{worst_seed},{},{},{},{},{},{meets}",
             s.technique.name(),
             s.scenes,
-            fmt(s.worst.map(|w| w.0)),
-            fmt(s.p5),
-            fmt(s.median),
+            fmt(off.worst.map(|w| w.0)),
+            fmt(off.p5),
+            fmt(off.median),
+            fmt(all.worst.map(|w| w.0)),
+            fmt(all.p5),
             fmt(f)
         );
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
             s.technique.name(),
             s.scenes,
-            fmt(s.worst.map(|w| w.0)),
-            fmt(s.p5),
-            fmt(s.median),
+            fmt(off.worst.map(|w| w.0)),
+            fmt(off.p5),
+            fmt(off.median),
+            fmt(all.worst.map(|w| w.0)),
             fmt(f),
-            s.worst.map_or("-", |w| scene_of(w.1))
+            off.worst.map_or("-", |w| scene_of(w.1))
         );
     }
     for (name, text) in [

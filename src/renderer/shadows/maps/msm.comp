@@ -12,6 +12,9 @@ layout(binding = 4, MOMENT_FORMAT) uniform readonly image2D moments_map;
 
 float technique(uint c, vec3 q, float bias, vec2 grad, ivec2 p) {
     vec4 m = moments_at(c, q.xy, 0u, vec4(1.0));
-    return msm_hamburger(m, q.z - bias, frame.filtering.w);
+    // The moment bias states the format's precision in normalised depth (1e-3 for half
+    // floats): a depth bias below it reads the receiver's own quantised moments as an occluder.
+    // A map focused on its casters has small texels, so the slope bias alone can be smaller.
+    return msm_hamburger(m, q.z - max(bias, frame.filtering.w), frame.filtering.w);
 }
 #include "map_main.glsl"

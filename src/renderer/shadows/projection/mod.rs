@@ -92,11 +92,23 @@ fn projection_pipeline(pipes: &PipelineCache, soft: bool) -> Option<Arc<Pipeline
     }
 }
 
-/// The receiving plane: horizontal, at the lowest receiver (the ground), as (n, d) with
-/// n · x + d = 0.
+/// The receiving plane, horizontal, as (n, d) with n · x + d = 0: at `[shadows]
+/// receiving_plane_m` when the scene names it, else the ground's (y = 0) when it has a
+/// `[ground]`, else at the lowest receiver in view. Never at the lowest receiver when there is
+/// a ground: a view that sees only a floating caster would put the plane through its bottom.
 pub fn receiving_plane(scene: &Scene) -> DVec4 {
-    let (lo, _) = twin::receivers_in_view(scene);
-    let y = if lo.y.is_finite() && lo.y < f32::MAX { lo.y as f64 } else { 0.0 };
+    let y = match (scene.file.shadows.receiving_plane_m, &scene.file.ground) {
+        (Some(y), _) => y,
+        (None, Some(_)) => 0.0,
+        (None, None) => {
+            let (lo, _) = twin::receivers_in_view(scene);
+            if lo.y.is_finite() && lo.y < f32::MAX {
+                lo.y as f64
+            } else {
+                0.0
+            }
+        }
+    };
     DVec4::new(0.0, 1.0, 0.0, -y)
 }
 
@@ -141,16 +153,13 @@ pub fn add(
     let soft = scene.file.shadows.technique == ShadowTechnique::ProjectionSoft;
     let (w, h) = (scene.camera.width, scene.camera.height);
     let plane = receiving_plane(scene);
-    let (lo, hi) = scene.geometry.bounds();
-    let lift = (1e-5 * (hi - lo).length() as f64).max(1e-3);
-    let lifted = DVec4::new(plane.x, plane.y, plane.z, plane.w - lift);
     let directions: Vec<Vec3> = if soft { light_samples(scene) } else { vec![scene.lighting.sun_direction.0] };
     let vp = scene.camera.projection() * scene.camera.view();
     let weight = 1.0 / directions.len() as f32;
     let constants: Vec<ProjectionConstants> = directions
         .iter()
         .map(|d| ProjectionConstants {
-            view_projection_m: (vp * planar_projection(lifted, d.as_dvec3())).as_mat4().to_cols_array_2d(),
+            view_projection_m: (vp * planar_projection(plane, d.as_dvec3())).as_mat4().to_cols_array_2d(),
             plane: plane.as_vec4().to_array(),
             weight: [weight, 0.0, 0.0, 0.0],
         })

@@ -225,18 +225,32 @@ pub fn fit(camera: &Camera, input: &FitInput, settings: &FitSettings) -> Fitted 
             (d, h) if d <= h => (d, h),
             _ => (rl.z, rh.z),
         };
-        lo.z = lo.z.min(deepest);
-        hi.z = hi.z.max(highest);
         let mut inside = Vec::with_capacity(input.casters.len());
+        // Where shadows can fall in this cascade: in light space a caster's shadow lies within
+        // its own footprint across the map.
+        let mut footprint = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
         for &(c_lo, c_hi) in &input.casters {
             let (cl, ch) = light_bounds(&basis, box_corners(c_lo.as_dvec3(), c_hi.as_dvec3()));
             // It can shadow the cascade if its footprint overlaps and it lies on the sun's side
             // of the receivers' deepest point.
             let overlaps = cl.x <= hi.x && ch.x >= lo.x && cl.y <= hi.y && ch.y >= lo.y && ch.z >= deepest;
             if overlaps {
-                hi.z = hi.z.max(ch.z);
+                footprint.0 = footprint.0.min(cl);
+                footprint.1 = footprint.1.max(ch);
             }
             inside.push(overlaps);
+        }
+        lo.z = lo.z.min(deepest);
+        hi.z = hi.z.max(highest).max(footprint.1.z);
+        if inside.iter().any(|&c| c) {
+            focus(&mut lo, &mut hi, footprint, settings);
+            // Depth: no receiver across the focused map lies deeper than the lowest receivers'
+            // height does at the map's corners, and none of those deeper than that can be seen
+            // or shadowed there. Over a view to the horizon this is metres where the slice's
+            // receivers span kilometres, and moments and biases keep their precision.
+            if let Some(ground) = ground_depth_over(&basis, &lo, &hi, r_lo.y) {
+                lo.z = lo.z.max(ground.min(hi.z - 1e-3));
+            }
         }
         // A margin so nothing sits exactly on the depth range's ends.
         let margin = 1e-3 * (hi.z - lo.z).abs().max(1.0);
@@ -246,6 +260,56 @@ pub fn fit(camera: &Camera, input: &FitInput, settings: &FitSettings) -> Fitted 
         casters_in.push(inside);
     }
     Fitted { basis, cascades, splits, casters_in }
+}
+
+/// The deepest light depth the plane y = `ground_y` reaches over the map's extent `lo..hi`
+/// across (at its corners); None for a sun too low for a bound of any use.
+fn ground_depth_over(basis: &LightBasis, lo: &DVec3, hi: &DVec3, ground_y: f64) -> Option<f64> {
+    let (r, u, l) = (basis.right, basis.up, basis.towards_sun);
+    if l.y < 1e-2 {
+        return None;
+    }
+    // A light-space point (x, y, z) is at height r.y x + u.y y + l.y z.
+    let corners = [(lo.x, lo.y), (lo.x, hi.y), (hi.x, lo.y), (hi.x, hi.y)];
+    Some(corners.iter().map(|&(x, y)| (ground_y - r.y * x - u.y * y) / l.y).fold(f64::MAX, f64::min))
+}
+
+/// Narrows a frustum's extent across the map to where shadows can fall (`footprint`, the
+/// casters' light-space bounds), with a margin of 8 texels for filters, and keeps a stable
+/// cascade stable: its side quantised, its origin snapped to whole texels.
+fn focus(lo: &mut DVec3, hi: &mut DVec3, footprint: (DVec3, DVec3), settings: &FitSettings) {
+    let (f_lo, f_hi) = footprint;
+    // A stable cascade keeps its size whatever the camera does: it narrows to the footprint
+    // only when the footprint lies wholly inside its slice's square, so that the size is the
+    // casters' alone (an intersection with the slice would change size as the camera moves,
+    // and its texels would crawl).
+    if settings.stable && !(f_lo.x >= lo.x && f_lo.y >= lo.y && f_hi.x <= hi.x && f_hi.y <= hi.y) {
+        return;
+    }
+    let mut n_lo = DVec3::new(lo.x.max(f_lo.x), lo.y.max(f_lo.y), lo.z);
+    let mut n_hi = DVec3::new(hi.x.min(f_hi.x), hi.y.min(f_hi.y), hi.z);
+    if n_lo.x >= n_hi.x || n_lo.y >= n_hi.y {
+        return;
+    }
+    let res = settings.resolution.max(16) as f64;
+    let side = (n_hi.x - n_lo.x).max(n_hi.y - n_lo.y) * res / (res - 16.0);
+    let margin = 8.0 * side / res;
+    n_lo -= DVec3::new(margin, margin, 0.0);
+    n_hi += DVec3::new(margin, margin, 0.0);
+    if settings.stable {
+        // A square of quantised side on the world-fixed texel grid, so the map's texels do
+        // not move as the view does.
+        let side = ((n_hi.x - n_lo.x).max(n_hi.y - n_lo.y) * 16.0).ceil() / 16.0;
+        let texel = side / res;
+        let (x, y) = ((n_lo.x / texel).floor() * texel, (n_lo.y / texel).floor() * texel);
+        n_lo = DVec3::new(x, y, lo.z);
+        n_hi = DVec3::new(x + side, y + side, hi.z);
+    }
+    // Only ever narrower: a focus that would widen the slice's extent keeps the slice's.
+    if n_hi.x - n_lo.x < hi.x - lo.x || n_hi.y - n_lo.y < hi.y - lo.y {
+        *lo = n_lo;
+        *hi = n_hi;
+    }
 }
 
 #[cfg(test)]
