@@ -20,6 +20,8 @@
 
 use std::collections::BTreeMap;
 
+use crate::rng::SplitMix64;
+
 /// A span as benches name it: backend (gpu, cpu), track (gpu, cpu) and span name.
 pub type SpanKey = (String, String, String);
 
@@ -192,23 +194,7 @@ pub fn median(v: &[f64]) -> f64 {
     }
 }
 
-/// SplitMix64: a small, seedable generator (the bootstrap must be reproducible).
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        ((self.next() >> 11) as f64 / (1u64 << 53) as f64 * n as f64) as usize % n
-    }
-}
-
-fn resampled_median(v: &[f64], rng: &mut SplitMix, scratch: &mut Vec<f64>) -> f64 {
+fn resampled_median(v: &[f64], rng: &mut SplitMix64, scratch: &mut Vec<f64>) -> f64 {
     scratch.clear();
     scratch.extend((0..v.len()).map(|_| v[rng.below(v.len())]));
     median(scratch)
@@ -259,7 +245,7 @@ fn bootstrap_track(
     };
     let point: Vec<f64> = spans.iter().map(|(b, n, _)| ratio_of(median(b), median(n))).collect();
     let point_factor = factor_of(&point);
-    let mut rng = SplitMix(seed);
+    let mut rng = SplitMix64(seed);
     let mut scratch = Vec::new();
     let replicates = settings.resamples.max(1);
     let mut per_span: Vec<Vec<f64>> = vec![Vec::with_capacity(replicates); spans.len()];
@@ -389,11 +375,11 @@ mod tests {
     use super::*;
 
     fn noisy(n: usize, centre: f64, seed: u64) -> Vec<f64> {
-        let mut rng = SplitMix(seed);
+        let mut rng = SplitMix64(seed);
         // Skewed noise, as frame times are: mostly within 10%, now and then a slow frame.
         (0..n)
             .map(|_| {
-                let mut uniform = || (rng.next() >> 11) as f64 / (1u64 << 53) as f64;
+                let mut uniform = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
                 let (u, slow) = (uniform(), uniform() > 0.95);
                 centre * (0.95 + 0.1 * u + if slow { 0.3 } else { 0.0 })
             })

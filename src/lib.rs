@@ -34,6 +34,7 @@ pub mod plot;
 pub mod profile;
 pub mod raycast;
 pub mod renderer;
+pub mod rng;
 pub mod scene;
 pub mod shading;
 pub mod sky;

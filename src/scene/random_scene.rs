@@ -8,36 +8,28 @@
 //! another; a sun from grazing (3°) to the zenith; and a camera close to the casters (4-9 m), far
 //! from them (15-35 m), inside a caster's shadow, or at eye height looking to the horizon. The camera aims
 //! between the casters and their shadow, so the shadow is in view. The same seed gives the
-//! same scene on every machine: the generator is its own SplitMix64, and every number is
+//! same scene on every machine: the generator is SplitMix64 (`crate::rng`), and every number is
 //! drawn in a fixed order.
 
 use std::path::Path;
 
 use glam::{EulerRot, Mat4, Quat, Vec3};
 
+use crate::rng::SplitMix64;
 use crate::scene::generate::{append_box, sphere};
 use crate::scene::geometry::{smooth_normals, MeshData};
 use crate::scene::gltf::{GltfError, NodeFilter};
 use crate::scene::{Scene, SceneError};
 
-/// SplitMix64 (Steele, Lea and Flood 2014): small, fast and the same everywhere.
-struct Rng(u64);
+/// The scene's draws, in a fixed order.
+struct Rng(SplitMix64);
 
 impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [lo, hi).
     fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        let unit = (self.next() >> 40) as f32 / (1u64 << 24) as f32;
-        lo + (hi - lo) * unit
+        self.0.range_f32(lo, hi)
     }
     fn pick(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
+        (self.0.next_u64() % n as u64) as usize
     }
 }
 
@@ -92,7 +84,7 @@ impl RandomScene {
 /// The scene of `seed` at `width`×`height`, with shadow volumes (the caller picks the
 /// technique).
 pub fn random_scene(seed: u64, width: u32, height: u32) -> Result<RandomScene, SceneError> {
-    let mut rng = Rng(seed ^ 0x6461_796C_6974); // "daylit": seeds 0, 1, 2 are not near zero.
+    let mut rng = Rng(SplitMix64(seed ^ 0x6461_796C_6974)); // "daylit": seeds 0, 1, 2 are not near zero.
     let elevation = rng.range(3f32.to_radians(), 90f32.to_radians());
     let azimuth = rng.range(0.0, std::f32::consts::TAU);
     let to_sun = Vec3::new(elevation.cos() * azimuth.sin(), elevation.sin(), elevation.cos() * azimuth.cos());

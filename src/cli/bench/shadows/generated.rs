@@ -287,30 +287,14 @@ fn write(
             _ => String::new(),
         };
         let worst_seed = off.worst.map_or(String::new(), |w| w.1.to_string());
-        let _ = writeln!(
-            summary_csv,
-            "{},{},{},{worst_seed},{},{},{},{},{},{meets}",
-            s.technique.name(),
-            s.scenes,
-            fmt(off.worst.map(|w| w.0)),
-            fmt(off.p5),
-            fmt(off.median),
-            fmt(all.worst.map(|w| w.0)),
-            fmt(all.p5),
-            fmt(f)
-        );
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} |",
-            s.technique.name(),
-            s.scenes,
-            fmt(off.worst.map(|w| w.0)),
-            fmt(off.p5),
-            fmt(off.median),
-            fmt(all.worst.map(|w| w.0)),
-            fmt(f),
-            off.worst.map_or("-", |w| scene_of(w.1))
-        );
+        let (name, scenes) = (s.technique.name().to_string(), s.scenes.to_string());
+        let figures = [fmt(off.worst.map(|w| w.0)), fmt(off.p5), fmt(off.median), fmt(all.worst.map(|w| w.0))];
+        let [worst, p5, median, worst_all] = figures.clone();
+        let row = [name.clone(), scenes.clone(), worst, worst_seed, p5, median, worst_all, fmt(all.p5), fmt(f), meets];
+        let _ = writeln!(summary_csv, "{}", row.join(","));
+        let cells =
+            [vec![name, scenes], figures.to_vec(), vec![fmt(f), off.worst.map_or("-", |w| scene_of(w.1)).into()]];
+        let _ = writeln!(md, "| {} |", cells.concat().join(" | "));
     }
     for (name, text) in [
         ("bench_shadows_sweep.csv", &csv),
