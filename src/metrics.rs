@@ -298,4 +298,11 @@ mod tests {
         assert_eq!(super::shadow_iou(&technique, &truth, |i| i == 0), Some(1.0));
         assert_eq!(super::shadow_iou(&technique, &truth, |i| i == 3), None);
     }
+
+    #[test]
+    fn edge_pixels_are_those_beside_the_other_state() {
+        // 4 x 1: lit, lit, shadow, shadow: the two middle pixels are on the edge.
+        let edges = super::shadow_edge_pixels(&[1.0, 1.0, 0.0, 0.0], 4, 1);
+        assert_eq!(edges, vec![false, true, true, false]);
+    }
 }

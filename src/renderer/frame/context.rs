@@ -7,7 +7,7 @@ use std::sync::Arc;
 use ash::vk;
 
 use crate::gpu::memory::ImageDesc;
-use crate::gpu::pipeline::Bound;
+use crate::gpu::pipeline::{Bound, Pipeline};
 use crate::gpu::{Device, GpuError};
 use crate::graph::ResourceId;
 
@@ -59,6 +59,32 @@ impl RecordCtx {
             self.device.raw.cmd_set_viewport(self.cmd, 0, &[viewport]);
             self.device.raw.cmd_set_scissor(self.cmd, 0, &[extent.into()]);
         }
+    }
+    /// Binds `pipeline` with `bindings` and `constants`, draws the first `count` indices of
+    /// the scene's `vertices` and `indices`, and ends rendering: how a pass that draws the whole
+    /// scene into the camera's view ends. If binding fails, nothing is drawn and the frame
+    /// fails with the error.
+    pub fn draw_all_and_end_rendering<T: bytemuck::Pod>(
+        &mut self,
+        pipeline: &Pipeline,
+        bindings: &[(u32, Bound)],
+        constants: &T,
+        (vertices, indices): (vk::Buffer, vk::Buffer),
+        count: u32,
+    ) {
+        let (d, cmd) = (&self.device.raw, self.cmd);
+        let bound = pipeline.bind(cmd, bindings, constants);
+        // SAFETY: rendering began (`begin_rendering`); the buffers live with the renderer and
+        // hold `count` indices.
+        unsafe {
+            if bound.is_ok() {
+                d.cmd_bind_vertex_buffers(cmd, 0, &[vertices], &[0]);
+                d.cmd_bind_index_buffer(cmd, indices, 0, vk::IndexType::UINT32);
+                d.cmd_draw_indexed(cmd, count, 1, 0, 0, 0);
+            }
+            d.cmd_end_rendering(cmd);
+        }
+        self.fail(bound);
     }
     pub fn fail(&mut self, r: Result<(), GpuError>) {
         if let Err(e) = r {

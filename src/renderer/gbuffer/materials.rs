@@ -5,6 +5,7 @@
 
 use ash::vk;
 
+use crate::gpu::pipeline::Bound;
 use crate::graph::{Access, GraphBuilder, PassBuilder, ResourceId};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::persistent::{Imports, PersistentBuffer};
@@ -49,6 +50,16 @@ pub struct MaterialIds {
 }
 
 impl MaterialIds {
+    /// The three tables `material.glsl` declares, bound from its `MATERIAL_BINDING` = `first`
+    /// on (materials, texture levels, texels).
+    pub fn tables(&self, ctx: &RecordCtx, first: u32) -> [(u32, Bound); 3] {
+        [
+            (first, ctx.storage(self.materials)),
+            (first + 1, ctx.storage(self.levels)),
+            (first + 2, ctx.storage(self.texels)),
+        ]
+    }
+
     /// Imports the tables when the scene's materials need them.
     pub fn import(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, imports: &mut Imports) -> Option<MaterialIds> {
         let m = &scene.geometry.materials;

@@ -168,8 +168,6 @@ pub fn add(
     });
     let Some(pipeline) = pipeline else { return gb };
     pass.record(move |ctx| {
-        let d = ctx.device.clone();
-        let cmd = ctx.cmd;
         let extent = vk::Extent2D { width: w, height: h };
         let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } };
         let colour = |id| {
@@ -198,31 +196,17 @@ pub fn add(
             .color_attachments(&colours)
             .depth_attachment(&depth_attachment)
             .stencil_attachment(&depth_attachment);
-        let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
+        let buffers = (ctx.buffer(vb), ctx.buffer(ib));
         ctx.begin_rendering(&info, extent);
         let mut bindings = vec![(0, ctx.storage(faces))];
         if let Some((_, triangles)) = surface {
             bindings.push((1, ctx.storage(triangles)));
         }
         if let Some(m) = materials {
-            bindings.extend([
-                (MATERIAL_BINDING, ctx.storage(m.materials)),
-                (MATERIAL_BINDING + 1, ctx.storage(m.levels)),
-                (MATERIAL_BINDING + 2, ctx.storage(m.texels)),
-                (TEXEL_DENSITY_BINDING, ctx.storage(m.texel_density)),
-            ]);
+            bindings.extend(m.tables(ctx, MATERIAL_BINDING));
+            bindings.push((TEXEL_DENSITY_BINDING, ctx.storage(m.texel_density)));
         }
-        let bound = pipeline.bind(cmd, &bindings, &constants);
-        // SAFETY: rendering began above; nothing is drawn if binding failed.
-        unsafe {
-            if bound.is_ok() {
-                d.raw.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
-                d.raw.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
-                d.raw.cmd_draw_indexed(cmd, count, 1, 0, 0, 0);
-            }
-            d.raw.cmd_end_rendering(cmd);
-        }
-        ctx.fail(bound);
+        ctx.draw_all_and_end_rendering(&pipeline, &bindings, &constants, buffers, count);
     });
     gb
 }

@@ -73,8 +73,6 @@ pub fn add(
     if let (Some(pipeline), Some(m)) = (pipeline, materials) {
         let constants = gbuffer::constants(scene);
         pass.record(move |ctx| {
-            let d = ctx.device.clone();
-            let cmd = ctx.cmd;
             let extent = vk::Extent2D { width: w, height: h };
             let colour = [vk::RenderingAttachmentInfo::default()
                 .image_view(ctx.image(emission).view)
@@ -93,26 +91,12 @@ pub fn add(
                 .color_attachments(&colour)
                 .depth_attachment(&ds)
                 .stencil_attachment(&ds);
-            let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
+            let buffers = (ctx.buffer(vb), ctx.buffer(ib));
             ctx.begin_rendering(&info, extent);
-            let bindings = [
-                (0, ctx.storage(faces)),
-                (1, ctx.storage(m.materials)),
-                (2, ctx.storage(m.levels)),
-                (3, ctx.storage(m.texels)),
-                (4, ctx.storage(m.texel_density)),
-            ];
-            let bound = pipeline.bind(cmd, &bindings, &constants);
-            // SAFETY: rendering began above; nothing is drawn if binding failed.
-            unsafe {
-                if bound.is_ok() {
-                    d.raw.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
-                    d.raw.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
-                    d.raw.cmd_draw_indexed(cmd, count, 1, 0, 0, 0);
-                }
-                d.raw.cmd_end_rendering(cmd);
-            }
-            ctx.fail(bound);
+            let mut bindings = vec![(0, ctx.storage(faces))];
+            bindings.extend(m.tables(ctx, 1));
+            bindings.push((4, ctx.storage(m.texel_density)));
+            ctx.draw_all_and_end_rendering(&pipeline, &bindings, &constants, buffers, count);
         });
     }
     compute_pass::add(

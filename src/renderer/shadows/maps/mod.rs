@@ -454,7 +454,7 @@ fn add_depth_pass(
                 extent: vk::Extent2D { width: res, height: res },
             };
             let tables = match materials {
-                Some(t) => vec![(0, ctx.storage(t.materials)), (1, ctx.storage(t.levels)), (2, ctx.storage(t.texels))],
+                Some(t) => t.tables(ctx, 0).to_vec(),
                 None => Vec::new(),
             };
             result =

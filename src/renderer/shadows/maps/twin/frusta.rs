@@ -387,4 +387,31 @@ mod tests {
         assert_eq!(f.culled(), 1);
         assert!(f.casters_in.iter().any(|c| c[0]));
     }
+
+    #[test]
+    fn a_single_map_is_focused_on_its_casters_footprint_and_reaches_the_ground_under_it() {
+        // A 2 m post in a view over 2 km of ground: the slice is kilometres wide, the shadow
+        // a few metres.
+        let input = FitInput {
+            to_sun: Vec3::new(0.3, 0.8, 0.2),
+            casters: vec![(Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 2.0, 1.0))],
+            receivers: (Vec3::new(-1000.0, 0.0, -1000.0), Vec3::new(1000.0, 2.0, 1000.0)),
+            view_depths: None,
+        };
+        let s = FitSettings { cascades: 1, lambda: Some(0.8), resolution: 1024, stable: false, max_distance: 2000.0 };
+        let f = fit(&camera([0.0, 1.7, 30.0], [0.0, 0.0, 0.0]), &input, &s);
+        let k = f.cascades[0];
+        let (lo, hi) = (k.lo, k.hi);
+        assert!(hi.x - lo.x < 6.0 && hi.y - lo.y < 6.0, "not focused: {lo} .. {hi}");
+        // Every corner of the caster and every ground point in its shadow lies in the frustum.
+        let b = f.basis;
+        for i in 0..8 {
+            let c = Vec3::new([-1.0, 1.0][i & 1], [0.0, 2.0][(i >> 1) & 1], [-1.0, 1.0][(i >> 2) & 1]).as_dvec3();
+            assert!(k.contains(b.to_light(c)), "caster corner {c}");
+            // Where the sun's ray through the corner meets the ground.
+            let l = b.towards_sun;
+            let on_ground = c - l * (c.y / l.y);
+            assert!(k.contains(b.to_light(on_ground)), "its shadow on the ground {on_ground}");
+        }
+    }
 }
