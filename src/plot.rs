@@ -1,6 +1,8 @@
 //! Plots the benchmarks write as PNG (plotters, labelled with the embedded DejaVu Sans): lines
 //! of measurements on linear or log axes, points with a front marked. Nothing here renders.
 
+pub mod heat_map;
+
 use std::path::Path;
 use std::sync::Once;
 
@@ -45,7 +47,7 @@ pub fn compact(v: &f64) -> String {
     }
 }
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);

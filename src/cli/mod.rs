@@ -10,6 +10,7 @@ mod render;
 pub mod report;
 pub(crate) mod sky;
 pub(crate) mod sun;
+pub mod sun_hours;
 mod view;
 
 use std::path::PathBuf;
@@ -69,6 +70,9 @@ pub enum Command {
     /// into camera frames (`--headless` or in a window); `ar detect` finds tag36h11 tags in
     /// photographs.
     Ar(ar::ArArgs),
+    /// Hours of direct sun on every surface over a day, a season or a year: maps, CSVs per
+    /// probe and element, and the areas' verdicts (BRE 209's rule).
+    SunHours(sun_hours::SunHoursArgs),
     /// The interactive viewer: the scene in a window with an orbit camera, the time of day,
     /// the shadow technique and the exposure on keys.
     View(view::ViewArgs),
@@ -83,6 +87,7 @@ pub fn run(cli: Cli) -> Result<(), String> {
         Command::Sky(a) => sky::run(a),
         Command::Ar(a) => ar::run(a),
         Command::View(a) => view::run(a),
+        Command::SunHours(a) => sun_hours::run(a),
     }
 }
 

@@ -184,6 +184,7 @@ impl CpuRenderer {
                 })
             }),
             culling_flags: sky_frame.as_ref().and_then(|f| f.culling.clone()),
+            sun_visibility: None,
         }
     }
 

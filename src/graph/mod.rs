@@ -47,6 +47,8 @@ pub enum Effect {
     Aov,
     /// Copies of outputs to host memory.
     Readback,
+    /// A sun-hours study's visibility of its receivers (not part of a frame).
+    SunHours,
 }
 
 impl Effect {
@@ -63,6 +65,7 @@ impl Effect {
             Effect::Composition => "composition",
             Effect::Aov => "aov",
             Effect::Readback => "readback",
+            Effect::SunHours => "sun hours",
         }
     }
 }

@@ -104,3 +104,36 @@ pub fn write_rgb_png(width: u32, height: u32, rgb: &[u8], path: &Path) -> Result
         img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}")))
     })
 }
+
+/// Writes named float planes (row-major, `width` x `height` each) as one EXR layer; refuses
+/// NaN and Inf as `write_exr` does.
+pub fn write_exr_planes(width: u32, height: u32, planes: &[(&str, &[f32])], path: &Path) -> Result<(), OutputError> {
+    let n = (width * height) as usize;
+    let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
+    for (name, data) in planes {
+        if data.len() != n {
+            return Err(OutputError::Encode(format!("{}: plane {name} has the wrong size", path.display())));
+        }
+        if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+            return Err(OutputError::Encode(format!(
+                "refusing to write {}: {name} is not finite at pixel ({}, {})",
+                path.display(),
+                i as u32 % width,
+                i as u32 / width
+            )));
+        }
+        channels.push(AnyChannel::new(*name, FlatSamples::F32(data.to_vec())));
+    }
+    let layer = Layer::new(
+        (width as usize, height as usize),
+        LayerAttributes::default(),
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(channels.into()),
+    );
+    atomic::write_with(path, |w| {
+        Image::from_layer(layer)
+            .write()
+            .to_buffered(w)
+            .map_err(|e| OutputError::Encode(format!("cannot write EXR: {e}")))
+    })
+}

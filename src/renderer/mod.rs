@@ -8,6 +8,7 @@ pub mod lighting;
 pub mod shadows;
 pub mod sky;
 pub mod sky_light;
+pub mod sun_hours;
 
 use std::sync::Arc;
 
@@ -249,6 +250,8 @@ pub struct GpuRenderer {
     /// A frame with nothing changed since the last one reuses its images (on by default;
     /// `--recompute` and the benches turn it off to time every frame).
     pub reuse_unchanged_frames: bool,
+    /// Buffers kept by name for jobs (`keep_buffer`), apart from the scene's.
+    kept_buffers: std::collections::BTreeMap<&'static str, Buffer>,
 }
 
 /// Two frames in flight: the CPU builds and records one while the GPU runs the other.
@@ -274,6 +277,7 @@ impl GpuRenderer {
             reuse: Reuse::default(),
             last_run: None,
             reuse_unchanged_frames: true,
+            kept_buffers: Default::default(),
         };
         // The buffers every frame draws; a technique's own are made when a frame first asks.
         r.ensure_scene_buffers(scene, &[gbuffer::VERTICES, gbuffer::INDICES, gbuffer::FACE_NORMALS])?;

@@ -30,6 +30,8 @@ pub struct SceneFile {
     pub output: OutputDesc,
     /// Augmented reality: the ground marker, the camera, time and exposure (`daylit ar`).
     pub ar: Option<ar_settings::ArDesc>,
+    /// A study of hours of direct sun (`daylit sun-hours`).
+    pub sun_hours: Option<crate::scene::sun_hours_settings::SunHoursDesc>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

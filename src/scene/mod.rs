@@ -13,6 +13,7 @@ pub mod object;
 pub mod random_scene;
 pub mod shadow_settings;
 pub mod sky_light_settings;
+pub mod sun_hours_settings;
 pub mod time;
 
 use std::path::{Path, PathBuf};

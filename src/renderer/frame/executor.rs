@@ -30,6 +30,17 @@ use crate::scene::{Aov, Scene};
 
 const MAX_PASSES: u32 = 64;
 
+/// A graph that is not a frame: its passes, its readbacks and host-written buffers, the
+/// persistent scene buffers it imports and the kept buffers (`GpuRenderer::keep_buffer`) it
+/// imports by name.
+pub struct Job {
+    pub graph: graph::GraphBuilder<RecordCtx>,
+    pub readbacks: Vec<Readback>,
+    pub uploads: Vec<(ResourceId, Vec<u8>)>,
+    pub imports: renderer::frame::persistent::Imports,
+    pub kept: Vec<(ResourceId, &'static str)>,
+}
+
 pub struct FrameContext {
     device: Arc<Device>,
     pool: vk::CommandPool,
@@ -254,6 +265,72 @@ impl GpuRenderer {
         }
     }
 
+    /// The device buffers of a graph's imports: the scene buffers it names (made on first use)
+    /// and the buffers kept by name (`keep_buffer`).
+    fn imported_buffers(
+        &mut self,
+        scene: &Scene,
+        imports: &renderer::frame::persistent::Imports,
+        kept: &[(ResourceId, &'static str)],
+    ) -> Result<BTreeMap<ResourceId, vk::Buffer>, GpuError> {
+        let wanted: Vec<_> = imports.iter().map(|(_, which)| *which).collect();
+        self.ensure_scene_buffers(scene, &wanted)?;
+        let mut out: BTreeMap<ResourceId, vk::Buffer> =
+            imports.iter().filter_map(|(id, which)| Some((*id, self.scene_buffers.get(which.name)?.raw))).collect();
+        for (id, name) in kept {
+            let buffer = self.kept_buffers.get(name).ok_or_else(|| GpuError::Allocation(format!("{name} was never kept")))?;
+            out.insert(*id, buffer.raw);
+        }
+        Ok(out)
+    }
+
+    /// Keeps `bytes` on the device under `name` (replacing what was kept there) for jobs to
+    /// import: what a study uploads once and every batch reads.
+    pub fn keep_buffer(&mut self, name: &'static str, bytes: &[u8]) -> Result<(), GpuError> {
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let mut padded = bytes.to_vec();
+        padded.resize(padded.len().max(16), 0);
+        let buffer = Buffer::with_data(&self.device, name, usage, &padded)?;
+        // A kept buffer a frame in flight still reads is released only after it retires.
+        self.finish()?;
+        self.kept_buffers.insert(name, buffer);
+        Ok(())
+    }
+
+    /// Waits for every frame in flight.
+    fn finish(&mut self) -> Result<(), GpuError> {
+        let mut profiler = Profiler::default();
+        for ctx in &mut self.frames {
+            ctx.retire(&mut profiler)?;
+        }
+        Ok(())
+    }
+
+    /// Runs a graph that is not a frame (a study's batch) to completion and returns what its
+    /// readbacks parsed. Its passes are timed and labelled like a frame's, on the profile's
+    /// next frame number.
+    pub fn run_job(&mut self, scene: &Scene, job: Job, profiler: &mut Profiler) -> Result<FrameImages, GpuError> {
+        if let Some(e) = self.pipes.take_error() {
+            return Err(e);
+        }
+        profiler.frame = self.frame_number;
+        let index = self.frame_number as usize % self.frames.len();
+        self.frames[index].retire(profiler)?;
+        self.note_radiosity(index, scene);
+        let imports = self.imported_buffers(scene, &job.imports, &job.kept)?;
+        let graph = profiler.cpu("compile job graph", |_| job.graph.compile(&graph::EffectPolicy::default()));
+        let ctx = &mut self.frames[index];
+        let mut record = ctx.bind(&graph, imports, job.readbacks, job.uploads)?;
+        profiler.cpu("record", |_| ctx.record(graph, &mut record))?;
+        profiler.cpu("submit", |p| ctx.submit(p))?;
+        ctx.frame_number = self.frame_number;
+        self.frame_number += 1;
+        // The job's results are not a frame's: a later frame must not reuse its context's images.
+        self.last_run = None;
+        ctx.retire(profiler)?;
+        profiler.cpu("readback", |_| read_back_sized(&self.frames[index], scene, 0, 0))
+    }
+
     /// Transient images alive in all frame contexts (what the pool holds between frames).
     pub fn transient_images(&self) -> usize {
         self.frames.iter().map(|f| f.transient.len()).sum()
@@ -279,10 +356,7 @@ impl GpuRenderer {
         if let Some(e) = self.pipes.take_error() {
             return Err(e);
         }
-        let wanted: Vec<_> = fg.imports.iter().map(|(_, which)| *which).collect();
-        self.ensure_scene_buffers(scene, &wanted)?;
-        let imports: BTreeMap<ResourceId, vk::Buffer> =
-            fg.imports.iter().filter_map(|(id, which)| Some((*id, self.scene_buffers.get(which.name)?.raw))).collect();
+        let imports = self.imported_buffers(scene, &fg.imports, &[])?;
         let radiosity_plan = fg.radiosity_plan.clone();
         let (graph, readbacks, uploads) = profiler
             .cpu("compile frame graph", |_| (fg.graph.compile(&effect_policy(scene)), fg.readbacks, fg.uploads));
@@ -484,7 +558,11 @@ fn record_barriers(device: &Device, ctx: &RecordCtx, barriers: &[graph::Barrier]
 }
 
 fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError> {
-    let (w, h) = (scene.camera.width, scene.camera.height);
+    read_back_sized(ctx, scene, scene.camera.width, scene.camera.height)
+}
+
+/// What the readbacks parse into, the images `w` x `h` (0 x 0 for a job that draws none).
+fn read_back_sized(ctx: &FrameContext, scene: &Scene, w: u32, h: u32) -> Result<FrameImages, GpuError> {
     let n = (w * h) as usize;
     let mut frame = FrameImages {
         width: w,
@@ -500,6 +578,7 @@ fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError>
         sky_lut: None,
         radiosity: None,
         culling_flags: None,
+        sun_visibility: None,
     };
     for (rb, buffer) in &ctx.readbacks {
         let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;

@@ -35,6 +35,8 @@ pub struct FrameImages {
     /// Radiosity caster culling's flags per element side, when the renderer was asked to
     /// capture them (CPU: always, in that mode).
     pub culling_flags: Option<Vec<u32>>,
+    /// A sun-hours job's answers (`renderer::sun_hours`).
+    pub sun_visibility: Option<Vec<u32>>,
 }
 
 /// A frame's share of the radiosity solve.

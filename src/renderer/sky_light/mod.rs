@@ -129,6 +129,36 @@ const BVH_ALPHA_TRIANGLES: PersistentBuffer = PersistentBuffer {
     },
 };
 
+/// The occluder BVH's buffers, imported for a pass outside the sky light (a sun-hours study).
+#[derive(Debug, Clone, Copy)]
+pub struct BvhIds {
+    pub nodes: ResourceId,
+    pub triangles: ResourceId,
+    /// Per triangle: its scene index, with `twin::bvh::CASTS`.
+    pub ids: ResourceId,
+    pub alpha: Option<BvhAlphaIds>,
+}
+
+pub fn import_bvh(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, imports: &mut Imports) -> BvhIds {
+    let sky = twin::sky_geometry(scene);
+    let materials = MaterialIds::import(g, scene, imports);
+    let mut import = |buffer: PersistentBuffer, bytes: usize| buffer.import(g, (bytes as u64).max(16), imports);
+    let b = &sky.bvh;
+    BvhIds {
+        nodes: import(BVH_NODES, std::mem::size_of_val(b.nodes.as_slice())),
+        triangles: import(BVH_TRIANGLES, std::mem::size_of_val(b.triangles.as_slice())),
+        ids: import(radiosity::BVH_IDS, std::mem::size_of_val(b.ids.as_slice())),
+        alpha: match (&b.alpha, materials) {
+            (Some(a), Some(tables)) => Some(BvhAlphaIds {
+                index: import(BVH_ALPHA_INDEX, std::mem::size_of_val(a.index.as_slice())),
+                triangles: import(BVH_ALPHA_TRIANGLES, std::mem::size_of_val(a.triangles.as_slice())),
+                tables,
+            }),
+            _ => None,
+        },
+    }
+}
+
 /// Imports the sky light's scene buffers.
 pub fn import(
     g: &mut GraphBuilder<RecordCtx>,

@@ -112,6 +112,12 @@ impl Bvh {
     /// Whether the ray hits any triangle at t in (t_min, t_max). Written as the shader does
     /// it: slab tests and Möller-Trumbore in f32, an explicit stack.
     pub fn occluded(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> bool {
+        self.occluded_by(origin, dir, t_min, t_max, false)
+    }
+
+    /// As `occluded`; with `casters_only`, triangles whose object casts no shadow are passed
+    /// through (`bvh_occluded_by` in `bvh.glsl`).
+    pub fn occluded_by(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, casters_only: bool) -> bool {
         if self.nodes.is_empty() {
             return false;
         }
@@ -128,6 +134,9 @@ impl Bvh {
             if node.count > 0 {
                 let first = node.right_or_first as usize;
                 for (k, tri) in self.triangles[first..first + node.count as usize].iter().enumerate() {
+                    if casters_only && self.ids[first + k] & CASTS == 0 {
+                        continue;
+                    }
                     if let Some(t) = intersect(tri, origin, dir) {
                         let corners = [tri.v0, tri.v1, tri.v2].map(|c| Vec3::new(c[0], c[1], c[2]));
                         let covers = || self.alpha.as_ref().is_none_or(|a| a.covers(first + k, corners, origin, dir));
