@@ -39,6 +39,9 @@ pub struct Exposure {
     pub seconds: f64,
     pub first_s: Option<f64>,
     pub last_s: Option<f64>,
+    /// Flips of visibility found between samples (each refined to `refine_s`, so the
+    /// seconds are exact to `crossings x refine_s / 2`).
+    pub crossings: u32,
 }
 
 impl Exposure {
@@ -162,6 +165,7 @@ pub fn run<V: SunVisibility>(
         for f in round.iter() {
             let crossing = 0.5 * (f.lo + f.hi);
             let e = &mut exposure[f.receiver as usize];
+            e.crossings += 1;
             if f.before {
                 e.add(f.t0, crossing);
             } else {
