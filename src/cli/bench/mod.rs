@@ -7,6 +7,7 @@ mod shadows;
 mod sky;
 mod sky_light;
 mod sun;
+mod sun_hours;
 mod sun_series;
 mod volumes;
 
@@ -75,6 +76,10 @@ pub enum BenchWhat {
     /// generated textured scene with plain, textured and alpha-masked materials, and texture
     /// memory.
     Materials(materials::BenchMaterialsArgs),
+    /// Sun-hours studies: time per sun position and per study (a day, a year) exactly on the
+    /// GPU and the CPU twin and by frames of the volumes and a shadow map, each with its error
+    /// against a refined reference; the plot of error against time.
+    SunHours(sun_hours::BenchSunHoursArgs),
 }
 
 #[derive(serde::Serialize)]
@@ -100,6 +105,7 @@ pub fn run(args: BenchArgs) -> Result<(), String> {
         Some(BenchWhat::Shadows(a)) => return shadows::run(a),
         Some(BenchWhat::SkyLight(a)) => return sky_light::run(a),
         Some(BenchWhat::Materials(a)) => return materials::run(a),
+        Some(BenchWhat::SunHours(a)) => return sun_hours::run(a),
         None => {}
     }
     if let Some(runs) = &args.compare {

@@ -2,6 +2,7 @@
 //! or a year (`renderer::sun_hours`), written as maps, CSVs and the areas' verdicts
 //! (`outputs`).
 
+mod frames;
 mod outputs;
 
 use std::path::PathBuf;
@@ -60,6 +61,8 @@ pub struct StudyResult {
     pub exposure: Vec<Exposure>,
     pub stats: StudyStats,
     pub backend: Backend,
+    /// The camera's image by a frame technique, when the plan asks for one.
+    pub frames: Option<frames::FrameHours>,
 }
 
 pub fn run(args: SunHoursArgs) -> Result<(), String> {
@@ -80,8 +83,11 @@ pub fn run(args: SunHoursArgs) -> Result<(), String> {
         shadows: args.shadows,
     };
     let plan = StudyPlan::new(&scene, &overrides).map_err(|e| format!("{}: {e}", path.display()))?;
-    if let Some(note) = &plan.note {
-        eprintln!("note: {note}");
+    if plan.frames.is_some() && args.backend == Backend::Cpu {
+        return Err(format!(
+            "sun-hours: {} renders frames on the GPU; the CPU twin is exact (--shadows volumes)",
+            plan.technique.name()
+        ));
     }
     let dir = args
         .output
@@ -89,7 +95,10 @@ pub fn run(args: SunHoursArgs) -> Result<(), String> {
         .or_else(|| plan.desc.output.as_ref().map(PathBuf::from))
         .unwrap_or_else(|| PathBuf::from("sun_hours"));
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
-    let result = run_study(&scene, plan, args.backend, &args.device)?;
+    let mut result = run_study(&scene, plan, args.backend, &args.device)?;
+    if let Some(technique) = result.plan.frames {
+        result.frames = Some(frames::render(&scene, &result, technique, &args.device)?);
+    }
     outputs::write_all(&scene, &result, &dir)?;
     Ok(())
 }
@@ -146,5 +155,5 @@ pub fn run_study(scene: &Scene, plan: StudyPlan, backend: Backend, device: &Devi
         }
     };
     bar.finish_and_clear();
-    Ok(StudyResult { plan, receivers, exposure, stats, backend })
+    Ok(StudyResult { plan, receivers, exposure, stats, backend, frames: None })
 }

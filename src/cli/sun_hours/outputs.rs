@@ -67,14 +67,41 @@ pub fn write_all(scene: &Scene, r: &StudyResult, dir: &Path) -> Result<(), Strin
     atomic::write(&dir.join("elements.csv"), csv.as_bytes()).map_err(|e| e.to_string())?;
     // The camera's image.
     let px = &rec.pixels;
-    let pixel_hours: Vec<Option<f64>> = px.receiver.iter().map(|r| r.map(|i| e[i as usize].hours())).collect();
-    let plane: Vec<f32> = pixel_hours.iter().map(|h| h.unwrap_or(0.0) as f32).collect();
-    write_exr_planes(px.width, px.height, &[("sun_hours", &plane)], &dir.join("sun_hours.exr"))
+    let exact: Vec<Option<f64>> = px.receiver.iter().map(|r| r.map(|i| e[i as usize].hours())).collect();
+    let plane = |v: &[Option<f64>]| -> Vec<f32> { v.iter().map(|h| h.unwrap_or(0.0) as f32).collect() };
+    // With a frame technique, `sun_hours` is its image and `sun_hours_exact` the exact one.
+    let pixel_hours = r.frames.as_ref().map_or(exact.clone(), |f| f.hours.clone());
+    let (main, exact_plane) = (plane(&pixel_hours), plane(&exact));
+    let error: Vec<Option<f64>> =
+        pixel_hours.iter().zip(&exact).map(|(a, b)| a.zip(*b).map(|(a, b)| (a - b).abs() * 60.0)).collect();
+    let error_plane = plane(&error);
+    let mut planes: Vec<(&str, &[f32])> = vec![("sun_hours", &main)];
+    if let Some(f) = &r.frames {
+        planes.push(("sun_hours_exact", &exact_plane));
+        planes.push(("error_minutes", &error_plane));
+        HeatMap {
+            title: &format!("{title}\n|{} - exact|, minutes", f.technique.name()),
+            label: "minutes",
+            width: px.width,
+            height: px.height,
+            values: &error,
+            max: f.error_minutes[2].max(1.0),
+            outlines: Vec::new(),
+            scale: 1,
+        }
+        .write_png(&dir.join("sun_hours_error.png"))
         .map_err(|e| e.to_string())?;
+    }
+    write_exr_planes(px.width, px.height, &planes, &dir.join("sun_hours.exr")).map_err(|e| e.to_string())?;
     let span_hours = (r.plan.interval.to_s - r.plan.interval.from_s) / 3600.0;
     let max_of = |v: &[Option<f64>]| v.iter().flatten().copied().fold(0.0, f64::max);
+    let image_title = match &r.frames {
+        Some(f) => format!("{title}\n{} ({} frames): median error {:.1} min, worst {:.0} min against the exact study",
+            f.technique.name(), f.frames, f.error_minutes[0], f.error_minutes[2]),
+        None => title.clone(),
+    };
     HeatMap {
-        title: &title,
+        title: &image_title,
         label: "hours of sun",
         width: px.width,
         height: px.height,
@@ -89,8 +116,7 @@ pub fn write_all(scene: &Scene, r: &StudyResult, dir: &Path) -> Result<(), Strin
     let map = &rec.ground_map;
     let n = map.cells;
     let ground: Vec<Option<f64>> = rec.ground.clone().map(|i| Some(e[i].hours())).collect();
-    let plane: Vec<f32> = ground.iter().map(|h| h.unwrap_or(0.0) as f32).collect();
-    write_exr_planes(n, n, &[("sun_hours", &plane)], &dir.join("ground.exr")).map_err(|e| e.to_string())?;
+    write_exr_planes(n, n, &[("sun_hours", &plane(&ground))], &dir.join("ground.exr")).map_err(|e| e.to_string())?;
     let cell = map.size_m / n as f64;
     let lo = DVec2::from(map.centre) - 0.5 * map.size_m;
     let to_px = |p: &[f64; 2]| ((p[0] - lo.x) / cell, (p[1] - lo.y) / cell);
@@ -127,6 +153,14 @@ pub fn write_all(scene: &Scene, r: &StudyResult, dir: &Path) -> Result<(), Strin
         "refinement_queries": r.stats.refinement_queries,
         "grid_seconds": r.stats.grid_seconds,
         "refine_seconds": r.stats.refine_seconds,
+        "frames": r.frames.as_ref().map(|f| serde_json::json!({
+            "technique": f.technique.name(),
+            "frames": f.frames,
+            "seconds": f.seconds,
+            "error_minutes_median": f.error_minutes[0],
+            "error_minutes_p95": f.error_minutes[1],
+            "error_minutes_max": f.error_minutes[2],
+        })),
     });
     let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
     atomic::write(&dir.join("summary.json"), json.as_bytes()).map_err(|e| e.to_string())?;

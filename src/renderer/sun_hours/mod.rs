@@ -5,6 +5,7 @@
 //! the sky light's flat BVH. The BVH is a scene buffer and the receivers a kept buffer, both
 //! uploaded once for the whole study: only the suns travel per submission.
 
+pub mod frames;
 pub mod twin;
 
 use bytemuck::{Pod, Zeroable};

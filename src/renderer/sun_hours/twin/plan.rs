@@ -26,9 +26,11 @@ pub struct StudyPlan {
     pub to: DateTime<Utc>,
     pub interval: Interval,
     pub occlusion: Occlusion,
-    /// The technique asked for, and a note when it was replaced.
+    /// The technique asked for (`[sun_hours] shadows`, else the scene's).
     pub technique: ShadowTechnique,
-    pub note: Option<String>,
+    /// A technique the camera's image is also rendered with, frame by frame (a shadow map, the
+    /// projection), to be measured against the exact image.
+    pub frames: Option<ShadowTechnique>,
     pub desc: SunHoursDesc,
     pub site: Site,
     pub atmosphere: Atmosphere,
@@ -85,26 +87,13 @@ impl StudyPlan {
                 interval.samples()
             )));
         }
-        let asked = o.shadows.or(desc.shadows);
-        let technique = asked.unwrap_or(file.shadows.technique);
-        let (occlusion, note) = match technique {
+        let technique = o.shadows.or(desc.shadows).unwrap_or(file.shadows.technique);
+        // Probes, elements and the ground are points, not pixels: only rays answer for them. A
+        // frame technique draws the camera's image beside the exact one.
+        let (occlusion, frames) = match technique {
             ShadowTechnique::None => (Occlusion::None, None),
             ShadowTechnique::Volumes => (Occlusion::Exact, None),
-            other if asked.is_none() => (
-                Occlusion::Exact,
-                Some(format!(
-                    "the scene's technique {} has no sun-hours form; the study is exact (rays through the BVH, as \
-                     volumes)",
-                    other.name()
-                )),
-            ),
-            other => {
-                return Err(InvalidScene::Value(format!(
-                    "sun_hours.shadows: {} has no sun-hours form yet (volumes: exact; none: the horizon and the \
-                     surface alone)",
-                    other.name()
-                )))
-            }
+            other => (Occlusion::Exact, Some(other)),
         };
         let s = &file.site;
         let site = Site::new(s.latitude, s.longitude, s.elevation_m)?;
@@ -119,7 +108,7 @@ impl StudyPlan {
             interval,
             occlusion,
             technique,
-            note,
+            frames,
             desc,
             site,
             atmosphere,
