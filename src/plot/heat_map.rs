@@ -88,7 +88,8 @@ impl HeatMap<'_> {
             let root = BitMapBackend::with_buffer(&mut buffer, (total_w, total_h)).into_drawing_area();
             let text = ("sans-serif", 15).into_font().color(&BLACK);
             for (k, line) in lines.iter().enumerate() {
-                root.draw_text(line, &text, (MARGIN as i32, 6 + (k as u32 * LINE) as i32)).map_err(|e| e.to_string())?;
+                root.draw_text(line, &text, (MARGIN as i32, 6 + (k as u32 * LINE) as i32))
+                    .map_err(|e| e.to_string())?;
             }
             let small = ("sans-serif", 12).into_font().color(&BLACK);
             for k in 0..=4 {

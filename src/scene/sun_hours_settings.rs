@@ -27,6 +27,8 @@ pub struct SunHoursDesc {
     pub refine: Option<f64>,
     /// What blocks the sun (default `volumes`: exact).
     pub shadows: Option<ShadowTechnique>,
+    /// `hours` (default) or `irradiation`: also the sun's and the sky's energy, kWh/m².
+    pub quantity: Option<Quantity>,
     /// Where the study's files go (default `sun_hours` beside the working directory).
     pub output: Option<String>,
     /// The ground's top-down map of hours.
@@ -36,6 +38,16 @@ pub struct SunHoursDesc {
     pub probes: Vec<ProbeDesc>,
     #[serde(default)]
     pub areas: Vec<AreaDesc>,
+}
+
+/// What a study adds up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Quantity {
+    /// Hours of direct sun.
+    Hours,
+    /// Hours, and the direct and diffuse irradiation in kWh/m².
+    Irradiation,
 }
 
 /// The ground's receivers: a square grid at y = 0 over the casters' surroundings.
@@ -244,7 +256,10 @@ mod tests {
         let end = parse_bound("2026-03-21", End::To, Some(kl)).unwrap();
         assert_eq!((end - day).num_hours(), 24);
         assert_eq!(parse_bound("2026-03-21T12:30", End::From, None).unwrap().to_rfc3339(), "2026-03-21T12:30:00+00:00");
-        assert_eq!(parse_bound("2026-03-21T12:30:00Z", End::To, Some(kl)).unwrap().to_rfc3339(), "2026-03-21T12:30:00+00:00");
+        assert_eq!(
+            parse_bound("2026-03-21T12:30:00Z", End::To, Some(kl)).unwrap().to_rfc3339(),
+            "2026-03-21T12:30:00+00:00"
+        );
         assert!(parse_bound("21 March", End::From, None).is_err());
     }
 

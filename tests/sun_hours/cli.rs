@@ -75,7 +75,8 @@ fn a_study_writes_its_maps_csvs_and_verdicts() {
     let dir = common::temp_dir("sun-hours-cli");
     let scene = scene(&dir, STUDY);
     let out = dir.join("out");
-    let (ok, stdout, stderr) = run(daylit().arg("sun-hours").arg(&scene).args(["--backend", "cpu", "--output"]).arg(&out));
+    let (ok, stdout, stderr) =
+        run(daylit().arg("sun-hours").arg(&scene).args(["--backend", "cpu", "--output"]).arg(&out));
     assert!(ok, "{stderr}");
     // The scene's day in its zone (no --from, no [sun_hours] from).
     assert!(stderr.contains("2011-03-20 16:00:00 UTC to 2011-03-21 16:00:00 UTC"), "{stderr}");
@@ -110,7 +111,8 @@ fn a_study_writes_its_maps_csvs_and_verdicts() {
     }
     let areas = std::fs::read_to_string(out.join("areas.csv")).unwrap();
     assert!(areas.contains("lawn,") && areas.contains(",true") && areas.contains(",false"), "{areas}");
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["step_s"], 900.0);
     assert!(summary["flips"].as_u64().unwrap() > 0);
 }
@@ -130,7 +132,9 @@ fn the_gpu_writes_what_the_twin_writes() {
         }
         probes.push(std::fs::read_to_string(out.join("probes.csv")).unwrap());
     }
-    let hours = |csv: &str| -> Vec<f64> { csv.lines().skip(1).map(|l| l.split(',').nth(4).unwrap().parse().unwrap()).collect() };
+    let hours = |csv: &str| -> Vec<f64> {
+        csv.lines().skip(1).map(|l| l.split(',').nth(4).unwrap().parse().unwrap()).collect()
+    };
     for (g, c) in hours(&probes[1]).iter().zip(hours(&probes[0])) {
         assert!((g - c).abs() * 3600.0 <= 4.0, "GPU {g} h, twin {c} h");
     }

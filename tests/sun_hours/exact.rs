@@ -36,7 +36,14 @@ fn probe(name: &str, position: [f64; 3], normal: [f64; 3]) -> ProbeDesc {
 }
 
 /// The probes' exposure over [from, to] at `step`, refined to `refine` seconds.
-fn study(scene: &Scene, probes: &[ProbeDesc], from: &str, to: &str, step: &str, refine: f64) -> (Vec<Exposure>, StudyStats) {
+fn study(
+    scene: &Scene,
+    probes: &[ProbeDesc],
+    from: &str,
+    to: &str,
+    step: &str,
+    refine: f64,
+) -> (Vec<Exposure>, StudyStats) {
     let o = PlanOverrides {
         from: Some(from.into()),
         to: Some(to.into()),
@@ -56,8 +63,9 @@ fn study(scene: &Scene, probes: &[ProbeDesc], from: &str, to: &str, step: &str, 
 
 /// Seconds with SPA's apparent centre above the horizon, counted at each second's middle.
 fn spa_seconds_above(scene: &Scene, from: &str, to: &str) -> f64 {
-    let plan = StudyPlan::new(scene, &PlanOverrides { from: Some(from.into()), to: Some(to.into()), ..Default::default() })
-        .unwrap();
+    let plan =
+        StudyPlan::new(scene, &PlanOverrides { from: Some(from.into()), to: Some(to.into()), ..Default::default() })
+            .unwrap();
     let (a, b) = (plan.interval.from_s, plan.interval.to_s);
     let n = (b - a).round() as i64;
     use rayon::prelude::*;
@@ -107,7 +115,12 @@ fn probes_on_the_default_scene_match_a_one_second_count_within_a_minute() {
         // crossing, the count's own half a second too. (A shadow that comes and goes within
         // one step is missed by the study: its seconds are the difference.)
         if f.crossings == b.crossings {
-            assert!(err <= 1.0 * f.crossings.max(1) as f64 + 1e-6, "{}: {err} s over {} crossings", p.name, f.crossings);
+            assert!(
+                err <= 1.0 * f.crossings.max(1) as f64 + 1e-6,
+                "{}: {err} s over {} crossings",
+                p.name,
+                f.crossings
+            );
             let apart = |a: Option<f64>, b: Option<f64>| match (a, b) {
                 (Some(a), Some(b)) => (a - b).abs(),
                 (None, None) => 0.0,
@@ -155,7 +168,8 @@ fn polar(date: &str) -> Scene {
 #[test]
 fn polar_day_and_polar_night_are_all_sun_and_none() {
     let scene = polar("june");
-    let probes = [probe("open", [80.0, 0.0, -80.0], [0.0, 1.0, 0.0]), probe("down", [80.0, 1.0, -80.0], [0.0, -1.0, 0.0])];
+    let probes =
+        [probe("open", [80.0, 0.0, -80.0], [0.0, 1.0, 0.0]), probe("down", [80.0, 1.0, -80.0], [0.0, -1.0, 0.0])];
     let (june, _) = study(&scene, &probes, "2026-06-21", "2026-06-21", "10min", 1.0);
     assert!((june[0].seconds - 86_400.0).abs() < 1e-6, "polar day: {} s", june[0].seconds);
     assert_eq!(june[0].crossings, 0);
@@ -190,4 +204,67 @@ fn at_the_equator_on_the_equinox_east_and_west_walls_share_the_day() {
     assert!((e[1].seconds + e[2].seconds - e[0].seconds).abs() <= 4.0);
     assert!((e[1].seconds - e[2].seconds).abs() < 600.0, "the morning and the afternoon are about equal");
     assert_eq!(e[3], Exposure::default());
+}
+
+#[test]
+fn irradiation_integrates_the_models_light_over_the_sunlit_time() {
+    use daylit::renderer::sun_hours::twin::light::{normal_enu, sample_light};
+    use daylit::renderer::sun_hours::twin::study::Irradiation;
+    let scene = scene_at(None);
+    let probes = [
+        probe("open", [80.0, 0.0, -80.0], [0.0, 1.0, 0.0]),
+        probe("east-of-building", [8.0, 0.0, 1.0], [0.0, 1.0, 0.0]),
+        probe("down", [80.0, 1.0, -80.0], [0.0, -1.0, 0.0]),
+    ];
+    let o = PlanOverrides {
+        from: Some("2011-03-21".into()),
+        to: Some("2011-03-21".into()),
+        step: Some("10min".into()),
+        refine: Some(1.0),
+        shadows: None,
+    };
+    let plan = StudyPlan::new(&scene, &o).unwrap();
+    let receivers = StudyReceivers::build(&scene, &probes, ground_map(&scene, &plan.desc.ground, &[]), PROBES_ONLY);
+    let sky = sky_geometry(&scene);
+    let clock = plan.clock().unwrap();
+    let light = |t: f64| sample_light(&scene.file, &clock, t);
+    let irradiation = Irradiation {
+        light: &light,
+        normals: receivers.receivers.iter().map(|r| r.normal()).collect(),
+        normals_enu: receivers.receivers.iter().map(|r| normal_enu(r.normal(), plan.north_heading_deg)).collect(),
+    };
+    let mut vis = CpuSunVisibility { bvh: &sky.bvh, receivers: &receivers.receivers };
+    let (e, _) = match study::run_with(&plan.interval, &clock, &mut vis, Some(&irradiation), &mut |_, _| {}) {
+        Ok(out) => out,
+        Err(never) => match never {},
+    };
+    // The open probe against the same light integrated minute by minute, sun and sky.
+    let (a, b) = (plan.interval.from_s, plan.interval.to_s);
+    let (mut direct, mut diffuse) = (0.0, 0.0);
+    let mut t = a;
+    while t < b {
+        let l = light(t + 30.0);
+        let s = clock.sample(t + 30.0);
+        direct += 60.0 * l.direct_normal * (s.dir().y as f64).max(0.0);
+        diffuse += 60.0 * l.diffuse(glam::DVec3::Z);
+        t += 60.0;
+    }
+    let kwh = |j: f64| j / 3.6e6;
+    eprintln!(
+        "open: direct {:.4} kWh/m² (minute sum {:.4}), diffuse {:.4} (minute sum {:.4}); beside the building {:.4} + {:.4}",
+        kwh(e[0].direct_j),
+        kwh(direct),
+        kwh(e[0].diffuse_j),
+        kwh(diffuse),
+        kwh(e[1].direct_j),
+        kwh(e[1].diffuse_j)
+    );
+    assert!((e[0].direct_j / direct - 1.0).abs() < 0.005, "direct");
+    assert!((e[0].diffuse_j / diffuse - 1.0).abs() < 0.005, "diffuse");
+    // A clear equinox day in the tropics: 5 to 8 kWh/m² of direct light on the ground.
+    assert!((5.0..8.0).contains(&kwh(e[0].direct_j)));
+    // The building's shade takes the morning's direct light, not the sky's (unoccluded) diffuse.
+    assert!(e[1].direct_j < 0.8 * e[0].direct_j && (e[1].diffuse_j - e[0].diffuse_j).abs() < 1e-6 * e[0].diffuse_j);
+    assert_eq!(e[2].direct_j, 0.0);
+    assert!(e.iter().all(|x| x.direct_j.is_finite() && x.diffuse_j.is_finite() && x.diffuse_j >= 0.0));
 }

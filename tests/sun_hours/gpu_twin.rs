@@ -18,7 +18,13 @@ use daylit::scene::sun_hours_settings::{GroundMapDesc, ProbeDesc};
 
 fn compare(from: &str, to: &str, step: &str) {
     let scene = common::default_scene(48, 27);
-    let o = PlanOverrides { from: Some(from.into()), to: Some(to.into()), step: Some(step.into()), refine: Some(1.0), shadows: None };
+    let o = PlanOverrides {
+        from: Some(from.into()),
+        to: Some(to.into()),
+        step: Some(step.into()),
+        refine: Some(1.0),
+        shadows: None,
+    };
     let plan = StudyPlan::new(&scene, &o).unwrap();
     let probes: Vec<ProbeDesc> = [[-9.0, 0.0, 1.0], [8.0, 0.0, 1.0], [-7.5, 0.0, 8.0], [7.0, 0.0, 6.0]]
         .iter()

@@ -93,7 +93,12 @@ struct Bench<'a> {
 impl Bench<'_> {
     /// The exact study on `backend`: seconds per receiver, the sun positions above the horizon
     /// and the wall time.
-    fn exact(&mut self, interval: &Interval, plan: &StudyPlan, backend: Backend) -> Result<(Vec<f64>, usize, f64), String> {
+    fn exact(
+        &mut self,
+        interval: &Interval,
+        plan: &StudyPlan,
+        backend: Backend,
+    ) -> Result<(Vec<f64>, usize, f64), String> {
         let clock = plan.clock().map_err(|e| e.to_string())?;
         let bar = progress::progress(interval.samples() as u64, &format!("exact, {backend:?}"));
         let mut report = |d: u64, t: u64| {
@@ -121,7 +126,12 @@ impl Bench<'_> {
     }
 
     /// Seconds per pixel by `technique`'s frames, the frames and the wall time.
-    fn frames(&mut self, interval: &Interval, plan: &StudyPlan, technique: ShadowTechnique) -> Result<(Vec<f64>, usize, f64), String> {
+    fn frames(
+        &mut self,
+        interval: &Interval,
+        plan: &StudyPlan,
+        technique: ShadowTechnique,
+    ) -> Result<(Vec<f64>, usize, f64), String> {
         let clock = plan.clock().map_err(|e| e.to_string())?;
         let mut scene = self.scene.clone();
         scene.file.shadows.technique = technique;
@@ -129,10 +139,11 @@ impl Bench<'_> {
         let bar = progress::progress(interval.samples() as u64, &format!("{} frames", technique.name()));
         let started = Instant::now();
         let mut profiler = Profiler::default();
-        let (s, frames) = sun_hours::frames::pixel_seconds(renderer, &mut scene, interval, &clock, &mut profiler, &mut |d, _| {
-            bar.set_position(d)
-        })
-        .map_err(|e| e.to_string())?;
+        let (s, frames) =
+            sun_hours::frames::pixel_seconds(renderer, &mut scene, interval, &clock, &mut profiler, &mut |d, _| {
+                bar.set_position(d)
+            })
+            .map_err(|e| e.to_string())?;
         bar.finish_and_clear();
         Ok((s, frames, started.elapsed().as_secs_f64()))
     }
@@ -261,7 +272,16 @@ pub fn run(args: BenchSunHoursArgs) -> Result<(), String> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn row(study: &str, method: &str, backend: &str, i: &Interval, suns: usize, seconds: f64, e: Option<[f64; 3]>, extrapolated: bool) -> Row {
+fn row(
+    study: &str,
+    method: &str,
+    backend: &str,
+    i: &Interval,
+    suns: usize,
+    seconds: f64,
+    e: Option<[f64; 3]>,
+    extrapolated: bool,
+) -> Row {
     Row {
         study: study.into(),
         method: method.into(),

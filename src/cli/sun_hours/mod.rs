@@ -11,12 +11,15 @@ use crate::cli::render::{check_validation, load_scene, open_gpu, SceneOverrides}
 use crate::cli::{progress, scene_path, Backend, DeviceArgs};
 use crate::renderer::sky_light::twin::bvh::Bvh;
 use crate::renderer::sky_light::twin::sky_geometry;
+use crate::renderer::sun_hours::twin::light::{normal_enu, sample_light};
 use crate::renderer::sun_hours::twin::plan::{Occlusion, PlanOverrides, StudyPlan};
 use crate::renderer::sun_hours::twin::receivers::{ground_map, StudyReceivers, Wanted};
+use crate::renderer::sun_hours::twin::study::Irradiation;
 use crate::renderer::sun_hours::twin::study::{self, Exposure, StudyStats};
 use crate::renderer::sun_hours::twin::CpuSunVisibility;
 use crate::renderer::sun_hours::GpuSunVisibility;
 use crate::scene;
+use crate::scene::sun_hours_settings::Quantity;
 use crate::scene::Scene;
 
 #[derive(Debug, clap::Args)]
@@ -40,6 +43,10 @@ pub struct SunHoursArgs {
     /// What blocks the sun: volumes (exact, the default) or none.
     #[arg(long, value_enum)]
     pub shadows: Option<scene::ShadowTechnique>,
+    /// `hours`, or `irradiation` too (kWh/m² of direct and diffuse light from the scene's sun
+    /// and sky models).
+    #[arg(long, value_enum)]
+    pub quantity: Option<Quantity>,
     /// Where the files go (default `[sun_hours] output`, else `sun_hours`).
     #[arg(long)]
     pub output: Option<PathBuf>,
@@ -61,6 +68,8 @@ pub struct StudyResult {
     pub exposure: Vec<Exposure>,
     pub stats: StudyStats,
     pub backend: Backend,
+    /// Whether the exposures hold irradiation.
+    pub irradiation: bool,
     /// The camera's image by a frame technique, when the plan asks for one.
     pub frames: Option<frames::FrameHours>,
 }
@@ -95,7 +104,8 @@ pub fn run(args: SunHoursArgs) -> Result<(), String> {
         .or_else(|| plan.desc.output.as_ref().map(PathBuf::from))
         .unwrap_or_else(|| PathBuf::from("sun_hours"));
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
-    let mut result = run_study(&scene, plan, args.backend, &args.device)?;
+    let quantity = args.quantity.or(plan.desc.quantity).unwrap_or(Quantity::Hours);
+    let mut result = run_study(&scene, plan, args.backend, &args.device, quantity)?;
     if let Some(technique) = result.plan.frames {
         result.frames = Some(frames::render(&scene, &result, technique, &args.device)?);
     }
@@ -104,7 +114,13 @@ pub fn run(args: SunHoursArgs) -> Result<(), String> {
 }
 
 /// Runs the study on `backend` with a progress bar.
-pub fn run_study(scene: &Scene, plan: StudyPlan, backend: Backend, device: &DeviceArgs) -> Result<StudyResult, String> {
+pub fn run_study(
+    scene: &Scene,
+    plan: StudyPlan,
+    backend: Backend,
+    device: &DeviceArgs,
+    quantity: Quantity,
+) -> Result<StudyResult, String> {
     let receivers = StudyReceivers::build(
         scene,
         &plan.desc.probes,
@@ -112,6 +128,13 @@ pub fn run_study(scene: &Scene, plan: StudyPlan, backend: Backend, device: &Devi
         Wanted::default(),
     );
     let clock = plan.clock().map_err(|e| e.to_string())?;
+    let light = |t: f64| sample_light(&scene.file, &clock, t);
+    let irradiation = (quantity == Quantity::Irradiation).then(|| Irradiation {
+        light: &light,
+        normals: receivers.receivers.iter().map(|r| r.normal()).collect(),
+        normals_enu: receivers.receivers.iter().map(|r| normal_enu(r.normal(), plan.north_heading_deg)).collect(),
+    });
+    let irradiation = irradiation.as_ref();
     eprintln!(
         "sun-hours: {} to {}, {} sun positions {} s apart, refined to {} s; {} receivers",
         plan.from,
@@ -137,7 +160,7 @@ pub fn run_study(scene: &Scene, plan: StudyPlan, backend: Backend, device: &Devi
     let (exposure, stats) = match backend {
         Backend::Cpu => {
             let mut vis = CpuSunVisibility { bvh, receivers: &receivers.receivers };
-            match study::run(&plan.interval, &clock, &mut vis, &mut report) {
+            match study::run_with(&plan.interval, &clock, &mut vis, irradiation, &mut report) {
                 Ok(out) => out,
                 Err(never) => match never {},
             }
@@ -147,7 +170,8 @@ pub fn run_study(scene: &Scene, plan: StudyPlan, backend: Backend, device: &Devi
             let out = {
                 let mut vis =
                     GpuSunVisibility::new(&mut renderer, scene, &receivers.receivers).map_err(|e| e.to_string())?;
-                study::run(&plan.interval, &clock, &mut vis, &mut report).map_err(|e| e.to_string())?
+                study::run_with(&plan.interval, &clock, &mut vis, irradiation, &mut report)
+                    .map_err(|e| e.to_string())?
             };
             drop(renderer);
             check_validation(&instance)?;
@@ -155,5 +179,6 @@ pub fn run_study(scene: &Scene, plan: StudyPlan, backend: Backend, device: &Devi
         }
     };
     bar.finish_and_clear();
-    Ok(StudyResult { plan, receivers, exposure, stats, backend, frames: None })
+    let irradiation = irradiation.is_some();
+    Ok(StudyResult { plan, receivers, exposure, stats, backend, irradiation, frames: None })
 }

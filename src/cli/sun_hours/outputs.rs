@@ -25,33 +25,42 @@ pub fn write_all(scene: &Scene, r: &StudyResult, dir: &Path) -> Result<(), Strin
     let rec = &r.receivers;
     let e = &r.exposure;
     // Probes.
-    let mut csv = String::from("name,x,y,z,hours,first_sun_utc,last_sun_utc\n");
+    let extra = |x: &Exposure| {
+        if r.irradiation {
+            format!(",{:.6},{:.6}", x.direct_j / 3.6e6, x.diffuse_j / 3.6e6)
+        } else {
+            String::new()
+        }
+    };
+    let extra_header = if r.irradiation { ",direct_kwh_m2,diffuse_kwh_m2" } else { "" };
+    let mut csv = format!("name,x,y,z,hours,first_sun_utc,last_sun_utc{extra_header}\n");
     for (k, i) in rec.probes.clone().enumerate() {
         let p = rec.receivers[i].point();
         let x = &e[i];
         let _ = writeln!(
             csv,
-            "{},{},{},{},{:.6},{},{}",
+            "{},{},{},{},{:.6},{},{}{}",
             rec.probe_names[k],
             p.x,
             p.y,
             p.z,
             x.hours(),
             utc(x.first_s),
-            utc(x.last_s)
+            utc(x.last_s),
+            extra(x)
         );
         println!("probe {}: {:.3} h ({} to {})", rec.probe_names[k], x.hours(), utc(x.first_s), utc(x.last_s));
     }
     atomic::write(&dir.join("probes.csv"), csv.as_bytes()).map_err(|e| e.to_string())?;
     // Elements, both sides.
-    let mut csv = String::from("element,side,x,y,z,nx,ny,nz,hours,first_sun_utc,last_sun_utc\n");
+    let mut csv = format!("element,side,x,y,z,nx,ny,nz,hours,first_sun_utc,last_sun_utc{extra_header}\n");
     for (k, i) in rec.elements.clone().enumerate() {
         let (p, n) = (rec.receivers[i].point(), rec.receivers[i].normal());
         let side = if k < rec.element_count { "front" } else { "back" };
         let x = &e[i];
         let _ = writeln!(
             csv,
-            "{},{side},{},{},{},{},{},{},{:.6},{},{}",
+            "{},{side},{},{},{},{},{},{},{:.6},{},{}{}",
             k % rec.element_count.max(1),
             p.x,
             p.y,
@@ -61,12 +70,14 @@ pub fn write_all(scene: &Scene, r: &StudyResult, dir: &Path) -> Result<(), Strin
             n.z,
             x.hours(),
             utc(x.first_s),
-            utc(x.last_s)
+            utc(x.last_s),
+            extra(x)
         );
     }
     atomic::write(&dir.join("elements.csv"), csv.as_bytes()).map_err(|e| e.to_string())?;
     // The camera's image.
     let px = &rec.pixels;
+    let max_of = |v: &[Option<f64>]| v.iter().flatten().copied().fold(0.0, f64::max);
     let exact: Vec<Option<f64>> = px.receiver.iter().map(|r| r.map(|i| e[i as usize].hours())).collect();
     let plane = |v: &[Option<f64>]| -> Vec<f32> { v.iter().map(|h| h.unwrap_or(0.0) as f32).collect() };
     // With a frame technique, `sun_hours` is its image and `sun_hours_exact` the exact one.
@@ -75,7 +86,24 @@ pub fn write_all(scene: &Scene, r: &StudyResult, dir: &Path) -> Result<(), Strin
     let error: Vec<Option<f64>> =
         pixel_hours.iter().zip(&exact).map(|(a, b)| a.zip(*b).map(|(a, b)| (a - b).abs() * 60.0)).collect();
     let error_plane = plane(&error);
+    let kwh: Vec<Option<f64>> = px.receiver.iter().map(|i| i.map(|i| e[i as usize].irradiation_kwh())).collect();
+    let kwh_plane = plane(&kwh);
     let mut planes: Vec<(&str, &[f32])> = vec![("sun_hours", &main)];
+    if r.irradiation {
+        planes.push(("irradiation_kwh_m2", &kwh_plane));
+        HeatMap {
+            title: &format!("{}\nirradiation, direct and diffuse", title.replace("Hours of direct sun", "Irradiation")),
+            label: "kWh/m²",
+            width: px.width,
+            height: px.height,
+            values: &kwh,
+            max: max_of(&kwh).max(1e-6),
+            outlines: Vec::new(),
+            scale: 1,
+        }
+        .write_png(&dir.join("irradiation.png"))
+        .map_err(|e| e.to_string())?;
+    }
     if let Some(f) = &r.frames {
         planes.push(("sun_hours_exact", &exact_plane));
         planes.push(("error_minutes", &error_plane));
@@ -94,10 +122,14 @@ pub fn write_all(scene: &Scene, r: &StudyResult, dir: &Path) -> Result<(), Strin
     }
     write_exr_planes(px.width, px.height, &planes, &dir.join("sun_hours.exr")).map_err(|e| e.to_string())?;
     let span_hours = (r.plan.interval.to_s - r.plan.interval.from_s) / 3600.0;
-    let max_of = |v: &[Option<f64>]| v.iter().flatten().copied().fold(0.0, f64::max);
     let image_title = match &r.frames {
-        Some(f) => format!("{title}\n{} ({} frames): median error {:.1} min, worst {:.0} min against the exact study",
-            f.technique.name(), f.frames, f.error_minutes[0], f.error_minutes[2]),
+        Some(f) => format!(
+            "{title}\n{} ({} frames): median error {:.1} min, worst {:.0} min against the exact study",
+            f.technique.name(),
+            f.frames,
+            f.error_minutes[0],
+            f.error_minutes[2]
+        ),
         None => title.clone(),
     };
     HeatMap {

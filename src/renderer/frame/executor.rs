@@ -278,7 +278,8 @@ impl GpuRenderer {
         let mut out: BTreeMap<ResourceId, vk::Buffer> =
             imports.iter().filter_map(|(id, which)| Some((*id, self.scene_buffers.get(which.name)?.raw))).collect();
         for (id, name) in kept {
-            let buffer = self.kept_buffers.get(name).ok_or_else(|| GpuError::Allocation(format!("{name} was never kept")))?;
+            let buffer =
+                self.kept_buffers.get(name).ok_or_else(|| GpuError::Allocation(format!("{name} was never kept")))?;
             out.insert(*id, buffer.raw);
         }
         Ok(out)

@@ -110,7 +110,8 @@ impl<'a> GpuSunVisibility<'a> {
             kept: vec![(receivers, RECEIVERS)],
         };
         let frame = self.renderer.run_job(scene, job, &mut self.profiler)?;
-        let mut out = frame.sun_visibility.ok_or_else(|| GpuError::Shader("sun-visibility was not read back".into()))?;
+        let mut out =
+            frame.sun_visibility.ok_or_else(|| GpuError::Shader("sun-visibility was not read back".into()))?;
         out.truncate(answers as usize);
         Ok(out)
     }

@@ -7,6 +7,7 @@
 //! `renderer::sun_hours`.
 
 pub mod clock;
+pub mod light;
 pub mod plan;
 pub mod receivers;
 pub mod study;

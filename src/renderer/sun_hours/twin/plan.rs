@@ -118,6 +118,12 @@ impl StudyPlan {
     }
 
     pub fn clock(&self) -> Result<SunClock, InvalidScene> {
-        Ok(SunClock::new(&self.site, self.atmosphere, self.north_heading_deg, self.interval.from_s, self.interval.to_s)?)
+        Ok(SunClock::new(
+            &self.site,
+            self.atmosphere,
+            self.north_heading_deg,
+            self.interval.from_s,
+            self.interval.to_s,
+        )?)
     }
 }

@@ -7,9 +7,11 @@
 //! most half of it; without refinement the middle of the step is taken (off by up to half a
 //! step).
 
+use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
 use crate::renderer::sun_hours::twin::clock::SunClock;
+use crate::renderer::sun_hours::twin::light::SampleLight;
 use crate::renderer::sun_hours::twin::{SunQuery, SunSample, SunVisibility};
 
 /// The interval in Unix seconds, its step and the refinement, seconds.
@@ -42,11 +44,19 @@ pub struct Exposure {
     /// Flips of visibility found between samples (each refined to `refine_s`, so the
     /// seconds are exact to `crossings x refine_s / 2`).
     pub crossings: u32,
+    /// With irradiation: the direct sun's and the sky's energy, J/m².
+    pub direct_j: f64,
+    pub diffuse_j: f64,
 }
 
 impl Exposure {
     pub fn hours(&self) -> f64 {
         self.seconds / 3600.0
+    }
+
+    /// Direct and diffuse, kWh/m².
+    pub fn irradiation_kwh(&self) -> f64 {
+        (self.direct_j + self.diffuse_j) / 3.6e6
     }
 
     /// The receiver saw the sun from `a` to `b`.
@@ -85,6 +95,17 @@ struct Flip {
     hi: f64,
     /// The answer at `t0` (and at `lo`).
     before: bool,
+    /// With irradiation: the direct irradiance on the receiver at `t0` and `t1`, W/m².
+    direct: [f64; 2],
+}
+
+/// What irradiation needs: the light per sample and each receiver's normal.
+pub struct Irradiation<'a> {
+    pub light: &'a (dyn Fn(f64) -> SampleLight + Sync),
+    /// Scene space, per receiver.
+    pub normals: Vec<Vec3>,
+    /// The same in the sky's east-north-up frame.
+    pub normals_enu: Vec<DVec3>,
 }
 
 /// Suns per batch: bits for every receiver and sun of a batch stay within 2^27 (16 MiB).
@@ -103,13 +124,28 @@ pub fn run<V: SunVisibility>(
     vis: &mut V,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<(Vec<Exposure>, StudyStats), V::Error> {
+    run_with(interval, clock, vis, None, progress)
+}
+
+/// As `run`, with irradiation when asked: the direct irradiance integrated over the time each
+/// receiver sees the sun (linear between samples, cut at the refined crossings) and the sky's
+/// by the trapezoid rule.
+pub fn run_with<V: SunVisibility>(
+    interval: &Interval,
+    clock: &SunClock,
+    vis: &mut V,
+    irradiation: Option<&Irradiation>,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<(Vec<Exposure>, StudyStats), V::Error> {
     let n = vis.receiver_count();
     let samples = interval.samples();
     let mut stats = StudyStats { samples, ..Default::default() };
     let mut exposure = vec![Exposure::default(); n];
     let mut flips: Vec<Flip> = Vec::new();
-    // The previous sample's answers, a bit per receiver.
+    // The previous sample's answers, a bit per receiver, and with irradiation its direct and
+    // diffuse irradiance per receiver.
     let mut previous: Option<(f64, Vec<bool>)> = None;
+    let mut previous_light: Vec<[f64; 2]> = Vec::new();
     let batch = batch_size(n);
     let started = std::time::Instant::now();
     let mut k = 0;
@@ -128,27 +164,51 @@ pub fn run<V: SunVisibility>(
             vis.grid(&suns)?
         };
         let bit = |r: usize, s: usize| bits[r * words + s / 32] >> (s % 32) & 1 == 1;
-        let found: Vec<Flip> = exposure
+        let lights: Option<Vec<SampleLight>> = irradiation.map(|i| times.par_iter().map(|&t| (i.light)(t)).collect());
+        // Per receiver and sample: the direct irradiance on it (facing or not) and the sky's.
+        let light_at = |r: usize, s: usize| -> [f64; 2] {
+            match (irradiation, &lights) {
+                (Some(i), Some(l)) => {
+                    let cos = (i.normals[r].dot(suns[s].dir()) as f64).max(0.0);
+                    [l[s].direct_normal * cos, l[s].diffuse(i.normals_enu[r])]
+                }
+                _ => [0.0; 2],
+            }
+        };
+        let found: Vec<(Vec<Flip>, [f64; 2])> = exposure
             .par_iter_mut()
             .enumerate()
-            .flat_map_iter(|(r, e)| {
+            .map(|(r, e)| {
                 let mut out = Vec::new();
-                let mut last = previous.as_ref().map(|(t, v)| (*t, v[r]));
+                let mut last =
+                    previous.as_ref().map(|(t, v)| (*t, v[r], previous_light.get(r).copied().unwrap_or_default()));
                 for (s, &t) in times.iter().enumerate() {
                     let v = bit(r, s);
-                    if let Some((t_prev, v_prev)) = last {
+                    let light = light_at(r, s);
+                    if let Some((t_prev, v_prev, light_prev)) = last {
+                        e.diffuse_j += 0.5 * (light_prev[1] + light[1]) * (t - t_prev);
                         if v_prev && v {
                             e.add(t_prev, t);
+                            e.direct_j += 0.5 * (light_prev[0] + light[0]) * (t - t_prev);
                         } else if v_prev != v {
-                            out.push(Flip { receiver: r as u32, t0: t_prev, t1: t, lo: t_prev, hi: t, before: v_prev });
+                            out.push(Flip {
+                                receiver: r as u32,
+                                t0: t_prev,
+                                t1: t,
+                                lo: t_prev,
+                                hi: t,
+                                before: v_prev,
+                                direct: [light_prev[0], light[0]],
+                            });
                         }
                     }
-                    last = Some((t, v));
+                    last = Some((t, v, light));
                 }
-                out
+                (out, last.map_or([0.0; 2], |l| l.2))
             })
             .collect();
-        flips.extend(found);
+        previous_light = found.iter().map(|f| f.1).collect();
+        flips.extend(found.into_iter().flat_map(|f| f.0));
         previous = Some((times[count - 1], (0..n).map(|r| bit(r, count - 1)).collect()));
         k += count;
         progress(k as u64, (samples + flips.len()) as u64);
@@ -166,11 +226,11 @@ pub fn run<V: SunVisibility>(
             let crossing = 0.5 * (f.lo + f.hi);
             let e = &mut exposure[f.receiver as usize];
             e.crossings += 1;
-            if f.before {
-                e.add(f.t0, crossing);
-            } else {
-                e.add(crossing, f.t1);
-            }
+            let (a, b) = if f.before { (f.t0, crossing) } else { (crossing, f.t1) };
+            e.add(a, b);
+            // The direct irradiance runs linearly across the step; its visible part is cut out.
+            let at = |t: f64| f.direct[0] + (f.direct[1] - f.direct[0]) * (t - f.t0) / (f.t1 - f.t0).max(1e-9);
+            e.direct_j += 0.5 * (at(a) + at(b)) * (b - a);
         }
         done += round.len() as u64;
         progress(done, total);
