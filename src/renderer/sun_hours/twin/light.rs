@@ -32,7 +32,7 @@ pub struct SampleLight {
 impl SampleLight {
     /// The sky's irradiance on a surface of unit normal `n_enu`.
     pub fn diffuse(&self, n_enu: DVec3) -> f64 {
-        let c = self.sky_sh.map(|v| DVec3::splat(v));
+        let c = self.sky_sh.map(DVec3::splat);
         sh::irradiance(&c, n_enu).x.max(0.0)
     }
 }
