@@ -73,8 +73,18 @@ pub fn write_exr(frame: &FrameImages, path: &Path) -> Result<(), OutputError> {
             channels.push(AnyChannel::new(name.as_str(), plane(&|i| data[i * k + c])));
         }
     }
+    write_layer(frame.width, frame.height, channels, path)
+}
+
+/// One losslessly compressed layer of `channels`, written atomically.
+fn write_layer(
+    width: u32,
+    height: u32,
+    channels: Vec<AnyChannel<FlatSamples>>,
+    path: &Path,
+) -> Result<(), OutputError> {
     let layer = Layer::new(
-        (frame.width as usize, frame.height as usize),
+        (width as usize, height as usize),
         LayerAttributes::default(),
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(channels.into()),
@@ -124,16 +134,5 @@ pub fn write_exr_planes(width: u32, height: u32, planes: &[(&str, &[f32])], path
         }
         channels.push(AnyChannel::new(*name, FlatSamples::F32(data.to_vec())));
     }
-    let layer = Layer::new(
-        (width as usize, height as usize),
-        LayerAttributes::default(),
-        Encoding::SMALL_LOSSLESS,
-        AnyChannels::sort(channels.into()),
-    );
-    atomic::write_with(path, |w| {
-        Image::from_layer(layer)
-            .write()
-            .to_buffered(w)
-            .map_err(|e| OutputError::Encode(format!("cannot write EXR: {e}")))
-    })
+    write_layer(width, height, channels, path)
 }

@@ -77,3 +77,17 @@ pub fn temp_dir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// The `daylit` binary, run from the repository root with lavapipe pinned.
+pub fn daylit() -> std::process::Command {
+    pin_driver();
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_daylit"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+/// Runs a command: whether it succeeded, its stdout and its stderr.
+pub fn run(cmd: &mut std::process::Command) -> (bool, String, String) {
+    let out = cmd.output().expect("daylit runs");
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}

@@ -6,19 +6,8 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn daylit() -> Command {
-    common::pin_driver();
-    let mut c = Command::new(env!("CARGO_BIN_EXE_daylit"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn run(cmd: &mut Command) -> (bool, String, String) {
-    let out = cmd.output().expect("daylit runs");
-    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
-}
+use common::{daylit, run};
 
 /// The building and the pole of the default scene with a study table (`study` appended).
 fn scene(dir: &Path, study: &str) -> PathBuf {

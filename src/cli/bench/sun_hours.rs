@@ -3,7 +3,8 @@
 //! and 60 minutes, each with and without refinement, and by frames of the volumes and of a
 //! shadow map at 10 and 60 minutes; then a year at 15 minutes. Every row's error is taken per
 //! receiver against a reference study (the CPU twin at 1 minute, refined to 0.1 s): median,
-//! 95th percentile and worst, in minutes. CSV, Markdown and the plot of error against time.
+//! 95th percentile and worst, in minutes (the year's reference is its own study refined to
+//! 0.1 s). CSV, Markdown and the plot of error against time.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -238,13 +239,18 @@ pub fn run(args: BenchSunHoursArgs) -> Result<(), String> {
     }
     if !args.skip_year {
         let (from, to) = (format!("{year}-01-01"), format!("{year}-12-31"));
+        // The year's reference: its own study refined to 0.1 s on the twin (a minute's step
+        // over a year would take the twin hours).
+        let reference_plan = plan_for(&scene, &from, &to, 900.0, 0.1)?;
+        let (reference, suns, t) = bench.exact(&reference_plan.interval, &reference_plan, Backend::Cpu)?;
+        rows.push(row("year", "reference (exact, 0.1 s)", "cpu", &reference_plan.interval, suns, t, None, false));
         for refine in [0.0, 1.0] {
             let plan = plan_for(&scene, &from, &to, 900.0, refine)?;
             for &backend in &args.backends {
-                let (_, suns, t) = bench.exact(&plan.interval, &plan, backend)?;
+                let (s, suns, t) = bench.exact(&plan.interval, &plan, backend)?;
                 let name = if refine > 0.0 { "exact, refined" } else { "exact, unrefined" };
                 let b = format!("{backend:?}").to_lowercase();
-                rows.push(row("year", name, &b, &plan.interval, suns, t, None, false));
+                rows.push(row("year", name, &b, &plan.interval, suns, t, Some(errors(&s, &reference)), false));
             }
         }
         if gpu {
