@@ -40,7 +40,9 @@ pub struct SunHoursArgs {
     /// the middle of the step).
     #[arg(long)]
     pub refine: Option<f64>,
-    /// What blocks the sun: volumes (exact, the default) or none.
+    /// What blocks the sun (default: the scene's technique): `volumes` (exact rays), `none`
+    /// (the horizon and the surface alone), or a frame technique such as `csm`, which also
+    /// renders the camera's image frame by frame, beside the exact one, with its error.
     #[arg(long, value_enum)]
     pub shadows: Option<scene::ShadowTechnique>,
     /// `hours`, or `irradiation` too (kWh/m² of direct and diffuse light from the scene's sun
