@@ -6,8 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::output::atomic;
-use crate::output::OutputError;
+use crate::output::{write_rgb_png, OutputError};
 use crate::plot::{compact, register_font};
 
 /// Viridis at nine evenly spaced stops (matplotlib's table, rounded to 8 bits).
@@ -115,11 +114,7 @@ impl HeatMap<'_> {
             }
             root.present().map_err(|e| e.to_string())?;
         }
-        let img = image::RgbImage::from_raw(total_w, total_h, buffer)
-            .ok_or(OutputError::Encode("heat map buffer has the wrong size".into()))?;
-        atomic::write_with(path, |w| {
-            img.write_to(w, image::ImageFormat::Png).map_err(|e| OutputError::Encode(format!("cannot write PNG: {e}")))
-        })
+        write_rgb_png(total_w, total_h, &buffer, path)
     }
 }
 

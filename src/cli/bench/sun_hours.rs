@@ -19,7 +19,7 @@ use crate::renderer::sky_light::twin::sky_geometry;
 use crate::renderer::sun_hours;
 use crate::renderer::sun_hours::twin::plan::{PlanOverrides, StudyPlan};
 use crate::renderer::sun_hours::twin::receivers::{ground_map, StudyReceivers, Wanted};
-use crate::renderer::sun_hours::twin::study::{self, Exposure, Interval};
+use crate::renderer::sun_hours::twin::study::{self, error_minutes as errors, Exposure, Interval};
 use crate::renderer::sun_hours::twin::CpuSunVisibility;
 use crate::renderer::sun_hours::GpuSunVisibility;
 use crate::renderer::GpuRenderer;
@@ -76,13 +76,6 @@ struct Row {
     error_p95_min: Option<f64>,
     error_max_min: Option<f64>,
     extrapolated: bool,
-}
-
-fn errors(a: &[f64], reference: &[f64]) -> [f64; 3] {
-    let mut e: Vec<f64> = a.iter().zip(reference).map(|(a, b)| (a - b).abs() / 60.0).collect();
-    e.sort_by(f64::total_cmp);
-    let at = |q: f64| e.get(((e.len().max(1) - 1) as f64 * q).round() as usize).copied().unwrap_or(0.0);
-    [at(0.5), at(0.95), e.last().copied().unwrap_or(0.0)]
 }
 
 struct Bench<'a> {

@@ -7,6 +7,7 @@ use crate::cli::sun_hours::StudyResult;
 use crate::cli::DeviceArgs;
 use crate::profile::Profiler;
 use crate::renderer::sun_hours;
+use crate::renderer::sun_hours::twin::study::error_minutes;
 use crate::scene::{Scene, ShadowTechnique};
 
 /// Hours per pixel by `technique` and how far they are from the exact study's.
@@ -48,15 +49,14 @@ pub fn render(
     check_validation(&instance)?;
     let px = &result.receivers.pixels;
     let hours: Vec<Option<f64>> = px.receiver.iter().zip(&seconds).map(|(r, s)| r.map(|_| s / 3600.0)).collect();
-    let mut errors: Vec<f64> = px
+    // The pixels both see: the exact study's receiver and the frames' value there.
+    let (ours, exact): (Vec<f64>, Vec<f64>) = px
         .receiver
         .iter()
         .zip(&seconds)
-        .filter_map(|(r, s)| r.map(|i| (s - result.exposure[i as usize].seconds).abs() / 60.0))
-        .collect();
-    errors.sort_by(f64::total_cmp);
-    let at = |q: f64| errors.get(((errors.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(0.0);
-    let error_minutes = [at(0.5), at(0.95), errors.last().copied().unwrap_or(0.0)];
+        .filter_map(|(r, s)| r.map(|i| (*s, result.exposure[i as usize].seconds)))
+        .unzip();
+    let error_minutes = error_minutes(&ours, &exact);
     println!(
         "{}: {frames} frames in {elapsed:.2} s; against the exact study, per pixel: median {:.2} min, 95th \
          percentile {:.2} min, worst {:.1} min",

@@ -69,6 +69,14 @@ impl Exposure {
     }
 }
 
+/// |a - reference| per entry in minutes, from seconds: median, 95th percentile and largest.
+pub fn error_minutes(seconds: &[f64], reference: &[f64]) -> [f64; 3] {
+    let mut e: Vec<f64> = seconds.iter().zip(reference).map(|(a, b)| (a - b).abs() / 60.0).collect();
+    e.sort_by(f64::total_cmp);
+    let at = |q: f64| e.get(((e.len().max(1) - 1) as f64 * q).round() as usize).copied().unwrap_or(0.0);
+    [at(0.5), at(0.95), e.last().copied().unwrap_or(0.0)]
+}
+
 /// How much work the study did.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StudyStats {
@@ -271,5 +279,18 @@ fn bisect<V: SunVisibility>(
                 f.hi = mid;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn error_minutes_are_the_median_p95_and_worst_of_the_differences() {
+        let reference = vec![0.0; 21];
+        let seconds: Vec<f64> = (0..21).map(|i| 60.0 * i as f64).collect();
+        assert_eq!(error_minutes(&seconds, &reference), [10.0, 19.0, 20.0]);
+        assert_eq!(error_minutes(&[], &[]), [0.0; 3]);
     }
 }
