@@ -8,6 +8,7 @@ pub mod limits;
 pub mod memory;
 pub mod pipeline;
 pub mod reflect;
+pub mod sampler;
 pub mod renderdoc;
 pub mod statistics;
 pub mod timing;

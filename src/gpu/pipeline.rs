@@ -19,6 +19,12 @@ use crate::gpu::GpuError;
 pub enum Bound {
     StorageImage(vk::ImageView),
     StorageBuffer(vk::Buffer),
+    /// A buffer read through a uniform block: on a CPU driver the loads of a block every
+    /// invocation reads alike are scalar, where a storage buffer's are gathered per lane.
+    UniformBuffer(vk::Buffer),
+    /// An image read through a sampler (`texture2D` in GLSL), in SHADER_READ_ONLY_OPTIMAL.
+    SampledImage(vk::ImageView),
+    Sampler(vk::Sampler),
 }
 
 struct Layout {
@@ -342,7 +348,17 @@ impl Pipeline {
                     binding,
                     vk::DescriptorImageInfo::default().image_view(view).image_layout(vk::ImageLayout::GENERAL),
                 )),
-                (Bound::StorageBuffer(buf), vk::DescriptorType::STORAGE_BUFFER) => {
+                (Bound::SampledImage(view), vk::DescriptorType::SAMPLED_IMAGE) => image_infos.push((
+                    binding,
+                    vk::DescriptorImageInfo::default()
+                        .image_view(view)
+                        .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                )),
+                (Bound::Sampler(sampler), vk::DescriptorType::SAMPLER) => {
+                    image_infos.push((binding, vk::DescriptorImageInfo::default().sampler(sampler)))
+                }
+                (Bound::StorageBuffer(buf), vk::DescriptorType::STORAGE_BUFFER)
+                | (Bound::UniformBuffer(buf), vk::DescriptorType::UNIFORM_BUFFER) => {
                     buffer_infos.push((binding, vk::DescriptorBufferInfo::default().buffer(buf).range(vk::WHOLE_SIZE)))
                 }
                 (res, ty) => {
@@ -365,11 +381,13 @@ impl Pipeline {
             )));
         }
         let mut writes = Vec::new();
+        // Each write takes the binding's type from the layout (checked against the resource above).
+        let type_of = |b: &u32| self.layout.bindings[b].0;
         for (b, info) in &image_infos {
             writes.push(
                 vk::WriteDescriptorSet::default()
                     .dst_binding(*b)
-                    .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
+                    .descriptor_type(type_of(b))
                     .image_info(std::slice::from_ref(info)),
             );
         }
@@ -377,7 +395,7 @@ impl Pipeline {
             writes.push(
                 vk::WriteDescriptorSet::default()
                     .dst_binding(*b)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .descriptor_type(type_of(b))
                     .buffer_info(std::slice::from_ref(info)),
             );
         }

@@ -27,6 +27,15 @@ pub enum Access {
     ComputeReadWrite,
     /// Sampled image read by a fragment shader.
     FragmentSampled,
+    /// Sampled image read by a compute shader.
+    ComputeSampled,
+    /// Buffer read as a uniform block by a compute shader.
+    ComputeUniform,
+    /// Buffer read as a uniform block by a fragment shader.
+    FragmentUniform,
+    /// Depth attachment tested, never written (a full-screen pass that runs only where the
+    /// G-buffer left the far plane).
+    DepthTest,
     /// Storage buffer or image read by a fragment shader.
     FragmentStorageRead,
     /// Storage buffer read by a vertex shader.
@@ -63,7 +72,7 @@ impl Access {
                 self != Access::DepthAttachmentCleared,
                 true,
             ),
-            Access::StencilTest => (
+            Access::StencilTest | Access::DepthTest => (
                 S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS,
                 A::DEPTH_STENCIL_ATTACHMENT_READ,
                 L::DEPTH_STENCIL_READ_ONLY_OPTIMAL,
@@ -79,6 +88,11 @@ impl Access {
             Access::FragmentSampled => {
                 (S::FRAGMENT_SHADER, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL, true, false)
             }
+            Access::ComputeSampled => {
+                (S::COMPUTE_SHADER, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL, true, false)
+            }
+            Access::ComputeUniform => (S::COMPUTE_SHADER, A::UNIFORM_READ, L::UNDEFINED, true, false),
+            Access::FragmentUniform => (S::FRAGMENT_SHADER, A::UNIFORM_READ, L::UNDEFINED, true, false),
             Access::FragmentStorageRead => (S::FRAGMENT_SHADER, A::SHADER_STORAGE_READ, L::GENERAL, true, false),
             Access::VertexStorageRead => (S::VERTEX_SHADER, A::SHADER_STORAGE_READ, L::GENERAL, true, false),
             Access::TransferRead => (S::COPY, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL, true, false),
@@ -97,10 +111,12 @@ impl Access {
             Access::DepthAttachmentCleared
             | Access::DepthAttachmentLoaded
             | Access::StencilCount
-            | Access::StencilTest => U::DEPTH_STENCIL_ATTACHMENT,
+            | Access::StencilTest
+            | Access::DepthTest => U::DEPTH_STENCIL_ATTACHMENT,
             Access::ComputeRead | Access::ComputeWrite | Access::ComputeReadWrite => U::STORAGE,
             Access::FragmentStorageRead | Access::VertexStorageRead => U::STORAGE,
-            Access::FragmentSampled => U::SAMPLED,
+            Access::FragmentSampled | Access::ComputeSampled => U::SAMPLED,
+            Access::ComputeUniform | Access::FragmentUniform => U::empty(),
             Access::TransferRead => U::TRANSFER_SRC,
             Access::TransferWrite => U::TRANSFER_DST,
             Access::VertexBuffer | Access::IndexBuffer | Access::IndirectArgs => U::empty(),
@@ -113,6 +129,7 @@ impl Access {
         match self {
             Access::ComputeRead | Access::ComputeWrite | Access::ComputeReadWrite => U::STORAGE_BUFFER,
             Access::FragmentStorageRead | Access::VertexStorageRead => U::STORAGE_BUFFER,
+            Access::ComputeUniform | Access::FragmentUniform => U::UNIFORM_BUFFER,
             Access::TransferRead => U::TRANSFER_SRC,
             Access::TransferWrite => U::TRANSFER_DST,
             Access::VertexBuffer => U::VERTEX_BUFFER,

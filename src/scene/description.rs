@@ -166,6 +166,21 @@ pub struct SkyDesc {
     /// The LUT's columns and rows.
     #[serde(default = "default_lut_size", deserialize_with = "lut_size")]
     pub lut_size: [u32; 2],
+    /// How the sky behind the geometry is drawn: "raster" (default) or "compute".
+    #[serde(default)]
+    pub background_pass: SkyBackgroundMode,
+}
+
+/// How `sky-background` runs (`[sky] background_pass`).
+#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SkyBackgroundMode {
+    /// A full-screen triangle at the far plane, depth-tested against the G-buffer so only sky
+    /// pixels run the shader, the LUT filtered by the sampler.
+    #[default]
+    Raster,
+    /// A compute pass over every pixel, the LUT filtered by hand (for comparison).
+    Compute,
 }
 
 /// Whether the sky is sampled from its LUT (`[sky] lut`, `--sky-lut`).
@@ -209,6 +224,7 @@ impl Default for SkyDesc {
             exposure_ev: None,
             lut: SkyLutMode::default(),
             lut_size: default_lut_size(),
+            background_pass: SkyBackgroundMode::default(),
         }
     }
 }

@@ -1,5 +1,6 @@
-//! Compute passes over storage images and buffers: binding i of the shader is the i-th resource
-//! given, each with the access the pass makes of it. Without a pipeline the pass is only
+//! Compute passes over storage images and buffers (uniform blocks and sampled images where the
+//! access says so): binding i of the shader is the i-th resource given, each with the access the
+//! pass makes of it. Without a pipeline the pass is only
 //! declared (for device-free graph tests and `--explain`).
 
 use std::sync::Arc;
@@ -85,9 +86,9 @@ pub fn add_with<T: Pod + 'static>(
     }
     let pass = configure(pass);
     let Some(pipeline) = pipeline else { return };
-    let ids: Vec<ResourceId> = bindings.iter().map(|b| b.0).collect();
+    let ids: Vec<(ResourceId, Access)> = bindings.to_vec();
     pass.record(move |ctx| {
-        let resources: Vec<_> = ids.iter().enumerate().map(|(i, &r)| (i as u32, ctx.storage(r))).collect();
+        let resources: Vec<_> = ids.iter().enumerate().map(|(i, &(r, a))| (i as u32, ctx.bound(r, a))).collect();
         // Nothing is dispatched if binding failed; the executor reports the first error.
         let done = pipeline.bind(ctx.cmd, &resources, &constants).and_then(|_| match dispatch {
             Dispatch::Grid(w, h) => pipeline.dispatch_2d(ctx.cmd, w, h),

@@ -9,7 +9,7 @@ use ash::vk;
 use crate::gpu::memory::ImageDesc;
 use crate::gpu::pipeline::{Bound, Pipeline};
 use crate::gpu::{Device, GpuError};
-use crate::graph::ResourceId;
+use crate::graph::{Access, ResourceId};
 
 #[derive(Debug, Clone, Copy)]
 pub struct ImageHandle {
@@ -36,6 +36,15 @@ impl RecordCtx {
         match self.images.get(&id) {
             Some(img) => Bound::StorageImage(img.view),
             None => Bound::StorageBuffer(self.buffers[&id]),
+        }
+    }
+    /// The resource as the binding its access reads it through: a uniform block, a sampled
+    /// image, else storage.
+    pub fn bound(&self, id: ResourceId, access: Access) -> Bound {
+        match access {
+            Access::ComputeUniform | Access::FragmentUniform => Bound::UniformBuffer(self.buffers[&id]),
+            Access::ComputeSampled | Access::FragmentSampled => Bound::SampledImage(self.images[&id].view),
+            _ => self.storage(id),
         }
     }
     pub fn buffer(&self, id: ResourceId) -> vk::Buffer {

@@ -10,6 +10,7 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
+use crate::gpu::sampler::Sampler;
 use crate::gpu::{Device, GpuError, Shader};
 
 type ShaderKey = (&'static str, &'static str);
@@ -20,6 +21,7 @@ pub struct PipelineCache {
     pub device: Arc<Device>,
     compute: Mutex<HashMap<ShaderKey, Arc<Pipeline>>>,
     graphics: Mutex<HashMap<GraphicsKey, Arc<Pipeline>>>,
+    linear_sampler: Mutex<Option<Arc<Sampler>>>,
     /// The first pipeline that could not be made, until the executor takes it.
     error: Mutex<Option<GpuError>>,
 }
@@ -30,6 +32,7 @@ impl PipelineCache {
             device: device.clone(),
             compute: Default::default(),
             graphics: Default::default(),
+            linear_sampler: Default::default(),
             error: Default::default(),
         }
     }
@@ -62,6 +65,21 @@ impl PipelineCache {
         let p = self.keep(Pipeline::graphics(&self.device, name, vertex.spirv, fragment.map(|f| f.spirv), desc))?;
         made.insert(key, p.clone());
         Some(p)
+    }
+
+    /// The bilinear, edge-clamped sampler (made on first use, shared by every pass).
+    pub fn linear_sampler(&self) -> Option<Arc<Sampler>> {
+        let mut made = self.linear_sampler.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(s) = made.as_ref() {
+            return Some(s.clone());
+        }
+        match Sampler::linear_clamp(&self.device, "linear-clamp") {
+            Ok(s) => Some(made.insert(Arc::new(s)).clone()),
+            Err(e) => {
+                self.error.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(e);
+                None
+            }
+        }
     }
 
     fn keep(&self, made: Result<Pipeline, GpuError>) -> Option<Arc<Pipeline>> {

@@ -13,7 +13,9 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(binding = 0, rgba32f) uniform readonly image2D normal;
 layout(binding = 1, rgba32f) uniform readonly image2D albedo;
 layout(binding = 2, rgba32f) uniform image2D hdr;
-layout(binding = 3, std430) readonly buffer Sh { vec4 sh[9]; };
+// A uniform block, not a storage buffer: every invocation reads the same nine coefficients, and
+// a CPU driver gathers storage loads per lane (lavapipe: 114 ms against 13 ms at 1280x720).
+layout(binding = 3, std140) uniform Sh { vec4 sh[9]; };
 
 vec3 sh_irradiance(vec3 n) {
     const float a0 = 3.14159265358979, a1 = 2.0 * 3.14159265358979 / 3.0, a2 = 3.14159265358979 / 4.0;

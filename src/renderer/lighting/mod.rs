@@ -129,7 +129,7 @@ fn add_unoccluded(
             (gb.normal, Access::ComputeRead),
             (gb.albedo, Access::ComputeRead),
             (hdr, Access::ComputeReadWrite),
-            (sky_sh, Access::ComputeRead),
+            (sky_sh, Access::ComputeUniform),
         ],
         ambient,
         Dispatch::Grid(w, h),

@@ -1,7 +1,9 @@
 //! The sky passes: `sky-background` paints the sky and the sun disc behind the geometry (effect
-//! *sky*), `sky-sh` projects the sky onto 9 SH coefficients for sky light (effect *sky light*).
+//! *sky*; a graphics pass, `background.rs`, or the compute pass here), `sky-sh` projects the sky onto 9 SH coefficients for sky light (effect *sky light*).
 //! Both evaluate `SkyParams`, built here from `sky::model::Sky` once per frame; the CPU twin
 //! evaluates the same `Sky` in f64.
+
+pub mod background;
 
 use std::sync::Arc;
 
@@ -19,7 +21,7 @@ use crate::renderer::frame::persistent::{usage, zeros, Imports, PersistentBuffer
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::readback::{self, ReadInto};
 use crate::renderer::gbuffer::Gbuffer;
-use crate::scene::description::SkyLutMode;
+use crate::scene::description::{SkyBackgroundMode, SkyLutMode};
 use crate::scene::Scene;
 use crate::sky::hosek::{self, SOLAR_RGB_SCALE};
 use crate::sky::lut;
@@ -157,7 +159,11 @@ pub fn lut_bytes(scene: &Scene) -> u64 {
 
 /// The sky-view LUT and the sky's SH, written on the GPU and kept while the sky stays (read
 /// back by tests and for the frame's report: TRANSFER_SRC).
-const KEPT: vk::BufferUsageFlags = usage(&[vk::BufferUsageFlags::STORAGE_BUFFER, vk::BufferUsageFlags::TRANSFER_SRC]);
+const KEPT: vk::BufferUsageFlags = usage(&[
+    vk::BufferUsageFlags::STORAGE_BUFFER,
+    vk::BufferUsageFlags::UNIFORM_BUFFER,
+    vk::BufferUsageFlags::TRANSFER_SRC,
+]);
 pub const LUT: PersistentBuffer = PersistentBuffer { name: "sky-lut", usage: KEPT, contents: |s| zeros(lut_bytes(s)) };
 pub const SH: PersistentBuffer = PersistentBuffer { name: "sky-sh", usage: KEPT, contents: |_| zeros(SH_BYTES) };
 
@@ -225,7 +231,7 @@ pub fn add(
             "sky-lut",
             Effect::Sky,
             pipes.and_then(|p| p.compute("sky-lut", shaders::SKY_LUT_COMP)),
-            &[(ids.params, Access::ComputeRead), (lut, Access::ComputeWrite)],
+            &[(ids.params, Access::ComputeUniform), (lut, Access::ComputeWrite)],
             NoConstants,
             Dispatch::Grid(w, h),
             |p| reused(p.note(format!("{w}x{h}")), unchanged),
@@ -233,26 +239,17 @@ pub fn add(
         lut
     });
     ids.lut = lut;
-    let view = ViewConstants::new(scene);
-    let mut background =
-        vec![(gb.view_depth, Access::ComputeRead), (hdr, Access::ComputeWrite), (ids.params, Access::ComputeRead)];
-    let mut sh_bindings = vec![(ids.params, Access::ComputeRead), (ids.sh, Access::ComputeWrite)];
+    let raster = scene.file.sky.background_pass == SkyBackgroundMode::Raster;
+    if raster && background::raster_possible(pipes, lut.is_some()) {
+        background::add_raster(g, scene, pipes, gb, hdr, ids.params, lut);
+    } else {
+        let why = if raster { "compute: the device cannot filter the LUT's format" } else { "compute: [sky] background_pass" };
+        add_compute_background(g, scene, pipes, gb, hdr, ids.params, lut, why);
+    }
+    let mut sh_bindings = vec![(ids.params, Access::ComputeUniform), (ids.sh, Access::ComputeWrite)];
     if let Some(lut) = lut {
-        background.push((lut, Access::ComputeRead));
         sh_bindings.push((lut, Access::ComputeRead));
     }
-    compute_pass::add(
-        g,
-        "sky-background",
-        Effect::Sky,
-        pipes.and_then(|p| match lut {
-            Some(_) => p.compute("sky-background-lut", shaders::SKY_BACKGROUND_LUT_COMP),
-            None => p.compute("sky-background", shaders::SKY_BACKGROUND_COMP),
-        }),
-        &background,
-        view,
-        Dispatch::Grid(view.size[0], view.size[1]),
-    );
     compute_pass::add_with(
         g,
         "sky-sh",
@@ -267,6 +264,40 @@ pub fn add(
         |p| reused(p, unchanged),
     );
     (ids, params)
+}
+
+/// `sky-background` as a compute pass over every pixel (covered ones write zero), the LUT
+/// filtered by hand: the comparison for the raster pass.
+#[allow(clippy::too_many_arguments)]
+fn add_compute_background(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<PipelineCache>>,
+    gb: &Gbuffer,
+    hdr: ResourceId,
+    params: ResourceId,
+    lut: Option<ResourceId>,
+    why: &str,
+) {
+    let view = ViewConstants::new(scene);
+    let mut bindings =
+        vec![(gb.view_depth, Access::ComputeRead), (hdr, Access::ComputeWrite), (params, Access::ComputeUniform)];
+    if let Some(lut) = lut {
+        bindings.push((lut, Access::ComputeRead));
+    }
+    compute_pass::add_with(
+        g,
+        "sky-background",
+        Effect::Sky,
+        pipes.and_then(|p| match lut {
+            Some(_) => p.compute("sky-background-lut", shaders::SKY_BACKGROUND_LUT_COMP),
+            None => p.compute("sky-background", shaders::SKY_BACKGROUND_COMP),
+        }),
+        &bindings,
+        view,
+        Dispatch::Grid(view.size[0], view.size[1]),
+        |p| p.note(why),
+    );
 }
 
 /// `src/renderer/sky/sh.comp` runs one workgroup of this many invocations.

@@ -16,9 +16,11 @@ struct SkyParams {
     vec4 lut;           // the sky-view LUT: columns, rows, the sun's horizontal direction (east, north)
 };
 
-// The including shader defines SKY_BINDING. Functions read the buffer directly: copying the
-// block into a local struct would emit OpCopyLogical, which the reflection front end rejects.
-layout(binding = SKY_BINDING, std430) readonly buffer SkyBuffer { SkyParams sky; };
+// The including shader defines SKY_BINDING. Functions read the block directly: copying it into
+// a local struct would emit OpCopyLogical, which the reflection front end rejects. A uniform
+// block, not a storage buffer: every invocation reads the same parameters, and a CPU driver
+// gathers storage loads per lane.
+layout(binding = SKY_BINDING, std140) uniform SkyBuffer { SkyParams sky; };
 
 float solar_coefficient(int i) {
     return sky.solar[i / 4][i % 4];
