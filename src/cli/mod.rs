@@ -22,6 +22,9 @@ use crate::scene;
 pub const DEFAULT_SCENE: &str = "assets/scenes/default.toml";
 /// `daylit ar`'s: a board, a virtual box, and the test clip's real box.
 pub const DEFAULT_AR_SCENE: &str = "assets/scenes/ar.toml";
+/// What a command that needs a window says in a build without one.
+pub const NO_WINDOW: &str = "this command opens a window, and this daylit was built without the `window` feature \
+     (no GLFW): build with default features, or run `daylit ar` with --headless";
 
 #[derive(Debug, Parser)]
 #[command(name = "daylit", version, about = "Sun, sky and shadows for outdoor scenes, on Vulkan")]

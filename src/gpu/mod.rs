@@ -8,8 +8,8 @@ pub mod limits;
 pub mod memory;
 pub mod pipeline;
 pub mod reflect;
-pub mod sampler;
 pub mod renderdoc;
+pub mod sampler;
 pub mod statistics;
 pub mod timing;
 

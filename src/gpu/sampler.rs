@@ -46,8 +46,7 @@ impl Device {
     /// every format must be (32-bit float RGBA is optional in Vulkan).
     pub fn filters_linearly(&self, format: vk::Format) -> bool {
         // SAFETY: the physical device belongs to the instance, which outlives the device.
-        let props =
-            unsafe { self.instance.raw.get_physical_device_format_properties(self.physical, format) };
+        let props = unsafe { self.instance.raw.get_physical_device_format_properties(self.physical, format) };
         props.optimal_tiling_features.contains(vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR)
     }
 }

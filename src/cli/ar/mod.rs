@@ -3,6 +3,7 @@
 
 mod clip;
 pub(crate) mod run;
+#[cfg(feature = "window")]
 pub(crate) mod window;
 
 use std::io::Write as _;
@@ -106,10 +107,20 @@ pub fn run(args: ArArgs) -> Result<(), String> {
             let scene = run::prepare(&args.run)?;
             match args.run.headless {
                 true => run::run_headless_command(args.run, scene),
-                false => window::run(&args.run, scene),
+                false => run_windowed(&args.run, scene),
             }
         }
     }
+}
+
+#[cfg(feature = "window")]
+fn run_windowed(args: &ArRunArgs, scene: crate::scene::Scene) -> Result<(), String> {
+    window::run(args, scene)
+}
+
+#[cfg(not(feature = "window"))]
+fn run_windowed(_: &ArRunArgs, _: crate::scene::Scene) -> Result<(), String> {
+    Err(cli::NO_WINDOW.into())
 }
 
 fn detect_images(args: DetectArgs) -> Result<(), String> {

@@ -5,6 +5,9 @@
 //! line a frame to OUTPUT/frames.jsonl: time, tags, pose, the true pose's error where the
 //! source knows it, exposure, the stages' times and every GPU pass's.
 
+#[cfg(feature = "window")]
+pub(in crate::cli) mod controls;
+
 use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::sync::Arc;
@@ -35,8 +38,7 @@ use crate::renderer::ar::view::{camera_from_pose, marker_to_scene, pose_from_cam
 use crate::renderer::ar::DifferentialRenderer;
 use crate::scene;
 use crate::scene::ar_settings::{ArExposure, ArPoseSource, ArSky, ArTime};
-use crate::scene::{Scene, ShadowTechnique};
-use crate::window;
+use crate::scene::Scene;
 use crate::window::orbit::Orbit;
 
 /// `daylit ar --headless`.
@@ -283,12 +285,6 @@ impl ArSession {
         }
     }
 
-    /// Markerless: moves the camera for a drag or a scroll (false otherwise, or with a marker).
-    pub fn adjust_pose(&mut self, input: window::Input) -> bool {
-        self.markerless.as_mut().is_some_and(|o| o.apply(input))
-    }
-
-    /// The next frame, detected, posed and composited; None at the source's end.
     pub fn step(&mut self) -> Result<Option<ArFrame>, String> {
         let mut times = StageTimes::default();
         let t = Instant::now();
@@ -401,15 +397,6 @@ impl ArSession {
         Ok(out)
     }
 
-    /// Moves the virtual scene's time of day (the camera's world stays as it is).
-    pub fn shift_time(&mut self, minutes: i64) -> Result<String, String> {
-        if let Some(c) = &mut self.clock {
-            c.shift += chrono::Duration::minutes(minutes);
-        }
-        let instant = self.renderer.with.scene.instant + chrono::Duration::minutes(minutes);
-        self.set_instant(instant)
-    }
-
     fn set_instant(&mut self, instant: chrono::DateTime<chrono::Utc>) -> Result<String, String> {
         for s in [&mut self.renderer.with.scene, &mut self.renderer.without.scene] {
             s.set_instant(instant).map_err(|e| e.to_string())?;
@@ -417,30 +404,6 @@ impl ArSession {
         let sun = &self.renderer.with.scene.lighting.sun;
         Ok(format!("{} UTC, sun {:.1} deg up", instant.format("%Y-%m-%d %H:%M"), sun.apparent_elevation_deg()))
     }
-
-    /// The next shadow technique for the virtual objects' shadows.
-    pub fn next_shadow_technique(&mut self) -> ShadowTechnique {
-        let next = next_technique(self.renderer.with.scene.file.shadows.technique);
-        for s in [&mut self.renderer.with.scene, &mut self.renderer.without.scene] {
-            s.file.shadows.technique = next;
-        }
-        next
-    }
-
-    pub fn toggle_exposure(&mut self, scene_exposure: f32) {
-        self.exposure_mode = match self.exposure_mode {
-            ExposureMode::Estimate { .. } => ExposureMode::Locked(scene_exposure),
-            ExposureMode::Locked(_) => ExposureMode::Estimate { fallback: scene_exposure },
-        };
-    }
-}
-
-/// The technique after `t`, in the order `--shadows` lists them.
-pub(in crate::cli) fn next_technique(t: ShadowTechnique) -> ShadowTechnique {
-    use clap::ValueEnum;
-    let all = ShadowTechnique::value_variants();
-    let i = all.iter().position(|&x| x == t).unwrap_or(0);
-    all[(i + 1) % all.len()]
 }
 
 fn run_headless(args: &ArRunArgs, scene: &Scene, device: &Arc<Device>) -> Result<(), String> {

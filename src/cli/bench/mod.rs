@@ -6,6 +6,7 @@ mod materials;
 mod shadows;
 mod sky;
 mod sky_light;
+mod sky_share;
 mod sun;
 mod sun_hours;
 mod sun_series;

@@ -9,6 +9,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::camera::Camera;
+use crate::cli::bench::sky_share;
 use crate::cli::render;
 use crate::cli::render::{load_scene, open_gpu};
 use crate::cli::report;
@@ -86,6 +87,7 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
         sky_lut: None,
     };
     let mut scene = load_scene(&scene_path(None), &overrides)?;
+    let base_scene = scene.clone();
     // Look straight up from far away from the objects: every pixel is sky.
     let desc = CameraDesc {
         position: [0.0, 1.7, 80.0],
@@ -167,6 +169,7 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
     )
     .unwrap();
     lut_section(&args, &scene, &mut md, &mut csv)?;
+    sky_share::share_section(&args, &base_scene, &mut md, &mut csv)?;
     report::write_report(&args.output, "bench_sky", &csv, &md)
 }
 

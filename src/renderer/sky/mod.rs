@@ -243,7 +243,11 @@ pub fn add(
     if raster && background::raster_possible(pipes, lut.is_some()) {
         background::add_raster(g, scene, pipes, gb, hdr, ids.params, lut);
     } else {
-        let why = if raster { "compute: the device cannot filter the LUT's format" } else { "compute: [sky] background_pass" };
+        let why = if raster {
+            "compute: the device cannot filter the LUT's format"
+        } else {
+            "compute: [sky] background_pass"
+        };
         add_compute_background(g, scene, pipes, gb, hdr, ids.params, lut, why);
     }
     let mut sh_bindings = vec![(ids.params, Access::ComputeUniform), (ids.sh, Access::ComputeWrite)];

@@ -1,17 +1,10 @@
-//! `daylit view [SCENE]`: the interactive viewer. The scene rendered by the GPU renderer in a
-//! window at the window's size, its own sky behind it, with an orbit camera (drag to turn,
-//! scroll to move in and out) and the keys of `window::HELP`: the time of day, the shadow
-//! technique, the exposure (E steps it by 1 EV, -2 to +2 round the automatic one), pause,
-//! screenshot, help. A frame where nothing changed reuses the last one's images.
+//! The viewer's window loop: events, the orbit camera, frames, the overlay, screenshots.
 
-use std::path::PathBuf;
 use std::time::Instant;
-
-use clap::Args;
 
 use crate::cli;
 use crate::cli::render::{check_validation, validation_for};
-use crate::cli::DeviceArgs;
+use crate::cli::view::ViewArgs;
 use crate::output;
 use crate::profile::{Profiler, Track};
 use crate::renderer::GpuRenderer;
@@ -19,38 +12,8 @@ use crate::scene::{Camera, Scene};
 use crate::window;
 use crate::window::orbit::Orbit;
 use crate::window::overlay::Overlay;
-use crate::window::present::{PresentMode, Presented, Presenter};
+use crate::window::present::{Presented, Presenter};
 use crate::window::{Input, Window};
-
-#[derive(Debug, Args)]
-pub struct ViewArgs {
-    /// The scene (default: the bundled default scene).
-    pub scene: Option<PathBuf>,
-    /// The window's first size.
-    #[arg(long, default_value_t = 960)]
-    pub width: u32,
-    #[arg(long, default_value_t = 540)]
-    pub height: u32,
-    /// `fifo` (vsync, the default) or `mailbox`.
-    #[arg(long, value_enum, default_value = "fifo")]
-    pub present: PresentMode,
-    /// Stop after this many frames (0: when the window is closed).
-    #[arg(long, default_value_t = 0)]
-    pub frames: usize,
-    /// Save OUTPUT/screenshot_NNNN.png when frame N is presented (repeatable).
-    #[arg(long)]
-    pub screenshot_at: Vec<usize>,
-    /// Resize the window to WIDTHxHEIGHT when frame N is presented, as FRAME:WIDTHxHEIGHT.
-    #[arg(long)]
-    pub resize_at: Option<String>,
-    #[arg(long)]
-    pub no_overlay: bool,
-    /// Where screenshots go.
-    #[arg(long, default_value = "out/view")]
-    pub output: PathBuf,
-    #[command(flatten)]
-    pub device: DeviceArgs,
-}
 
 pub fn run(args: ViewArgs) -> Result<(), String> {
     let path = cli::scene_path(args.scene.clone());
@@ -107,7 +70,8 @@ fn view_loop(
                     message = format!("{} UTC, sun {el:.1} deg up", instant.format("%Y-%m-%d %H:%M"));
                 }
                 Input::NextShadowTechnique => {
-                    scene.file.shadows.technique = crate::cli::ar::run::next_technique(scene.file.shadows.technique);
+                    scene.file.shadows.technique =
+                        crate::cli::ar::run::controls::next_technique(scene.file.shadows.technique);
                     message = format!("shadows: {:?}", scene.file.shadows.technique).to_lowercase();
                 }
                 Input::ToggleExposure => {
