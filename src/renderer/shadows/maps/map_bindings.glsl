@@ -8,7 +8,9 @@ layout(push_constant, std430) uniform MapLookupConstants {
 #include "../facing.glsl"
 #include "map_types.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
-layout(binding = 0, std430) readonly buffer Frame { MapFrame frame; };
+// A uniform block (its layout is the same under std140: vec4s, mat4s and arrays of them): every
+// invocation reads the same cascades and taps, which a CPU driver gathers per lane from storage.
+layout(binding = 0, std140) uniform Frame { MapFrame frame; };
 #include "shadowmap.glsl"
 layout(binding = 1, rgba32f) uniform readonly image2D geometric_normal;
 layout(binding = 2, r32f) uniform readonly image2D view_depth;

@@ -325,7 +325,7 @@ pub fn add(
 
     let (w, h) = (scene.camera.width, scene.camera.height);
     let mut bindings = vec![
-        (frame_buf, Access::ComputeRead),
+        (frame_buf, Access::ComputeUniform),
         (gb.geometric_normal, Access::ComputeRead),
         (gb.view_depth, Access::ComputeRead),
         (visibility, Access::ComputeWrite),
