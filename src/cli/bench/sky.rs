@@ -169,7 +169,9 @@ pub fn run(args: BenchSkyArgs) -> Result<(), String> {
     )
     .unwrap();
     lut_section(&args, &scene, &mut md, &mut csv)?;
-    sky_share::share_section(&args, &base_scene, &mut md, &mut csv)?;
+    if !args.no_gpu {
+        sky_share::share_section(&args.device, args.frames, &base_scene, &mut md, &mut csv)?;
+    }
     report::write_report(&args.output, "bench_sky", &csv, &md)
 }
 

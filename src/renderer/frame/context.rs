@@ -69,6 +69,35 @@ impl RecordCtx {
             self.device.raw.cmd_set_scissor(self.cmd, 0, &[extent.into()]);
         }
     }
+    /// Begins rendering over the whole `extent` into `colour` images, each cleared to its value,
+    /// depth-tested (never written) against the G-buffer's depth-stencil `depth`: how a pass that
+    /// shades only where the G-buffer says starts (the sky behind the geometry, emission on it).
+    pub fn begin_over_depth(&self, colour: &[(ResourceId, [f32; 4])], depth: ResourceId, extent: vk::Extent2D) {
+        let colour: Vec<vk::RenderingAttachmentInfo> = colour
+            .iter()
+            .map(|&(image, clear)| {
+                vk::RenderingAttachmentInfo::default()
+                    .image_view(self.image(image).view)
+                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: clear } })
+            })
+            .collect();
+        let ds = vk::RenderingAttachmentInfo::default()
+            .image_view(self.image(depth).view)
+            .image_layout(vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::LOAD)
+            .store_op(vk::AttachmentStoreOp::NONE);
+        // The stencil aspect too: the pipelines name the depth-stencil format for both.
+        let info = vk::RenderingInfo::default()
+            .render_area(extent.into())
+            .layer_count(1)
+            .color_attachments(&colour)
+            .depth_attachment(&ds)
+            .stencil_attachment(&ds);
+        self.begin_rendering(&info, extent);
+    }
     /// Binds `pipeline` with `bindings` and `constants`, draws the first `count` indices of
     /// the scene's `vertices` and `indices`, and ends rendering: how a pass that draws the whole
     /// scene into the camera's view ends. If binding fails, nothing is drawn and the frame

@@ -74,25 +74,8 @@ pub fn add(
         let constants = gbuffer::constants(scene);
         pass.record(move |ctx| {
             let extent = vk::Extent2D { width: w, height: h };
-            let colour = [vk::RenderingAttachmentInfo::default()
-                .image_view(ctx.image(emission).view)
-                .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(vk::AttachmentStoreOp::STORE)
-                .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })];
-            let ds = vk::RenderingAttachmentInfo::default()
-                .image_view(ctx.image(depth).view)
-                .image_layout(vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::LOAD)
-                .store_op(vk::AttachmentStoreOp::NONE);
-            let info = vk::RenderingInfo::default()
-                .render_area(extent.into())
-                .layer_count(1)
-                .color_attachments(&colour)
-                .depth_attachment(&ds)
-                .stencil_attachment(&ds);
             let buffers = (ctx.buffer(vb), ctx.buffer(ib));
-            ctx.begin_rendering(&info, extent);
+            ctx.begin_over_depth(&[(emission, [0.0; 4])], depth, extent);
             let mut bindings = vec![(0, ctx.storage(faces))];
             bindings.extend(m.tables(ctx, 1));
             bindings.push((4, ctx.storage(m.texel_density)));

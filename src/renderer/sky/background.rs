@@ -79,31 +79,13 @@ pub fn add_raster(
     }
     pass.record(move |ctx| {
         let extent = vk::Extent2D { width: w, height: h };
-        // Alpha 1 everywhere, as the compute pass writes it over covered pixels too.
-        let clear = vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } };
-        let colour = [vk::RenderingAttachmentInfo::default()
-            .image_view(ctx.image(hdr).view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(clear)];
-        let ds = vk::RenderingAttachmentInfo::default()
-            .image_view(ctx.image(depth).view)
-            .image_layout(vk::ImageLayout::DEPTH_STENCIL_READ_ONLY_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::LOAD)
-            .store_op(vk::AttachmentStoreOp::NONE);
-        let info = vk::RenderingInfo::default()
-            .render_area(extent.into())
-            .layer_count(1)
-            .color_attachments(&colour)
-            .depth_attachment(&ds)
-            .stencil_attachment(&ds);
         let mut bindings = vec![(0, ctx.bound(params, Access::FragmentUniform))];
         if let (Some(t), Some(s)) = (texture, &sampler) {
             bindings.push((1, ctx.bound(t, Access::FragmentSampled)));
             bindings.push((2, Bound::Sampler(s.raw)));
         }
-        ctx.begin_rendering(&info, extent);
+        // Alpha 1 everywhere, as the compute pass writes it over covered pixels too.
+        ctx.begin_over_depth(&[(hdr, [0.0, 0.0, 0.0, 1.0])], depth, extent);
         let bound = pipeline.bind(ctx.cmd, &bindings, &view);
         // SAFETY: rendering began above; the pipeline reads no vertex buffer (the triangle's
         // corners come from the vertex index).
