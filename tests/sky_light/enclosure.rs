@@ -3,8 +3,8 @@
 //! group (floor inside, back wall, side walls, ceiling) `occluded` is held to the path tracer's
 //! direct light and `radiosity` to its full light (issue 23: within 5% on every group).
 //!
-//! Ignored: it fails today, and says by how much. Measured on the CPU twin (64x48, 512 spp,
-//! truth noise 1.2%):
+//! The comparison with the path tracer is ignored: it fails today, and says by how much.
+//! Measured on the CPU twin (64x48, 512 spp, truth noise 1.2%):
 //! - `occluded`: floor -0.2%, back wall +61%, side walls +58%.
 //! - `radiosity`: floor +17%, walls +35% to +41%, ceiling +28%.
 //!
@@ -17,6 +17,8 @@
 //! A ratio estimator would fix it: the open transfer times the visible share of the sky over
 //! the same rays, which is two transfers per side. That fix, and the one estimator for the
 //! sky fraction and the bounce from the same rays that the issue asks for, are not built yet.
+//!
+//! The GPU is held to the twin in the same box from 32 to 1024 rays (not ignored).
 //!
 //! The ground here is graded as `[ground]` makes it. On a two-triangle ground the floor inside
 //! was +107%: a triangle is cut into at most 32 steps per edge (`elements::MAX_STEPS`), so the
@@ -40,6 +42,10 @@ use glam::Vec3;
 /// The box: 2 m cube on the ground with its +Z side (towards the camera) and its bottom (the
 /// ground is the floor) left out; single-sided triangles, no thickness.
 fn scene(mode: SkyLightMode) -> Scene {
+    scene_with_ground(mode, 60.0)
+}
+
+fn scene_with_ground(mode: SkyLightMode, ground_m: f32) -> Scene {
     let mut case = Case::new([0.6, 1.3, 5.5], [0.0, 0.9, 0.0], Vec3::new(0.3, -0.2, 0.2));
     case.size = (64, 48);
     case.vfov_deg = 45.0;
@@ -53,7 +59,7 @@ fn scene(mode: SkyLightMode) -> Scene {
     // beside the box).
     case.ground = None;
     let focus = Some((Vec3::new(-1.0, 0.0, -1.0), Vec3::new(1.0, 2.0, 1.0)));
-    let ground = ground_grid(60.0, Vec3::splat(0.3), focus, 0.25);
+    let ground = ground_grid(ground_m, Vec3::splat(0.3), focus, 0.25);
     case.objects.push(Object { receives: true, casts: false, ..Object::caster("ground", ground) });
     let mut scene = case.scene();
     scene.file.sky_light.mode = mode;
@@ -129,4 +135,47 @@ fn sky_light_inside_an_open_box_matches_the_path_tracer_on_every_surface_group()
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("; "));
+}
+
+/// GPU against CPU twin in the box (a 6 m ground, so that it runs in seconds) at the fewest and
+/// the most rays: before sky-occlusion took its rays a chunk per dispatch, lavapipe's limit of
+/// 65535 loop iterations per invocation (all loops together) cut the rays short past a few
+/// hundred, and at 1024 rays the GPU's walls came out +130% against the twin's.
+#[test]
+fn gpu_and_twin_agree_in_the_box_from_32_to_1024_rays() {
+    use daylit::renderer::GpuRenderer;
+    let (instance, device) = common::gpu();
+    for rays in [32u32, 1024] {
+        let mut s = scene_with_ground(SkyLightMode::Occluded, 6.0);
+        s.file.sky_light.rays = rays;
+        let mut r = GpuRenderer::new(device.clone(), &s).unwrap();
+        r.captures.sky_transfer = true;
+        let gpu = r.render(&s, &[Aov::Depth], 1, &mut Profiler::default()).unwrap();
+        let transfer = gpu.sky_transfer.clone().expect("captured");
+        let twin = CpuRenderer::new(&s);
+        let cpu = &twin.sky_light().expect("occluded mode has transfers").transfers;
+        assert_eq!(transfer.len(), 9 * cpu.len());
+        let worst = |e: usize| (0..9).map(|k| (transfer[9 * e + k] - cpu[e][k]).abs()).fold(0.0f32, f32::max);
+        let differing = (0..cpu.len()).filter(|&e| worst(e) > 1e-3).count();
+        let cpu_frame = twin.render(&s, &[Aov::Depth, Aov::Normal], &mut Profiler::default());
+        let mut line = Vec::new();
+        for (name, pixels) in groups(&cpu_frame, &s) {
+            let (g, c) = (mean(&gpu, &pixels), mean(&cpu_frame, &pixels));
+            // The ceiling gets no direct sky: both are 0 there.
+            let error = if c > 1e-9 { g / c - 1.0 } else { g };
+            line.push(format!("{name} {:+.2}%", 100.0 * error));
+            assert!(error.abs() < 5e-3, "{rays} rays, {name}: GPU {g:.4e} against the twin's {c:.4e}");
+        }
+        eprintln!(
+            "{rays} rays: {differing} of {} element sides differ by more than 1e-3; GPU/twin {}",
+            cpu.len(),
+            line.join(", ")
+        );
+        // Rays grazing the seams between walls and floor may go either way in the two f32 BVH
+        // walks (measured: 32 and 43 sides of 9618 at 32 and 1024 rays); a cut-short ray set
+        // gave 2557 at 1024.
+        assert!(differing * 100 <= cpu.len(), "{rays} rays: {differing} of {} sides differ", cpu.len());
+    }
+    drop(device);
+    common::assert_no_validation_messages(&instance);
 }

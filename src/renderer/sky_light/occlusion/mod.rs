@@ -44,7 +44,8 @@ pub struct SkyOcclusionConstants {
     /// Scene-space east and north (xyz): ray directions into the SH's east-north-up frame.
     pub east: [f32; 4],
     pub north: [f32; 4],
-    /// x: elements per side, y: rays per element.
+    /// x: elements per side, y: rays per element, z: the chunk's first ray, w: its rays (one
+    /// dispatch a chunk, `compute_pass::RAYS_PER_CHUNK`).
     pub counts: [u32; 4],
 }
 
@@ -69,15 +70,20 @@ pub fn add(
     let pipeline = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
     let count = ids.element_count;
     let (east, north) = scene.lighting.east_north();
-    let occlusion = SkyOcclusionConstants {
-        east: east.extend(0.0).to_array(),
-        north: north.extend(0.0).to_array(),
-        counts: [count, scene.file.sky_light.rays, 0, 0],
-    };
+    let rays = scene.file.sky_light.rays;
+    let chunks: Vec<SkyOcclusionConstants> = compute_pass::chunks(rays, compute_pass::RAYS_PER_CHUNK)
+        .into_iter()
+        .map(|(first, n)| SkyOcclusionConstants {
+            east: east.extend(0.0).to_array(),
+            north: north.extend(0.0).to_array(),
+            counts: [count, rays, first, n],
+        })
+        .collect();
     let note = format!(
-        "{} elements x 2 sides x {} rays (patch {:.2} m)",
+        "{} elements x 2 sides x {} rays in {} dispatches (patch {:.2} m)",
         count,
-        scene.file.sky_light.rays,
+        rays,
+        rays.div_ceil(compute_pass::RAYS_PER_CHUNK).max(1),
         crate::renderer::sky_light::twin::sky_geometry(scene).elements.patch_size
     );
     let mut bindings = vec![
@@ -93,13 +99,13 @@ pub fn add(
         }
         None => shaders::SKY_LIGHT_OCCLUSION_COMP,
     };
-    compute_pass::add_with(
+    compute_pass::add_in_chunks(
         g,
         "sky-occlusion",
         Effect::SkyOcclusion,
         pipeline("sky-occlusion", shader),
         &bindings,
-        occlusion,
+        chunks,
         Dispatch::Linear(2 * count as u64),
         |pass| {
             let pass = pass.note(note);

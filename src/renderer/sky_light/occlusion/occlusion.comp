@@ -7,7 +7,7 @@
 layout(push_constant, std430) uniform SkyOcclusionConstants {
     vec4 east;     // scene-space east and north: directions into the SH's east-north-up frame
     vec4 north;
-    uvec4 counts;  // x: elements per side, y: rays per element
+    uvec4 counts;  // x: elements per side, y: rays per element, z: this chunk's first ray, w: its rays
 } pc;
 #define BVH_NODES_BINDING 1
 #define BVH_TRIANGLES_BINDING 2
@@ -20,7 +20,9 @@ struct SkyElement {
     vec4 normal;
 };
 layout(binding = 0, std430) readonly buffer Elements { SkyElement elements[]; };
-layout(binding = 3, std430) writeonly buffer Transfer { float transfer[]; };
+// Written by the first chunk of rays, then read and carried on by each next one (one dispatch per
+// chunk: see `compute_pass::RAYS_PER_CHUNK`), so the sum runs in the twin's order.
+layout(binding = 3, std430) buffer Transfer { float transfer[]; };
 
 vec3 to_enu(vec3 v) {
     return vec3(dot(v, pc.east.xyz), dot(v, pc.north.xyz), v.y);
@@ -38,10 +40,10 @@ void main() {
     float y[9];
     sh_basis(to_enu(n), y);
     float t[9];
-    for (uint c = 0u; c < 9u; c++) t[c] = cosine_lobe(c) * y[c];
-    uint rays = pc.counts.y;
+    uint rays = pc.counts.y, first = pc.counts.z, end = pc.counts.z + pc.counts.w;
+    for (uint c = 0u; c < 9u; c++) t[c] = first == 0u ? cosine_lobe(c) * y[c] : transfer[9u * k + c];
     float weight = SKY_PI / float(rays);
-    for (uint j = 0u; j < rays; j++) {
+    for (uint j = first; j < end; j++) {
         vec3 dir = sky_ray_direction(n, k, j, rays);
         vec3 enu = to_enu(dir);
         // Only sky above the horizon can be blocked (see the CPU twin).

@@ -4,7 +4,7 @@
 // Radiosity's links: per element side, the surfaces its cosine-distributed rays first meet
 // (`sky_light::radiosity::twin::links`). Depends on the geometry only: run once, then reused.
 layout(push_constant, std430) uniform RadiosityLinksConstants {
-    uvec4 counts;  // x: elements per side, y: rays per element side
+    uvec4 counts;  // x: elements per side, y: rays per element side, z: this chunk's first ray, w: its rays
 } pc;
 #define ELEMENTS_BINDING 0
 #include "../sky_elements.glsl"
@@ -26,7 +26,8 @@ void main() {
     element_side(k, count, origin, n);
     uint rays = pc.counts.y;
     uint seed = pcg_hash(k ^ 0x5bd1e995u);
-    for (uint j = 0u; j < rays; j++) {
+    // One chunk of the rays a dispatch (`compute_pass::RAYS_PER_CHUNK`): each ray's link is its own.
+    for (uint j = pc.counts.z; j < pc.counts.z + pc.counts.w; j++) {
         vec3 dir = sky_ray_direction(n, seed, j, rays);
         uint hit;
         uvec4 link = uvec4(0u);

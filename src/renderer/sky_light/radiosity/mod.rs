@@ -51,7 +51,8 @@ pub struct RadiosityIds {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct RadiosityLinksConstants {
-    /// x: elements per side, y: rays per element side.
+    /// x: elements per side, y: rays per element side, z: the chunk's first ray, w: its rays
+    /// (one dispatch a chunk, `compute_pass::RAYS_PER_CHUNK`).
     pub counts: [u32; 4],
 }
 
@@ -368,13 +369,17 @@ pub fn add(
         shaders::SKY_LIGHT_RADIOSITY_LINKS_COMP,
         shaders::SKY_LIGHT_RADIOSITY_LINKS_ALPHA_COMP,
     );
-    compute_pass::add_with(
+    let chunks = compute_pass::chunks(r.rays, compute_pass::RAYS_PER_CHUNK)
+        .into_iter()
+        .map(|(first, n)| RadiosityLinksConstants { counts: [count, r.rays, first, n] })
+        .collect();
+    compute_pass::add_in_chunks(
         g,
         "radiosity-links",
         Effect::SkyOcclusion,
         pipeline("radiosity-links", shader),
         &bindings,
-        RadiosityLinksConstants { counts: [count, r.rays, 0, 0] },
+        chunks,
         Dispatch::Linear(sides),
         |pass| match links_since {
             Some(frame) => pass.reused(format!("geometry unchanged since frame {frame}")),
