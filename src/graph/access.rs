@@ -27,8 +27,6 @@ pub enum Access {
     ComputeReadWrite,
     /// Sampled image read by a fragment shader.
     FragmentSampled,
-    /// Sampled image read by a compute shader.
-    ComputeSampled,
     /// Buffer read as a uniform block by a compute shader.
     ComputeUniform,
     /// Buffer read as a uniform block by a fragment shader.
@@ -88,9 +86,6 @@ impl Access {
             Access::FragmentSampled => {
                 (S::FRAGMENT_SHADER, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL, true, false)
             }
-            Access::ComputeSampled => {
-                (S::COMPUTE_SHADER, A::SHADER_SAMPLED_READ, L::SHADER_READ_ONLY_OPTIMAL, true, false)
-            }
             Access::ComputeUniform => (S::COMPUTE_SHADER, A::UNIFORM_READ, L::UNDEFINED, true, false),
             Access::FragmentUniform => (S::FRAGMENT_SHADER, A::UNIFORM_READ, L::UNDEFINED, true, false),
             Access::FragmentStorageRead => (S::FRAGMENT_SHADER, A::SHADER_STORAGE_READ, L::GENERAL, true, false),
@@ -115,7 +110,7 @@ impl Access {
             | Access::DepthTest => U::DEPTH_STENCIL_ATTACHMENT,
             Access::ComputeRead | Access::ComputeWrite | Access::ComputeReadWrite => U::STORAGE,
             Access::FragmentStorageRead | Access::VertexStorageRead => U::STORAGE,
-            Access::FragmentSampled | Access::ComputeSampled => U::SAMPLED,
+            Access::FragmentSampled => U::SAMPLED,
             Access::ComputeUniform | Access::FragmentUniform => U::empty(),
             Access::TransferRead => U::TRANSFER_SRC,
             Access::TransferWrite => U::TRANSFER_DST,

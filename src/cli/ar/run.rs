@@ -285,6 +285,7 @@ impl ArSession {
         }
     }
 
+    /// The next frame, detected, posed and composited; None at the source's end.
     pub fn step(&mut self) -> Result<Option<ArFrame>, String> {
         let mut times = StageTimes::default();
         let t = Instant::now();

@@ -1,7 +1,7 @@
 //! Compute passes over storage images and buffers (uniform blocks and sampled images where the
 //! access says so): binding i of the shader is the i-th resource given, each with the access the
-//! pass makes of it. Without a pipeline the pass is only
-//! declared (for device-free graph tests and `--explain`).
+//! pass makes of it. Without a pipeline the pass is only declared (for device-free graph tests
+//! and `--explain`).
 
 use std::sync::Arc;
 

@@ -43,7 +43,7 @@ impl RecordCtx {
     pub fn bound(&self, id: ResourceId, access: Access) -> Bound {
         match access {
             Access::ComputeUniform | Access::FragmentUniform => Bound::UniformBuffer(self.buffers[&id]),
-            Access::ComputeSampled | Access::FragmentSampled => Bound::SampledImage(self.images[&id].view),
+            Access::FragmentSampled => Bound::SampledImage(self.images[&id].view),
             _ => self.storage(id),
         }
     }

@@ -14,7 +14,7 @@ layout(binding = 0, rgba32f) uniform readonly image2D normal;
 layout(binding = 1, rgba32f) uniform readonly image2D albedo;
 layout(binding = 2, rgba32f) uniform image2D hdr;
 // A uniform block, not a storage buffer: every invocation reads the same nine coefficients, and
-// a CPU driver gathers storage loads per lane (lavapipe: 114 ms against 13 ms at 1280x720).
+// a CPU driver gathers storage loads per lane (lavapipe at 1280x720: about 110 ms against 12 ms).
 layout(binding = 3, std140) uniform Sh { vec4 sh[9]; };
 
 vec3 sh_irradiance(vec3 n) {

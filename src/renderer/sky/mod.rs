@@ -1,6 +1,6 @@
 //! The sky passes: `sky-background` paints the sky and the sun disc behind the geometry (effect
-//! *sky*; a graphics pass, `background.rs`, or the compute pass here), `sky-sh` projects the sky onto 9 SH coefficients for sky light (effect *sky light*).
-//! Both evaluate `SkyParams`, built here from `sky::model::Sky` once per frame; the CPU twin
+//! *sky*; a graphics pass, `background.rs`, or the compute pass here), `sky-sh` projects the sky
+//! onto 9 SH coefficients for sky light (effect *sky light*). Both evaluate `SkyParams`, built here from `sky::model::Sky` once per frame; the CPU twin
 //! evaluates the same `Sky` in f64.
 
 pub mod background;

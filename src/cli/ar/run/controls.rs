@@ -12,7 +12,6 @@ impl ArSession {
         self.markerless.as_mut().is_some_and(|o| o.apply(input))
     }
 
-    /// The next frame, detected, posed and composited; None at the source's end.
     /// Moves the virtual scene's time of day (the camera's world stays as it is).
     pub fn shift_time(&mut self, minutes: i64) -> Result<String, String> {
         if let Some(c) = &mut self.clock {

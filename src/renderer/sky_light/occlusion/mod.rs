@@ -83,7 +83,7 @@ pub fn add(
         "{} elements x 2 sides x {} rays in {} dispatches (patch {:.2} m)",
         count,
         rays,
-        rays.div_ceil(compute_pass::RAYS_PER_CHUNK).max(1),
+        chunks.len(),
         crate::renderer::sky_light::twin::sky_geometry(scene).elements.patch_size
     );
     let mut bindings = vec![
