@@ -14,7 +14,6 @@ use crate::raycast::{Footprint, SceneRays};
 use crate::renderer::frame::images;
 use crate::renderer::frame::images::FrameImages;
 use crate::renderer::shadows::truth;
-use crate::renderer::sky_light::radiosity::twin;
 use crate::renderer::sky_light::twin::frame::CpuSkyLight;
 use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene};
@@ -30,18 +29,6 @@ pub struct CpuRenderer {
     sky_light: Option<CpuSkyLight>,
 }
 
-impl twin::Tracer for CpuRenderer {
-    fn closest(&self, origin: Vec3, dir: Vec3) -> Option<(u32, f32, f32, bool)> {
-        let (tri, _, u, v) = self.closest_hit_from(origin, dir, 0.0)?;
-        let t = &self.rays.triangles[tri];
-        let face = Vec3::from((t.v1 - t.v0).cross(t.v2 - t.v0));
-        Some((tri as u32, u, v, face.dot(dir) > 0.0))
-    }
-    fn shadowed(&self, origin: Vec3, dir: Vec3) -> bool {
-        self.occluded(origin, dir, f32::INFINITY)
-    }
-}
-
 /// The CPU twin casts its rays through the scene's BVH.
 impl std::ops::Deref for CpuRenderer {
     type Target = SceneRays;
@@ -50,20 +37,16 @@ impl std::ops::Deref for CpuRenderer {
     }
 }
 
-/// The sky's occluder: every triangle of the twin's BVH.
-struct AnyTriangle<'a>(&'a CpuRenderer);
-
-impl crate::renderer::sky_light::occlusion::twin::Occluder for AnyTriangle<'_> {
-    fn blocks(&self, origin: Vec3, dir: Vec3) -> bool {
-        self.0.occluded_by_any(origin, dir, f32::INFINITY)
-    }
-}
-
 impl CpuRenderer {
     pub fn new(scene: &Scene) -> Self {
         let mut twin = Self { rays: SceneRays::new(scene), sky_light: None };
         if scene.file.sky_light.mode != SkyLightMode::Unoccluded {
-            twin.sky_light = Some(CpuSkyLight::new(scene, &AnyTriangle(&twin), &twin));
+            // The sky light's rays (occlusion, links, the sources' shadow rays) go through its
+            // own BVH, the one the GPU walks, with its ray-triangle test: the scene's wide BVH
+            // let rays slip past a wall 0.1 mm from where they started (a floor element at the
+            // wall's foot saw 40% more sky than the GPU's, and the GPU's half-blocked share was
+            // the right one).
+            twin.sky_light = Some(CpuSkyLight::new(scene));
         }
         twin
     }
@@ -115,8 +98,7 @@ impl CpuRenderer {
             let tracer = truth::ShadowTracer::new(self, scene, sun);
             samples.par_iter().enumerate().map(|(i, s)| tracer.visibility(s, i as u64)).collect()
         });
-        let sky_frame =
-            self.sky_light.as_ref().map(|s| profiler.cpu("cpu sky light", |_| s.frame(scene, self, &samples)));
+        let sky_frame = self.sky_light.as_ref().map(|s| profiler.cpu("cpu sky light", |_| s.frame(scene, &samples)));
         // The bounce light each pixel reflects (radiosity): the `indirect` AOV.
         let indirect: Vec<Vec3> = profiler.cpu("cpu indirect", |_| match (&self.sky_light, &sky_frame) {
             (Some(sky), Some(f)) if f.bounce.is_some() => {

@@ -84,6 +84,9 @@ pub struct Reuse {
     pub still: bool,
     /// The sky (`sky::sky_key`) whose LUT and SH the kept buffers hold, and since when.
     pub sky_since: Option<(u64, u32)>,
+    /// The key (`sky_light::occlusion::irradiance_key`) of the sky the kept element irradiance
+    /// was computed under, and in which frame.
+    pub sky_irradiance_since: Option<(u64, u32)>,
     /// Nothing the frame depends on changed since this frame: every pass is reused.
     pub unchanged_since: Option<u32>,
 }
@@ -184,12 +187,11 @@ pub fn build_frame_graph(
         readbacks.push(readback::add_buffer(&mut g, "sky-lut", lut, bytes, sky::read_lut()));
     }
     if let (Some(s), true) = (&sky_light, captures.sky_transfer) {
-        let bytes = 2 * s.element_count as u64 * sky_light::TRANSFER_BYTES_PER_ELEMENT;
         readbacks.push(readback::add_buffer(
             &mut g,
-            "sky-transfer",
+            "sky-visibility",
             s.transfer,
-            bytes.max(16),
+            sky_light::occlusion::visibility_bytes(scene),
             sky_light::occlusion::read_transfer(),
         ));
     }

@@ -94,7 +94,7 @@ pub struct SkyLightDesc {
     #[serde(default = "default_iterations_per_frame", deserialize_with = "iterations_per_frame")]
     pub iterations_per_frame: u32,
     /// Radiosity: the solve has converged when an iteration changes B by at most this
-    /// fraction (Σ|ΔB| / Σ|B|, luminance); 0 runs every iteration.
+    /// fraction (max|ΔB| / max|B| over the element sides, luminance); 0 runs every iteration.
     #[serde(default = "default_tolerance", deserialize_with = "tolerance")]
     pub tolerance: f64,
     /// Radiosity caster culling's receiver mask (`mode = "radiosity-culled"`).

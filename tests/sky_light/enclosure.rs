@@ -3,22 +3,18 @@
 //! group (floor inside, back wall, side walls, ceiling) `occluded` is held to the path tracer's
 //! direct light and `radiosity` to its full light (issue 23: within 5% on every group).
 //!
-//! The comparison with the path tracer is ignored: it fails today, and says by how much.
-//! Measured on the CPU twin (64x48, 512 spp, truth noise 1.2%):
-//! - `occluded`: floor -0.2%, back wall +61%, side walls +58%.
-//! - `radiosity`: floor +17%, walls +35% to +41%, ceiling +28%.
+//! Measured on the CPU twin (64x48, 512 spp, truth noise 1.2%), against the path tracer:
+//! - `occluded`: floor +3.8%, back wall +0.2%, side walls +2.6% (ceiling: no direct sky, 0 on
+//!   both);
+//! - `radiosity`: floor +1.9%, back wall +0.1%, side walls +0.0%, ceiling -0.4%.
 //!
-//! The walls' excess comes from the transfer's estimator. It takes the exact open-sky transfer
-//! and subtracts the SH sky of the blocked rays above the horizon. There, SH9 holds less than
-//! the sky does, because its smoothing moved part of the sky below the horizon, and that part
-//! is never subtracted. With most of a wall's sky blocked, what is left is about that moved
-//! share. Subtracting the blocked rays below the horizon too overshoots (-29% and -20%).
+//! Before the estimators of `sky_light::occlusion::twin` (which say why) `occluded` was +61%
+//! on the back wall and +58% on the side walls, `radiosity` +17% to +41%: the occluded sky
+//! subtracted the blocked rays' SH sky from the open sky, which left on a wall the share of the
+//! sky that SH9 smooths below the horizon, and radiosity took its sky and its bounce from
+//! different rays.
 //!
-//! A ratio estimator would fix it: the open transfer times the visible share of the sky over
-//! the same rays, which is two transfers per side. That fix, and the one estimator for the
-//! sky fraction and the bounce from the same rays that the issue asks for, are not built yet.
-//!
-//! The GPU is held to the twin in the same box from 32 to 1024 rays (not ignored).
+//! The GPU is held to the twin in the same box from 32 to 1024 rays, on a 6 m ground.
 //!
 //! The ground here is graded as `[ground]` makes it. On a two-triangle ground the floor inside
 //! was +107%: a triangle is cut into at most 32 steps per edge (`elements::MAX_STEPS`), so the
@@ -113,7 +109,6 @@ fn mean(f: &FrameImages, pixels: &[usize]) -> f64 {
 }
 
 #[test]
-#[ignore = "fails today (occluded +59% on the back wall): issue 23, item 3, not built yet"]
 fn sky_light_inside_an_open_box_matches_the_path_tracer_on_every_surface_group() {
     let direct = path_trace(&scene(SkyLightMode::Unoccluded), Some(0), 512);
     let full = path_trace(&scene(SkyLightMode::Unoccluded), None, 512);
@@ -153,10 +148,12 @@ fn gpu_and_twin_agree_in_the_box_from_32_to_1024_rays() {
         let gpu = r.render(&s, &[Aov::Depth], 1, &mut Profiler::default()).unwrap();
         let transfer = gpu.sky_transfer.clone().expect("captured");
         let twin = CpuRenderer::new(&s);
-        let cpu = &twin.sky_light().expect("occluded mode has transfers").transfers;
-        assert_eq!(transfer.len(), 9 * cpu.len());
-        let worst = |e: usize| (0..9).map(|k| (transfer[9 * e + k] - cpu[e][k]).abs()).fold(0.0f32, f32::max);
-        let differing = (0..cpu.len()).filter(|&e| worst(e) > 1e-3).count();
+        let cpu = &twin.sky_light().expect("occluded mode traces visibility").visibility;
+        assert_eq!(transfer.len(), cpu.len());
+        let words = daylit::renderer::sky_light::occlusion::twin::words_per_side(rays);
+        let sides = cpu.len() / words;
+        let differs = |e: usize| (0..words).any(|w| transfer[e * words + w] != cpu[e * words + w]);
+        let differing = (0..sides).filter(|&e| differs(e)).count();
         let cpu_frame = twin.render(&s, &[Aov::Depth, Aov::Normal], &mut Profiler::default());
         let mut line = Vec::new();
         for (name, pixels) in groups(&cpu_frame, &s) {
@@ -164,17 +161,18 @@ fn gpu_and_twin_agree_in_the_box_from_32_to_1024_rays() {
             // The ceiling gets no direct sky: both are 0 there.
             let error = if c > 1e-9 { g / c - 1.0 } else { g };
             line.push(format!("{name} {:+.2}%", 100.0 * error));
-            assert!(error.abs() < 5e-3, "{rays} rays, {name}: GPU {g:.4e} against the twin's {c:.4e}");
+            assert!(error.abs() < 1e-3, "{rays} rays, {name}: GPU {g:.4e} against the twin's {c:.4e}");
         }
         eprintln!(
-            "{rays} rays: {differing} of {} element sides differ by more than 1e-3; GPU/twin {}",
-            cpu.len(),
+            "{rays} rays: {differing} of {sides} element sides see the sky through other rays; GPU/twin {}",
             line.join(", ")
         );
-        // Rays grazing the seams between walls and floor may go either way in the two f32 BVH
-        // walks (measured: 32 and 43 sides of 9618 at 32 and 1024 rays); a cut-short ray set
-        // gave 2557 at 1024.
-        assert!(differing * 100 <= cpu.len(), "{rays} rays: {differing} of {} sides differ", cpu.len());
+        // Both walk the same flat BVH with the same ray-triangle test; a ray that grazes an
+        // edge may still go either way with a rounding step of its direction (measured: 0 and 1
+        // sides of 9618 at 32 and 1024 rays). Before the twin walked that BVH too, the scene's
+        // wide BVH let rays slip past the walls at their foot (32 and 43 sides, the floor -0.4%),
+        // and before sky-occlusion took its rays a chunk a dispatch 2557 differed at 1024.
+        assert!(differing * 1000 <= sides, "{rays} rays: {differing} of {sides} sides differ");
     }
     drop(device);
     common::assert_no_validation_messages(&instance);

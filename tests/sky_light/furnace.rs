@@ -25,6 +25,12 @@ use serde_json::json;
 /// The 2 m box, its eight corners shared by its faces, open towards +Z: ten triangles, no
 /// normals, no material (glTF's default: base colour 1).
 fn box_without_normals() -> serde_json::Value {
+    box_gltf(false)
+}
+
+/// The same box; with `smooth`, a NORMAL per shared corner pointing away from the box's centre
+/// (an imported smooth mesh: the shading normal leans 55° past every face at its corners).
+fn box_gltf(smooth: bool) -> serde_json::Value {
     let corners: Vec<[f32; 3]> = (0..8)
         .map(|i| {
             [
@@ -40,7 +46,12 @@ fn box_without_normals() -> serde_json::Value {
     let mut bytes: Vec<u8> = corners.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
     let index_offset = bytes.len();
     bytes.extend(indices.iter().flat_map(|i| i.to_le_bytes()));
-    json!({
+    let normal_offset = bytes.len();
+    if smooth {
+        let normals = corners.iter().map(|c| (Vec3::from(*c) - Vec3::Y).normalize().to_array());
+        bytes.extend(normals.flatten().flat_map(|c| c.to_le_bytes()));
+    }
+    let mut gltf = json!({
         "asset": { "version": "2.0" },
         "scene": 0,
         "scenes": [{ "nodes": [0] }],
@@ -55,10 +66,27 @@ fn box_without_normals() -> serde_json::Value {
             { "buffer": 0, "byteOffset": index_offset, "byteLength": bytes.len() - index_offset }
         ],
         "buffers": [{ "byteLength": bytes.len(), "uri": gltf_assets::data_uri("application/octet-stream", &bytes) }]
-    })
+    });
+    if smooth {
+        gltf["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(2);
+        gltf["accessors"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({ "bufferView": 2, "componentType": 5126, "count": 8, "type": "VEC3" }));
+        gltf["bufferViews"][1]["byteLength"] = json!(normal_offset - index_offset);
+        gltf["bufferViews"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({ "buffer": 0, "byteOffset": normal_offset, "byteLength": bytes.len() - normal_offset }));
+    }
+    gltf
 }
 
 fn furnace(mode: SkyLightMode) -> Scene {
+    furnace_with(mode, false)
+}
+
+fn furnace_with(mode: SkyLightMode, smooth: bool) -> Scene {
     // The ground reaches 10 km out: the sky below the horizon is black, and a 60 m ground let a
     // wall's rays slip past its edge below the horizon (the box came out 2.3% dark). The sun
     // below the horizon; the camera sees the box's outside and, through its opening,
@@ -67,7 +95,11 @@ fn furnace(mode: SkyLightMode) -> Scene {
     case.size = (48, 36);
     case.vfov_deg = 60.0;
     case.ground = None;
-    let walls = gltf_assets::load("furnace", "box.gltf", &box_without_normals());
+    let walls = if smooth {
+        gltf_assets::load("furnace", "smooth_box.gltf", &box_gltf(true))
+    } else {
+        gltf_assets::load("furnace", "box.gltf", &box_without_normals())
+    };
     assert_eq!(walls.indices.len(), 30);
     assert!(walls.albedo.iter().all(|a| *a == Vec3::ONE), "glTF's default base colour is 1");
     case.objects.push(Object::caster("box", walls));
@@ -136,22 +168,58 @@ fn the_path_tracer_gives_the_box_without_normals_the_sky_s_radiance() {
     assert!(median <= 0.01 && p95 <= 0.03, "median {median}, p95 {p95}");
 }
 
+/// Radiosity in the furnace: sky and bounce from the same link rays (`sky_light::occlusion::twin`
+/// says why), so every element side's radiance is the mean of what its rays see, 1 here.
+/// Measured on the CPU twin: radiosity |L - 1| median 1.2%, 95th percentile 1.5%;
+/// radiosity-culled 1.7% and 2.1% (what is left: the solve stops at its 24 iterations inside the
+/// white box, where light goes round many times), and no pixel brighter than the sky. Before:
+/// 61% and 71%. The element budget had coarsened the whole scene until the 2 m box kept its
+/// corners alone (now the 20 km ground's largest triangles give up steps first), and the solve
+/// stopped after two gathers (its test summed the change over the ground's two million
+/// elements, converged after one; now it takes the largest change). Then the inner walls came
+/// out +23% while sky and bounce came from different rays.
 #[test]
-#[ignore = "fails today: radiosity is 61% off at the median in this furnace, radiosity-culled 20% (issue 23, item 3)"]
 fn radiosity_gives_the_box_without_normals_the_sky_s_radiance() {
-    // Measured on the CPU twin: radiosity |L - 1| median 0.61, p95 0.71; radiosity-culled
-    // median 0.20, p95 0.32. On a 60 m ground (whose edge lets about 2% of a wall's light out
-    // below the horizon, so the truth there is not 1) radiosity was 0.046 and 0.096: the
-    // 20 km ground's elements, not the box, are what the solve gets wrong here.
     let mut failures = Vec::new();
     for mode in [SkyLightMode::Radiosity, SkyLightMode::RadiosityCulled] {
         let scene = furnace(mode);
         let frame = CpuRenderer::new(&scene).render(&scene, &[Aov::Depth], &mut Profiler::default());
         let (median, p95) = errors(&frame, &box_pixels(&frame, &scene));
-        eprintln!("{mode:?} on the furnace box: |L - 1| median {median:.4}, p95 {p95:.4}");
-        if median > 0.02 || p95 > 0.08 {
-            failures.push(format!("{mode:?}: median {median:.3}, p95 {p95:.3}"));
+        let pixels = box_pixels(&frame, &scene);
+        let brightest = pixels.iter().map(|&i| luminance(&frame.hdr[i])).fold(0.0, f64::max);
+        eprintln!("{mode:?} on the furnace box: |L - 1| median {median:.4}, p95 {p95:.4}, brightest {brightest:.4}");
+        if median > 0.02 || p95 > 0.08 || brightest > 1.0 + 1e-4 {
+            failures.push(format!("{mode:?}: median {median:.3}, p95 {p95:.3}, brightest {brightest:.4}"));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("; "));
+}
+
+/// The rule for shading normals (`sky_light::occlusion::twin`): rays spread about the shading
+/// normal, and one that goes into its surface (at or below the geometric normal) brings
+/// nothing, in the path tracer, occlusion and radiosity alike. On the box with smooth normals
+/// (each leaning 55° past its faces at the corners) in the furnace, no light comes through a
+/// surface, so no pixel is brighter than the sky, and radiosity loses what the path tracer
+/// loses to the leaning normals.
+#[test]
+fn shading_normals_that_lean_past_their_faces_let_no_light_through() {
+    let truth_scene = furnace_with(SkyLightMode::Unoccluded, true);
+    let settings = PathSettings { samples_per_pixel: 512, max_bounces: None, seed: 11, sun: SunSampling::Point };
+    let (truth, noise) = CpuRenderer::new(&truth_scene)
+        .path_trace(&truth_scene, &[Aov::Depth], settings, &|| {}, &mut Profiler::default())
+        .expect("not interrupted");
+    let pixels = box_pixels(&truth, &truth_scene);
+    let mean = |f: &FrameImages| pixels.iter().map(|&i| luminance(&f.hdr[i])).sum::<f64>() / pixels.len() as f64;
+    let brightest = |f: &FrameImages| pixels.iter().map(|&i| luminance(&f.hdr[i])).fold(0.0, f64::max);
+    let (t_mean, t_max) = (mean(&truth), brightest(&truth));
+    let scene = furnace_with(SkyLightMode::Radiosity, true);
+    let twin = CpuRenderer::new(&scene).render(&scene, &[Aov::Depth], &mut Profiler::default());
+    let (r_mean, r_max) = (mean(&twin), brightest(&twin));
+    eprintln!(
+        "smooth box: path tracer mean {t_mean:.4} (noise {:.4}), brightest {t_max:.4}; radiosity mean {r_mean:.4}, brightest {r_max:.4}",
+        noise.relative
+    );
+    assert!(t_mean < 0.97, "the leaning normals lose light in the path tracer: {t_mean}");
+    assert!(r_max <= 1.0 + 1e-4, "radiosity brighter than the sky: {r_max}");
+    assert!((r_mean / t_mean - 1.0).abs() < 0.05, "radiosity {r_mean} against the path tracer {t_mean}");
 }

@@ -61,23 +61,25 @@ fn gpu_occlusion_and_shading_agree_with_the_cpu_twin_and_the_transfer_is_reused(
         let gpu = r.render(&scene, &[Aov::Depth], 1, &mut Profiler::default()).unwrap();
         assert!(gpu.find_non_finite().is_none());
         let transfer = gpu.sky_transfer.clone().expect("captured");
-        // One twin for every render of this geometry: its transfers do not depend on the sky.
+        // One twin for every render of this geometry: its visibility does not depend on the sky.
         let twin_renderer = CpuRenderer::new(&scene);
         let twin_frame = |s: &Scene| twin_renderer.render(s, &[Aov::Depth], &mut Profiler::default());
-        let cpu = &twin_renderer.sky_light().expect("occluded mode computes transfers").transfers;
-        assert_eq!(transfer.len(), 9 * cpu.len());
+        let cpu = &twin_renderer.sky_light().expect("occluded mode traces visibility").visibility;
+        assert_eq!(transfer.len(), cpu.len());
         // Both trace the same rays against the same triangles with the same test; the two BVHs
         // and the two f32 direction computations may still differ by a rounding step, so a ray
-        // grazing an edge could go either way: each such ray moves a coefficient by π/N · |Y_k|
-        // (at most 0.0077 at 128 rays). Allowed: one element side in a thousand, by at most
-        // four rays. (Measured: none; elements are inset from their triangles' edges so that
-        // no ray starts in another face's plane.)
-        let worst = |e: usize| (0..9).map(|k| (transfer[9 * e + k] - cpu[e][k]).abs()).fold(0.0f32, f32::max);
-        let differing = (0..cpu.len()).filter(|&e| worst(e) > 1e-4).count();
-        let max = (0..cpu.len()).map(worst).fold(0.0f32, f32::max);
-        eprintln!("{} of {} element sides differ by more than 1e-4 (worst {max:.4})", differing, cpu.len());
-        assert!(differing as f64 <= 0.002 * cpu.len() as f64, "{differing} of {}", cpu.len());
-        assert!(max <= 4.0 * 0.0077, "worst coefficient difference {max}");
+        // grazing an edge could go either way. Allowed: one element side in a thousand, by at
+        // most four rays. (Measured: none; elements are inset from their triangles' edges so
+        // that no ray starts in another face's plane.)
+        let words = daylit::renderer::sky_light::occlusion::twin::words_per_side(scene.file.sky_light.rays);
+        let rays_apart =
+            |e: usize| (0..words).map(|w| (transfer[e * words + w] ^ cpu[e * words + w]).count_ones()).sum::<u32>();
+        let sides = cpu.len() / words;
+        let differing = (0..sides).filter(|&e| rays_apart(e) > 0).count();
+        let max = (0..sides).map(rays_apart).max().unwrap_or(0);
+        eprintln!("{differing} of {sides} element sides see the sky through other rays (worst {max} rays)");
+        assert!(differing as f64 <= 0.002 * sides as f64, "{differing} of {sides}");
+        assert!(max <= 4, "worst: {max} rays apart");
         // The shaded images agree as the backends do for unoccluded light.
         let err = relative_error(&gpu, &twin_frame(&scene));
         eprintln!("GPU against CPU twin, occluded: mean relative error {err:.5}");
@@ -245,9 +247,11 @@ fn radiosity_error_against_the_full_truth() {
         errors.push(e);
     }
     eprintln!("truth noise {noise:.4}");
-    // The order of the errors: each step of accuracy lowers it; culling adds at most 5%.
-    assert!(errors[1] < errors[0] && errors[2] < errors[1], "{errors:?}");
-    assert!(errors[2] < errors[0] / 3.0, "{errors:?}");
+    // Radiosity is the mode that approaches the full truth (measured: unoccluded 0.124,
+    // occluded 0.126, radiosity 0.015, culled 0.015). `occluded` has no bounce, so against the
+    // full truth it is not better than `unoccluded`, whose sky in shadowed places stands in for
+    // the missing bounce; it is held to the direct light above. Culling adds at most 5%.
+    assert!(errors[2] < errors[1] && errors[2] < errors[0] / 3.0, "{errors:?}");
     assert!(errors[3] <= 1.05 * errors[2], "culled {} against radiosity {}", errors[3], errors[2]);
 }
 
@@ -310,14 +314,13 @@ fn radiosity_conserves_energy_at_albedo_one_and_adds_nothing_at_albedo_zero() {
     white.set_geometry(g);
     let cpu = CpuRenderer::new(&white);
     let sky = cpu.sky_light().unwrap();
-    let frame = sky.frame(&white, &cpu, &[]);
+    let frame = sky.frame(&white, &[]);
     let solution = frame.bounce.as_ref().unwrap();
     let r = &solution.residuals;
     assert!(r.windows(2).all(|w| w[1] <= w[0]), "residual must not grow: {r:?}");
     // Nothing emits and nothing absorbs: the exact solution is the sky's radiance everywhere,
-    // which the iteration approaches from below. Over all elements B stays below the sky; one
-    // element alone can overshoot, where its 16 link rays and its 128 transfer rays disagree
-    // on how much of its view is sky (each is an unbiased estimate, not the same one).
+    // which the iteration approaches from below. Sky and bounce come from the same link rays, so
+    // each element side's B is a mean of what its rays see: no side gets brighter than the sky.
     let brightest = solution.b.iter().map(|b| b.z).fold(0.0f32, f32::max);
     let mean = solution.b.iter().map(|b| b.z).sum::<f32>() / solution.b.len() as f32;
     eprintln!(
@@ -325,7 +328,7 @@ fn radiosity_conserves_energy_at_albedo_one_and_adds_nothing_at_albedo_zero() {
         r[0],
         r.last().unwrap()
     );
-    assert!(brightest.is_finite() && mean <= 1.3, "energy grew: mean {mean}");
+    assert!(brightest.is_finite() && brightest <= 1.3 * (1.0 + 1e-5), "brighter than the sky: {brightest}");
     assert!(mean > 0.5 * 1.3, "the bounces fill the room: {mean}");
     let (gpu, _) = gpu_matches_twin(&white, "white room, radiosity");
     assert!(gpu.radiosity.unwrap().residuals.windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-6)));

@@ -109,10 +109,16 @@ fn the_solve_spreads_over_frames_is_reused_once_converged_and_restarts_warm() {
     assert_eq!(again.hdr, spread.hdr);
     let text = daylit::graph::explain(&r.compile(&scene, &[]));
     assert!(text.contains("reused    radiosity-gather") && text.contains("converged in frame"), "{text}");
-    // The sun moves: the solve restarts from the last solution and needs fewer iterations than
-    // from zero, to the same answer.
+    // The sun moves as it does in a few minutes: the solve restarts from the last solution and
+    // needs fewer iterations than from zero, to the same answer. (The solve stops on the
+    // largest change of any element side, so after a large move, which changes some side as
+    // much as a cold start does, a warm restart takes as long as a cold one.)
     let mut moved = scene.clone();
-    moved.set_sun(daylit::sun::SunPosition::from_elevation_azimuth(35.0, 200.0));
+    let sun = &scene.lighting.sun;
+    moved.set_sun(daylit::sun::SunPosition::from_elevation_azimuth(
+        sun.apparent_elevation_deg() + 0.5,
+        sun.azimuth_deg + 1.0,
+    ));
     let warm = r.render(&moved, &aovs, 1, &mut Profiler::default()).unwrap();
     let cold = GpuRenderer::new(device, &moved).unwrap().render(&moved, &aovs, 1, &mut Profiler::default()).unwrap();
     let (w, c) = (warm.radiosity.clone().unwrap(), cold.radiosity.clone().unwrap());

@@ -187,7 +187,7 @@ struct Row {
     rmse: f64,
     flip_mean: f64,
     indirect_error: f64,
-    /// Per iteration of the still frame: Σ|ΔB| / Σ|B| and the GPU ms since the solve began.
+    /// Per iteration of the still frame: max|ΔB| / max|B| and the GPU ms since the solve began.
     residuals: Option<Vec<f64>>,
     residual_ms: Option<Vec<f64>>,
 }

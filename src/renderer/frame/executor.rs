@@ -367,6 +367,7 @@ impl GpuRenderer {
         let computes_transfer = graph.is_scheduled("sky-occlusion");
         let computes_links = graph.is_scheduled("radiosity-links");
         let computes_sky = graph.is_scheduled("sky-sh");
+        let computes_irradiance = graph.is_scheduled("sky-element-irradiance");
         for p in &graph.reused {
             profiler.reused(&p.name);
         }
@@ -383,6 +384,10 @@ impl GpuRenderer {
         }
         if computes_sky {
             self.reuse.sky_since = Some((sky::sky_key(scene), profiler.frame));
+        }
+        if computes_irradiance {
+            let key = crate::renderer::sky_light::occlusion::irradiance_key(scene);
+            self.reuse.sky_irradiance_since = Some((key, profiler.frame));
         }
         if let Some(plan) = radiosity_plan {
             self.reuse.radiosity.submitted(&plan, profiler.frame);

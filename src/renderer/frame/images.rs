@@ -24,9 +24,9 @@ pub struct FrameImages {
     pub silhouettes: Option<Vec<(u32, i32)>>,
     /// The shadow maps' intermediate images, when the renderer was asked to capture them.
     pub shadow_maps: Option<ShadowMapCapture>,
-    /// The sky occlusion's transfers (9 per element, front sides then back sides), when the
-    /// renderer was asked to capture them.
-    pub sky_transfer: Option<Vec<f32>>,
+    /// Sky occlusion's visibility words (which rays of each element side see the sky, front
+    /// sides then back sides), when the renderer was asked to capture them.
+    pub sky_transfer: Option<Vec<u32>>,
     /// The sky-view LUT's texels (RGBA, rows from the horizon up), when the renderer was asked
     /// to capture them.
     pub sky_lut: Option<Vec<f32>>,
@@ -42,7 +42,7 @@ pub struct FrameImages {
 /// A frame's share of the radiosity solve.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RadiosityReport {
-    /// Per iteration this frame ran: Σ|ΔB| and Σ|B| (luminance over the sides that gather).
+    /// Per iteration this frame ran: max|ΔB| and max|B| (luminance over the sides that gather).
     pub residuals: Vec<f64>,
     pub totals: Vec<f64>,
     /// Whether the last iteration met the tolerance.

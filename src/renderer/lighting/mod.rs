@@ -77,7 +77,7 @@ pub fn add(
 
     let mut outputs = sky_light::SkyLightOutputs::default();
     if let Some(ids) = sky_light {
-        outputs = sky_light::add(g, scene, pipes, gb, ids, sky.sh, hdr, reuse);
+        outputs = sky_light::add(g, scene, pipes, gb, ids, (sky.params, sky.sh), hdr, reuse);
     } else {
         add_unoccluded(g, scene, pipes, gb, hdr, sky.sh);
     }

@@ -1,7 +1,8 @@
 //! Sky light beyond the SH at the normal (`[sky_light] mode = "occluded"`, `"radiosity"`,
 //! `"radiosity-culled"`): the receiver elements and occluder BVH every mode imports, then
-//! - `occlusion/`: `sky-occlusion` (the visible sky's SH transfer per element) and
-//!   `sky-element-irradiance` (each element's irradiance under this frame's sky);
+//! - `occlusion/`: `sky-occlusion` (which of each element's rays see the sky, which meet a
+//!   surface) and `sky-element-irradiance` (each element's irradiance under this frame's sky,
+//!   from those rays);
 //! - `radiosity/`: the bounce between elements (links, sources, Jacobi gathers), with
 //!   `radiosity/culling/`, which leaves out the senders that cannot reach what the camera sees;
 //! - here: `ambient-occluded` / `ambient-radiosity`, each pixel interpolating its element
@@ -30,7 +31,6 @@ use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::gbuffer::materials::MaterialIds;
 use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::shadows;
-use crate::renderer::sky_light::occlusion::twin::COEFFICIENTS;
 use crate::renderer::sky_light::radiosity::RadiosityIds;
 use crate::renderer::sky_light::twin::sky_geometry;
 use crate::scene::description;
@@ -50,8 +50,12 @@ pub struct SkyLightIds {
     pub triangles: ResourceId,
     pub bvh_nodes: ResourceId,
     pub bvh_triangles: ResourceId,
-    /// Written by `sky-occlusion`, kept across frames.
+    /// Which rays of each element side see the sky and which meet a surface: written by
+    /// `sky-occlusion`, kept across frames.
     pub transfer: ResourceId,
+    /// Each element side's sky irradiance: written by `sky-element-irradiance`, kept while the
+    /// sky stays.
+    pub irradiance: ResourceId,
     /// The scene's face normals (radiosity caster culling's facing test).
     pub face_normals: ResourceId,
     pub element_count: u32,
@@ -77,8 +81,6 @@ impl BvhAlphaIds {
         [self.index, self.triangles, t.materials, t.levels, t.texels].map(|id| (id, Access::ComputeRead))
     }
 }
-
-pub const TRANSFER_BYTES_PER_ELEMENT: u64 = (COEFFICIENTS * 4) as u64;
 
 /// The sky light's receiver elements, the surface triangles that find them and the
 /// occluder BVH, built from the geometry and uploaded once. Its modes read the transfer
@@ -175,7 +177,8 @@ pub fn import(
         triangles: import(TRIANGLES, std::mem::size_of_val(sky.triangles.as_slice())),
         bvh_nodes: import(BVH_NODES, std::mem::size_of_val(sky.bvh.nodes.as_slice())),
         bvh_triangles: import(BVH_TRIANGLES, std::mem::size_of_val(sky.bvh.triangles.as_slice())),
-        transfer: import(occlusion::TRANSFER, (2 * count * TRANSFER_BYTES_PER_ELEMENT) as usize),
+        transfer: import(occlusion::TRANSFER, occlusion::visibility_bytes(scene) as usize),
+        irradiance: import(occlusion::IRRADIANCE, occlusion::irradiance_bytes(scene) as usize),
         face_normals,
         element_count: count as u32,
         alpha: match (&sky.bvh.alpha, materials) {
@@ -223,7 +226,7 @@ pub fn add(
     pipes: Option<&Arc<PipelineCache>>,
     gb: &Gbuffer,
     ids: &SkyLightIds,
-    sky_sh: ResourceId,
+    sky: (ResourceId, ResourceId),
     hdr: ResourceId,
     reuse: &renderer::Reuse,
 ) -> SkyLightOutputs {
@@ -231,7 +234,8 @@ pub fn add(
     let surface = gb.surface.expect("the occluded sky light draws the G-buffer with its surface attachment");
     let count = ids.element_count;
     let pipeline = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
-    let irradiance = occlusion::add(g, scene, pipes, ids, sky_sh, transfer_since);
+    occlusion::add_visibility(g, scene, pipes, ids, transfer_since);
+    let irradiance = occlusion::add_irradiance(g, scene, pipes, ids, sky, reuse);
     let (w, h) = (scene.camera.width, scene.camera.height);
     let ambient = AmbientElementsConstants { size: [w, h, count, 0] };
     let mut bindings = vec![
@@ -245,7 +249,8 @@ pub fn add(
         Some(r) => {
             let plan = radiosity::plan(scene, &reuse.radiosity, links_since, reuse.still);
             let mut uploads = Vec::new();
-            let solve = radiosity::add(g, scene, pipes, gb, ids, r, irradiance, links_since, &plan, &mut uploads);
+            radiosity::add_links(g, pipes, ids, r, links_since);
+            let solve = radiosity::add(g, scene, pipes, gb, ids, r, irradiance, &plan, &mut uploads);
             let indirect = g.image("indirect", w, h, formats::HDR_FORMAT);
             bindings.push((r.bounce, Access::ComputeRead));
             bindings.push((indirect, Access::ComputeWrite));

@@ -2,9 +2,10 @@
 #extension GL_GOOGLE_include_directive : require
 // variant culled: CULLED
 // One Jacobi iteration of radiosity (`sky_light::radiosity::twin::gather`): each element side
-// gathers the radiance its links see, G = mean B(hit), and B' = ρ (S + G). Each workgroup
-// writes its share of the residual Σ|B' - B| and of Σ|B'| (luminance), which
-// `radiosity_residual.comp` sums. Once the solve has converged (the state's flag, set by the
+// gathers the radiance its links see, G = H · mean B(hit) over the links that meet a surface (H:
+// the share of its occlusion rays that do, sources' w), and B' = ρ (S + G). Each workgroup
+// writes its maximum of the residual |B' - B| and of |B'| (luminance), which
+// `radiosity_residual.comp` reduces (the twin says why the maximum). Once the solve has converged (the state's flag, set by the
 // previous iteration's sum) an iteration only carries B over to the buffer it would write,
 // so the solution is in the same buffer whether the frame's last gathers ran or not. With
 // CULLED the sides come from radiosity caster culling's list.
@@ -60,8 +61,15 @@ void main() {
     } else if (gathers) {
         uint rays = pc.counts.y;
         vec3 sum = vec3(0.0);
-        for (uint j = 0u; j < rays; j++) sum += at_link(links[k * rays + j], count);
-        vec3 g = sum / float(rays);
+        uint hits = 0u;
+        for (uint j = 0u; j < rays; j++) {
+            uvec4 link = links[k * rays + j];
+            if (link.x == 0u) continue;
+            sum += at_link(link, count);
+            hits++;
+        }
+        // The share of the view the surfaces fill comes from the occlusion rays (sources' w).
+        vec3 g = hits > 0u ? sum * (sources[k].w / float(hits)) : vec3(0.0);
         vec3 albedo = materials[k >= count ? k - count : k].rgb;
         vec3 b = albedo * (sources[k].rgb + g);
         next[k] = vec4(b, 0.0);
@@ -73,7 +81,7 @@ void main() {
     partial[l] = change;
     barrier();
     for (uint s = 32u; s > 0u; s >>= 1u) {
-        if (l < s) partial[l] += partial[l + s];
+        if (l < s) partial[l] = max(partial[l], partial[l + s]);
         barrier();
     }
     if (l == 0u) partials[gl_WorkGroupID.x + gl_WorkGroupID.y * gl_NumWorkGroups.x] = partial[0];

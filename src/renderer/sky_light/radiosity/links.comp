@@ -26,12 +26,14 @@ void main() {
     element_side(k, count, origin, n);
     uint rays = pc.counts.y;
     uint seed = pcg_hash(k ^ 0x5bd1e995u);
+    vec3 face = element_face(k, count);
     // One chunk of the rays a dispatch (`compute_pass::RAYS_PER_CHUNK`): each ray's link is its own.
     for (uint j = pc.counts.z; j < pc.counts.z + pc.counts.w; j++) {
         vec3 dir = sky_ray_direction(n, seed, j, rays);
         uint hit;
         uvec4 link = uvec4(0u);
-        if (bvh_closest(origin, dir, hit)) {
+        // Into its own surface: it meets nothing (`sky_light::occlusion::twin`).
+        if (dot(dir, face) > 0.0 && bvh_closest(origin, dir, hit)) {
             vec2 uv = bvh_barycentric(hit, origin, dir);
             vec3 v0 = corners[3u * hit].xyz;
             vec3 face = cross(corners[3u * hit + 1u].xyz - v0, corners[3u * hit + 2u].xyz - v0);

@@ -227,7 +227,7 @@ pub struct RadiosityState {
     pub iterations: u32,
     pub converged: bool,
     pub culling: Option<culling::twin::CullingCounts>,
-    /// Per iteration run this frame: Σ|ΔB| and Σ|B| (luminance) over the sides that gather.
+    /// Per iteration run this frame: max|ΔB| and max|B| (luminance) over the sides that gather.
     pub rows: Vec<(f64, f64)>,
 }
 
@@ -333,31 +333,35 @@ pub struct RadiosityOutputs {
     pub flags: Option<ResourceId>,
 }
 
-/// Declares this frame's share of the solve.
-#[allow(clippy::too_many_arguments)]
-pub fn add(
-    g: &mut GraphBuilder<RecordCtx>,
-    scene: &Scene,
-    pipes: Option<&Arc<PipelineCache>>,
-    gb: &Gbuffer,
+/// With alpha-tested materials, the variant whose rays test alpha, its tables bound last.
+fn with_alpha(
     ids: &SkyLightIds,
-    r: &RadiosityIds,
-    sky_irradiance: ResourceId,
-    links_since: Option<u32>,
-    plan: &RadiosityPlan,
-    uploads: &mut Vec<(ResourceId, Vec<u8>)>,
-) -> RadiosityOutputs {
-    let pipeline = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
-    let count = ids.element_count;
-    let sides = 2 * count as u64;
-    // With alpha-tested materials, the variants whose rays test alpha, its tables bound last.
-    let alpha = |mut bindings: Vec<(ResourceId, Access)>, plain, tested| match &ids.alpha {
+    mut bindings: Vec<(ResourceId, Access)>,
+    plain: crate::gpu::Shader,
+    tested: crate::gpu::Shader,
+) -> (Vec<(ResourceId, Access)>, crate::gpu::Shader) {
+    match &ids.alpha {
         Some(a) => {
             bindings.extend(a.bindings());
             (bindings, tested)
         }
         None => (bindings, plain),
-    };
+    }
+}
+
+/// Declares `radiosity-links` (or its reuse since `links_since`): the rays that give each
+/// element side its sky and its bounce.
+pub fn add_links(
+    g: &mut GraphBuilder<RecordCtx>,
+    pipes: Option<&Arc<PipelineCache>>,
+    ids: &SkyLightIds,
+    r: &RadiosityIds,
+    links_since: Option<u32>,
+) {
+    let pipeline = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
+    let count = ids.element_count;
+    let sides = 2 * count as u64;
+    let alpha = |bindings, plain, tested| with_alpha(ids, bindings, plain, tested);
     let (bindings, shader) = alpha(
         vec![
             (ids.elements, Access::ComputeRead),
@@ -386,6 +390,25 @@ pub fn add(
             None => pass.note(format!("{sides} element sides x {} rays", r.rays)),
         },
     );
+}
+
+/// Declares this frame's share of the solve.
+#[allow(clippy::too_many_arguments)]
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<PipelineCache>>,
+    gb: &Gbuffer,
+    ids: &SkyLightIds,
+    r: &RadiosityIds,
+    sky_irradiance: ResourceId,
+    plan: &RadiosityPlan,
+    uploads: &mut Vec<(ResourceId, Vec<u8>)>,
+) -> RadiosityOutputs {
+    let pipeline = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
+    let count = ids.element_count;
+    let sides = 2 * count as u64;
+    let alpha = |bindings, plain, tested| with_alpha(ids, bindings, plain, tested);
     if let Some(reason) = &plan.reused {
         g.pass("radiosity-gather", Effect::SkyOcclusion)
             .reads(r.links, Access::ComputeRead)

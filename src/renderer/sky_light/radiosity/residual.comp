@@ -1,8 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Sums an iteration's residual and total from the gather's work groups into the solve's
-// state (`RadiosityState`): its row, the iterations run, and whether it has converged
-// (Σ|ΔB| <= tolerance · Σ|B|, `radiosity::SolveSettings::converged`). After convergence
+// Reduces an iteration's residual and total (maxima) from the gather's work groups into the
+// solve's state (`RadiosityState`): its row, the iterations run, and whether it has converged
+// (max|ΔB| <= tolerance · max|B|, `radiosity::SolveSettings::converged`). After convergence
 // the later iterations leave the state as it is.
 layout(push_constant, std430) uniform RadiosityResidualConstants {
     uvec4 counts;     // x: work-group partials to sum, y: this iteration
@@ -20,11 +20,11 @@ void main() {
     if (state[1] != 0u) return;
     uint l = gl_LocalInvocationIndex;
     vec2 s = vec2(0.0);
-    for (uint i = l; i < pc.counts.x; i += 256u) s += partials[i];
+    for (uint i = l; i < pc.counts.x; i += 256u) s = max(s, partials[i]);
     sums[l] = s;
     barrier();
     for (uint h = 128u; h > 0u; h >>= 1u) {
-        if (l < h) sums[l] += sums[l + h];
+        if (l < h) sums[l] = max(sums[l], sums[l + h]);
         barrier();
     }
     if (l == 0u) {

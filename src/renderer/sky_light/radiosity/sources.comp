@@ -33,5 +33,6 @@ void main() {
     bool lit = pc.to_sun.w > 0.5 && c > 0.0
         && !(receives && bvh_occluded_by(origin, l, 0.0, uintBitsToFloat(0x7F800000u), true));
     vec3 sun = lit ? pc.sun_colour.rgb * c : vec3(0.0);
-    sources[k] = vec4(sun + sky[k].rgb / 3.14159265358979, 0.0);
+    // w: the fraction of the side's occlusion rays that meet a surface (the gather's bounce share).
+    sources[k] = vec4(sun + sky[k].rgb / 3.14159265358979, sky[k].w);
 }

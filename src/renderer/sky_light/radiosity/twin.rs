@@ -2,18 +2,21 @@
 //! side k has R links, the surfaces its cosine-distributed rays first meet (the Monte Carlo
 //! form factors with visibility, traced once while the geometry stays), and each iteration
 //!
-//!   G_k = (1/R) Σ_j B(hit_kj),   B_k = ρ_k (S_k + G_k),
+//!   G_k = H_k · mean B(hit_kj) over the links that meet a surface,   B_k = ρ_k (S_k + G_k),
 //!
-//! with S_k the element's direct light (the sun through its shadow ray, the occluded sky) and
-//! B(hit) interpolated over the hit's element cell. B and G are radiances in the renderer's
-//! unit. With ρ ≤ 1 and some rays escaping, the iteration contracts: the residual Σ|ΔB| falls
-//! geometrically and B stays below the sources'. `src/renderer/sky_light/radiosity/*.comp` are
+//! with S_k the element's direct light (the sun through its shadow ray, the occluded sky), H_k
+//! the fraction of its occlusion rays that meet a surface (`occlusion::twin`: the sky in S and
+//! the share the bounce fills come from the same rays) and B(hit) interpolated over the hit's
+//! element cell. B and G are radiances in the renderer's unit. With ρ ≤ 1 and some rays
+//! escaping, the iteration contracts: the residual max|ΔB| falls geometrically (in the
+//! maximum norm) and B stays below the sources'. `src/renderer/sky_light/radiosity/*.comp` are
 //! the GPU twins and mirror `links`, `sources` and `gather` (f32 throughout).
 
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::renderer::sky_light::occlusion::twin::{hash, ray_direction};
+use crate::renderer::sky_light::occlusion::twin::{self as occlusion, hash, ray_direction};
+use crate::renderer::sky_light::twin::bvh::{Bvh, CASTS};
 use crate::renderer::sky_light::twin::elements::{self, SkyElements};
 use crate::sky::colour;
 
@@ -37,6 +40,22 @@ pub trait Tracer: Sync {
     fn shadowed(&self, origin: Vec3, dir: Vec3) -> bool;
 }
 
+/// The sky light's own BVH, walked as the GPU walks it (`bvh.glsl`): the twin's links and shadow
+/// rays meet what the GPU's do.
+impl Tracer for Bvh {
+    fn closest(&self, origin: Vec3, dir: Vec3) -> Option<(u32, f32, f32, bool)> {
+        let (k, _) = Bvh::closest(self, origin, dir)?;
+        let (u, v) = self.barycentric(k, origin, dir);
+        let t = &self.triangles[k];
+        let corner = |c: [f32; 4]| Vec3::new(c[0], c[1], c[2]);
+        let face = (corner(t.v1) - corner(t.v0)).cross(corner(t.v2) - corner(t.v0));
+        Some((self.ids[k] & !CASTS, u, v, face.dot(dir) > 0.0))
+    }
+    fn shadowed(&self, origin: Vec3, dir: Vec3) -> bool {
+        self.occluded_by(origin, dir, 0.0, f32::INFINITY, true)
+    }
+}
+
 /// The seed of element side k's link rays: apart from its occlusion rays'.
 pub fn link_seed(k: u32) -> u32 {
     hash(k ^ 0x5bd1_e995)
@@ -57,8 +76,14 @@ pub fn links(tracer: &impl Tracer, e: &SkyElements, rays: u32) -> Vec<Link> {
         .into_par_iter()
         .flat_map_iter(|k| {
             let (origin, n) = side_normal(e, k);
+            let count = e.count();
+            let face = occlusion::side_face(&e.elements[k % count], (k / count) as u32);
             (0..rays).map(move |j| {
                 let dir = ray_direction(n, link_seed(k as u32), j, rays);
+                // Into its own surface: it meets nothing (`sky_light::occlusion::twin`).
+                if dir.dot(face) <= 0.0 {
+                    return Link::default();
+                }
                 match tracer.closest(origin, dir) {
                     Some((t, u, v, back)) => {
                         Link { triangle: t + 1, u: u.to_bits(), v: v.to_bits(), back: back as u32 }
@@ -107,13 +132,24 @@ pub fn at_link(link: &Link, e: &SkyElements, corners: &[u32], b: &[Vec3]) -> Vec
     cell.iter().zip(w).map(|(&i, w)| b[side + i as usize] * w).sum()
 }
 
+/// The links a solve gathers through, and how much of each side's view they stand for.
+pub struct Solved<'a> {
+    pub links: &'a [Link],
+    /// Links per element side.
+    pub rays: u32,
+    /// Per element side: the fraction of its occlusion rays that meet a surface.
+    pub hit_fraction: &'a [f32],
+}
+
 /// One Jacobi iteration: the new B and G from the old B, and this iteration's residual
-/// Σ|ΔB| and total Σ|B'| (luminance) over the sides that gather. With `flags`
-/// (`sky_light::radiosity::culling::twin`) only the sides with a flag gather; the others keep their direct
-/// light (B = ρS) and no bounce.
+/// max|ΔB| and total max|B'| (luminance) over the sides that gather. The maximum, not the sum:
+/// Jacobi contracts in the maximum norm (each side's row sums to at most ρ ≤ 1), so the
+/// residual never grows, and one bright sky-lit expanse (a 20 km ground, converged after one
+/// gather) cannot outweigh a box whose walls still exchange light. With `flags`
+/// (`sky_light::radiosity::culling::twin`) only the sides with a flag gather; the others keep
+/// their direct light (B = ρS) and no bounce.
 pub fn gather(
-    links: &[Link],
-    rays: u32,
+    solved: &Solved,
     e: &SkyElements,
     corners: &[u32],
     sources: &[Vec3],
@@ -121,7 +157,7 @@ pub fn gather(
     flags: Option<&[u32]>,
 ) -> (Vec<Vec3>, Vec<Vec3>, f64, f64) {
     let count = e.count();
-    let r = rays as usize;
+    let r = solved.rays as usize;
     let (b_new, g): (Vec<Vec3>, Vec<Vec3>) = (0..2 * count)
         .into_par_iter()
         .map(|k| {
@@ -130,8 +166,12 @@ pub fn gather(
             if !gathers(flags, k) {
                 return (albedo * sources[k], Vec3::ZERO);
             }
-            let sum: Vec3 = links[k * r..(k + 1) * r].iter().map(|l| at_link(l, e, corners, b)).sum();
-            let g = sum / rays as f32;
+            let (mut sum, mut hits) = (Vec3::ZERO, 0u32);
+            for l in solved.links[k * r..(k + 1) * r].iter().filter(|l| l.triangle != 0) {
+                sum += at_link(l, e, corners, b);
+                hits += 1;
+            }
+            let g = if hits > 0 { sum * (solved.hit_fraction[k] / hits as f32) } else { Vec3::ZERO };
             (albedo * (sources[k] + g), g)
         })
         .unzip();
@@ -139,7 +179,7 @@ pub fn gather(
         .into_par_iter()
         .filter(|&k| gathers(flags, k))
         .map(|k| (luminance((b_new[k] - b[k]).abs()), luminance(b_new[k].abs())))
-        .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
     (b_new, g, residual, total)
 }
 
@@ -152,7 +192,7 @@ fn luminance(c: Vec3) -> f64 {
 }
 
 /// How long a solve runs: at most `max_iterations` gathers, stopping after the first whose
-/// change Σ|ΔB| is at most `tolerance` · Σ|B| (0: never early).
+/// change max|ΔB| is at most `tolerance` · max|B| (0: never early).
 #[derive(Debug, Clone, Copy)]
 pub struct SolveSettings {
     pub max_iterations: u32,
@@ -177,10 +217,8 @@ pub struct Solution {
     pub converged: bool,
 }
 
-#[allow(clippy::too_many_arguments)]
 pub fn solve(
-    links: &[Link],
-    rays: u32,
+    solved: &Solved,
     e: &SkyElements,
     corners: &[u32],
     sources: &[Vec3],
@@ -199,7 +237,7 @@ pub fn solve(
     let mut out =
         Solution { b: Vec::new(), g: Vec::new(), residuals: Vec::new(), totals: Vec::new(), converged: false };
     for _ in 0..settings.max_iterations {
-        let (b_new, g_new, r, t) = gather(links, rays, e, corners, sources, &b, flags);
+        let (b_new, g_new, r, t) = gather(solved, e, corners, sources, &b, flags);
         b = b_new;
         g = g_new;
         out.residuals.push(r);

@@ -155,6 +155,59 @@ impl Bvh {
         }
         false
     }
+
+    /// The closest hit at t > 0 that the alpha test keeps: (leaf-order triangle, t)
+    /// (`bvh_closest` in `bvh.glsl`, line for line).
+    pub fn closest(&self, origin: Vec3, dir: Vec3) -> Option<(usize, f32)> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let inv = Vec3::ONE / dir;
+        let mut best = f32::INFINITY;
+        let mut hit = None;
+        let mut stack = [0u32; MAX_DEPTH + 1];
+        let mut top = 1usize;
+        while top > 0 {
+            top -= 1;
+            let index = stack[top];
+            let node = &self.nodes[index as usize];
+            if !slab(Vec3::from(node.min), Vec3::from(node.max), origin, inv, 0.0, best) {
+                continue;
+            }
+            if node.count > 0 {
+                let first = node.right_or_first as usize;
+                for (k, tri) in self.triangles[first..first + node.count as usize].iter().enumerate() {
+                    if let Some(t) = intersect(tri, origin, dir) {
+                        let corners = [tri.v0, tri.v1, tri.v2].map(|c| Vec3::new(c[0], c[1], c[2]));
+                        let covers = || self.alpha.as_ref().is_none_or(|a| a.covers(first + k, corners, origin, dir));
+                        if t > 0.0 && t < best && covers() {
+                            best = t;
+                            hit = Some((first + k, t));
+                        }
+                    }
+                }
+            } else {
+                stack[top] = node.right_or_first;
+                stack[top + 1] = index + 1;
+                top += 2;
+            }
+        }
+        hit
+    }
+
+    /// The barycentrics (of corners 1 and 2) where the ray meets leaf-order triangle `k`'s
+    /// plane (`bvh_barycentric` in `bvh.glsl`).
+    pub fn barycentric(&self, k: usize, origin: Vec3, dir: Vec3) -> (f32, f32) {
+        let t = &self.triangles[k];
+        let v0 = Vec3::new(t.v0[0], t.v0[1], t.v0[2]);
+        let e1 = Vec3::new(t.v1[0], t.v1[1], t.v1[2]) - v0;
+        let e2 = Vec3::new(t.v2[0], t.v2[1], t.v2[2]) - v0;
+        let p = dir.cross(e2);
+        let inv = 1.0 / e1.dot(p);
+        let s = origin - v0;
+        let q = s.cross(e1);
+        (s.dot(p) * inv, dir.dot(q) * inv)
+    }
 }
 
 /// Ray against box, with the reciprocal direction (IEEE infinities for axis-parallel rays).

@@ -32,7 +32,8 @@ const INSET: f32 = 1e-3;
 pub const MAX_ELEMENTS: usize = 1 << 21;
 
 /// Mirrors `SkyElement` in `src/renderer/sky_light/sky_elements.glsl`: position (w: the ray origin's
-/// offset along the normal) and unit normal, front side.
+/// offset along the normal) and unit shading normal, front side (w: the geometric normal,
+/// `pack_face`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
 pub struct SkyElement {
@@ -57,8 +58,73 @@ pub struct SkyElements {
     pub grids: Vec<TriangleGrid>,
     /// Per element: the index of its object (radiosity caster culling's receiver bounds).
     pub objects: Vec<u32>,
-    /// The patch size used (coarser than asked when the element budget required it).
+    /// The patch size asked for.
     pub patch_size: f32,
+    /// The most grid steps a triangle got: below `MAX_STEPS` when the element budget made the
+    /// largest triangles coarser than the patch size.
+    pub max_steps: u32,
+}
+
+/// The geometric normal (unit) as the bits of one f32: octahedral, two snorm16 in the layout
+/// of GLSL's `packSnorm2x16` (x in the low half), so `sky_elements.glsl` decodes it as
+/// `face_normal` does.
+pub fn pack_face(n: Vec3) -> f32 {
+    let n = n.normalize_or(Vec3::Y);
+    let p = Vec2::new(n.x, n.y) / (n.x.abs() + n.y.abs() + n.z.abs());
+    let sign = |v: f32| if v >= 0.0 { 1.0 } else { -1.0 };
+    let p = if n.z < 0.0 { Vec2::new((1.0 - p.y.abs()) * sign(p.x), (1.0 - p.x.abs()) * sign(p.y)) } else { p };
+    let q = |v: f32| ((v.clamp(-1.0, 1.0) * 32767.0).round() as i16) as u16 as u32;
+    f32::from_bits(q(p.x) | (q(p.y) << 16))
+}
+
+/// The geometric normal of an element's front side (`pack_face`; `element_face` in
+/// `sky_elements.glsl`, line for line).
+pub fn face_normal(e: &SkyElement) -> Vec3 {
+    let bits = e.normal[3].to_bits();
+    let half = |h: u32| (f32::from(h as u16 as i16) / 32767.0).clamp(-1.0, 1.0);
+    let (x, y) = (half(bits & 0xFFFF), half(bits >> 16));
+    let z = 1.0 - x.abs() - y.abs();
+    let t = (-z).max(0.0);
+    let x = if x >= 0.0 { x - t } else { x + t };
+    let y = if y >= 0.0 { y - t } else { y + t };
+    Vec3::new(x, y, z).normalize()
+}
+
+/// `face` turned to the side of the shading normal `n` (`n` itself where `face` is degenerate).
+fn facing(face: Vec3, n: Vec3) -> Vec3 {
+    if face.length_squared() < 1e-30 || !face.is_finite() {
+        n
+    } else if face.dot(n) < 0.0 {
+        -face
+    } else {
+        face
+    }
+}
+
+/// Per triangle, the grid steps the patch size asks for (1: its corners alone).
+fn wanted_steps(g: &SceneGeometry, patch: f32) -> Vec<u32> {
+    g.indices
+        .chunks_exact(3)
+        .enumerate()
+        .map(|(t, tri)| {
+            let own_grid = !g.objects[g.triangle_object[t] as usize].vertices_are_elements;
+            let longest = longest_edge([tri[0], tri[1], tri[2]].map(|i| Vec3::from(g.vertices[i as usize].position)));
+            if longest.is_finite() && own_grid {
+                (longest / patch).ceil().clamp(1.0, MAX_STEPS as f32) as u32
+            } else {
+                1
+            }
+        })
+        .collect()
+}
+
+fn longest_edge(p: [Vec3; 3]) -> f32 {
+    (p[1] - p[0]).length().max((p[2] - p[1]).length()).max((p[0] - p[2]).length())
+}
+
+/// A triangle's own grid points (its corners are the mesh's vertices) at `n` steps.
+fn own_points(n: u32) -> usize {
+    ((n + 1) * (n + 2) / 2 - 3) as usize
 }
 
 /// Index among a triangle's own (non-corner) grid points of point (i, j), j the row.
@@ -106,33 +172,49 @@ pub fn origin_offset(p: Vec3) -> f32 {
 
 impl SkyElements {
     pub fn build(geometry: &SceneGeometry, patch_size: f32) -> Self {
-        let mut patch = patch_size.max(1e-3);
-        loop {
-            let out = Self::build_at(geometry, patch);
-            if out.elements.len() <= MAX_ELEMENTS || patch > 1e6 {
-                return out;
-            }
-            patch *= 2.0;
-        }
+        let patch = patch_size.max(1e-3);
+        let wanted = wanted_steps(geometry, patch);
+        let elements =
+            |cap: u32| geometry.vertices.len() + wanted.iter().map(|&s| own_points(s.min(cap))).sum::<usize>();
+        // Over budget, the largest triangles give up steps first: a kilometre of ground needs no
+        // quarter-metre elements, a small object beside it does (coarsening the patch everywhere
+        // left a 2 m box with its corners alone under a 20 km ground).
+        let max_steps = if elements(MAX_STEPS) <= MAX_ELEMENTS {
+            MAX_STEPS
+        } else {
+            (1..MAX_STEPS).rev().find(|&cap| elements(cap) <= MAX_ELEMENTS).unwrap_or(1)
+        };
+        let steps: Vec<u32> = wanted.iter().map(|&s| s.min(max_steps)).collect();
+        Self::build_at(geometry, patch, &steps, max_steps)
     }
 
-    fn build_at(g: &SceneGeometry, patch: f32) -> Self {
-        let element = |p: Vec3, n: Vec3| SkyElement {
-            position: p.extend(origin_offset(p)).to_array(),
-            normal: n.normalize_or(Vec3::Y).extend(0.0).to_array(),
+    fn build_at(g: &SceneGeometry, patch: f32, steps: &[u32], max_steps: u32) -> Self {
+        // The shading normal the rays spread about, and the geometric one below which they go
+        // into the surface (`sky_light::occlusion::twin`: such a ray brings nothing).
+        let element = |p: Vec3, n: Vec3, face: Vec3| {
+            let n = n.normalize_or(Vec3::Y);
+            SkyElement {
+                position: p.extend(origin_offset(p)).to_array(),
+                normal: n.extend(pack_face(facing(face, n))).to_array(),
+            }
         };
         // An element on a triangle's edge may lie in the plane of the face across the edge
         // (a box's corner, a wall's foot), where a ray along that plane hits it or not by
         // rounding alone. Every element is pulled towards the inside of its triangle (a
         // vertex: of the triangles around it) by INSET of the way, so that none does.
         let mut towards = vec![(Vec3::ZERO, 0u32); g.vertices.len()];
+        // A vertex's geometric normal: its triangles' normals weighted by their areas.
+        let mut faces = vec![Vec3::ZERO; g.vertices.len()];
         let mut receives = vec![0.0f32; g.vertices.len()];
         let mut objects = vec![0u32; g.vertices.len()];
         let mut density = vec![0.0f32; g.vertices.len()];
         for (t, tri) in g.indices.chunks_exact(3).enumerate() {
             let c = tri.iter().map(|&i| Vec3::from(g.vertices[i as usize].position)).sum::<Vec3>() / 3.0;
             let r = g.face_normals[t][3];
+            let p = [tri[0], tri[1], tri[2]].map(|i| Vec3::from(g.vertices[i as usize].position));
+            let area_normal = (p[1] - p[0]).cross(p[2] - p[0]);
             for &i in tri {
+                faces[i as usize] += area_normal;
                 towards[i as usize].0 += c;
                 towards[i as usize].1 += 1;
                 receives[i as usize] = r;
@@ -160,15 +242,15 @@ impl SkyElements {
             .vertices
             .iter()
             .zip(&towards)
-            .map(|(v, &(sum, count))| {
+            .zip(&faces)
+            .map(|((v, &(sum, count)), &face)| {
                 let p = Vec3::from(v.position);
                 let inside = if count > 0 { p + (sum / count as f32 - p) * INSET } else { p };
-                element(inside, Vec3::from(v.normal))
+                element(inside, Vec3::from(v.normal), face)
             })
             .collect();
         let mut grids = Vec::with_capacity(g.indices.len() / 3);
         for (t, tri) in g.indices.chunks_exact(3).enumerate() {
-            let own_grid = !g.objects[g.triangle_object[t] as usize].vertices_are_elements;
             let vs = [tri[0], tri[1], tri[2]].map(|i| &g.vertices[i as usize]);
             let p = vs.map(|v| Vec3::from(v.position));
             let nrm = vs.map(|v| Vec3::from(v.normal));
@@ -176,12 +258,8 @@ impl SkyElements {
             let uvs = vs.map(|v| Vec2::from(v.uv));
             let receives = g.face_normals[t][3];
             let centroid = (p[0] + p[1] + p[2]) / 3.0;
-            let longest = (p[1] - p[0]).length().max((p[2] - p[1]).length()).max((p[0] - p[2]).length());
-            let steps = if longest.is_finite() && own_grid {
-                (longest / patch).ceil().clamp(1.0, MAX_STEPS as f32) as u32
-            } else {
-                1
-            };
+            let longest = longest_edge(p);
+            let steps = steps[t];
             let grid = TriangleGrid { offset: elements.len() as u32, steps };
             for j in 0..=steps {
                 for i in 0..=steps - j {
@@ -192,7 +270,8 @@ impl SkyElements {
                     let (u, v) = (i as f32 / steps as f32, j as f32 / steps as f32);
                     let w = 1.0 - u - v;
                     let at = p[0] * w + p[1] * u + p[2] * v;
-                    elements.push(element(at + (centroid - at) * INSET, nrm[0] * w + nrm[1] * u + nrm[2] * v));
+                    let face = (p[1] - p[0]).cross(p[2] - p[0]);
+                    elements.push(element(at + (centroid - at) * INSET, nrm[0] * w + nrm[1] * u + nrm[2] * v, face));
                     let uv = uvs[0] * w + uvs[1] * u + uvs[2] * v;
                     let mean = texture_mean(vs[0].material, uv, g.uv_density_log2[t], longest / steps as f32);
                     materials.push(((alb[0] * w + alb[1] * u + alb[2] * v) * mean).extend(receives).to_array());
@@ -201,7 +280,7 @@ impl SkyElements {
             }
             grids.push(grid);
         }
-        SkyElements { elements, materials, grids, objects, patch_size: patch }
+        SkyElements { elements, materials, grids, objects, patch_size: patch, max_steps }
     }
 
     /// Elements of one side; element k of the back side is `count() + k`.
@@ -213,6 +292,24 @@ impl SkyElements {
 #[cfg(test)]
 mod tests {
     use crate::renderer::sky_light::twin::elements::*;
+
+    #[test]
+    fn packed_face_normals_come_back_within_a_ten_thousandth() {
+        let mut worst = 0.0f32;
+        for i in 0..2000 {
+            let (a, b) = (i as f32 * 0.618_034 % 1.0, (i as f32 + 0.5) / 2000.0);
+            let (z, phi) = (1.0 - 2.0 * b, std::f32::consts::TAU * a);
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let n = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+            let e = SkyElement { position: [0.0; 4], normal: [0.0, 0.0, 0.0, pack_face(n)] };
+            worst = worst.max((face_normal(&e) - n).length());
+        }
+        for n in [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z] {
+            let e = SkyElement { position: [0.0; 4], normal: [0.0, 0.0, 0.0, pack_face(n)] };
+            worst = worst.max((face_normal(&e) - n).length());
+        }
+        assert!(worst < 1e-4, "{worst}");
+    }
 
     #[test]
     fn grid_indices_cover_each_triangles_own_points_once() {

@@ -1,11 +1,12 @@
-//! The CPU twin of sky occlusion: the same elements, BVH and transfer as the GPU passes
-//! (`sky_light::twin`), and the per-pixel interpolation the ambient pass does.
+//! The CPU twin of sky occlusion: the same elements, BVH, visibility and links as the GPU
+//! passes (`sky_light::twin`), and the per-pixel interpolation the ambient pass does.
 
 use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::raycast::SurfaceSample;
 use crate::renderer::sky_light::occlusion::twin as occlusion;
+use crate::renderer::sky_light::occlusion::twin::Estimator;
 use crate::renderer::sky_light::radiosity::culling::twin as culling;
 use crate::renderer::sky_light::radiosity::twin as radiosity;
 use crate::renderer::sky_light::twin::{self, elements, SkyGeometry};
@@ -14,8 +15,9 @@ use crate::scene::Scene;
 
 pub struct CpuSkyLight {
     pub geometry: std::sync::Arc<SkyGeometry>,
-    /// Front sides, then back sides.
-    pub transfers: Vec<[f32; 9]>,
+    /// Which of each side's `rays` rays see the sky and which meet a surface, front sides then
+    /// back sides, `occlusion::words_per_side` words each.
+    pub visibility: Vec<u32>,
     /// Radiosity's links (`bounce_rays` per element side), in that mode.
     pub links: Option<Vec<radiosity::Link>>,
     /// The scene's triangle corners, three per triangle (the link lookup).
@@ -32,23 +34,25 @@ pub struct SkyLightFrame {
 }
 
 impl CpuSkyLight {
-    /// Traces the elements' rays through the twin's own BVH (`occluder`), which finds the
-    /// same hits as the GPU's flat BVH with the same ray-triangle test.
-    pub fn new(scene: &Scene, occluder: &impl occlusion::Occluder, tracer: &impl radiosity::Tracer) -> Self {
+    /// Traces the elements' rays through the sky light's own BVH, walked as the GPU walks it
+    /// with the same ray-triangle test, so that both find the same hits.
+    pub fn new(scene: &Scene) -> Self {
         let geometry = twin::sky_geometry(scene);
+        let (occluder, tracer) = (&geometry.bvh, &geometry.bvh);
         let settings = &scene.file.sky_light;
-        let transfers =
-            occlusion::transfers(occluder, &geometry.elements.elements, settings.rays, twin::enu_frame(scene));
         let links =
             settings.mode.radiosity().then(|| radiosity::links(tracer, &geometry.elements, settings.bounce_rays));
-        CpuSkyLight { geometry, transfers, links, corners: scene.geometry.indices.clone() }
+        let (elements, frame) = (&geometry.elements.elements, twin::enu_frame(scene));
+        let visibility = occlusion::visibilities(occluder, elements, settings.rays, frame, links.is_some());
+        CpuSkyLight { geometry, visibility, links, corners: scene.geometry.indices.clone() }
     }
 
     /// This frame's sky irradiance per element and, with radiosity, the bounce solved to the
     /// tolerance (gathered, with `radiosity-culled`, where the mask of what `pixels` see
     /// needs it).
-    pub fn frame(&self, scene: &Scene, tracer: &impl radiosity::Tracer, pixels: &[SurfaceSample]) -> SkyLightFrame {
-        let sky = self.irradiance(scene);
+    pub fn frame(&self, scene: &Scene, pixels: &[SurfaceSample]) -> SkyLightFrame {
+        let tracer = &self.geometry.bvh;
+        let (sky, hit_fraction) = self.irradiance(scene);
         let settings = &scene.file.sky_light;
         let e = &self.geometry.elements;
         let culling = match (&self.links, settings.mode) {
@@ -59,7 +63,8 @@ impl CpuSkyLight {
             let l = &scene.lighting;
             let sources = radiosity::sources(tracer, e, &sky, l.sun_direction.0, l.sun_colour, l.sun_above_horizon());
             let solve = radiosity::SolveSettings { max_iterations: settings.iterations, tolerance: settings.tolerance };
-            radiosity::solve(links, settings.bounce_rays, e, &self.corners, &sources, culling.as_deref(), None, solve)
+            let solved = radiosity::Solved { links, rays: settings.bounce_rays, hit_fraction: &hit_fraction };
+            radiosity::solve(&solved, e, &self.corners, &sources, culling.as_deref(), None, solve)
         });
         SkyLightFrame { sky, bounce, culling }
     }
@@ -88,10 +93,25 @@ impl CpuSkyLight {
         culling::mask(&self.geometry.elements, scene.file.sky_light.mask, &inputs)
     }
 
-    /// Each element's occluded sky irradiance under the scene's current sky.
-    pub fn irradiance(&self, scene: &Scene) -> Vec<Vec3> {
-        let sh = &scene.lighting.sky_sh;
-        self.transfers.par_iter().map(|t| occlusion::irradiance(t, sh)).collect()
+    /// Each element side's occluded sky irradiance under the scene's current sky, and the
+    /// fraction of its rays that meet a surface (`occlusion::twin` says how and why).
+    pub fn irradiance(&self, scene: &Scene) -> (Vec<Vec3>, Vec<f32>) {
+        let l = &scene.lighting;
+        let frame = twin::enu_frame(scene);
+        let sky = |enu: Vec3| l.sky.radiance(enu.as_dvec3()).as_vec3();
+        let elements = &self.geometry.elements.elements;
+        let count = elements.len() as u32;
+        let rays = scene.file.sky_light.rays;
+        let w = occlusion::words_per_side(rays);
+        let estimator = if self.links.is_some() { Estimator::MonteCarlo } else { Estimator::VisibleShare };
+        (0..2 * count)
+            .into_par_iter()
+            .map(|k| {
+                let (_, n) = occlusion::side_of(&elements[(k % count) as usize], k / count);
+                let words = &self.visibility[k as usize * w..(k as usize + 1) * w];
+                occlusion::irradiance(n, k, rays, frame, &l.sky_sh, &sky, words, estimator)
+            })
+            .unzip()
     }
 
     /// A per-element quantity at a surface sample, interpolated over its element cell.
