@@ -268,7 +268,9 @@ fn memory(scene: &Scene) -> u64 {
     let sides = 2 * sky.elements.count() as u64;
     let mut bytes = (sky.elements.count() * 32 + sky.triangles.len() * 80) as u64
         + (sky.bvh.nodes.len() * 32 + sky.bvh.triangles.len() * 48) as u64
-        + sides * (36 + 16);
+        + crate::renderer::sky_light::occlusion::visibility_bytes(scene)
+        + crate::renderer::sky_light::occlusion::irradiance_bytes(scene)
+        + sides * 32;
     if s.mode.radiosity() {
         bytes += sides * s.bounce_rays as u64 * 16 + sides * 16 * 4 + (sky.bvh.ids.len() * 4) as u64;
     }
