@@ -61,13 +61,10 @@ pub fn link_seed(k: u32) -> u32 {
     hash(k ^ 0x5bd1_e995)
 }
 
+/// Element side k's ray origin and normal (the back sides follow the front ones).
 fn side_normal(e: &SkyElements, k: usize) -> (Vec3, Vec3) {
     let count = e.count();
-    let el = &e.elements[k % count];
-    let sign = if k < count { 1.0 } else { -1.0 };
-    let n = Vec3::new(el.normal[0], el.normal[1], el.normal[2]) * sign;
-    let p = Vec3::new(el.position[0], el.position[1], el.position[2]);
-    (p + n * el.position[3], n)
+    occlusion::side_of(&e.elements[k % count], (k / count) as u32)
 }
 
 /// R links per element side, front sides then back sides.

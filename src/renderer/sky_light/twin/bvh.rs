@@ -118,8 +118,50 @@ impl Bvh {
     /// As `occluded`; with `casters_only`, triangles whose object casts no shadow are passed
     /// through (`bvh_occluded_by` in `bvh.glsl`).
     pub fn occluded_by(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32, casters_only: bool) -> bool {
+        let mut found = false;
+        let keep = |k: usize| !casters_only || self.ids[k] & CASTS != 0;
+        self.walk(origin, dir, t_min, t_max, keep, |_, _| {
+            found = true;
+            // Any hit will do: end the walk.
+            f32::NEG_INFINITY
+        });
+        found
+    }
+
+    /// The closest hit at t > 0 that the alpha test keeps: (leaf-order triangle, t)
+    /// (`bvh_closest` in `bvh.glsl`).
+    pub fn closest(&self, origin: Vec3, dir: Vec3) -> Option<(usize, f32)> {
+        let mut hit = None;
+        self.walk(
+            origin,
+            dir,
+            0.0,
+            f32::INFINITY,
+            |_| true,
+            |k, t| {
+                hit = Some((k, t));
+                // Only nearer hits from here on.
+                t
+            },
+        );
+        hit
+    }
+
+    /// The depth-first walk both queries make, as `bvh.glsl` writes it: slab tests and
+    /// Möller-Trumbore in f32, an explicit stack. Each leaf triangle `keep` takes that the ray
+    /// meets at t in (t_min, t_max) and the alpha test covers goes to `hit`, which returns the
+    /// new t_max; one at or below t_min ends the walk.
+    fn walk(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        t_min: f32,
+        mut t_max: f32,
+        keep: impl Fn(usize) -> bool,
+        mut hit: impl FnMut(usize, f32) -> f32,
+    ) {
         if self.nodes.is_empty() {
-            return false;
+            return;
         }
         let inv = Vec3::ONE / dir;
         let mut stack = [0u32; MAX_DEPTH + 1];
@@ -134,14 +176,17 @@ impl Bvh {
             if node.count > 0 {
                 let first = node.right_or_first as usize;
                 for (k, tri) in self.triangles[first..first + node.count as usize].iter().enumerate() {
-                    if casters_only && self.ids[first + k] & CASTS == 0 {
+                    if !keep(first + k) {
                         continue;
                     }
                     if let Some(t) = intersect(tri, origin, dir) {
                         let corners = [tri.v0, tri.v1, tri.v2].map(|c| Vec3::new(c[0], c[1], c[2]));
                         let covers = || self.alpha.as_ref().is_none_or(|a| a.covers(first + k, corners, origin, dir));
                         if t > t_min && t < t_max && covers() {
-                            return true;
+                            t_max = hit(first + k, t);
+                            if t_max <= t_min {
+                                return;
+                            }
                         }
                     }
                 }
@@ -153,46 +198,6 @@ impl Bvh {
                 top += 2;
             }
         }
-        false
-    }
-
-    /// The closest hit at t > 0 that the alpha test keeps: (leaf-order triangle, t)
-    /// (`bvh_closest` in `bvh.glsl`, line for line).
-    pub fn closest(&self, origin: Vec3, dir: Vec3) -> Option<(usize, f32)> {
-        if self.nodes.is_empty() {
-            return None;
-        }
-        let inv = Vec3::ONE / dir;
-        let mut best = f32::INFINITY;
-        let mut hit = None;
-        let mut stack = [0u32; MAX_DEPTH + 1];
-        let mut top = 1usize;
-        while top > 0 {
-            top -= 1;
-            let index = stack[top];
-            let node = &self.nodes[index as usize];
-            if !slab(Vec3::from(node.min), Vec3::from(node.max), origin, inv, 0.0, best) {
-                continue;
-            }
-            if node.count > 0 {
-                let first = node.right_or_first as usize;
-                for (k, tri) in self.triangles[first..first + node.count as usize].iter().enumerate() {
-                    if let Some(t) = intersect(tri, origin, dir) {
-                        let corners = [tri.v0, tri.v1, tri.v2].map(|c| Vec3::new(c[0], c[1], c[2]));
-                        let covers = || self.alpha.as_ref().is_none_or(|a| a.covers(first + k, corners, origin, dir));
-                        if t > 0.0 && t < best && covers() {
-                            best = t;
-                            hit = Some((first + k, t));
-                        }
-                    }
-                }
-            } else {
-                stack[top] = node.right_or_first;
-                stack[top + 1] = index + 1;
-                top += 2;
-            }
-        }
-        hit
     }
 
     /// The barycentrics (of corners 1 and 2) where the ray meets leaf-order triangle `k`'s
