@@ -149,17 +149,18 @@ fn overlapping_casters_at_very_different_depths_bleed_light_into_plain_variance_
         eprintln!("{:<6} interior RMSE {:.4}", x.technique.name(), x.error.rmse_interior);
     }
     // Measured at 128 texels with maps focused on the casters' footprint: vsm 0.110, lvsm
-    // 0.107, hsm 0.053, evsm 0.074, msm 0.055. Layers do not help LVSM here: the bleeding is
-    // worst on the slab's own top, a receiver at its own depth, where a Chebyshev bound gives
-    // the slab's share of the window whatever the warp. HSM's cascades shrink the window;
-    // EVSM's warp and MSM's four moments sharpen the bound. (Before maps were focused, the
-    // single map spanned the whole ground in view and VSM bled the same at 512 texels, while
-    // HSM's near cascade was 7x finer than it; focused, the single map is nearly as fine as the
-    // cascades, so HSM's lead is 2x.)
+    // 0.107, evsm 0.074, msm 0.055, csm and hsm 0.020. Layers do not help LVSM here: the
+    // bleeding is worst on the slab's own top, a receiver at its own depth, where a Chebyshev
+    // bound gives the slab's share of the window whatever the warp. EVSM's warp and MSM's four
+    // moments sharpen the bound. HSM's moments leave the slab's top unsettled (it lies among
+    // the depths its filter saw), so the depth test decides there and HSM bleeds no more than
+    // the CSM it is built on (its moments alone bled 0.053).
+    let csm = get(&o, ShadowTechnique::Csm).error.rmse_interior;
     let vsm = get(&o, ShadowTechnique::Vsm).error.rmse_interior;
     assert!(vsm > 0.06, "vsm should bleed light here (interior RMSE {vsm})");
     let hsm = get(&o, ShadowTechnique::Hsm).error.rmse_interior;
-    assert!(hsm < 0.6 * vsm, "hsm bleeds {hsm}, vsm {vsm}");
+    assert!(hsm <= csm + 1e-3, "hsm bleeds {hsm}, csm {csm}");
+    assert!(hsm < 0.3 * vsm, "hsm bleeds {hsm}, vsm {vsm}");
     for (t, fraction) in [(ShadowTechnique::Evsm, 0.8), (ShadowTechnique::Msm, 0.6)] {
         let e = get(&o, t).error.rmse_interior;
         assert!(e < fraction * vsm, "{} bleeds {e}, vsm {vsm}", t.name());

@@ -2,7 +2,8 @@
 //! random casters, suns and cameras nobody tuned for) against the CPU ray-traced truth, under
 //! validation: each technique's worst IoU over the set, off the truth's shadow edges (a
 //! one-pixel shift of an edge is not an error), meets its floor (issue 23), and every technique
-//! with a floor is measured on enough scenes for the worst to mean something.
+//! with a floor is measured on enough scenes for the worst to mean something; HSM is never
+//! less accurate than the CSM it is built on.
 
 #[path = "../common/mod.rs"]
 mod common;
@@ -60,6 +61,29 @@ fn every_technique_meets_its_floor_on_generated_scenes() {
         let worst: f64 = f[2].parse().unwrap_or_else(|_| panic!("{technique}: no IoU in {row}"));
         if worst < floor {
             failures.push(format!("{technique}: worst IoU {worst} < {floor} (seed {})", f[3]));
+        }
+    }
+    // HSM is CSM's cascades with layered moments, and PCF where the moments do not settle a
+    // pixel: on no scene may it be less accurate than CSM. Off the truth's edges the two agree
+    // but for pixels where HSM's settled moments and CSM's kernel part at a filter's fringe;
+    // the tolerance is a few such pixels of a scene's counted thousands.
+    let scenes = std::fs::read_to_string(dir.join("bench_shadows_sweep.csv")).unwrap();
+    let iou = |technique: &str| -> std::collections::BTreeMap<String, f64> {
+        scenes
+            .lines()
+            .skip(1)
+            .filter_map(|l| {
+                let f: Vec<&str> = l.splitn(6, ',').collect();
+                (f[1] == technique).then(|| f[2].parse().ok().map(|v| (f[0].to_string(), v))).flatten()
+            })
+            .collect()
+    };
+    let (csm, hsm) = (iou("csm"), iou("hsm"));
+    assert!(csm.len() as u32 >= COUNTED && csm.len() == hsm.len(), "csm on {}, hsm on {} scenes", csm.len(), hsm.len());
+    for (seed, c) in &csm {
+        let h = hsm[seed];
+        if h < c - 1e-3 {
+            failures.push(format!("hsm less accurate than csm on seed {seed}: IoU {h} against {c}"));
         }
     }
     assert!(failures.is_empty(), "{}\n{table}", failures.join("\n"));

@@ -54,6 +54,8 @@ pub enum Lookup {
     Pcss,
     Vsm,
     Layered,
+    /// Layered moments, and the depth map where they do not settle the lit fraction.
+    Hsm,
     Evsm,
     Msm,
 }
@@ -168,6 +170,7 @@ fn lookup_shader(lookup: Lookup, format: MomentFormat) -> (&'static str, Shader)
         Lookup::Layered => {
             ("shadow-layered-vsm", pick(s::SHADOWS_MAPS_LAYERED_VSM_COMP, s::SHADOWS_MAPS_LAYERED_VSM_FP16_COMP))
         }
+        Lookup::Hsm => ("shadow-hsm", pick(s::SHADOWS_MAPS_HSM_COMP, s::SHADOWS_MAPS_HSM_FP16_COMP)),
         Lookup::Evsm => ("shadow-evsm", pick(s::SHADOWS_MAPS_EVSM_COMP, s::SHADOWS_MAPS_EVSM_FP16_COMP)),
         Lookup::Msm => ("shadow-msm", pick(s::SHADOWS_MAPS_MSM_COMP, s::SHADOWS_MAPS_MSM_FP16_COMP)),
     }
@@ -331,8 +334,11 @@ pub fn add(
         (visibility, Access::ComputeWrite),
         (technique_input, Access::ComputeRead),
     ];
-    if plan.lookup == Lookup::Layered {
+    if matches!(plan.lookup, Lookup::Layered | Lookup::Hsm) {
         bindings.push((bounds, Access::ComputeRead));
+    }
+    if plan.lookup == Lookup::Hsm {
+        bindings.push((atlas, Access::ComputeRead));
     }
     let mut readbacks = Vec::new();
     if captures.shadow_maps {
