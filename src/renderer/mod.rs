@@ -25,7 +25,7 @@ use frame::pipeline_cache::PipelineCache;
 use frame::readback::{self, Readback};
 use sky_light::radiosity;
 
-pub use frame::executor::FrameContext;
+pub use frame::frame_context::FrameContext;
 
 /// The effects this scene calls for, and why the others are left out.
 pub fn effect_policy(scene: &Scene) -> EffectPolicy {

@@ -1,34 +1,27 @@
-//! Runs compiled frame graphs: per frame in flight a command buffer, fence, timestamp pool,
-//! pipeline statistics pool, transient images and readback buffers; barriers recorded from the
-//! graph; a timestamp scope, a statistics query and a debug label around every pass (barriers
-//! inside them, so no pass hides work).
+//! Runs compiled frame graphs on the renderer's frames in flight (`frame_context`): a frame's
+//! graph built, compiled, bound and submitted; what it computed for later frames noted; a
+//! frame that changed nothing reusing the last one's images; graphs that are not frames (a
+//! study's batches) run to completion.
 
 use std::collections::BTreeMap;
-use std::sync::Arc;
 
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 
-use crate::gpu::commands;
-use crate::gpu::commands::{begin_label, command_pool_with_buffer, end_label, pipeline_barrier};
-use crate::gpu::memory::{aspect_of, subresource_range, Buffer, BufferDesc, Image, ImageDesc};
-use crate::gpu::statistics::StatisticsPool;
-use crate::gpu::timing::TimestampPool;
-use crate::gpu::{Device, GpuError};
+use crate::gpu::memory::Buffer;
+use crate::gpu::GpuError;
 use crate::graph;
-use crate::graph::{CompiledGraph, ResourceDesc, ResourceId};
+use crate::graph::{CompiledGraph, ResourceId};
 use crate::interrupt;
-use crate::profile::{GpuClock, Profiler, Track};
+use crate::profile::Profiler;
 use crate::renderer;
-use crate::renderer::frame::context::{ImageHandle, RecordCtx};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::frame_context::{read_back, read_back_sized};
 use crate::renderer::frame::images::FrameImages;
 use crate::renderer::frame::readback::Readback;
 use crate::renderer::sky;
 use crate::renderer::sky_light::radiosity;
 use crate::renderer::{build_frame_graph, effect_policy, GpuRenderer};
 use crate::scene::{Aov, Scene};
-
-const MAX_PASSES: u32 = 64;
 
 /// A graph that is not a frame: its passes, its readbacks and host-written buffers, the
 /// persistent scene buffers it imports and the kept buffers (`GpuRenderer::keep_buffer`) it
@@ -39,148 +32,6 @@ pub struct Job {
     pub uploads: Vec<(ResourceId, Vec<u8>)>,
     pub imports: renderer::frame::persistent::Imports,
     pub kept: Vec<(ResourceId, &'static str)>,
-}
-
-pub struct FrameContext {
-    device: Arc<Device>,
-    pool: vk::CommandPool,
-    cmd: vk::CommandBuffer,
-    fence: vk::Fence,
-    in_flight: bool,
-    timestamps: TimestampPool,
-    /// None where the device cannot count.
-    statistics: Option<StatisticsPool>,
-    /// The device tick and the profiler's host time read together just before the submission.
-    calibration: Option<(u64, u64)>,
-    /// Transient images, reused from frame to frame while the graph asks for the same ones.
-    transient: Vec<(String, ImageDesc, Image)>,
-    readbacks: Vec<(Readback, Buffer)>,
-    /// Transient buffers, reused like the images.
-    transient_buffers: Vec<(String, BufferDesc, Buffer)>,
-    /// Host-written buffers of this frame (parameters).
-    uploads: Vec<Buffer>,
-    submitted_at_ns: u64,
-    frame_number: u32,
-    /// The radiosity solve this frame's state readback belongs to.
-    radiosity_key: Option<u64>,
-}
-
-impl FrameContext {
-    pub fn new(device: &Arc<Device>) -> Result<Self, GpuError> {
-        // The timestamp pool first: it cleans up after itself, so a failure below leaks nothing.
-        let timestamps = TimestampPool::new(device, MAX_PASSES)?;
-        let statistics = StatisticsPool::new(device, MAX_PASSES)?;
-        let (pool, cmd) = command_pool_with_buffer(device)?;
-        // SAFETY: plain object creation; destroyed in Drop after the fence is waited on.
-        let fence = match unsafe { device.raw.create_fence(&vk::FenceCreateInfo::default(), None) } {
-            Ok(f) => f,
-            Err(e) => {
-                unsafe { device.raw.destroy_command_pool(pool, None) };
-                return Err(e.into());
-            }
-        };
-        Ok(Self {
-            device: device.clone(),
-            pool,
-            cmd,
-            fence,
-            in_flight: false,
-            timestamps,
-            statistics,
-            calibration: None,
-            transient: Vec::new(),
-            readbacks: Vec::new(),
-            transient_buffers: Vec::new(),
-            uploads: Vec::new(),
-            submitted_at_ns: 0,
-            frame_number: 0,
-            radiosity_key: None,
-        })
-    }
-
-    /// Waits for this context's last frame, if any, and records its GPU scopes. Resources the
-    /// frame used are only released or reused after this.
-    fn retire(&mut self, profiler: &mut Profiler) -> Result<(), GpuError> {
-        if !self.in_flight {
-            return Ok(());
-        }
-        let waited = commands::wait_fence(&self.device, self.fence, &format!("frame {}", self.frame_number));
-        // Whatever happened, this frame is over: a lost device will not signal it later.
-        self.in_flight = false;
-        waited?;
-        let frame = profiler.frame;
-        profiler.frame = self.frame_number;
-        let scopes = self.timestamps.read()?;
-        let origin = self.gpu_origin_ns(scopes.origin_ticks, profiler);
-        for s in scopes.scopes {
-            profiler.record(&s.name, Track::Gpu, origin + s.begin_ns, s.end_ns - s.begin_ns);
-        }
-        if let Some(pool) = &self.statistics {
-            for (name, stats) in pool.read()? {
-                profiler.statistics(&name, stats);
-            }
-        }
-        profiler.frame = frame;
-        Ok(())
-    }
-
-    /// Where the frame's first timestamp sits on the profiler's time line: from the
-    /// calibration taken at submission where the device has one, else the submission's time.
-    fn gpu_origin_ns(&self, origin_ticks: u64, profiler: &mut Profiler) -> u64 {
-        if let Some((ticks, host_ns)) = self.calibration {
-            let (mask, period) = self.timestamps.clock();
-            let since = (origin_ticks.wrapping_sub(ticks) & mask) as f64 * period;
-            // A frame starts after its submission; anything else (a counter that wrapped, a
-            // device that reset its clock) is not trusted.
-            if since < 60e9 {
-                if profiler.gpu_clock.is_none() {
-                    profiler.gpu_clock = Some(GpuClock::Calibrated);
-                }
-                return host_ns + since as u64;
-            }
-        }
-        profiler.gpu_clock = Some(GpuClock::Submission);
-        self.submitted_at_ns
-    }
-
-    fn image_for(&mut self, name: &str, desc: ImageDesc) -> Result<ImageHandle, GpuError> {
-        let found = self.transient.iter().position(|(n, d, _)| n == name && *d == desc);
-        let index = match found {
-            Some(i) => i,
-            None => {
-                let image = Image::new(&self.device, name, desc)?;
-                self.transient.push((name.to_string(), desc, image));
-                self.transient.len() - 1
-            }
-        };
-        let image = &self.transient[index].2;
-        Ok(ImageHandle { raw: image.raw, view: image.view, desc })
-    }
-
-    fn buffer_for(&mut self, name: &str, desc: BufferDesc) -> Result<vk::Buffer, GpuError> {
-        if let Some((_, _, b)) = self.transient_buffers.iter().find(|(n, d, _)| n == name && *d == desc) {
-            return Ok(b.raw);
-        }
-        let buffer = Buffer::new(&self.device, name, desc)?;
-        let raw = buffer.raw;
-        self.transient_buffers.push((name.to_string(), desc, buffer));
-        Ok(raw)
-    }
-}
-
-impl Drop for FrameContext {
-    fn drop(&mut self) {
-        // Wait for the GPU before destroying what it may still use (bounded: a lost device
-        // must not hang the exit).
-        if self.in_flight {
-            let _ = commands::wait_fence(&self.device, self.fence, "the last frame");
-        }
-        // SAFETY: the frame has retired (or the device is lost, when nothing runs any more).
-        unsafe {
-            self.device.raw.destroy_fence(self.fence, None);
-            self.device.raw.destroy_command_pool(self.pool, None);
-        }
-    }
 }
 
 impl GpuRenderer {
@@ -395,200 +246,4 @@ impl GpuRenderer {
         }
         Ok(())
     }
-}
-
-impl FrameContext {
-    /// Physical resources for everything the scheduled passes touch: transient images and
-    /// buffers from this context's pool (ones no longer asked for are released: the context's
-    /// last frame has retired, so nothing still uses them), host-written parameters, readback
-    /// buffers.
-    fn bind(
-        &mut self,
-        graph: &CompiledGraph<RecordCtx>,
-        imports: BTreeMap<ResourceId, vk::Buffer>,
-        readbacks: Vec<Readback>,
-        uploads: Vec<(ResourceId, Vec<u8>)>,
-    ) -> Result<RecordCtx, GpuError> {
-        let device = self.device.clone();
-        let mut images = BTreeMap::new();
-        let mut buffers = imports;
-        let mut used_images = Vec::new();
-        let mut used_buffers = Vec::new();
-        for (&id, &usage) in &graph.image_usage {
-            let decl = &graph.resources[id.0 as usize];
-            if let ResourceDesc::Image { width, height, format } = decl.desc {
-                let desc = ImageDesc { width, height, format, usage };
-                images.insert(id, self.image_for(&decl.name, desc)?);
-                used_images.push((decl.name.clone(), desc));
-            }
-        }
-        for (&id, &usage) in &graph.buffer_usage {
-            let decl = &graph.resources[id.0 as usize];
-            if let ResourceDesc::Buffer { size } = decl.desc {
-                let desc = BufferDesc { size, usage, location: MemoryLocation::GpuOnly };
-                buffers.insert(id, self.buffer_for(&decl.name, desc)?);
-                used_buffers.push((decl.name.clone(), desc));
-            }
-        }
-        self.transient.retain(|(n, d, _)| used_images.iter().any(|(un, ud)| un == n && ud == d));
-        self.transient_buffers.retain(|(n, d, _)| used_buffers.iter().any(|(un, ud)| un == n && ud == d));
-
-        // Parameters written by the host. Host writes before the submission are visible to it
-        // (vkQueueSubmit's implicit host-write ordering), so no barrier is needed.
-        self.uploads.clear();
-        for (id, bytes) in uploads.into_iter().filter(|(id, _)| graph.buffer_usage.contains_key(id)) {
-            // Storage, plus whatever else the frame does with it (a test may copy it out).
-            let usage = vk::BufferUsageFlags::STORAGE_BUFFER | graph.buffer_usage.get(&id).copied().unwrap_or_default();
-            let desc = BufferDesc { size: bytes.len() as u64, usage, location: MemoryLocation::CpuToGpu };
-            let mut buffer = Buffer::new(&device, &graph.resources[id.0 as usize].name, desc)?;
-            buffer
-                .mapped_mut()
-                .ok_or_else(|| GpuError::Allocation("upload buffer is not mapped".into()))?
-                .copy_from_slice(&bytes);
-            buffers.insert(id, buffer.raw);
-            self.uploads.push(buffer);
-        }
-        self.readbacks.clear();
-        for rb in readbacks.into_iter().filter(|rb| graph.buffer_usage.contains_key(&rb.buffer)) {
-            let desc = BufferDesc {
-                size: rb.size(),
-                usage: vk::BufferUsageFlags::TRANSFER_DST,
-                location: MemoryLocation::GpuToCpu,
-            };
-            let buffer = Buffer::new(&device, &format!("readback {}", rb.what), desc)?;
-            buffers.insert(rb.buffer, buffer.raw);
-            self.readbacks.push((rb, buffer));
-        }
-        Ok(RecordCtx { device, cmd: self.cmd, images, buffers, error: None })
-    }
-
-    /// Records every scheduled pass: a debug label, a timestamp scope with the pass's barriers
-    /// inside it, the pass itself.
-    fn record(&mut self, graph: CompiledGraph<RecordCtx>, record: &mut RecordCtx) -> Result<(), GpuError> {
-        let device = self.device.clone();
-        let cmd = self.cmd;
-        // SAFETY: the context's previous submission has retired, so its pool can be reset.
-        unsafe {
-            device.raw.reset_command_pool(self.pool, vk::CommandPoolResetFlags::empty())?;
-            device.raw.begin_command_buffer(
-                cmd,
-                &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-            )?;
-        }
-        self.timestamps.reset(cmd);
-        if let Some(pool) = &mut self.statistics {
-            pool.reset(cmd);
-        }
-        for pass in graph.scheduled {
-            begin_label(&device, cmd, &pass.name);
-            let scope = self.timestamps.begin(cmd, &pass.name);
-            let query = self.statistics.as_mut().and_then(|pool| pool.begin(cmd, &pass.name));
-            record_barriers(&device, record, &pass.barriers);
-            if let Some(f) = pass.record {
-                f(record);
-            }
-            if let Some(pool) = &mut self.statistics {
-                pool.end(cmd, query);
-            }
-            self.timestamps.end(cmd, scope);
-            end_label(&device, cmd);
-            if let Some(e) = record.error.take() {
-                return Err(GpuError::Shader(format!("pass {}: {e}", pass.name)));
-            }
-        }
-        // Readback copies must be visible to the host once the fence signals.
-        let to_host = vk::MemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
-            .src_access_mask(vk::AccessFlags2::MEMORY_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-            .dst_access_mask(vk::AccessFlags2::HOST_READ);
-        // Buffers a frame writes and later frames read (the sky transfer): a barrier's second
-        // scope covers everything submitted after it on the queue.
-        let to_later_frames = vk::MemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
-            .src_access_mask(vk::AccessFlags2::MEMORY_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
-            .dst_access_mask(vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::MEMORY_WRITE);
-        pipeline_barrier(&device, cmd, &[], &[], &[to_host, to_later_frames]);
-        // SAFETY: recording began above.
-        unsafe { device.raw.end_command_buffer(cmd) }?;
-        Ok(())
-    }
-
-    fn submit(&mut self, profiler: &Profiler) -> Result<(), GpuError> {
-        let device = &self.device;
-        let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(self.cmd)];
-        let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
-        // SAFETY: the command buffer is complete; the fence is unsignalled after the reset.
-        unsafe {
-            device.raw.reset_fences(&[self.fence])?;
-            self.calibration = device.calibrated_now().map(|(ticks, host)| (ticks, profiler.from_monotonic_ns(host)));
-            self.submitted_at_ns = profiler.now_ns();
-            device.raw.queue_submit2(device.queue, &submit, self.fence)?;
-        }
-        self.in_flight = true;
-        Ok(())
-    }
-}
-
-fn record_barriers(device: &Device, ctx: &RecordCtx, barriers: &[graph::Barrier]) {
-    let mut images = Vec::new();
-    let mut buffers = Vec::new();
-    for b in barriers {
-        if b.is_image {
-            let img = ctx.image(b.resource);
-            images.push(
-                vk::ImageMemoryBarrier2::default()
-                    .src_stage_mask(b.src_stage)
-                    .src_access_mask(b.src_access)
-                    .dst_stage_mask(b.dst_stage)
-                    .dst_access_mask(b.dst_access)
-                    .old_layout(b.old_layout)
-                    .new_layout(b.new_layout)
-                    .image(img.raw)
-                    .subresource_range(subresource_range(aspect_of(img.desc.format))),
-            );
-        } else if let Some(&buffer) = ctx.buffers.get(&b.resource) {
-            buffers.push(
-                vk::BufferMemoryBarrier2::default()
-                    .src_stage_mask(b.src_stage)
-                    .src_access_mask(b.src_access)
-                    .dst_stage_mask(b.dst_stage)
-                    .dst_access_mask(b.dst_access)
-                    .buffer(buffer)
-                    .size(vk::WHOLE_SIZE),
-            );
-        }
-    }
-    pipeline_barrier(device, ctx.cmd, &images, &buffers, &[]);
-}
-
-fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError> {
-    read_back_sized(ctx, scene, scene.camera.width, scene.camera.height)
-}
-
-/// What the readbacks parse into, the images `w` x `h` (0 x 0 for a job that draws none).
-fn read_back_sized(ctx: &FrameContext, scene: &Scene, w: u32, h: u32) -> Result<FrameImages, GpuError> {
-    let n = (w * h) as usize;
-    let mut frame = FrameImages {
-        width: w,
-        height: h,
-        hdr: vec![[0.0; 4]; n],
-        ldr: vec![[0; 4]; n],
-        aovs: BTreeMap::new(),
-        sky_sh: None,
-        volume_stats: None,
-        silhouettes: None,
-        shadow_maps: None,
-        sky_transfer: None,
-        sky_lut: None,
-        radiosity: None,
-        culling_flags: None,
-        sun_visibility: None,
-    };
-    for (rb, buffer) in &ctx.readbacks {
-        let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;
-        (rb.into)(rb, bytes, scene, &mut frame)?;
-    }
-    Ok(frame)
 }

@@ -1,11 +1,13 @@
-//! The frame machinery every technique records through: the executor (frames in flight,
-//! transient resources, barriers, timestamps, readbacks), the recording context passes get,
-//! the compute-pass helper, readbacks, and the images a frame produces.
+//! The frame machinery every technique records through: the executor (frames built, reused
+//! and submitted) and the frames in flight it runs on (`frame_context`: transient resources,
+//! barriers, timestamps, readbacks), the recording context passes get, the compute-pass
+//! helper, readbacks, and the images a frame produces.
 
 pub mod compute_pass;
 pub mod context;
 pub(crate) mod executor;
 pub mod formats;
+pub(crate) mod frame_context;
 pub mod images;
 pub mod persistent;
 pub mod pipeline_cache;
