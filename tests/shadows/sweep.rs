@@ -64,9 +64,9 @@ fn every_technique_meets_its_floor_on_generated_scenes() {
         }
     }
     // HSM is CSM's cascades with layered moments, and PCF where the moments do not settle a
-    // pixel: on no scene may it be less accurate than CSM. Off the truth's edges the two agree
-    // but for pixels where HSM's settled moments and CSM's kernel part at a filter's fringe;
-    // the tolerance is a few such pixels of a scene's counted thousands.
+    // pixel: on no scene may it be less accurate than CSM. Measured, the two are equal on
+    // every scene. The 1e-3 allowed is one pixel in a thousand of a scene's shadow: under one
+    // pixel where the shadow is smallest (a scene counts from 0.5% of the image).
     let scenes = std::fs::read_to_string(dir.join("bench_shadows_sweep.csv")).unwrap();
     let iou = |technique: &str| -> std::collections::BTreeMap<String, f64> {
         scenes
@@ -81,8 +81,11 @@ fn every_technique_meets_its_floor_on_generated_scenes() {
     let (csm, hsm) = (iou("csm"), iou("hsm"));
     assert!(csm.len() as u32 >= COUNTED && csm.len() == hsm.len(), "csm on {}, hsm on {} scenes", csm.len(), hsm.len());
     for (seed, c) in &csm {
-        let h = hsm[seed];
-        if h < c - 1e-3 {
+        let Some(h) = hsm.get(seed) else {
+            failures.push(format!("hsm not counted on seed {seed}, where csm is"));
+            continue;
+        };
+        if *h < c - 1e-3 {
             failures.push(format!("hsm less accurate than csm on seed {seed}: IoU {h} against {c}"));
         }
     }

@@ -8,8 +8,9 @@
 //! fraction (`twin::moments::moments_settle`: the receiver far in front of or behind
 //! everything the filter saw, measured in the spread of what it saw) they answer alone; where
 //! the receiver lies among the surfaces the filter saw, Chebyshev's bound can bleed, and
-//! CSM's PCF over the depth map decides. So HSM is never less accurate than the CSM it is built on, and pays for PCF
-//! only near shadow edges.
+//! CSM's PCF over the depth map decides. So HSM is never less accurate than the CSM it is
+//! built on; it pays for PCF at shadow edges and on receivers whose own surface spreads in
+//! depth under the filter (about 6% of the default scene's pixels).
 
 use crate::renderer::shadows::maps::twin::filter::MomentKind;
 use crate::renderer::shadows::maps::{LayerBounds, Lookup, Plan};
