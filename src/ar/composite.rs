@@ -118,6 +118,17 @@ fn srgb_tables() -> &'static SrgbTables {
     })
 }
 
+/// The tables as the GPU composition reads them: the 256 decoded codes, then the 255 halfway
+/// values and a pad of 1.0, so that it decodes and rounds to exactly the same codes.
+pub fn srgb_table_floats() -> [f32; 512] {
+    let t = srgb_tables();
+    std::array::from_fn(|i| match i {
+        0..256 => t.decode[i],
+        256..511 => t.thresholds[i - 256],
+        _ => 1.0,
+    })
+}
+
 fn decode8(v: u8) -> f32 {
     srgb_tables().decode[usize::from(v)]
 }

@@ -167,6 +167,8 @@ impl CpuRenderer {
             }),
             culling_flags: sky_frame.as_ref().and_then(|f| f.culling.clone()),
             sun_visibility: None,
+            composition: None,
+            without: None,
         }
     }
 

@@ -102,6 +102,9 @@ pub(super) fn place(resources: &[ResourceDecl], imported: &[bool], passes: &[Vec
                     if transition {
                         s.visible_stages = none;
                         s.visible_access = vk::AccessFlags2::NONE;
+                        // The transition writes the image too, before this reader's stage: a
+                        // later reader at another stage waits for it through that stage.
+                        s.write_stage |= info.stage;
                     }
                 }
                 s.read_stages |= info.stage;

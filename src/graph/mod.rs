@@ -134,11 +134,13 @@ pub struct GraphBuilder<C> {
     pub resources: Vec<ResourceDecl>,
     pub passes: Vec<PassDecl<C>>,
     pub outputs: Vec<ResourceId>,
+    /// Put before the name of every pass and resource declared from now on (`set_scope`).
+    scope: String,
 }
 
 impl<C> Default for GraphBuilder<C> {
     fn default() -> Self {
-        Self { resources: Vec::new(), passes: Vec::new(), outputs: Vec::new() }
+        Self { resources: Vec::new(), passes: Vec::new(), outputs: Vec::new(), scope: String::new() }
     }
 }
 
@@ -186,14 +188,26 @@ impl<C> GraphBuilder<C> {
         self.resource(name, ResourceDesc::ImportedBuffer { size })
     }
 
+    /// Names every pass and resource declared from now on `SCOPE/NAME` (none for ""): one
+    /// graph holds two renderings of a scene (AR's with and without its virtual objects), each
+    /// declared by the same code, and their passes, images and kept buffers stay apart.
+    pub fn set_scope(&mut self, scope: &str) {
+        self.scope = if scope.is_empty() { String::new() } else { format!("{scope}/") };
+    }
+
+    fn scoped(&self, name: &str) -> String {
+        format!("{}{name}", self.scope)
+    }
+
     fn resource(&mut self, name: &str, desc: ResourceDesc) -> ResourceId {
-        self.resources.push(ResourceDecl { name: name.to_string(), desc });
+        self.resources.push(ResourceDecl { name: self.scoped(name), desc });
         ResourceId(self.resources.len() as u32 - 1)
     }
 
     pub fn pass(&mut self, name: &str, effect: Effect) -> PassBuilder<'_, C> {
+        let name = self.scoped(name);
         self.passes.push(PassDecl {
-            name: name.to_string(),
+            name,
             effect,
             accesses: Vec::new(),
             record: None,
@@ -214,6 +228,11 @@ impl<C> GraphBuilder<C> {
     /// Marks a resource as wanted at the end of the frame.
     pub fn request(&mut self, r: ResourceId) {
         self.outputs.push(r);
+    }
+
+    /// No longer wants `r` at the end of the frame: the passes that only it needed are culled.
+    pub fn unrequest(&mut self, r: ResourceId) {
+        self.outputs.retain(|&o| o != r);
     }
 
     /// Culls, orders and places barriers.

@@ -15,7 +15,7 @@ use std::sync::Arc;
 use crate::gpu::memory::Buffer;
 use crate::gpu::{shaders, Device, GpuError};
 use crate::graph;
-use crate::graph::{CompiledGraph, Effect, EffectPolicy, GraphBuilder};
+use crate::graph::{CompiledGraph, Effect, EffectPolicy, GraphBuilder, ResourceId};
 use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene};
 use frame::compute_pass;
@@ -105,6 +105,76 @@ pub fn frame_key(scene: &Scene, aovs: &[Aov], captures: Captures) -> u64 {
     h.finish()
 }
 
+/// What one rendering of a scene declared into a graph: its images and what the executor
+/// needs to bind and run them.
+pub struct View {
+    pub hdr: ResourceId,
+    pub gbuffer: gbuffer::Gbuffer,
+    pub visibility: ResourceId,
+    pub sky: sky::SkyIds,
+    pub shadow_readbacks: Vec<Readback>,
+    pub uploads: Vec<(graph::ResourceId, Vec<u8>)>,
+    pub imports: Imports,
+    pub sky_light: Option<sky_light::SkyLightIds>,
+    pub sky_outputs: sky_light::SkyLightOutputs,
+}
+
+/// Declares one rendering of `scene` into `g` (under the graph's current scope): the
+/// G-buffer, the shadow technique's `visibility`, the sky and sky light, the sun and emission
+/// into its HDR image. With `shared_sky` it reads another rendering's sky (the same sun and
+/// sky: AR's two renderings) instead of computing its own.
+pub fn add_view(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<PipelineCache>>,
+    captures: Captures,
+    reuse: &Reuse,
+    shared_sky: Option<sky::SkyIds>,
+) -> View {
+    let geo = &scene.geometry;
+    let mut imports = Imports::new();
+    let geometry = gbuffer::GeometryIds {
+        vertices: gbuffer::VERTICES.import(g, std::mem::size_of_val(geo.vertices.as_slice()) as u64, &mut imports),
+        indices: gbuffer::INDICES.import(g, std::mem::size_of_val(geo.indices.as_slice()) as u64, &mut imports),
+        face_normals: gbuffer::FACE_NORMALS.import(
+            g,
+            std::mem::size_of_val(geo.face_normals.as_slice()) as u64,
+            &mut imports,
+        ),
+        index_count: geo.indices.len() as u32,
+        materials: gbuffer::materials::MaterialIds::import(g, scene, &mut imports),
+    };
+    let sky_light = if scene.file.sky_light.mode == SkyLightMode::Unoccluded {
+        // Declared so that `--explain` says why it does not run.
+        g.pass("sky-occlusion", Effect::SkyOcclusion);
+        None
+    } else {
+        Some(sky_light::import(g, scene, geometry.face_normals, geometry.materials, &mut imports))
+    };
+    let gb = gbuffer::add(g, scene, pipes, &geometry, sky_light.as_ref().map(|s| s.triangles));
+    let (visibility, shadow_plan) = shadows::add(g, scene, pipes, &gb, &geometry, &mut imports, captures);
+    let (hdr, sky, sky_params, mut sky_outputs) =
+        lighting::add(g, scene, pipes, &gb, visibility, sky_light.as_ref(), reuse, &mut imports, shared_sky);
+    let mut uploads = match sky_params {
+        Some(params) => vec![(sky.params, bytemuck::bytes_of(&params).to_vec())],
+        None => Vec::new(),
+    };
+    uploads.extend(shadow_plan.uploads);
+    uploads.extend(std::mem::take(&mut sky_outputs.uploads));
+    lighting::emission::add(g, scene, pipes, &gb, &geometry, hdr);
+    View {
+        hdr,
+        gbuffer: gb,
+        visibility,
+        sky,
+        shadow_readbacks: shadow_plan.readbacks,
+        uploads,
+        imports,
+        sky_light,
+        sky_outputs,
+    }
+}
+
 /// Declares this frame's passes. With `pipes == None` the passes are declared but record
 /// nothing: enough to compile, explain and test the graph without a device.
 pub fn build_frame_graph(
@@ -115,34 +185,8 @@ pub fn build_frame_graph(
     reuse: Reuse,
 ) -> FrameGraph {
     let mut g = GraphBuilder::<RecordCtx>::default();
-    let geo = &scene.geometry;
-    let mut imports = Imports::new();
-    let geometry = gbuffer::GeometryIds {
-        vertices: gbuffer::VERTICES.import(&mut g, std::mem::size_of_val(geo.vertices.as_slice()) as u64, &mut imports),
-        indices: gbuffer::INDICES.import(&mut g, std::mem::size_of_val(geo.indices.as_slice()) as u64, &mut imports),
-        face_normals: gbuffer::FACE_NORMALS.import(
-            &mut g,
-            std::mem::size_of_val(geo.face_normals.as_slice()) as u64,
-            &mut imports,
-        ),
-        index_count: geo.indices.len() as u32,
-        materials: gbuffer::materials::MaterialIds::import(&mut g, scene, &mut imports),
-    };
-    let sky_light = if scene.file.sky_light.mode == SkyLightMode::Unoccluded {
-        // Declared so that `--explain` says why it does not run.
-        g.pass("sky-occlusion", Effect::SkyOcclusion);
-        None
-    } else {
-        Some(sky_light::import(&mut g, scene, geometry.face_normals, geometry.materials, &mut imports))
-    };
-    let gb = gbuffer::add(&mut g, scene, pipes, &geometry, sky_light.as_ref().map(|s| s.triangles));
-    let (visibility, shadow_plan) = shadows::add(&mut g, scene, pipes, &gb, &geometry, &mut imports, captures);
-    let (hdr, sky, sky_params, mut sky_outputs) =
-        lighting::add(&mut g, scene, pipes, &gb, visibility, sky_light.as_ref(), &reuse, &mut imports);
-    let mut uploads = vec![(sky.params, bytemuck::bytes_of(&sky_params).to_vec())];
-    uploads.extend(shadow_plan.uploads);
-    uploads.extend(std::mem::take(&mut sky_outputs.uploads));
-    lighting::emission::add(&mut g, scene, pipes, &gb, &geometry, hdr);
+    let View { hdr, gbuffer: gb, visibility, sky, shadow_readbacks, uploads, mut imports, sky_light, sky_outputs } =
+        add_view(&mut g, scene, pipes, captures, &reuse, None);
     let ldr = lighting::add_tonemap(&mut g, scene, pipes, hdr);
     let mut readbacks = vec![
         readback::add(
@@ -166,7 +210,7 @@ pub fn build_frame_graph(
         // 144 bytes: always read back so the frame reports the sky light it used.
         readback::add_buffer(&mut g, "sky-sh", sky.sh, sky::SH_BYTES, sky::read_sh()),
     ];
-    readbacks.extend(shadow_plan.readbacks);
+    readbacks.extend(shadow_readbacks);
     if let (Some((plan, solve)), Some(s)) = (&sky_outputs.radiosity, &sky_light) {
         if let Some(state) = solve.state {
             readbacks.push(radiosity::state_readback(&mut g, scene, state, plan.key));
@@ -240,12 +284,15 @@ pub struct GpuRenderer {
     /// What frames also read back (tests).
     pub captures: Captures,
     pipes: Arc<PipelineCache>,
-    /// The techniques' persistent buffers, by name (`frame::persistent`).
-    scene_buffers: std::collections::BTreeMap<&'static str, Buffer>,
+    /// The techniques' persistent buffers, by their scoped name in the graph
+    /// (`frame::persistent`).
+    scene_buffers: std::collections::BTreeMap<String, Buffer>,
     frames: Vec<FrameContext>,
     frame_number: u32,
     /// What earlier frames left that later ones reuse.
     reuse: Reuse,
+    /// The same for the other renderings a graph holds, by scope (AR's `without`).
+    scoped_reuse: std::collections::BTreeMap<&'static str, Reuse>,
     /// The last frame that ran: its key (`frame_key`), number and frame context, whose
     /// readbacks hold its images.
     last_run: Option<(u64, u32, usize)>,
@@ -277,12 +324,14 @@ impl GpuRenderer {
             frames,
             frame_number: 0,
             reuse: Reuse::default(),
+            scoped_reuse: Default::default(),
             last_run: None,
             reuse_unchanged_frames: true,
             kept_buffers: Default::default(),
         };
         // The buffers every frame draws; a technique's own are made when a frame first asks.
-        r.ensure_scene_buffers(scene, &[gbuffer::VERTICES, gbuffer::INDICES, gbuffer::FACE_NORMALS])?;
+        let every_frame = [gbuffer::VERTICES, gbuffer::INDICES, gbuffer::FACE_NORMALS];
+        r.ensure_scene_buffers(scene, &every_frame.map(|b| (b.name.to_string(), b)))?;
         Ok(r)
     }
 
@@ -296,12 +345,13 @@ impl GpuRenderer {
         self.pipes.clone()
     }
 
-    /// Uploads the scene buffers in `which` that do not exist yet (staged, device-local).
-    fn ensure_scene_buffers(&mut self, scene: &Scene, which: &[PersistentBuffer]) -> Result<(), GpuError> {
-        for b in which {
-            if !self.scene_buffers.contains_key(b.name) {
+    /// Uploads the scene buffers in `which` (by the key each is kept under) that do not exist
+    /// yet (staged, device-local).
+    fn ensure_scene_buffers(&mut self, scene: &Scene, which: &[(String, PersistentBuffer)]) -> Result<(), GpuError> {
+        for (key, b) in which {
+            if !self.scene_buffers.contains_key(key) {
                 let bytes = (b.contents)(scene);
-                self.scene_buffers.insert(b.name, Buffer::with_data(&self.device, b.name, b.usage, &bytes)?);
+                self.scene_buffers.insert(key.clone(), Buffer::with_data(&self.device, b.name, b.usage, &bytes)?);
             }
         }
         Ok(())

@@ -8,6 +8,8 @@
 //! its bounce light, with no AR-specific shading to drift from the renderer's.
 
 pub mod clip;
+pub mod composition;
+pub mod frame;
 pub mod view;
 
 use std::sync::Arc;
@@ -126,6 +128,23 @@ impl DifferentialRenderer {
         })
     }
 
+    /// Both renderings from `camera` in one frame graph, composed with `frame` on the GPU
+    /// (`frame::build`); the result's `composition` holds the composited image.
+    pub fn render_composited(
+        &mut self,
+        camera: Camera,
+        frame: frame::CameraFrame,
+        capture_inputs: bool,
+        profiler: &mut Profiler,
+    ) -> Result<FrameImages, ArRenderError> {
+        self.with.scene.camera = camera;
+        self.without.scene.camera = camera;
+        let (with, without) = (&self.with.scene, &self.without.scene);
+        Ok(self.with.renderer.render_differential(with, without, frame, capture_inputs, profiler)?)
+    }
+
+    /// Both renderings from `camera`, each by its own renderer, read back for the CPU
+    /// composition (`ar::composite`).
     pub fn render(&mut self, camera: Camera, profiler: &mut Profiler) -> Result<Renderings, ArRenderError> {
         let with = self.with.render(camera, &[Aov::Depth], profiler)?;
         let without = self.without.render(camera, &[Aov::Depth], profiler)?;

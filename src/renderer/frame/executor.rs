@@ -116,18 +116,21 @@ impl GpuRenderer {
         }
     }
 
-    /// The device buffers of a graph's imports: the scene buffers it names (made on first use)
-    /// and the buffers kept by name (`keep_buffer`).
-    fn imported_buffers(
+    /// The device buffers of a graph's imports: the scene buffers it names (made from `scene`
+    /// on first use, kept under their scoped names in the graph, so that two renderings in
+    /// one graph keep theirs apart) and the buffers kept by name (`keep_buffer`).
+    pub(in crate::renderer) fn imported_buffers(
         &mut self,
         scene: &Scene,
         imports: &renderer::frame::persistent::Imports,
         kept: &[(ResourceId, &'static str)],
+        resources: &[graph::ResourceDecl],
     ) -> Result<BTreeMap<ResourceId, vk::Buffer>, GpuError> {
-        let wanted: Vec<_> = imports.iter().map(|(_, which)| *which).collect();
+        let key = |id: &ResourceId| resources[id.0 as usize].name.clone();
+        let wanted: Vec<_> = imports.iter().map(|(id, which)| (key(id), *which)).collect();
         self.ensure_scene_buffers(scene, &wanted)?;
         let mut out: BTreeMap<ResourceId, vk::Buffer> =
-            imports.iter().filter_map(|(id, which)| Some((*id, self.scene_buffers.get(which.name)?.raw))).collect();
+            imports.iter().filter_map(|(id, _)| Some((*id, self.scene_buffers.get(&key(id))?.raw))).collect();
         for (id, name) in kept {
             let buffer =
                 self.kept_buffers.get(name).ok_or_else(|| GpuError::Allocation(format!("{name} was never kept")))?;
@@ -169,7 +172,7 @@ impl GpuRenderer {
         let index = self.frame_number as usize % self.frames.len();
         self.frames[index].retire(profiler)?;
         self.note_radiosity(index, scene);
-        let imports = self.imported_buffers(scene, &job.imports, &job.kept)?;
+        let imports = self.imported_buffers(scene, &job.imports, &job.kept, &job.graph.resources)?;
         let graph = profiler.cpu("compile job graph", |_| job.graph.compile(&graph::EffectPolicy::default()));
         let ctx = &mut self.frames[index];
         let mut record = ctx.bind(&graph, imports, job.readbacks, job.uploads)?;
@@ -208,17 +211,12 @@ impl GpuRenderer {
         if let Some(e) = self.pipes.take_error() {
             return Err(e);
         }
-        let imports = self.imported_buffers(scene, &fg.imports, &[])?;
+        let imports = self.imported_buffers(scene, &fg.imports, &[], &fg.graph.resources)?;
         let radiosity_plan = fg.radiosity_plan.clone();
         let (graph, readbacks, uploads) = profiler
             .cpu("compile frame graph", |_| (fg.graph.compile(&effect_policy(scene)), fg.readbacks, fg.uploads));
         profiler.memory.insert(profiler.frame, graph.memory());
-        // What this frame computes that later frames keep (the submission's end-of-frame
-        // barrier makes its writes visible to them).
-        let computes_transfer = graph.is_scheduled("sky-occlusion");
-        let computes_links = graph.is_scheduled("radiosity-links");
-        let computes_sky = graph.is_scheduled("sky-sh");
-        let computes_irradiance = graph.is_scheduled("sky-element-irradiance");
+        let computed = Computed::of(&graph, "");
         for p in &graph.reused {
             profiler.reused(&p.name);
         }
@@ -227,23 +225,52 @@ impl GpuRenderer {
         profiler.cpu("record", |_| ctx.record(graph, &mut record))?;
         profiler.cpu("submit", |p| ctx.submit(p))?;
         ctx.frame_number = profiler.frame;
-        if computes_transfer {
-            self.reuse.sky_transfer_since = Some(profiler.frame);
-        }
-        if computes_links {
-            self.reuse.radiosity_links_since = Some(profiler.frame);
-        }
-        if computes_sky {
-            self.reuse.sky_since = Some((sky::sky_key(scene), profiler.frame));
-        }
-        if computes_irradiance {
-            let key = crate::renderer::sky_light::occlusion::irradiance_key(scene);
-            self.reuse.sky_irradiance_since = Some((key, profiler.frame));
-        }
+        computed.note(&mut self.reuse, scene, profiler.frame);
         if let Some(plan) = radiosity_plan {
             self.reuse.radiosity.submitted(&plan, profiler.frame);
             ctx.radiosity_key = (plan.gathers > 0).then_some(plan.key);
         }
         Ok(())
+    }
+}
+
+/// What a frame computes that later frames keep (the submission's end-of-frame barrier makes
+/// its writes visible to them), for one rendering in its graph (`scope`, as
+/// `GraphBuilder::set_scope` named its passes).
+pub(in crate::renderer) struct Computed {
+    transfer: bool,
+    links: bool,
+    sky: bool,
+    irradiance: bool,
+}
+
+impl Computed {
+    pub(in crate::renderer) fn of(graph: &CompiledGraph<RecordCtx>, scope: &str) -> Computed {
+        let scheduled = |name: &str| {
+            graph.is_scheduled(&if scope.is_empty() { name.to_string() } else { format!("{scope}/{name}") })
+        };
+        Computed {
+            transfer: scheduled("sky-occlusion"),
+            links: scheduled("radiosity-links"),
+            sky: scheduled("sky-sh"),
+            irradiance: scheduled("sky-element-irradiance"),
+        }
+    }
+
+    /// Notes in `reuse` what `frame` computed for `scene`.
+    pub(in crate::renderer) fn note(&self, reuse: &mut renderer::Reuse, scene: &Scene, frame: u32) {
+        if self.transfer {
+            reuse.sky_transfer_since = Some(frame);
+        }
+        if self.links {
+            reuse.radiosity_links_since = Some(frame);
+        }
+        if self.sky {
+            reuse.sky_since = Some((sky::sky_key(scene), frame));
+        }
+        if self.irradiance {
+            let key = crate::renderer::sky_light::occlusion::irradiance_key(scene);
+            reuse.sky_irradiance_since = Some((key, frame));
+        }
     }
 }

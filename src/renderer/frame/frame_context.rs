@@ -45,7 +45,7 @@ pub struct FrameContext {
     /// Host-written buffers of this frame (parameters).
     uploads: Vec<Buffer>,
     submitted_at_ns: u64,
-    pub(super) frame_number: u32,
+    pub(in crate::renderer) frame_number: u32,
     /// The radiosity solve this frame's state readback belongs to.
     pub(super) radiosity_key: Option<u64>,
 }
@@ -85,7 +85,7 @@ impl FrameContext {
 
     /// Waits for this context's last frame, if any, and records its GPU scopes. Resources the
     /// frame used are only released or reused after this.
-    pub(super) fn retire(&mut self, profiler: &mut Profiler) -> Result<(), GpuError> {
+    pub(in crate::renderer) fn retire(&mut self, profiler: &mut Profiler) -> Result<(), GpuError> {
         if !self.in_flight {
             return Ok(());
         }
@@ -173,7 +173,7 @@ impl FrameContext {
     /// buffers from this context's pool (ones no longer asked for are released: the context's
     /// last frame has retired, so nothing still uses them), host-written parameters, readback
     /// buffers.
-    pub(super) fn bind(
+    pub(in crate::renderer) fn bind(
         &mut self,
         graph: &CompiledGraph<RecordCtx>,
         imports: BTreeMap<ResourceId, vk::Buffer>,
@@ -235,7 +235,11 @@ impl FrameContext {
 
     /// Records every scheduled pass: a debug label, a timestamp scope with the pass's barriers
     /// inside it, the pass itself.
-    pub(super) fn record(&mut self, graph: CompiledGraph<RecordCtx>, record: &mut RecordCtx) -> Result<(), GpuError> {
+    pub(in crate::renderer) fn record(
+        &mut self,
+        graph: CompiledGraph<RecordCtx>,
+        record: &mut RecordCtx,
+    ) -> Result<(), GpuError> {
         let device = self.device.clone();
         let cmd = self.cmd;
         // SAFETY: the context's previous submission has retired, so its pool can be reset.
@@ -286,7 +290,7 @@ impl FrameContext {
         Ok(())
     }
 
-    pub(super) fn submit(&mut self, profiler: &Profiler) -> Result<(), GpuError> {
+    pub(in crate::renderer) fn submit(&mut self, profiler: &Profiler) -> Result<(), GpuError> {
         let device = &self.device;
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(self.cmd)];
         let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
@@ -334,12 +338,17 @@ fn record_barriers(device: &Device, ctx: &RecordCtx, barriers: &[graph::Barrier]
     pipeline_barrier(device, ctx.cmd, &images, &buffers, &[]);
 }
 
-pub(super) fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError> {
+pub(in crate::renderer) fn read_back(ctx: &FrameContext, scene: &Scene) -> Result<FrameImages, GpuError> {
     read_back_sized(ctx, scene, scene.camera.width, scene.camera.height)
 }
 
 /// What the readbacks parse into, the images `w` x `h` (0 x 0 for a job that draws none).
-pub(super) fn read_back_sized(ctx: &FrameContext, scene: &Scene, w: u32, h: u32) -> Result<FrameImages, GpuError> {
+pub(in crate::renderer) fn read_back_sized(
+    ctx: &FrameContext,
+    scene: &Scene,
+    w: u32,
+    h: u32,
+) -> Result<FrameImages, GpuError> {
     let n = (w * h) as usize;
     let mut frame = FrameImages {
         width: w,
@@ -356,6 +365,8 @@ pub(super) fn read_back_sized(ctx: &FrameContext, scene: &Scene, w: u32, h: u32)
         radiosity: None,
         culling_flags: None,
         sun_visibility: None,
+        composition: None,
+        without: None,
     };
     for (rb, buffer) in &ctx.readbacks {
         let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;

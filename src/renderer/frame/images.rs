@@ -37,6 +37,11 @@ pub struct FrameImages {
     pub culling_flags: Option<Vec<u32>>,
     /// A sun-hours job's answers (`renderer::sun_hours`).
     pub sun_visibility: Option<Vec<u32>>,
+    /// AR's composited frame and its exposure, composed on the GPU (`renderer::ar::frame`).
+    pub composition: Option<crate::renderer::ar::composition::CompositionReadback>,
+    /// AR's rendering without the virtual objects (HDR, view depth), when a test asks for the
+    /// composition's inputs.
+    pub without: Option<(Vec<[f32; 4]>, Vec<f32>)>,
 }
 
 /// A frame's share of the radiosity solve.

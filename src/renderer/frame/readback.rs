@@ -85,8 +85,10 @@ pub fn add(g: &mut GraphBuilder<RecordCtx>, what: &'static str, image: ResourceI
     };
     let texel = texel_size(format).expect("readback format has a known texel size");
     let size = width as u64 * height as u64 * texel;
-    let buffer = g.import_buffer(&format!("{}-host", decl.name), size);
-    g.pass(&format!("readback-{}", decl.name), Effect::Readback)
+    // The graph scopes the names again (`GraphBuilder::set_scope`).
+    let base = decl.name.rsplit('/').next().unwrap_or_default();
+    let buffer = g.import_buffer(&format!("{base}-host"), size);
+    g.pass(&format!("readback-{base}"), Effect::Readback)
         .reads(image, Access::TransferRead)
         .writes(buffer, Access::TransferWrite)
         .record(move |ctx| {
@@ -117,7 +119,8 @@ pub fn add_buffer(
     size: u64,
     into: ReadInto,
 ) -> Readback {
-    let name = g.resources[source.0 as usize].name.clone();
+    let scoped = g.resources[source.0 as usize].name.clone();
+    let name = scoped.rsplit('/').next().unwrap_or_default();
     let buffer = g.import_buffer(&format!("{name}-host"), size);
     g.pass(&format!("readback-{name}"), Effect::Readback)
         .reads(source, Access::TransferRead)

@@ -59,7 +59,9 @@ pub struct TonemapConstants {
 }
 
 /// Declares the HDR image and the passes that fill it: sky, sky light, sun (through
-/// `visibility`). Returns the HDR image and the sky parameters the executor uploads.
+/// `visibility`). Returns the HDR image and the sky parameters the executor uploads (none
+/// where the sky is `shared` with another rendering in the graph, `sky::add`).
+#[allow(clippy::too_many_arguments)]
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
@@ -69,11 +71,12 @@ pub fn add(
     sky_light: Option<&sky_light::SkyLightIds>,
     reuse: &renderer::Reuse,
     imports: &mut persistent::Imports,
-) -> (ResourceId, sky::SkyIds, sky::SkyParams, sky_light::SkyLightOutputs) {
+    shared_sky: Option<sky::SkyIds>,
+) -> (ResourceId, sky::SkyIds, Option<sky::SkyParams>, sky_light::SkyLightOutputs) {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let l = &scene.lighting;
     let hdr = g.image("hdr", w, h, HDR_FORMAT);
-    let (sky, params) = sky::add(g, scene, pipes, gb, hdr, reuse, imports);
+    let (sky, params) = sky::add(g, scene, pipes, gb, hdr, reuse, imports, shared_sky);
 
     let mut outputs = sky_light::SkyLightOutputs::default();
     if let Some(ids) = sky_light {

@@ -142,6 +142,7 @@ pub const SH_BYTES: u64 = 9 * 16;
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct NoConstants;
 
+#[derive(Debug, Clone, Copy)]
 pub struct SkyIds {
     /// Host-written per-frame parameters.
     pub params: ResourceId,
@@ -199,7 +200,10 @@ pub fn sky_key(scene: &Scene) -> u64 {
 }
 
 /// Declares the sky parameter upload, the LUT (or its reuse), the background pass and the SH
-/// projection (or its reuse).
+/// projection (or its reuse), and returns the parameters to upload. With `shared`, another
+/// rendering of the same sky in this graph computed the parameters, LUT and SH: only the
+/// background is declared, reading them.
+#[allow(clippy::too_many_arguments)]
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
@@ -208,7 +212,12 @@ pub fn add(
     hdr: ResourceId,
     reuse: &renderer::Reuse,
     imports: &mut Imports,
-) -> (SkyIds, SkyParams) {
+    shared: Option<SkyIds>,
+) -> (SkyIds, Option<SkyParams>) {
+    if let Some(ids) = shared {
+        add_background(g, scene, pipes, gb, hdr, &ids);
+        return (ids, None);
+    }
     let params = SkyParams::of(scene);
     let sh = SH.import(g, SH_BYTES, imports);
     let mut ids =
@@ -239,17 +248,7 @@ pub fn add(
         lut
     });
     ids.lut = lut;
-    let raster = scene.file.sky.background_pass == SkyBackgroundMode::Raster;
-    if raster && background::raster_possible(pipes, lut.is_some()) {
-        background::add_raster(g, scene, pipes, gb, hdr, ids.params, lut);
-    } else {
-        let why = if raster {
-            "compute: the device cannot filter the LUT's format"
-        } else {
-            "compute: [sky] background_pass"
-        };
-        add_compute_background(g, scene, pipes, gb, hdr, ids.params, lut, why);
-    }
+    add_background(g, scene, pipes, gb, hdr, &ids);
     let mut sh_bindings = vec![(ids.params, Access::ComputeUniform), (ids.sh, Access::ComputeWrite)];
     if let Some(lut) = lut {
         sh_bindings.push((lut, Access::ComputeRead));
@@ -267,7 +266,30 @@ pub fn add(
         Dispatch::Grid(SH_THREADS, 1),
         |p| reused(p, unchanged),
     );
-    (ids, params)
+    (ids, Some(params))
+}
+
+/// `sky-background`: the raster pass, or the compute one where the scene asks for it or the
+/// device cannot filter the LUT.
+fn add_background(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<PipelineCache>>,
+    gb: &Gbuffer,
+    hdr: ResourceId,
+    ids: &SkyIds,
+) {
+    let raster = scene.file.sky.background_pass == SkyBackgroundMode::Raster;
+    if raster && background::raster_possible(pipes, ids.lut.is_some()) {
+        background::add_raster(g, scene, pipes, gb, hdr, ids.params, ids.lut);
+    } else {
+        let why = if raster {
+            "compute: the device cannot filter the LUT's format"
+        } else {
+            "compute: [sky] background_pass"
+        };
+        add_compute_background(g, scene, pipes, gb, hdr, ids.params, ids.lut, why);
+    }
 }
 
 /// `sky-background` as a compute pass over every pixel (covered ones write zero), the LUT

@@ -1,0 +1,47 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// AR's composition, one fragment a pixel of the presentable image: the camera pixel times
+// r = L_with / L_without where a real surface is, the virtual objects' radiance times the
+// frame's exposure where they are nearer, the camera pixel as it is elsewhere (the sky, what
+// the scene does not model). The CPU twin is `ar::composite::composite_frame`.
+layout(push_constant, std430) uniform CompositeConstants {
+    vec4 exposure;  // x: the exposure when locked; y: 1 when the frame's estimate (state) decides
+    uvec4 size;
+} pc;
+layout(binding = 0, std430) readonly buffer CameraFrame { uint camera_words[]; };
+layout(binding = 1, std430) readonly buffer SrgbTables {
+    float srgb_decode_table[256];
+    float srgb_thresholds[256];
+};
+layout(binding = 2, rgba32f) uniform readonly image2D with_hdr;
+layout(binding = 3, r32f) uniform readonly image2D with_depth;
+layout(binding = 4, rgba32f) uniform readonly image2D without_hdr;
+layout(binding = 5, r32f) uniform readonly image2D without_depth;
+#include "composition.glsl"
+#include "exposure_state.glsl"
+layout(binding = 6, std430) readonly buffer ExposureState { EXPOSURE_STATE_BLOCK } state;
+layout(location = 0) out vec4 colour;
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    uint pixel = uint(p.y) * pc.size.x + uint(p.x);
+    uvec3 camera = camera_pixel(pixel);
+    uint kind = classify(imageLoad(with_depth, p).r, imageLoad(without_depth, p).r);
+    uvec3 out8 = camera;
+    if (kind == KIND_REAL) {
+        vec3 r = radiance_ratio(imageLoad(with_hdr, p), imageLoad(without_hdr, p));
+        // Open ground comes back as the camera saw it.
+        if (r != vec3(1.0)) {
+            out8 = encode8(decode8(camera) * r);
+        }
+    } else if (kind == KIND_OBJECT) {
+        float e = pc.exposure.y > 0.5 ? uintBitsToFloat(state.exposure_bits) : pc.exposure.x;
+        e = (is_finite(e) && e > 0.0) ? e : 0.0;
+        vec3 o = imageLoad(with_hdr, p).rgb;
+        o = vec3(is_finite(o.r) ? max(o.r, 0.0) : 0.0, is_finite(o.g) ? max(o.g, 0.0) : 0.0,
+                 is_finite(o.b) ? max(o.b, 0.0) : 0.0);
+        out8 = encode8(o * e);
+    }
+    // The UNORM attachment stores code / 255 as the code itself.
+    colour = vec4(vec3(out8) / 255.0, 1.0);
+}

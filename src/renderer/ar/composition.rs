@@ -1,0 +1,251 @@
+//! AR's composition on the GPU, in the frame graph that renders both AR renderings
+//! (`renderer::ar::frame`): the camera frame uploaded, the exposure estimated from the lit
+//! ground by an exact radix select of the median (`exposure_histogram.comp`,
+//! `exposure_select.comp`), and one fragment pass (`composite.frag`) writing the 8-bit
+//! composited image. `ar::composite::composite_frame` is the CPU twin of all of it.
+
+use std::sync::Arc;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+
+use crate::ar::composite::{srgb_table_floats, ExposureMode};
+use crate::gpu::pipeline::GraphicsDesc;
+use crate::gpu::shaders;
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::frame::readback::{self, Readback};
+
+/// The composited image: 8-bit sRGB (stored as codes), RGBA.
+pub const COMPOSITED_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
+
+/// Mirrors the push constants of `src/renderer/ar/exposure_histogram.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ExposureHistogramConstants {
+    /// x: 0 counts the keys' high 16 bits (and the pixel kinds), 1 the low 16 bits of the
+    /// keys in the median's high bin; y: 1 to estimate (0 only counts the kinds).
+    pub step: [u32; 4],
+    pub size: [u32; 4],
+}
+
+/// Mirrors the push constants of `src/renderer/ar/exposure_select.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ExposureSelectConstants {
+    /// x: which histogram step it follows.
+    pub step: [u32; 4],
+    /// x: the exposure where no pixel says what it is.
+    pub fallback: [f32; 4],
+}
+
+/// Mirrors the push constants of `src/renderer/ar/composite.frag`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct CompositeConstants {
+    /// x: the locked exposure; y: 1 where the frame's estimate decides.
+    pub exposure: [f32; 4],
+    pub size: [u32; 4],
+}
+
+/// The head of the exposure state (`exposure_state.glsl`); two 65536-bin histograms follow.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, Pod, Zeroable)]
+pub struct ExposureState {
+    pub candidates: u32,
+    pub real_pixels: u32,
+    pub object_pixels: u32,
+    pub high_bin: u32,
+    pub rank_in_bin: u32,
+    pub exposure_bits: u32,
+    pub estimated: u32,
+    pub pad: u32,
+}
+
+const HISTOGRAM_BINS: u64 = 1 << 16;
+const STATE_BYTES: u64 = std::mem::size_of::<ExposureState>() as u64 + 2 * HISTOGRAM_BINS * 4;
+
+/// What the composition reads: both renderings' HDR radiance and view depth.
+#[derive(Debug, Clone, Copy)]
+pub struct RenderingIds {
+    pub hdr: ResourceId,
+    pub depth: ResourceId,
+}
+
+/// The composition's outputs in the graph, and the buffers the host fills.
+pub struct Composition {
+    pub composited: ResourceId,
+    pub state: ResourceId,
+    pub uploads: Vec<(ResourceId, Vec<u8>)>,
+}
+
+/// Declares the camera upload, the exposure estimate and the composition of a
+/// `width` × `height` frame. `camera` is the frame's 8-bit sRGB RGB, row by row.
+#[allow(clippy::too_many_arguments)]
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    pipes: Option<&Arc<PipelineCache>>,
+    (width, height): (u32, u32),
+    with: RenderingIds,
+    without: RenderingIds,
+    camera: &[u8],
+    mode: ExposureMode,
+) -> Composition {
+    let mut camera_bytes = camera.to_vec();
+    camera_bytes.resize(camera.len().div_ceil(4).max(1) * 4, 0);
+    let camera_frame = g.import_buffer("camera-frame", camera_bytes.len() as u64);
+    let tables = srgb_table_floats();
+    let srgb_tables = g.import_buffer("srgb-tables", std::mem::size_of_val(&tables) as u64);
+    let state = g.buffer("exposure-state", STATE_BYTES);
+    compute_pass::add_clear(g, "exposure-clear", Effect::Composition, state);
+    let inputs = [
+        (camera_frame, Access::ComputeRead),
+        (srgb_tables, Access::ComputeRead),
+        (with.hdr, Access::ComputeRead),
+        (with.depth, Access::ComputeRead),
+        (without.hdr, Access::ComputeRead),
+        (without.depth, Access::ComputeRead),
+        (state, Access::ComputeReadWrite),
+    ];
+    let (estimate, exposure) = match mode {
+        ExposureMode::Estimate { fallback } => (true, fallback),
+        ExposureMode::Locked(k) => (false, k),
+    };
+    let histogram = pipes.and_then(|p| p.compute("exposure-histogram", shaders::AR_EXPOSURE_HISTOGRAM_COMP));
+    let select = pipes.and_then(|p| p.compute("exposure-select", shaders::AR_EXPOSURE_SELECT_COMP));
+    for step in 0..if estimate { 2 } else { 1 } {
+        let name = ["exposure-histogram-high", "exposure-histogram-low"][step as usize];
+        let constants =
+            ExposureHistogramConstants { step: [step, u32::from(estimate), 0, 0], size: [width, height, 0, 0] };
+        compute_pass::add_with(
+            g,
+            name,
+            Effect::Composition,
+            histogram.clone(),
+            &inputs,
+            constants,
+            Dispatch::Grid(width, height),
+            |p| if step == 0 { p.note("counts the real and virtual pixels") } else { p },
+        );
+        if estimate {
+            let name = ["exposure-select-high", "exposure-select-low"][step as usize];
+            let constants = ExposureSelectConstants { step: [step, 0, 0, 0], fallback: [exposure, 0.0, 0.0, 0.0] };
+            compute_pass::add(
+                g,
+                name,
+                Effect::Composition,
+                select.clone(),
+                &[(state, Access::ComputeReadWrite)],
+                constants,
+                Dispatch::Grid(256, 1),
+            );
+        }
+    }
+    let composited = g.image("composited", width, height, COMPOSITED_FORMAT);
+    let constants = CompositeConstants {
+        exposure: [exposure, f32::from(u8::from(estimate)), 0.0, 0.0],
+        size: [width, height, 0, 0],
+    };
+    add_composite(g, pipes, &inputs, composited, constants);
+    let uploads = vec![(camera_frame, camera_bytes), (srgb_tables, bytemuck::cast_slice(&tables).to_vec())];
+    Composition { composited, state, uploads }
+}
+
+/// `ar-composite`: a full-screen triangle whose fragments compose the pixels.
+fn add_composite(
+    g: &mut GraphBuilder<RecordCtx>,
+    pipes: Option<&Arc<PipelineCache>>,
+    inputs: &[(ResourceId, Access)],
+    composited: ResourceId,
+    constants: CompositeConstants,
+) {
+    let mut pass = g.pass("ar-composite", Effect::Composition).note("raster: one fragment a pixel");
+    for &(r, _) in inputs {
+        pass = pass.reads(r, Access::FragmentStorageRead);
+    }
+    let pass = pass.writes(composited, Access::ColorAttachmentWrite);
+    let desc = GraphicsDesc {
+        colour_formats: &[COMPOSITED_FORMAT],
+        depth_format: None,
+        depth_compare: vk::CompareOp::ALWAYS,
+        depth_write: false,
+        stencil: None,
+        cull_mode: vk::CullModeFlags::NONE,
+        vertex_stride: 0,
+        additive: false,
+        dynamic_stencil_reference: false,
+    };
+    let Some(pipeline) = pipes.and_then(|p| {
+        p.graphics("ar-composite", shaders::SKY_FULLSCREEN_VERT, Some(shaders::AR_COMPOSITE_FRAG), &desc)
+    }) else {
+        return;
+    };
+    let ids: Vec<ResourceId> = inputs.iter().map(|(r, _)| *r).collect();
+    let extent = vk::Extent2D { width: constants.size[0], height: constants.size[1] };
+    pass.record(move |ctx| {
+        let bindings: Vec<_> =
+            ids.iter().enumerate().map(|(i, &r)| (i as u32, ctx.bound(r, Access::FragmentStorageRead))).collect();
+        let colour = [vk::RenderingAttachmentInfo::default()
+            .image_view(ctx.image(composited).view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .store_op(vk::AttachmentStoreOp::STORE)];
+        let info = vk::RenderingInfo::default().render_area(extent.into()).layer_count(1).color_attachments(&colour);
+        ctx.begin_rendering(&info, extent);
+        let bound = pipeline.bind(ctx.cmd, &bindings, &constants);
+        // SAFETY: rendering began above; the triangle's corners come from the vertex index.
+        unsafe {
+            if bound.is_ok() {
+                ctx.device.raw.cmd_draw(ctx.cmd, 3, 1, 0, 0);
+            }
+            ctx.device.raw.cmd_end_rendering(ctx.cmd);
+        }
+        ctx.fail(bound);
+    });
+}
+
+/// What a frame's composition read back.
+#[derive(Debug, Clone, Default)]
+pub struct CompositionReadback {
+    /// 8-bit sRGB, RGBA, row by row.
+    pub rgba: Vec<u8>,
+    pub state: ExposureState,
+}
+
+impl CompositionReadback {
+    pub fn exposure(&self) -> f32 {
+        f32::from_bits(self.state.exposure_bits)
+    }
+
+    /// The composited frame as RGB rows.
+    pub fn rgb(&self) -> Vec<u8> {
+        self.rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
+    }
+}
+
+/// The composited image and the exposure state's head, read back.
+pub fn readbacks(g: &mut GraphBuilder<RecordCtx>, c: &Composition) -> Vec<Readback> {
+    let image = readback::add(
+        g,
+        "composited",
+        c.composited,
+        readback::into(|_, bytes, _, frame| {
+            frame.composition.get_or_insert_with(Default::default).rgba = bytes.to_vec();
+            Ok(())
+        }),
+    );
+    let head = std::mem::size_of::<ExposureState>() as u64;
+    let state = readback::add_buffer(
+        g,
+        "exposure-state",
+        c.state,
+        head,
+        readback::into(|_, bytes, _, frame| {
+            frame.composition.get_or_insert_with(Default::default).state = bytemuck::pod_read_unaligned(bytes);
+            Ok(())
+        }),
+    );
+    vec![image, state]
+}
