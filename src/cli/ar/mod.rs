@@ -63,8 +63,20 @@ pub struct ArRunArgs {
     /// Window: no text overlay.
     #[arg(long)]
     pub no_overlay: bool,
+    /// Where the frame is composed: `gpu` (both renderings in one frame graph, composed by its
+    /// passes, only the composited image read back) or `cpu` (each rendering read back and
+    /// composed by `ar::composite`, the twin, for comparison).
+    #[arg(long, value_enum, default_value = "gpu")]
+    pub composition: Composition,
     #[command(flatten)]
     pub device: cli::DeviceArgs,
+}
+
+/// Where `daylit ar` composes its frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Composition {
+    Gpu,
+    Cpu,
 }
 
 #[derive(Debug, Subcommand)]

@@ -16,7 +16,7 @@ use std::time::Instant;
 use glam::{DMat3, DVec2};
 
 use crate::ar::calibration::Distortion;
-use crate::ar::composite::{composite_frame, Composited, ExposureMode, PixelKind};
+use crate::ar::composite::{composite_frame, ExposureMode, PixelKind};
 use crate::ar::detect::{detect_grey, DetectOptions, TagDetection};
 use crate::ar::pose::{self, Intrinsics, Pose};
 use crate::ar::sky_fit::{self, SkyFit};
@@ -24,7 +24,7 @@ use crate::ar::source::{self, Frame, FrameSource, TestSource};
 use crate::ar::tags::Board;
 use crate::ar::tracker::PoseTracker;
 use crate::cli;
-use crate::cli::ar::{pose_json, ArRunArgs};
+use crate::cli::ar::{pose_json, ArRunArgs, Composition};
 use crate::cli::render::{check_validation, open_device};
 use crate::gpu::Device;
 use crate::output;
@@ -33,6 +33,7 @@ use crate::profile;
 use crate::profile::{Profiler, Track};
 use crate::renderer::ar;
 use crate::renderer::ar::clip::TestClip;
+use crate::renderer::ar::frame::CameraFrame;
 use crate::renderer::ar::view;
 use crate::renderer::ar::view::{camera_from_pose, marker_to_scene, pose_from_camera, scale_intrinsics};
 use crate::renderer::ar::DifferentialRenderer;
@@ -117,6 +118,8 @@ pub(in crate::cli) struct StageTimes {
     pub render: f64,
     /// Their GPU passes' time, summed.
     pub render_gpu: f64,
+    /// Host time of the composition: the CPU twin's composition, or (GPU) taking the
+    /// composited image out of its readback.
     pub composition: f64,
     /// Writing the PNG (headless) or presenting (window).
     pub output: f64,
@@ -149,7 +152,7 @@ pub(in crate::cli) struct ArFrame {
     pub frame: Frame,
     /// The composited frame (8-bit sRGB RGB), or the camera's where no pose was found.
     pub rgb: Vec<u8>,
-    pub composited: Option<Composited>,
+    pub composited: Option<CompositionSummary>,
     pub tags: Vec<TagDetection>,
     pub tracked: Option<Pose>,
     pub candidates: Option<pose::Candidates>,
@@ -204,14 +207,26 @@ impl ArFrame {
             None => {}
         }
         if let Some(c) = &self.composited {
-            let count = |k: PixelKind| c.kinds.iter().filter(|&&x| x == k).count();
+            v["composition"] = if c.composition == Composition::Gpu { "gpu" } else { "cpu" }.into();
             v["exposure"] = c.exposure.into();
             v["exposure_estimated"] = c.exposure_estimated.into();
-            v["real_pixels"] = count(PixelKind::Real).into();
-            v["virtual_pixels"] = count(PixelKind::Object).into();
+            v["real_pixels"] = c.real_pixels.into();
+            v["virtual_pixels"] = c.virtual_pixels.into();
         }
         v
     }
+}
+
+/// What a frame's composition reports, wherever it ran.
+#[derive(Debug, Clone, Copy)]
+pub(in crate::cli) struct CompositionSummary {
+    pub composition: Composition,
+    /// The exposure the virtual objects were drawn with, and whether this frame's ground
+    /// estimated it.
+    pub exposure: f32,
+    pub exposure_estimated: bool,
+    pub real_pixels: usize,
+    pub virtual_pixels: usize,
 }
 
 /// The source, the tracker and the renderers of one `daylit ar` run.
@@ -225,6 +240,7 @@ pub(in crate::cli) struct ArSession {
     options: DetectOptions,
     pub exposure_mode: ExposureMode,
     fit_sky: bool,
+    composition: Composition,
     /// Markerless (`[ar] pose = "scene"`): the camera the scene places, moved by the mouse.
     markerless: Option<Orbit>,
     /// The lens's distortion, taken out of every frame as it arrives.
@@ -261,7 +277,15 @@ impl ArSession {
             ArExposure::Estimate => ExposureMode::Estimate { fallback: scene.lighting.exposure_scale },
             ArExposure::Locked => ExposureMode::Locked(scene.lighting.exposure_scale),
         };
+        let composition = match (args.composition, ar::frame::unsupported(scene)) {
+            (Composition::Gpu, Some(why)) => {
+                eprintln!("daylit ar: {why}; composing on the CPU");
+                Composition::Cpu
+            }
+            (c, _) => c,
+        };
         Ok(ArSession {
+            composition,
             source,
             renderer: DifferentialRenderer::new(device, scene)?,
             tracker: PoseTracker::new(1.0, 5)?,
@@ -324,11 +348,13 @@ impl ArSession {
         };
         times.sky_fit = ms_since(t);
         let mut passes = BTreeMap::new();
-        let composited = match &tracked {
-            Some(p) => Some(self.composite(&frame, p, &mut times, &mut passes)?),
-            None => None,
+        let (rgb, composited) = match &tracked {
+            Some(p) => {
+                let (rgb, summary) = self.composite(&frame, p, &mut times, &mut passes)?;
+                (rgb, Some(summary))
+            }
+            None => (frame.rgb.clone(), None),
         };
-        let rgb = composited.as_ref().map_or_else(|| frame.rgb.clone(), |c| c.rgb.clone());
         let markerless = self.markerless.is_some();
         let scene = &self.renderer.with.scene;
         let instant = scene.instant.to_rfc3339_opts(chrono::SecondsFormat::Secs, true);
@@ -368,34 +394,58 @@ impl ArSession {
     }
 
     /// Renders the scene with and without its virtual objects from `pose` and composites the
-    /// frame; the renderings' GPU passes go into `passes` as `with/NAME` and `without/NAME`.
+    /// frame (8-bit RGB rows), on the GPU or on the CPU; the renderings' GPU passes go into
+    /// `passes` as `with/NAME` and `without/NAME` (and the GPU composition's as
+    /// `composition/NAME`).
     fn composite(
         &mut self,
         frame: &Frame,
         pose: &Pose,
         times: &mut StageTimes,
         passes: &mut BTreeMap<String, f64>,
-    ) -> Result<Composited, String> {
+    ) -> Result<(Vec<u8>, CompositionSummary), String> {
         let camera = camera_from_pose(pose, &self.k, self.to_scene, frame.width as u32, frame.height as u32);
         let t = Instant::now();
-        let (mut with_profile, mut without_profile) = (Profiler::default(), Profiler::default());
+        let mut profile = Profiler::default();
         let r = &mut self.renderer;
-        let with = r.with.render(camera, &[scene::Aov::Depth], &mut with_profile)?;
+        if self.composition == Composition::Gpu {
+            let input = CameraFrame { rgb: &frame.rgb, exposure: self.exposure_mode };
+            let images = r.render_composited(camera, input, false, &mut profile)?;
+            times.render = ms_since(t);
+            note_passes(&profile, "with", times, passes);
+            let t = Instant::now();
+            let c = images.composition.ok_or("the GPU composition read nothing back")?;
+            let rgb = c.rgb();
+            times.composition = ms_since(t);
+            let summary = CompositionSummary {
+                composition: Composition::Gpu,
+                exposure: c.exposure(),
+                exposure_estimated: c.state.estimated == 1,
+                real_pixels: c.state.real_pixels as usize,
+                virtual_pixels: c.state.object_pixels as usize,
+            };
+            return Ok((rgb, summary));
+        }
+        let mut without_profile = Profiler::default();
+        let with = r.with.render(camera, &[scene::Aov::Depth], &mut profile)?;
         let without = r.without.render(camera, &[scene::Aov::Depth], &mut without_profile)?;
         times.render = ms_since(t);
-        for (prefix, profile) in [("with", &with_profile), ("without", &without_profile)] {
-            for s in profile.spans.iter().filter(|s| s.track == Track::Gpu) {
-                let ms = s.duration_ns as f64 * 1e-6;
-                *passes.entry(format!("{prefix}/{}", s.name)).or_default() += ms;
-                times.render_gpu += ms;
-            }
-        }
+        note_passes(&profile, "with", times, passes);
+        note_passes(&without_profile, "without", times, passes);
         let t = Instant::now();
         let renderings = ar::Renderings { with, without };
         let (with, without) = renderings.views()?;
         let out = composite_frame(&frame.rgb, with, without, self.exposure_mode)?;
         times.composition = ms_since(t);
-        Ok(out)
+        let count = |k: PixelKind| out.kinds.iter().filter(|&&x| x == k).count();
+        let summary = CompositionSummary {
+            composition: Composition::Cpu,
+            exposure: out.exposure,
+            exposure_estimated: out.exposure_estimated,
+            real_pixels: count(PixelKind::Real),
+            virtual_pixels: count(PixelKind::Object),
+        };
+        Ok((out.rgb, summary))
     }
 
     fn set_instant(&mut self, instant: chrono::DateTime<chrono::Utc>) -> Result<String, String> {
@@ -404,6 +454,17 @@ impl ArSession {
         }
         let sun = &self.renderer.with.scene.lighting.sun;
         Ok(format!("{} UTC, sun {:.1} deg up", instant.format("%Y-%m-%d %H:%M"), sun.apparent_elevation_deg()))
+    }
+}
+
+/// A profile's GPU passes into `passes`, each under `prefix/` unless the graph scoped it
+/// already (`without/`, `composition/`), and their sum into `times.render_gpu`.
+fn note_passes(profile: &Profiler, prefix: &str, times: &mut StageTimes, passes: &mut BTreeMap<String, f64>) {
+    for s in profile.spans.iter().filter(|s| s.track == Track::Gpu) {
+        let ms = s.duration_ns as f64 * 1e-6;
+        let name = if s.name.contains('/') { s.name.clone() } else { format!("{prefix}/{}", s.name) };
+        *passes.entry(name).or_default() += ms;
+        times.render_gpu += ms;
     }
 }
 

@@ -8,15 +8,13 @@ layout(push_constant, std430) uniform CompositeConstants {
     vec4 exposure;  // x: the exposure when locked; y: 1 when the frame's estimate (state) decides
     uvec4 size;
 } pc;
-layout(binding = 0, std430) readonly buffer CameraFrame { uint camera_words[]; };
-layout(binding = 1, std430) readonly buffer SrgbTables {
-    float srgb_decode_table[256];
-    float srgb_thresholds[256];
-};
+layout(binding = 0, r32ui) uniform readonly uimage2D camera_words;
+layout(binding = 1, r32f) uniform readonly image2D srgb_tables;
 layout(binding = 2, rgba32f) uniform readonly image2D with_hdr;
 layout(binding = 3, r32f) uniform readonly image2D with_depth;
 layout(binding = 4, rgba32f) uniform readonly image2D without_hdr;
 layout(binding = 5, r32f) uniform readonly image2D without_depth;
+#include "shading.glsl"
 #include "composition.glsl"
 #include "exposure_state.glsl"
 layout(binding = 6, std430) readonly buffer ExposureState { EXPOSURE_STATE_BLOCK } state;

@@ -1,7 +1,8 @@
 // AR's differential composition, per pixel; mirrors src/ar/composite.rs line for line (the
 // classification by depth, the ratio r = L_with / L_without, the exposure estimate's
 // candidates and the 8-bit sRGB tables). Keep the two in step. The includer declares the
-// camera frame (`camera_words`) and the sRGB tables (`srgb_decode_table`, `srgb_thresholds`).
+// camera frame (`camera_words`, r32ui) and the sRGB tables (`srgb_tables`, r32f), and includes
+// shading.glsl.
 #ifndef DAYLIT_COMPOSITION_GLSL
 #define DAYLIT_COMPOSITION_GLSL
 
@@ -46,34 +47,50 @@ float luminance(vec3 c) {
     return dot(c, vec3(0.2126, 0.7152, 0.0722));
 }
 
-// The camera frame as the host wrote it: 8-bit RGB, three bytes a pixel, row by row.
+// The camera frame as the host wrote it, 8-bit RGB, three bytes a pixel, row by row, seen as
+// 32-bit words laid out CAMERA_WORDS_PER_ROW to a row of `camera_words` (rows of pixels need
+// not end on a word). An image, not a storage buffer: a CPU driver gathers storage-buffer
+// loads lane by lane.
+const uint CAMERA_WORDS_PER_ROW = 4096u;
+
+uint camera_word(uint word) {
+    return imageLoad(camera_words, ivec2(word % CAMERA_WORDS_PER_ROW, word / CAMERA_WORDS_PER_ROW)).r;
+}
+
 uvec3 camera_pixel(uint pixel) {
-    uvec3 c;
-    for (uint k = 0u; k < 3u; ++k) {
-        uint byte_index = 3u * pixel + k;
-        c[k] = (camera_words[byte_index >> 2] >> ((byte_index & 3u) * 8u)) & 0xffu;
-    }
-    return c;
+    uint first = 3u * pixel;
+    uint word = first >> 2;
+    // The pixel's three bytes lie in this word and perhaps the next.
+    uint lo = camera_word(word);
+    uint hi = (first & 3u) >= 2u ? camera_word(word + 1u) : 0u;
+    uint shift = (first & 3u) * 8u;
+    // 64 bits from the two words, shifted down to the pixel's first byte.
+    uint bits = shift == 0u ? lo : (lo >> shift) | (hi << (32u - shift));
+    return uvec3(bits & 0xffu, (bits >> 8) & 0xffu, (bits >> 16) & 0xffu);
+}
+
+// `srgb_tables` holds the 256 decoded codes, then the 255 halfway values (the twin's tables).
+float srgb_threshold(uint i) {
+    return imageLoad(srgb_tables, ivec2(256 + int(i), 0)).r;
 }
 
 vec3 decode8(uvec3 c) {
-    return vec3(srgb_decode_table[c.r], srgb_decode_table[c.g], srgb_decode_table[c.b]);
+    return vec3(imageLoad(srgb_tables, ivec2(c.r, 0)).r, imageLoad(srgb_tables, ivec2(c.g, 0)).r,
+                imageLoad(srgb_tables, ivec2(c.b, 0)).r);
 }
 
 // Linear 0..1 (clamped; NaN is 0) to the nearest 8-bit sRGB code: how many of the halfway
-// values lie at or below it (`partition_point` in the twin).
+// values lie at or below it (`partition_point` in the twin). The transfer function lands
+// within a code of it; one look at the halfway values on either side settles it.
 uint encode8(float v) {
     v = isnan(v) ? 0.0 : clamp(v, 0.0, 1.0);
-    uint lo = 0u, hi = 255u;
-    while (lo < hi) {
-        uint mid = (lo + hi) / 2u;
-        if (srgb_thresholds[mid] <= v) {
-            lo = mid + 1u;
-        } else {
-            hi = mid;
-        }
+    uint code = uint(clamp(floor(srgb_encode(v) * 255.0 + 0.5), 0.0, 255.0));
+    if (code > 0u && srgb_threshold(code - 1u) > v) {
+        code -= 1u;
+    } else if (code < 255u && srgb_threshold(code) <= v) {
+        code += 1u;
     }
-    return lo;
+    return code;
 }
 
 uvec3 encode8(vec3 v) {

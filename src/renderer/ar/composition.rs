@@ -15,8 +15,15 @@ use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::copy;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::readback::{self, Readback};
+
+/// Pixels of a row each invocation of `exposure_histogram.comp` takes.
+const PIXELS_PER_INVOCATION: u32 = 16;
+
+/// The camera frame's 32-bit words to a row of its image (`composition.glsl`).
+const CAMERA_WORDS_PER_ROW: u32 = 4096;
 
 /// The composited image: 8-bit sRGB (stored as codes), RGBA.
 pub const COMPOSITED_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
@@ -25,8 +32,8 @@ pub const COMPOSITED_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct ExposureHistogramConstants {
-    /// x: 0 counts the keys' high 16 bits (and the pixel kinds), 1 the low 16 bits of the
-    /// keys in the median's high bin; y: 1 to estimate (0 only counts the kinds).
+    /// x: 0 counts the keys' high bits (and the pixel kinds), 1 the low bits of the keys in
+    /// the median's high bin; y: 1 to estimate (0 only counts the kinds).
     pub step: [u32; 4],
     pub size: [u32; 4],
 }
@@ -50,7 +57,7 @@ pub struct CompositeConstants {
     pub size: [u32; 4],
 }
 
-/// The head of the exposure state (`exposure_state.glsl`); two 65536-bin histograms follow.
+/// The head of the exposure state (`exposure_state.glsl`); the two steps' histograms follow.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, Pod, Zeroable)]
 pub struct ExposureState {
@@ -64,8 +71,9 @@ pub struct ExposureState {
     pub pad: u32,
 }
 
-const HISTOGRAM_BINS: u64 = 1 << 16;
-const STATE_BYTES: u64 = std::mem::size_of::<ExposureState>() as u64 + 2 * HISTOGRAM_BINS * 4;
+/// The median key's bits the first step finds (`HIGH_BITS` in exposure_state.glsl).
+const HIGH_BITS: u64 = 20;
+const STATE_BYTES: u64 = std::mem::size_of::<ExposureState>() as u64 + ((1 << HIGH_BITS) + (1 << (32 - HIGH_BITS))) * 4;
 
 /// What the composition reads: both renderings' HDR radiance and view depth.
 #[derive(Debug, Clone, Copy)]
@@ -93,11 +101,21 @@ pub fn add(
     camera: &[u8],
     mode: ExposureMode,
 ) -> Composition {
+    // The frame's bytes as they came, seen by the shaders as rows of CAMERA_WORDS_PER_ROW
+    // 32-bit words (`composition.glsl`): no host work beyond the copy into the upload buffer.
+    let words = camera.len().div_ceil(4).max(1) as u32;
+    let rows = words.div_ceil(CAMERA_WORDS_PER_ROW);
     let mut camera_bytes = camera.to_vec();
-    camera_bytes.resize(camera.len().div_ceil(4).max(1) * 4, 0);
-    let camera_frame = g.import_buffer("camera-frame", camera_bytes.len() as u64);
+    camera_bytes.resize((rows * CAMERA_WORDS_PER_ROW * 4) as usize, 0);
+    let camera_upload = g.import_buffer("camera-upload", camera_bytes.len() as u64);
+    let camera_frame = g.image("camera-frame", CAMERA_WORDS_PER_ROW, rows, vk::Format::R32_UINT);
+    let what = format!("{} bytes of 8-bit RGB into a {CAMERA_WORDS_PER_ROW}x{rows} image of words", camera.len());
+    copy::add_buffer_to_image(g, "camera-upload", Effect::Composition, (camera_upload, camera_frame), what);
     let tables = srgb_table_floats();
-    let srgb_tables = g.import_buffer("srgb-tables", std::mem::size_of_val(&tables) as u64);
+    let tables_upload = g.import_buffer("srgb-tables-upload", std::mem::size_of_val(&tables) as u64);
+    let srgb_tables = g.image("srgb-tables", tables.len() as u32, 1, vk::Format::R32_SFLOAT);
+    let what = "the 8-bit sRGB codes' linear values and halfway values".to_string();
+    copy::add_buffer_to_image(g, "srgb-tables", Effect::Composition, (tables_upload, srgb_tables), what);
     let state = g.buffer("exposure-state", STATE_BYTES);
     compute_pass::add_clear(g, "exposure-clear", Effect::Composition, state);
     let inputs = [
@@ -113,10 +131,20 @@ pub fn add(
         ExposureMode::Estimate { fallback } => (true, fallback),
         ExposureMode::Locked(k) => (false, k),
     };
+    // Each pixel's key, written by the first step and read alone by the second; the first
+    // step's counts per invocation, which the select sums.
+    let keys = g.image("exposure-keys", width, height, vk::Format::R32_UINT);
+    let runs = width.div_ceil(PIXELS_PER_INVOCATION);
+    let partials = g.image("exposure-counts", runs, height, vk::Format::R32G32B32A32_UINT);
     let histogram = pipes.and_then(|p| p.compute("exposure-histogram", shaders::AR_EXPOSURE_HISTOGRAM_COMP));
     let select = pipes.and_then(|p| p.compute("exposure-select", shaders::AR_EXPOSURE_SELECT_COMP));
     for step in 0..if estimate { 2 } else { 1 } {
         let name = ["exposure-histogram-high", "exposure-histogram-low"][step as usize];
+        // Step 1 writes neither keys nor counts, but the shader it shares with step 0 stores
+        // them: the synchronisation is declared for what the shader could do.
+        let written = if step == 0 { Access::ComputeWrite } else { Access::ComputeReadWrite };
+        let mut bindings = inputs.to_vec();
+        bindings.extend([(keys, written), (partials, written)]);
         let constants =
             ExposureHistogramConstants { step: [step, u32::from(estimate), 0, 0], size: [width, height, 0, 0] };
         compute_pass::add_with(
@@ -124,24 +152,23 @@ pub fn add(
             name,
             Effect::Composition,
             histogram.clone(),
-            &inputs,
+            &bindings,
             constants,
-            Dispatch::Grid(width, height),
+            Dispatch::Grid(runs, height),
             |p| if step == 0 { p.note("counts the real and virtual pixels") } else { p },
         );
-        if estimate {
-            let name = ["exposure-select-high", "exposure-select-low"][step as usize];
-            let constants = ExposureSelectConstants { step: [step, 0, 0, 0], fallback: [exposure, 0.0, 0.0, 0.0] };
-            compute_pass::add(
-                g,
-                name,
-                Effect::Composition,
-                select.clone(),
-                &[(state, Access::ComputeReadWrite)],
-                constants,
-                Dispatch::Grid(256, 1),
-            );
-        }
+        // After the first step it also sums the counts (a locked exposure needs only those).
+        let name = ["exposure-select-high", "exposure-select-low"][step as usize];
+        let constants = ExposureSelectConstants { step: [step, 0, 0, 0], fallback: [exposure, 0.0, 0.0, 0.0] };
+        compute_pass::add(
+            g,
+            name,
+            Effect::Composition,
+            select.clone(),
+            &[(state, Access::ComputeReadWrite), (partials, Access::ComputeRead)],
+            constants,
+            Dispatch::Grid(256, 1),
+        );
     }
     let composited = g.image("composited", width, height, COMPOSITED_FORMAT);
     let constants = CompositeConstants {
@@ -149,7 +176,7 @@ pub fn add(
         size: [width, height, 0, 0],
     };
     add_composite(g, pipes, &inputs, composited, constants);
-    let uploads = vec![(camera_frame, camera_bytes), (srgb_tables, bytemuck::cast_slice(&tables).to_vec())];
+    let uploads = vec![(camera_upload, camera_bytes), (tables_upload, bytemuck::cast_slice(&tables).to_vec())];
     Composition { composited, state, uploads }
 }
 

@@ -2,61 +2,90 @@
 #extension GL_GOOGLE_include_directive : require
 // The exposure estimate's median, found exactly by a two-step radix select over the keys'
 // bits (`ar::composite::estimate_exposure` takes the middle element of the sorted ratios):
-// step 0 counts every candidate's high 16 bits (and the frame's real and virtual pixels),
-// step 1 the low 16 bits of the candidates in the median's high bin. `exposure_select.comp`
-// finds the bin after each step.
+// step 0 counts every candidate's high bits and keeps each pixel's key, step 1 counts the low
+// bits of the keys in the median's high bin (`exposure_state.glsl`); `exposure_select.comp`
+// finds the bin after each step. Step 0 also counts the frame's real and virtual pixels.
+//
+// Each invocation takes a run of PIXELS_PER_INVOCATION pixels along a row and adds to a bin
+// once per run of equal bins: neighbouring pixels' keys mostly share their high bits, and the
+// atomics on one address are what such a histogram waits for. Its counts go to `partials`,
+// which the select sums, rather than to atomics. (No subgroup operations and no shared memory:
+// with either, llvmpipe runs this shader two to three times slower.)
 layout(push_constant, std430) uniform ExposureHistogramConstants {
     uvec4 step;  // x: 0 the high bits, 1 the low bits; y: 1 to estimate (else only count kinds)
-    uvec4 size;
+    uvec4 size;  // the frame's width and height
 } pc;
-layout(binding = 0, std430) readonly buffer CameraFrame { uint camera_words[]; };
-layout(binding = 1, std430) readonly buffer SrgbTables {
-    float srgb_decode_table[256];
-    float srgb_thresholds[256];
-};
+layout(binding = 0, r32ui) uniform readonly uimage2D camera_words;
+layout(binding = 1, r32f) uniform readonly image2D srgb_tables;
 layout(binding = 2, rgba32f) uniform readonly image2D with_hdr;
 layout(binding = 3, r32f) uniform readonly image2D with_depth;
 layout(binding = 4, rgba32f) uniform readonly image2D without_hdr;
 layout(binding = 5, r32f) uniform readonly image2D without_depth;
+#include "shading.glsl"
 #include "composition.glsl"
 #include "exposure_state.glsl"
 layout(binding = 6, std430) buffer ExposureState { EXPOSURE_STATE_BLOCK } state;
+// Each pixel's key from step 0 (NO_KEY where it says nothing), which step 1 reads alone.
+layout(binding = 7, r32ui) uniform uimage2D keys;
+// Step 0's counts per invocation: real pixels, virtual pixels, candidates.
+layout(binding = 8, rgba32ui) uniform writeonly uimage2D partials;
 layout(local_size_x = 8, local_size_y = 8) in;
 
-// One global atomic per work group for each count.
-shared uint group_real, group_object, group_candidates;
+const uint NO_KEY = 0xffffffffu;
+const int PIXELS_PER_INVOCATION = 16;
 
 void main() {
-    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
-    if (gl_LocalInvocationIndex == 0u) {
-        group_real = 0u;
-        group_object = 0u;
-        group_candidates = 0u;
+    ivec2 run = ivec2(gl_GlobalInvocationID.xy);
+    int first = run.x * PIXELS_PER_INVOCATION;
+    if (first >= int(pc.size.x) || run.y >= int(pc.size.y)) {
+        return;
     }
-    barrier();
-    if (p.x < int(pc.size.x) && p.y < int(pc.size.y)) {
-        uint kind = classify(imageLoad(with_depth, p).r, imageLoad(without_depth, p).r);
-        if (pc.step.x == 0u && kind == KIND_REAL) {
-            atomicAdd(group_real, 1u);
-        } else if (pc.step.x == 0u && kind == KIND_OBJECT) {
-            atomicAdd(group_object, 1u);
-        }
-        uint key;
-        uint pixel = uint(p.y) * pc.size.x + uint(p.x);
-        if (pc.step.y == 1u && kind == KIND_REAL &&
-            exposure_candidate(camera_pixel(pixel), imageLoad(with_hdr, p), imageLoad(without_hdr, p), key)) {
-            if (pc.step.x == 0u) {
-                atomicAdd(group_candidates, 1u);
-                atomicAdd(state.high_bins[key >> 16], 1u);
-            } else if ((key >> 16) == state.high_bin) {
-                atomicAdd(state.low_bins[key & 0xffffu], 1u);
+    int last = min(first + PIXELS_PER_INVOCATION, int(pc.size.x));
+    uint real = 0u, object = 0u, candidates = 0u;
+    uint bin = NO_KEY, count = 0u;
+    // Read once: a CPU driver loads storage buffers lane by lane.
+    uint high_bin = pc.step.x == 1u ? state.high_bin : 0u;
+    for (int x = first; x < last; ++x) {
+        ivec2 p = ivec2(x, run.y);
+        uint key = NO_KEY;
+        if (pc.step.x == 1u) {
+            key = imageLoad(keys, p).r;
+            key = (key != NO_KEY && (key >> LOW_BITS) == high_bin) ? key & (LOW_BINS - 1u) : NO_KEY;
+        } else {
+            uint kind = classify(imageLoad(with_depth, p).r, imageLoad(without_depth, p).r);
+            real += kind == KIND_REAL ? 1u : 0u;
+            object += kind == KIND_OBJECT ? 1u : 0u;
+            uint pixel = uint(p.y) * pc.size.x + uint(x);
+            bool candidate = pc.step.y == 1u && kind == KIND_REAL &&
+                exposure_candidate(camera_pixel(pixel), imageLoad(with_hdr, p), imageLoad(without_hdr, p), key);
+            if (pc.step.y == 1u) {
+                imageStore(keys, p, uvec4(candidate ? key : NO_KEY));
             }
+            candidates += candidate ? 1u : 0u;
+            key = candidate ? key >> LOW_BITS : NO_KEY;
+        }
+        if (key == NO_KEY) {
+            continue;
+        }
+        if (key != bin && count > 0u) {
+            if (pc.step.x == 0u) {
+                atomicAdd(state.high_bins[bin], count);
+            } else {
+                atomicAdd(state.low_bins[bin], count);
+            }
+            count = 0u;
+        }
+        bin = key;
+        count += 1u;
+    }
+    if (count > 0u) {
+        if (pc.step.x == 0u) {
+            atomicAdd(state.high_bins[bin], count);
+        } else {
+            atomicAdd(state.low_bins[bin], count);
         }
     }
-    barrier();
-    if (gl_LocalInvocationIndex == 0u && pc.step.x == 0u) {
-        atomicAdd(state.real_pixels, group_real);
-        atomicAdd(state.object_pixels, group_object);
-        atomicAdd(state.candidates, group_candidates);
+    if (pc.step.x == 0u) {
+        imageStore(partials, run, uvec4(real, object, candidates, 0u));
     }
 }

@@ -1,16 +1,24 @@
 #ifndef DAYLIT_EXPOSURE_STATE_GLSL
 #define DAYLIT_EXPOSURE_STATE_GLSL
-// The exposure state the reduction leaves (`renderer::ar::composition::ExposureState`).
+// The exposure state the reduction leaves (`renderer::ar::composition::ExposureState`). The
+// median's key is found in two steps: its high HIGH_BITS bits, then the rest. Many high bins
+// leave few keys to the second step (neighbouring pixels' keys mostly share their high bits,
+// so the first step's atomics fold by subgroup), and the second step's atomics are what a CPU
+// driver waits for. Keep in step with `HIGH_BITS` in composition.rs.
+#define HIGH_BITS 20u
+#define LOW_BITS (32u - HIGH_BITS)
+#define HIGH_BINS (1u << HIGH_BITS)
+#define LOW_BINS (1u << LOW_BITS)
 #define EXPOSURE_STATE_BLOCK                                                                    \
     uint candidates;     /* lit ground pixels with a key */                                     \
     uint real_pixels;                                                                           \
     uint object_pixels;                                                                         \
-    uint high_bin;       /* the median key's high 16 bits */                                    \
+    uint high_bin;       /* the median key's high bits */                                       \
     uint rank_in_bin;    /* the median's rank among the keys with those high bits */           \
     uint exposure_bits;  /* the frame's exposure */                                             \
     uint estimated;      /* 1 where it came from the frame */                                   \
     uint pad;                                                                                   \
-    uint high_bins[65536];                                                                      \
-    uint low_bins[65536];
+    uint high_bins[HIGH_BINS];                                                                  \
+    uint low_bins[LOW_BINS];
 
 #endif

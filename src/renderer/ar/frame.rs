@@ -168,11 +168,6 @@ impl GpuRenderer {
         self.last_run = None;
         self.frames[index].retire(profiler)?;
         let (w, h) = (with.camera.width, with.camera.height);
-        let mut images = profiler.cpu("readback", |_| read_back_sized(&self.frames[index], with, w, h))?;
-        if let (ExposureMode::Locked(k), Some(c)) = (camera.exposure, images.composition.as_mut()) {
-            // A locked exposure is the host's constant; no pass estimated it.
-            c.state.exposure_bits = k.to_bits();
-        }
-        Ok(images)
+        profiler.cpu("readback", |_| read_back_sized(&self.frames[index], with, w, h))
     }
 }

@@ -5,6 +5,7 @@
 
 pub mod compute_pass;
 pub mod context;
+pub mod copy;
 pub(crate) mod executor;
 pub mod formats;
 pub(crate) mod frame_context;

@@ -12,6 +12,7 @@ use crate::gpu::pipeline::{Bound, GraphicsDesc};
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::copy;
 use crate::renderer::frame::formats::HDR_FORMAT;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::gbuffer::{self, Gbuffer};
@@ -103,30 +104,7 @@ pub fn add_raster(
 fn add_lut_texture(g: &mut GraphBuilder<RecordCtx>, scene: &Scene, lut: ResourceId) -> ResourceId {
     let [lw, lh] = scene.file.sky.lut_size;
     let texture = g.image("sky-lut-texture", lw, lh, LUT_TEXTURE_FORMAT);
-    g.pass("sky-lut-texture", Effect::Sky)
-        .reads(lut, Access::TransferRead)
-        .writes(texture, Access::TransferWrite)
-        .note(format!("{lw}x{lh} LUT buffer to a sampled image"))
-        .record(move |ctx| {
-            let region = vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D { width: lw, height: lh, depth: 1 });
-            // SAFETY: the graph put the image in TRANSFER_DST_OPTIMAL and ordered the LUT's
-            // writer before this; the buffer holds lw x lh vec4s (`lut_bytes`).
-            unsafe {
-                ctx.device.raw.cmd_copy_buffer_to_image(
-                    ctx.cmd,
-                    ctx.buffer(lut),
-                    ctx.image(texture).raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &[region],
-                )
-            };
-        });
+    let what = format!("{lw}x{lh} LUT buffer to a sampled image");
+    copy::add_buffer_to_image(g, "sky-lut-texture", Effect::Sky, (lut, texture), what);
     texture
 }

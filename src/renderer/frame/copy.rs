@@ -1,0 +1,44 @@
+//! Copies between a frame's buffers and images as graph passes (timed and synchronised like
+//! any other): a buffer the host or a pass filled, laid out as an image, into that image.
+
+use ash::vk;
+
+use crate::graph::{Access, Effect, GraphBuilder, ResourceDesc, ResourceId};
+use crate::renderer::frame::context::RecordCtx;
+
+/// Declares the pass `name` copying `buffer` (tightly packed texels, row by row) into
+/// `image`, whole, and notes `what` for `--explain`.
+pub fn add_buffer_to_image(
+    g: &mut GraphBuilder<RecordCtx>,
+    name: &str,
+    effect: Effect,
+    (buffer, image): (ResourceId, ResourceId),
+    what: String,
+) {
+    let ResourceDesc::Image { width, height, .. } = g.resources[image.0 as usize].desc else {
+        panic!("{name}: a copy into a resource that is not an image");
+    };
+    g.pass(name, effect).reads(buffer, Access::TransferRead).writes(image, Access::TransferWrite).note(what).record(
+        move |ctx| {
+            let region = vk::BufferImageCopy::default()
+                .image_subresource(vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::COLOR,
+                    mip_level: 0,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                })
+                .image_extent(vk::Extent3D { width, height, depth: 1 });
+            // SAFETY: the graph put the image in TRANSFER_DST_OPTIMAL and ordered the buffer's
+            // writer (or the host's upload) before this; the buffer holds the image's texels.
+            unsafe {
+                ctx.device.raw.cmd_copy_buffer_to_image(
+                    ctx.cmd,
+                    ctx.buffer(buffer),
+                    ctx.image(image).raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &[region],
+                )
+            };
+        },
+    );
+}
