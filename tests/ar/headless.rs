@@ -67,6 +67,41 @@ fn the_test_source_is_posed_within_half_a_degree_and_one_percent() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+#[test]
+fn the_gpu_and_cpu_compositions_write_the_same_frames() {
+    let (gpu, cpu) = (temp("gpu"), temp("cpu"));
+    for (dir, composition) in [(&gpu, "gpu"), (&cpu, "cpu")] {
+        let args =
+            ["ar", "--headless", "--frames", "2", "--composition", composition, "--output", dir.to_str().unwrap()];
+        let (ok, err) = daylit(&args);
+        assert!(ok, "{err}");
+    }
+    let (g, c) = (lines(&gpu.join("frames.jsonl")), lines(&cpu.join("frames.jsonl")));
+    assert_eq!((g.len(), c.len()), (2, 2));
+    for (g, c) in g.iter().zip(&c) {
+        assert_eq!((g["composition"].as_str(), c["composition"].as_str()), (Some("gpu"), Some("cpu")));
+        for count in ["real_pixels", "virtual_pixels"] {
+            assert_eq!(g[count], c[count], "{count}");
+        }
+        let (eg, ec) = (g["exposure"].as_f64().unwrap(), c["exposure"].as_f64().unwrap());
+        assert!((eg - ec).abs() <= 1e-5 * ec, "exposure {eg} against {ec}");
+        let read = |dir: &Path, f: &serde_json::Value| {
+            image::open(dir.join(f["composited"].as_str().unwrap())).unwrap().into_rgb8()
+        };
+        let (ig, ic) = (read(&gpu, g), read(&cpu, c));
+        let worst = ig.as_raw().iter().zip(ic.as_raw()).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+        assert!(worst <= 1, "frame {}: a channel {worst} codes apart", g["frame"]);
+        // The GPU path's passes: the second rendering and the composition are named apart.
+        assert!(
+            g["passes_ms"]["without/sun-shading"].as_f64().is_some()
+                && g["passes_ms"]["composition/ar-composite"].as_f64().is_some(),
+            "{g}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&gpu);
+    let _ = std::fs::remove_dir_all(&cpu);
+}
+
 /// `assets/scenes/ar.toml` with `from` replaced by `to`, written into `dir` as `name`.
 fn scene_variant(dir: &Path, name: &str, from: &str, to: &str) -> std::path::PathBuf {
     let scene = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/ar.toml")).unwrap();

@@ -68,6 +68,10 @@ pub struct ArRunArgs {
     /// composed by `ar::composite`, the twin, for comparison).
     #[arg(long, value_enum, default_value = "gpu")]
     pub composition: Composition,
+    /// Print the AR frame's graph (both renderings and the composition: each pass scheduled
+    /// or skipped and why, and which passes the renderings share) and exit.
+    #[arg(long)]
+    pub explain: bool,
     #[command(flatten)]
     pub device: cli::DeviceArgs,
 }
@@ -117,6 +121,9 @@ pub fn run(args: ArArgs) -> Result<(), String> {
         Some(ArCommand::Clip(a)) => clip::run(a),
         None => {
             let scene = run::prepare(&args.run)?;
+            if args.run.explain {
+                return run::explain(&args.run, &scene);
+            }
             match args.run.headless {
                 true => run::run_headless_command(args.run, scene),
                 false => run_windowed(&args.run, scene),

@@ -52,6 +52,30 @@ pub fn run_headless_command(args: ArRunArgs, scene: Scene) -> Result<(), String>
     result
 }
 
+/// `daylit ar --explain`: the AR frame's graph at the frame size asked for, compiled without a
+/// device (the camera frame a grey one).
+pub(in crate::cli) fn explain(args: &ArRunArgs, scene: &Scene) -> Result<(), String> {
+    let mut renderings = ar::Renderings::scenes(scene)?;
+    for s in [&mut renderings.0, &mut renderings.1] {
+        s.camera.width = args.width as u32;
+        s.camera.height = args.height as u32;
+    }
+    let (with, without) = &renderings;
+    let exposure = match &scene.file.ar {
+        Some(a) if a.exposure == ArExposure::Locked => ExposureMode::Locked(scene.lighting.exposure_scale),
+        _ => ExposureMode::Estimate { fallback: scene.lighting.exposure_scale },
+    };
+    let rgb = vec![128u8; 3 * args.width * args.height];
+    let camera = CameraFrame { rgb: &rgb, exposure };
+    let reuse = Default::default();
+    let graph = ar::frame::build(with, without, None, (&reuse, &reuse), camera, false)
+        .graph
+        .compile(&crate::renderer::effect_policy(with));
+    print!("{}", crate::graph::explain(&graph));
+    println!("{}", ar::frame::sharing(&graph));
+    Ok(())
+}
+
 /// Checks the frame size and loads the scene `daylit ar` runs.
 pub(in crate::cli) fn prepare(args: &ArRunArgs) -> Result<Scene, String> {
     check_frame_size(args.width, args.height)?;
@@ -150,8 +174,8 @@ pub(in crate::cli) fn ms_since(t: Instant) -> f64 {
 /// One frame through the pipeline.
 pub(in crate::cli) struct ArFrame {
     pub frame: Frame,
-    /// The composited frame (8-bit sRGB RGB), or the camera's where no pose was found.
-    pub rgb: Vec<u8>,
+    /// The composited frame, or the camera's where no pose was found.
+    pub pixels: Pixels,
     pub composited: Option<CompositionSummary>,
     pub tags: Vec<TagDetection>,
     pub tracked: Option<Pose>,
@@ -214,6 +238,30 @@ impl ArFrame {
             v["virtual_pixels"] = c.virtual_pixels.into();
         }
         v
+    }
+}
+
+/// A frame's 8-bit sRGB pixels, row by row, as they came: the camera's and the CPU
+/// composition's RGB, the GPU composition's RGBA (each consumer converts only if it must).
+#[derive(Debug, Clone)]
+pub(in crate::cli) enum Pixels {
+    Rgb(Vec<u8>),
+    Rgba(Vec<u8>),
+}
+
+impl Pixels {
+    pub fn rgb(&self) -> std::borrow::Cow<'_, [u8]> {
+        match self {
+            Pixels::Rgb(rgb) => rgb.into(),
+            Pixels::Rgba(rgba) => rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>().into(),
+        }
+    }
+
+    pub fn rgba(&self) -> std::borrow::Cow<'_, [u8]> {
+        match self {
+            Pixels::Rgb(rgb) => rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect::<Vec<u8>>().into(),
+            Pixels::Rgba(rgba) => rgba.into(),
+        }
     }
 }
 
@@ -348,12 +396,12 @@ impl ArSession {
         };
         times.sky_fit = ms_since(t);
         let mut passes = BTreeMap::new();
-        let (rgb, composited) = match &tracked {
+        let (pixels, composited) = match &tracked {
             Some(p) => {
-                let (rgb, summary) = self.composite(&frame, p, &mut times, &mut passes)?;
-                (rgb, Some(summary))
+                let (pixels, summary) = self.composite(&frame, p, &mut times, &mut passes)?;
+                (pixels, Some(summary))
             }
-            None => (frame.rgb.clone(), None),
+            None => (Pixels::Rgb(frame.rgb.clone()), None),
         };
         let markerless = self.markerless.is_some();
         let scene = &self.renderer.with.scene;
@@ -361,7 +409,7 @@ impl ArSession {
         let sun_elevation_deg = scene.lighting.sun.apparent_elevation_deg();
         Ok(Some(ArFrame {
             frame,
-            rgb,
+            pixels,
             composited,
             tags,
             tracked,
@@ -394,7 +442,7 @@ impl ArSession {
     }
 
     /// Renders the scene with and without its virtual objects from `pose` and composites the
-    /// frame (8-bit RGB rows), on the GPU or on the CPU; the renderings' GPU passes go into
+    /// frame, on the GPU or on the CPU; the renderings' GPU passes go into
     /// `passes` as `with/NAME` and `without/NAME` (and the GPU composition's as
     /// `composition/NAME`).
     fn composite(
@@ -403,7 +451,7 @@ impl ArSession {
         pose: &Pose,
         times: &mut StageTimes,
         passes: &mut BTreeMap<String, f64>,
-    ) -> Result<(Vec<u8>, CompositionSummary), String> {
+    ) -> Result<(Pixels, CompositionSummary), String> {
         let camera = camera_from_pose(pose, &self.k, self.to_scene, frame.width as u32, frame.height as u32);
         let t = Instant::now();
         let mut profile = Profiler::default();
@@ -415,8 +463,15 @@ impl ArSession {
             note_passes(&profile, "with", times, passes);
             let t = Instant::now();
             let c = images.composition.ok_or("the GPU composition read nothing back")?;
-            let rgb = c.rgb();
-            times.composition = ms_since(t);
+            // The host's share of the composition: taking the composited image out of its
+            // readback (the frame's only readback of any size) and into the frame.
+            let readback: u64 = profile
+                .spans
+                .iter()
+                .filter(|s| s.track == Track::Cpu && s.name == "readback")
+                .map(|s| s.duration_ns)
+                .sum();
+            times.composition = ms_since(t) + readback as f64 * 1e-6;
             let summary = CompositionSummary {
                 composition: Composition::Gpu,
                 exposure: c.exposure(),
@@ -424,7 +479,7 @@ impl ArSession {
                 real_pixels: c.state.real_pixels as usize,
                 virtual_pixels: c.state.object_pixels as usize,
             };
-            return Ok((rgb, summary));
+            return Ok((Pixels::Rgba(c.rgba), summary));
         }
         let mut without_profile = Profiler::default();
         let with = r.with.render(camera, &[scene::Aov::Depth], &mut profile)?;
@@ -445,7 +500,7 @@ impl ArSession {
             real_pixels: count(PixelKind::Real),
             virtual_pixels: count(PixelKind::Object),
         };
-        Ok((out.rgb, summary))
+        Ok((Pixels::Rgb(out.rgb), summary))
     }
 
     fn set_instant(&mut self, instant: chrono::DateTime<chrono::Utc>) -> Result<String, String> {
@@ -479,7 +534,7 @@ fn run_headless(args: &ArRunArgs, scene: &Scene, device: &Arc<Device>) -> Result
         let Some(mut f) = session.step()? else { break };
         let t = Instant::now();
         let png = args.output.join(format!("frame_{:04}.png", f.frame.index));
-        output::write_rgb_png(f.frame.width as u32, f.frame.height as u32, &f.rgb, &png)?;
+        output::write_rgb_png(f.frame.width as u32, f.frame.height as u32, &f.pixels.rgb(), &png)?;
         f.times.output = ms_since(t);
         seen += usize::from(f.candidates.is_some());
         let mut line = f.json(session.exposure_mode);

@@ -44,10 +44,6 @@ pub fn parse_resize(s: &str) -> Result<(usize, u32, u32), String> {
     Ok((frame, width, height))
 }
 
-fn rgba_of(rgb: &[u8]) -> Vec<u8> {
-    rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect()
-}
-
 /// The overlay's lines: frame time, the stages, the slowest GPU passes, the last message.
 fn overlay_lines(f: &ArFrame, frame_ms: f64, present_ms: f64, paused: bool, message: &str) -> Vec<String> {
     let t = &f.times;
@@ -128,7 +124,7 @@ fn run_window(
             }
         }
         let Some(f) = shown.as_mut() else { break };
-        let mut rgba = rgba_of(&f.rgb);
+        let mut rgba = f.pixels.rgba().into_owned();
         let (w, h) = (f.frame.width as u32, f.frame.height as u32);
         if !args.no_overlay {
             let mut lines = overlay_lines(f, ms_since(last_present), last_present_ms, paused, &message);

@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use crate::ar::composite::ExposureMode;
 use crate::gpu::GpuError;
-use crate::graph::GraphBuilder;
+use crate::graph::{CompiledGraph, GraphBuilder, ResourceId};
 use crate::profile::Profiler;
 use crate::renderer::ar::composition::{self, RenderingIds};
 use crate::renderer::frame::context::RecordCtx;
@@ -37,7 +37,7 @@ pub struct CameraFrame<'a> {
 pub struct DifferentialGraph {
     pub graph: GraphBuilder<RecordCtx>,
     pub readbacks: Vec<Readback>,
-    pub uploads: Vec<(crate::graph::ResourceId, Vec<u8>)>,
+    pub uploads: Vec<(ResourceId, Vec<u8>)>,
     pub with_imports: Imports,
     pub without_imports: Imports,
 }
@@ -87,6 +87,41 @@ pub fn build(
     uploads.extend(c.uploads);
     g.set_scope("");
     DifferentialGraph { graph: g, readbacks, uploads, with_imports: w.imports, without_imports: wo.imports }
+}
+
+/// Which scheduled passes of the first rendering the second reads (computed once for both),
+/// and which each runs on its own: what `daylit ar --explain` ends with.
+pub fn sharing(graph: &CompiledGraph<RecordCtx>) -> String {
+    fn scope_of(name: &str) -> &str {
+        name.split_once('/').map_or("", |(scope, _)| scope)
+    }
+    let second = format!("{WITHOUT}/");
+    let read_by_second: Vec<ResourceId> = graph
+        .scheduled
+        .iter()
+        .filter(|p| p.name.starts_with(&second))
+        .flat_map(|p| p.accesses.iter().filter(|(_, a)| a.info().reads).map(|(r, _)| *r))
+        .collect();
+    let first: Vec<&str> =
+        graph.scheduled.iter().filter(|p| scope_of(&p.name).is_empty()).map(|p| p.name.as_str()).collect();
+    let shared: Vec<&str> = graph
+        .scheduled
+        .iter()
+        .filter(|p| scope_of(&p.name).is_empty())
+        .filter(|p| p.accesses.iter().any(|(r, a)| a.info().writes && read_by_second.contains(r)))
+        .map(|p| p.name.as_str())
+        .collect();
+    let own: Vec<&str> = first.iter().copied().filter(|n| !shared.contains(n)).collect();
+    let second_own: Vec<&str> =
+        graph.scheduled.iter().filter(|p| p.name.starts_with(&second)).map(|p| p.name.as_str()).collect();
+    format!(
+        "shared (the rendering with the virtual objects computes them, the one without reads them): {}\n\
+         with the virtual objects only: {}\n\
+         without them only ({WITHOUT}/): {}",
+        shared.join(", "),
+        own.join(", "),
+        second_own.iter().map(|n| n.trim_start_matches(&second)).collect::<Vec<_>>().join(", ")
+    )
 }
 
 /// The composition's inputs, for tests that hold it to its CPU twin: the first rendering's
@@ -167,7 +202,9 @@ impl GpuRenderer {
         // Not a frame `render` may reuse: its images are the composition's.
         self.last_run = None;
         self.frames[index].retire(profiler)?;
-        let (w, h) = (with.camera.width, with.camera.height);
-        profiler.cpu("readback", |_| read_back_sized(&self.frames[index], with, w, h))
+        // Sized 0 x 0: no HDR or LDR image to allocate, only what the readbacks fill.
+        let mut images = profiler.cpu("readback", |_| read_back_sized(&self.frames[index], with, 0, 0))?;
+        (images.width, images.height) = (with.camera.width, with.camera.height);
+        Ok(images)
     }
 }

@@ -103,6 +103,14 @@ pub struct Renderings {
 }
 
 impl Renderings {
+    /// The scene with its virtual objects (and its proxies of real objects) and the scene
+    /// with only the proxies: what the two renderings render.
+    pub fn scenes(scene: &Scene) -> Result<(Scene, Scene), ArRenderError> {
+        let proxies = scene.file.ar.as_ref().map(|a| a.proxies.clone()).unwrap_or_default();
+        let with = with_objects(scene, scene.file.objects.iter().chain(&proxies).cloned().collect())?;
+        Ok((with, with_objects(scene, proxies)?))
+    }
+
     /// The two as `ar::composite` reads them.
     pub fn views(&self) -> Result<(Rendering<'_>, Rendering<'_>), ArRenderError> {
         Ok((view(&self.with)?, view(&self.without)?))
@@ -119,9 +127,7 @@ impl DifferentialRenderer {
     /// The scene's `[[object]]`s are the virtual objects; its `[[ar.proxy]]`s, the real
     /// objects, are in both renderings.
     pub fn new(device: &Arc<Device>, scene: &Scene) -> Result<Self, ArRenderError> {
-        let proxies = scene.file.ar.as_ref().map(|a| a.proxies.clone()).unwrap_or_default();
-        let with = with_objects(scene, scene.file.objects.iter().chain(&proxies).cloned().collect())?;
-        let without = with_objects(scene, proxies)?;
+        let (with, without) = Renderings::scenes(scene)?;
         Ok(DifferentialRenderer {
             with: RenderedScene::new(device, with)?,
             without: RenderedScene::new(device, without)?,
