@@ -69,12 +69,7 @@ fn angle_between_deg(a: f64, b: f64) -> f64 {
 fn the_virtual_shadow_matches_the_direct_render_and_points_with_the_real_one() {
     let (instance, device) = common::gpu();
     {
-        let scene = Scene::load(&common::repo_path("assets/scenes/ar.toml")).unwrap();
-        let ar = scene.file.ar.clone().unwrap();
-        let m = &ar.marker;
-        let board = Board::grid(m.id, m.columns as usize, m.rows as usize, m.size_m, m.pitch()).unwrap();
-        let to_scene = marker_to_scene(m, scene.file.site.north_heading_deg);
-        let k = ar.camera.intrinsics().unwrap();
+        let (scene, ar, board, to_scene, k) = common::ar::default_scene();
         let (w, h) = (640usize, 480usize);
         let frames = 3;
         let clip = TestClip::new(&device, &scene, board.clone()).unwrap();

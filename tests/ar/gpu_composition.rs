@@ -10,12 +10,11 @@ mod common;
 
 use daylit::ar::composite::{composite_frame, ExposureMode, PixelKind, Rendering};
 use daylit::ar::source::{FrameSource, TestSource};
-use daylit::ar::tags::Board;
 use daylit::graph::Effect;
 use daylit::profile::Profiler;
 use daylit::renderer::ar::clip::TestClip;
 use daylit::renderer::ar::frame::{self, CameraFrame};
-use daylit::renderer::ar::view::{camera_from_pose, marker_to_scene};
+use daylit::renderer::ar::view::camera_from_pose;
 use daylit::renderer::ar::{with_objects, DifferentialRenderer};
 use daylit::renderer::effect_policy;
 use daylit::scene::{Aov, Scene};
@@ -28,12 +27,7 @@ fn relative(a: f32, b: f32) -> f32 {
 fn the_gpu_composition_equals_its_cpu_twin() {
     let (instance, device) = common::gpu();
     {
-        let scene = Scene::load(&common::repo_path("assets/scenes/ar.toml")).unwrap();
-        let ar = scene.file.ar.clone().unwrap();
-        let m = &ar.marker;
-        let board = Board::grid(m.id, m.columns as usize, m.rows as usize, m.size_m, m.pitch()).unwrap();
-        let to_scene = marker_to_scene(m, scene.file.site.north_heading_deg);
-        let k = ar.camera.intrinsics().unwrap();
+        let (scene, _, board, to_scene, k) = common::ar::default_scene();
         let (w, h) = (320usize, 240usize);
         let k = daylit::renderer::ar::view::scale_intrinsics(&k, (640.0, 480.0), w as u32, h as u32);
         let clip = TestClip::new(&device, &scene, board).unwrap();

@@ -3,6 +3,7 @@
 
 #![allow(dead_code)]
 
+pub mod ar;
 pub mod cases;
 pub mod gltf_assets;
 pub mod images;

@@ -221,15 +221,7 @@ fn add_composite(
             .store_op(vk::AttachmentStoreOp::STORE)];
         let info = vk::RenderingInfo::default().render_area(extent.into()).layer_count(1).color_attachments(&colour);
         ctx.begin_rendering(&info, extent);
-        let bound = pipeline.bind(ctx.cmd, &bindings, &constants);
-        // SAFETY: rendering began above; the triangle's corners come from the vertex index.
-        unsafe {
-            if bound.is_ok() {
-                ctx.device.raw.cmd_draw(ctx.cmd, 3, 1, 0, 0);
-            }
-            ctx.device.raw.cmd_end_rendering(ctx.cmd);
-        }
-        ctx.fail(bound);
+        ctx.draw_fullscreen_and_end_rendering(&pipeline, &bindings, &constants);
     });
 }
 

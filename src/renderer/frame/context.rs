@@ -124,6 +124,26 @@ impl RecordCtx {
         }
         self.fail(bound);
     }
+    /// Binds `pipeline` with `bindings` and `constants`, draws the one triangle over the whole
+    /// viewport (its corners come from the vertex index: `sky/fullscreen.vert`) and ends
+    /// rendering: how a full-screen graphics pass ends. If binding fails, nothing is drawn and
+    /// the frame fails with the error.
+    pub fn draw_fullscreen_and_end_rendering<T: bytemuck::Pod>(
+        &mut self,
+        pipeline: &Pipeline,
+        bindings: &[(u32, Bound)],
+        constants: &T,
+    ) {
+        let bound = pipeline.bind(self.cmd, bindings, constants);
+        // SAFETY: rendering began (`begin_rendering`); the pipeline reads no vertex buffer.
+        unsafe {
+            if bound.is_ok() {
+                self.device.raw.cmd_draw(self.cmd, 3, 1, 0, 0);
+            }
+            self.device.raw.cmd_end_rendering(self.cmd);
+        }
+        self.fail(bound);
+    }
     pub fn fail(&mut self, r: Result<(), GpuError>) {
         if let Err(e) = r {
             self.error.get_or_insert(e);

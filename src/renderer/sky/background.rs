@@ -87,16 +87,7 @@ pub fn add_raster(
         }
         // Alpha 1 everywhere, as the compute pass writes it over covered pixels too.
         ctx.begin_over_depth(&[(hdr, [0.0, 0.0, 0.0, 1.0])], depth, extent);
-        let bound = pipeline.bind(ctx.cmd, &bindings, &view);
-        // SAFETY: rendering began above; the pipeline reads no vertex buffer (the triangle's
-        // corners come from the vertex index).
-        unsafe {
-            if bound.is_ok() {
-                ctx.device.raw.cmd_draw(ctx.cmd, 3, 1, 0, 0);
-            }
-            ctx.device.raw.cmd_end_rendering(ctx.cmd);
-        }
-        ctx.fail(bound);
+        ctx.draw_fullscreen_and_end_rendering(&pipeline, &bindings, &view);
     });
 }
 
