@@ -163,6 +163,17 @@ pub enum PixelKind {
 /// Where the two renderings' depths agree to this fraction, they see the same surface.
 const SAME_SURFACE: f32 = 1e-3;
 
+/// The depth the rendering without the virtual objects gives a pixel, 0 where what it sees
+/// is a virtual object's surface: where it lights the G-buffer of the rendering with them, that
+/// G-buffer's normal has w = 2 there (1 on real surfaces; `renderer::ar::frame`).
+pub fn real_surface_depth(depth: f32, normal_w: f32) -> f32 {
+    if normal_w > 1.5 {
+        0.0
+    } else {
+        depth
+    }
+}
+
 pub fn classify(with_depth: f32, without_depth: f32) -> PixelKind {
     let (d1, d0) = (finite_or_zero(with_depth), finite_or_zero(without_depth));
     if d1 > 0.0 && d0 > 0.0 && (d1 - d0).abs() <= SAME_SURFACE * d0 {

@@ -117,19 +117,42 @@ pub struct View {
     pub imports: Imports,
     pub sky_light: Option<sky_light::SkyLightIds>,
     pub sky_outputs: sky_light::SkyLightOutputs,
+    /// The HDR image with the sky and sky light in it, where `ViewOptions::keep_sky_lit` asked.
+    pub sky_lit: Option<ResourceId>,
+}
+
+/// How one rendering in a graph works with another (AR's with and without the virtual
+/// objects); the default renders alone.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ViewOptions {
+    /// The other rendering's sky (parameters, LUT, SH: the same sun and sky), read instead of
+    /// computing one.
+    pub shared_sky: Option<sky::SkyIds>,
+    /// The other rendering's G-buffer, lit instead of drawing one: it sees this scene's
+    /// surfaces and some this one lacks, which its normal's w marks (`virtual_triangles`).
+    /// Taken only where the sky light keeps nothing per triangle (`sky_light.mode`
+    /// "unoccluded"), since the other scene numbers its triangles differently.
+    pub shared_gbuffer: Option<gbuffer::Gbuffer>,
+    /// The triangles [x, y) of this scene that are virtual objects, marked in its G-buffer.
+    pub virtual_triangles: Option<(u32, u32)>,
+    /// Keep the HDR image with the sky and sky light in it (`View::sky_lit`), for another
+    /// rendering lighting this G-buffer under the same unoccluded sky light.
+    pub keep_sky_lit: bool,
+    /// Start from another rendering's kept sky-lit image (`keep_sky_lit`) instead of drawing
+    /// the sky and sky light: only with its G-buffer and an unoccluded sky light.
+    pub shared_sky_lit: Option<ResourceId>,
 }
 
 /// Declares one rendering of `scene` into `g` (under the graph's current scope): the
 /// G-buffer, the shadow technique's `visibility`, the sky and sky light, the sun and emission
-/// into its HDR image. With `shared_sky` it reads another rendering's sky (the same sun and
-/// sky: AR's two renderings) instead of computing its own.
+/// into its HDR image, taking from another rendering in the graph what `options` say.
 pub fn add_view(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
     pipes: Option<&Arc<PipelineCache>>,
     captures: Captures,
     reuse: &Reuse,
-    shared_sky: Option<sky::SkyIds>,
+    options: ViewOptions,
 ) -> View {
     let geo = &scene.geometry;
     let mut imports = Imports::new();
@@ -151,10 +174,20 @@ pub fn add_view(
     } else {
         Some(sky_light::import(g, scene, geometry.face_normals, geometry.materials, &mut imports))
     };
-    let gb = gbuffer::add(g, scene, pipes, &geometry, sky_light.as_ref().map(|s| s.triangles));
+    let gb = match options.shared_gbuffer {
+        Some(gb) if sky_light.is_none() => gb,
+        _ => {
+            gbuffer::add(g, scene, pipes, &geometry, sky_light.as_ref().map(|s| s.triangles), options.virtual_triangles)
+        }
+    };
     let (visibility, shadow_plan) = shadows::add(g, scene, pipes, &gb, &geometry, &mut imports, captures);
-    let (hdr, sky, sky_params, mut sky_outputs) =
-        lighting::add(g, scene, pipes, &gb, visibility, sky_light.as_ref(), reuse, &mut imports, shared_sky);
+    let share = lighting::LightingShare {
+        sky: options.shared_sky,
+        keep_sky_lit: options.keep_sky_lit,
+        sky_lit: options.shared_sky_lit.filter(|_| options.shared_gbuffer.is_some()),
+    };
+    let lit = lighting::add(g, scene, pipes, &gb, visibility, sky_light.as_ref(), reuse, &mut imports, share);
+    let (hdr, sky, sky_params, mut sky_outputs) = (lit.hdr, lit.sky, lit.params, lit.outputs);
     let mut uploads = match sky_params {
         Some(params) => vec![(sky.params, bytemuck::bytes_of(&params).to_vec())],
         None => Vec::new(),
@@ -172,6 +205,7 @@ pub fn add_view(
         imports,
         sky_light,
         sky_outputs,
+        sky_lit: lit.sky_lit,
     }
 }
 
@@ -185,8 +219,9 @@ pub fn build_frame_graph(
     reuse: Reuse,
 ) -> FrameGraph {
     let mut g = GraphBuilder::<RecordCtx>::default();
-    let View { hdr, gbuffer: gb, visibility, sky, shadow_readbacks, uploads, mut imports, sky_light, sky_outputs } =
-        add_view(&mut g, scene, pipes, captures, &reuse, None);
+    let View {
+        hdr, gbuffer: gb, visibility, sky, shadow_readbacks, uploads, mut imports, sky_light, sky_outputs, ..
+    } = add_view(&mut g, scene, pipes, captures, &reuse, ViewOptions::default());
     let ldr = lighting::add_tonemap(&mut g, scene, pipes, hdr);
     let mut readbacks = vec![
         readback::add(

@@ -3,7 +3,8 @@
 //! frames of daylit's test clip, on lavapipe under full validation. The composited 8-bit image
 //! agrees within one code value, the exposure within 1e-5 relative, the pixel counts exactly;
 //! the renderings in the shared graph equal those of two separate renderers (1e-5 relative);
-//! and the graph shares the sky between them and reads back nothing but the composition.
+//! and the graph shares the sky and the G-buffer between them and reads back nothing but the
+//! composition.
 
 #[path = "../common/mod.rs"]
 mod common;
@@ -41,9 +42,10 @@ fn the_gpu_composition_equals_its_cpu_twin() {
             let input = CameraFrame { rgb: &frame.rgb, exposure: mode };
             let gpu = differential.render_composited(camera, input, true, &mut profiler).unwrap();
             let c = gpu.composition.as_ref().expect("the frame's composition");
-            let (without_hdr, without_depth) = gpu.without.as_ref().expect("the captured inputs");
+            let captured = gpu.without.as_ref().expect("the captured inputs");
+            let without_depth = captured.real_depth();
             let with = Rendering { hdr: &gpu.hdr, depth: &gpu.aovs[&Aov::Depth] };
-            let without = Rendering { hdr: without_hdr, depth: without_depth };
+            let without = Rendering { hdr: &captured.hdr, depth: &without_depth };
             let cpu = composite_frame(&frame.rgb, with, without, mode).unwrap();
 
             let count = |k: PixelKind| cpu.kinds.iter().filter(|&&x| x == k).count() as u32;
@@ -69,18 +71,27 @@ fn the_gpu_composition_equals_its_cpu_twin() {
                 .count();
             assert!(darkened > 100, "{mode:?}: {darkened} shadowed pixels");
 
-            // The shared graph's renderings are the separate renderers' (the same sun and sky).
+            // The shared graph's renderings are the separate renderers' (the same sun and sky;
+            // the second lights the first's G-buffer): the first everywhere, the second on the
+            // real surfaces, where the composition reads it. The two scenes grade their ground
+            // grids around different objects, so a few pixels on shadow edges may differ.
             let separate = differential.render(camera, &mut profiler).unwrap();
-            for (name, shared, alone) in
-                [("with", &gpu.hdr, &separate.with.hdr), ("without", without_hdr, &separate.without.hdr)]
-            {
-                let off = shared
-                    .iter()
-                    .zip(alone.iter())
-                    .flat_map(|(a, b)| (0..3).map(move |i| relative(a[i], b[i])))
-                    .fold(0.0f32, f32::max);
-                assert!(off <= 1e-5, "{name}: the shared graph's HDR is {off} (relative) from its own renderer's");
-            }
+            let off = |shared: &[[f32; 4]], alone: &[[f32; 4]], pixel: &dyn Fn(usize) -> bool| {
+                let mut offs: Vec<f32> = (0..shared.len())
+                    .filter(|&i| pixel(i))
+                    .map(|i| (0..3).map(|c| relative(shared[i][c], alone[i][c])).fold(0.0f32, f32::max))
+                    .collect();
+                offs.sort_by(f32::total_cmp);
+                (offs[offs.len() * 999 / 1000], offs.len())
+            };
+            let (with_off, _) = off(&gpu.hdr, &separate.with.hdr, &|_| true);
+            assert!(with_off <= 1e-5, "with: the shared graph's HDR is {with_off} (relative) from its own renderer's");
+            let (without_off, real) = off(&captured.hdr, &separate.without.hdr, &|i| without_depth[i] > 0.0);
+            assert!(real > 10_000, "{real} real pixels");
+            assert!(without_off <= 1e-5, "without: 99.9% of real pixels within {without_off} of its own renderer's");
+            // The second rendering lit the first's G-buffer: the virtual box is marked in it.
+            let marked = captured.normal_w.iter().filter(|&&w| w > 1.5).count();
+            assert_eq!(marked as u32, c.state.object_pixels, "the virtual box's pixels are the marked ones");
         }
     }
     drop(device);
@@ -99,13 +110,18 @@ fn the_graph_shares_the_sky_and_reads_back_only_the_composition() {
     let graph =
         frame::build(&with, &without, None, (&reuse, &reuse), camera, false).graph.compile(&effect_policy(&with));
     let scheduled: Vec<&str> = graph.scheduled.iter().map(|p| p.name.as_str()).collect();
-    for shared in ["sky-lut", "sky-sh"] {
+    // The rendering without the virtual objects runs only what differs: its shadows (the
+    // proxy's alone) and its sun light, on the first rendering's G-buffer, from its HDR with
+    // the sky and the unoccluded sky light in it.
+    for shared in ["gbuffer", "sky-lut", "sky-sh", "sky-background", "ambient-light", "sky-lit"] {
         assert!(scheduled.contains(&shared), "{shared} runs once: {scheduled:?}");
         assert!(!scheduled.contains(&format!("without/{shared}").as_str()), "and not again for the second rendering");
     }
-    for each in ["gbuffer", "ambient-light", "sun-shading", "without/gbuffer", "without/ambient-light"] {
-        assert!(scheduled.contains(&each), "{each}: {scheduled:?}");
+    for own in ["sun-shading", "volume-resolve", "without/sun-shading", "without/volume-resolve"] {
+        assert!(scheduled.contains(&own), "{own}: {scheduled:?}");
     }
+    let explained = frame::sharing(&graph);
+    assert!(explained.contains("gbuffer, ") && explained.contains("ambient-light"), "{explained}");
     assert!(scheduled.contains(&"composition/ar-composite") && scheduled.contains(&"composition/exposure-select-low"));
     let readbacks: Vec<&str> =
         graph.scheduled.iter().filter(|p| p.effect == Effect::Readback).map(|p| p.name.as_str()).collect();

@@ -80,17 +80,27 @@ fn the_gpu_and_cpu_compositions_write_the_same_frames() {
     assert_eq!((g.len(), c.len()), (2, 2));
     for (g, c) in g.iter().zip(&c) {
         assert_eq!((g["composition"].as_str(), c["composition"].as_str()), (Some("gpu"), Some("cpu")));
-        for count in ["real_pixels", "virtual_pixels"] {
-            assert_eq!(g[count], c[count], "{count}");
-        }
+        // Where the virtual box stands on the ground, its surface lies within 0.1% of the
+        // ground's depth: the CPU path, comparing the two renderings' depths, calls those
+        // pixels real ground; the GPU path, whose second rendering lights the first's G-buffer,
+        // knows them for the box's. Those pixels alone may differ, a thin line along the box's
+        // foot (under 2% of its pixels); everywhere else the frames agree within a code.
+        let count = |f: &serde_json::Value, k: &str| f[k].as_i64().unwrap();
+        let moved = (count(g, "real_pixels") - count(c, "real_pixels")).abs();
+        assert_eq!(moved, (count(g, "virtual_pixels") - count(c, "virtual_pixels")).abs(), "real became virtual");
+        assert!(moved * 50 <= count(g, "virtual_pixels"), "{moved} pixels classified apart");
         let (eg, ec) = (g["exposure"].as_f64().unwrap(), c["exposure"].as_f64().unwrap());
         assert!((eg - ec).abs() <= 1e-5 * ec, "exposure {eg} against {ec}");
         let read = |dir: &Path, f: &serde_json::Value| {
             image::open(dir.join(f["composited"].as_str().unwrap())).unwrap().into_rgb8()
         };
         let (ig, ic) = (read(&gpu, g), read(&cpu, c));
-        let worst = ig.as_raw().iter().zip(ic.as_raw()).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
-        assert!(worst <= 1, "frame {}: a channel {worst} codes apart", g["frame"]);
+        let apart = ig.pixels().zip(ic.pixels()).filter(|(a, b)| (0..3).any(|k| a[k].abs_diff(b[k]) > 1)).count();
+        assert!(
+            apart as i64 <= moved,
+            "frame {}: {apart} pixels more than a code apart, {moved} classified apart",
+            g["frame"]
+        );
         // The GPU path's passes: the second rendering and the composition are named apart.
         assert!(
             g["passes_ms"]["without/sun-shading"].as_f64().is_some()

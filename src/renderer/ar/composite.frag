@@ -14,17 +14,18 @@ layout(binding = 2, rgba32f) uniform readonly image2D with_hdr;
 layout(binding = 3, r32f) uniform readonly image2D with_depth;
 layout(binding = 4, rgba32f) uniform readonly image2D without_hdr;
 layout(binding = 5, r32f) uniform readonly image2D without_depth;
+layout(binding = 6, rgba32f) uniform readonly image2D without_normal;
 #include "shading.glsl"
 #include "composition.glsl"
 #include "exposure_state.glsl"
-layout(binding = 6, std430) readonly buffer ExposureState { EXPOSURE_STATE_BLOCK } state;
+layout(binding = 7, std430) readonly buffer ExposureState { EXPOSURE_STATE_BLOCK } state;
 layout(location = 0) out vec4 colour;
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     uint pixel = uint(p.y) * pc.size.x + uint(p.x);
     uvec3 camera = camera_pixel(pixel);
-    uint kind = classify(imageLoad(with_depth, p).r, imageLoad(without_depth, p).r);
+    uint kind = classify(imageLoad(with_depth, p).r, real_surface_depth(imageLoad(without_depth, p).r, imageLoad(without_normal, p).w));
     uvec3 out8 = camera;
     if (kind == KIND_REAL) {
         vec3 r = radiance_ratio(imageLoad(with_hdr, p), imageLoad(without_hdr, p));

@@ -22,6 +22,13 @@ float finite_or_zero(float x) {
     return is_finite(x) ? x : 0.0;
 }
 
+// The depth the rendering without the virtual objects gives a pixel, 0 where what it sees is
+// a virtual object's surface (its G-buffer normal's w is 2 there, where it lights the G-buffer
+// of the rendering with them).
+float real_surface_depth(float depth, float normal_w) {
+    return normal_w > 1.5 ? 0.0 : depth;
+}
+
 uint classify(float with_depth, float without_depth) {
     float d1 = finite_or_zero(with_depth);
     float d0 = finite_or_zero(without_depth);

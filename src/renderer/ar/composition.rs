@@ -9,7 +9,7 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use crate::ar::composite::{srgb_table_floats, ExposureMode};
+use crate::ar::composite::{real_surface_depth, srgb_table_floats, ExposureMode};
 use crate::gpu::pipeline::GraphicsDesc;
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
@@ -75,11 +75,14 @@ pub struct ExposureState {
 const HIGH_BITS: u64 = 20;
 const STATE_BYTES: u64 = std::mem::size_of::<ExposureState>() as u64 + ((1 << HIGH_BITS) + (1 << (32 - HIGH_BITS))) * 4;
 
-/// What the composition reads: both renderings' HDR radiance and view depth.
+/// What the composition reads of a rendering: its HDR radiance, view depth and G-buffer
+/// normal (whose w marks a virtual object's surface, where the rendering without them lights
+/// the G-buffer of the one with them: `ar::composite::real_surface_depth`).
 #[derive(Debug, Clone, Copy)]
 pub struct RenderingIds {
     pub hdr: ResourceId,
     pub depth: ResourceId,
+    pub normal: ResourceId,
 }
 
 /// The composition's outputs in the graph, and the buffers the host fills.
@@ -125,6 +128,7 @@ pub fn add(
         (with.depth, Access::ComputeRead),
         (without.hdr, Access::ComputeRead),
         (without.depth, Access::ComputeRead),
+        (without.normal, Access::ComputeRead),
         (state, Access::ComputeReadWrite),
     ];
     let (estimate, exposure) = match mode {
@@ -223,6 +227,24 @@ fn add_composite(
         ctx.begin_rendering(&info, extent);
         ctx.draw_fullscreen_and_end_rendering(&pipeline, &bindings, &constants);
     });
+}
+
+/// The rendering without the virtual objects as the composition reads it, read back for
+/// tests that hold the composition to its twin.
+#[derive(Debug, Clone, Default)]
+pub struct WithoutInputs {
+    pub hdr: Vec<[f32; 4]>,
+    pub depth: Vec<f32>,
+    /// The w of its G-buffer's normal (2 on a virtual object's surface).
+    pub normal_w: Vec<f32>,
+}
+
+impl WithoutInputs {
+    /// The depth of a real surface per pixel, 0 on virtual objects' (`real_surface_depth`):
+    /// what the twin's classification reads.
+    pub fn real_depth(&self) -> Vec<f32> {
+        self.depth.iter().zip(&self.normal_w).map(|(&d, &w)| real_surface_depth(d, w)).collect()
+    }
 }
 
 /// What a frame's composition read back.

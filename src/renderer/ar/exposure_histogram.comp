@@ -21,14 +21,15 @@ layout(binding = 2, rgba32f) uniform readonly image2D with_hdr;
 layout(binding = 3, r32f) uniform readonly image2D with_depth;
 layout(binding = 4, rgba32f) uniform readonly image2D without_hdr;
 layout(binding = 5, r32f) uniform readonly image2D without_depth;
+layout(binding = 6, rgba32f) uniform readonly image2D without_normal;
 #include "shading.glsl"
 #include "composition.glsl"
 #include "exposure_state.glsl"
-layout(binding = 6, std430) buffer ExposureState { EXPOSURE_STATE_BLOCK } state;
+layout(binding = 7, std430) buffer ExposureState { EXPOSURE_STATE_BLOCK } state;
 // Each pixel's key from step 0 (NO_KEY where it says nothing), which step 1 reads alone.
-layout(binding = 7, r32ui) uniform uimage2D keys;
+layout(binding = 8, r32ui) uniform uimage2D keys;
 // Step 0's counts per invocation: real pixels, virtual pixels, candidates.
-layout(binding = 8, rgba32ui) uniform writeonly uimage2D partials;
+layout(binding = 9, rgba32ui) uniform writeonly uimage2D partials;
 layout(local_size_x = 8, local_size_y = 8) in;
 
 const uint NO_KEY = 0xffffffffu;
@@ -52,7 +53,7 @@ void main() {
             key = imageLoad(keys, p).r;
             key = (key != NO_KEY && (key >> LOW_BITS) == high_bin) ? key & (LOW_BINS - 1u) : NO_KEY;
         } else {
-            uint kind = classify(imageLoad(with_depth, p).r, imageLoad(without_depth, p).r);
+            uint kind = classify(imageLoad(with_depth, p).r, real_surface_depth(imageLoad(without_depth, p).r, imageLoad(without_normal, p).w));
             real += kind == KIND_REAL ? 1u : 0u;
             object += kind == KIND_OBJECT ? 1u : 0u;
             uint pixel = uint(p.y) * pc.size.x + uint(x);

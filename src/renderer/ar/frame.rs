@@ -2,8 +2,12 @@
 //! objects (the graph's own names), the scene without them (`without/` names), and the
 //! composition (`composition`) that reads both. What does not depend on the virtual objects
 //! is computed once: the sun and sky (parameters, sky-view LUT, SH) come from the first
-//! rendering and the second reads them. The frame reads back only the composited image and the
-//! exposure state (and, for tests, the composition's inputs).
+//! rendering and the second reads them; and where the scenes allow (`virtual_triangles`), the
+//! second lights the first's G-buffer rather than drawing its own, the virtual objects' pixels
+//! marked in it, and starts from the first's HDR with the sky and the unoccluded sky light in
+//! it (the same on every pixel). So the second runs only what differs: its shadows (the
+//! proxies' alone) and its sun light. The frame reads back only the composited image and the exposure state
+//! (and, for tests, the composition's inputs).
 
 use std::sync::Arc;
 
@@ -18,7 +22,8 @@ use crate::renderer::frame::frame_context::read_back_sized;
 use crate::renderer::frame::persistent::Imports;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::readback::{self, Readback};
-use crate::renderer::{add_view, effect_policy, Captures, GpuRenderer, Reuse};
+use crate::renderer::{add_view, effect_policy, Captures, GpuRenderer, Reuse, ViewOptions};
+use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene};
 
 /// The scope of the rendering without the virtual objects.
@@ -40,6 +45,30 @@ pub struct DifferentialGraph {
     pub uploads: Vec<(ResourceId, Vec<u8>)>,
     pub with_imports: Imports,
     pub without_imports: Imports,
+}
+
+/// The triangles of `with` that are its virtual objects, where the rendering of `without`
+/// can light `with`'s G-buffer instead of drawing its own: `with`'s objects are `without`'s
+/// with the virtual ones inserted after the ground (`Renderings::scenes`), and the sky light
+/// keeps nothing per triangle (the two scenes number their triangles differently). None
+/// where either does not hold: each rendering draws its own G-buffer.
+pub fn virtual_triangles(with: &Scene, without: &Scene) -> Option<(u32, u32)> {
+    if with.file.sky_light.mode != SkyLightMode::Unoccluded {
+        return None;
+    }
+    let (all, real) = (&with.geometry.objects, &without.geometry.objects);
+    let prefix = usize::from(with.file.ground.is_some());
+    let virtual_count = all.len().checked_sub(real.len())?;
+    let names = |o: &[crate::scene::geometry::ObjectRange]| o.iter().map(|r| r.name.clone()).collect::<Vec<_>>();
+    let mut kept = names(&all[..prefix.min(all.len())]);
+    kept.extend(names(all.get(prefix + virtual_count..)?));
+    if kept != names(real) {
+        return None;
+    }
+    let virtual_objects = all.get(prefix..prefix + virtual_count)?;
+    let first = virtual_objects.first().map_or(0, |o| o.first_index);
+    let end = virtual_objects.last().map_or(first, |o| o.first_index + o.index_count);
+    Some((first / 3, end / 3))
 }
 
 /// Why the GPU composition cannot run a scene (the CPU path can): radiosity's progressive
@@ -65,9 +94,18 @@ pub fn build(
     capture_inputs: bool,
 ) -> DifferentialGraph {
     let mut g = GraphBuilder::<RecordCtx>::default();
-    let w = add_view(&mut g, with, pipes, Captures::default(), reuse.0, None);
+    let virtual_triangles = virtual_triangles(with, without);
+    let shared = virtual_triangles.is_some();
+    let options = ViewOptions { virtual_triangles, keep_sky_lit: shared, ..Default::default() };
+    let w = add_view(&mut g, with, pipes, Captures::default(), reuse.0, options);
     g.set_scope(WITHOUT);
-    let wo = add_view(&mut g, without, pipes, Captures::default(), reuse.1, Some(w.sky));
+    let options = ViewOptions {
+        shared_sky: Some(w.sky),
+        shared_gbuffer: shared.then_some(w.gbuffer),
+        shared_sky_lit: w.sky_lit,
+        ..Default::default()
+    };
+    let wo = add_view(&mut g, without, pipes, Captures::default(), reuse.1, options);
     // The shadow technique's own statistics stay on the device: this frame reads back only
     // what it shows.
     for rb in w.shadow_readbacks.iter().chain(&wo.shadow_readbacks) {
@@ -75,8 +113,8 @@ pub fn build(
     }
     g.set_scope("composition");
     let size = (with.camera.width, with.camera.height);
-    let with_ids = RenderingIds { hdr: w.hdr, depth: w.gbuffer.view_depth };
-    let without_ids = RenderingIds { hdr: wo.hdr, depth: wo.gbuffer.view_depth };
+    let with_ids = RenderingIds { hdr: w.hdr, depth: w.gbuffer.view_depth, normal: w.gbuffer.normal };
+    let without_ids = RenderingIds { hdr: wo.hdr, depth: wo.gbuffer.view_depth, normal: wo.gbuffer.normal };
     let c = composition::add(&mut g, pipes, size, with_ids, without_ids, camera.rgb, camera.exposure);
     let mut readbacks = composition::readbacks(&mut g, &c);
     if capture_inputs {
@@ -89,51 +127,65 @@ pub fn build(
     DifferentialGraph { graph: g, readbacks, uploads, with_imports: w.imports, without_imports: wo.imports }
 }
 
-/// Which scheduled passes of the first rendering the second reads (computed once for both),
-/// and which each runs on its own: what `daylit ar --explain` ends with.
+/// Which scheduled passes of the first rendering the second depends on (computed once for
+/// both), and which each runs on its own: what `daylit ar --explain` ends with.
 pub fn sharing(graph: &CompiledGraph<RecordCtx>) -> String {
     fn scope_of(name: &str) -> &str {
         name.split_once('/').map_or("", |(scope, _)| scope)
     }
     let second = format!("{WITHOUT}/");
-    let read_by_second: Vec<ResourceId> = graph
+    // Backwards through the schedule: a pass of the first rendering is shared if it writes
+    // what a later pass of the second (or a shared pass) reads before anything rewrites it.
+    let mut needed: Vec<ResourceId> = Vec::new();
+    let mut shared: Vec<&str> = Vec::new();
+    for p in graph.scheduled.iter().rev() {
+        let reads = p.accesses.iter().filter(|(_, a)| a.info().reads).map(|(r, _)| *r);
+        if p.name.starts_with(&second) {
+            needed.extend(reads);
+        } else if scope_of(&p.name).is_empty() {
+            let writes: Vec<ResourceId> = p.accesses.iter().filter(|(_, a)| a.info().writes).map(|(r, _)| *r).collect();
+            if writes.iter().any(|r| needed.contains(r)) {
+                shared.push(&p.name);
+                needed.retain(|r| !writes.contains(r));
+                needed.extend(reads);
+            }
+        }
+    }
+    shared.reverse();
+    let first: Vec<&str> = graph
         .scheduled
         .iter()
-        .filter(|p| p.name.starts_with(&second))
-        .flat_map(|p| p.accesses.iter().filter(|(_, a)| a.info().reads).map(|(r, _)| *r))
-        .collect();
-    let first: Vec<&str> =
-        graph.scheduled.iter().filter(|p| scope_of(&p.name).is_empty()).map(|p| p.name.as_str()).collect();
-    let shared: Vec<&str> = graph
-        .scheduled
-        .iter()
-        .filter(|p| scope_of(&p.name).is_empty())
-        .filter(|p| p.accesses.iter().any(|(r, a)| a.info().writes && read_by_second.contains(r)))
+        .filter(|p| scope_of(&p.name).is_empty() && !shared.contains(&p.name.as_str()))
         .map(|p| p.name.as_str())
         .collect();
-    let own: Vec<&str> = first.iter().copied().filter(|n| !shared.contains(n)).collect();
-    let second_own: Vec<&str> =
-        graph.scheduled.iter().filter(|p| p.name.starts_with(&second)).map(|p| p.name.as_str()).collect();
+    let second_own: Vec<&str> = graph.scheduled.iter().filter_map(|p| p.name.strip_prefix(&second)).collect();
     format!(
         "shared (the rendering with the virtual objects computes them, the one without reads them): {}\n\
          with the virtual objects only: {}\n\
          without them only ({WITHOUT}/): {}",
         shared.join(", "),
-        own.join(", "),
-        second_own.iter().map(|n| n.trim_start_matches(&second)).collect::<Vec<_>>().join(", ")
+        first.join(", "),
+        second_own.join(", ")
     )
 }
 
 /// The composition's inputs, for tests that hold it to its CPU twin: the first rendering's
-/// HDR and depth into the frame's `hdr` and depth AOV, the second's into `without`.
+/// HDR and depth into the frame's `hdr` and depth AOV, the second's HDR, depth and normal's w
+/// into `without`.
 fn input_readbacks(g: &mut GraphBuilder<RecordCtx>, with: RenderingIds, without: RenderingIds) -> Vec<Readback> {
-    let into_without = |hdr: bool| {
+    #[derive(Clone, Copy)]
+    enum Part {
+        Hdr,
+        Depth,
+        NormalW,
+    }
+    let into_without = |part: Part| {
         readback::into(move |_, bytes, _, f| {
             let entry = f.without.get_or_insert_with(Default::default);
-            if hdr {
-                entry.0 = bytemuck::pod_collect_to_vec(bytes);
-            } else {
-                entry.1 = readback::floats(bytes);
+            match part {
+                Part::Hdr => entry.hdr = bytemuck::pod_collect_to_vec(bytes),
+                Part::Depth => entry.depth = readback::floats(bytes),
+                Part::NormalW => entry.normal_w = readback::floats(bytes).chunks_exact(4).map(|n| n[3]).collect(),
             }
             Ok(())
         })
@@ -149,8 +201,9 @@ fn input_readbacks(g: &mut GraphBuilder<RecordCtx>, with: RenderingIds, without:
             }),
         ),
         readback::add(g, "depth", with.depth, readback::aov(Aov::Depth)),
-        readback::add(g, "without-hdr", without.hdr, into_without(true)),
-        readback::add(g, "without-depth", without.depth, into_without(false)),
+        readback::add(g, "without-hdr", without.hdr, into_without(Part::Hdr)),
+        readback::add(g, "without-depth", without.depth, into_without(Part::Depth)),
+        readback::add(g, "without-normal", without.normal, into_without(Part::NormalW)),
     ]
 }
 

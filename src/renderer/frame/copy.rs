@@ -1,5 +1,6 @@
 //! Copies between a frame's buffers and images as graph passes (timed and synchronised like
-//! any other): a buffer the host or a pass filled, laid out as an image, into that image.
+//! any other): a buffer the host or a pass filled, laid out as an image, into that image; an
+//! image into another of its size and format.
 
 use ash::vk;
 
@@ -41,4 +42,41 @@ pub fn add_buffer_to_image(
             };
         },
     );
+}
+
+/// Declares the pass `name` copying image `from` into `to` (the same size and format), whole.
+pub fn add_image_copy(
+    g: &mut GraphBuilder<RecordCtx>,
+    name: &str,
+    effect: Effect,
+    (from, to): (ResourceId, ResourceId),
+) {
+    let ResourceDesc::Image { width, height, .. } = g.resources[from.0 as usize].desc else {
+        panic!("{name}: a copy from a resource that is not an image");
+    };
+    g.pass(name, effect).reads(from, Access::TransferRead).writes(to, Access::TransferWrite).record(move |ctx| {
+        let layers = vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let region = vk::ImageCopy::default().src_subresource(layers).dst_subresource(layers).extent(vk::Extent3D {
+            width,
+            height,
+            depth: 1,
+        });
+        // SAFETY: the graph put `from` in TRANSFER_SRC_OPTIMAL after its writer and `to` in
+        // TRANSFER_DST_OPTIMAL; the caller made them the same size and format.
+        unsafe {
+            ctx.device.raw.cmd_copy_image(
+                ctx.cmd,
+                ctx.image(from).raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                ctx.image(to).raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            )
+        };
+    });
 }

@@ -39,9 +39,9 @@ pub struct FrameImages {
     pub sun_visibility: Option<Vec<u32>>,
     /// AR's composited frame and its exposure, composed on the GPU (`renderer::ar::frame`).
     pub composition: Option<crate::renderer::ar::composition::CompositionReadback>,
-    /// AR's rendering without the virtual objects (HDR, view depth), when a test asks for the
-    /// composition's inputs.
-    pub without: Option<(Vec<[f32; 4]>, Vec<f32>)>,
+    /// AR's rendering without the virtual objects, when a test asks for the composition's
+    /// inputs.
+    pub without: Option<crate::renderer::ar::composition::WithoutInputs>,
 }
 
 /// A frame's share of the radiosity solve.

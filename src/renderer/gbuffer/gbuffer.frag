@@ -69,7 +69,10 @@ void main() {
         n = -n;
         face.xyz = -face.xyz;
     }
-    out_normal = vec4(n, 1.0);
+    // w: 1 on a real surface, 2 on a virtual object's (AR; `GbufferConstants::virtual_triangles`).
+    uint triangle = uint(gl_PrimitiveID);
+    bool virtual_object = triangle >= pc.virtual_first && triangle < pc.virtual_end;
+    out_normal = vec4(n, virtual_object ? 2.0 : 1.0);
     out_albedo = vec4(base, 1.0);
     out_view_depth = dot(world_position - pc.camera_position.xyz, pc.camera_forward.xyz);
     out_geometric_normal = face;

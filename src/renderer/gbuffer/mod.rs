@@ -27,7 +27,10 @@ pub struct GbufferConstants {
     pub camera_forward: [f32; 4],
     /// One pixel's angular size at the image centre, radians: the textures' footprint.
     pub pixel_angle: f32,
-    pub pad: [f32; 3],
+    /// Triangles [x, y) of the draw are virtual objects (AR): the normal's w says so (2, not
+    /// 1), so that a rendering sharing this G-buffer without them knows its real surfaces.
+    pub virtual_triangles: [u32; 2],
+    pub pad: f32,
 }
 
 /// The G-buffer's push constants for the scene's camera (the emission pass draws with them too).
@@ -38,7 +41,8 @@ pub fn constants(scene: &Scene) -> GbufferConstants {
         camera_position: cam.position.as_vec3().extend(1.0).to_array(),
         camera_forward: cam.forward.as_vec3().extend(0.0).to_array(),
         pixel_angle: cam.pixel_angle(),
-        pad: [0.0; 3],
+        virtual_triangles: [0, 0],
+        pad: 0.0,
     }
 }
 
@@ -59,6 +63,7 @@ pub const SURFACE_FORMAT: vk::Format = vk::Format::R32G32B32A32_UINT;
 /// Reversed-Z depth with a stencil for shadow volumes to count into.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT_S8_UINT;
 
+#[derive(Debug, Clone, Copy)]
 pub struct Gbuffer {
     pub normal: ResourceId,
     pub albedo: ResourceId,
@@ -124,6 +129,7 @@ pub fn add(
     pipes: Option<&Arc<PipelineCache>>,
     geo: &GeometryIds,
     sky_triangles: Option<ResourceId>,
+    virtual_triangles: Option<(u32, u32)>,
 ) -> Gbuffer {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let gb = Gbuffer {
@@ -134,7 +140,10 @@ pub fn add(
         depth: g.image("depth-buffer", w, h, DEPTH_FORMAT),
         surface: sky_triangles.map(|_| g.image("surface", w, h, SURFACE_FORMAT)),
     };
-    let constants = constants(scene);
+    let mut constants = constants(scene);
+    if let Some((first, end)) = virtual_triangles {
+        constants.virtual_triangles = [first, end];
+    }
     let (normal, albedo, view_depth, geometric, depth) =
         (gb.normal, gb.albedo, gb.view_depth, gb.geometric_normal, gb.depth);
     let (vb, ib, faces, count) = (geo.vertices, geo.indices, geo.face_normals, geo.index_count);

@@ -13,6 +13,7 @@ use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer;
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::copy;
 use crate::renderer::frame::formats::HDR_FORMAT;
 use crate::renderer::frame::persistent;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
@@ -58,9 +59,34 @@ pub struct TonemapConstants {
     pub size: [u32; 4],
 }
 
+/// What a rendering's lighting takes from another rendering of the same scene in the graph
+/// (AR's with and without the virtual objects: the same sun, sky and G-buffer).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LightingShare {
+    /// The other rendering's sky, read instead of computing one (`sky::add`).
+    pub sky: Option<sky::SkyIds>,
+    /// Keep a copy of the HDR image once the sky and sky light are in it, before the sun:
+    /// what another rendering lit by the same unoccluded sky light starts from.
+    pub keep_sky_lit: bool,
+    /// Start from the other rendering's kept copy (`keep_sky_lit`) instead of drawing the sky
+    /// and sky light: where the sky light is unoccluded and the G-buffer is shared, it is the
+    /// same on every pixel.
+    pub sky_lit: Option<ResourceId>,
+}
+
+/// The HDR image and what else the lighting declared.
+pub struct Lit {
+    pub hdr: ResourceId,
+    pub sky: sky::SkyIds,
+    /// The sky's parameters for the executor to upload (none where the sky is shared).
+    pub params: Option<sky::SkyParams>,
+    pub outputs: sky_light::SkyLightOutputs,
+    /// The copy `LightingShare::keep_sky_lit` asked for.
+    pub sky_lit: Option<ResourceId>,
+}
+
 /// Declares the HDR image and the passes that fill it: sky, sky light, sun (through
-/// `visibility`). Returns the HDR image and the sky parameters the executor uploads (none
-/// where the sky is `shared` with another rendering in the graph, `sky::add`).
+/// `visibility`), taking from another rendering what `share` says.
 #[allow(clippy::too_many_arguments)]
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
@@ -71,19 +97,29 @@ pub fn add(
     sky_light: Option<&sky_light::SkyLightIds>,
     reuse: &renderer::Reuse,
     imports: &mut persistent::Imports,
-    shared_sky: Option<sky::SkyIds>,
-) -> (ResourceId, sky::SkyIds, Option<sky::SkyParams>, sky_light::SkyLightOutputs) {
+    share: LightingShare,
+) -> Lit {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let l = &scene.lighting;
-    let hdr = g.image("hdr", w, h, HDR_FORMAT);
-    let (sky, params) = sky::add(g, scene, pipes, gb, hdr, reuse, imports, shared_sky);
-
-    let mut outputs = sky_light::SkyLightOutputs::default();
-    if let Some(ids) = sky_light {
-        outputs = sky_light::add(g, scene, pipes, gb, ids, (sky.params, sky.sh), hdr, reuse);
-    } else {
-        add_unoccluded(g, scene, pipes, gb, hdr, sky.sh);
-    }
+    let (hdr, sky, params, outputs, sky_lit) = match (share.sky_lit, share.sky) {
+        (Some(start), Some(sky)) if sky_light.is_none() => (start, sky, None, Default::default(), None),
+        _ => {
+            let hdr = g.image("hdr", w, h, HDR_FORMAT);
+            let (sky, params) = sky::add(g, scene, pipes, gb, hdr, reuse, imports, share.sky);
+            let mut outputs = sky_light::SkyLightOutputs::default();
+            if let Some(ids) = sky_light {
+                outputs = sky_light::add(g, scene, pipes, gb, ids, (sky.params, sky.sh), hdr, reuse);
+            } else {
+                add_unoccluded(g, scene, pipes, gb, hdr, sky.sh);
+            }
+            let sky_lit = share.keep_sky_lit.then(|| {
+                let kept = g.image("sky-lit", w, h, HDR_FORMAT);
+                copy::add_image_copy(g, "sky-lit", Effect::SkyLight, (hdr, kept));
+                kept
+            });
+            (hdr, sky, params, outputs, sky_lit)
+        }
+    };
 
     let sun = SunShadingConstants {
         sun_direction: l.sun_direction.0.extend(0.0).to_array(),
@@ -104,7 +140,7 @@ pub fn add(
         sun,
         Dispatch::Grid(w, h),
     );
-    (hdr, sky, params, outputs)
+    Lit { hdr, sky, params, outputs, sky_lit }
 }
 
 /// Sky light from the SH irradiance at each pixel's normal, unoccluded.

@@ -198,6 +198,14 @@ pub fn add(
                 .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
                 .load_op(vk::AttachmentLoadOp::LOAD)
                 .store_op(vk::AttachmentStoreOp::STORE);
+            // The stencil counts from 0 here, not from what the G-buffer cleared it to: a second
+            // rendering lighting the same G-buffer (AR's without the virtual objects) counts afresh.
+            let ds_stencil = vk::RenderingAttachmentInfo::default()
+                .image_view(ctx.image(depth).view)
+                .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } });
             let colour: Vec<vk::RenderingAttachmentInfo> = sum
                 .iter()
                 .map(|&s| {
@@ -214,7 +222,7 @@ pub fn add(
                 .layer_count(1)
                 .color_attachments(&colour)
                 .depth_attachment(&ds)
-                .stencil_attachment(&ds);
+                .stencil_attachment(&ds_stencil);
             let (vbuf, ibuf) = (ctx.buffer(vb), ctx.buffer(ib));
             ctx.begin_rendering(&info, extent);
             let mut result = Ok(());

@@ -148,11 +148,19 @@ pub fn add_draws(
             .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::LOAD)
             .store_op(vk::AttachmentStoreOp::STORE);
+        // The stencil counts from 0 here, not from what the G-buffer cleared it to: a second
+        // rendering lighting the same G-buffer (AR's without the virtual objects) counts afresh.
+        let attachment_stencil = vk::RenderingAttachmentInfo::default()
+            .image_view(ctx.image(depth).view)
+            .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } });
         let info = vk::RenderingInfo::default()
             .render_area(extent.into())
             .layer_count(1)
             .depth_attachment(&attachment)
-            .stencil_attachment(&attachment);
+            .stencil_attachment(&attachment_stencil);
         let (quads, positions, args) = (ctx.buffer(l.quads), ctx.buffer(l.positions), ctx.buffer(l.draw_args));
         let (near, dark) = (ctx.buffer(l.near_caps), ctx.buffer(l.dark_caps));
         let states = ctx.storage(l.states);
