@@ -13,6 +13,7 @@ pub mod calibration;
 #[cfg(feature = "capture")]
 pub mod capture;
 pub mod composite;
+pub mod composited;
 pub mod detect;
 pub mod frame;
 pub mod homography;

@@ -257,6 +257,7 @@ impl Pixels {
         }
     }
 
+    #[cfg(feature = "window")]
     pub fn rgba(&self) -> std::borrow::Cow<'_, [u8]> {
         match self {
             Pixels::Rgb(rgb) => rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect::<Vec<u8>>().into(),

@@ -9,7 +9,8 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use crate::ar::composite::{real_surface_depth, srgb_table_floats, ExposureMode};
+use crate::ar::composite::{srgb_table_floats, ExposureMode};
+use crate::ar::composited::ExposureState;
 use crate::gpu::pipeline::GraphicsDesc;
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
@@ -55,20 +56,6 @@ pub struct CompositeConstants {
     /// x: the locked exposure; y: 1 where the frame's estimate decides.
     pub exposure: [f32; 4],
     pub size: [u32; 4],
-}
-
-/// The head of the exposure state (`exposure_state.glsl`); the two steps' histograms follow.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Default, Pod, Zeroable)]
-pub struct ExposureState {
-    pub candidates: u32,
-    pub real_pixels: u32,
-    pub object_pixels: u32,
-    pub high_bin: u32,
-    pub rank_in_bin: u32,
-    pub exposure_bits: u32,
-    pub estimated: u32,
-    pub pad: u32,
 }
 
 /// The median key's bits the first step finds (`HIGH_BITS` in exposure_state.glsl).
@@ -227,43 +214,6 @@ fn add_composite(
         ctx.begin_rendering(&info, extent);
         ctx.draw_fullscreen_and_end_rendering(&pipeline, &bindings, &constants);
     });
-}
-
-/// The rendering without the virtual objects as the composition reads it, read back for
-/// tests that hold the composition to its twin.
-#[derive(Debug, Clone, Default)]
-pub struct WithoutInputs {
-    pub hdr: Vec<[f32; 4]>,
-    pub depth: Vec<f32>,
-    /// The w of its G-buffer's normal (2 on a virtual object's surface).
-    pub normal_w: Vec<f32>,
-}
-
-impl WithoutInputs {
-    /// The depth of a real surface per pixel, 0 on virtual objects' (`real_surface_depth`):
-    /// what the twin's classification reads.
-    pub fn real_depth(&self) -> Vec<f32> {
-        self.depth.iter().zip(&self.normal_w).map(|(&d, &w)| real_surface_depth(d, w)).collect()
-    }
-}
-
-/// What a frame's composition read back.
-#[derive(Debug, Clone, Default)]
-pub struct CompositionReadback {
-    /// 8-bit sRGB, RGBA, row by row.
-    pub rgba: Vec<u8>,
-    pub state: ExposureState,
-}
-
-impl CompositionReadback {
-    pub fn exposure(&self) -> f32 {
-        f32::from_bits(self.state.exposure_bits)
-    }
-
-    /// The composited frame as RGB rows.
-    pub fn rgb(&self) -> Vec<u8> {
-        self.rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
-    }
 }
 
 /// The composited image and the exposure state's head, read back.

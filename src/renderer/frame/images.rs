@@ -38,10 +38,10 @@ pub struct FrameImages {
     /// A sun-hours job's answers (`renderer::sun_hours`).
     pub sun_visibility: Option<Vec<u32>>,
     /// AR's composited frame and its exposure, composed on the GPU (`renderer::ar::frame`).
-    pub composition: Option<crate::renderer::ar::composition::CompositionReadback>,
+    pub composition: Option<crate::ar::composited::CompositionReadback>,
     /// AR's rendering without the virtual objects, when a test asks for the composition's
     /// inputs.
-    pub without: Option<crate::renderer::ar::composition::WithoutInputs>,
+    pub without: Option<crate::ar::composited::WithoutInputs>,
 }
 
 /// A frame's share of the radiosity solve.
