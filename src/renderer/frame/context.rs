@@ -144,6 +144,24 @@ impl RecordCtx {
         }
         self.fail(bound);
     }
+    /// The G-buffer's depth-stencil `depth` for a pass that counts in the stencil (shadow
+    /// volumes, projection shadows): depth kept, stencil cleared to 0 here rather than trusted
+    /// from the G-buffer, so a second rendering lighting the same G-buffer (AR's without the
+    /// virtual objects) counts afresh. Returns the depth and stencil attachments.
+    pub fn stencil_counting(
+        &self,
+        depth: ResourceId,
+    ) -> (vk::RenderingAttachmentInfo<'static>, vk::RenderingAttachmentInfo<'static>) {
+        let kept = vk::RenderingAttachmentInfo::default()
+            .image_view(self.image(depth).view)
+            .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::LOAD)
+            .store_op(vk::AttachmentStoreOp::STORE);
+        let cleared = kept
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } });
+        (kept, cleared)
+    }
     pub fn fail(&mut self, r: Result<(), GpuError>) {
         if let Err(e) = r {
             self.error.get_or_insert(e);

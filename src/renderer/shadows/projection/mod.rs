@@ -193,19 +193,7 @@ pub fn add(
             let d = ctx.device.clone();
             let cmd = ctx.cmd;
             let extent = vk::Extent2D { width: w, height: h };
-            let ds = vk::RenderingAttachmentInfo::default()
-                .image_view(ctx.image(depth).view)
-                .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::LOAD)
-                .store_op(vk::AttachmentStoreOp::STORE);
-            // The stencil counts from 0 here, not from what the G-buffer cleared it to: a second
-            // rendering lighting the same G-buffer (AR's without the virtual objects) counts afresh.
-            let ds_stencil = vk::RenderingAttachmentInfo::default()
-                .image_view(ctx.image(depth).view)
-                .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(vk::AttachmentStoreOp::STORE)
-                .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 } });
+            let (ds, ds_stencil) = ctx.stencil_counting(depth);
             let colour: Vec<vk::RenderingAttachmentInfo> = sum
                 .iter()
                 .map(|&s| {
