@@ -30,6 +30,7 @@ pub mod graph;
 pub mod interrupt;
 pub mod metrics;
 pub mod output;
+pub mod overlay;
 pub mod plot;
 pub mod profile;
 pub mod raycast;

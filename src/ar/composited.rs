@@ -44,6 +44,9 @@ pub struct CompositionReadback {
     /// 8-bit sRGB, RGBA, row by row.
     pub rgba: Vec<u8>,
     pub state: ExposureState,
+    /// A window's image as the frame left it to be shown (a screenshot), in its format's
+    /// byte order (BGRA or RGBA), the window's size.
+    pub presented: Vec<u8>,
 }
 
 impl CompositionReadback {

@@ -130,6 +130,18 @@ pub struct Pipeline {
 }
 
 /// Fixed-function state of a graphics pipeline that reflection cannot know.
+/// How a graphics pipeline's colour attachments take its fragments' colours.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Blend {
+    /// The fragment replaces what is there.
+    Replace,
+    /// The fragment adds to what is there (ONE + ONE).
+    Add,
+    /// The fragment is drawn over what is there by its alpha (text over an image); the
+    /// attachment's alpha is kept.
+    Over,
+}
+
 pub struct GraphicsDesc<'a> {
     pub colour_formats: &'a [vk::Format],
     /// The depth (or depth-stencil) attachment's format; a format with stencil is also the
@@ -142,8 +154,8 @@ pub struct GraphicsDesc<'a> {
     pub cull_mode: vk::CullModeFlags,
     /// Bytes per vertex in the single interleaved vertex buffer.
     pub vertex_stride: u32,
-    /// Colour attachments add to what is there (ONE + ONE) instead of replacing it.
-    pub additive: bool,
+    /// How the colour attachments take what the fragments write.
+    pub blend: Blend,
     /// The stencil reference is set per draw (`vkCmdSetStencilReference`).
     pub dynamic_stencil_reference: bool,
 }
@@ -270,16 +282,24 @@ impl Pipeline {
             .map(|_| {
                 let b =
                     vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
-                if desc.additive {
-                    b.blend_enable(true)
+                match desc.blend {
+                    Blend::Replace => b,
+                    Blend::Add => b
+                        .blend_enable(true)
                         .src_color_blend_factor(vk::BlendFactor::ONE)
                         .dst_color_blend_factor(vk::BlendFactor::ONE)
                         .color_blend_op(vk::BlendOp::ADD)
                         .src_alpha_blend_factor(vk::BlendFactor::ONE)
                         .dst_alpha_blend_factor(vk::BlendFactor::ONE)
-                        .alpha_blend_op(vk::BlendOp::ADD)
-                } else {
-                    b
+                        .alpha_blend_op(vk::BlendOp::ADD),
+                    Blend::Over => b
+                        .blend_enable(true)
+                        .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+                        .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+                        .color_blend_op(vk::BlendOp::ADD)
+                        .src_alpha_blend_factor(vk::BlendFactor::ZERO)
+                        .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+                        .alpha_blend_op(vk::BlendOp::ADD),
                 }
             })
             .collect();

@@ -7,6 +7,8 @@ use ash::vk;
 pub enum Access {
     /// Colour attachment, cleared or fully overwritten by the pass.
     ColorAttachmentWrite,
+    /// Colour attachment loaded and blended over (text drawn over a finished image).
+    ColorAttachmentBlend,
     /// Depth attachment cleared at the start of the pass: tested and written, but the pass
     /// does not depend on what an earlier pass left in it.
     DepthAttachmentCleared,
@@ -61,6 +63,13 @@ impl Access {
             Access::ColorAttachmentWrite => {
                 (S::COLOR_ATTACHMENT_OUTPUT, A::COLOR_ATTACHMENT_WRITE, L::COLOR_ATTACHMENT_OPTIMAL, false, true)
             }
+            Access::ColorAttachmentBlend => (
+                S::COLOR_ATTACHMENT_OUTPUT,
+                A::COLOR_ATTACHMENT_READ | A::COLOR_ATTACHMENT_WRITE,
+                L::COLOR_ATTACHMENT_OPTIMAL,
+                true,
+                true,
+            ),
             // One layout for depth with or without stencil, so the graph never has to split
             // the aspects of a combined depth-stencil image.
             Access::DepthAttachmentCleared | Access::DepthAttachmentLoaded | Access::StencilCount => (
@@ -102,7 +111,7 @@ impl Access {
     pub fn image_usage(self) -> vk::ImageUsageFlags {
         use vk::ImageUsageFlags as U;
         match self {
-            Access::ColorAttachmentWrite => U::COLOR_ATTACHMENT,
+            Access::ColorAttachmentWrite | Access::ColorAttachmentBlend => U::COLOR_ATTACHMENT,
             Access::DepthAttachmentCleared
             | Access::DepthAttachmentLoaded
             | Access::StencilCount

@@ -33,11 +33,18 @@ struct State {
     visible_access: vk::AccessFlags2,
 }
 
-type Usage = (Vec<Vec<Barrier>>, BTreeMap<ResourceId, vk::ImageUsageFlags>, BTreeMap<ResourceId, vk::BufferUsageFlags>);
+/// What `place` finds: the barriers before each pass and after the last, and the usage each
+/// resource needs.
+pub(super) struct Placement {
+    pub before: Vec<Vec<Barrier>>,
+    /// Presented images into `PRESENT_SRC_KHR`.
+    pub after: Vec<Barrier>,
+    pub image_usage: BTreeMap<ResourceId, vk::ImageUsageFlags>,
+    pub buffer_usage: BTreeMap<ResourceId, vk::BufferUsageFlags>,
+}
 
-/// `passes[k]` are the accesses of the k-th scheduled pass. Returns the barriers to record
-/// before each, and the usage flags each resource needs.
-pub(super) fn place(resources: &[ResourceDecl], imported: &[bool], passes: &[Vec<(ResourceId, Access)>]) -> Usage {
+/// `passes[k]` are the accesses of the k-th scheduled pass.
+pub(super) fn place(resources: &[ResourceDecl], imported: &[bool], passes: &[Vec<(ResourceId, Access)>]) -> Placement {
     let none = vk::PipelineStageFlags2::NONE;
     let mut states: Vec<State> = resources
         .iter()
@@ -58,7 +65,8 @@ pub(super) fn place(resources: &[ResourceDecl], imported: &[bool], passes: &[Vec
         let mut barriers = Vec::new();
         for &(r, a) in accesses {
             let info = a.info();
-            let is_image = matches!(resources[r.0 as usize].desc, ResourceDesc::Image { .. });
+            let is_image = resources[r.0 as usize].desc.is_image();
+            let presented = matches!(resources[r.0 as usize].desc, ResourceDesc::PresentImage { .. });
             if is_image {
                 *image_usage.entry(r).or_insert(vk::ImageUsageFlags::empty()) |= a.image_usage();
             } else {
@@ -80,9 +88,12 @@ pub(super) fn place(resources: &[ResourceDecl], imported: &[bool], passes: &[Vec
             if info.writes {
                 if !s.touched {
                     // First use: previous contents are discarded (transient) or already visible
-                    // (imported), so only a layout transition is needed.
+                    // (imported), so only a layout transition is needed. A presented image's
+                    // transition waits, at this pass's stage, for the semaphore the submission
+                    // waits on there (the image's acquisition).
+                    let after = if presented { info.stage } else { none };
                     if transition {
-                        barriers.push(barrier(none, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED));
+                        barriers.push(barrier(after, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED));
                     }
                 } else {
                     barriers.push(barrier(s.write_stage | s.read_stages, s.write_access, s.layout));
@@ -116,7 +127,27 @@ pub(super) fn place(resources: &[ResourceDecl], imported: &[bool], passes: &[Vec
         }
         out.push(barriers);
     }
-    (out, image_usage, buffer_usage)
+    let after = resources
+        .iter()
+        .enumerate()
+        .filter(|(i, r)| matches!(r.desc, ResourceDesc::PresentImage { .. }) && states[*i].touched)
+        .map(|(i, _)| {
+            let s = &states[i];
+            Barrier {
+                resource: ResourceId(i as u32),
+                is_image: true,
+                src_stage: s.write_stage | s.read_stages,
+                src_access: s.write_access,
+                // The presentation engine waits on the submission's semaphore, signalled after
+                // everything: no stage of this queue follows.
+                dst_stage: none,
+                dst_access: vk::AccessFlags2::NONE,
+                old_layout: s.layout,
+                new_layout: vk::ImageLayout::PRESENT_SRC_KHR,
+            }
+        })
+        .collect();
+    Placement { before: out, after, image_usage, buffer_usage }
 }
 
 fn write_bits() -> vk::AccessFlags2 {

@@ -29,7 +29,9 @@ pub fn texel_bytes(format: vk::Format) -> u64 {
 /// Bytes of a declared resource.
 pub fn resource_bytes(desc: &ResourceDesc) -> u64 {
     match *desc {
-        ResourceDesc::Image { width, height, format } => width as u64 * height as u64 * texel_bytes(format),
+        ResourceDesc::Image { width, height, format } | ResourceDesc::PresentImage { width, height, format } => {
+            width as u64 * height as u64 * texel_bytes(format)
+        }
         ResourceDesc::Buffer { size } | ResourceDesc::ImportedBuffer { size } => size,
     }
 }
@@ -48,7 +50,11 @@ impl<C> CompiledGraph<C> {
         }
         let bytes: Vec<u64> = self.resources.iter().map(|r| resource_bytes(&r.desc)).collect();
         let imported: Vec<bool> =
-            self.resources.iter().map(|r| matches!(r.desc, ResourceDesc::ImportedBuffer { .. })).collect();
+            // A presented image is the window's, not the frame's to allocate.
+            self.resources
+                .iter()
+                .map(|r| matches!(r.desc, ResourceDesc::ImportedBuffer { .. } | ResourceDesc::PresentImage { .. }))
+                .collect();
         let used = |i: usize| span[i].is_some();
         let transient_total = (0..n).filter(|&i| used(i) && !imported[i]).map(|i| bytes[i]).sum();
         let persistent_total = (0..n).filter(|&i| used(i) && imported[i]).map(|i| bytes[i]).sum();

@@ -105,6 +105,32 @@ pub enum ResourceDesc {
     ImportedBuffer {
         size: u64,
     },
+    /// An image the frame is handed from outside and gives back to be shown: a window's
+    /// swapchain image. Its contents are undefined when the frame starts (its acquisition is
+    /// waited on at the stage of its first access, `CompiledGraph::present_wait_stage`), and
+    /// the frame ends by moving it to the presentation layout (`CompiledGraph::final_barriers`).
+    PresentImage {
+        width: u32,
+        height: u32,
+        format: vk::Format,
+    },
+}
+
+impl ResourceDesc {
+    /// An image the graph synchronises by layout (transient or presented).
+    pub fn is_image(&self) -> bool {
+        matches!(self, ResourceDesc::Image { .. } | ResourceDesc::PresentImage { .. })
+    }
+
+    /// The image's size and format, where it is one.
+    pub fn image_shape(&self) -> Option<(u32, u32, vk::Format)> {
+        match *self {
+            ResourceDesc::Image { width, height, format } | ResourceDesc::PresentImage { width, height, format } => {
+                Some((width, height, format))
+            }
+            _ => None,
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -186,6 +212,13 @@ impl<C> GraphBuilder<C> {
 
     pub fn import_buffer(&mut self, name: &str, size: u64) -> ResourceId {
         self.resource(name, ResourceDesc::ImportedBuffer { size })
+    }
+
+    /// Declares the image the frame is shown in (`ResourceDesc::PresentImage`) and requests it.
+    pub fn present_image(&mut self, name: &str, width: u32, height: u32, format: vk::Format) -> ResourceId {
+        let r = self.resource(name, ResourceDesc::PresentImage { width, height, format });
+        self.request(r);
+        r
     }
 
     /// Names every pass and resource declared from now on `SCOPE/NAME` (none for ""): one
@@ -315,7 +348,10 @@ impl<C> GraphBuilder<C> {
         let order: Vec<usize> = (0..n).filter(|&i| skip[i].is_none()).collect();
         let accesses: Vec<Vec<(ResourceId, Access)>> = order.iter().map(|&i| self.passes[i].accesses.clone()).collect();
         let imported: Vec<bool> = (0..self.resources.len()).map(|r| self.is_imported(ResourceId(r as u32))).collect();
-        let (barriers, image_usage, buffer_usage) = barriers::place(&self.resources, &imported, &accesses);
+        let placed = barriers::place(&self.resources, &imported, &accesses);
+        let present_wait_stage = accesses.iter().flatten().find_map(|&(r, a)| {
+            matches!(self.resources[r.0 as usize].desc, ResourceDesc::PresentImage { .. }).then(|| a.info().stage)
+        });
 
         let mut scheduled = Vec::new();
         let mut skipped = Vec::new();
@@ -327,7 +363,7 @@ impl<C> GraphBuilder<C> {
                 name: p.name.clone(),
                 effect: p.effect,
                 accesses: p.accesses.clone(),
-                barriers: barriers[k].clone(),
+                barriers: placed.before[k].clone(),
                 record: records[i].take(),
                 notes: p.notes.clone(),
             });
@@ -351,8 +387,10 @@ impl<C> GraphBuilder<C> {
             scheduled,
             skipped,
             reused,
-            image_usage,
-            buffer_usage,
+            image_usage: placed.image_usage,
+            buffer_usage: placed.buffer_usage,
+            final_barriers: placed.after,
+            present_wait_stage,
         }
     }
 
@@ -390,6 +428,11 @@ pub struct CompiledGraph<C> {
     /// Usage each resource needs, inferred from every scheduled access to it.
     pub image_usage: BTreeMap<ResourceId, vk::ImageUsageFlags>,
     pub buffer_usage: BTreeMap<ResourceId, vk::BufferUsageFlags>,
+    /// Barriers after the last pass: a presented image into the presentation layout.
+    pub final_barriers: Vec<Barrier>,
+    /// The stage at which the frame first touches its presented image, if it has one: where
+    /// the submission waits for the image to be acquired, so the work before it need not.
+    pub present_wait_stage: Option<vk::PipelineStageFlags2>,
 }
 
 impl<C> CompiledGraph<C> {

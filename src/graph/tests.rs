@@ -194,3 +194,42 @@ fn memory_per_pass_counts_declared_bytes_and_lifetimes() {
     assert!(m.pass("readback-normal").is_none());
     assert!(explain(&c).contains("memory: reads 2.0 KiB, writes 1.0 KiB, transient alive 3.0 KiB"), "{}", explain(&c));
 }
+
+#[test]
+fn a_presented_image_waits_for_its_acquisition_and_ends_ready_to_present() {
+    let mut g = GraphBuilder::<()>::default();
+    let hdr = rgba(&mut g, "hdr");
+    let swapchain = g.present_image("swapchain", 8, 8, vk::Format::B8G8R8A8_UNORM);
+    g.pass("shade", Effect::SunShading).writes(hdr, Access::ComputeWrite);
+    g.pass("compose", Effect::Composition)
+        .reads(hdr, Access::FragmentStorageRead)
+        .writes(swapchain, Access::ColorAttachmentWrite);
+    g.pass("overlay", Effect::Composition).writes(swapchain, Access::ColorAttachmentBlend);
+    let c = g.compile(&EffectPolicy::default());
+    assert!(c.is_scheduled("overlay") && c.is_scheduled("shade"), "the presented image is requested");
+    let output = vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT;
+    assert_eq!(c.present_wait_stage, Some(output));
+    let first = c.scheduled[1].barriers.iter().find(|b| b.resource == swapchain).expect("a first transition");
+    // The transition's first scope is the stage the acquire semaphore is waited at, so it
+    // cannot run before the image is acquired.
+    assert_eq!((first.src_stage, first.old_layout), (output, vk::ImageLayout::UNDEFINED));
+    let blend = c.scheduled[2].barriers.iter().find(|b| b.resource == swapchain).expect("text over the write");
+    assert!(blend.src_access.contains(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE));
+    assert!(blend.dst_access.contains(vk::AccessFlags2::COLOR_ATTACHMENT_READ));
+    assert_eq!(c.final_barriers.len(), 1);
+    let last = c.final_barriers[0];
+    assert_eq!(
+        (last.resource, last.old_layout, last.new_layout),
+        (swapchain, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL, vk::ImageLayout::PRESENT_SRC_KHR)
+    );
+    assert!(last.src_access.contains(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE));
+    assert_eq!(c.memory().transient_total, 8 * 8 * 16, "the window's image is not the frame's to allocate");
+}
+
+#[test]
+fn a_frame_without_a_presented_image_has_no_final_barriers() {
+    let (mut g, out, _) = frame();
+    g.request(out);
+    let c = g.compile(&EffectPolicy::default());
+    assert!(c.final_barriers.is_empty() && c.present_wait_stage.is_none());
+}

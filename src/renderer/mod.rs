@@ -5,6 +5,7 @@ pub mod ar;
 pub mod frame;
 pub mod gbuffer;
 pub mod lighting;
+pub mod overlay;
 pub mod shadows;
 pub mod sky;
 pub mod sky_light;
@@ -336,6 +337,14 @@ pub struct GpuRenderer {
     pub reuse_unchanged_frames: bool,
     /// Buffers kept by name for jobs (`keep_buffer`), apart from the scene's.
     kept_buffers: std::collections::BTreeMap<&'static str, Buffer>,
+}
+
+impl Drop for GpuRenderer {
+    /// A frame still in flight (a window's, which nothing waited on) reads the scene's buffers:
+    /// they go only after it.
+    fn drop(&mut self) {
+        let _ = self.finish();
+    }
 }
 
 /// Two frames in flight: the CPU builds and records one while the GPU runs the other.

@@ -1,17 +1,18 @@
 //! The window of `daylit ar` and `daylit view`: GLFW (Debian's libglfw) for the window and its
 //! input (`glfw_window`, only with the `window` feature, so that a headless build links no
-//! window system), a Vulkan swapchain for presenting (`present`), and a text overlay (`overlay`).
+//! window system) and a Vulkan swapchain for presenting (`present`); the text overlay is
+//! `crate::overlay`.
 //!
 //! GLFW's events are turned into `Input` (`input`): the commands the keys name (time of day,
 //! shadow technique, exposure, pause, screenshot, help, quit), framebuffer resizes, and mouse
-//! drags and scrolls for `daylit view`'s orbit camera. `Input`, the orbit camera and the overlay
-//! need no window system.
+//! drags and scrolls for `daylit view`'s orbit camera. `Input` and the orbit camera need no
+//! window system.
 
+mod blit;
 #[cfg(feature = "window")]
 mod glfw_window;
 pub mod input;
 pub mod orbit;
-pub mod overlay;
 pub mod present;
 
 use crate::gpu;
@@ -25,9 +26,11 @@ pub enum WindowError {
     /// GLFW could not start or open the window (no display, no library).
     #[error("{0}")]
     Window(String),
-    /// The window has no Vulkan surface, or its text overlay no font.
+    /// The window has no Vulkan surface.
     #[error("{0}")]
     Surface(String),
+    #[error(transparent)]
+    Font(#[from] crate::overlay::FontError),
     #[error(transparent)]
     Gpu(#[from] gpu::GpuError),
 }

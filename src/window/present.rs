@@ -2,11 +2,17 @@
 //! on request where the surface offers it), two frames in flight, and recreation when the
 //! window is resized or the surface says the swapchain is out of date.
 //!
-//! A frame arrives as 8-bit sRGB RGBA pixels (a composited AR frame, or the renderer's
-//! tone-mapped image). It is copied through a staging buffer into an image of its own size and
-//! blitted onto the swapchain image, scaled to fit the window with its aspect kept (black
-//! bars). The swapchain is UNORM, so the sRGB bytes reach the screen as they are. A screenshot
-//! copies the swapchain image itself back, so it shows what was presented.
+//! A frame reaches the swapchain image one of two ways:
+//! - The renderer draws it there (`acquire`, then `present_acquired`): AR's GPU composition
+//!   writes the swapchain image as the last passes of its frame graph, which waits for the
+//!   acquisition and signals the image's `rendered` semaphore. No pixel passes the host.
+//! - It arrives as 8-bit sRGB RGBA pixels (`present`: AR's CPU composition, a frame without a
+//!   pose, the viewer's tone-mapped image). It is copied through a staging buffer into an image
+//!   of its own size and blitted onto the swapchain image, scaled to fit the window with its
+//!   aspect kept (black bars). A screenshot copies the swapchain image itself back, so it shows
+//!   what was presented.
+//!
+//! The swapchain is UNORM, so the sRGB bytes reach the screen as they are.
 
 use std::sync::Arc;
 
@@ -16,6 +22,8 @@ use gpu_allocator::MemoryLocation;
 use crate::gpu::commands::{command_pool_with_buffer, pipeline_barrier, wait_fence};
 use crate::gpu::memory::{subresource_range, Buffer, BufferDesc, Image, ImageDesc};
 use crate::gpu::{Device, GpuError};
+use crate::renderer::frame::present_target::PresentTarget;
+use crate::window::blit::{image_barrier, record_blit, record_readback};
 
 /// The swapchain's present mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -53,6 +61,14 @@ pub struct Presenter {
     pub mode: vk::PresentModeKHR,
     frames: Vec<InFlight>,
     next: usize,
+    /// A view of each swapchain image, for the renderer's passes that draw into it.
+    views: Vec<vk::ImageView>,
+    usage: vk::ImageUsageFlags,
+    /// The acquire semaphores of frames the renderer draws, one per renderer frame context:
+    /// a context's last frame has retired before its semaphore is signalled again.
+    graph_acquired: Vec<vk::Semaphore>,
+    /// The image `acquire` handed out, to present.
+    acquired_index: Option<u32>,
     /// The window's framebuffer size, as its events last said.
     wanted: (u32, u32),
     stale: bool,
@@ -105,6 +121,10 @@ impl Presenter {
             mode,
             frames: Vec::new(),
             next: 0,
+            views: Vec::new(),
+            usage: vk::ImageUsageFlags::empty(),
+            graph_acquired: Vec::new(),
+            acquired_index: None,
             wanted: size,
             stale: true,
         };
@@ -150,9 +170,14 @@ impl Presenter {
             .into_iter()
             .find(|f| formats.iter().any(|s| s.format == *f && s.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR))
             .ok_or_else(|| GpuError::Unsupported("the window offers no 8-bit UNORM swapchain format".into()))?;
-        let usage = vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC;
+        // Colour attachment: the renderer draws into it (every surface supports that usage).
+        let usage = vk::ImageUsageFlags::TRANSFER_DST
+            | vk::ImageUsageFlags::TRANSFER_SRC
+            | vk::ImageUsageFlags::COLOR_ATTACHMENT;
         if !caps.supported_usage_flags.contains(usage) {
-            return Err(GpuError::Unsupported("the window's swapchain images cannot be copied to and from".into()));
+            return Err(GpuError::Unsupported(
+                "the window's swapchain images cannot be copied to and from, or drawn into".into(),
+            ));
         }
         let mut count = caps.min_image_count + 1;
         if caps.max_image_count > 0 {
@@ -182,16 +207,100 @@ impl Presenter {
             for s in self.rendered.drain(..) {
                 self.device.raw.destroy_semaphore(s, None);
             }
+            for v in self.views.drain(..) {
+                self.device.raw.destroy_image_view(v, None);
+            }
         }
         self.swapchain = swapchain;
         self.images = unsafe { self.swapchain_fn.get_swapchain_images(swapchain) }?;
-        for _ in &self.images {
+        for &image in &self.images {
             self.rendered.push(unsafe { self.device.raw.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }?);
+            let info = vk::ImageViewCreateInfo::default()
+                .image(image)
+                .view_type(vk::ImageViewType::TYPE_2D)
+                .format(format)
+                .subresource_range(subresource_range(vk::ImageAspectFlags::COLOR));
+            // SAFETY: a live swapchain image; the view is destroyed before the swapchain.
+            self.views.push(unsafe { self.device.raw.create_image_view(&info, None) }?);
         }
+        self.usage = usage;
         self.format = format;
         self.extent = extent;
         self.stale = false;
         Ok(())
+    }
+
+    /// The swapchain remade if the window changed; its size, or None where the window has
+    /// none (minimised). What `acquire` will hand out unless the window changes again.
+    pub fn prepare(&mut self) -> Result<Option<vk::Extent2D>, GpuError> {
+        if self.stale {
+            self.recreate()?;
+        }
+        Ok((self.extent.width > 0 && self.extent.height > 0).then_some(self.extent))
+    }
+
+    /// The next swapchain image for the renderer to draw a frame into, on the renderer's frame
+    /// context `slot` (whose last frame has retired); None where there is nothing to draw on
+    /// (a minimised window, a swapchain out of date). `present_acquired` shows it.
+    pub fn acquire(&mut self, slot: usize) -> Result<Option<PresentTarget>, GpuError> {
+        if self.stale {
+            self.recreate()?;
+        }
+        if self.extent.width == 0 || self.extent.height == 0 {
+            self.stale = true;
+            return Ok(None);
+        }
+        while self.graph_acquired.len() <= slot {
+            // SAFETY: plain object creation; destroyed in Drop.
+            let s = unsafe { self.device.raw.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }?;
+            self.graph_acquired.push(s);
+        }
+        let acquired = self.graph_acquired[slot];
+        let index = match unsafe {
+            self.swapchain_fn.acquire_next_image(self.swapchain, u64::MAX, acquired, vk::Fence::null())
+        } {
+            Ok((index, suboptimal)) => {
+                self.stale |= suboptimal;
+                index
+            }
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
+                self.stale = true;
+                return Ok(None);
+            }
+            Err(e) => return Err(e.into()),
+        };
+        self.acquired_index = Some(index);
+        let i = index as usize;
+        Ok(Some(PresentTarget {
+            image: self.images[i],
+            view: self.views[i],
+            width: self.extent.width,
+            height: self.extent.height,
+            format: self.format,
+            usage: self.usage,
+            acquired,
+            rendered: self.rendered[i],
+        }))
+    }
+
+    /// Presents the image `acquire` handed out, once the frame submitted on it signals.
+    pub fn present_acquired(&mut self) -> Result<Presented, GpuError> {
+        let Some(index) = self.acquired_index.take() else { return Ok(Presented::Skipped) };
+        let (swapchains, indices, wait) = ([self.swapchain], [index], [self.rendered[index as usize]]);
+        let info = vk::PresentInfoKHR::default().wait_semaphores(&wait).swapchains(&swapchains).image_indices(&indices);
+        // SAFETY: the image was acquired and a submission that signals `wait` was made on it.
+        match unsafe { self.swapchain_fn.queue_present(self.device.queue, &info) } {
+            Ok(suboptimal) => self.stale |= suboptimal,
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.stale = true,
+            Err(e) => return Err(e.into()),
+        }
+        Ok(Presented::Shown)
+    }
+
+    /// A screenshot from the bytes of the swapchain image as a frame left it (its format's
+    /// byte order, the window's size).
+    pub fn screenshot_of(&self, bytes: &[u8]) -> Screenshot {
+        (self.extent.width, self.extent.height, to_rgb(bytes, self.format, self.extent))
     }
 
     /// Shows `rgba` (width × height, 8-bit sRGB) in the window; with `screenshot`, also
@@ -292,13 +401,7 @@ impl Presenter {
             Some(buffer) if screenshot => {
                 wait_fence(&self.device, self.frames[slot].fence, "a screenshot")?;
                 let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback is not mapped".into()))?;
-                let bgra = self.format == vk::Format::B8G8R8A8_UNORM;
-                let rgb = bytes
-                    .chunks_exact(4)
-                    .take((self.extent.width * self.extent.height) as usize)
-                    .flat_map(|p| if bgra { [p[2], p[1], p[0]] } else { [p[0], p[1], p[2]] })
-                    .collect();
-                Some((self.extent.width, self.extent.height, rgb))
+                Some((self.extent.width, self.extent.height, to_rgb(bytes, self.format, self.extent)))
             }
             _ => None,
         };
@@ -343,143 +446,14 @@ impl Presenter {
     }
 }
 
-fn image_barrier(
-    image: vk::Image,
-    src: (vk::PipelineStageFlags2, vk::AccessFlags2),
-    dst: (vk::PipelineStageFlags2, vk::AccessFlags2),
-    old: vk::ImageLayout,
-    new: vk::ImageLayout,
-) -> vk::ImageMemoryBarrier2<'static> {
-    vk::ImageMemoryBarrier2::default()
-        .image(image)
-        .src_stage_mask(src.0)
-        .src_access_mask(src.1)
-        .dst_stage_mask(dst.0)
-        .dst_access_mask(dst.1)
-        .old_layout(old)
-        .new_layout(new)
-        .subresource_range(subresource_range(vk::ImageAspectFlags::COLOR))
-}
-
-/// The staging pixels into the content image, and the content image onto the swapchain
-/// image, scaled to fit with its aspect kept over black.
-fn record_blit(
-    device: &Device,
-    cmd: vk::CommandBuffer,
-    staging: vk::Buffer,
-    content: vk::Image,
-    target: vk::Image,
-    (width, height): (u32, u32),
-    extent: vk::Extent2D,
-) {
-    let transfer = vk::PipelineStageFlags2::ALL_TRANSFER;
-    let none = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
-    let write = (transfer, vk::AccessFlags2::TRANSFER_WRITE);
-    // The swapchain image's wait on its acquire semaphore is at ALL_TRANSFER: the barrier's
-    // source stage chains to it.
-    let start = [
-        image_barrier(content, none, write, vk::ImageLayout::UNDEFINED, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
-        image_barrier(
-            target,
-            (transfer, vk::AccessFlags2::NONE),
-            write,
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-        ),
-    ];
-    pipeline_barrier(device, cmd, &start, &[], &[]);
-    let layers = vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).layer_count(1);
-    let copy =
-        vk::BufferImageCopy::default().image_subresource(layers).image_extent(vk::Extent3D { width, height, depth: 1 });
-    let clear = vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] };
-    let range = [subresource_range(vk::ImageAspectFlags::COLOR)];
-    // SAFETY: both images are in TRANSFER_DST_OPTIMAL and sized as recorded.
-    unsafe {
-        device.raw.cmd_copy_buffer_to_image(cmd, staging, content, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &[copy]);
-        device.raw.cmd_clear_color_image(cmd, target, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &clear, &range);
-    }
-    let read = (transfer, vk::AccessFlags2::TRANSFER_READ);
-    let middle = [
-        image_barrier(
-            content,
-            write,
-            read,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-        ),
-        image_barrier(
-            target,
-            write,
-            write,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-        ),
-    ];
-    pipeline_barrier(device, cmd, &middle, &[], &[]);
-    let (x0, y0, x1, y1) = fit(width, height, extent.width, extent.height);
-    let blit = vk::ImageBlit::default()
-        .src_subresource(layers)
-        .src_offsets([vk::Offset3D::default(), vk::Offset3D { x: width as i32, y: height as i32, z: 1 }])
-        .dst_subresource(layers)
-        .dst_offsets([vk::Offset3D { x: x0, y: y0, z: 0 }, vk::Offset3D { x: x1, y: y1, z: 1 }]);
-    let same_size = (x1 - x0, y1 - y0) == (width as i32, height as i32);
-    let filter = if same_size { vk::Filter::NEAREST } else { vk::Filter::LINEAR };
-    unsafe {
-        device.raw.cmd_blit_image(
-            cmd,
-            content,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            target,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            &[blit],
-            filter,
-        );
-    }
-}
-
-/// The swapchain image into `buffer` (a screenshot); leaves it in TRANSFER_SRC_OPTIMAL.
-fn record_readback(
-    device: &Device,
-    cmd: vk::CommandBuffer,
-    target: vk::Image,
-    buffer: vk::Buffer,
-    extent: vk::Extent2D,
-) {
-    let transfer = vk::PipelineStageFlags2::ALL_TRANSFER;
-    let barrier = image_barrier(
-        target,
-        (transfer, vk::AccessFlags2::TRANSFER_WRITE),
-        (transfer, vk::AccessFlags2::TRANSFER_READ),
-        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-    );
-    pipeline_barrier(device, cmd, &[barrier], &[], &[]);
-    let layers = vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).layer_count(1);
-    let copy = vk::BufferImageCopy::default().image_subresource(layers).image_extent(vk::Extent3D {
-        width: extent.width,
-        height: extent.height,
-        depth: 1,
-    });
-    unsafe {
-        device.raw.cmd_copy_image_to_buffer(cmd, target, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer, &[copy]);
-    }
-    // The host reads the buffer after the fence: make the copy's writes available to it.
-    let host = vk::BufferMemoryBarrier2::default()
-        .buffer(buffer)
-        .size(vk::WHOLE_SIZE)
-        .src_stage_mask(transfer)
-        .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-        .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-        .dst_access_mask(vk::AccessFlags2::HOST_READ);
-    pipeline_barrier(device, cmd, &[], &[host], &[]);
-}
-
-/// The rectangle a width × height frame fills in a window, its aspect kept, centred.
-pub fn fit(width: u32, height: u32, window_w: u32, window_h: u32) -> (i32, i32, i32, i32) {
-    let scale = (window_w as f64 / width as f64).min(window_h as f64 / height as f64);
-    let (w, h) = ((width as f64 * scale).round() as i32, (height as f64 * scale).round() as i32);
-    let (x0, y0) = ((window_w as i32 - w) / 2, (window_h as i32 - h) / 2);
-    (x0, y0, x0 + w.max(1), y0 + h.max(1))
+/// A swapchain image's bytes as RGB rows.
+fn to_rgb(bytes: &[u8], format: vk::Format, extent: vk::Extent2D) -> Vec<u8> {
+    let bgra = format == vk::Format::B8G8R8A8_UNORM;
+    bytes
+        .chunks_exact(4)
+        .take((extent.width * extent.height) as usize)
+        .flat_map(|p| if bgra { [p[2], p[1], p[0]] } else { [p[0], p[1], p[2]] })
+        .collect()
 }
 
 impl Drop for Presenter {
@@ -493,26 +467,16 @@ impl Drop for Presenter {
                 d.destroy_semaphore(f.acquired, None);
                 d.destroy_command_pool(f.pool, None);
             }
-            for s in self.rendered.drain(..) {
+            for s in self.rendered.drain(..).chain(self.graph_acquired.drain(..)) {
                 d.destroy_semaphore(s, None);
+            }
+            for v in self.views.drain(..) {
+                d.destroy_image_view(v, None);
             }
             if self.swapchain != vk::SwapchainKHR::null() {
                 self.swapchain_fn.destroy_swapchain(self.swapchain, None);
             }
             self.surface_fn.destroy_surface(self.surface, None);
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use crate::window::present::fit;
-
-    #[test]
-    fn a_frame_fits_the_window_with_its_aspect_kept() {
-        assert_eq!(fit(640, 480, 640, 480), (0, 0, 640, 480));
-        assert_eq!(fit(640, 480, 800, 480), (80, 0, 720, 480));
-        assert_eq!(fit(640, 480, 640, 960), (0, 240, 640, 720));
-        assert_eq!(fit(320, 240, 1, 1), (0, 0, 1, 1));
     }
 }

@@ -4,7 +4,7 @@
 //! agrees within one code value, the exposure within 1e-5 relative, the pixel counts exactly;
 //! the renderings in the shared graph equal those of two separate renderers (1e-5 relative);
 //! and the graph shares the sky and the G-buffer between them and reads back nothing but the
-//! composition.
+//! composition; a window's frame reads back nothing at all.
 
 #[path = "../common/mod.rs"]
 mod common;
@@ -14,7 +14,7 @@ use daylit::ar::source::{FrameSource, TestSource};
 use daylit::graph::Effect;
 use daylit::profile::Profiler;
 use daylit::renderer::ar::clip::TestClip;
-use daylit::renderer::ar::frame::{self, CameraFrame};
+use daylit::renderer::ar::frame::{self, CameraFrame, FrameOutput, WindowOutput};
 use daylit::renderer::ar::view::camera_from_pose;
 use daylit::renderer::ar::{with_objects, DifferentialRenderer};
 use daylit::renderer::effect_policy;
@@ -107,8 +107,9 @@ fn the_graph_shares_the_sky_and_reads_back_only_the_composition() {
     let rgb = vec![128u8; 3 * (scene.camera.width * scene.camera.height) as usize];
     let camera = CameraFrame { rgb: &rgb, exposure: ExposureMode::Estimate { fallback: 1.0 } };
     let reuse = Default::default();
-    let graph =
-        frame::build(&with, &without, None, (&reuse, &reuse), camera, false).graph.compile(&effect_policy(&with));
+    let graph = frame::build(&with, &without, None, (&reuse, &reuse), camera, &FrameOutput::Host { inputs: false })
+        .graph
+        .compile(&effect_policy(&with));
     let scheduled: Vec<&str> = graph.scheduled.iter().map(|p| p.name.as_str()).collect();
     // The rendering without the virtual objects runs only what differs: its shadows (the
     // proxy's alone) and its sun light, on the first rendering's G-buffer, from its HDR with
@@ -131,4 +132,69 @@ fn the_graph_shares_the_sky_and_reads_back_only_the_composition() {
         "nothing but the composition and its exposure crosses to the host"
     );
     assert!(!scheduled.iter().any(|p| p.ends_with("tonemap")), "AR shows the camera's sky, not a tone-mapped one");
+}
+
+/// The window's frame, compiled without a device: composed into the swapchain image by the
+/// graph's last passes, the overlay drawn over it, the image left ready to present, and no
+/// pass that crosses to the host (item 6 of the issue).
+#[test]
+fn a_window_frame_reads_nothing_back_and_composes_into_the_swapchain_image() {
+    use ash::vk;
+    let scene = Scene::load(&common::repo_path("assets/scenes/ar.toml")).unwrap();
+    let proxies = scene.file.ar.as_ref().unwrap().proxies.clone();
+    let with = with_objects(&scene, scene.file.objects.iter().chain(&proxies).cloned().collect()).unwrap();
+    let without = with_objects(&scene, proxies).unwrap();
+    let rgb = vec![128u8; 3 * (scene.camera.width * scene.camera.height) as usize];
+    let camera = CameraFrame { rgb: &rgb, exposure: ExposureMode::Estimate { fallback: 1.0 } };
+    let atlas = daylit::overlay::GlyphAtlas::new(14.0).unwrap();
+    let (ww, wh) = (scene.camera.width + 160, scene.camera.height);
+    let overlay = atlas.layout(&["frame 12.0 ms".to_string(), "H: help".to_string()], (80, 0), (ww, wh));
+    let window = WindowOutput {
+        width: ww,
+        height: wh,
+        format: vk::Format::B8G8R8A8_UNORM,
+        overlay,
+        atlas: (atlas.width, atlas.coverage.len() as u64),
+        screenshot: false,
+    };
+    let reuse = Default::default();
+    let fg = frame::build(&with, &without, None, (&reuse, &reuse), camera, &FrameOutput::Window(window.clone()));
+    assert!(fg.readbacks.is_empty(), "no host buffer is even declared");
+    assert_eq!(fg.kept.len(), 1, "the overlay reads the atlas the renderer keeps");
+    let graph = fg.graph.compile(&effect_policy(&with));
+    let scheduled: Vec<&str> = graph.scheduled.iter().map(|p| p.name.as_str()).collect();
+    assert!(
+        !graph.scheduled.iter().any(|p| p.effect == daylit::graph::Effect::Readback),
+        "a window frame reads nothing back: {scheduled:?}"
+    );
+    let window_image = graph.resources.iter().position(|r| r.name == "composition/window").expect("the window's image");
+    let writers: Vec<&str> = graph
+        .scheduled
+        .iter()
+        .filter(|p| p.accesses.iter().any(|(r, a)| r.0 as usize == window_image && a.info().writes))
+        .map(|p| p.name.as_str())
+        .collect();
+    assert_eq!(writers, ["composition/ar-composite", "composition/overlay-text"], "composed, then the text over it");
+    assert_eq!(scheduled.last(), Some(&"composition/overlay-text"), "nothing runs after the frame is drawn");
+    assert!(!scheduled.iter().any(|p| p.ends_with("tonemap") || p.ends_with("readback-composited")));
+    assert!(!graph.resources.iter().any(|r| r.name == "composition/composited"), "no intermediate image to copy");
+    let last = graph.final_barriers.iter().find(|b| b.resource.0 as usize == window_image).expect("a final barrier");
+    assert_eq!(last.new_layout, vk::ImageLayout::PRESENT_SRC_KHR);
+    assert_eq!(graph.present_wait_stage, Some(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT));
+    let note = &graph.scheduled.iter().find(|p| p.name == "composition/ar-composite").unwrap().notes[0];
+    assert!(note.contains("fitted") && note.contains("at (80, 0)"), "{note}");
+
+    // A screenshot is the one readback a window frame may ask for.
+    let shot = WindowOutput { screenshot: true, ..window };
+    let camera = CameraFrame { rgb: &rgb, exposure: ExposureMode::Estimate { fallback: 1.0 } };
+    let graph = frame::build(&with, &without, None, (&reuse, &reuse), camera, &FrameOutput::Window(shot))
+        .graph
+        .compile(&effect_policy(&with));
+    let readbacks: Vec<&str> = graph
+        .scheduled
+        .iter()
+        .filter(|p| p.effect == daylit::graph::Effect::Readback)
+        .map(|p| p.name.as_str())
+        .collect();
+    assert_eq!(readbacks, ["composition/readback-window"]);
 }

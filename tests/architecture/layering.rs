@@ -14,7 +14,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Modules whose whole subtree must stay device-free.
-const DEVICE_FREE: &[&str] = &["sun", "sky", "scene", "camera", "shading", "raycast", "cpu", "metrics", "ar"];
+const DEVICE_FREE: &[&str] =
+    &["sun", "sky", "scene", "camera", "shading", "raycast", "cpu", "metrics", "ar", "overlay"];
 /// Any module path with one of these segments is device-free too (a technique's CPU twin and the
 /// host math it shares with the GPU passes), as is the shadow truth.
 const DEVICE_FREE_SEGMENTS: &[&str] = &["twin"];

@@ -1,6 +1,7 @@
 //! The window under Xvfb on lavapipe, under full validation. `daylit ar`: 120 frames of the
-//! test source presented through the swapchain, the window resized once, and a screenshot of
-//! the presented image that matches the headless frame. `daylit view`: the scene presented,
+//! test source composed into the swapchain image by the frame graph (nothing read back),
+//! the window resized once, and a screenshot of the presented image that matches the headless
+//! frame. `daylit view`: the scene presented,
 //! resized, and a screenshot that matches `daylit render` at the new size.
 
 use std::path::Path;
@@ -42,6 +43,10 @@ fn the_window_presents_120_frames_resizes_and_shows_the_headless_frame() {
     for f in &frames {
         assert!(f["times_ms"]["output"].as_f64().is_some_and(|t| t.is_finite() && t >= 0.0), "present time: {f}");
         assert_eq!(f["tags"].as_array().unwrap().len(), 4, "{f}");
+        // Composed into the swapchain image by the frame graph: nothing the composition
+        // measured (its exposure, its pixel counts) was read back to the host.
+        assert_eq!(f["composition"], "gpu", "{f}");
+        assert!(f.get("exposure").is_none() && f.get("real_pixels").is_none(), "{f}");
     }
     assert_eq!(rgb(&out.join("screenshot_0119.png")).dimensions(), (400, 300));
 

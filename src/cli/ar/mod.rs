@@ -2,6 +2,7 @@
 //! the camera and the tag size are given.
 
 mod clip;
+mod explain;
 pub(crate) mod run;
 #[cfg(feature = "window")]
 pub(crate) mod window;
@@ -69,7 +70,9 @@ pub struct ArRunArgs {
     #[arg(long, value_enum, default_value = "gpu")]
     pub composition: Composition,
     /// Print the AR frame's graph (both renderings and the composition: each pass scheduled
-    /// or skipped and why, and which passes the renderings share) and exit.
+    /// or skipped and why, and which passes the renderings share) and exit: the window's
+    /// frame (composed into the swapchain image, the overlay over it, nothing read back), or
+    /// with --headless the headless frame (the composited image read back).
     #[arg(long)]
     pub explain: bool,
     #[command(flatten)]
@@ -122,7 +125,7 @@ pub fn run(args: ArArgs) -> Result<(), String> {
         None => {
             let scene = run::prepare(&args.run)?;
             if args.run.explain {
-                return run::explain(&args.run, &scene);
+                return explain::explain(&args.run, &scene);
             }
             match args.run.headless {
                 true => run::run_headless_command(args.run, scene),

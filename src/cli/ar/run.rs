@@ -5,6 +5,7 @@
 //! line a frame to OUTPUT/frames.jsonl: time, tags, pose, the true pose's error where the
 //! source knows it, exposure, the stages' times and every GPU pass's.
 
+mod compose;
 #[cfg(feature = "window")]
 pub(in crate::cli) mod controls;
 
@@ -16,7 +17,7 @@ use std::time::Instant;
 use glam::{DMat3, DVec2};
 
 use crate::ar::calibration::Distortion;
-use crate::ar::composite::{composite_frame, ExposureMode, PixelKind};
+use crate::ar::composite::ExposureMode;
 use crate::ar::detect::{detect_grey, DetectOptions, TagDetection};
 use crate::ar::pose::{self, Intrinsics, Pose};
 use crate::ar::sky_fit::{self, SkyFit};
@@ -33,14 +34,14 @@ use crate::profile;
 use crate::profile::{Profiler, Track};
 use crate::renderer::ar;
 use crate::renderer::ar::clip::TestClip;
-use crate::renderer::ar::frame::CameraFrame;
 use crate::renderer::ar::view;
 use crate::renderer::ar::view::{camera_from_pose, marker_to_scene, pose_from_camera, scale_intrinsics};
 use crate::renderer::ar::DifferentialRenderer;
-use crate::scene;
 use crate::scene::ar_settings::{ArExposure, ArPoseSource, ArSky, ArTime};
 use crate::scene::Scene;
 use crate::window::orbit::Orbit;
+use compose::CompositionSummary;
+pub(in crate::cli) use compose::{Pixels, WindowTarget};
 
 /// `daylit ar --headless`.
 pub fn run_headless_command(args: ArRunArgs, scene: Scene) -> Result<(), String> {
@@ -50,30 +51,6 @@ pub fn run_headless_command(args: ArRunArgs, scene: Scene) -> Result<(), String>
     drop(device);
     check_validation(&instance)?;
     result
-}
-
-/// `daylit ar --explain`: the AR frame's graph at the frame size asked for, compiled without a
-/// device (the camera frame a grey one).
-pub(in crate::cli) fn explain(args: &ArRunArgs, scene: &Scene) -> Result<(), String> {
-    let mut renderings = ar::Renderings::scenes(scene)?;
-    for s in [&mut renderings.0, &mut renderings.1] {
-        s.camera.width = args.width as u32;
-        s.camera.height = args.height as u32;
-    }
-    let (with, without) = &renderings;
-    let exposure = match &scene.file.ar {
-        Some(a) if a.exposure == ArExposure::Locked => ExposureMode::Locked(scene.lighting.exposure_scale),
-        _ => ExposureMode::Estimate { fallback: scene.lighting.exposure_scale },
-    };
-    let rgb = vec![128u8; 3 * args.width * args.height];
-    let camera = CameraFrame { rgb: &rgb, exposure };
-    let reuse = Default::default();
-    let graph = ar::frame::build(with, without, None, (&reuse, &reuse), camera, false)
-        .graph
-        .compile(&crate::renderer::effect_policy(with));
-    print!("{}", crate::graph::explain(&graph));
-    println!("{}", ar::frame::sharing(&graph));
-    Ok(())
 }
 
 /// Checks the frame size and loads the scene `daylit ar` runs.
@@ -232,50 +209,16 @@ impl ArFrame {
         }
         if let Some(c) = &self.composited {
             v["composition"] = if c.composition == Composition::Gpu { "gpu" } else { "cpu" }.into();
-            v["exposure"] = c.exposure.into();
-            v["exposure_estimated"] = c.exposure_estimated.into();
-            v["real_pixels"] = c.real_pixels.into();
-            v["virtual_pixels"] = c.virtual_pixels.into();
+            // A window frame reads nothing back: what its composition measured stays on the GPU.
+            if let Some(m) = &c.measured {
+                v["exposure"] = m.exposure.into();
+                v["exposure_estimated"] = m.exposure_estimated.into();
+                v["real_pixels"] = m.real_pixels.into();
+                v["virtual_pixels"] = m.virtual_pixels.into();
+            }
         }
         v
     }
-}
-
-/// A frame's 8-bit sRGB pixels, row by row, as they came: the camera's and the CPU
-/// composition's RGB, the GPU composition's RGBA (each consumer converts only if it must).
-#[derive(Debug, Clone)]
-pub(in crate::cli) enum Pixels {
-    Rgb(Vec<u8>),
-    Rgba(Vec<u8>),
-}
-
-impl Pixels {
-    pub fn rgb(&self) -> std::borrow::Cow<'_, [u8]> {
-        match self {
-            Pixels::Rgb(rgb) => rgb.into(),
-            Pixels::Rgba(rgba) => rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>().into(),
-        }
-    }
-
-    #[cfg(feature = "window")]
-    pub fn rgba(&self) -> std::borrow::Cow<'_, [u8]> {
-        match self {
-            Pixels::Rgb(rgb) => rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect::<Vec<u8>>().into(),
-            Pixels::Rgba(rgba) => rgba.into(),
-        }
-    }
-}
-
-/// What a frame's composition reports, wherever it ran.
-#[derive(Debug, Clone, Copy)]
-pub(in crate::cli) struct CompositionSummary {
-    pub composition: Composition,
-    /// The exposure the virtual objects were drawn with, and whether this frame's ground
-    /// estimated it.
-    pub exposure: f32,
-    pub exposure_estimated: bool,
-    pub real_pixels: usize,
-    pub virtual_pixels: usize,
 }
 
 /// The source, the tracker and the renderers of one `daylit ar` run.
@@ -358,8 +301,9 @@ impl ArSession {
         }
     }
 
-    /// The next frame, detected, posed and composited; None at the source's end.
-    pub fn step(&mut self) -> Result<Option<ArFrame>, String> {
+    /// The next frame, detected, posed and composited (into the window's image where
+    /// `window` is given and the composition runs on the GPU); None at the source's end.
+    pub fn step(&mut self, window: Option<WindowTarget>) -> Result<Option<ArFrame>, String> {
         let mut times = StageTimes::default();
         let t = Instant::now();
         let Some(mut frame) = self.source.next_frame()? else { return Ok(None) };
@@ -399,7 +343,7 @@ impl ArSession {
         let mut passes = BTreeMap::new();
         let (pixels, composited) = match &tracked {
             Some(p) => {
-                let (pixels, summary) = self.composite(&frame, p, &mut times, &mut passes)?;
+                let (pixels, summary) = self.composite(&frame, p, &mut times, &mut passes, window)?;
                 (pixels, Some(summary))
             }
             None => (Pixels::Rgb(frame.rgb.clone()), None),
@@ -442,68 +386,6 @@ impl ArSession {
         Ok(f)
     }
 
-    /// Renders the scene with and without its virtual objects from `pose` and composites the
-    /// frame, on the GPU or on the CPU; the renderings' GPU passes go into
-    /// `passes` as `with/NAME` and `without/NAME` (and the GPU composition's as
-    /// `composition/NAME`).
-    fn composite(
-        &mut self,
-        frame: &Frame,
-        pose: &Pose,
-        times: &mut StageTimes,
-        passes: &mut BTreeMap<String, f64>,
-    ) -> Result<(Pixels, CompositionSummary), String> {
-        let camera = camera_from_pose(pose, &self.k, self.to_scene, frame.width as u32, frame.height as u32);
-        let t = Instant::now();
-        let mut profile = Profiler::default();
-        let r = &mut self.renderer;
-        if self.composition == Composition::Gpu {
-            let input = CameraFrame { rgb: &frame.rgb, exposure: self.exposure_mode };
-            let images = r.render_composited(camera, input, false, &mut profile)?;
-            times.render = ms_since(t);
-            note_passes(&profile, "with", times, passes);
-            let t = Instant::now();
-            let c = images.composition.ok_or("the GPU composition read nothing back")?;
-            // The host's share of the composition: taking the composited image out of its
-            // readback (the frame's only readback of any size) and into the frame.
-            let readback: u64 = profile
-                .spans
-                .iter()
-                .filter(|s| s.track == Track::Cpu && s.name == "readback")
-                .map(|s| s.duration_ns)
-                .sum();
-            times.composition = ms_since(t) + readback as f64 * 1e-6;
-            let summary = CompositionSummary {
-                composition: Composition::Gpu,
-                exposure: c.exposure(),
-                exposure_estimated: c.state.estimated == 1,
-                real_pixels: c.state.real_pixels as usize,
-                virtual_pixels: c.state.object_pixels as usize,
-            };
-            return Ok((Pixels::Rgba(c.rgba), summary));
-        }
-        let mut without_profile = Profiler::default();
-        let with = r.with.render(camera, &[scene::Aov::Depth], &mut profile)?;
-        let without = r.without.render(camera, &[scene::Aov::Depth], &mut without_profile)?;
-        times.render = ms_since(t);
-        note_passes(&profile, "with", times, passes);
-        note_passes(&without_profile, "without", times, passes);
-        let t = Instant::now();
-        let renderings = ar::Renderings { with, without };
-        let (with, without) = renderings.views()?;
-        let out = composite_frame(&frame.rgb, with, without, self.exposure_mode)?;
-        times.composition = ms_since(t);
-        let count = |k: PixelKind| out.kinds.iter().filter(|&&x| x == k).count();
-        let summary = CompositionSummary {
-            composition: Composition::Cpu,
-            exposure: out.exposure,
-            exposure_estimated: out.exposure_estimated,
-            real_pixels: count(PixelKind::Real),
-            virtual_pixels: count(PixelKind::Object),
-        };
-        Ok((Pixels::Rgb(out.rgb), summary))
-    }
-
     fn set_instant(&mut self, instant: chrono::DateTime<chrono::Utc>) -> Result<String, String> {
         for s in [&mut self.renderer.with.scene, &mut self.renderer.without.scene] {
             s.set_instant(instant).map_err(|e| e.to_string())?;
@@ -515,7 +397,12 @@ impl ArSession {
 
 /// A profile's GPU passes into `passes`, each under `prefix/` unless the graph scoped it
 /// already (`without/`, `composition/`), and their sum into `times.render_gpu`.
-fn note_passes(profile: &Profiler, prefix: &str, times: &mut StageTimes, passes: &mut BTreeMap<String, f64>) {
+pub(super) fn note_passes(
+    profile: &Profiler,
+    prefix: &str,
+    times: &mut StageTimes,
+    passes: &mut BTreeMap<String, f64>,
+) {
     for s in profile.spans.iter().filter(|s| s.track == Track::Gpu) {
         let ms = s.duration_ns as f64 * 1e-6;
         let name = if s.name.contains('/') { s.name.clone() } else { format!("{prefix}/{}", s.name) };
@@ -532,7 +419,7 @@ fn run_headless(args: &ArRunArgs, scene: &Scene, device: &Arc<Device>) -> Result
     let (mut seen, mut stage_ms) = (0, Vec::new());
     eprintln!("daylit ar: {} from {}", session.describe(), scene.path.display());
     while stage_ms.len() < args.frames {
-        let Some(mut f) = session.step()? else { break };
+        let Some(mut f) = session.step(None)? else { break };
         let t = Instant::now();
         let png = args.output.join(format!("frame_{:04}.png", f.frame.index));
         output::write_rgb_png(f.frame.width as u32, f.frame.height as u32, &f.pixels.rgb(), &png)?;

@@ -1,20 +1,29 @@
 //! `daylit ar` in a window: the session's composited frames presented through the swapchain,
-//! the keys of `window::HELP`, an overlay with the frame's stage and GPU pass times. The run
-//! ends at Esc, at the end of the source, or after `--frames` frames; `--screenshot-at` and
-//! `--resize-at` script what a user would do by hand (the tests use them).
+//! the keys of `window::HELP`, an overlay with the last frame's stage and GPU pass times. The
+//! run ends at Esc, at the end of the source, or after `--frames` frames; `--screenshot-at`
+//! and `--resize-at` script what a user would do by hand (the tests use them).
+//!
+//! With the GPU composition (the default) a frame is composed into the swapchain image by the
+//! last passes of its frame graph, the overlay drawn over it by a pass, and nothing is read
+//! back (screenshots aside). A frame without a pose, and the CPU composition, reach the
+//! window through a staging upload, the overlay drawn on the CPU.
 
 use std::io::Write as _;
 use std::time::Instant;
 
+use crate::cli::ar::explain::overlay_px;
 use crate::cli::ar::run::{ms_since, summary, ArFrame, ArSession, StageTimes};
+use crate::cli::ar::run::{Pixels, WindowTarget};
 use crate::cli::ar::ArRunArgs;
 use crate::cli::render::{check_validation, validation_for};
 use crate::gpu;
 use crate::output;
 use crate::output::atomic::AtomicFile;
+use crate::overlay::Overlay;
+use crate::renderer::ar::executor::WindowFrame;
+use crate::renderer::frame::present_target::fit;
 use crate::scene::Scene;
 use crate::window;
-use crate::window::overlay::Overlay;
 use crate::window::present::{Presented, Presenter};
 use crate::window::{Input, Window};
 
@@ -44,11 +53,23 @@ pub fn parse_resize(s: &str) -> Result<(usize, u32, u32), String> {
     Ok((frame, width, height))
 }
 
-/// The overlay's lines: frame time, the stages, the slowest GPU passes, the last message.
-fn overlay_lines(f: &ArFrame, frame_ms: f64, present_ms: f64, paused: bool, message: &str) -> Vec<String> {
+/// The overlay's lines: frame time, the stages and the slowest GPU passes of the last frame
+/// shown (none before the first), the last message.
+fn overlay_lines(f: Option<&ArFrame>, frame_ms: f64, present_ms: f64, paused: bool, message: &str) -> Vec<String> {
+    let mut lines = vec![format!("frame {:.1} ms{}", frame_ms, if paused { "  (paused)" } else { "" })];
+    if let Some(f) = f {
+        lines.extend(stage_lines(f, present_ms));
+    }
+    if !message.is_empty() {
+        lines.push(message.to_string());
+    }
+    lines.push("H: help".into());
+    lines
+}
+
+fn stage_lines(f: &ArFrame, present_ms: f64) -> Vec<String> {
     let t = &f.times;
     let mut lines = vec![
-        format!("frame {:.1} ms{}", frame_ms, if paused { "  (paused)" } else { "" }),
         format!("capture {:.1}  detect {:.1}  pose {:.2}  sky fit {:.1}", t.capture, t.detection, t.pose, t.sky_fit),
         format!(
             "render {:.1} (GPU {:.1})  composite {:.1}  present {:.1}",
@@ -60,10 +81,6 @@ fn overlay_lines(f: &ArFrame, frame_ms: f64, present_ms: f64, paused: bool, mess
     for (name, ms) in passes.into_iter().take(6) {
         lines.push(format!("  {name} {ms:.2} ms"));
     }
-    if !message.is_empty() {
-        lines.push(message.to_string());
-    }
-    lines.push("H: help".into());
     lines
 }
 
@@ -79,8 +96,12 @@ fn run_window(
     let mut presenter =
         Presenter::new(device, surface, window.framebuffer_size(), args.present).map_err(|e| e.to_string())?;
     let mut session = ArSession::new(args, scene, device)?;
-    // 14 px at 480 rows, readable from 240 to 1080.
-    let overlay = Overlay::new((args.height as f32 * 14.0 / 480.0).clamp(9.0, 22.0))?;
+    let overlay = Overlay::new(overlay_px(args.height as u32))?;
+    let gpu = session.composes_on_gpu();
+    if gpu {
+        session.keep_overlay_atlas(&overlay.atlas)?;
+    }
+    let atlas = (overlay.atlas.width, 4 * overlay.atlas.words().len() as u64);
     std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
     let out_path = args.output.join("frames.jsonl");
     let (mut out, guard) = AtomicFile::create(&out_path)?;
@@ -116,26 +137,51 @@ fn run_window(
             }
         }
         shot_wanted |= args.screenshot_at.contains(&presented);
-        let fresh = !paused || shown.is_none();
-        if fresh {
-            match session.step()? {
-                Some(f) => shown = Some(f),
-                None => break,
-            }
-        }
-        let Some(f) = shown.as_mut() else { break };
-        let mut rgba = f.pixels.rgba().into_owned();
-        let (w, h) = (f.frame.width as u32, f.frame.height as u32);
+        let t = Instant::now();
+        let mut lines = Vec::new();
         if !args.no_overlay {
-            let mut lines = overlay_lines(f, ms_since(last_present), last_present_ms, paused, &message);
+            lines = overlay_lines(shown.as_ref(), ms_since(last_present), last_present_ms, paused, &message);
             if help {
                 lines.extend(window::HELP.iter().map(|l| l.to_string()));
             }
-            overlay.draw(&mut rgba, w, h, &lines);
         }
+        // The overlay's quads on the window's pixels, over the frame fitted into it.
+        let extent = presenter.prepare().map_err(|e| e.to_string())?;
+        let window_frame = extent.filter(|_| gpu).map(|e| {
+            let (x0, y0, ..) = fit(args.width as u32, args.height as u32, e.width, e.height);
+            let quads = overlay.atlas.layout(&lines, (x0, y0), (e.width, e.height));
+            WindowFrame { overlay: quads, atlas, screenshot: shot_wanted }
+        });
+        let layout_ms = ms_since(t);
+        let mut acquire = |slot: usize| presenter.acquire(slot);
+        let target = window_frame.map(|frame| WindowTarget { frame, acquire: &mut acquire });
+        let fresh = !paused || shown.is_none();
+        if fresh {
+            match session.step(target)? {
+                Some(f) => shown = Some(f),
+                None => break,
+            }
+        } else if let Some(f) = shown.as_mut() {
+            session.recompose(f, target)?;
+        }
+        let Some(f) = shown.as_mut() else { break };
         last_present = Instant::now();
         let t = Instant::now();
-        let (result, shot) = presenter.present(&rgba, w, h, shot_wanted).map_err(|e| e.to_string())?;
+        let (result, shot) = match &mut f.pixels {
+            Pixels::Window { shown: false, .. } => (Presented::Skipped, None),
+            Pixels::Window { shown: true, screenshot } => {
+                let bytes = screenshot.take();
+                let result = presenter.present_acquired().map_err(|e| e.to_string())?;
+                f.times.composition = layout_ms;
+                (result, bytes.map(|b| presenter.screenshot_of(&b)))
+            }
+            pixels => {
+                let mut rgba = pixels.rgba().into_owned();
+                let (fw, fh) = (f.frame.width as u32, f.frame.height as u32);
+                overlay.draw(&mut rgba, fw, fh, &lines);
+                presenter.present(&rgba, fw, fh, shot_wanted).map_err(|e| e.to_string())?
+            }
+        };
         f.times.output = ms_since(t);
         last_present_ms = f.times.output;
         if let Some((sw, sh, rgb)) = shot {

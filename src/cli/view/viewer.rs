@@ -6,12 +6,12 @@ use crate::cli;
 use crate::cli::render::{check_validation, validation_for};
 use crate::cli::view::ViewArgs;
 use crate::output;
+use crate::overlay::Overlay;
 use crate::profile::{Profiler, Track};
 use crate::renderer::GpuRenderer;
 use crate::scene::{Camera, Scene};
 use crate::window;
 use crate::window::orbit::Orbit;
-use crate::window::overlay::Overlay;
 use crate::window::present::{Presented, Presenter};
 use crate::window::{Input, Window};
 

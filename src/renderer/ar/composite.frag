@@ -7,6 +7,7 @@
 layout(push_constant, std430) uniform CompositeConstants {
     vec4 exposure;  // x: the exposure when locked; y: 1 when the frame's estimate (state) decides
     uvec4 size;
+    vec4 target_to_frame;  // the frame's pixel under a target pixel: (target - xy) * zw
 } pc;
 layout(binding = 0, r32ui) uniform readonly uimage2D camera_words;
 layout(binding = 1, r32f) uniform readonly image2D srgb_tables;
@@ -22,7 +23,9 @@ layout(binding = 7, std430) readonly buffer ExposureState { EXPOSURE_STATE_BLOCK
 layout(location = 0) out vec4 colour;
 
 void main() {
-    ivec2 p = ivec2(gl_FragCoord.xy);
+    // A window of the frame's size maps each pixel to itself: (x + 0.5) * 1 floors to x.
+    ivec2 p = ivec2((gl_FragCoord.xy - pc.target_to_frame.xy) * pc.target_to_frame.zw);
+    p = clamp(p, ivec2(0), ivec2(pc.size.xy) - 1);
     uint pixel = uint(p.y) * pc.size.x + uint(p.x);
     uvec3 camera = camera_pixel(pixel);
     uint kind = classify(imageLoad(with_depth, p).r, real_surface_depth(imageLoad(without_depth, p).r, imageLoad(without_normal, p).w));

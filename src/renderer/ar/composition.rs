@@ -11,8 +11,9 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::ar::composite::{srgb_table_floats, ExposureMode};
 use crate::ar::composited::ExposureState;
-use crate::gpu::pipeline::GraphicsDesc;
+use crate::gpu::pipeline::{Blend, GraphicsDesc};
 use crate::gpu::shaders;
+use crate::gpu::GpuError;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
@@ -56,6 +57,30 @@ pub struct CompositeConstants {
     /// x: the locked exposure; y: 1 where the frame's estimate decides.
     pub exposure: [f32; 4],
     pub size: [u32; 4],
+    /// The frame's pixel under a target pixel: (target - xy) * zw. (0, 0, 1, 1) where the
+    /// target is the frame's own size; a window of another size shows the frame fitted.
+    pub target_to_frame: [f32; 4],
+}
+
+/// Where the composition draws: an image of the frame's size, or a window's image with the
+/// frame fitted into `rect` (x0, y0, x1, y1 in its pixels, the aspect kept) over black.
+#[derive(Debug, Clone, Copy)]
+pub struct CompositeTarget {
+    pub image: ResourceId,
+    pub format: vk::Format,
+    pub extent: (u32, u32),
+    pub rect: (i32, i32, i32, i32),
+}
+
+impl CompositeTarget {
+    /// `image` covered by the frame exactly.
+    pub fn whole(image: ResourceId, format: vk::Format, (width, height): (u32, u32)) -> CompositeTarget {
+        CompositeTarget { image, format, extent: (width, height), rect: (0, 0, width as i32, height as i32) }
+    }
+
+    fn fills(&self) -> bool {
+        self.rect == (0, 0, self.extent.0 as i32, self.extent.1 as i32)
+    }
 }
 
 /// The median key's bits the first step finds (`HIGH_BITS` in exposure_state.glsl).
@@ -74,13 +99,14 @@ pub struct RenderingIds {
 
 /// The composition's outputs in the graph, and the buffers the host fills.
 pub struct Composition {
+    /// The image it drew (the target's).
     pub composited: ResourceId,
     pub state: ResourceId,
     pub uploads: Vec<(ResourceId, Vec<u8>)>,
 }
 
 /// Declares the camera upload, the exposure estimate and the composition of a
-/// `width` × `height` frame. `camera` is the frame's 8-bit sRGB RGB, row by row.
+/// `width` × `height` frame into `target`. `camera` is the frame's 8-bit sRGB RGB, row by row.
 #[allow(clippy::too_many_arguments)]
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
@@ -90,6 +116,7 @@ pub fn add(
     without: RenderingIds,
     camera: &[u8],
     mode: ExposureMode,
+    target: CompositeTarget,
 ) -> Composition {
     // The frame's bytes as they came, seen by the shaders as rows of CAMERA_WORDS_PER_ROW
     // 32-bit words (`composition.glsl`): no host work beyond the copy into the upload buffer.
@@ -161,14 +188,24 @@ pub fn add(
             Dispatch::Grid(256, 1),
         );
     }
-    let composited = g.image("composited", width, height, COMPOSITED_FORMAT);
+    let (x0, y0, x1, y1) = target.rect;
     let constants = CompositeConstants {
         exposure: [exposure, f32::from(u8::from(estimate)), 0.0, 0.0],
         size: [width, height, 0, 0],
+        target_to_frame: [x0 as f32, y0 as f32, width as f32 / (x1 - x0) as f32, height as f32 / (y1 - y0) as f32],
     };
-    add_composite(g, pipes, &inputs, composited, constants);
+    add_composite(g, pipes, &inputs, target, constants);
     let uploads = vec![(camera_upload, camera_bytes), (tables_upload, bytemuck::cast_slice(&tables).to_vec())];
-    Composition { composited, state, uploads }
+    Composition { composited: target.image, state, uploads }
+}
+
+/// The pipeline's name for a target format (the cache keys pipelines by name).
+fn composite_pipeline_name(format: vk::Format) -> Option<&'static str> {
+    match format {
+        vk::Format::R8G8B8A8_UNORM => Some("ar-composite"),
+        vk::Format::B8G8R8A8_UNORM => Some("ar-composite-bgra"),
+        _ => None,
+    }
 }
 
 /// `ar-composite`: a full-screen triangle whose fragments compose the pixels.
@@ -176,42 +213,69 @@ fn add_composite(
     g: &mut GraphBuilder<RecordCtx>,
     pipes: Option<&Arc<PipelineCache>>,
     inputs: &[(ResourceId, Access)],
-    composited: ResourceId,
+    target: CompositeTarget,
     constants: CompositeConstants,
 ) {
-    let mut pass = g.pass("ar-composite", Effect::Composition).note("raster: one fragment a pixel");
+    let note = if target.fills() {
+        "raster: one fragment a pixel".to_string()
+    } else {
+        let (x0, y0, x1, y1) = target.rect;
+        format!(
+            "raster: the frame fitted into {}x{} at ({x0}, {y0}) of a {}x{} window, black around it",
+            x1 - x0,
+            y1 - y0,
+            target.extent.0,
+            target.extent.1
+        )
+    };
+    let mut pass = g.pass("ar-composite", Effect::Composition).note(note);
     for &(r, _) in inputs {
         pass = pass.reads(r, Access::FragmentStorageRead);
     }
+    let composited = target.image;
     let pass = pass.writes(composited, Access::ColorAttachmentWrite);
+    let Some(name) = composite_pipeline_name(target.format) else {
+        if let Some(p) = pipes {
+            p.fail(GpuError::Unsupported(format!("the composition cannot draw into {:?}", target.format)));
+        }
+        return;
+    };
     let desc = GraphicsDesc {
-        colour_formats: &[COMPOSITED_FORMAT],
+        colour_formats: &[target.format],
         depth_format: None,
         depth_compare: vk::CompareOp::ALWAYS,
         depth_write: false,
         stencil: None,
         cull_mode: vk::CullModeFlags::NONE,
         vertex_stride: 0,
-        additive: false,
+        blend: Blend::Replace,
         dynamic_stencil_reference: false,
     };
-    let Some(pipeline) = pipes.and_then(|p| {
-        p.graphics("ar-composite", shaders::SKY_FULLSCREEN_VERT, Some(shaders::AR_COMPOSITE_FRAG), &desc)
-    }) else {
+    let Some(pipeline) =
+        pipes.and_then(|p| p.graphics(name, shaders::SKY_FULLSCREEN_VERT, Some(shaders::AR_COMPOSITE_FRAG), &desc))
+    else {
         return;
     };
     let ids: Vec<ResourceId> = inputs.iter().map(|(r, _)| *r).collect();
-    let extent = vk::Extent2D { width: constants.size[0], height: constants.size[1] };
+    let extent = vk::Extent2D { width: target.extent.0, height: target.extent.1 };
+    let (x0, y0, x1, y1) = target.rect;
+    let rect = vk::Rect2D {
+        offset: vk::Offset2D { x: x0, y: y0 },
+        extent: vk::Extent2D { width: (x1 - x0) as u32, height: (y1 - y0) as u32 },
+    };
+    // Every pixel is drawn where the frame fills the target; a window's bars are cleared.
+    let load = if target.fills() { vk::AttachmentLoadOp::DONT_CARE } else { vk::AttachmentLoadOp::CLEAR };
     pass.record(move |ctx| {
         let bindings: Vec<_> =
             ids.iter().enumerate().map(|(i, &r)| (i as u32, ctx.bound(r, Access::FragmentStorageRead))).collect();
         let colour = [vk::RenderingAttachmentInfo::default()
             .image_view(ctx.image(composited).view)
             .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .load_op(load)
+            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } })
             .store_op(vk::AttachmentStoreOp::STORE)];
         let info = vk::RenderingInfo::default().render_area(extent.into()).layer_count(1).color_attachments(&colour);
-        ctx.begin_rendering(&info, extent);
+        ctx.begin_rendering_in(&info, rect);
         ctx.draw_fullscreen_and_end_rendering(&pipeline, &bindings, &constants);
     });
 }
@@ -239,4 +303,17 @@ pub fn readbacks(g: &mut GraphBuilder<RecordCtx>, c: &Composition) -> Vec<Readba
         }),
     );
     vec![image, state]
+}
+
+/// The window's image read back as the frame left it (a screenshot asked for).
+pub fn screenshot(g: &mut GraphBuilder<RecordCtx>, window: ResourceId) -> Readback {
+    readback::add(
+        g,
+        "window",
+        window,
+        readback::into(|_, bytes, _, frame| {
+            frame.composition.get_or_insert_with(Default::default).presented = bytes.to_vec();
+            Ok(())
+        }),
+    )
 }

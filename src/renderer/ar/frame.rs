@@ -11,18 +11,19 @@
 
 use std::sync::Arc;
 
+use ash::vk;
+
 use crate::ar::composite::ExposureMode;
-use crate::gpu::GpuError;
 use crate::graph::{CompiledGraph, GraphBuilder, ResourceId};
-use crate::profile::Profiler;
-use crate::renderer::ar::composition::{self, RenderingIds};
+use crate::overlay::OverlayQuad;
+use crate::renderer::ar::composition::{self, CompositeTarget, RenderingIds};
 use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::frame::executor::Computed;
-use crate::renderer::frame::frame_context::read_back_sized;
 use crate::renderer::frame::persistent::Imports;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::frame::present_target::fit;
 use crate::renderer::frame::readback::{self, Readback};
-use crate::renderer::{add_view, effect_policy, Captures, GpuRenderer, Reuse, ViewOptions};
+use crate::renderer::overlay;
+use crate::renderer::{add_view, Captures, Reuse, ViewOptions};
 use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene};
 
@@ -37,6 +38,33 @@ pub struct CameraFrame<'a> {
     pub exposure: ExposureMode,
 }
 
+/// Where an AR frame's composited image goes.
+#[derive(Debug, Clone)]
+pub enum FrameOutput {
+    /// Read back to the host (a headless run writes it): the composited image and the
+    /// exposure state; with `inputs`, both renderings too (tests hold the composition to its
+    /// twin with them).
+    Host { inputs: bool },
+    /// Drawn into a window's image, which nothing reads back.
+    Window(WindowOutput),
+}
+
+/// A window's image as a frame draws into it: the frame fitted (aspect kept) and the overlay's
+/// quads over it; `screenshot` reads the image back as shown.
+#[derive(Debug, Clone)]
+pub struct WindowOutput {
+    pub width: u32,
+    pub height: u32,
+    pub format: vk::Format,
+    pub overlay: Vec<OverlayQuad>,
+    /// The kept glyph atlas's width in texels and its bytes (`GlyphAtlas::words`).
+    pub atlas: (u32, u64),
+    pub screenshot: bool,
+}
+
+/// The name of the window's image in the graph.
+pub const WINDOW_IMAGE: &str = "window";
+
 /// The AR frame's graph and what the executor binds for it: each rendering's persistent
 /// buffers come from its own scene.
 pub struct DifferentialGraph {
@@ -45,6 +73,8 @@ pub struct DifferentialGraph {
     pub uploads: Vec<(ResourceId, Vec<u8>)>,
     pub with_imports: Imports,
     pub without_imports: Imports,
+    /// Buffers the renderer keeps by name (the overlay's atlas).
+    pub kept: Vec<(ResourceId, &'static str)>,
 }
 
 /// The triangles of `with` that are its virtual objects, where the rendering of `without`
@@ -82,16 +112,15 @@ pub fn unsupported(scene: &Scene) -> Option<String> {
     })
 }
 
-/// Declares both renderings and the composition. With `pipes == None` nothing records:
-/// enough to compile and explain the graph without a device.
-#[allow(clippy::too_many_arguments)]
+/// Declares both renderings and the composition into `output`. With `pipes == None` nothing
+/// records: enough to compile and explain the graph without a device.
 pub fn build(
     with: &Scene,
     without: &Scene,
     pipes: Option<&Arc<PipelineCache>>,
     reuse: (&Reuse, &Reuse),
     camera: CameraFrame,
-    capture_inputs: bool,
+    output: &FrameOutput,
 ) -> DifferentialGraph {
     let mut g = GraphBuilder::<RecordCtx>::default();
     let virtual_triangles = virtual_triangles(with, without);
@@ -115,16 +144,47 @@ pub fn build(
     let size = (with.camera.width, with.camera.height);
     let with_ids = RenderingIds { hdr: w.hdr, depth: w.gbuffer.view_depth, normal: w.gbuffer.normal };
     let without_ids = RenderingIds { hdr: wo.hdr, depth: wo.gbuffer.view_depth, normal: wo.gbuffer.normal };
-    let c = composition::add(&mut g, pipes, size, with_ids, without_ids, camera.rgb, camera.exposure);
-    let mut readbacks = composition::readbacks(&mut g, &c);
-    if capture_inputs {
-        readbacks.extend(input_readbacks(&mut g, with_ids, without_ids));
-    }
+    let target = match output {
+        FrameOutput::Host { .. } => {
+            let image = g.image("composited", size.0, size.1, composition::COMPOSITED_FORMAT);
+            CompositeTarget::whole(image, composition::COMPOSITED_FORMAT, size)
+        }
+        FrameOutput::Window(win) => CompositeTarget {
+            image: g.present_image(WINDOW_IMAGE, win.width, win.height, win.format),
+            format: win.format,
+            extent: (win.width, win.height),
+            rect: fit(size.0, size.1, win.width, win.height),
+        },
+    };
+    let mut c = composition::add(&mut g, pipes, size, with_ids, without_ids, camera.rgb, camera.exposure, target);
     let mut uploads = w.uploads;
     uploads.extend(wo.uploads);
-    uploads.extend(c.uploads);
+    uploads.append(&mut c.uploads);
+    let (mut readbacks, mut kept) = (Vec::new(), Vec::new());
+    match output {
+        FrameOutput::Host { inputs } => {
+            readbacks = composition::readbacks(&mut g, &c);
+            if *inputs {
+                readbacks.extend(input_readbacks(&mut g, with_ids, without_ids));
+            }
+        }
+        FrameOutput::Window(win) => {
+            let text = overlay::add(
+                &mut g,
+                pipes,
+                (target.image, win.format, (win.width, win.height)),
+                &win.overlay,
+                win.atlas,
+            );
+            uploads.extend(text.uploads);
+            kept = text.kept;
+            if win.screenshot {
+                readbacks.push(composition::screenshot(&mut g, target.image));
+            }
+        }
+    }
     g.set_scope("");
-    DifferentialGraph { graph: g, readbacks, uploads, with_imports: w.imports, without_imports: wo.imports }
+    DifferentialGraph { graph: g, readbacks, uploads, with_imports: w.imports, without_imports: wo.imports, kept }
 }
 
 /// Which scheduled passes of the first rendering the second depends on (computed once for
@@ -205,59 +265,4 @@ fn input_readbacks(g: &mut GraphBuilder<RecordCtx>, with: RenderingIds, without:
         readback::add(g, "without-depth", without.depth, into_without(Part::Depth)),
         readback::add(g, "without-normal", without.normal, into_without(Part::NormalW)),
     ]
-}
-
-impl GpuRenderer {
-    /// One AR frame: `with` (the scene with its virtual objects, this renderer's scene) and
-    /// `without` rendered from the same camera in one graph, composed with `camera` on the
-    /// GPU. The frame's `composition` holds the composited image; with `capture_inputs` the
-    /// frame also reads back both renderings (`hdr`, the depth AOV, `without`).
-    pub fn render_differential(
-        &mut self,
-        with: &Scene,
-        without: &Scene,
-        camera: CameraFrame,
-        capture_inputs: bool,
-        profiler: &mut Profiler,
-    ) -> Result<crate::renderer::frame::images::FrameImages, GpuError> {
-        if let Some(why) = unsupported(with) {
-            return Err(GpuError::Unsupported(why));
-        }
-        profiler.frame = self.frame_number;
-        let index = self.frame_number as usize % self.frames.len();
-        self.frames[index].retire(profiler)?;
-        let reuse_without = self.scoped_reuse.get(WITHOUT).copied().unwrap_or_default();
-        let fg = profiler.cpu("build frame graph", |_| {
-            build(with, without, Some(&self.pipes), (&self.reuse, &reuse_without), camera, capture_inputs)
-        });
-        if let Some(e) = self.pipes.take_error() {
-            return Err(e);
-        }
-        let mut imports = self.imported_buffers(with, &fg.with_imports, &[], &fg.graph.resources)?;
-        imports.extend(self.imported_buffers(without, &fg.without_imports, &[], &fg.graph.resources)?);
-        let graph = profiler.cpu("compile frame graph", |_| fg.graph.compile(&effect_policy(with)));
-        profiler.memory.insert(profiler.frame, graph.memory());
-        let (computed_with, computed_without) = (Computed::of(&graph, ""), Computed::of(&graph, WITHOUT));
-        for p in &graph.reused {
-            profiler.reused(&p.name);
-        }
-        let ctx = &mut self.frames[index];
-        let mut record = ctx.bind(&graph, imports, fg.readbacks, fg.uploads)?;
-        profiler.cpu("record", |_| ctx.record(graph, &mut record))?;
-        profiler.cpu("submit", |p| ctx.submit(p))?;
-        ctx.frame_number = profiler.frame;
-        let frame = profiler.frame;
-        computed_with.note(&mut self.reuse, with, frame);
-        let mut reuse_without = reuse_without;
-        computed_without.note(&mut reuse_without, without, frame);
-        self.scoped_reuse.insert(WITHOUT, reuse_without);
-        self.frame_number += 1;
-        // Not a frame `render` may reuse: its images are the composition's.
-        self.last_run = None;
-        self.frames[index].retire(profiler)?;
-        // Sized 0 x 0: no HDR or LDR image to allocate, only what the readbacks fill.
-        let mut images = profiler.cpu("readback", |_| read_back_sized(&self.frames[index], with, 0, 0))?;
-        (images.width, images.height) = (with.camera.width, with.camera.height);
-        Ok(images)
-    }
 }

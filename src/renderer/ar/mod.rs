@@ -9,6 +9,7 @@
 
 pub mod clip;
 pub mod composition;
+pub mod executor;
 pub mod frame;
 pub mod view;
 
@@ -147,6 +148,28 @@ impl DifferentialRenderer {
         self.without.scene.camera = camera;
         let (with, without) = (&self.with.scene, &self.without.scene);
         Ok(self.with.renderer.render_differential(with, without, frame, capture_inputs, profiler)?)
+    }
+
+    /// Both renderings from `camera` in one frame graph, composed into the window's image that
+    /// `acquire` gives, `window`'s overlay over it (`GpuRenderer::present_differential`); None
+    /// where no image was given.
+    pub fn present_composited(
+        &mut self,
+        camera: Camera,
+        frame: frame::CameraFrame,
+        window: executor::WindowFrame,
+        acquire: executor::Acquire,
+        profiler: &mut Profiler,
+    ) -> Result<Option<FrameImages>, ArRenderError> {
+        self.with.scene.camera = camera;
+        self.without.scene.camera = camera;
+        let scenes = (&self.with.scene, &self.without.scene);
+        Ok(self.with.renderer.present_differential(scenes, frame, window, acquire, profiler)?)
+    }
+
+    /// Keeps the overlay's glyph atlas on the device for window frames.
+    pub fn keep_overlay_atlas(&mut self, atlas: &crate::overlay::GlyphAtlas) -> Result<(), ArRenderError> {
+        Ok(self.with.renderer.keep_overlay_atlas(atlas)?)
     }
 
     /// Both renderings from `camera`, each by its own renderer, read back for the CPU

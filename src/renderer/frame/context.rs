@@ -53,11 +53,15 @@ impl RecordCtx {
     /// Begins dynamic rendering into `info`'s attachments with the viewport and scissor over
     /// the whole `extent` (what every full-frame graphics pass starts with).
     pub fn begin_rendering(&self, info: &vk::RenderingInfo, extent: vk::Extent2D) {
+        self.begin_rendering_in(info, extent.into());
+    }
+    /// Begins rendering with the viewport and scissor on `rect` (a frame fitted into a window).
+    pub fn begin_rendering_in(&self, info: &vk::RenderingInfo, rect: vk::Rect2D) {
         let viewport = vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: extent.width as f32,
-            height: extent.height as f32,
+            x: rect.offset.x as f32,
+            y: rect.offset.y as f32,
+            width: rect.extent.width as f32,
+            height: rect.extent.height as f32,
             min_depth: 0.0,
             max_depth: 1.0,
         };
@@ -66,7 +70,7 @@ impl RecordCtx {
         unsafe {
             self.device.raw.cmd_begin_rendering(self.cmd, info);
             self.device.raw.cmd_set_viewport(self.cmd, 0, &[viewport]);
-            self.device.raw.cmd_set_scissor(self.cmd, 0, &[extent.into()]);
+            self.device.raw.cmd_set_scissor(self.cmd, 0, &[rect]);
         }
     }
     /// Begins rendering over the whole `extent` into `colour` images, each cleared to its value,

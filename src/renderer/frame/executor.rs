@@ -153,7 +153,7 @@ impl GpuRenderer {
     }
 
     /// Waits for every frame in flight.
-    fn finish(&mut self) -> Result<(), GpuError> {
+    pub(in crate::renderer) fn finish(&mut self) -> Result<(), GpuError> {
         let mut profiler = Profiler::default();
         for ctx in &mut self.frames {
             ctx.retire(&mut profiler)?;

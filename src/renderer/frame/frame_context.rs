@@ -21,6 +21,7 @@ use crate::graph::{CompiledGraph, ResourceDesc, ResourceId};
 use crate::profile::{GpuClock, Profiler, Track};
 use crate::renderer::frame::context::{ImageHandle, RecordCtx};
 use crate::renderer::frame::images::FrameImages;
+use crate::renderer::frame::present_target::PresentTarget;
 use crate::renderer::frame::readback::Readback;
 use crate::scene::Scene;
 
@@ -48,6 +49,9 @@ pub struct FrameContext {
     pub(in crate::renderer) frame_number: u32,
     /// The radiosity solve this frame's state readback belongs to.
     pub(super) radiosity_key: Option<u64>,
+    /// The window's image this frame draws into: its semaphores, and the stage it is first
+    /// touched at (`bind` sets it; `submit` waits and signals).
+    presenting: Option<(PresentTarget, vk::PipelineStageFlags2)>,
 }
 
 impl FrameContext {
@@ -80,6 +84,7 @@ impl FrameContext {
             submitted_at_ns: 0,
             frame_number: 0,
             radiosity_key: None,
+            presenting: None,
         })
     }
 
@@ -172,13 +177,25 @@ impl FrameContext {
     /// Physical resources for everything the scheduled passes touch: transient images and
     /// buffers from this context's pool (ones no longer asked for are released: the context's
     /// last frame has retired, so nothing still uses them), host-written parameters, readback
-    /// buffers.
+    /// buffers, and the window's image where the graph presents one.
     pub(in crate::renderer) fn bind(
         &mut self,
         graph: &CompiledGraph<RecordCtx>,
         imports: BTreeMap<ResourceId, vk::Buffer>,
         readbacks: Vec<Readback>,
         uploads: Vec<(ResourceId, Vec<u8>)>,
+    ) -> Result<RecordCtx, GpuError> {
+        self.bind_presenting(graph, imports, readbacks, uploads, None)
+    }
+
+    /// `bind`, with the window's image for the graph's presented image.
+    pub(in crate::renderer) fn bind_presenting(
+        &mut self,
+        graph: &CompiledGraph<RecordCtx>,
+        imports: BTreeMap<ResourceId, vk::Buffer>,
+        readbacks: Vec<Readback>,
+        uploads: Vec<(ResourceId, Vec<u8>)>,
+        target: Option<PresentTarget>,
     ) -> Result<RecordCtx, GpuError> {
         let device = self.device.clone();
         let mut images = BTreeMap::new();
@@ -187,12 +204,35 @@ impl FrameContext {
         let mut used_buffers = Vec::new();
         for (&id, &usage) in &graph.image_usage {
             let decl = &graph.resources[id.0 as usize];
-            if let ResourceDesc::Image { width, height, format } = decl.desc {
-                let desc = ImageDesc { width, height, format, usage };
-                images.insert(id, self.image_for(&decl.name, desc)?);
-                used_images.push((decl.name.clone(), desc));
+            match decl.desc {
+                ResourceDesc::Image { width, height, format } => {
+                    let desc = ImageDesc { width, height, format, usage };
+                    images.insert(id, self.image_for(&decl.name, desc)?);
+                    used_images.push((decl.name.clone(), desc));
+                }
+                ResourceDesc::PresentImage { width, height, format } => {
+                    let t = target.ok_or_else(|| {
+                        GpuError::Unsupported(format!(
+                            "the frame presents {} but no window lent it an image",
+                            decl.name
+                        ))
+                    })?;
+                    if (t.width, t.height, t.format) != (width, height, format) || !t.usage.contains(usage) {
+                        return Err(GpuError::Unsupported(format!(
+                            "{}: the graph wants {width}x{height} {format:?} ({usage:?}); the window's image is \
+                             {}x{} {:?} ({:?})",
+                            decl.name, t.width, t.height, t.format, t.usage
+                        )));
+                    }
+                    images.insert(id, t.handle());
+                }
+                _ => {}
             }
         }
+        self.presenting = match (target, graph.present_wait_stage) {
+            (Some(t), Some(stage)) => Some((t, stage)),
+            _ => None,
+        };
         for (&id, &usage) in &graph.buffer_usage {
             let decl = &graph.resources[id.0 as usize];
             if let ResourceDesc::Buffer { size } = decl.desc {
@@ -242,6 +282,7 @@ impl FrameContext {
     ) -> Result<(), GpuError> {
         let device = self.device.clone();
         let cmd = self.cmd;
+        let final_barriers = graph.final_barriers.clone();
         // SAFETY: the context's previous submission has retired, so its pool can be reset.
         unsafe {
             device.raw.reset_command_pool(self.pool, vk::CommandPoolResetFlags::empty())?;
@@ -271,6 +312,8 @@ impl FrameContext {
                 return Err(GpuError::Shader(format!("pass {}: {e}", pass.name)));
             }
         }
+        // The window's image, ready to present.
+        record_barriers(&device, record, &final_barriers);
         // Readback copies must be visible to the host once the fence signals.
         let to_host = vk::MemoryBarrier2::default()
             .src_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
@@ -293,7 +336,19 @@ impl FrameContext {
     pub(in crate::renderer) fn submit(&mut self, profiler: &Profiler) -> Result<(), GpuError> {
         let device = &self.device;
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(self.cmd)];
-        let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
+        let (mut waits, mut signals) = (Vec::new(), Vec::new());
+        if let Some((target, stage)) = self.presenting.take() {
+            waits.push(vk::SemaphoreSubmitInfo::default().semaphore(target.acquired).stage_mask(stage));
+            signals.push(
+                vk::SemaphoreSubmitInfo::default()
+                    .semaphore(target.rendered)
+                    .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS),
+            );
+        }
+        let submit = [vk::SubmitInfo2::default()
+            .wait_semaphore_infos(&waits)
+            .command_buffer_infos(&cmds)
+            .signal_semaphore_infos(&signals)];
         // SAFETY: the command buffer is complete; the fence is unsignalled after the reset.
         unsafe {
             device.raw.reset_fences(&[self.fence])?;
@@ -350,24 +405,7 @@ pub(in crate::renderer) fn read_back_sized(
     h: u32,
 ) -> Result<FrameImages, GpuError> {
     let n = (w * h) as usize;
-    let mut frame = FrameImages {
-        width: w,
-        height: h,
-        hdr: vec![[0.0; 4]; n],
-        ldr: vec![[0; 4]; n],
-        aovs: BTreeMap::new(),
-        sky_sh: None,
-        volume_stats: None,
-        silhouettes: None,
-        shadow_maps: None,
-        sky_transfer: None,
-        sky_lut: None,
-        radiosity: None,
-        culling_flags: None,
-        sun_visibility: None,
-        composition: None,
-        without: None,
-    };
+    let mut frame = FrameImages { hdr: vec![[0.0; 4]; n], ldr: vec![[0; 4]; n], ..FrameImages::empty(w, h) };
     for (rb, buffer) in &ctx.readbacks {
         let bytes = buffer.mapped().ok_or_else(|| GpuError::Allocation("readback buffer is not mapped".into()))?;
         (rb.into)(rb, bytes, scene, &mut frame)?;

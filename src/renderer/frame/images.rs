@@ -44,6 +44,30 @@ pub struct FrameImages {
     pub without: Option<crate::ar::composited::WithoutInputs>,
 }
 
+impl FrameImages {
+    /// A `width` × `height` frame with nothing in it (nothing was read back).
+    pub fn empty(width: u32, height: u32) -> FrameImages {
+        FrameImages {
+            width,
+            height,
+            hdr: Vec::new(),
+            ldr: Vec::new(),
+            aovs: BTreeMap::new(),
+            sky_sh: None,
+            volume_stats: None,
+            silhouettes: None,
+            shadow_maps: None,
+            sky_transfer: None,
+            sky_lut: None,
+            radiosity: None,
+            culling_flags: None,
+            sun_visibility: None,
+            composition: None,
+            without: None,
+        }
+    }
+}
+
 /// A frame's share of the radiosity solve.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RadiosityReport {

@@ -92,6 +92,12 @@ impl PipelineCache {
         }
     }
 
+    /// Notes an error a pass found while declaring its pipeline (a target it cannot draw
+    /// into): the frame reports it as it would a pipeline that failed to build.
+    pub fn fail(&self, e: GpuError) {
+        self.error.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(e);
+    }
+
     /// The first pipeline error since the last call, if any.
     pub fn take_error(&self) -> Option<GpuError> {
         self.error.lock().unwrap_or_else(|e| e.into_inner()).take()

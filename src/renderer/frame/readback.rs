@@ -7,7 +7,7 @@ use ash::vk;
 
 use crate::gpu::memory::{aspect_of, texel_size};
 use crate::gpu::GpuError;
-use crate::graph::{Access, Effect, GraphBuilder, ResourceDesc, ResourceId};
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::images::FrameImages;
 use crate::scene::{Aov, Scene};
@@ -80,7 +80,7 @@ impl Readback {
 /// Declares a host buffer for `image`, the pass that fills it, and requests it.
 pub fn add(g: &mut GraphBuilder<RecordCtx>, what: &'static str, image: ResourceId, into: ReadInto) -> Readback {
     let decl = g.resources[image.0 as usize].clone();
-    let ResourceDesc::Image { width, height, format } = decl.desc else {
+    let Some((width, height, format)) = decl.desc.image_shape() else {
         panic!("readback of a non-image resource {}", decl.name);
     };
     let texel = texel_size(format).expect("readback format has a known texel size");

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use crate::gpu::pipeline::GraphicsDesc;
+use crate::gpu::pipeline::{Blend, GraphicsDesc};
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::context::RecordCtx;
@@ -116,7 +116,7 @@ fn desc(colour_formats: &[vk::Format]) -> GraphicsDesc<'_> {
         stencil: None,
         cull_mode: vk::CullModeFlags::NONE,
         vertex_stride: std::mem::size_of::<Vertex>() as u32,
-        additive: false,
+        blend: Blend::Replace,
         dynamic_stencil_reference: false,
     }
 }

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use crate::gpu::pipeline::GraphicsDesc;
+use crate::gpu::pipeline::{Blend, GraphicsDesc};
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, EffectPolicy, GraphBuilder, ResourceId};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
@@ -65,7 +65,7 @@ pub fn add(
         stencil: None,
         cull_mode: vk::CullModeFlags::NONE,
         vertex_stride: std::mem::size_of::<Vertex>() as u32,
-        additive: false,
+        blend: Blend::Replace,
         dynamic_stencil_reference: false,
     };
     let pipeline =

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::gpu::pipeline::{Bound, GraphicsDesc};
+use crate::gpu::pipeline::{Blend, Bound, GraphicsDesc};
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::context::RecordCtx;
@@ -63,7 +63,7 @@ pub fn add_raster(
         stencil: None,
         cull_mode: vk::CullModeFlags::NONE,
         vertex_stride: 0,
-        additive: false,
+        blend: Blend::Replace,
         dynamic_stencil_reference: false,
     };
     let fragment = if texture.is_some() { shaders::SKY_BACKGROUND_LUT_FRAG } else { shaders::SKY_BACKGROUND_FRAG };

@@ -30,7 +30,7 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
+use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline};
 use crate::gpu::{shaders, Shader};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer;
@@ -187,7 +187,7 @@ fn depth_pipeline(pipes: &PipelineCache, alpha_tested: bool) -> Option<Arc<Pipel
         stencil: None,
         cull_mode: vk::CullModeFlags::NONE,
         vertex_stride: std::mem::size_of::<Vertex>() as u32,
-        additive: false,
+        blend: Blend::Replace,
         dynamic_stencil_reference: false,
     };
     let (name, fragment) = match alpha_tested {

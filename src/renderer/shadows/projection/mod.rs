@@ -19,7 +19,7 @@ use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, DVec3, DVec4, Vec3};
 
-use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
+use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline};
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
@@ -76,7 +76,7 @@ fn projection_pipeline(pipes: &PipelineCache, soft: bool) -> Option<Arc<Pipeline
             stencil: Some((stencil_op, stencil_op)),
             cull_mode: vk::CullModeFlags::NONE,
             vertex_stride: std::mem::size_of::<Vertex>() as u32,
-            additive,
+            blend: if additive { Blend::Add } else { Blend::Replace },
             dynamic_stencil_reference: additive,
         };
         let vert = shaders::SHADOWS_PROJECTION_VERT;

@@ -12,7 +12,7 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
+use crate::gpu::pipeline::{Blend, GraphicsDesc, Pipeline};
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::frame::context::RecordCtx;
@@ -105,7 +105,7 @@ impl StencilPipelines {
                 stencil: Some((front, back)),
                 cull_mode: vk::CullModeFlags::NONE,
                 vertex_stride: 16,
-                additive: false,
+                blend: Blend::Replace,
                 dynamic_stencil_reference: false,
             };
             pipes.graphics(name, vertex, None, &desc)
