@@ -153,6 +153,26 @@ fn transient_images_no_longer_asked_for_are_released() {
 }
 
 #[test]
+fn upload_buffers_make_a_ring_kept_from_frame_to_frame() {
+    let scene = common::default_scene(64, 36);
+    let (instance, device) = common::gpu();
+    {
+        let mut r = GpuRenderer::new(device, &scene).unwrap();
+        r.reuse_unchanged_frames = false;
+        r.render(&scene, &[], 2, &mut Profiler::default()).unwrap();
+        let mut first = r.upload_buffers();
+        assert!(!first.is_empty(), "a frame uploads its parameters");
+        // Four more frames, each context's buffers rewritten twice: the same buffers.
+        r.render(&scene, &[], 4, &mut Profiler::default()).unwrap();
+        let mut later = r.upload_buffers();
+        first.sort();
+        later.sort();
+        assert_eq!(first, later, "the upload buffers are kept, not made per frame");
+    }
+    common::assert_no_validation_messages(&instance);
+}
+
+#[test]
 fn sun_disc_has_the_solar_model_angular_size_on_both_backends() {
     use daylit::camera::Camera;
     use daylit::scene::description::CameraDesc;

@@ -191,6 +191,12 @@ impl GpuRenderer {
         self.frames.iter().map(|f| f.transient.len()).sum()
     }
 
+    /// The host-written buffers the frame contexts keep, by handle (tests: the ring is reused,
+    /// not remade each frame).
+    pub fn upload_buffers(&self) -> Vec<vk::Buffer> {
+        self.frames.iter().flat_map(|f| f.upload_handles()).collect()
+    }
+
     /// The compiled graph of the frame, for `--explain` and tests.
     pub fn compile(&self, scene: &Scene, aovs: &[Aov]) -> CompiledGraph<RecordCtx> {
         let mut reuse = self.reuse;

@@ -43,8 +43,10 @@ pub struct FrameContext {
     pub(super) readbacks: Vec<(Readback, Buffer)>,
     /// Transient buffers, reused like the images.
     transient_buffers: Vec<(String, BufferDesc, Buffer)>,
-    /// Host-written buffers of this frame (parameters).
-    uploads: Vec<Buffer>,
+    /// Host-written buffers (parameters, the camera frame), kept from frame to frame while a
+    /// graph uploads the same ones: with one context per frame in flight they make a ring,
+    /// each written only after its context's last frame retired.
+    uploads: Vec<(String, BufferDesc, Buffer)>,
     submitted_at_ns: u64,
     pub(in crate::renderer) frame_number: u32,
     /// The radiosity solve this frame's state readback belongs to.
@@ -147,6 +149,26 @@ impl FrameContext {
         Ok(ImageHandle { raw: image.raw, view: image.view, desc })
     }
 
+    pub(in crate::renderer) fn upload_handles(&self) -> impl Iterator<Item = vk::Buffer> + '_ {
+        self.uploads.iter().map(|(_, _, b)| b.raw)
+    }
+
+    /// A kept upload buffer `name` of `desc` that this frame has not `taken` yet (two passes
+    /// may upload under one name), made where there is none.
+    fn upload_for(&mut self, name: &str, desc: BufferDesc, taken: &mut Vec<usize>) -> Result<&mut Buffer, GpuError> {
+        let free =
+            |(i, (n, d, _)): &(usize, &(String, BufferDesc, Buffer))| n == name && *d == desc && !taken.contains(i);
+        let index = match self.uploads.iter().enumerate().find(free).map(|(i, _)| i) {
+            Some(i) => i,
+            None => {
+                self.uploads.push((name.to_string(), desc, Buffer::new(&self.device, name, desc)?));
+                self.uploads.len() - 1
+            }
+        };
+        taken.push(index);
+        Ok(&mut self.uploads[index].2)
+    }
+
     fn buffer_for(&mut self, name: &str, desc: BufferDesc) -> Result<vk::Buffer, GpuError> {
         if let Some((_, _, b)) = self.transient_buffers.iter().find(|(n, d, _)| n == name && *d == desc) {
             return Ok(b.raw);
@@ -246,19 +268,24 @@ impl FrameContext {
 
         // Parameters written by the host. Host writes before the submission are visible to it
         // (vkQueueSubmit's implicit host-write ordering), so no barrier is needed.
-        self.uploads.clear();
+        let mut taken = Vec::new();
         for (id, bytes) in uploads.into_iter().filter(|(id, _)| graph.buffer_usage.contains_key(id)) {
             // Storage, plus whatever else the frame does with it (a test may copy it out).
             let usage = vk::BufferUsageFlags::STORAGE_BUFFER | graph.buffer_usage.get(&id).copied().unwrap_or_default();
             let desc = BufferDesc { size: bytes.len() as u64, usage, location: MemoryLocation::CpuToGpu };
-            let mut buffer = Buffer::new(&device, &graph.resources[id.0 as usize].name, desc)?;
+            let name = &graph.resources[id.0 as usize].name;
+            let buffer = self.upload_for(name, desc, &mut taken)?;
             buffer
                 .mapped_mut()
                 .ok_or_else(|| GpuError::Allocation("upload buffer is not mapped".into()))?
                 .copy_from_slice(&bytes);
             buffers.insert(id, buffer.raw);
-            self.uploads.push(buffer);
         }
+        let mut index = 0;
+        self.uploads.retain(|_| {
+            index += 1;
+            taken.contains(&(index - 1))
+        });
         self.readbacks.clear();
         for rb in readbacks.into_iter().filter(|rb| graph.buffer_usage.contains_key(&rb.buffer)) {
             let desc = BufferDesc {
