@@ -11,6 +11,8 @@
 
 use glam::{DMat3, DVec3};
 
+use crate::ar::calibration::Distortion;
+use crate::ar::pose::Intrinsics;
 use crate::ar::ArError;
 use crate::camera::Camera;
 use crate::shading::srgb_decode;
@@ -47,6 +49,45 @@ pub fn sky_samples(rgb: &[u8], camera: &Camera, scene_to_enu: DMat3, sun_enu: DV
     if rgb.len() != 3 * w * h || w == 0 {
         return Vec::new();
     }
+    let pixel = |x: usize, y: usize| Some([rgb[3 * (y * w + x)], rgb[3 * (y * w + x) + 1], rgb[3 * (y * w + x) + 2]]);
+    sky_samples_at(pixel, camera, scene_to_enu, sun_enu, max)
+}
+
+/// `sky_samples` of a frame still distorted by `lens` (whose intrinsics are `k`): each
+/// pinhole pixel's value is read, nearest, where the lens put its ray; outside the frame
+/// there is none.
+pub fn sky_samples_through(
+    rgb: &[u8],
+    (lens, k): (&Distortion, &Intrinsics),
+    camera: &Camera,
+    scene_to_enu: DMat3,
+    sun_enu: DVec3,
+    max: usize,
+) -> Vec<SkySample> {
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    if rgb.len() != 3 * w * h || w == 0 {
+        return Vec::new();
+    }
+    let pixel = |x: usize, y: usize| {
+        let (sx, sy) = lens.distort((x as f64 + 0.5 - k.cx) / k.fx, (y as f64 + 0.5 - k.cy) / k.fy);
+        let (u, v) = ((sx * k.fx + k.cx).floor(), (sy * k.fy + k.cy).floor());
+        if !(u >= 0.0 && v >= 0.0 && u < w as f64 && v < h as f64) {
+            return None;
+        }
+        let at = 3 * (v as usize * w + u as usize);
+        Some([rgb[at], rgb[at + 1], rgb[at + 2]])
+    };
+    sky_samples_at(pixel, camera, scene_to_enu, sun_enu, max)
+}
+
+fn sky_samples_at(
+    pixel: impl Fn(usize, usize) -> Option<[u8; 3]>,
+    camera: &Camera,
+    scene_to_enu: DMat3,
+    sun_enu: DVec3,
+    max: usize,
+) -> Vec<SkySample> {
+    let (w, h) = (camera.width as usize, camera.height as usize);
     let stride = (((w * h) as f64 / max.max(1) as f64).sqrt().floor() as usize).max(1);
     let (min_up, max_sun_cos) = (2f64.to_radians().sin(), 8f64.to_radians().cos());
     let mut out = Vec::new();
@@ -55,7 +96,7 @@ pub fn sky_samples(rgb: &[u8], camera: &Camera, scene_to_enu: DMat3, sun_enu: DV
             let ray = camera.forward + (x as f64 + 0.5 - camera.cx) / camera.fx * camera.right
                 - (y as f64 + 0.5 - camera.cy) / camera.fy * camera.up;
             let view = (scene_to_enu * ray).normalize();
-            let p = &rgb[3 * (y * w + x)..3 * (y * w + x) + 3];
+            let Some(p) = pixel(x, y) else { continue };
             let usable = p.iter().all(|&c| c < 250) && p.iter().any(|&c| c > 5);
             if view.z > min_up && view.dot(sun_enu) < max_sun_cos && usable {
                 let linear = DVec3::from_array([0, 1, 2].map(|c| f64::from(srgb_decode(f32::from(p[c]) / 255.0))));

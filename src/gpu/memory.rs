@@ -162,7 +162,11 @@ pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
 /// Bytes per texel of the formats daylit reads back.
 pub fn texel_size(format: vk::Format) -> Option<u64> {
     Some(match format {
-        vk::Format::R8G8B8A8_UNORM | vk::Format::B8G8R8A8_UNORM | vk::Format::R32_SFLOAT | vk::Format::D32_SFLOAT => 4,
+        vk::Format::R8G8B8A8_UNORM
+        | vk::Format::B8G8R8A8_UNORM
+        | vk::Format::R32_SFLOAT
+        | vk::Format::R32_UINT
+        | vk::Format::D32_SFLOAT => 4,
         vk::Format::R16G16B16A16_SFLOAT => 8,
         vk::Format::R32G32B32A32_SFLOAT => 16,
         _ => return None,

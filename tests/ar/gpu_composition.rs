@@ -39,7 +39,7 @@ fn the_gpu_composition_equals_its_cpu_twin() {
         for mode in modes {
             let frame = source.next_frame().unwrap().unwrap();
             let camera = camera_from_pose(&frame.truth.unwrap(), &k, to_scene, w as u32, h as u32);
-            let input = CameraFrame { rgb: &frame.rgb, exposure: mode };
+            let input = CameraFrame { rgb: &frame.rgb, exposure: mode, lens: None };
             let gpu = differential.render_composited(camera, input, true, &mut profiler).unwrap();
             let c = gpu.composition.as_ref().expect("the frame's composition");
             let captured = gpu.without.as_ref().expect("the captured inputs");
@@ -98,6 +98,55 @@ fn the_gpu_composition_equals_its_cpu_twin() {
     common::assert_no_validation_messages(&instance);
 }
 
+/// `camera-undistort` against `Distortion::undistort_image` on a frame of the test clip
+/// filmed through a lens (barrel, tangential), and the composition of the frame it undistorted
+/// against the twin's composition of the twin's undistorted frame.
+#[test]
+fn the_gpu_undistortion_equals_its_cpu_twin() {
+    use daylit::ar::calibration::Distortion;
+    use daylit::renderer::ar::frame::CameraLens;
+    let (instance, device) = common::gpu();
+    {
+        let (scene, _, board, to_scene, k) = common::ar::default_scene();
+        let (w, h) = (320usize, 240usize);
+        let k = daylit::renderer::ar::view::scale_intrinsics(&k, (640.0, 480.0), w as u32, h as u32);
+        let clip = TestClip::new(&device, &scene, board).unwrap();
+        let distortion = Distortion { k1: -0.21, k2: 0.06, p1: 0.0012, p2: -0.0008, k3: -0.004 };
+        let filmed = daylit::ar::source::filmed_through(Box::new(clip), distortion);
+        let mut source = TestSource::with_renderer(k, filmed, w, h, 1);
+        let mut differential = DifferentialRenderer::new(&device, &scene).unwrap();
+        let frame = source.next_frame().unwrap().unwrap();
+        let camera = camera_from_pose(&frame.truth.unwrap(), &k, to_scene, w as u32, h as u32);
+        let mode = ExposureMode::Estimate { fallback: 0.5 };
+        let input = CameraFrame { rgb: &frame.rgb, exposure: mode, lens: Some(CameraLens { distortion, k }) };
+        let gpu = differential.render_composited(camera, input, true, &mut Profiler::default()).unwrap();
+        let c = gpu.composition.as_ref().unwrap();
+
+        let twin = distortion.undistort_image(&frame.rgb, w, h, &k);
+        assert_eq!(c.camera.len(), twin.len());
+        let worst = c.camera.iter().zip(&twin).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+        let differ = c.camera.iter().zip(&twin).filter(|(a, b)| a != b).count();
+        assert!(worst <= 1 && differ * 1000 <= twin.len(), "undistorted: {differ} channels apart, worst {worst}");
+        let moved = twin.iter().zip(&frame.rgb).filter(|(a, b)| a.abs_diff(**b) > 8).count();
+        assert!(moved * 20 > twin.len(), "the lens moved the picture ({moved} channels)");
+        let black = (0..w * h).filter(|&i| twin[3 * i..3 * i + 3] == [0, 0, 0]).count();
+        assert_eq!(black, (0..w * h).filter(|&i| c.camera[3 * i..3 * i + 3] == [0, 0, 0]).count());
+
+        let captured = gpu.without.as_ref().unwrap();
+        let without_depth = captured.real_depth();
+        let with = Rendering { hdr: &gpu.hdr, depth: &gpu.aovs[&Aov::Depth] };
+        let without = Rendering { hdr: &captured.hdr, depth: &without_depth };
+        let cpu = composite_frame(&twin, with, without, mode).unwrap();
+        let rgb = c.rgb();
+        let worst = rgb.iter().zip(&cpu.rgb).map(|(a, b)| a.abs_diff(*b)).max().unwrap();
+        let differ = rgb.iter().zip(&cpu.rgb).filter(|(a, b)| a != b).count();
+        assert!(worst <= 2 && differ * 500 <= rgb.len(), "composited: {differ} channels apart, worst {worst}");
+        assert!(relative(c.exposure(), cpu.exposure) <= 1e-4, "{} against {}", c.exposure(), cpu.exposure);
+    }
+    drop(device);
+    common::assert_no_validation_messages(&instance);
+}
+
 #[test]
 fn the_graph_shares_the_sky_and_reads_back_only_the_composition() {
     let scene = Scene::load(&common::repo_path("assets/scenes/ar.toml")).unwrap();
@@ -105,7 +154,7 @@ fn the_graph_shares_the_sky_and_reads_back_only_the_composition() {
     let with = with_objects(&scene, scene.file.objects.iter().chain(&proxies).cloned().collect()).unwrap();
     let without = with_objects(&scene, proxies).unwrap();
     let rgb = vec![128u8; 3 * (scene.camera.width * scene.camera.height) as usize];
-    let camera = CameraFrame { rgb: &rgb, exposure: ExposureMode::Estimate { fallback: 1.0 } };
+    let camera = CameraFrame { rgb: &rgb, exposure: ExposureMode::Estimate { fallback: 1.0 }, lens: None };
     let reuse = Default::default();
     let graph = frame::build(&with, &without, None, (&reuse, &reuse), camera, &FrameOutput::Host { inputs: false })
         .graph
@@ -145,7 +194,7 @@ fn a_window_frame_reads_nothing_back_and_composes_into_the_swapchain_image() {
     let with = with_objects(&scene, scene.file.objects.iter().chain(&proxies).cloned().collect()).unwrap();
     let without = with_objects(&scene, proxies).unwrap();
     let rgb = vec![128u8; 3 * (scene.camera.width * scene.camera.height) as usize];
-    let camera = CameraFrame { rgb: &rgb, exposure: ExposureMode::Estimate { fallback: 1.0 } };
+    let camera = CameraFrame { rgb: &rgb, exposure: ExposureMode::Estimate { fallback: 1.0 }, lens: None };
     let atlas = daylit::overlay::GlyphAtlas::new(14.0).unwrap();
     let (ww, wh) = (scene.camera.width + 160, scene.camera.height);
     let overlay = atlas.layout(&["frame 12.0 ms".to_string(), "H: help".to_string()], (80, 0), (ww, wh));
@@ -186,7 +235,7 @@ fn a_window_frame_reads_nothing_back_and_composes_into_the_swapchain_image() {
 
     // A screenshot is the one readback a window frame may ask for.
     let shot = WindowOutput { screenshot: true, ..window };
-    let camera = CameraFrame { rgb: &rgb, exposure: ExposureMode::Estimate { fallback: 1.0 } };
+    let camera = CameraFrame { rgb: &rgb, exposure: ExposureMode::Estimate { fallback: 1.0 }, lens: None };
     let graph = frame::build(&with, &without, None, (&reuse, &reuse), camera, &FrameOutput::Window(shot))
         .graph
         .compile(&effect_policy(&with));

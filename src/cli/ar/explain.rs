@@ -8,7 +8,7 @@ use crate::ar::composite::ExposureMode;
 use crate::cli::ar::ArRunArgs;
 use crate::overlay::GlyphAtlas;
 use crate::renderer::ar;
-use crate::renderer::ar::frame::{CameraFrame, FrameOutput, WindowOutput};
+use crate::renderer::ar::frame::{CameraFrame, CameraLens, FrameOutput, WindowOutput};
 use crate::scene::ar_settings::ArExposure;
 use crate::scene::Scene;
 
@@ -24,7 +24,14 @@ pub(in crate::cli) fn explain(args: &ArRunArgs, scene: &Scene) -> Result<(), Str
         _ => ExposureMode::Estimate { fallback: scene.lighting.exposure_scale },
     };
     let rgb = vec![128u8; 3 * args.width * args.height];
-    let camera = CameraFrame { rgb: &rgb, exposure };
+    let lens = match &scene.file.ar {
+        Some(a) => {
+            let distortion = a.camera.lens()?;
+            (!distortion.is_none()).then_some(CameraLens { distortion, k: a.camera.intrinsics()? })
+        }
+        None => None,
+    };
+    let camera = CameraFrame { rgb: &rgb, exposure, lens };
     let output = if args.headless { FrameOutput::Host { inputs: false } } else { window_output(args)? };
     let reuse = Default::default();
     let graph = ar::frame::build(with, without, None, (&reuse, &reuse), camera, &output)

@@ -312,9 +312,13 @@ impl ArSession {
             let instant = chrono::Utc::now() + c.shift;
             self.set_instant(instant)?;
         }
-        if !self.lens.is_none() {
+        // The GPU composition takes the lens out itself (`camera-undistort`); the CPU path, and
+        // its twin, take it out here.
+        let distorted = !self.lens.is_none();
+        if distorted && !self.undistorts_on_gpu() {
             frame.rgb = self.lens.undistort_image(&frame.rgb, frame.width, frame.height, &self.k);
         }
+        let still_distorted = distorted && self.undistorts_on_gpu();
         times.capture = ms_since(t);
         let (tags, candidates, tracked) = match &self.markerless {
             Some(orbit) => {
@@ -325,7 +329,15 @@ impl ArSession {
             }
             None => {
                 let t = Instant::now();
-                let tags = detect_grey(frame.width, frame.height, frame.width, &frame.grey(), &self.options)?;
+                let mut tags = detect_grey(frame.width, frame.height, frame.width, &frame.grey(), &self.options)?;
+                if still_distorted {
+                    // Found in the distorted frame: the corners where a pinhole camera sees them.
+                    for t in &mut tags {
+                        for c in t.corners.iter_mut().chain(std::iter::once(&mut t.center)) {
+                            *c = self.undistort_pixel(*c);
+                        }
+                    }
+                }
                 times.detection = ms_since(t);
                 let t = Instant::now();
                 let candidates = estimate_pose(&self.board, &self.k, &tags);
@@ -336,7 +348,7 @@ impl ArSession {
         };
         let t = Instant::now();
         let sky_fit = match (&tracked, self.fit_sky) {
-            (Some(p), true) => Some(self.fit_sky(&frame, p)),
+            (Some(p), true) => Some(self.fit_sky(&frame, p, still_distorted)),
             _ => None,
         };
         times.sky_fit = ms_since(t);
@@ -345,6 +357,11 @@ impl ArSession {
             Some(p) => {
                 let (pixels, summary) = self.composite(&frame, p, &mut times, &mut passes, window)?;
                 (pixels, Some(summary))
+            }
+            // No pose, no composition: the camera's frame as it is (its lens taken out here,
+            // where the GPU would have).
+            None if still_distorted => {
+                (Pixels::Rgb(self.lens.undistort_image(&frame.rgb, frame.width, frame.height, &self.k)), None)
             }
             None => (Pixels::Rgb(frame.rgb.clone()), None),
         };
@@ -370,11 +387,15 @@ impl ArSession {
 
     /// Fits the sky model to the frame's sky and, when it fits, lights the virtual scene with
     /// the fitted turbidity.
-    fn fit_sky(&mut self, frame: &Frame, pose: &Pose) -> Result<SkyFit, String> {
+    fn fit_sky(&mut self, frame: &Frame, pose: &Pose, distorted: bool) -> Result<SkyFit, String> {
         let scene = &self.renderer.with.scene;
         let camera = camera_from_pose(pose, &self.k, self.to_scene, frame.width as u32, frame.height as u32);
         let to_enu = view::enu_to_scene(scene.file.site.north_heading_deg).transpose();
-        let samples = sky_fit::sky_samples(&frame.rgb, &camera, to_enu, scene.lighting.sun.enu(), 6000);
+        let sun = scene.lighting.sun.enu();
+        let samples = match distorted {
+            true => sky_fit::sky_samples_through(&frame.rgb, (&self.lens, &self.k), &camera, to_enu, sun, 6000),
+            false => sky_fit::sky_samples(&frame.rgb, &camera, to_enu, sun, 6000),
+        };
         let sky = &scene.file.sky;
         let f = sky_fit::fit(&samples, sky.model, sky.ground_albedo, &scene.lighting.sun)?;
         if (f.turbidity - sky.turbidity).abs() > 0.02 {
@@ -384,6 +405,18 @@ impl ArSession {
             }
         }
         Ok(f)
+    }
+
+    /// Whether the lens is taken out of the frame by the GPU composition.
+    fn undistorts_on_gpu(&self) -> bool {
+        self.composition == Composition::Gpu
+    }
+
+    /// A pixel of the distorted frame where the pinhole camera sees it.
+    fn undistort_pixel(&self, [u, v]: [f64; 2]) -> [f64; 2] {
+        let k = &self.k;
+        let (x, y) = self.lens.undistort((u - k.cx) / k.fx, (v - k.cy) / k.fy);
+        [x * k.fx + k.cx, y * k.fy + k.cy]
     }
 
     fn set_instant(&mut self, instant: chrono::DateTime<chrono::Utc>) -> Result<String, String> {

@@ -9,8 +9,10 @@ use std::sync::Arc;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
+use crate::ar::calibration::Distortion;
 use crate::ar::composite::{srgb_table_floats, ExposureMode};
 use crate::ar::composited::ExposureState;
+use crate::ar::pose::Intrinsics;
 use crate::gpu::pipeline::{Blend, GraphicsDesc};
 use crate::gpu::shaders;
 use crate::gpu::GpuError;
@@ -20,6 +22,23 @@ use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::copy;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::readback::{self, Readback};
+
+/// One AR frame's inputs: the camera frame (8-bit sRGB RGB rows, the renderings' size), how
+/// its exposure is found, and the lens whose distortion the GPU takes out of it (None: the
+/// frame is a pinhole image already).
+#[derive(Debug, Clone, Copy)]
+pub struct CameraFrame<'a> {
+    pub rgb: &'a [u8],
+    pub exposure: ExposureMode,
+    pub lens: Option<CameraLens>,
+}
+
+/// A lens's distortion and the intrinsics of the frame it distorted.
+#[derive(Debug, Clone, Copy)]
+pub struct CameraLens {
+    pub distortion: Distortion,
+    pub k: Intrinsics,
+}
 
 /// Pixels of a row each invocation of `exposure_histogram.comp` takes.
 const PIXELS_PER_INVOCATION: u32 = 16;
@@ -48,6 +67,20 @@ pub struct ExposureSelectConstants {
     pub step: [u32; 4],
     /// x: the exposure where no pixel says what it is.
     pub fallback: [f32; 4],
+}
+
+/// Mirrors the push constants of `src/renderer/ar/camera_undistort.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct UndistortConstants {
+    /// k1, k2, k3.
+    pub radial: [f32; 4],
+    /// p1, p2.
+    pub tangential: [f32; 4],
+    /// fx, fy, cx, cy in pixels.
+    pub intrinsics: [f32; 4],
+    /// Width, height, pixels.
+    pub size: [u32; 4],
 }
 
 /// Mirrors the push constants of `src/renderer/ar/composite.frag`.
@@ -101,33 +134,37 @@ pub struct RenderingIds {
 pub struct Composition {
     /// The image it drew (the target's).
     pub composited: ResourceId,
+    /// The camera frame it read: 8-bit RGB as words, the lens taken out where there is one.
+    pub camera: ResourceId,
     pub state: ResourceId,
     pub uploads: Vec<(ResourceId, Vec<u8>)>,
 }
 
 /// Declares the camera upload, the exposure estimate and the composition of a
 /// `width` × `height` frame into `target`. `camera` is the frame's 8-bit sRGB RGB, row by row.
-#[allow(clippy::too_many_arguments)]
 pub fn add(
     g: &mut GraphBuilder<RecordCtx>,
     pipes: Option<&Arc<PipelineCache>>,
     (width, height): (u32, u32),
-    with: RenderingIds,
-    without: RenderingIds,
-    camera: &[u8],
-    mode: ExposureMode,
+    (with, without): (RenderingIds, RenderingIds),
+    frame: &CameraFrame,
     target: CompositeTarget,
 ) -> Composition {
+    let (camera, mode) = (frame.rgb, frame.exposure);
     // The frame's bytes as they came, seen by the shaders as rows of CAMERA_WORDS_PER_ROW
-    // 32-bit words (`composition.glsl`): no host work beyond the copy into the upload buffer.
-    let words = camera.len().div_ceil(4).max(1) as u32;
+    // 32-bit words (`camera_words.glsl`): no host work beyond the copy into the upload buffer.
+    // Whole groups of four pixels (three words), as the undistortion writes them.
+    let words = (3 * (camera.len() / 3).div_ceil(4)).max(camera.len().div_ceil(4)).max(1) as u32;
     let rows = words.div_ceil(CAMERA_WORDS_PER_ROW);
     let mut camera_bytes = camera.to_vec();
     camera_bytes.resize((rows * CAMERA_WORDS_PER_ROW * 4) as usize, 0);
     let camera_upload = g.import_buffer("camera-upload", camera_bytes.len() as u64);
-    let camera_frame = g.image("camera-frame", CAMERA_WORDS_PER_ROW, rows, vk::Format::R32_UINT);
+    let mut camera_frame = g.image("camera-frame", CAMERA_WORDS_PER_ROW, rows, vk::Format::R32_UINT);
     let what = format!("{} bytes of 8-bit RGB into a {CAMERA_WORDS_PER_ROW}x{rows} image of words", camera.len());
     copy::add_buffer_to_image(g, "camera-upload", Effect::Composition, (camera_upload, camera_frame), what);
+    if let Some(lens) = frame.lens.filter(|l| !l.distortion.is_none()) {
+        camera_frame = add_undistort(g, pipes, camera_frame, (width, height), &lens);
+    }
     let tables = srgb_table_floats();
     let tables_upload = g.import_buffer("srgb-tables-upload", std::mem::size_of_val(&tables) as u64);
     let srgb_tables = g.image("srgb-tables", tables.len() as u32, 1, vk::Format::R32_SFLOAT);
@@ -196,7 +233,47 @@ pub fn add(
     };
     add_composite(g, pipes, &inputs, target, constants);
     let uploads = vec![(camera_upload, camera_bytes), (tables_upload, bytemuck::cast_slice(&tables).to_vec())];
-    Composition { composited: target.image, state, uploads }
+    Composition { composited: target.image, camera: camera_frame, state, uploads }
+}
+
+/// `camera-undistort`: the lens's distortion taken out of the camera frame (`camera_frame`,
+/// words), into an image of words of the same layout.
+fn add_undistort(
+    g: &mut GraphBuilder<RecordCtx>,
+    pipes: Option<&Arc<PipelineCache>>,
+    camera_frame: ResourceId,
+    (width, height): (u32, u32),
+    lens: &CameraLens,
+) -> ResourceId {
+    let rows = match g.resources[camera_frame.0 as usize].desc.image_shape() {
+        Some((_, rows, _)) => rows,
+        None => 1,
+    };
+    let undistorted = g.image("camera-undistorted", CAMERA_WORDS_PER_ROW, rows, vk::Format::R32_UINT);
+    let (d, k) = (lens.distortion, lens.k);
+    let constants = UndistortConstants {
+        radial: [d.k1 as f32, d.k2 as f32, d.k3 as f32, 0.0],
+        tangential: [d.p1 as f32, d.p2 as f32, 0.0, 0.0],
+        intrinsics: [k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32],
+        size: [width, height, width * height, 0],
+    };
+    let pipeline = pipes.and_then(|p| p.compute("camera-undistort", shaders::AR_CAMERA_UNDISTORT_COMP));
+    compute_pass::add_with(
+        g,
+        "camera-undistort",
+        Effect::Composition,
+        pipeline,
+        &[(camera_frame, Access::ComputeRead), (undistorted, Access::ComputeWrite)],
+        constants,
+        Dispatch::Linear((width as u64 * height as u64).div_ceil(4)),
+        |p| {
+            p.note(format!(
+                "k1 {:.4}, k2 {:.4}, p1 {:.4}, p2 {:.4}, k3 {:.4}; four pixels an invocation",
+                d.k1, d.k2, d.p1, d.p2, d.k3
+            ))
+        },
+    );
+    undistorted
 }
 
 /// The pipeline's name for a target format (the cache keys pipelines by name).
@@ -313,6 +390,21 @@ pub fn screenshot(g: &mut GraphBuilder<RecordCtx>, window: ResourceId) -> Readba
         window,
         readback::into(|_, bytes, _, frame| {
             frame.composition.get_or_insert_with(Default::default).presented = bytes.to_vec();
+            Ok(())
+        }),
+    )
+}
+
+/// The camera frame as the composition read it (after `camera-undistort`, where the frame has
+/// a lens), for tests that hold the undistortion to its twin: `pixels` × 3 bytes of RGB.
+pub fn camera_readback(g: &mut GraphBuilder<RecordCtx>, c: &Composition, pixels: usize) -> Readback {
+    readback::add(
+        g,
+        "camera",
+        c.camera,
+        readback::into(move |_, bytes, _, frame| {
+            frame.composition.get_or_insert_with(Default::default).camera =
+                bytes[..(3 * pixels).min(bytes.len())].to_vec();
             Ok(())
         }),
     )

@@ -13,10 +13,10 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::ar::composite::ExposureMode;
 use crate::graph::{CompiledGraph, GraphBuilder, ResourceId};
 use crate::overlay::OverlayQuad;
 use crate::renderer::ar::composition::{self, CompositeTarget, RenderingIds};
+pub use crate::renderer::ar::composition::{CameraFrame, CameraLens};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::persistent::Imports;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
@@ -29,14 +29,6 @@ use crate::scene::{Aov, Scene};
 
 /// The scope of the rendering without the virtual objects.
 pub const WITHOUT: &str = "without";
-
-/// One AR frame's inputs: the camera frame (8-bit sRGB RGB rows, the renderings' size) and
-/// how its exposure is found.
-#[derive(Debug, Clone, Copy)]
-pub struct CameraFrame<'a> {
-    pub rgb: &'a [u8],
-    pub exposure: ExposureMode,
-}
 
 /// Where an AR frame's composited image goes.
 #[derive(Debug, Clone)]
@@ -156,7 +148,7 @@ pub fn build(
             rect: fit(size.0, size.1, win.width, win.height),
         },
     };
-    let mut c = composition::add(&mut g, pipes, size, with_ids, without_ids, camera.rgb, camera.exposure, target);
+    let mut c = composition::add(&mut g, pipes, size, (with_ids, without_ids), &camera, target);
     let mut uploads = w.uploads;
     uploads.extend(wo.uploads);
     uploads.append(&mut c.uploads);
@@ -166,6 +158,7 @@ pub fn build(
             readbacks = composition::readbacks(&mut g, &c);
             if *inputs {
                 readbacks.extend(input_readbacks(&mut g, with_ids, without_ids));
+                readbacks.push(composition::camera_readback(&mut g, &c, (size.0 * size.1) as usize));
             }
         }
         FrameOutput::Window(win) => {

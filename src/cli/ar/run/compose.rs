@@ -13,7 +13,7 @@ use crate::cli::ar::Composition;
 use crate::profile::{Profiler, Track};
 use crate::renderer::ar;
 use crate::renderer::ar::executor::{Acquire, WindowFrame};
-use crate::renderer::ar::frame::CameraFrame;
+use crate::renderer::ar::frame::{CameraFrame, CameraLens};
 use crate::renderer::ar::view::camera_from_pose;
 use crate::scene;
 
@@ -127,7 +127,8 @@ impl ArSession {
         let mut profile = Profiler::default();
         let r = &mut self.renderer;
         if self.composition == Composition::Gpu {
-            let input = CameraFrame { rgb: &frame.rgb, exposure: self.exposure_mode };
+            let lens = (!self.lens.is_none()).then_some(CameraLens { distortion: self.lens, k: self.k });
+            let input = CameraFrame { rgb: &frame.rgb, exposure: self.exposure_mode, lens };
             if let Some(w) = window {
                 // Submitted, not waited on: the GPU times are those of the frame that retired
                 // to free this one's context, two frames back.
