@@ -116,9 +116,12 @@ impl CompositeTarget {
     }
 }
 
-/// The median key's bits the first step finds (`HIGH_BITS` in exposure_state.glsl).
+/// The median key's bits the first step finds, and the coarse bins' (`HIGH_BITS`,
+/// `COARSE_BITS` in exposure_state.glsl).
 const HIGH_BITS: u64 = 20;
-const STATE_BYTES: u64 = std::mem::size_of::<ExposureState>() as u64 + ((1 << HIGH_BITS) + (1 << (32 - HIGH_BITS))) * 4;
+const COARSE_BITS: u64 = 12;
+const STATE_BYTES: u64 =
+    std::mem::size_of::<ExposureState>() as u64 + ((1 << HIGH_BITS) + (1 << (32 - HIGH_BITS)) + (1 << COARSE_BITS)) * 4;
 
 /// What the composition reads of a rendering: its HDR radiance, view depth and G-buffer
 /// normal (whose w marks a virtual object's surface, where the rendering without them lights
@@ -188,7 +191,7 @@ pub fn add(
     };
     // Each pixel's key, written by the first step and read alone by the second; the first
     // step's counts per invocation, which the select sums.
-    let keys = g.image("exposure-keys", width, height, vk::Format::R32_UINT);
+    let keys = g.image("exposure-keys", width.div_ceil(4), height, vk::Format::R32G32B32A32_UINT);
     let runs = width.div_ceil(PIXELS_PER_INVOCATION);
     let partials = g.image("exposure-counts", runs, height, vk::Format::R32G32B32A32_UINT);
     let histogram = pipes.and_then(|p| p.compute("exposure-histogram", shaders::AR_EXPOSURE_HISTOGRAM_COMP));

@@ -26,8 +26,9 @@ layout(binding = 6, rgba32f) uniform readonly image2D without_normal;
 #include "composition.glsl"
 #include "exposure_state.glsl"
 layout(binding = 7, std430) buffer ExposureState { EXPOSURE_STATE_BLOCK } state;
-// Each pixel's key from step 0 (NO_KEY where it says nothing), which step 1 reads alone.
-layout(binding = 8, r32ui) uniform uimage2D keys;
+// Each pixel's key from step 0 (NO_KEY where it says nothing), which step 1 reads alone: four
+// pixels' keys a texel, so each step touches it once per four pixels.
+layout(binding = 8, rgba32ui) uniform uimage2D keys;
 // Step 0's counts per invocation: real pixels, virtual pixels, candidates.
 layout(binding = 9, rgba32ui) uniform writeonly uimage2D partials;
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -44,13 +45,20 @@ void main() {
     int last = min(first + PIXELS_PER_INVOCATION, int(pc.size.x));
     uint real = 0u, object = 0u, candidates = 0u;
     uint bin = NO_KEY, count = 0u;
+    // Step 0 also counts runs of equal coarse bins (longer than the fine runs).
+    uint coarse = NO_KEY, coarse_count = 0u;
     // Read once: a CPU driver loads storage buffers lane by lane.
     uint high_bin = pc.step.x == 1u ? state.high_bin : 0u;
+    uvec4 quad = uvec4(NO_KEY);
     for (int x = first; x < last; ++x) {
         ivec2 p = ivec2(x, run.y);
+        ivec2 texel = ivec2(x >> 2, run.y);
         uint key = NO_KEY;
         if (pc.step.x == 1u) {
-            key = imageLoad(keys, p).r;
+            if ((x & 3) == 0) {
+                quad = imageLoad(keys, texel);
+            }
+            key = quad[x & 3];
             key = (key != NO_KEY && (key >> LOW_BITS) == high_bin) ? key & (LOW_BINS - 1u) : NO_KEY;
         } else {
             uint kind = classify(imageLoad(with_depth, p).r, real_surface_depth(imageLoad(without_depth, p).r, imageLoad(without_normal, p).w));
@@ -59,14 +67,25 @@ void main() {
             uint pixel = uint(p.y) * pc.size.x + uint(x);
             bool candidate = pc.step.y == 1u && kind == KIND_REAL &&
                 exposure_candidate(camera_pixel(pixel), imageLoad(with_hdr, p), imageLoad(without_hdr, p), key);
-            if (pc.step.y == 1u) {
-                imageStore(keys, p, uvec4(candidate ? key : NO_KEY));
+            quad[x & 3] = candidate ? key : NO_KEY;
+            if (pc.step.y == 1u && ((x & 3) == 3 || x == last - 1)) {
+                imageStore(keys, texel, quad);
+                quad = uvec4(NO_KEY);
             }
             candidates += candidate ? 1u : 0u;
             key = candidate ? key >> LOW_BITS : NO_KEY;
         }
         if (key == NO_KEY) {
             continue;
+        }
+        if (pc.step.x == 0u) {
+            uint c = key / FINE_PER_COARSE;
+            if (c != coarse && coarse_count > 0u) {
+                atomicAdd(state.coarse_bins[coarse], coarse_count);
+                coarse_count = 0u;
+            }
+            coarse = c;
+            coarse_count += 1u;
         }
         if (key != bin && count > 0u) {
             if (pc.step.x == 0u) {
@@ -78,6 +97,9 @@ void main() {
         }
         bin = key;
         count += 1u;
+    }
+    if (coarse_count > 0u) {
+        atomicAdd(state.coarse_bins[coarse], coarse_count);
     }
     if (count > 0u) {
         if (pc.step.x == 0u) {

@@ -3,8 +3,9 @@
 // After each step of `exposure_histogram.comp`, one work group: after step 0 it sums the
 // step's counts per invocation (`partials`) into the state; then, where there are candidates,
 // it finds the bin that holds the median key (rank candidates / 2 of the sorted keys, as the
-// twin's `select_nth_unstable`): each invocation sums a 256th of the bins, the first walks
-// the sums and then the bins. Without candidates the exposure is the fallback.
+// twin's `select_nth_unstable`): each invocation sums a 256th of the bins (after step 0, of
+// the coarse bins), the first walks the sums and then the bins (after step 0, the coarse bin's
+// fine bins). Without candidates the exposure is the fallback.
 layout(push_constant, std430) uniform ExposureSelectConstants {
     uvec4 step;     // x: 0 after the high bits, 1 after the low bits
     vec4 fallback;  // x: the exposure where no pixel says what it is
@@ -17,12 +18,13 @@ layout(local_size_x = 256) in;
 shared uint sums[256];
 shared uvec3 counts[256];
 
+// What each invocation sums a 256th of: the coarse bins after step 0, the low bins after 1.
 uint bins() {
-    return pc.step.x == 0u ? HIGH_BINS : LOW_BINS;
+    return pc.step.x == 0u ? COARSE_BINS : LOW_BINS;
 }
 
 uint bin(uint b) {
-    return pc.step.x == 0u ? state.high_bins[b] : state.low_bins[b];
+    return pc.step.x == 0u ? state.coarse_bins[b] : state.low_bins[b];
 }
 
 void main() {
@@ -73,7 +75,13 @@ void main() {
         b += 1u;
     }
     if (pc.step.x == 0u) {
-        state.high_bin = b;
+        // Within the coarse bin, its fine bins.
+        uint fine = b * FINE_PER_COARSE;
+        while (fine < b * FINE_PER_COARSE + FINE_PER_COARSE - 1u && rank >= state.high_bins[fine]) {
+            rank -= state.high_bins[fine];
+            fine += 1u;
+        }
+        state.high_bin = fine;
         state.rank_in_bin = rank;
     } else {
         state.exposure_bits = (state.high_bin << LOW_BITS) | b;

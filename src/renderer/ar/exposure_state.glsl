@@ -9,6 +9,12 @@
 #define LOW_BITS (32u - HIGH_BITS)
 #define HIGH_BINS (1u << HIGH_BITS)
 #define LOW_BINS (1u << LOW_BITS)
+// The high bins summed by their top COARSE_BITS bits, counted beside them, so that the select
+// finds the median's coarse bin from a few thousand counts and then walks one coarse bin's
+// fine bins, rather than reading a million (storage loads a CPU driver gathers one by one).
+#define COARSE_BITS 12u
+#define COARSE_BINS (1u << COARSE_BITS)
+#define FINE_PER_COARSE (HIGH_BINS / COARSE_BINS)
 #define EXPOSURE_STATE_BLOCK                                                                    \
     uint candidates;     /* lit ground pixels with a key */                                     \
     uint real_pixels;                                                                           \
@@ -19,6 +25,7 @@
     uint estimated;      /* 1 where it came from the frame */                                   \
     uint pad;                                                                                   \
     uint high_bins[HIGH_BINS];                                                                  \
-    uint low_bins[LOW_BINS];
+    uint low_bins[LOW_BINS];                                                                    \
+    uint coarse_bins[COARSE_BINS];
 
 #endif
