@@ -157,6 +157,17 @@ fn monotonic_ns() -> u64 {
     t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64
 }
 
+/// The CPU time the calling thread has used, in ms (`CLOCK_THREAD_CPUTIME_ID`): what a call
+/// cost the host, apart from the time it spent waiting.
+pub fn thread_cpu_ms() -> f64 {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `t` is a valid timespec to write into.
+    if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) } != 0 {
+        return 0.0;
+    }
+    t.tv_sec as f64 * 1e3 + t.tv_nsec as f64 * 1e-6
+}
+
 impl Profiler {
     pub fn now_ns(&self) -> u64 {
         self.epoch.elapsed().as_nanos() as u64

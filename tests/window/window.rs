@@ -42,6 +42,7 @@ fn the_window_presents_120_frames_resizes_and_shows_the_headless_frame() {
     assert_eq!(frames[119]["window"], serde_json::json!([400, 300]), "the swapchain followed the resize");
     for f in &frames {
         assert!(f["times_ms"]["output"].as_f64().is_some_and(|t| t.is_finite() && t >= 0.0), "present time: {f}");
+        assert!(f["present_cpu_ms"].as_f64().is_some_and(|t| t.is_finite() && t >= 0.0), "present CPU time: {f}");
         assert_eq!(f["tags"].as_array().unwrap().len(), 4, "{f}");
         // Composed into the swapchain image by the frame graph: nothing the composition
         // measured (its exposure, its pixel counts) was read back to the host.

@@ -166,7 +166,7 @@ fn run_window(
         }
         let Some(f) = shown.as_mut() else { break };
         last_present = Instant::now();
-        let t = Instant::now();
+        let (t, cpu) = (Instant::now(), crate::profile::thread_cpu_ms());
         let (result, shot) = match &mut f.pixels {
             Pixels::Window { shown: false, .. } => (Presented::Skipped, None),
             Pixels::Window { shown: true, screenshot } => {
@@ -183,6 +183,9 @@ fn run_window(
             }
         };
         f.times.output = ms_since(t);
+        // Of that, the host's own work: a driver may wait there for the frame to be drawn
+        // (lavapipe's does), which is time, not work.
+        let present_cpu_ms = crate::profile::thread_cpu_ms() - cpu;
         last_present_ms = f.times.output;
         if let Some((sw, sh, rgb)) = shot {
             let path = args.output.join(format!("screenshot_{presented:04}.png"));
@@ -194,6 +197,7 @@ fn run_window(
             if fresh {
                 let mut line = f.json(session.exposure_mode);
                 line["presented"] = presented.into();
+                line["present_cpu_ms"] = present_cpu_ms.into();
                 line["window"] = serde_json::json!([presenter.extent.width, presenter.extent.height]);
                 writeln!(out, "{line}").map_err(|e| format!("{}: {e}", out_path.display()))?;
                 stages.push(f.times);
