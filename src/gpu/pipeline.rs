@@ -160,7 +160,23 @@ pub struct GraphicsDesc<'a> {
     pub dynamic_stencil_reference: bool,
 }
 
-impl GraphicsDesc<'_> {
+impl<'a> GraphicsDesc<'a> {
+    /// A pipeline that only writes colour (no depth, stencil or vertex buffer, both faces
+    /// drawn): full-screen passes and screen-space quads.
+    pub fn colour_only(colour_formats: &'a [vk::Format], blend: Blend) -> GraphicsDesc<'a> {
+        GraphicsDesc {
+            colour_formats,
+            depth_format: None,
+            depth_compare: vk::CompareOp::ALWAYS,
+            depth_write: false,
+            stencil: None,
+            cull_mode: vk::CullModeFlags::NONE,
+            vertex_stride: 0,
+            blend,
+            dynamic_stencil_reference: false,
+        }
+    }
+
     fn has_stencil(&self) -> bool {
         matches!(self.depth_format, Some(vk::Format::D32_SFLOAT_S8_UINT | vk::Format::D24_UNORM_S8_UINT))
     }

@@ -256,19 +256,7 @@ impl Presenter {
             self.graph_acquired.push(s);
         }
         let acquired = self.graph_acquired[slot];
-        let index = match unsafe {
-            self.swapchain_fn.acquire_next_image(self.swapchain, u64::MAX, acquired, vk::Fence::null())
-        } {
-            Ok((index, suboptimal)) => {
-                self.stale |= suboptimal;
-                index
-            }
-            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
-                self.stale = true;
-                return Ok(None);
-            }
-            Err(e) => return Err(e.into()),
-        };
+        let Some(index) = self.next_image(acquired)? else { return Ok(None) };
         self.acquired_index = Some(index);
         let i = index as usize;
         Ok(Some(PresentTarget {
@@ -281,6 +269,23 @@ impl Presenter {
             acquired,
             rendered: self.rendered[i],
         }))
+    }
+
+    /// The next swapchain image, `acquired` signalled when it is free; None where the swapchain
+    /// is out of date (it is remade before the next frame).
+    fn next_image(&mut self, acquired: vk::Semaphore) -> Result<Option<u32>, GpuError> {
+        // SAFETY: a live swapchain; `acquired` has no pending signal or wait (its frame retired).
+        match unsafe { self.swapchain_fn.acquire_next_image(self.swapchain, u64::MAX, acquired, vk::Fence::null()) } {
+            Ok((index, suboptimal)) => {
+                self.stale |= suboptimal;
+                Ok(Some(index))
+            }
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
+                self.stale = true;
+                Ok(None)
+            }
+            Err(e) => Err(e.into()),
+        }
     }
 
     /// Presents the image `acquire` handed out, once the frame submitted on it signals.
@@ -327,19 +332,7 @@ impl Presenter {
         let d = self.device.raw.clone();
         wait_fence(&self.device, self.frames[slot].fence, "the last present")?;
         let acquired = self.frames[slot].acquired;
-        let index = match unsafe {
-            self.swapchain_fn.acquire_next_image(self.swapchain, u64::MAX, acquired, vk::Fence::null())
-        } {
-            Ok((index, suboptimal)) => {
-                self.stale |= suboptimal;
-                index
-            }
-            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
-                self.stale = true;
-                return Ok((Presented::Skipped, None));
-            }
-            Err(e) => return Err(e.into()),
-        };
+        let Some(index) = self.next_image(acquired)? else { return Ok((Presented::Skipped, None)) };
         self.prepare_slot(slot, width, height, screenshot)?;
         let frame = &mut self.frames[slot];
         let staging = frame.staging.as_mut().expect("prepared");

@@ -320,17 +320,8 @@ fn add_composite(
         }
         return;
     };
-    let desc = GraphicsDesc {
-        colour_formats: &[target.format],
-        depth_format: None,
-        depth_compare: vk::CompareOp::ALWAYS,
-        depth_write: false,
-        stencil: None,
-        cull_mode: vk::CullModeFlags::NONE,
-        vertex_stride: 0,
-        blend: Blend::Replace,
-        dynamic_stencil_reference: false,
-    };
+    let formats = [target.format];
+    let desc = GraphicsDesc::colour_only(&formats, Blend::Replace);
     let Some(pipeline) =
         pipes.and_then(|p| p.graphics(name, shaders::SKY_FULLSCREEN_VERT, Some(shaders::AR_COMPOSITE_FRAG), &desc))
     else {

@@ -66,17 +66,8 @@ pub fn add(
             return OverlayText { kept: Vec::new(), uploads: Vec::new() };
         }
     };
-    let desc = GraphicsDesc {
-        colour_formats: &[format],
-        depth_format: None,
-        depth_compare: vk::CompareOp::ALWAYS,
-        depth_write: false,
-        stencil: None,
-        cull_mode: vk::CullModeFlags::NONE,
-        vertex_stride: 0,
-        blend: Blend::Over,
-        dynamic_stencil_reference: false,
-    };
+    let formats = [format];
+    let desc = GraphicsDesc::colour_only(&formats, Blend::Over);
     let kept = vec![(atlas, ATLAS)];
     let uploads = vec![(quad_buffer, bytes)];
     let Some(pipeline) =
