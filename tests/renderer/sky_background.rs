@@ -66,5 +66,6 @@ fn the_graph_draws_the_sky_with_the_depth_test_and_samples_the_lut_as_an_image()
     compute.file.sky.background_pass = SkyBackgroundMode::Compute;
     let text = daylit::graph::explain(&daylit::renderer::compile_for_explain(&compute, &[]));
     assert!(scheduled(&text, "sky-background") && text.contains("compute: [sky] background_pass"), "{text}");
-    assert!(!text.contains("sky-lut-texture") && !text.contains("raster"), "{text}");
+    // (The tone map is a raster pass either way: only the sky's is asked about.)
+    assert!(!text.contains("sky-lut-texture") && !text.contains("raster: sky pixels only"), "{text}");
 }

@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::gpu::pipeline::{Blend, GraphicsDesc};
 use crate::gpu::shaders;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer;
@@ -50,7 +51,7 @@ pub struct ClearImageConstants {
     pub size: [u32; 4],
 }
 
-/// Mirrors the push constants of `src/renderer/lighting/tonemap.comp`.
+/// Mirrors the push constants of `src/renderer/lighting/tonemap.frag`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct TonemapConstants {
@@ -175,24 +176,43 @@ fn add_unoccluded(
     );
 }
 
-/// Tone mapping into the 8-bit sRGB image.
+/// Tone mapping into the 8-bit sRGB image: the frame's final pass, a full-screen triangle
+/// whose fragments write the presentable image (item 2 of the AR issue: graphics passes for
+/// what ends a frame).
 pub fn add_tonemap(
     g: &mut GraphBuilder<RecordCtx>,
     scene: &Scene,
     pipes: Option<&Arc<PipelineCache>>,
     hdr: ResourceId,
 ) -> ResourceId {
+    use ash::vk;
     let (w, h) = (scene.camera.width, scene.camera.height);
-    let ldr = g.image("ldr", w, h, ash::vk::Format::R8G8B8A8_UNORM);
+    let format = vk::Format::R8G8B8A8_UNORM;
+    let ldr = g.image("ldr", w, h, format);
     let constants = TonemapConstants { exposure: [scene.lighting.exposure_scale, 0.0, 0.0, 0.0], size: [w, h, 0, 0] };
-    compute_pass::add(
-        g,
-        "tonemap",
-        Effect::Composition,
-        pipes.and_then(|p| p.compute("tonemap", shaders::LIGHTING_TONEMAP_COMP)),
-        &[(hdr, Access::ComputeRead), (ldr, Access::ComputeWrite)],
-        constants,
-        Dispatch::Grid(w, h),
-    );
+    let pass = g
+        .pass("tonemap", Effect::Composition)
+        .note("raster: one fragment a pixel")
+        .reads(hdr, Access::FragmentStorageRead)
+        .writes(ldr, Access::ColorAttachmentWrite);
+    let formats = [format];
+    let desc = GraphicsDesc::colour_only(&formats, Blend::Replace);
+    let Some(pipeline) = pipes
+        .and_then(|p| p.graphics("tonemap", shaders::SKY_FULLSCREEN_VERT, Some(shaders::LIGHTING_TONEMAP_FRAG), &desc))
+    else {
+        return ldr;
+    };
+    pass.record(move |ctx| {
+        let extent = vk::Extent2D { width: w, height: h };
+        let colour = [vk::RenderingAttachmentInfo::default()
+            .image_view(ctx.image(ldr).view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::DONT_CARE)
+            .store_op(vk::AttachmentStoreOp::STORE)];
+        let info = vk::RenderingInfo::default().render_area(extent.into()).layer_count(1).color_attachments(&colour);
+        ctx.begin_rendering(&info, extent);
+        let bindings = [(0, ctx.bound(hdr, Access::FragmentStorageRead))];
+        ctx.draw_fullscreen_and_end_rendering(&pipeline, &bindings, &constants);
+    });
     ldr
 }
