@@ -172,6 +172,9 @@ fn the_graph_shares_the_sky_and_reads_back_only_the_composition() {
     }
     let explained = frame::sharing(&graph);
     assert!(explained.contains("gbuffer, ") && explained.contains("ambient-light"), "{explained}");
+    // Each rendering counts its own shadow volumes: the first's are not given to the second.
+    let shared_line = explained.lines().next().unwrap();
+    assert!(!shared_line.contains("volume-stencil") && !shared_line.contains("silhouettes"), "{explained}");
     assert!(scheduled.contains(&"composition/ar-composite") && scheduled.contains(&"composition/exposure-select-low"));
     let readbacks: Vec<&str> =
         graph.scheduled.iter().filter(|p| p.effect == Effect::Readback).map(|p| p.name.as_str()).collect();

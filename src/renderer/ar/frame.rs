@@ -13,7 +13,7 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use crate::graph::{CompiledGraph, GraphBuilder, ResourceId};
+use crate::graph::{Access, CompiledGraph, GraphBuilder, ResourceId};
 use crate::overlay::OverlayQuad;
 use crate::renderer::ar::composition::{self, CompositeTarget, RenderingIds};
 pub use crate::renderer::ar::composition::{CameraFrame, CameraLens};
@@ -196,7 +196,15 @@ pub fn sharing(graph: &CompiledGraph<RecordCtx>) -> String {
         if p.name.starts_with(&second) {
             needed.extend(reads);
         } else if scope_of(&p.name).is_empty() {
-            let writes: Vec<ResourceId> = p.accesses.iter().filter(|(_, a)| a.info().writes).map(|(r, _)| *r).collect();
+            // A stencil count writes only the stencil, which every counting pass clears first
+            // (`RecordCtx::stencil_counting`): it orders the second rendering's count after it
+            // but gives it nothing.
+            let writes: Vec<ResourceId> = p
+                .accesses
+                .iter()
+                .filter(|(_, a)| a.info().writes && *a != Access::StencilCount)
+                .map(|(r, _)| *r)
+                .collect();
             if writes.iter().any(|r| needed.contains(r)) {
                 shared.push(&p.name);
                 needed.retain(|r| !writes.contains(r));
