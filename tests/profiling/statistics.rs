@@ -27,11 +27,17 @@ fn statistics_count_what_each_pass_did_and_skipped_passes_report_nothing() {
     renderer.render(&scene, &[], 2, &mut profiler).unwrap();
     let stats = profiler.median_statistics();
 
-    for pass in ["ambient-light", "sun-shading", "tonemap"] {
+    for pass in ["ambient-light", "sun-shading"] {
         let s = stats.get(pass).unwrap_or_else(|| panic!("{pass} has statistics"));
         assert_eq!(s.compute_invocations, full_screen(w, h), "{pass}: {s:?}");
         assert_eq!((s.vertex_invocations, s.fragment_invocations), (0, 0), "{pass}: a compute pass draws nothing");
     }
+    // The tone map is a full-screen triangle: three vertices, every pixel shaded (the driver
+    // may add helper invocations along the clipped triangle's edges), no compute.
+    let t = stats.get("tonemap").expect("tonemap has statistics");
+    assert_eq!((t.vertex_invocations, t.compute_invocations), (3, 0), "{t:?}");
+    let pixels = (w * h) as u64;
+    assert!((pixels..=2 * pixels).contains(&t.fragment_invocations), "{t:?}");
     // The G-buffer draws every triangle of the scene once, indexed.
     let g = stats["gbuffer"];
     let indices = &scene.geometry.indices;
