@@ -339,14 +339,7 @@ fn add_composite(
     pass.record(move |ctx| {
         let bindings: Vec<_> =
             ids.iter().enumerate().map(|(i, &r)| (i as u32, ctx.bound(r, Access::FragmentStorageRead))).collect();
-        let colour = [vk::RenderingAttachmentInfo::default()
-            .image_view(ctx.image(composited).view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(load)
-            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } })
-            .store_op(vk::AttachmentStoreOp::STORE)];
-        let info = vk::RenderingInfo::default().render_area(extent.into()).layer_count(1).color_attachments(&colour);
-        ctx.begin_rendering_in(&info, rect);
+        ctx.begin_colour(composited, load, extent, rect);
         ctx.draw_fullscreen_and_end_rendering(&pipeline, &bindings, &constants);
     });
 }

@@ -55,6 +55,19 @@ impl RecordCtx {
     pub fn begin_rendering(&self, info: &vk::RenderingInfo, extent: vk::Extent2D) {
         self.begin_rendering_in(info, extent.into());
     }
+    /// Begins rendering into the one colour image `target` (`extent`), loaded by `load` (a
+    /// clear is to opaque black), with the viewport and scissor on `rect`: the frame's last
+    /// passes (the tone map, the composition, the overlay).
+    pub fn begin_colour(&self, target: ResourceId, load: vk::AttachmentLoadOp, extent: vk::Extent2D, rect: vk::Rect2D) {
+        let colour = [vk::RenderingAttachmentInfo::default()
+            .image_view(self.image(target).view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(load)
+            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0, 0.0, 0.0, 1.0] } })
+            .store_op(vk::AttachmentStoreOp::STORE)];
+        let info = vk::RenderingInfo::default().render_area(extent.into()).layer_count(1).color_attachments(&colour);
+        self.begin_rendering_in(&info, rect);
+    }
     /// Begins rendering with the viewport and scissor on `rect` (a frame fitted into a window).
     pub fn begin_rendering_in(&self, info: &vk::RenderingInfo, rect: vk::Rect2D) {
         let viewport = vk::Viewport {

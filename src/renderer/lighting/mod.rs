@@ -204,13 +204,7 @@ pub fn add_tonemap(
     };
     pass.record(move |ctx| {
         let extent = vk::Extent2D { width: w, height: h };
-        let colour = [vk::RenderingAttachmentInfo::default()
-            .image_view(ctx.image(ldr).view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::DONT_CARE)
-            .store_op(vk::AttachmentStoreOp::STORE)];
-        let info = vk::RenderingInfo::default().render_area(extent.into()).layer_count(1).color_attachments(&colour);
-        ctx.begin_rendering(&info, extent);
+        ctx.begin_colour(ldr, vk::AttachmentLoadOp::DONT_CARE, extent, extent.into());
         let bindings = [(0, ctx.bound(hdr, Access::FragmentStorageRead))];
         ctx.draw_fullscreen_and_end_rendering(&pipeline, &bindings, &constants);
     });

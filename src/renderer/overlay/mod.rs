@@ -79,13 +79,7 @@ pub fn add(
     let count = quads.len() as u32;
     pass.record(move |ctx| {
         let extent = vk::Extent2D { width: extent.0, height: extent.1 };
-        let colour = [vk::RenderingAttachmentInfo::default()
-            .image_view(ctx.image(target).view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::LOAD)
-            .store_op(vk::AttachmentStoreOp::STORE)];
-        let info = vk::RenderingInfo::default().render_area(extent.into()).layer_count(1).color_attachments(&colour);
-        ctx.begin_rendering(&info, extent);
+        ctx.begin_colour(target, vk::AttachmentLoadOp::LOAD, extent, extent.into());
         let bindings = [(0, ctx.storage(quad_buffer)), (1, ctx.storage(atlas))];
         let bound = pipeline.bind(ctx.cmd, &bindings, &constants);
         // SAFETY: rendering began; the pipeline reads no vertex buffer, its quads from binding 0.
