@@ -29,7 +29,8 @@ fn the_gpu_composition_equals_its_cpu_twin() {
     let (instance, device) = common::gpu();
     {
         let (scene, _, board, to_scene, k) = common::ar::default_scene();
-        let (w, h) = (320usize, 240usize);
+        // Neither a whole number of the shaders' runs of 16 pixels nor of their texels of four.
+        let (w, h) = (318usize, 238usize);
         let k = daylit::renderer::ar::view::scale_intrinsics(&k, (640.0, 480.0), w as u32, h as u32);
         let clip = TestClip::new(&device, &scene, board).unwrap();
         let mut source = TestSource::with_renderer(k, Box::new(clip), w, h, 2);

@@ -1,7 +1,7 @@
 //! AR's composition on the GPU, in the frame graph that renders both AR renderings
 //! (`renderer::ar::frame`): the camera frame uploaded, the exposure estimated from the lit
-//! ground by an exact radix select of the median (`exposure_histogram.comp`,
-//! `exposure_select.comp`), and one fragment pass (`composite.frag`) writing the 8-bit
+//! ground by an exact radix select of the median (`exposure_high_bits.comp`,
+//! `exposure_low_bits.comp`, `exposure_select.comp`), and one fragment pass (`composite.frag`) writing the 8-bit
 //! composited image. `ar::composite::composite_frame` is the CPU twin of all of it.
 
 use std::sync::Arc;
@@ -40,7 +40,8 @@ pub struct CameraLens {
     pub k: Intrinsics,
 }
 
-/// Pixels of a row each invocation of `exposure_histogram.comp` takes.
+/// Pixels of a row each invocation of `exposure_high_bits.comp` and `exposure_low_bits.comp`
+/// takes.
 const PIXELS_PER_INVOCATION: u32 = 16;
 
 /// The camera frame's 32-bit words to a row of its image (`composition.glsl`).
@@ -49,13 +50,19 @@ const CAMERA_WORDS_PER_ROW: u32 = 4096;
 /// The composited image: 8-bit sRGB (stored as codes), RGBA.
 pub const COMPOSITED_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 
-/// Mirrors the push constants of `src/renderer/ar/exposure_histogram.comp`.
+/// Mirrors the push constants of `src/renderer/ar/exposure_high_bits.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct ExposureHistogramConstants {
-    /// x: 0 counts the keys' high bits (and the pixel kinds), 1 the low bits of the keys in
-    /// the median's high bin; y: 1 to estimate (0 only counts the kinds).
-    pub step: [u32; 4],
+pub struct ExposureHighBitsConstants {
+    /// Width, height, and 1 to estimate (0 only counts the pixel kinds).
+    pub size: [u32; 4],
+}
+
+/// Mirrors the push constants of `src/renderer/ar/exposure_low_bits.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct ExposureLowBitsConstants {
+    /// Width, height.
     pub size: [u32; 4],
 }
 
@@ -194,27 +201,40 @@ pub fn add(
     let keys = g.image("exposure-keys", width.div_ceil(4), height, vk::Format::R32G32B32A32_UINT);
     let runs = width.div_ceil(PIXELS_PER_INVOCATION);
     let partials = g.image("exposure-counts", runs, height, vk::Format::R32G32B32A32_UINT);
-    let histogram = pipes.and_then(|p| p.compute("exposure-histogram", shaders::AR_EXPOSURE_HISTOGRAM_COMP));
+    let kinds = g.image("pixel-kinds", runs, height, vk::Format::R32_UINT);
+    let high_bits = pipes.and_then(|p| p.compute("exposure-high-bits", shaders::AR_EXPOSURE_HIGH_BITS_COMP));
+    let low_bits = pipes.and_then(|p| p.compute("exposure-low-bits", shaders::AR_EXPOSURE_LOW_BITS_COMP));
     let select = pipes.and_then(|p| p.compute("exposure-select", shaders::AR_EXPOSURE_SELECT_COMP));
     for step in 0..if estimate { 2 } else { 1 } {
-        let name = ["exposure-histogram-high", "exposure-histogram-low"][step as usize];
-        // Step 1 writes neither keys nor counts, but the shader it shares with step 0 stores
-        // them: the synchronisation is declared for what the shader could do.
-        let written = if step == 0 { Access::ComputeWrite } else { Access::ComputeReadWrite };
-        let mut bindings = inputs.to_vec();
-        bindings.extend([(keys, written), (partials, written)]);
-        let constants =
-            ExposureHistogramConstants { step: [step, u32::from(estimate), 0, 0], size: [width, height, 0, 0] };
-        compute_pass::add_with(
-            g,
-            name,
-            Effect::Composition,
-            histogram.clone(),
-            &bindings,
-            constants,
-            Dispatch::Grid(runs, height),
-            |p| if step == 0 { p.note("counts the real and virtual pixels") } else { p },
-        );
+        if step == 0 {
+            let mut bindings = inputs.to_vec();
+            bindings.extend([
+                (keys, Access::ComputeWrite),
+                (partials, Access::ComputeWrite),
+                (kinds, Access::ComputeWrite),
+            ]);
+            let constants = ExposureHighBitsConstants { size: [width, height, u32::from(estimate), 0] };
+            compute_pass::add_with(
+                g,
+                "exposure-histogram-high",
+                Effect::Composition,
+                high_bits.clone(),
+                &bindings,
+                constants,
+                Dispatch::Grid(runs, height),
+                |p| p.note("counts the real and virtual pixels"),
+            );
+        } else {
+            compute_pass::add(
+                g,
+                "exposure-histogram-low",
+                Effect::Composition,
+                low_bits.clone(),
+                &[(state, Access::ComputeReadWrite), (keys, Access::ComputeRead)],
+                ExposureLowBitsConstants { size: [width, height, 0, 0] },
+                Dispatch::Grid(runs, height),
+            );
+        }
         // After the first step it also sums the counts (a locked exposure needs only those).
         let name = ["exposure-select-high", "exposure-select-low"][step as usize];
         let constants = ExposureSelectConstants { step: [step, 0, 0, 0], fallback: [exposure, 0.0, 0.0, 0.0] };
@@ -234,7 +254,8 @@ pub fn add(
         size: [width, height, 0, 0],
         target_to_frame: [x0 as f32, y0 as f32, width as f32 / (x1 - x0) as f32, height as f32 / (y1 - y0) as f32],
     };
-    add_composite(g, pipes, &inputs, target, constants);
+    let composite_inputs = [camera_frame, srgb_tables, with.hdr, without.hdr, state, kinds];
+    add_composite(g, pipes, &composite_inputs, target, constants);
     let uploads = vec![(camera_upload, camera_bytes), (tables_upload, bytemuck::cast_slice(&tables).to_vec())];
     Composition { composited: target.image, camera: camera_frame, state, uploads }
 }
@@ -292,7 +313,7 @@ fn composite_pipeline_name(format: vk::Format) -> Option<&'static str> {
 fn add_composite(
     g: &mut GraphBuilder<RecordCtx>,
     pipes: Option<&Arc<PipelineCache>>,
-    inputs: &[(ResourceId, Access)],
+    inputs: &[ResourceId],
     target: CompositeTarget,
     constants: CompositeConstants,
 ) {
@@ -309,7 +330,7 @@ fn add_composite(
         )
     };
     let mut pass = g.pass("ar-composite", Effect::Composition).note(note);
-    for &(r, _) in inputs {
+    for &r in inputs {
         pass = pass.reads(r, Access::FragmentStorageRead);
     }
     let composited = target.image;
@@ -327,7 +348,7 @@ fn add_composite(
     else {
         return;
     };
-    let ids: Vec<ResourceId> = inputs.iter().map(|(r, _)| *r).collect();
+    let ids = inputs.to_vec();
     let extent = vk::Extent2D { width: target.extent.0, height: target.extent.1 };
     let (x0, y0, x1, y1) = target.rect;
     let rect = vk::Rect2D {

@@ -1,11 +1,12 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// After each step of `exposure_histogram.comp`, one work group: after step 0 it sums the
-// step's counts per invocation (`partials`) into the state; then, where there are candidates,
-// it finds the bin that holds the median key (rank candidates / 2 of the sorted keys, as the
-// twin's `select_nth_unstable`): each invocation sums a 256th of the bins (after step 0, of
-// the coarse bins), the first walks the sums and then the bins (after step 0, the coarse bin's
-// fine bins). Without candidates the exposure is the fallback.
+// After each step of the histogram (`exposure_high_bits.comp`, `exposure_low_bits.comp`), one
+// work group: after step 0 it sums the step's counts per invocation (`partials`) into the
+// state; then, where there are candidates, it finds the bin that holds the median key (rank
+// candidates / 2 of the sorted keys, as the twin's `select_nth_unstable`): each invocation
+// sums a 256th of the bins (after step 0, of the coarse bins), the first walks the sums and
+// then the bins (after step 0, the coarse bin's fine bins). Without candidates the exposure is
+// the fallback.
 layout(push_constant, std430) uniform ExposureSelectConstants {
     uvec4 step;     // x: 0 after the high bits, 1 after the low bits
     vec4 fallback;  // x: the exposure where no pixel says what it is
