@@ -47,9 +47,6 @@ pub struct CompositionReadback {
     /// The camera frame as the composition read it, 8-bit RGB (the lens taken out), where a
     /// test asked for the composition's inputs.
     pub camera: Vec<u8>,
-    /// A window's image as the frame left it to be shown (a screenshot), in its format's
-    /// byte order (BGRA or RGBA), the window's size.
-    pub presented: Vec<u8>,
 }
 
 impl CompositionReadback {

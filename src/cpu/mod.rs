@@ -169,6 +169,7 @@ impl CpuRenderer {
             sun_visibility: None,
             composition: None,
             without: None,
+            presented: None,
         }
     }
 

@@ -53,6 +53,8 @@ pub struct FrameGraph {
     pub imports: Imports,
     /// What the frame does with the radiosity solve.
     pub radiosity_plan: Option<radiosity::RadiosityPlan>,
+    /// Buffers the renderer keeps by name that this graph imports (`GpuRenderer::keep_buffer`).
+    pub kept: Vec<(graph::ResourceId, &'static str)>,
 }
 
 /// Intermediate results a frame can also read back, for tests that hold GPU steps to their
@@ -102,6 +104,8 @@ pub fn frame_key(scene: &Scene, aovs: &[Aov], captures: Captures) -> u64 {
         .hash(&mut h);
     sky::sky_key(scene).hash(&mut h);
     scene.geometry_hash().hash(&mut h);
+    // The tone map's exposure is the scene's lighting, not its file (the viewer steps it).
+    scene.lighting.exposure_scale.to_bits().hash(&mut h);
     (aovs, captures).hash(&mut h);
     h.finish()
 }
@@ -307,7 +311,7 @@ pub fn build_frame_graph(
     if let Some(frame) = reuse.unchanged_since {
         g.reuse_all(&format!("nothing changed since frame {frame}"));
     }
-    FrameGraph { graph: g, readbacks, uploads, imports, radiosity_plan }
+    FrameGraph { graph: g, readbacks, uploads, imports, radiosity_plan, kept: Vec::new() }
 }
 
 /// Compiles the scene's graph without a device: what `--explain` prints.
@@ -337,6 +341,8 @@ pub struct GpuRenderer {
     pub reuse_unchanged_frames: bool,
     /// Buffers kept by name for jobs (`keep_buffer`), apart from the scene's.
     kept_buffers: std::collections::BTreeMap<&'static str, Buffer>,
+    /// The last window frame whose image is kept (`frame::window::LAST_FRAME`).
+    kept_window: Option<frame::window::KeptWindowFrame>,
 }
 
 impl Drop for GpuRenderer {
@@ -372,6 +378,7 @@ impl GpuRenderer {
             last_run: None,
             reuse_unchanged_frames: true,
             kept_buffers: Default::default(),
+            kept_window: None,
         };
         // The buffers every frame draws; a technique's own are made when a frame first asks.
         let every_frame = [gbuffer::VERTICES, gbuffer::INDICES, gbuffer::FACE_NORMALS];

@@ -4,10 +4,11 @@
 //!
 //! A frame reaches the swapchain image one of two ways:
 //! - The renderer draws it there (`acquire`, then `present_acquired`): AR's GPU composition
-//!   writes the swapchain image as the last passes of its frame graph, which waits for the
-//!   acquisition and signals the image's `rendered` semaphore. No pixel passes the host.
+//!   and the viewer's tone map write the swapchain image as the last passes of their frame
+//!   graphs, which wait for the acquisition and signal the image's `rendered` semaphore. No
+//!   pixel passes the host.
 //! - It arrives as 8-bit sRGB RGBA pixels (`present`: AR's CPU composition, a frame without a
-//!   pose, the viewer's tone-mapped image). It is copied through a staging buffer into an image
+//!   pose). It is copied through a staging buffer into an image
 //!   of its own size and blitted onto the swapchain image, scaled to fit the window with its
 //!   aspect kept (black bars). A screenshot copies the swapchain image itself back, so it shows
 //!   what was presented.

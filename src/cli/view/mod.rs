@@ -2,7 +2,8 @@
 //! window at the window's size, its own sky behind it, with an orbit camera (drag to turn,
 //! scroll to move in and out) and the keys of `window::HELP`: the time of day, the shadow
 //! technique, the exposure (E steps it by 1 EV, -2 to +2 round the automatic one), pause,
-//! screenshot, help. A frame where nothing changed reuses the last one's images. The viewer
+//! screenshot, help. A frame where nothing changed shows the last one's image, kept on the
+//! device. The viewer
 //! itself (`viewer.rs`) needs the `window` feature.
 
 #[cfg(feature = "window")]

@@ -1,4 +1,6 @@
-//! The viewer's window loop: events, the orbit camera, frames, the overlay, screenshots.
+//! The viewer's window loop: events, the orbit camera, frames drawn into the window's image
+//! by the renderer (`GpuRenderer::present`: the tone map and the overlay are its passes,
+//! nothing is read back), screenshots.
 
 use std::time::Instant;
 
@@ -8,6 +10,8 @@ use crate::cli::view::ViewArgs;
 use crate::output;
 use crate::overlay::Overlay;
 use crate::profile::{Profiler, Track};
+use crate::renderer::frame::present_target::WindowFrame;
+use crate::renderer::frame::window::WindowRefresh;
 use crate::renderer::GpuRenderer;
 use crate::scene::{Camera, Scene};
 use crate::window;
@@ -46,8 +50,10 @@ fn view_loop(
     let auto_exposure = scene.lighting.exposure_scale;
     let (mut ev, mut paused, mut help, mut shot_wanted) = (0i32, false, false, false);
     let (mut presented, mut message, mut last) = (0usize, String::new(), Instant::now());
-    let mut image = None;
+    let mut reused = false;
     let mut last_passes: Vec<(String, f64)> = Vec::new();
+    renderer.keep_overlay_atlas(&overlay.atlas).map_err(|e| e.to_string())?;
+    let atlas = (overlay.atlas.width, 4 * overlay.atlas.words().len() as u64);
     eprintln!("daylit view: {} (drag to turn, scroll to zoom, H for help)", scene.path.display());
     while args.frames == 0 || presented < args.frames {
         let mut camera_moved = false;
@@ -93,28 +99,21 @@ fn view_loop(
             }
         }
         shot_wanted |= args.screenshot_at.contains(&presented);
+        // The frame at the swapchain's size (which the surface may clamp the window's to).
+        let Some(extent) = presenter.prepare().map_err(|e| e.to_string())? else {
+            // Minimised: nothing to draw on; wait for the window to come back.
+            std::thread::sleep(std::time::Duration::from_millis(16));
+            continue;
+        };
+        if (extent.width, extent.height) != (scene.camera.width, scene.camera.height) {
+            scene.set_output_size(extent.width, extent.height);
+        }
+        // The passes' GPU times arrive when their frame retires, two frames on.
         let mut profiler = Profiler::default();
-        if !paused || image.is_none() {
-            let frame = renderer.render(scene, &[], 1, &mut profiler).map_err(|e| e.to_string())?;
-            image = Some(frame);
-        }
-        let Some(frame) = image.as_ref() else { break };
-        let mut rgba: Vec<u8> = frame.ldr.iter().flat_map(|p| *p).collect();
-        let passes: Vec<(String, f64)> = profiler
-            .spans
-            .iter()
-            .filter(|s| s.track == Track::Gpu)
-            .map(|s| (s.name.clone(), s.duration_ns as f64 * 1e-6))
-            .collect();
-        let reused = passes.is_empty();
-        if !reused {
-            last_passes = passes;
-            last_passes.sort_by(|a, b| b.1.total_cmp(&a.1));
-        }
+        let mut lines = Vec::new();
         if !args.no_overlay {
             let gpu: f64 = last_passes.iter().map(|p| p.1).sum();
-            let mut lines =
-                vec![format!("frame {:.1} ms, GPU {gpu:.1} ms{}", ms(last), if paused { " (paused)" } else { "" })];
+            lines.push(format!("frame {:.1} ms, GPU {gpu:.1} ms{}", ms(last), if paused { " (paused)" } else { "" }));
             lines.extend(last_passes.iter().take(8).map(|(n, t)| format!("  {n} {t:.2} ms")));
             if reused {
                 lines.push("  (nothing changed: the last frame's image is shown)".into());
@@ -127,12 +126,33 @@ fn view_loop(
                 lines.extend(window::HELP.iter().map(|l| l.to_string()));
                 lines.push("drag: orbit, scroll: zoom".into());
             }
-            overlay.draw(&mut rgba, frame.width, frame.height, &lines);
         }
+        let frame = WindowFrame {
+            overlay: overlay.atlas.layout(&lines, (0, 0), (extent.width, extent.height)),
+            atlas,
+            screenshot: shot_wanted,
+        };
+        let refresh = if paused { WindowRefresh::Hold } else { WindowRefresh::IfChanged };
         last = Instant::now();
-        let (result, shot) =
-            presenter.present(&rgba, frame.width, frame.height, shot_wanted).map_err(|e| e.to_string())?;
-        if let Some((sw, sh, rgb)) = shot {
+        let mut acquire = |slot: usize| presenter.acquire(slot);
+        let shown = renderer.present(scene, frame, refresh, &mut acquire, &mut profiler).map_err(|e| e.to_string())?;
+        let retired: Vec<(String, f64)> = profiler
+            .spans
+            .iter()
+            .filter(|s| s.track == Track::Gpu)
+            .map(|s| (s.name.clone(), s.duration_ns as f64 * 1e-6))
+            .collect();
+        // A frame that reran only the copy of the last one's image keeps the times of the
+        // last frame that rendered.
+        if !retired.is_empty() && !retired.iter().any(|(n, _)| n == "reuse-frame") {
+            last_passes = retired;
+            last_passes.sort_by(|a, b| b.1.total_cmp(&a.1));
+        }
+        let Some(shown) = shown else { continue };
+        reused = shown.reused;
+        let result = presenter.present_acquired().map_err(|e| e.to_string())?;
+        if let Some(bytes) = shown.presented {
+            let (sw, sh, rgb) = presenter.screenshot_of(&bytes);
             std::fs::create_dir_all(&args.output).map_err(|e| format!("{}: {e}", args.output.display()))?;
             let path = args.output.join(format!("screenshot_{presented:04}.png"));
             output::write_rgb_png(sw, sh, &rgb, &path)?;

@@ -390,19 +390,6 @@ pub fn readbacks(g: &mut GraphBuilder<RecordCtx>, c: &Composition) -> Vec<Readba
     vec![image, state]
 }
 
-/// The window's image read back as the frame left it (a screenshot asked for).
-pub fn screenshot(g: &mut GraphBuilder<RecordCtx>, window: ResourceId) -> Readback {
-    readback::add(
-        g,
-        "window",
-        window,
-        readback::into(|_, bytes, _, frame| {
-            frame.composition.get_or_insert_with(Default::default).presented = bytes.to_vec();
-            Ok(())
-        }),
-    )
-}
-
 /// The camera frame as the composition read it (after `camera-undistort`, where the frame has
 /// a lens), for tests that hold the undistortion to its twin: `pixels` × 3 bytes of RGB.
 pub fn camera_readback(g: &mut GraphBuilder<RecordCtx>, c: &Composition, pixels: usize) -> Readback {

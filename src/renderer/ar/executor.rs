@@ -4,30 +4,15 @@
 //! nothing waited on (the frame retires when its context comes round again).
 
 use crate::gpu::GpuError;
-use crate::overlay::OverlayQuad;
 use crate::profile::Profiler;
 use crate::renderer::ar::frame::{build, unsupported, CameraFrame, FrameOutput, WindowOutput, WITHOUT};
 use crate::renderer::frame::executor::Computed;
 use crate::renderer::frame::frame_context::read_back_sized;
 use crate::renderer::frame::images::FrameImages;
 use crate::renderer::frame::present_target::PresentTarget;
+pub use crate::renderer::frame::present_target::{Acquire, WindowFrame};
 use crate::renderer::{effect_policy, GpuRenderer};
 use crate::scene::Scene;
-
-/// What a window frame draws besides the composition: the overlay's quads (in the window's
-/// pixels) from the atlas kept by `keep_overlay_atlas` (its width in texels and bytes), and
-/// whether to read the window's image back as shown.
-#[derive(Debug, Clone, Default)]
-pub struct WindowFrame {
-    pub overlay: Vec<OverlayQuad>,
-    pub atlas: (u32, u64),
-    pub screenshot: bool,
-}
-
-/// Gives the frame a window's image once its frame context (the argument: which of the
-/// renderer's frames in flight) has retired, or None (the window is minimised, or its
-/// swapchain out of date): the frame is then not rendered.
-pub type Acquire<'a> = &'a mut dyn FnMut(usize) -> Result<Option<PresentTarget>, GpuError>;
 
 impl GpuRenderer {
     /// One AR frame: `with` (the scene with its virtual objects, this renderer's scene) and
@@ -57,7 +42,7 @@ impl GpuRenderer {
     /// (its `rendered` semaphore orders the two). None where `acquire` gave no image. The
     /// passes' GPU times reach `profiler` when the frame's context is next retired, two frames
     /// on. With `window.screenshot` the frame is waited on, and its images hold the window's
-    /// image as shown (`composition.presented`, in the image's byte order).
+    /// image as shown (`presented`, in the image's byte order).
     pub fn present_differential(
         &mut self,
         (with, without): (&Scene, &Scene),
@@ -68,16 +53,10 @@ impl GpuRenderer {
     ) -> Result<Option<FrameImages>, GpuError> {
         let index = self.free_context(with, profiler)?;
         let Some(target) = acquire(index)? else { return Ok(None) };
-        let output = FrameOutput::Window(WindowOutput {
-            width: target.width,
-            height: target.height,
-            format: target.format,
-            overlay: window.overlay,
-            atlas: window.atlas,
-            screenshot: window.screenshot,
-        });
+        let screenshot = window.screenshot;
+        let output = FrameOutput::Window(WindowOutput::of(&target, window));
         self.submit_differential(index, (with, without), camera, &output, Some(target), profiler)?;
-        if !window.screenshot {
+        if !screenshot {
             return Ok(Some(FrameImages::empty(with.camera.width, with.camera.height)));
         }
         self.frames[index].retire(profiler)?;

@@ -11,16 +11,14 @@
 
 use std::sync::Arc;
 
-use ash::vk;
-
 use crate::graph::{Access, CompiledGraph, GraphBuilder, ResourceId};
-use crate::overlay::OverlayQuad;
 use crate::renderer::ar::composition::{self, CompositeTarget, RenderingIds};
 pub use crate::renderer::ar::composition::{CameraFrame, CameraLens};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::persistent::Imports;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::present_target::fit;
+pub use crate::renderer::frame::present_target::{WindowOutput, WINDOW_IMAGE};
 use crate::renderer::frame::readback::{self, Readback};
 use crate::renderer::overlay;
 use crate::renderer::{add_view, Captures, Reuse, ViewOptions};
@@ -40,22 +38,6 @@ pub enum FrameOutput {
     /// Drawn into a window's image, which nothing reads back.
     Window(WindowOutput),
 }
-
-/// A window's image as a frame draws into it: the frame fitted (aspect kept) and the overlay's
-/// quads over it; `screenshot` reads the image back as shown.
-#[derive(Debug, Clone)]
-pub struct WindowOutput {
-    pub width: u32,
-    pub height: u32,
-    pub format: vk::Format,
-    pub overlay: Vec<OverlayQuad>,
-    /// The kept glyph atlas's width in texels and its bytes (`GlyphAtlas::words`).
-    pub atlas: (u32, u64),
-    pub screenshot: bool,
-}
-
-/// The name of the window's image in the graph.
-pub const WINDOW_IMAGE: &str = "window";
 
 /// The AR frame's graph and what the executor binds for it: each rendering's persistent
 /// buffers come from its own scene.
@@ -172,7 +154,7 @@ pub fn build(
             uploads.extend(text.uploads);
             kept = text.kept;
             if win.screenshot {
-                readbacks.push(composition::screenshot(&mut g, target.image));
+                readbacks.push(readback::window_screenshot(&mut g, target.image));
             }
         }
     }

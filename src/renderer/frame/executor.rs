@@ -17,10 +17,11 @@ use crate::renderer;
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::frame_context::{read_back, read_back_sized};
 use crate::renderer::frame::images::FrameImages;
+use crate::renderer::frame::present_target::PresentTarget;
 use crate::renderer::frame::readback::Readback;
 use crate::renderer::sky;
 use crate::renderer::sky_light::radiosity;
-use crate::renderer::{build_frame_graph, effect_policy, GpuRenderer};
+use crate::renderer::{build_frame_graph, effect_policy, FrameGraph, GpuRenderer};
 use crate::scene::{Aov, Scene};
 
 /// A graph that is not a frame: its passes, its readbacks and host-written buffers, the
@@ -87,10 +88,20 @@ impl GpuRenderer {
     /// The frame since which nothing this frame depends on has changed (so it can reuse that
     /// frame's images), or None. A radiosity solve still under way is a change.
     fn unchanged_since(&self, scene: &Scene, key: u64) -> Option<u32> {
+        self.unchanged_since_frame(scene, key, self.last_run.map(|(k, frame, _)| (k, frame)))
+    }
+
+    /// The same against `last` (the key and number of the last frame whose images are kept).
+    pub(in crate::renderer) fn unchanged_since_frame(
+        &self,
+        scene: &Scene,
+        key: u64,
+        last: Option<(u64, u32)>,
+    ) -> Option<u32> {
         if !self.reuse_unchanged_frames {
             return None;
         }
-        let (last_key, frame, _) = self.last_run?;
+        let (last_key, frame) = last?;
         if last_key != key {
             return None;
         }
@@ -105,7 +116,7 @@ impl GpuRenderer {
     }
 
     /// Takes a retired frame's radiosity state into the solve's progress (once).
-    fn note_radiosity(&mut self, index: usize, scene: &Scene) {
+    pub(in crate::renderer) fn note_radiosity(&mut self, index: usize, scene: &Scene) {
         let ctx = &mut self.frames[index];
         let Some(key) = ctx.radiosity_key.take() else { return };
         for (rb, buffer) in &ctx.readbacks {
@@ -213,11 +224,25 @@ impl GpuRenderer {
     ) -> Result<(), GpuError> {
         let fg = profiler
             .cpu("build frame graph", |_| build_frame_graph(scene, aovs, Some(&self.pipes), self.captures, self.reuse));
+        self.submit_graph(index, scene, fg, None, profiler)
+    }
+
+    /// Compiles, binds (with the window's image for the graph's presented image, where there
+    /// is one), records and submits a frame's graph on frame context `index`, and notes what
+    /// it computed for later frames.
+    pub(in crate::renderer) fn submit_graph(
+        &mut self,
+        index: usize,
+        scene: &Scene,
+        fg: FrameGraph,
+        target: Option<PresentTarget>,
+        profiler: &mut Profiler,
+    ) -> Result<(), GpuError> {
         // A pipeline a pass asked for and could not have: its pass would record nothing.
         if let Some(e) = self.pipes.take_error() {
             return Err(e);
         }
-        let imports = self.imported_buffers(scene, &fg.imports, &[], &fg.graph.resources)?;
+        let imports = self.imported_buffers(scene, &fg.imports, &fg.kept, &fg.graph.resources)?;
         let radiosity_plan = fg.radiosity_plan.clone();
         let (graph, readbacks, uploads) = profiler
             .cpu("compile frame graph", |_| (fg.graph.compile(&effect_policy(scene)), fg.readbacks, fg.uploads));
@@ -227,7 +252,7 @@ impl GpuRenderer {
             profiler.reused(&p.name);
         }
         let ctx = &mut self.frames[index];
-        let mut record = ctx.bind(&graph, imports, readbacks, uploads)?;
+        let mut record = ctx.bind_presenting(&graph, imports, readbacks, uploads, target)?;
         profiler.cpu("record", |_| ctx.record(graph, &mut record))?;
         profiler.cpu("submit", |p| ctx.submit(p))?;
         ctx.frame_number = profiler.frame;

@@ -42,6 +42,9 @@ pub struct FrameImages {
     /// AR's rendering without the virtual objects, when a test asks for the composition's
     /// inputs.
     pub without: Option<crate::ar::composited::WithoutInputs>,
+    /// A window's image as the frame left it to be shown (a screenshot), in its format's byte
+    /// order (BGRA or RGBA), the window's size.
+    pub presented: Option<Vec<u8>>,
 }
 
 impl FrameImages {
@@ -64,6 +67,7 @@ impl FrameImages {
             sun_visibility: None,
             composition: None,
             without: None,
+            presented: None,
         }
     }
 }

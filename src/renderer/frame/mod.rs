@@ -1,7 +1,8 @@
 //! The frame machinery every technique records through: the executor (frames built, reused
 //! and submitted) and the frames in flight it runs on (`frame_context`: transient resources,
 //! barriers, timestamps, readbacks), the recording context passes get, the compute-pass
-//! helper, readbacks, the swapchain image a window lends a frame, and the images a frame produces.
+//! helper, readbacks, the swapchain image a window lends a frame, a scene's frame drawn into
+//! it (`window`), and the images a frame produces.
 
 pub mod compute_pass;
 pub mod context;
@@ -14,3 +15,4 @@ pub mod persistent;
 pub mod pipeline_cache;
 pub mod present_target;
 pub mod readback;
+pub mod window;

@@ -6,6 +6,8 @@
 use ash::vk;
 
 use crate::gpu::memory::ImageDesc;
+use crate::gpu::GpuError;
+use crate::overlay::OverlayQuad;
 use crate::renderer::frame::context::ImageHandle;
 
 #[derive(Debug, Clone, Copy)]
@@ -29,6 +31,51 @@ impl PresentTarget {
         ImageHandle { raw: self.image, view: self.view, desc }
     }
 }
+
+/// What a window frame draws besides the frame itself: the overlay's quads (in the window's
+/// pixels) from the atlas kept by `keep_overlay_atlas` (its width in texels and bytes), and
+/// whether to read the window's image back as shown.
+#[derive(Debug, Clone, Default)]
+pub struct WindowFrame {
+    pub overlay: Vec<OverlayQuad>,
+    pub atlas: (u32, u64),
+    pub screenshot: bool,
+}
+
+/// Gives the frame a window's image once its frame context (the argument: which of the
+/// renderer's frames in flight) has retired, or None (the window is minimised, or its
+/// swapchain out of date): the frame is then not rendered.
+pub type Acquire<'a> = &'a mut dyn FnMut(usize) -> Result<Option<PresentTarget>, GpuError>;
+
+/// A window's image as a frame draws into it: the overlay's quads over the frame; `screenshot`
+/// reads the image back as shown.
+#[derive(Debug, Clone)]
+pub struct WindowOutput {
+    pub width: u32,
+    pub height: u32,
+    pub format: vk::Format,
+    pub overlay: Vec<OverlayQuad>,
+    /// The kept glyph atlas's width in texels and its bytes (`GlyphAtlas::words`).
+    pub atlas: (u32, u64),
+    pub screenshot: bool,
+}
+
+impl WindowOutput {
+    /// What `frame` asks of `target`.
+    pub fn of(target: &PresentTarget, frame: WindowFrame) -> WindowOutput {
+        WindowOutput {
+            width: target.width,
+            height: target.height,
+            format: target.format,
+            overlay: frame.overlay,
+            atlas: frame.atlas,
+            screenshot: frame.screenshot,
+        }
+    }
+}
+
+/// The name of the window's image in a frame's graph.
+pub const WINDOW_IMAGE: &str = "window";
 
 /// The rectangle a `width` × `height` frame fills in a `window_w` × `window_h` window, its
 /// aspect kept, centred: x0, y0, x1, y1 (exclusive).

@@ -133,3 +133,17 @@ pub fn add_buffer(
     g.request(buffer);
     Readback { what, tag: 0, bytes: size, buffer, format: vk::Format::UNDEFINED, width: 0, height: 0, into }
 }
+
+/// The window's image read back as the frame left it (a screenshot asked for), into
+/// `FrameImages::presented`.
+pub fn window_screenshot(g: &mut GraphBuilder<RecordCtx>, window: ResourceId) -> Readback {
+    add(
+        g,
+        "window",
+        window,
+        into(|_, bytes, _, frame| {
+            frame.presented = Some(bytes.to_vec());
+            Ok(())
+        }),
+    )
+}

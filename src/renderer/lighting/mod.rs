@@ -6,10 +6,12 @@ pub mod emission;
 
 use std::sync::Arc;
 
+use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
 use crate::gpu::pipeline::{Blend, GraphicsDesc};
 use crate::gpu::shaders;
+use crate::gpu::GpuError;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer;
 use crate::renderer::frame::compute_pass::{self, Dispatch};
@@ -185,28 +187,55 @@ pub fn add_tonemap(
     pipes: Option<&Arc<PipelineCache>>,
     hdr: ResourceId,
 ) -> ResourceId {
-    use ash::vk;
     let (w, h) = (scene.camera.width, scene.camera.height);
     let format = vk::Format::R8G8B8A8_UNORM;
     let ldr = g.image("ldr", w, h, format);
+    add_tonemap_into(g, scene, pipes, hdr, (ldr, format, (w, h)));
+    ldr
+}
+
+/// The tone map drawn into `target` (`format`, `extent`: a window's image, say), its pixel
+/// (x, y) from the frame's. Where the target is larger than the frame (a window resized under
+/// it), the rest is cleared to black.
+pub fn add_tonemap_into(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<PipelineCache>>,
+    hdr: ResourceId,
+    (target, format, extent): (ResourceId, vk::Format, (u32, u32)),
+) {
+    let (w, h) = (scene.camera.width, scene.camera.height);
     let constants = TonemapConstants { exposure: [scene.lighting.exposure_scale, 0.0, 0.0, 0.0], size: [w, h, 0, 0] };
     let pass = g
         .pass("tonemap", Effect::Composition)
         .note("raster: one fragment a pixel")
         .reads(hdr, Access::FragmentStorageRead)
-        .writes(ldr, Access::ColorAttachmentWrite);
+        .writes(target, Access::ColorAttachmentWrite);
+    let name = match format {
+        vk::Format::R8G8B8A8_UNORM => "tonemap",
+        vk::Format::B8G8R8A8_UNORM => "tonemap-bgra",
+        other => {
+            if let Some(p) = pipes {
+                p.fail(GpuError::Unsupported(format!("the tone map cannot draw into {other:?}")));
+            }
+            return;
+        }
+    };
     let formats = [format];
     let desc = GraphicsDesc::colour_only(&formats, Blend::Replace);
-    let Some(pipeline) = pipes
-        .and_then(|p| p.graphics("tonemap", shaders::SKY_FULLSCREEN_VERT, Some(shaders::LIGHTING_TONEMAP_FRAG), &desc))
+    let Some(pipeline) =
+        pipes.and_then(|p| p.graphics(name, shaders::SKY_FULLSCREEN_VERT, Some(shaders::LIGHTING_TONEMAP_FRAG), &desc))
     else {
-        return ldr;
+        return;
     };
+    let covered = (w.min(extent.0), h.min(extent.1));
+    // Every pixel is drawn where the frame covers the target.
+    let load = if covered == extent { vk::AttachmentLoadOp::DONT_CARE } else { vk::AttachmentLoadOp::CLEAR };
     pass.record(move |ctx| {
-        let extent = vk::Extent2D { width: w, height: h };
-        ctx.begin_colour(ldr, vk::AttachmentLoadOp::DONT_CARE, extent, extent.into());
+        let whole = vk::Extent2D { width: extent.0, height: extent.1 };
+        let rect = vk::Extent2D { width: covered.0, height: covered.1 };
+        ctx.begin_colour(target, load, whole, rect.into());
         let bindings = [(0, ctx.bound(hdr, Access::FragmentStorageRead))];
         ctx.draw_fullscreen_and_end_rendering(&pipeline, &bindings, &constants);
     });
-    ldr
 }

@@ -136,11 +136,7 @@ impl ArSession {
                 let images = r.present_composited(camera, input, w.frame, w.acquire, &mut profile)?;
                 times.render = ms_since(t);
                 note_passes(&profile, "with", times, passes);
-                let shot = images
-                    .as_ref()
-                    .filter(|_| screenshot)
-                    .and_then(|i| i.composition.as_ref())
-                    .map(|c| c.presented.clone());
+                let shot = images.as_ref().filter(|_| screenshot).and_then(|i| i.presented.clone());
                 let pixels = Pixels::Window { shown: images.is_some(), screenshot: shot };
                 return Ok((pixels, CompositionSummary { composition: Composition::Gpu, measured: None }));
             }
