@@ -358,12 +358,8 @@ impl ArSession {
                 let (pixels, summary) = self.composite(&frame, p, &mut times, &mut passes, window)?;
                 (pixels, Some(summary))
             }
-            // No pose, no composition: the camera's frame as it is (its lens taken out here,
-            // where the GPU would have).
-            None if still_distorted => {
-                (Pixels::Rgb(self.lens.undistort_image(&frame.rgb, frame.width, frame.height, &self.k)), None)
-            }
-            None => (Pixels::Rgb(frame.rgb.clone()), None),
+            // No pose, no composition: the camera's frame as it is.
+            None => (self.camera_only(&frame, still_distorted, window)?, None),
         };
         let markerless = self.markerless.is_some();
         let scene = &self.renderer.with.scene;

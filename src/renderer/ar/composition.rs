@@ -1,51 +1,33 @@
 //! AR's composition on the GPU, in the frame graph that renders both AR renderings
-//! (`renderer::ar::frame`): the camera frame uploaded, the exposure estimated from the lit
-//! ground by an exact radix select of the median (`exposure_high_bits.comp`,
-//! `exposure_low_bits.comp`, `exposure_select.comp`), and one fragment pass (`composite.frag`) writing the 8-bit
-//! composited image. `ar::composite::composite_frame` is the CPU twin of all of it.
+//! (`renderer::ar::frame`): the camera frame uploaded (`renderer::ar::camera`), the exposure
+//! estimated from the lit ground by an exact radix select of the median
+//! (`exposure_high_bits.comp`, `exposure_low_bits.comp`, `exposure_select.comp`), and one
+//! fragment pass (`composite.frag`) writing the 8-bit composited image.
+//! `ar::composite::composite_frame` is the CPU twin of all of it. A frame without a pose draws
+//! the camera frame alone (`camera.frag`).
 
 use std::sync::Arc;
 
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 
-use crate::ar::calibration::Distortion;
 use crate::ar::composite::{srgb_table_floats, ExposureMode};
 use crate::ar::composited::ExposureState;
-use crate::ar::pose::Intrinsics;
 use crate::gpu::pipeline::{Blend, GraphicsDesc};
 use crate::gpu::shaders;
 use crate::gpu::GpuError;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer::ar::camera;
+pub use crate::renderer::ar::camera::{CameraFrame, CameraLens};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::copy;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::readback::{self, Readback};
 
-/// One AR frame's inputs: the camera frame (8-bit sRGB RGB rows, the renderings' size), how
-/// its exposure is found, and the lens whose distortion the GPU takes out of it (None: the
-/// frame is a pinhole image already).
-#[derive(Debug, Clone, Copy)]
-pub struct CameraFrame<'a> {
-    pub rgb: &'a [u8],
-    pub exposure: ExposureMode,
-    pub lens: Option<CameraLens>,
-}
-
-/// A lens's distortion and the intrinsics of the frame it distorted.
-#[derive(Debug, Clone, Copy)]
-pub struct CameraLens {
-    pub distortion: Distortion,
-    pub k: Intrinsics,
-}
-
 /// Pixels of a row each invocation of `exposure_high_bits.comp` and `exposure_low_bits.comp`
 /// takes.
 const PIXELS_PER_INVOCATION: u32 = 16;
-
-/// The camera frame's 32-bit words to a row of its image (`composition.glsl`).
-const CAMERA_WORDS_PER_ROW: u32 = 4096;
 
 /// The composited image: 8-bit sRGB (stored as codes), RGBA.
 pub const COMPOSITED_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
@@ -76,18 +58,14 @@ pub struct ExposureSelectConstants {
     pub fallback: [f32; 4],
 }
 
-/// Mirrors the push constants of `src/renderer/ar/camera_undistort.comp`.
+/// Mirrors the push constants of `src/renderer/ar/camera.frag`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct UndistortConstants {
-    /// k1, k2, k3.
-    pub radial: [f32; 4],
-    /// p1, p2.
-    pub tangential: [f32; 4],
-    /// fx, fy, cx, cy in pixels.
-    pub intrinsics: [f32; 4],
-    /// Width, height, pixels.
+pub struct CameraFrameConstants {
+    /// The frame's width and height.
     pub size: [u32; 4],
+    /// The frame's pixel under a target pixel: (target - xy) * zw.
+    pub target_to_frame: [f32; 4],
 }
 
 /// Mirrors the push constants of `src/renderer/ar/composite.frag`.
@@ -120,6 +98,27 @@ impl CompositeTarget {
 
     fn fills(&self) -> bool {
         self.rect == (0, 0, self.extent.0 as i32, self.extent.1 as i32)
+    }
+
+    /// The frame's pixel under a target pixel, for a `width` × `height` frame fitted into
+    /// `rect`: (target - xy) * zw.
+    pub fn target_to_frame(&self, (width, height): (u32, u32)) -> [f32; 4] {
+        let (x0, y0, x1, y1) = self.rect;
+        [x0 as f32, y0 as f32, width as f32 / (x1 - x0) as f32, height as f32 / (y1 - y0) as f32]
+    }
+
+    /// What a full-screen pass drawing the frame rasterises: the target's extent, the frame's
+    /// rectangle in it, and how the target is loaded (a window's bars cleared; where the frame
+    /// fills it, every pixel is drawn).
+    pub fn raster(&self) -> (vk::Extent2D, vk::Rect2D, vk::AttachmentLoadOp) {
+        let extent = vk::Extent2D { width: self.extent.0, height: self.extent.1 };
+        let (x0, y0, x1, y1) = self.rect;
+        let rect = vk::Rect2D {
+            offset: vk::Offset2D { x: x0, y: y0 },
+            extent: vk::Extent2D { width: (x1 - x0) as u32, height: (y1 - y0) as u32 },
+        };
+        let load = if self.fills() { vk::AttachmentLoadOp::DONT_CARE } else { vk::AttachmentLoadOp::CLEAR };
+        (extent, rect, load)
     }
 }
 
@@ -160,21 +159,8 @@ pub fn add(
     frame: &CameraFrame,
     target: CompositeTarget,
 ) -> Composition {
-    let (camera, mode) = (frame.rgb, frame.exposure);
-    // The frame's bytes as they came, seen by the shaders as rows of CAMERA_WORDS_PER_ROW
-    // 32-bit words (`camera_words.glsl`): no host work beyond the copy into the upload buffer.
-    // Whole groups of four pixels (three words), as the undistortion writes them.
-    let words = (3 * (camera.len() / 3).div_ceil(4)).max(camera.len().div_ceil(4)).max(1) as u32;
-    let rows = words.div_ceil(CAMERA_WORDS_PER_ROW);
-    let mut camera_bytes = camera.to_vec();
-    camera_bytes.resize((rows * CAMERA_WORDS_PER_ROW * 4) as usize, 0);
-    let camera_upload = g.import_buffer("camera-upload", camera_bytes.len() as u64);
-    let mut camera_frame = g.image("camera-frame", CAMERA_WORDS_PER_ROW, rows, vk::Format::R32_UINT);
-    let what = format!("{} bytes of 8-bit RGB into a {CAMERA_WORDS_PER_ROW}x{rows} image of words", camera.len());
-    copy::add_buffer_to_image(g, "camera-upload", Effect::Composition, (camera_upload, camera_frame), what);
-    if let Some(lens) = frame.lens.filter(|l| !l.distortion.is_none()) {
-        camera_frame = add_undistort(g, pipes, camera_frame, (width, height), &lens);
-    }
+    let mode = frame.exposure;
+    let (camera_frame, camera_upload) = camera::add_upload(g, pipes, (width, height), frame);
     let tables = srgb_table_floats();
     let tables_upload = g.import_buffer("srgb-tables-upload", std::mem::size_of_val(&tables) as u64);
     let srgb_tables = g.image("srgb-tables", tables.len() as u32, 1, vk::Format::R32_SFLOAT);
@@ -248,56 +234,15 @@ pub fn add(
             Dispatch::Grid(256, 1),
         );
     }
-    let (x0, y0, x1, y1) = target.rect;
     let constants = CompositeConstants {
         exposure: [exposure, f32::from(u8::from(estimate)), 0.0, 0.0],
         size: [width, height, 0, 0],
-        target_to_frame: [x0 as f32, y0 as f32, width as f32 / (x1 - x0) as f32, height as f32 / (y1 - y0) as f32],
+        target_to_frame: target.target_to_frame((width, height)),
     };
     let composite_inputs = [camera_frame, srgb_tables, with.hdr, without.hdr, state, kinds];
     add_composite(g, pipes, &composite_inputs, target, constants);
-    let uploads = vec![(camera_upload, camera_bytes), (tables_upload, bytemuck::cast_slice(&tables).to_vec())];
+    let uploads = vec![camera_upload, (tables_upload, bytemuck::cast_slice(&tables).to_vec())];
     Composition { composited: target.image, camera: camera_frame, state, uploads }
-}
-
-/// `camera-undistort`: the lens's distortion taken out of the camera frame (`camera_frame`,
-/// words), into an image of words of the same layout.
-fn add_undistort(
-    g: &mut GraphBuilder<RecordCtx>,
-    pipes: Option<&Arc<PipelineCache>>,
-    camera_frame: ResourceId,
-    (width, height): (u32, u32),
-    lens: &CameraLens,
-) -> ResourceId {
-    let rows = match g.resources[camera_frame.0 as usize].desc.image_shape() {
-        Some((_, rows, _)) => rows,
-        None => 1,
-    };
-    let undistorted = g.image("camera-undistorted", CAMERA_WORDS_PER_ROW, rows, vk::Format::R32_UINT);
-    let (d, k) = (lens.distortion, lens.k);
-    let constants = UndistortConstants {
-        radial: [d.k1 as f32, d.k2 as f32, d.k3 as f32, 0.0],
-        tangential: [d.p1 as f32, d.p2 as f32, 0.0, 0.0],
-        intrinsics: [k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32],
-        size: [width, height, width * height, 0],
-    };
-    let pipeline = pipes.and_then(|p| p.compute("camera-undistort", shaders::AR_CAMERA_UNDISTORT_COMP));
-    compute_pass::add_with(
-        g,
-        "camera-undistort",
-        Effect::Composition,
-        pipeline,
-        &[(camera_frame, Access::ComputeRead), (undistorted, Access::ComputeWrite)],
-        constants,
-        Dispatch::Linear((width as u64 * height as u64).div_ceil(4)),
-        |p| {
-            p.note(format!(
-                "k1 {:.4}, k2 {:.4}, p1 {:.4}, p2 {:.4}, k3 {:.4}; four pixels an invocation",
-                d.k1, d.k2, d.p1, d.p2, d.k3
-            ))
-        },
-    );
-    undistorted
 }
 
 /// The pipeline's name for a target format (the cache keys pipelines by name).
@@ -349,14 +294,7 @@ fn add_composite(
         return;
     };
     let ids = inputs.to_vec();
-    let extent = vk::Extent2D { width: target.extent.0, height: target.extent.1 };
-    let (x0, y0, x1, y1) = target.rect;
-    let rect = vk::Rect2D {
-        offset: vk::Offset2D { x: x0, y: y0 },
-        extent: vk::Extent2D { width: (x1 - x0) as u32, height: (y1 - y0) as u32 },
-    };
-    // Every pixel is drawn where the frame fills the target; a window's bars are cleared.
-    let load = if target.fills() { vk::AttachmentLoadOp::DONT_CARE } else { vk::AttachmentLoadOp::CLEAR };
+    let (extent, rect, load) = target.raster();
     pass.record(move |ctx| {
         let bindings: Vec<_> =
             ids.iter().enumerate().map(|(i, &r)| (i as u32, ctx.bound(r, Access::FragmentStorageRead))).collect();
@@ -403,4 +341,46 @@ pub fn camera_readback(g: &mut GraphBuilder<RecordCtx>, c: &Composition, pixels:
             Ok(())
         }),
     )
+}
+
+/// `camera-frame`: the camera frame (`camera`, words) drawn into `target` as it is, fitted
+/// where the target is a window of another size: a frame without a pose.
+pub fn add_camera_only(
+    g: &mut GraphBuilder<RecordCtx>,
+    pipes: Option<&Arc<PipelineCache>>,
+    camera: ResourceId,
+    (width, height): (u32, u32),
+    target: CompositeTarget,
+) {
+    let pass = g
+        .pass("camera-frame", Effect::Composition)
+        .note("raster: no pose, the camera's pixels as they are")
+        .reads(camera, Access::FragmentStorageRead)
+        .writes(target.image, Access::ColorAttachmentWrite);
+    let name = match target.format {
+        vk::Format::R8G8B8A8_UNORM => "camera-frame",
+        vk::Format::B8G8R8A8_UNORM => "camera-frame-bgra",
+        other => {
+            if let Some(p) = pipes {
+                p.fail(GpuError::Unsupported(format!("the camera frame cannot be drawn into {other:?}")));
+            }
+            return;
+        }
+    };
+    let formats = [target.format];
+    let desc = GraphicsDesc::colour_only(&formats, Blend::Replace);
+    let Some(pipeline) =
+        pipes.and_then(|p| p.graphics(name, shaders::SKY_FULLSCREEN_VERT, Some(shaders::AR_CAMERA_FRAG), &desc))
+    else {
+        return;
+    };
+    let constants =
+        CameraFrameConstants { size: [width, height, 0, 0], target_to_frame: target.target_to_frame((width, height)) };
+    let (extent, rect, load) = target.raster();
+    let image = target.image;
+    pass.record(move |ctx| {
+        let bindings = [(0, ctx.bound(camera, Access::FragmentStorageRead))];
+        ctx.begin_colour(image, load, extent, rect);
+        ctx.draw_fullscreen_and_end_rendering(&pipeline, &bindings, &constants);
+    });
 }

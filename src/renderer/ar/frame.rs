@@ -12,6 +12,7 @@
 use std::sync::Arc;
 
 use crate::graph::{Access, CompiledGraph, GraphBuilder, ResourceId};
+use crate::renderer::ar::camera;
 use crate::renderer::ar::composition::{self, CompositeTarget, RenderingIds};
 pub use crate::renderer::ar::composition::{CameraFrame, CameraLens};
 use crate::renderer::frame::context::RecordCtx;
@@ -160,6 +161,41 @@ pub fn build(
     }
     g.set_scope("");
     DifferentialGraph { graph: g, readbacks, uploads, with_imports: w.imports, without_imports: wo.imports, kept }
+}
+
+/// A window frame without a pose: the camera frame uploaded, its lens taken out, drawn into
+/// the window (fitted) with the overlay over it. Nothing is rendered and nothing read back (a
+/// screenshot aside).
+pub fn build_camera_only(
+    (width, height): (u32, u32),
+    pipes: Option<&Arc<PipelineCache>>,
+    camera: CameraFrame,
+    win: &WindowOutput,
+) -> DifferentialGraph {
+    let mut g = GraphBuilder::<RecordCtx>::default();
+    g.set_scope("composition");
+    let (camera_frame, upload) = camera::add_upload(&mut g, pipes, (width, height), &camera);
+    let target = CompositeTarget {
+        image: g.present_image(WINDOW_IMAGE, win.width, win.height, win.format),
+        format: win.format,
+        extent: (win.width, win.height),
+        rect: fit(width, height, win.width, win.height),
+    };
+    composition::add_camera_only(&mut g, pipes, camera_frame, (width, height), target);
+    let text =
+        overlay::add(&mut g, pipes, (target.image, win.format, (win.width, win.height)), &win.overlay, win.atlas);
+    let mut uploads = vec![upload];
+    uploads.extend(text.uploads);
+    let readbacks = if win.screenshot { vec![readback::window_screenshot(&mut g, target.image)] } else { Vec::new() };
+    g.set_scope("");
+    DifferentialGraph {
+        graph: g,
+        readbacks,
+        uploads,
+        with_imports: Vec::new(),
+        without_imports: Vec::new(),
+        kept: text.kept,
+    }
 }
 
 /// Which scheduled passes of the first rendering the second depends on (computed once for

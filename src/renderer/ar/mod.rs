@@ -7,6 +7,7 @@
 //! technique and sky-light mode the scene selects: its `visibility`, its sky occlusion and
 //! its bounce light, with no AR-specific shading to drift from the renderer's.
 
+pub mod camera;
 pub mod clip;
 pub mod composition;
 pub mod executor;
@@ -165,6 +166,20 @@ impl DifferentialRenderer {
         self.without.scene.camera = camera;
         let scenes = (&self.with.scene, &self.without.scene);
         Ok(self.with.renderer.present_differential(scenes, frame, window, acquire, profiler)?)
+    }
+
+    /// A frame without a pose: the camera frame alone (`size` pixels), drawn into the window's image that
+    /// `acquire` gives, `window`'s overlay over it (`GpuRenderer::present_camera_only`).
+    pub fn present_camera_only(
+        &mut self,
+        size: (u32, u32),
+        frame: frame::CameraFrame,
+        window: executor::WindowFrame,
+        acquire: executor::Acquire,
+        profiler: &mut Profiler,
+    ) -> Result<Option<FrameImages>, ArRenderError> {
+        let scene = &self.with.scene;
+        Ok(self.with.renderer.present_camera_only(scene, size, frame, window, acquire, profiler)?)
     }
 
     /// Keeps the overlay's glyph atlas on the device for window frames.

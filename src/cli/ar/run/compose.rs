@@ -101,13 +101,44 @@ impl ArSession {
         f: &mut crate::cli::ar::run::ArFrame,
         window: Option<WindowTarget>,
     ) -> Result<(), String> {
-        let Some(pose) = f.tracked else { return Ok(()) };
+        let Some(pose) = f.tracked else {
+            if matches!(f.pixels, Pixels::Window { .. }) {
+                // Drawn again from the camera frame, still as it came (the GPU path keeps its lens).
+                f.pixels = self.camera_only(&f.frame, false, window)?;
+            }
+            return Ok(());
+        };
         let (mut times, mut passes) = (StageTimes::default(), BTreeMap::new());
         let (pixels, summary) = self.composite(&f.frame, &pose, &mut times, &mut passes, window)?;
         (f.pixels, f.composited) = (pixels, Some(summary));
         (f.times.render, f.times.render_gpu, f.times.composition) = (times.render, times.render_gpu, times.composition);
         f.passes = passes;
         Ok(())
+    }
+
+    /// A frame without a pose: the camera's pixels as they are. Drawn into the window's image
+    /// by the GPU (its lens taken out there) where `window` is given and frames compose on the
+    /// GPU; else the host's copy, its lens taken out here where `still_distorted`.
+    pub(super) fn camera_only(
+        &mut self,
+        frame: &Frame,
+        still_distorted: bool,
+        window: Option<WindowTarget>,
+    ) -> Result<Pixels, String> {
+        if let (Some(w), Composition::Gpu) = (window, self.composition) {
+            let lens = (!self.lens.is_none()).then_some(CameraLens { distortion: self.lens, k: self.k });
+            let input = CameraFrame { rgb: &frame.rgb, exposure: self.exposure_mode, lens };
+            let (screenshot, size) = (w.frame.screenshot, (frame.width as u32, frame.height as u32));
+            let mut profile = Profiler::default();
+            let images = self.renderer.present_camera_only(size, input, w.frame, w.acquire, &mut profile)?;
+            let shot = images.as_ref().filter(|_| screenshot).and_then(|i| i.presented.clone());
+            return Ok(Pixels::Window { shown: images.is_some(), screenshot: shot });
+        }
+        Ok(Pixels::Rgb(if still_distorted {
+            self.lens.undistort_image(&frame.rgb, frame.width, frame.height, &self.k)
+        } else {
+            frame.rgb.clone()
+        }))
     }
 
     /// Renders the scene with and without its virtual objects from `pose` and composites the
