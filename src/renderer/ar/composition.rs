@@ -32,6 +32,9 @@ const PIXELS_PER_INVOCATION: u32 = 16;
 /// The composited image: 8-bit sRGB (stored as codes), RGBA.
 pub const COMPOSITED_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 
+/// The bands of rows `exposure_low_bits.comp` counts, one work group (of 64) each.
+const LOW_BITS_BANDS: u32 = 32;
+
 /// Mirrors the push constants of `src/renderer/ar/exposure_high_bits.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
@@ -218,7 +221,7 @@ pub fn add(
                 low_bits.clone(),
                 &[(state, Access::ComputeReadWrite), (keys, Access::ComputeRead)],
                 ExposureLowBitsConstants { size: [width, height, 0, 0] },
-                Dispatch::Grid(runs, height),
+                Dispatch::Grid(64, LOW_BITS_BANDS),
             );
         }
         // After the first step it also sums the counts (a locked exposure needs only those).

@@ -3,8 +3,8 @@
 // The exposure state the reduction leaves (`renderer::ar::composition::ExposureState`). The
 // median's key is found in two steps: its high HIGH_BITS bits, then the rest. Many high bins
 // leave few keys to the second step (neighbouring pixels' keys mostly share their high bits,
-// so the first step folds its atomics over runs of equal bins), and the second step's atomics
-// are what a CPU driver waits for. Keep in step with `HIGH_BITS` in composition.rs.
+// so the first step folds its atomics over runs of equal bins), and few low bins let the
+// second step count in shared memory. Keep in step with `HIGH_BITS` in composition.rs.
 #define HIGH_BITS 20u
 #define LOW_BITS (32u - HIGH_BITS)
 #define HIGH_BINS (1u << HIGH_BITS)
