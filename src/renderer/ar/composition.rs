@@ -15,14 +15,13 @@ use crate::ar::composite::{srgb_table_floats, ExposureMode};
 use crate::ar::composited::ExposureState;
 use crate::gpu::pipeline::{Blend, GraphicsDesc};
 use crate::gpu::shaders;
-use crate::gpu::GpuError;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer::ar::camera;
 pub use crate::renderer::ar::camera::{CameraFrame, CameraLens};
 use crate::renderer::frame::compute_pass::{self, Dispatch};
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::copy;
-use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::frame::pipeline_cache::{presentable_pipeline, PipelineCache};
 use crate::renderer::frame::readback::{self, Readback};
 
 /// Pixels of a row each invocation of `exposure_high_bits.comp` and `exposure_low_bits.comp`
@@ -248,15 +247,6 @@ pub fn add(
     Composition { composited: target.image, camera: camera_frame, state, uploads }
 }
 
-/// The pipeline's name for a target format (the cache keys pipelines by name).
-fn composite_pipeline_name(format: vk::Format) -> Option<&'static str> {
-    match format {
-        vk::Format::R8G8B8A8_UNORM => Some("ar-composite"),
-        vk::Format::B8G8R8A8_UNORM => Some("ar-composite-bgra"),
-        _ => None,
-    }
-}
-
 /// `ar-composite`: a full-screen triangle whose fragments compose the pixels.
 fn add_composite(
     g: &mut GraphBuilder<RecordCtx>,
@@ -283,10 +273,8 @@ fn add_composite(
     }
     let composited = target.image;
     let pass = pass.writes(composited, Access::ColorAttachmentWrite);
-    let Some(name) = composite_pipeline_name(target.format) else {
-        if let Some(p) = pipes {
-            p.fail(GpuError::Unsupported(format!("the composition cannot draw into {:?}", target.format)));
-        }
+    let names = ("ar-composite", "ar-composite-bgra");
+    let Some(name) = presentable_pipeline(pipes, names, target.format, "the composition") else {
         return;
     };
     let formats = [target.format];
@@ -360,15 +348,9 @@ pub fn add_camera_only(
         .note("raster: no pose, the camera's pixels as they are")
         .reads(camera, Access::FragmentStorageRead)
         .writes(target.image, Access::ColorAttachmentWrite);
-    let name = match target.format {
-        vk::Format::R8G8B8A8_UNORM => "camera-frame",
-        vk::Format::B8G8R8A8_UNORM => "camera-frame-bgra",
-        other => {
-            if let Some(p) = pipes {
-                p.fail(GpuError::Unsupported(format!("the camera frame cannot be drawn into {other:?}")));
-            }
-            return;
-        }
+    let names = ("camera-frame", "camera-frame-bgra");
+    let Some(name) = presentable_pipeline(pipes, names, target.format, "the camera frame") else {
+        return;
     };
     let formats = [target.format];
     let desc = GraphicsDesc::colour_only(&formats, Blend::Replace);

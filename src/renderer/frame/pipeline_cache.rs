@@ -9,6 +9,8 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
+use ash::vk;
+
 use crate::gpu::pipeline::{GraphicsDesc, Pipeline};
 use crate::gpu::sampler::Sampler;
 use crate::gpu::{Device, GpuError, Shader};
@@ -110,5 +112,27 @@ impl PipelineCache {
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+}
+
+/// The name of a pipeline drawing into an 8-bit image of `format` (the cache keys pipelines
+/// by name, and the attachment's format is part of the pipeline): `names.0` for RGBA (a
+/// frame's own image), `names.1` for BGRA (a swapchain's). Another format is reported as the
+/// frame's pipeline error (`what` cannot draw into it) and gives None.
+pub fn presentable_pipeline(
+    pipes: Option<&Arc<PipelineCache>>,
+    names: (&'static str, &'static str),
+    format: vk::Format,
+    what: &str,
+) -> Option<&'static str> {
+    match format {
+        vk::Format::R8G8B8A8_UNORM => Some(names.0),
+        vk::Format::B8G8R8A8_UNORM => Some(names.1),
+        other => {
+            if let Some(p) = pipes {
+                p.fail(GpuError::Unsupported(format!("{what} cannot draw into {other:?}")));
+            }
+            None
+        }
     }
 }

@@ -11,7 +11,6 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::gpu::pipeline::{Blend, GraphicsDesc};
 use crate::gpu::shaders;
-use crate::gpu::GpuError;
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::renderer;
 use crate::renderer::frame::compute_pass::{self, Dispatch};
@@ -19,7 +18,7 @@ use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::copy;
 use crate::renderer::frame::formats::HDR_FORMAT;
 use crate::renderer::frame::persistent;
-use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::frame::pipeline_cache::{presentable_pipeline, PipelineCache};
 use crate::renderer::gbuffer::Gbuffer;
 use crate::renderer::sky;
 use crate::renderer::sky_light;
@@ -211,15 +210,8 @@ pub fn add_tonemap_into(
         .note("raster: one fragment a pixel")
         .reads(hdr, Access::FragmentStorageRead)
         .writes(target, Access::ColorAttachmentWrite);
-    let name = match format {
-        vk::Format::R8G8B8A8_UNORM => "tonemap",
-        vk::Format::B8G8R8A8_UNORM => "tonemap-bgra",
-        other => {
-            if let Some(p) = pipes {
-                p.fail(GpuError::Unsupported(format!("the tone map cannot draw into {other:?}")));
-            }
-            return;
-        }
+    let Some(name) = presentable_pipeline(pipes, ("tonemap", "tonemap-bgra"), format, "the tone map") else {
+        return;
     };
     let formats = [format];
     let desc = GraphicsDesc::colour_only(&formats, Blend::Replace);

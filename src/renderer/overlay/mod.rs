@@ -13,7 +13,7 @@ use crate::gpu::{shaders, GpuError};
 use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
 use crate::overlay::{GlyphAtlas, OverlayQuad};
 use crate::renderer::frame::context::RecordCtx;
-use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::frame::pipeline_cache::{presentable_pipeline, PipelineCache};
 use crate::renderer::GpuRenderer;
 
 /// The name the atlas is kept under (`GpuRenderer::keep_buffer`).
@@ -56,15 +56,8 @@ pub fn add(
         .reads(quad_buffer, Access::VertexStorageRead)
         .reads(atlas, Access::FragmentStorageRead)
         .writes(target, Access::ColorAttachmentBlend);
-    let name = match format {
-        vk::Format::R8G8B8A8_UNORM => "overlay-text",
-        vk::Format::B8G8R8A8_UNORM => "overlay-text-bgra",
-        other => {
-            if let Some(p) = pipes {
-                p.fail(GpuError::Unsupported(format!("the overlay cannot draw into {other:?}")));
-            }
-            return OverlayText { kept: Vec::new(), uploads: Vec::new() };
-        }
+    let Some(name) = presentable_pipeline(pipes, ("overlay-text", "overlay-text-bgra"), format, "the overlay") else {
+        return OverlayText { kept: Vec::new(), uploads: Vec::new() };
     };
     let formats = [format];
     let desc = GraphicsDesc::colour_only(&formats, Blend::Over);
