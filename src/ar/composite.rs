@@ -118,14 +118,15 @@ fn srgb_tables() -> &'static SrgbTables {
     })
 }
 
-/// The tables as the GPU composition reads them: the 256 decoded codes, then the 255 halfway
-/// values and a pad of 1.0, so that it decodes and rounds to exactly the same codes.
-pub fn srgb_table_floats() -> [f32; 512] {
+/// The tables as the GPU composition reads them, so that it decodes and rounds to exactly the
+/// same codes: for each code, its linear value and the halfway values below and above it (-1
+/// below code 0 and 2 above code 255, past any linear value), and a pad: one texel a code.
+pub fn srgb_table_floats() -> [[f32; 4]; 256] {
     let t = srgb_tables();
-    std::array::from_fn(|i| match i {
-        0..256 => t.decode[i],
-        256..511 => t.thresholds[i - 256],
-        _ => 1.0,
+    std::array::from_fn(|c| {
+        let below = if c > 0 { t.thresholds[c - 1] } else { -1.0 };
+        let above = if c < 255 { t.thresholds[c] } else { 2.0 };
+        [t.decode[c], below, above, 0.0]
     })
 }
 
@@ -418,5 +419,16 @@ mod tests {
         assert!((estimate / k - 1.0).abs() < 0.03, "{estimate} against {k}");
         assert_eq!(estimate_exposure(Vec::new()), None);
         assert_eq!(estimate_exposure(vec![([255, 255, 255], modelled)]), None, "clipped pixels say nothing");
+    }
+
+    #[test]
+    fn the_gpu_tables_hold_each_code_between_its_halfway_values() {
+        let t = srgb_table_floats();
+        for (code, [linear, below, above, _]) in t.iter().copied().enumerate() {
+            assert!(below < linear && linear < above, "code {code}: {below} {linear} {above}");
+            // A halfway value rounds up, as the GPU's `encode8` takes it.
+            assert_eq!(encode8(below.max(0.0)), code as u8);
+            assert_eq!(encode8(above.min(1.0)), (code + 1).min(255) as u8);
+        }
     }
 }

@@ -10,7 +10,7 @@ layout(push_constant, std430) uniform CompositeConstants {
     vec4 target_to_frame;  // the frame's pixel under a target pixel: (target - xy) * zw
 } pc;
 layout(binding = 0, r32ui) uniform readonly uimage2D camera_words;
-layout(binding = 1, r32f) uniform readonly image2D srgb_tables;
+layout(binding = 1, rgba32f) uniform readonly image2D srgb_tables;
 layout(binding = 2, rgba32f) uniform readonly image2D with_hdr;
 layout(binding = 3, rgba32f) uniform readonly image2D without_hdr;
 #include "shading.glsl"

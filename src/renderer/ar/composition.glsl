@@ -2,7 +2,7 @@
 // classification by depth, the ratio r = L_with / L_without, the exposure estimate's
 // candidates and the 8-bit sRGB tables). Keep the two in step. The includer declares the
 // camera frame (`camera_words`, r32ui: camera_words.glsl) and the sRGB tables (`srgb_tables`,
-// r32f), and includes shading.glsl.
+// rgba32f), and includes shading.glsl.
 #ifndef DAYLIT_COMPOSITION_GLSL
 #define DAYLIT_COMPOSITION_GLSL
 
@@ -56,25 +56,23 @@ float luminance(vec3 c) {
 
 #include "camera_words.glsl"
 
-// `srgb_tables` holds the 256 decoded codes, then the 255 halfway values (the twin's tables).
-float srgb_threshold(uint i) {
-    return imageLoad(srgb_tables, ivec2(256 + int(i), 0)).r;
-}
-
+// `srgb_tables` holds a texel a code (the twin's tables, `srgb_table_floats`): its linear value,
+// and the halfway values (in sRGB) below and above it, -1 and 2 past the ends.
 vec3 decode8(uvec3 c) {
-    return vec3(imageLoad(srgb_tables, ivec2(c.r, 0)).r, imageLoad(srgb_tables, ivec2(c.g, 0)).r,
-                imageLoad(srgb_tables, ivec2(c.b, 0)).r);
+    return vec3(imageLoad(srgb_tables, ivec2(c.r, 0)).x, imageLoad(srgb_tables, ivec2(c.g, 0)).x,
+                imageLoad(srgb_tables, ivec2(c.b, 0)).x);
 }
 
 // Linear 0..1 (clamped; NaN is 0) to the nearest 8-bit sRGB code: how many of the halfway
 // values lie at or below it (`partition_point` in the twin). The transfer function lands
-// within a code of it; one look at the halfway values on either side settles it.
+// within a code of it; the halfway values on either side of that code, one texel, settle it.
 uint encode8(float v) {
     v = isnan(v) ? 0.0 : clamp(v, 0.0, 1.0);
     uint code = uint(clamp(floor(srgb_encode(v) * 255.0 + 0.5), 0.0, 255.0));
-    if (code > 0u && srgb_threshold(code - 1u) > v) {
+    vec4 halfway = imageLoad(srgb_tables, ivec2(code, 0));
+    if (halfway.y > v) {
         code -= 1u;
-    } else if (code < 255u && srgb_threshold(code) <= v) {
+    } else if (halfway.z <= v) {
         code += 1u;
     }
     return code;

@@ -165,7 +165,7 @@ pub fn add(
     let (camera_frame, camera_upload) = camera::add_upload(g, pipes, (width, height), frame);
     let tables = srgb_table_floats();
     let tables_upload = g.import_buffer("srgb-tables-upload", std::mem::size_of_val(&tables) as u64);
-    let srgb_tables = g.image("srgb-tables", tables.len() as u32, 1, vk::Format::R32_SFLOAT);
+    let srgb_tables = g.image("srgb-tables", tables.len() as u32, 1, vk::Format::R32G32B32A32_SFLOAT);
     let what = "the 8-bit sRGB codes' linear values and halfway values".to_string();
     copy::add_buffer_to_image(g, "srgb-tables", Effect::Composition, (tables_upload, srgb_tables), what);
     let state = g.buffer("exposure-state", STATE_BYTES);

@@ -18,7 +18,7 @@ layout(push_constant, std430) uniform ExposureHighBitsConstants {
     uvec4 size;  // the frame's width and height; z: 1 to estimate (else only count kinds)
 } pc;
 layout(binding = 0, r32ui) uniform readonly uimage2D camera_words;
-layout(binding = 1, r32f) uniform readonly image2D srgb_tables;
+layout(binding = 1, rgba32f) uniform readonly image2D srgb_tables;
 layout(binding = 2, rgba32f) uniform readonly image2D with_hdr;
 layout(binding = 3, r32f) uniform readonly image2D with_depth;
 layout(binding = 4, rgba32f) uniform readonly image2D without_hdr;
