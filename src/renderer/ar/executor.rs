@@ -58,18 +58,17 @@ impl GpuRenderer {
         let screenshot = window.screenshot;
         let output = FrameOutput::Window(WindowOutput::of(&target, window));
         self.submit_differential(index, (with, without), camera, &output, Some(target), profiler)?;
+        let size = (with.camera.width, with.camera.height);
         if !screenshot {
-            return Ok(Some(FrameImages::empty(with.camera.width, with.camera.height)));
+            return Ok(Some(FrameImages::empty(size.0, size.1)));
         }
-        self.frames[index].retire(profiler)?;
-        let mut images = profiler.cpu("readback", |_| read_back_sized(&self.frames[index], with, 0, 0))?;
-        (images.width, images.height) = (with.camera.width, with.camera.height);
-        Ok(Some(images))
+        self.read_back_window_frame(index, with, size, profiler).map(Some)
     }
 
-    /// A window frame without a pose: the camera frame (`camera`, `size` pixels) drawn into the window's image that `acquire` gives, `window`'s overlay over it;
-    /// submitted and not waited on (with `window.screenshot`, waited on and read back as
-    /// `present_differential` does). None where `acquire` gave no image.
+    /// A window frame without a pose: the camera frame (`camera`, `size` pixels) drawn into
+    /// the window's image that `acquire` gives, `window`'s overlay over it; submitted and not
+    /// waited on (with `window.screenshot`, waited on and read back as `present_differential`
+    /// does). None where `acquire` gave no image.
     pub fn present_camera_only(
         &mut self,
         scene: &Scene,
@@ -86,25 +85,13 @@ impl GpuRenderer {
         let screenshot = window.screenshot;
         let output = WindowOutput::of(&target, window);
         let fg = profiler.cpu("build frame graph", |_| build_camera_only(size, Some(&self.pipes), camera, &output));
-        if let Some(e) = self.pipes.take_error() {
-            return Err(e);
-        }
-        let imports = self.imported_buffers(scene, &fg.with_imports, &fg.kept, &fg.graph.resources)?;
-        let graph = profiler.cpu("compile frame graph", |_| fg.graph.compile(&effect_policy(scene)));
-        let ctx = &mut self.frames[index];
-        let mut record = ctx.bind_presenting(&graph, imports, fg.readbacks, fg.uploads, Some(target))?;
-        profiler.cpu("record", |_| ctx.record(graph, &mut record))?;
-        profiler.cpu("submit", |p| ctx.submit(p))?;
-        ctx.frame_number = profiler.frame;
+        self.submit_graph(index, scene, fg, Some(target), profiler)?;
         self.frame_number += 1;
         self.last_run = None;
         if !screenshot {
             return Ok(Some(FrameImages::empty(size.0, size.1)));
         }
-        self.frames[index].retire(profiler)?;
-        let mut images = profiler.cpu("readback", |_| read_back_sized(&self.frames[index], scene, 0, 0))?;
-        (images.width, images.height) = size;
-        Ok(Some(images))
+        self.read_back_window_frame(index, scene, size, profiler).map(Some)
     }
 
     /// The frame context the next frame runs on, its last frame retired.

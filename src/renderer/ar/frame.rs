@@ -22,7 +22,7 @@ use crate::renderer::frame::present_target::fit;
 pub use crate::renderer::frame::present_target::{WindowOutput, WINDOW_IMAGE};
 use crate::renderer::frame::readback::{self, Readback};
 use crate::renderer::overlay;
-use crate::renderer::{add_view, Captures, Reuse, ViewOptions};
+use crate::renderer::{add_view, Captures, FrameGraph, Reuse, ViewOptions};
 use crate::scene::description::SkyLightMode;
 use crate::scene::{Aov, Scene};
 
@@ -171,7 +171,7 @@ pub fn build_camera_only(
     pipes: Option<&Arc<PipelineCache>>,
     camera: CameraFrame,
     win: &WindowOutput,
-) -> DifferentialGraph {
+) -> FrameGraph {
     let mut g = GraphBuilder::<RecordCtx>::default();
     g.set_scope("composition");
     let (camera_frame, upload) = camera::add_upload(&mut g, pipes, (width, height), &camera);
@@ -188,14 +188,7 @@ pub fn build_camera_only(
     uploads.extend(text.uploads);
     let readbacks = if win.screenshot { vec![readback::window_screenshot(&mut g, target.image)] } else { Vec::new() };
     g.set_scope("");
-    DifferentialGraph {
-        graph: g,
-        readbacks,
-        uploads,
-        with_imports: Vec::new(),
-        without_imports: Vec::new(),
-        kept: text.kept,
-    }
+    FrameGraph { graph: g, readbacks, uploads, imports: Vec::new(), radiosity_plan: None, kept: text.kept }
 }
 
 /// Which scheduled passes of the first rendering the second depends on (computed once for

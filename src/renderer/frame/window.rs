@@ -20,6 +20,7 @@ use crate::profile::Profiler;
 use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::copy;
 use crate::renderer::frame::frame_context::read_back_sized;
+use crate::renderer::frame::images::FrameImages;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::present_target::{Acquire, WindowFrame, WindowOutput, WINDOW_IMAGE};
 use crate::renderer::frame::readback::{self, Readback};
@@ -108,11 +109,24 @@ impl GpuRenderer {
         self.frame_number += 1;
         let mut shown = WindowShown { reused: since.is_some(), presented: None };
         if screenshot {
-            self.frames[index].retire(profiler)?;
-            let images = profiler.cpu("readback", |_| read_back_sized(&self.frames[index], scene, 0, 0))?;
-            shown.presented = images.presented;
+            shown.presented = self.read_back_window_frame(index, scene, (w, h), profiler)?.presented;
         }
         Ok(Some(shown))
+    }
+
+    /// Waits for the window frame on frame context `index` (`size` pixels) and reads back what
+    /// it asked for: the window's image, for a screenshot (`FrameImages::presented`).
+    pub(in crate::renderer) fn read_back_window_frame(
+        &mut self,
+        index: usize,
+        scene: &Scene,
+        size: (u32, u32),
+        profiler: &mut Profiler,
+    ) -> Result<FrameImages, GpuError> {
+        self.frames[index].retire(profiler)?;
+        let mut images = profiler.cpu("readback", |_| read_back_sized(&self.frames[index], scene, 0, 0))?;
+        (images.width, images.height) = size;
+        Ok(images)
     }
 
     /// Makes the buffer a window frame's image is kept in `bytes` long (waiting for the frames
