@@ -250,6 +250,8 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
                 false => None,
             };
             let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
+            // What a technique counts of its own work (HSM: its lookups an atomic each).
+            renderer.captures.shadow_statistics = args.stats;
             let frame = match &mut capture {
                 None => renderer.render(&scene, &aovs, args.frames, &mut profiler),
                 Some(rd) => {
@@ -280,6 +282,17 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     println!("{}", report::timing_table(&profiler));
     if args.stats {
         println!("{}", report::statistics_table(&profiler));
+        if let Some(h) = frame.hsm_statistics {
+            println!(
+                "hsm: {:.1}% of {} pixels decided without PCF ({} lit, {} shadowed), {} by PCF; moments in {} cells",
+                100.0 * h.settled_share(),
+                h.settled_lit + h.settled_shadowed + h.by_pcf,
+                h.settled_lit,
+                h.settled_shadowed,
+                h.by_pcf,
+                h.cells
+            );
+        }
     }
     if let Some(trace) = &args.trace {
         let json = serde_json::to_string(&profiler.chrome_trace()).map_err(|e| e.to_string())?;

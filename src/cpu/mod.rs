@@ -152,6 +152,7 @@ impl CpuRenderer {
             volume_stats: None,
             silhouettes: None,
             shadow_maps: None,
+            hsm_statistics: None,
             sky_transfer: None,
             sky_lut: None,
             radiosity: sky_frame.as_ref().and_then(|f| {

@@ -63,8 +63,10 @@ pub struct FrameGraph {
 pub struct Captures {
     /// The shadow volumes' silhouette records (with multiplicities).
     pub silhouettes: bool,
-    /// The shadow maps' depth atlas, moments and layer bounds.
+    /// The shadow maps' depth atlas, moments and layer bounds (HSM: its cells and their list).
     pub shadow_maps: bool,
+    /// What a shadow technique counts of its own work (HSM: the lookups its moments settled).
+    pub shadow_statistics: bool,
     /// The sky occlusion's transfer buffer.
     pub sky_transfer: bool,
     /// Radiosity caster culling's flags per element side.

@@ -24,6 +24,8 @@ pub struct FrameImages {
     pub silhouettes: Option<Vec<(u32, i32)>>,
     /// The shadow maps' intermediate images, when the renderer was asked to capture them.
     pub shadow_maps: Option<ShadowMapCapture>,
+    /// What HSM's lookup counted, when the renderer was asked (`Captures::shadow_statistics`).
+    pub hsm_statistics: Option<crate::renderer::shadows::maps::hsm::HsmStatistics>,
     /// Sky occlusion's visibility words (which rays of each element side see the sky, front
     /// sides then back sides), when the renderer was asked to capture them.
     pub sky_transfer: Option<Vec<u32>>,
@@ -60,6 +62,7 @@ impl FrameImages {
             volume_stats: None,
             silhouettes: None,
             shadow_maps: None,
+            hsm_statistics: None,
             sky_transfer: None,
             sky_lut: None,
             radiosity: None,
@@ -93,6 +96,8 @@ pub struct ShadowMapCapture {
     pub moments: Vec<[f32; 4]>,
     pub moments_size: (u32, u32),
     pub layer_bounds: Vec<[f32; 4]>,
+    /// HSM: the cells the receivers marked, in list order (`hsm::twin::CellLayout::index`).
+    pub cells: Vec<u32>,
 }
 
 impl FrameImages {

@@ -31,18 +31,22 @@ use crate::profile::Profiler;
 use crate::renderer::frame::images::FrameImages;
 use crate::renderer::shadows::truth::{SunSampling, DISC_STRATA};
 use crate::renderer::GpuRenderer;
-use crate::scene::random_scene::{random_scene, RandomScene};
+use crate::scene::random_scene::{random_scene_in, Family, RandomScene};
 use crate::scene::{Aov, Scene, ShadowTechnique};
 
-/// The IoU each technique is held to over the sweep (issue 23); None: reported, not held.
-pub fn floor(t: ShadowTechnique) -> Option<f64> {
+/// The IoU each technique is held to over a sweep of `family` (issue 23; the deck family,
+/// issue 35); None: reported, not held. On the deck family one map over 5 km has texels of
+/// metres where the railing's bars are centimetres: no single map can resolve it (the
+/// renderer says so, `shadows::maps::resolution`), so only cascades and volumes are held.
+pub fn floor(family: Family, t: ShadowTechnique) -> Option<f64> {
     use ShadowTechnique::*;
-    match t {
-        Volumes => Some(0.99),
-        Csm | Hsm | Pcf => Some(0.85),
-        Ssm | Vsm | Lvsm | Evsm | Msm | Pcss => Some(0.7),
-        Projection => Some(0.95),
-        ProjectionSoft | None => Option::None,
+    match (family, t) {
+        (_, Volumes) => Some(0.99),
+        (_, Csm | Hsm) => Some(0.85),
+        (Family::General, Pcf) => Some(0.85),
+        (Family::General, Ssm | Vsm | Lvsm | Evsm | Msm | Pcss) => Some(0.7),
+        (Family::General, Projection) => Some(0.95),
+        _ => Option::None,
     }
 }
 
@@ -185,7 +189,7 @@ fn summarise(outcomes: &[Outcome], techniques: &[ShadowTechnique]) -> Vec<Summar
 
 pub fn run(args: &BenchShadowsArgs, count: u32, first_seed: u64) -> Result<(), String> {
     let techniques = if args.techniques.is_empty() { super::sweep::all_techniques() } else { args.techniques.clone() };
-    let first = random_scene(first_seed, args.width, args.height).map_err(|e| e.to_string())?;
+    let first = random_scene_in(args.family, first_seed, args.width, args.height).map_err(|e| e.to_string())?;
     let (instance, mut renderer) = open_gpu(&args.device, &first.scene)?;
     let device_name = renderer.device.info.name.clone();
     let (device, pipes) = (renderer.device.clone(), renderer.shared_pipelines());
@@ -201,7 +205,7 @@ pub fn run(args: &BenchShadowsArgs, count: u32, first_seed: u64) -> Result<(), S
         }
         let generated = match k {
             0 => first.clone(),
-            _ => random_scene(first_seed + k, args.width, args.height).map_err(|e| e.to_string())?,
+            _ => random_scene_in(args.family, first_seed + k, args.width, args.height).map_err(|e| e.to_string())?,
         };
         if k > 0 {
             renderer = GpuRenderer::with_pipelines(device.clone(), Arc::clone(&pipes), &generated.scene)
@@ -273,14 +277,16 @@ fn write(
         );
     }
     let mut md = format!(
-        "# daylit bench shadows --sweep {count} --seed {first_seed}\n\n{}x{}, GPU device: {device}. IoU of each technique's shadow (visibility < 0.5) against the CPU truth's (point sun; a disc sun for pcss and projection-soft), over the sun-facing surfaces' pixels (projection: the ground's), off the truth's shadow edges (pixels whose 3x3 neighbourhood holds both lit and shadow are left out: a one-pixel shift of an edge is no error) and over all of them. A scene counts where the two shadows cover at least 0.5% of the image. The floors hold the worst IoU off edges.\n\n| technique | scenes | worst IoU | 5th percentile | median | worst IoU, edges too | floor | worst scene |\n|---|---:|---:|---:|---:|---:|---:|---|\n",
-        args.width, args.height
+        "# daylit bench shadows --sweep {count} --family {} --seed {first_seed}\n\n{}x{}, GPU device: {device}. IoU of each technique's shadow (visibility < 0.5) against the CPU truth's (point sun; a disc sun for pcss and projection-soft), over the sun-facing surfaces' pixels (projection: the ground's), off the truth's shadow edges (pixels whose 3x3 neighbourhood holds both lit and shadow are left out: a one-pixel shift of an edge is no error) and over all of them. A scene counts where the two shadows cover at least 0.5% of the image. The floors hold the worst IoU off edges.\n\n| technique | scenes | worst IoU | 5th percentile | median | worst IoU, edges too | floor | worst scene |\n|---|---:|---:|---:|---:|---:|---:|---|\n",
+        args.family.name(),
+        args.width,
+        args.height
     );
     let mut summary_csv = String::from(
         "technique,scenes,worst_iou,worst_seed,p5_iou,median_iou,worst_iou_all_pixels,p5_iou_all_pixels,floor,meets_floor\n",
     );
     for s in summaries {
-        let f = floor(s.technique);
+        let f = floor(args.family, s.technique);
         let (off, all) = (&s.off_edges, &s.all_pixels);
         let meets = match (f, off.worst) {
             (Some(f), Some((w, _))) => (w >= f).to_string(),

@@ -49,6 +49,10 @@ pub struct BenchShadowsArgs {
     /// scenes (random casters, suns and cameras) against the truth, IoU per technique.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100000))]
     pub sweep: Option<u32>,
+    /// The family of `--sweep`'s scenes: "general" (casters of every kind near a camera on
+    /// the ground) or "deck" (thin casters near a camera 10-50 m up, over a city to 5 km).
+    #[arg(long, value_enum, default_value = "general")]
+    pub family: crate::scene::random_scene::Family,
     /// The first seed of `--sweep` (scenes use seeds S, S+1, ...).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

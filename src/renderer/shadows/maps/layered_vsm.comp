@@ -14,7 +14,6 @@ layout(binding = 5, std430) readonly buffer LayerBounds { vec4 bounds[4]; };  //
 #include "map_layers.glsl"
 
 float technique(uint c, vec3 q, float bias, vec2 grad, ivec2 p) {
-    bool settled = true;
-    return layered_lit(c, q.xy, q.z - bias, settled);
+    return layered_lit(c, q.xy, q.z - bias);
 }
 #include "map_main.glsl"

@@ -7,7 +7,10 @@ layout(push_constant, std430) uniform MapLookupConstants {
 #include "pixel.glsl"
 #include "../facing.glsl"
 #include "map_types.glsl"
+#ifndef MAP_OWN_WORK_GROUP
+// One invocation a pixel (a shader over a list of pixels declares its own).
 layout(local_size_x = 8, local_size_y = 8) in;
+#endif
 // A uniform block (its layout is the same under std140: vec4s, mat4s and arrays of them): every
 // invocation reads the same cascades and taps, which a CPU driver gathers per lane from storage.
 layout(binding = 0, std140) uniform Frame { MapFrame frame; };

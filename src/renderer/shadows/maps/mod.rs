@@ -9,6 +9,8 @@
 //! 4. `shadow-blur-x`, `shadow-blur-y`: the separable Gaussian over the moments, in compute.
 //! 5. `shadow-<technique>`: the lookup per pixel, writing the `visibility` image.
 //!
+//! HSM makes its moments its own way, only where receivers read them (`hsm`).
+//!
 //! The compute filters' CPU twins are in `shadows::maps::twin::filter`.
 
 pub mod capture;
@@ -54,7 +56,8 @@ pub enum Lookup {
     Pcss,
     Vsm,
     Layered,
-    /// Layered moments, and the depth map where they do not settle the lit fraction.
+    /// HSM's cells of layered moments, and PCF over the depth map where they do not prove
+    /// the answer.
     Hsm,
     Evsm,
     Msm,
@@ -105,6 +108,7 @@ impl Plan {
         let texels = resolution as u64 * resolution as u64 * self.cascades as u64;
         let depth = texels * 8;
         let moments = match self.moments {
+            _ if self.lookup == Lookup::Hsm => hsm::memory_bytes(resolution, self.cascades, self.layers, format),
             None => 0,
             Some(kind) => {
                 let per = if format == MomentFormat::Fp16 { 8 } else { 16 };
@@ -154,8 +158,12 @@ pub struct LayerBoundsConstants {
     pub size: [u32; 4],
 }
 
-/// Texels between histogram samples in `layer-bounds` (each way): 1/16 of the tile's texels.
-pub const LAYER_STRIDE: u32 = 4;
+/// Texels between histogram samples in `layer-bounds` (each way): 256 x 256 samples a
+/// cascade whatever its resolution, plenty for quantiles of 256 bins (a stride of 4 at 2048
+/// texels took 19 ms of lavapipe's time a frame, a third of what HSM adds to CSM).
+pub fn layer_stride(resolution: u32) -> u32 {
+    (resolution / 256).max(1)
+}
 
 /// The lookup pass's shader, in the moments' storage format.
 fn lookup_shader(lookup: Lookup, format: MomentFormat) -> (&'static str, Shader) {
@@ -170,7 +178,8 @@ fn lookup_shader(lookup: Lookup, format: MomentFormat) -> (&'static str, Shader)
         Lookup::Layered => {
             ("shadow-layered-vsm", pick(s::SHADOWS_MAPS_LAYERED_VSM_COMP, s::SHADOWS_MAPS_LAYERED_VSM_FP16_COMP))
         }
-        Lookup::Hsm => ("shadow-hsm", pick(s::SHADOWS_MAPS_HSM_COMP, s::SHADOWS_MAPS_HSM_FP16_COMP)),
+        // `hsm::add` declares HSM's two lookup passes itself; this is the first of them.
+        Lookup::Hsm => ("shadow-hsm", pick(s::SHADOWS_MAPS_HSM_CLASSIFY_COMP, s::SHADOWS_MAPS_HSM_CLASSIFY_FP16_COMP)),
         Lookup::Evsm => ("shadow-evsm", pick(s::SHADOWS_MAPS_EVSM_COMP, s::SHADOWS_MAPS_EVSM_FP16_COMP)),
         Lookup::Msm => ("shadow-msm", pick(s::SHADOWS_MAPS_MSM_COMP, s::SHADOWS_MAPS_MSM_FP16_COMP)),
     }
@@ -239,7 +248,7 @@ pub fn add(
     // Layer bounds: computed from the histogram, or uniform ones from the host.
     let bounds = if plan.moments == Some(MomentKind::Layered) && plan.layer_bounds == LayerBounds::Quantiles {
         let b = g.buffer("layer-bounds", 64);
-        let c = LayerBoundsConstants { size: [res, plan.layers, 1, LAYER_STRIDE] };
+        let c = LayerBoundsConstants { size: [res, plan.layers, 1, layer_stride(res)] };
         compute_pass::add(
             g,
             "layer-bounds",
@@ -266,6 +275,16 @@ pub fn add(
         uploads.push((b, bytemuck::cast_slice(&edges).to_vec()));
         b
     };
+
+    if plan.lookup == Lookup::Hsm {
+        let inputs = hsm::HsmInputs { gbuffer: gb, frame: frame_buf, atlas, bounds, visibility };
+        let mut readbacks = hsm::add(g, scene, pipes, inputs, &plan, captures);
+        if captures.shadow_maps {
+            readbacks.extend(capture_readbacks(g, atlas, None, bounds));
+        }
+        note_lookup(g, &plan, &fitted, res, format);
+        return (uploads, readbacks);
+    }
 
     let technique_input = match plan.moments {
         None => atlas,
@@ -337,17 +356,10 @@ pub fn add(
     if matches!(plan.lookup, Lookup::Layered | Lookup::Hsm) {
         bindings.push((bounds, Access::ComputeRead));
     }
-    if plan.lookup == Lookup::Hsm {
-        bindings.push((atlas, Access::ComputeRead));
-    }
     let mut readbacks = Vec::new();
     if captures.shadow_maps {
-        use crate::renderer::frame::readback as rb;
-        readbacks.push(rb::add(g, "shadow-depth-atlas", atlas, capture::depth_atlas()));
-        if plan.moments.is_some() {
-            readbacks.push(rb::add(g, "shadow-moments", technique_input, capture::moments()));
-        }
-        readbacks.push(rb::add_buffer(g, "shadow-layer-bounds", bounds, 64, capture::layer_bounds()));
+        let moments = plan.moments.is_some().then_some(technique_input);
+        readbacks.extend(capture_readbacks(g, atlas, moments, bounds));
     }
     let name = format!("shadow-{}", plan.technique.name());
     compute_pass::add(
@@ -362,6 +374,30 @@ pub fn add(
         MapLookupConstants { size: [w, h, 0, 0] },
         Dispatch::Grid(w, h),
     );
+    note_lookup(g, &plan, &fitted, res, format);
+    (uploads, readbacks)
+}
+
+/// Readbacks of the depth atlas, the moments (if any) and the layer bounds, for tests that
+/// hold the filters to their twins.
+fn capture_readbacks(
+    g: &mut GraphBuilder<RecordCtx>,
+    atlas: ResourceId,
+    moments: Option<ResourceId>,
+    bounds: ResourceId,
+) -> Vec<readback::Readback> {
+    use crate::renderer::frame::readback as rb;
+    let mut out = vec![rb::add(g, "shadow-depth-atlas", atlas, capture::depth_atlas())];
+    if let Some(m) = moments {
+        out.push(rb::add(g, "shadow-moments", m, capture::moments()));
+    }
+    out.push(rb::add_buffer(g, "shadow-layer-bounds", bounds, 64, capture::layer_bounds()));
+    out
+}
+
+/// `--explain`'s note on the lookup pass (the last declared): cascades, layers, casters culled
+/// and the memory of the shadow resources.
+fn note_lookup(g: &mut GraphBuilder<RecordCtx>, plan: &Plan, fitted: &twin::frusta::Fitted, res: u32, format: MomentFormat) {
     if let Some(last) = g.passes.last_mut() {
         last.notes.push(format!(
             "{} cascade(s) of {res}x{res}{}, {} of {} casters culled by the light frusta, {:.1} MiB of shadow resources",
@@ -372,7 +408,6 @@ pub fn add(
             plan.memory_bytes(res, format) as f64 / (1u64 << 20) as f64
         ));
     }
-    (uploads, readbacks)
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -14,15 +14,6 @@ float chebyshev(float m1, float m2, float t, float min_variance, float bleed) {
     return linstep(bleed, 1.0, p);
 }
 
-// Whether the moments settle the lit fraction at t on their own: Chebyshev's spread on
-// either side of the mean, from the moments' own variance, within SETTLED_SPREAD.
-const float SETTLED_SPREAD = 0.02;
-bool moments_settle(float m1, float m2, float t) {
-    float variance = max(m2 - m1 * m1, 0.0);
-    float d = t - m1;
-    return variance <= SETTLED_SPREAD * (variance + d * d);
-}
-
 vec2 evsm_warp(float depth, float c_pos, float c_neg) {
     float d = 2.0 * depth - 1.0;
     return vec2(exp(c_pos * d), -exp(-c_neg * d));

@@ -22,6 +22,24 @@ uint cascade_for(float view_depth) {
     return n - 1u;
 }
 
+// How much of the next cascade a receiver at view depth d takes: 0 outside the blend band
+// before cascade c's far split, rising to 1 at the split, so the seam does not show.
+float next_cascade_weight(uint c, float d) {
+    if (c + 1u >= max(frame.counts.x, 1u)) return 0.0;
+    float far = frame.cascades[c].scale.w, near = frame.cascades[c].scale.z;
+    float band = frame.bias.w * (far - near);
+    if (band <= 0.0 || d <= far - band) return 0.0;
+    return clamp((d - (far - band)) / band, 0.0, 1.0);
+}
+
+// Whether map position q lies across the map. A cascade is focused on where its casters' shadows
+// can fall (`frusta::focus`): a receiver beside that area has no caster above it and is lit,
+// whatever the technique's reading of the empty texels at the map's edge would say (MSM's
+// moment bias reads an empty texel as partly occupied).
+bool in_map(vec3 q) {
+    return all(greaterThanEqual(q.xy, vec2(0.0))) && all(lessThanEqual(q.xy, vec2(1.0)));
+}
+
 // Map coordinates of the receiver for cascade c, moved along its geometric normal by the
 // normal offset (in the cascade's texels, more at grazing light), and the depth bias in
 // normalised depth (slope-scaled, in texels): the two biases that need no per-scene tuning.

@@ -2,12 +2,16 @@
 //! technique against the ray-traced truth (`daylit bench shadows --sweep N --seed S`, and the
 //! fixed seed set of `tests/shadows/sweep.rs`).
 //!
-//! Each scene is a ground plane (200 m, or 10 km when the camera looks to the horizon) and one
+//! Two families (`Family`). The general one: each scene is a ground plane (200 m, or 10 km when the camera looks to the horizon) and one
 //! to three casters drawn from closed boxes, open boxes, thin single-sided sheets, triangle
 //! soups and spheres, standing on the ground, floating above it, tilted, or overlapping one
 //! another; a sun from grazing (3°) to the zenith; and a camera close to the casters (4-9 m), far
 //! from them (15-35 m), inside a caster's shadow, or at eye height looking to the horizon. The camera aims
-//! between the casters and their shadow, so the shadow is in view. The same seed gives the
+//! between the casters and their shadow, so the shadow is in view. The deck family (`deck`):
+//! a camera 10-50 m up on a deck behind a railing of thin bars, or on a roof behind a parapet
+//! with posts and wires (casters 1-10 cm across), a bracket a hand's width from the lens, and
+//! a city of blocks from 40 m out to 5 km: thin shadows near an elevated camera over
+//! kilometres, which one map cannot resolve. The same seed gives the
 //! same scene on every machine: the generator is SplitMix64 (`crate::rng`), and every number is
 //! drawn in a fixed order.
 
@@ -21,15 +25,38 @@ use crate::scene::geometry::{smooth_normals, MeshData};
 use crate::scene::gltf::{GltfError, NodeFilter};
 use crate::scene::{Scene, SceneError};
 
+pub mod deck;
+
 /// The scene's draws, in a fixed order.
 struct Rng(SplitMix64);
 
 impl Rng {
+    fn new(seed: u64) -> Self {
+        Rng(SplitMix64(seed ^ 0x6461_796C_6974)) // "daylit": seeds 0, 1, 2 are not near zero.
+    }
     fn range(&mut self, lo: f32, hi: f32) -> f32 {
         self.0.range_f32(lo, hi)
     }
     fn pick(&mut self, n: usize) -> usize {
         (self.0.next_u64() % n as u64) as usize
+    }
+}
+
+/// Which kind of scene a seed makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Family {
+    /// One to three casters of every kind near a camera at ground level.
+    General,
+    /// Thin casters near a camera 10-50 m up, over a city out to 5 km.
+    Deck,
+}
+
+impl Family {
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::General => "general",
+            Family::Deck => "deck",
+        }
     }
 }
 
@@ -61,6 +88,9 @@ pub enum CameraKind {
 #[derive(Debug, Clone)]
 pub struct RandomScene {
     pub seed: u64,
+    pub family: Family,
+    /// The deck family's edge (None in the general family, whose casters are below).
+    pub edge: Option<deck::Edge>,
     pub scene: Scene,
     pub casters: Vec<(CasterKind, Placement)>,
     pub camera: CameraKind,
@@ -71,20 +101,39 @@ impl RandomScene {
     /// One line: the seed, the casters, the sun and the camera.
     pub fn describe(&self) -> String {
         let casters: Vec<String> = self.casters.iter().map(|(k, p)| format!("{k:?}/{p:?}")).collect();
+        if let Some(edge) = &self.edge {
+            return format!(
+                "deck seed {}: {} under a sun {:.1}° up, camera {:.0} m up",
+                self.seed,
+                edge.describe(),
+                self.sun_elevation_deg,
+                self.scene.camera.position.y
+            );
+        }
+        let camera = format!("{:?}", self.camera);
+        let family = "";
         format!(
-            "seed {}: {} under a sun {:.1}° up, camera {:?}",
+            "{family}seed {}: {} under a sun {:.1}° up, camera {camera}",
             self.seed,
             casters.join(" + "),
             self.sun_elevation_deg,
-            self.camera
         )
     }
 }
 
-/// The scene of `seed` at `width`×`height`, with shadow volumes (the caller picks the
-/// technique).
+/// The scene of `seed` in `family` at `width`×`height`, with shadow volumes (the caller picks
+/// the technique).
+pub fn random_scene_in(family: Family, seed: u64, width: u32, height: u32) -> Result<RandomScene, SceneError> {
+    match family {
+        Family::General => random_scene(seed, width, height),
+        Family::Deck => deck::deck_scene(seed, width, height),
+    }
+}
+
+/// The general family's scene of `seed` at `width`×`height`, with shadow volumes (the caller
+/// picks the technique).
 pub fn random_scene(seed: u64, width: u32, height: u32) -> Result<RandomScene, SceneError> {
-    let mut rng = Rng(SplitMix64(seed ^ 0x6461_796C_6974)); // "daylit": seeds 0, 1, 2 are not near zero.
+    let mut rng = Rng::new(seed);
     let elevation = rng.range(3f32.to_radians(), 90f32.to_radians());
     let azimuth = rng.range(0.0, std::f32::consts::TAU);
     let to_sun = Vec3::new(elevation.cos() * azimuth.sin(), elevation.sin(), elevation.cos() * azimuth.cos());
@@ -157,24 +206,63 @@ pub fn random_scene(seed: u64, width: u32, height: u32) -> Result<RandomScene, S
             (Vec3::new(eye.x, 1.7, eye.z), Vec3::new(middle.x, 0.3, middle.z), 0.1, 10_000.0)
         }
     };
+    let view = View { eye, target, vfov_deg: 55.0, near, ground, width, height, max_distance_m: None };
+    let objects: Vec<(String, MeshData, Mat4)> =
+        meshes.into_iter().map(|((kind, k), mesh, t)| (format!("{kind:?}-{k}").to_lowercase(), mesh, t)).collect();
+    let scene = assemble(seed, to_sun, &view, &objects)?;
+    let sun_elevation_deg = elevation.to_degrees();
+    Ok(RandomScene { seed, family: Family::General, edge: None, scene, casters, camera, sun_elevation_deg })
+}
+
+/// Where a generated scene is seen from, and how far its ground and shadows reach.
+struct View {
+    eye: Vec3,
+    target: Vec3,
+    vfov_deg: f32,
+    near: f32,
+    /// The ground's side (metres).
+    ground: f32,
+    width: u32,
+    height: u32,
+    /// `[shadows] max_distance_m`; None: the default.
+    max_distance_m: Option<f32>,
+}
+
+/// The scene file of a generated scene (the sun given by its direction, shadow volumes) with
+/// `objects` added, each casting and receiving shadows.
+fn assemble(seed: u64, to_sun: Vec3, view: &View, objects: &[(String, MeshData, Mat4)]) -> Result<Scene, SceneError> {
+    let (eye, target) = (view.eye, view.target);
+    let reach = view.max_distance_m.map_or(String::new(), |m| format!("max_distance_m = {m:.1}\n"));
     let text = format!(
         "[site]\nlatitude = 1.56\nlongitude = 103.64\n[time]\nutc = \"2011-05-14T02:16:00Z\"\n\
-         [sun]\ndirection = [{}, {}, {}]\n[shadows]\ntechnique = \"volumes\"\n[ground]\nsize_m = {ground}\n\
-         [camera]\nposition = [{}, {}, {}]\ntarget = [{}, {}, {}]\nvfov_deg = 55.0\nnear_m = {near}\n\
-         [output]\nwidth = {width}\nheight = {height}\n",
-        to_sun.x, to_sun.y, to_sun.z, eye.x, eye.y, eye.z, target.x, target.y, target.z
+         [sun]\ndirection = [{}, {}, {}]\n[shadows]\ntechnique = \"volumes\"\n{reach}[ground]\nsize_m = {}\n\
+         [camera]\nposition = [{}, {}, {}]\ntarget = [{}, {}, {}]\nvfov_deg = {}\nnear_m = {}\n\
+         [output]\nwidth = {}\nheight = {}\n",
+        to_sun.x,
+        to_sun.y,
+        to_sun.z,
+        view.ground,
+        eye.x,
+        eye.y,
+        eye.z,
+        target.x,
+        target.y,
+        target.z,
+        view.vfov_deg,
+        view.near,
+        view.width,
+        view.height
     );
     let no_files = |p: &Path, _: &NodeFilter| -> Result<MeshData, GltfError> {
         Err(GltfError::File(format!("{}: a generated scene reads no files", p.display())))
     };
     let mut scene = Scene::from_toml_with(Path::new(&format!("generated-{seed}.toml")), &text, &no_files)?;
     let mut geometry = scene.geometry.clone();
-    for ((kind, k), mesh, transform) in &meshes {
-        geometry.push_object(&format!("{kind:?}-{k}").to_lowercase(), mesh, *transform, true, true);
+    for (name, mesh, transform) in objects {
+        geometry.push_object(name, mesh, *transform, true, true);
     }
     scene.set_geometry(geometry);
-    let sun_elevation_deg = elevation.to_degrees();
-    Ok(RandomScene { seed, scene, casters, camera, sun_elevation_deg })
+    Ok(scene)
 }
 
 /// A caster of `size` with its minimum corner at the origin.

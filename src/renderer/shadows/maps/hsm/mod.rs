@@ -1,0 +1,313 @@
+//! `hsm`: hybrid shadow maps, the seed research's method: cascades (practical split, stable)
+//! whose slices are each a layered variance map, with layer bounds from the slice's own
+//! caster-depth distribution, at its median for two layers ("medium bounding", computed from
+//! a histogram in compute).
+//!
+//! Its moments decide where they can prove the answer and PCF decides everywhere else:
+//!
+//! 1. `hsm-receivers`: every receiver pixel marks the cells (4 x 4 depth texels) its lookup
+//!    will read; the first to mark a cell puts it on a list. Moments are made only where a
+//!    receiver reads them, at a sixteenth of the atlas's texels.
+//! 2. `hsm-cell-args`, `hsm-cells`: per listed cell and layer, the mean and variance of the
+//!    layer's warp of its texels' depths, summed about the mean (no cancellation).
+//! 3. `shadow-hsm`: over the cells under PCF's kernel, Cantelli's one-sided bound on those two
+//!    moments says whether any texel lies in front of the receiver, or any behind it. Where
+//!    none does, every PCF tap would be lit (or shadowed), and the lookup answers 1 (or 0)
+//!    with a few reads; elsewhere it runs CSM's PCF. The bound allows for rounding
+//!    (`twin::Slack`), so a settled pixel is exactly what PCF gives: HSM's visibility is CSM's,
+//!    pixel for pixel, and it pays for PCF only at shadow edges and on receivers whose own
+//!    surface spreads in depth under the kernel.
+//!
+//! The old design (moments for every texel of four cascades, Gaussian-blurred in full, and a
+//! Chebyshev answer where the moments "settled") cost 11-29x CSM and lost the shadows of thin
+//! casters: where a caster stood closer to its receiver than the variance floor's spread, the
+//! floored bound called the receiver lit although the moments had settled it as shadowed.
+
+pub mod twin;
+
+use std::sync::Arc;
+
+use bytemuck::{Pod, Zeroable};
+
+use crate::gpu::shaders;
+use crate::graph::{Access, Effect, GraphBuilder, ResourceId};
+use crate::renderer;
+use crate::renderer::frame::compute_pass::{self, Dispatch};
+use crate::renderer::frame::context::RecordCtx;
+use crate::renderer::frame::pipeline_cache::PipelineCache;
+use crate::renderer::frame::readback::{self, Readback};
+use crate::renderer::gbuffer::Gbuffer;
+use crate::renderer::shadows::maps::twin::filter::{layer_blocks, MomentKind};
+use crate::renderer::shadows::maps::twin::moments::MomentFormat;
+use crate::renderer::shadows::maps::{moment_format, LayerBounds, Lookup, MapLookupConstants, Plan};
+use crate::scene::shadow_settings::ShadowsDesc;
+use crate::scene::{Scene, ShadowTechnique};
+use twin::CellLayout;
+
+pub fn plan(s: &ShadowsDesc) -> Plan {
+    Plan {
+        technique: ShadowTechnique::Hsm,
+        cascades: s.cascades,
+        layers: s.layers,
+        moments: Some(MomentKind::Layered),
+        layer_bounds: LayerBounds::Quantiles,
+        // The cells are the filter: no blur.
+        blur_radius: 0,
+        lookup: Lookup::Hsm,
+    }
+}
+
+/// Push constants of `hsm/receivers.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct HsmReceiversConstants {
+    /// View width, height.
+    pub size: [u32; 4],
+}
+
+/// Push constants of `hsm/list_args.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct HsmListArgsConstants {
+    /// The most groups a dispatch puts in x.
+    pub limits: [u32; 4],
+}
+
+/// Push constants of `hsm/classify.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct HsmClassifyConstants {
+    /// View width, height.
+    pub size: [u32; 4],
+}
+
+/// Push constants of `hsm/cells.comp`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct HsmCellsConstants {
+    /// Tile size, cells a side per cascade, cells across the atlas, layers.
+    pub size: [u32; 4],
+    /// Layer overlap.
+    pub params: [f32; 4],
+}
+
+/// What HSM counted (read back for `Captures::shadow_statistics`): the lookups its moments
+/// settled lit and settled shadowed, the pixels left to PCF's pass (those the cells could not
+/// settle, and those in a cascade's blend band, which takes two lookups), and the cells made.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct HsmStatistics {
+    pub settled_lit: u64,
+    pub settled_shadowed: u64,
+    pub by_pcf: u64,
+    /// Cells the receivers marked (moments made).
+    pub cells: u64,
+}
+
+impl HsmStatistics {
+    /// The share of the pixels with a lookup that the moments answered.
+    pub fn settled_share(&self) -> f64 {
+        let all = self.settled_lit + self.settled_shadowed + self.by_pcf;
+        (self.settled_lit + self.settled_shadowed) as f64 / all.max(1) as f64
+    }
+}
+
+/// What HSM's passes read from the rest of the shadow maps.
+pub struct HsmInputs<'a> {
+    pub gbuffer: &'a Gbuffer,
+    pub frame: ResourceId,
+    pub atlas: ResourceId,
+    pub bounds: ResourceId,
+    pub visibility: ResourceId,
+}
+
+/// Bytes of HSM's own resources at `resolution`: the cells (and their marks and list); the
+/// lists of pixels add 24 bytes a pixel of the view.
+pub fn memory_bytes(resolution: u32, cascades: u32, layers: u32, format: MomentFormat) -> u64 {
+    let layout = CellLayout::new(resolution, cascades);
+    let per = if format == MomentFormat::Fp16 { 8 } else { 16 };
+    layout.cells() * (layer_blocks(layers) as u64 * per + 4) + (COUNT_WORDS + layout.mark_words()) * 4
+}
+
+/// Words of the counts ahead of the marks (`HSM_MARKS_HEADER`), and which is which.
+pub const COUNT_WORDS: u64 = 8;
+const COUNT_CELLS: u32 = 0;
+const COUNT_LOOKUPS: u32 = 1;
+const COUNT_EDGES: u32 = 2;
+/// Bytes of an entry of the lookup list (`HsmLookup`: the pixel and four floats).
+const LOOKUP_BYTES: u64 = 20;
+
+/// Declares the receivers' marks and lists, the cells' moments, and the two lookup passes
+/// writing `visibility`.
+pub fn add(
+    g: &mut GraphBuilder<RecordCtx>,
+    scene: &Scene,
+    pipes: Option<&Arc<PipelineCache>>,
+    inputs: HsmInputs,
+    plan: &Plan,
+    captures: renderer::Captures,
+) -> Vec<Readback> {
+    let HsmInputs { gbuffer: gb, frame, atlas, bounds, visibility } = inputs;
+    let s = &scene.file.shadows;
+    let layout = CellLayout::new(s.resolution, plan.cascades);
+    let fp16 = s.moment_format == MomentFormat::Fp16;
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let pixels = w as u64 * h as u64;
+    // The counts (`HSM_COUNT_*`), then the marks.
+    let marks = g.buffer("hsm-cell-marks", COUNT_WORDS * 4 + layout.mark_words() * 4);
+    compute_pass::add_clear(g, "hsm-cell-marks-clear", Effect::Shadows, marks);
+    let cell_list = g.buffer("hsm-cell-list", layout.cells() * 4);
+    let lookups = g.buffer("hsm-lookups", pixels * LOOKUP_BYTES);
+    let edges = g.buffer("hsm-edge-pixels", pixels * 4);
+    let pipeline = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
+    compute_pass::add(
+        g,
+        "hsm-receivers",
+        Effect::Shadows,
+        pipeline("hsm-receivers", shaders::SHADOWS_MAPS_HSM_RECEIVERS_COMP),
+        &[
+            (frame, Access::ComputeUniform),
+            (gb.geometric_normal, Access::ComputeRead),
+            (gb.view_depth, Access::ComputeRead),
+            // The pixels without a lookup; the two lookup passes write the rest.
+            (visibility, Access::ComputeWrite),
+            (marks, Access::ComputeReadWrite),
+            // The lists' counted entries are written, and only those are read.
+            (cell_list, Access::ComputeWrite),
+            (lookups, Access::ComputeWrite),
+            (edges, Access::ComputeWrite),
+        ],
+        HsmReceiversConstants { size: [w, h, 0, 0] },
+        Dispatch::Grid(w, h),
+    );
+    let cell_args = g.buffer("hsm-cell-args", 16);
+    add_list_args(g, pipes, "hsm-cell-args", (marks, COUNT_CELLS), cell_args);
+    let rows = layout.side * layer_blocks(plan.layers);
+    let cells = g.image("hsm-cells", layout.width, rows, moment_format(s.moment_format));
+    use shaders as sh;
+    let cells_shader = if fp16 { sh::SHADOWS_MAPS_HSM_CELLS_FP16_COMP } else { sh::SHADOWS_MAPS_HSM_CELLS_COMP };
+    compute_pass::add(
+        g,
+        "hsm-cells",
+        Effect::Shadows,
+        pipeline("hsm-cells", cells_shader),
+        &[
+            (atlas, Access::ComputeRead),
+            // Only the listed cells are written; the lookups read no other (their marks say so).
+            (cells, Access::ComputeWrite),
+            (bounds, Access::ComputeRead),
+            (marks, Access::ComputeRead),
+            (cell_list, Access::ComputeRead),
+        ],
+        HsmCellsConstants {
+            size: [s.resolution, layout.side, layout.width, plan.layers],
+            params: [s.layer_overlap as f32, 0.0, 0.0, 0.0],
+        },
+        Dispatch::Indirect(cell_args),
+    );
+
+    let lookup_args = g.buffer("hsm-lookup-args", 16);
+    add_list_args(g, pipes, "hsm-lookup-args", (marks, COUNT_LOOKUPS), lookup_args);
+    let classify = if fp16 { sh::SHADOWS_MAPS_HSM_CLASSIFY_FP16_COMP } else { sh::SHADOWS_MAPS_HSM_CLASSIFY_COMP };
+    compute_pass::add(
+        g,
+        "shadow-hsm",
+        Effect::Shadows,
+        pipeline("shadow-hsm", classify),
+        &[
+            (frame, Access::ComputeUniform),
+            // The settled lookups' pixels; the receivers wrote others, PCF's pass writes the rest.
+            (visibility, Access::ComputeReadWrite),
+            (cells, Access::ComputeRead),
+            (bounds, Access::ComputeRead),
+            (marks, Access::ComputeReadWrite),
+            (lookups, Access::ComputeRead),
+            (edges, Access::ComputeReadWrite),
+        ],
+        HsmClassifyConstants { size: [w, h, 0, 0] },
+        Dispatch::Indirect(lookup_args),
+    );
+    let edge_args = g.buffer("hsm-edge-args", 16);
+    add_list_args(g, pipes, "hsm-edge-args", (marks, COUNT_EDGES), edge_args);
+    let pcf = if fp16 { sh::SHADOWS_MAPS_HSM_EDGES_FP16_COMP } else { sh::SHADOWS_MAPS_HSM_EDGES_COMP };
+    compute_pass::add(
+        g,
+        "shadow-hsm-edges",
+        Effect::Shadows,
+        pipeline("shadow-hsm-edges", pcf),
+        &[
+            (frame, Access::ComputeUniform),
+            (gb.geometric_normal, Access::ComputeRead),
+            (gb.view_depth, Access::ComputeRead),
+            // Only the listed pixels.
+            (visibility, Access::ComputeReadWrite),
+            (cells, Access::ComputeRead),
+            (bounds, Access::ComputeRead),
+            (marks, Access::ComputeRead),
+            (edges, Access::ComputeRead),
+            (atlas, Access::ComputeRead),
+        ],
+        MapLookupConstants { size: [w, h, 0, 0] },
+        Dispatch::Indirect(edge_args),
+    );
+
+    let mut readbacks = Vec::new();
+    if captures.shadow_statistics || captures.shadow_maps {
+        // Declared after the lookups, whose counts it reads back.
+        readbacks.push(readback::add_buffer(g, "hsm-counts", marks, COUNT_WORDS * 4, read_counts()));
+    }
+    if captures.shadow_maps {
+        readbacks.push(readback::add(g, "hsm-cells", cells, super::capture::moments()));
+        readbacks.push(readback::add_buffer(g, "hsm-cell-list", cell_list, layout.cells() * 4, read_cell_list()));
+    }
+    readbacks
+}
+
+/// The dispatch over a list whose count is word `counted.1` of buffer `counted.0`.
+fn add_list_args(
+    g: &mut GraphBuilder<RecordCtx>,
+    pipes: Option<&Arc<PipelineCache>>,
+    name: &str,
+    counted: (ResourceId, u32),
+    args: ResourceId,
+) {
+    compute_pass::add(
+        g,
+        name,
+        Effect::Shadows,
+        pipes.and_then(|p| p.compute("hsm-list-args", shaders::SHADOWS_MAPS_HSM_LIST_ARGS_COMP)),
+        &[(counted.0, Access::ComputeRead), (args, Access::ComputeWrite)],
+        HsmListArgsConstants { limits: [compute_pass::max_groups_x(), counted.1, 0, 0] },
+        Dispatch::Linear(1),
+    );
+}
+
+/// The counts as `HsmStatistics` (and the cell list cut to its count).
+fn read_counts() -> readback::ReadInto {
+    readback::into(|_, bytes, _, frame| {
+        let w: Vec<u32> = bytemuck::pod_collect_to_vec(bytes);
+        let (cells, lookups, edges, lit, band) = (w[0] as u64, w[1] as u64, w[2] as u64, w[3] as u64, w[4] as u64);
+        // Every listed lookup settles or joins the blend band's pixels on the edge list.
+        let unsettled = edges.saturating_sub(band);
+        frame.hsm_statistics = Some(HsmStatistics {
+            settled_lit: lit,
+            settled_shadowed: lookups.saturating_sub(unsettled + lit),
+            by_pcf: edges,
+            cells,
+        });
+        if let Some(c) = frame.shadow_maps.as_mut() {
+            c.cells.truncate(cells as usize);
+        }
+        Ok(())
+    })
+}
+
+fn read_cell_list() -> readback::ReadInto {
+    readback::into(|_, bytes, _, frame| {
+        let words: Vec<u32> = bytemuck::pod_collect_to_vec(bytes);
+        let count = frame.hsm_statistics.map_or(words.len() as u64, |s| s.cells) as usize;
+        let c = frame.shadow_maps.get_or_insert_with(Default::default);
+        c.cells = words;
+        c.cells.truncate(count);
+        Ok(())
+    })
+}
