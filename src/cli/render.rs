@@ -21,7 +21,7 @@ use crate::renderer::shadows::volumes::twin::mesh;
 use crate::renderer::GpuRenderer;
 use crate::scene;
 use crate::scene::description;
-use crate::scene::{Aov, Scene};
+use crate::scene::{Aov, Scene, ShadowTechnique};
 use crate::sky::colour;
 use crate::sky::sh;
 
@@ -217,6 +217,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
         scene.lighting.sun.apparent_elevation_deg(),
         scene.lighting.sun.azimuth_deg
     );
+    warn_unresolved(&scene, &mut Vec::new());
     let l = &scene.lighting;
     let e_sky = colour::luminance(sh::irradiance(&l.sky_sh, glam::DVec3::Z));
     eprintln!(
@@ -284,7 +285,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
         println!("{}", report::statistics_table(&profiler));
         if let Some(h) = frame.hsm_statistics {
             println!(
-                "hsm: {:.1}% of {} pixels decided without PCF ({} lit, {} shadowed), {} by PCF; moments in {} cells",
+                "hsm: the cells' moments settled {:.1}% of {} receiver pixels ({} lit, {} shadowed), PCF the other {} (shadow edges, cascade blend bands); moments in {} cells",
                 100.0 * h.settled_share(),
                 h.settled_lit + h.settled_shadowed + h.by_pcf,
                 h.settled_lit,
@@ -394,4 +395,17 @@ fn write_outputs(frame: &FrameImages, dir: &Path, scene_path: &Path, profiler: &
     profiler.cpu("write png", |_| output::write_png(frame, &png))?;
     eprintln!("wrote {} and {}", png.display(), exr.display());
     Ok(())
+}
+
+/// Says, once per technique in `warned`, where the scene's shadow map cannot resolve the
+/// casters near the camera (`shadows::maps::resolution`).
+pub fn warn_unresolved(scene: &Scene, warned: &mut Vec<ShadowTechnique>) {
+    let t = scene.file.shadows.technique;
+    if warned.contains(&t) {
+        return;
+    }
+    warned.push(t);
+    if let Some(u) = crate::renderer::shadows::maps::resolution::check(scene) {
+        eprintln!("{}", u.message());
+    }
 }

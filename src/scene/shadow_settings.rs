@@ -192,6 +192,14 @@ fn lambda<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
     unit(d).map(Some)
 }
 
+fn resolve_size<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    let v = f64::deserialize(d)?;
+    if !(1e-4..=1e4).contains(&v) {
+        return Err(serde::de::Error::custom(format!("shadows.resolve_m {v} is outside 0.0001..10000 (metres)")));
+    }
+    Ok(Some(v))
+}
+
 fn msm_bias<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
     let v = f64::deserialize(d)?;
     if !(0.0..=0.1).contains(&v) {
@@ -281,6 +289,11 @@ pub struct ShadowsDesc {
     /// Receiver offset along the geometric normal, in texels of the cascade in use.
     #[serde(default = "default_normal_offset", deserialize_with = "texels")]
     pub normal_offset_texels: f64,
+    /// The smallest caster whose shadow the map must resolve (metres): where a map's texel at
+    /// the nearest shadowed receivers is wider, `render`, `view` and `bench` say so. Default:
+    /// the thinnest caster in view, measured from the meshes (`shadows::maps::resolution`).
+    #[serde(default, deserialize_with = "resolve_size")]
+    pub resolve_m: Option<f64>,
     /// Receiver-plane depth bias for wide kernels (PCF, PCSS).
     #[serde(default = "yes")]
     pub receiver_plane_bias: bool,

@@ -339,3 +339,73 @@ fn stable_cascades_do_not_shimmer_under_sub_texel_camera_steps() {
         by_stability[1]
     );
 }
+
+/// HSM's moments decide only where they prove PCF's answer: its visibility is CSM's bit for bit
+/// (the default scene and two deck scenes, thin casters near a camera over a city to 5 km), its
+/// cells hold what their CPU twin makes of the GPU's own depth atlas, and the moments decide
+/// most of the lookups, so that PCF runs where it must.
+#[test]
+fn hsm_is_csm_pixel_for_pixel_and_its_cells_agree_with_their_twin() {
+    use daylit::renderer::shadows::maps::hsm::twin::{cell_depths, cell_moments, CellLayout};
+    use daylit::scene::random_scene::{random_scene_in, Family};
+    let mut scenes = vec![("default".to_string(), common::default_scene(160, 90))];
+    for seed in [1, 2] {
+        scenes.push((format!("deck {seed}"), random_scene_in(Family::Deck, seed, 160, 90).unwrap().scene));
+    }
+    let aovs = [Aov::Visibility];
+    let (instance, device) = common::gpu();
+    {
+        let mut r = GpuRenderer::new(device, &scenes[0].1).unwrap();
+        for (name, base) in &scenes {
+            let mut csm = base.clone();
+            csm.file.shadows.technique = ShadowTechnique::Csm;
+            let want = r.render(&csm, &aovs, 1, &mut Profiler::default()).unwrap();
+            let mut hsm = base.clone();
+            hsm.file.shadows.technique = ShadowTechnique::Hsm;
+            r.captures.shadow_maps = true;
+            r.captures.shadow_statistics = true;
+            let got = r.render(&hsm, &aovs, 1, &mut Profiler::default()).unwrap();
+            r.captures.shadow_maps = false;
+            r.captures.shadow_statistics = false;
+            assert!(got.find_non_finite().is_none(), "{name}");
+            let (a, b) = (&want.aovs[&Aov::Visibility], &got.aovs[&Aov::Visibility]);
+            let differ: Vec<usize> = (0..a.len()).filter(|&i| a[i].to_bits() != b[i].to_bits()).collect();
+            assert!(
+                differ.is_empty(),
+                "{name}: {} pixels differ from CSM, first at {} (csm {}, hsm {})",
+                differ.len(),
+                differ[0],
+                a[differ[0]],
+                b[differ[0]]
+            );
+            let stats = got.hsm_statistics.expect("counted");
+            let cap = got.shadow_maps.expect("captured");
+            let layout = CellLayout::new(hsm.file.shadows.resolution, hsm.file.shadows.cascades);
+            assert_eq!(cap.cells.len() as u64, stats.cells, "{name}");
+            assert_eq!(cap.moments_size, (layout.width, layout.side), "{name}");
+            let mut worst = 0f32;
+            for &index in &cap.cells {
+                let (c, cell) = layout.locate(index);
+                let twin = cell_moments(&cell_depths(&cap.depth, cap.depth_size.0 as usize, &layout, c, cell));
+                let gpu = cap.moments[(cell.1 * layout.width + c * layout.side + cell.0) as usize];
+                // The same sums in the same order; a fused multiply-add may round once less.
+                let scale = [1.0, twin[1].abs(), twin[2].abs(), twin[3].abs()];
+                for k in 0..4 {
+                    worst = worst.max((gpu[k] - twin[k]).abs() / (scale[k] * 1e-5 + 1e-12));
+                }
+            }
+            eprintln!(
+                "{name}: identical to CSM; {:.1}% of {} lookups settled ({} lit, {} shadowed), {} cells, worst cell {worst:.2} of the tolerance",
+                100.0 * stats.settled_share(),
+                stats.settled_lit + stats.settled_shadowed + stats.by_pcf,
+                stats.settled_lit,
+                stats.settled_shadowed,
+                stats.cells
+            );
+            assert!(worst <= 1.0, "{name}: cells differ from their twin by {worst} tolerances");
+            assert!(stats.cells > 0 && stats.settled_lit > 0 && stats.settled_shadowed > 0, "{name}: {stats:?}");
+            assert!(stats.settled_share() > 0.5, "{name}: moments settled only {:.3}", stats.settled_share());
+        }
+    }
+    common::assert_no_validation_messages(&instance);
+}

@@ -58,12 +58,12 @@ fn every_technique_agrees_with_the_truth_on_the_default_scene() {
     assert!(failures.is_empty(), "below the bar: {failures:?}");
 }
 
-/// The compute filters against their CPU twins on the GPU's own depth atlas: layer bounds
-/// exactly (the same histogram of the same f32 depths), moments and the two blur passes to f32
-/// rounding (fp32) or one half-float step (fp16, rounded where the GPU stores).
+/// The compute filters against their CPU twins on the GPU's own depth atlas: moments and the
+/// two blur passes to f32 rounding (fp32) or one half-float step (fp16, rounded where the GPU
+/// stores).
 #[test]
-fn moments_blur_and_layer_bounds_agree_with_their_cpu_twins() {
-    use daylit::renderer::shadows::maps::twin::filter::{blur, layer_bounds, moments, MomentKind};
+fn moments_and_blur_agree_with_their_cpu_twins() {
+    use daylit::renderer::shadows::maps::twin::filter::{blur, moments, MomentKind};
     use daylit::renderer::shadows::maps::twin::moments::{f16_round, max_exponent, MomentFormat};
     let (instance, device) = common::gpu();
     {
@@ -76,7 +76,7 @@ fn moments_blur_and_layer_bounds_agree_with_their_cpu_twins() {
             (ShadowTechnique::Evsm, MomentKind::Evsm, MomentFormat::Fp32),
             (ShadowTechnique::Msm, MomentKind::Msm, MomentFormat::Fp16),
             (ShadowTechnique::Lvsm, MomentKind::Layered, MomentFormat::Fp32),
-            (ShadowTechnique::Hsm, MomentKind::Layered, MomentFormat::Fp16),
+            (ShadowTechnique::Lvsm, MomentKind::Layered, MomentFormat::Fp16),
             (ShadowTechnique::Evsm, MomentKind::Evsm, MomentFormat::Fp16),
         ];
         for (technique, kind, format) in cases {
@@ -89,19 +89,6 @@ fn moments_blur_and_layer_bounds_agree_with_their_cpu_twins() {
             let (w, tile) = (cap.depth_size.0 as usize, cap.depth_size.1 as usize);
             let plan = daylit::renderer::shadows::maps::Plan::for_scene(&s).unwrap();
             let round = |v: [f32; 4]| if format == MomentFormat::Fp16 { v.map(f16_round) } else { v };
-            // Layer bounds: identical.
-            if technique == ShadowTechnique::Hsm {
-                let want = layer_bounds(
-                    &cap.depth,
-                    w,
-                    tile,
-                    plan.layers,
-                    true,
-                    daylit::renderer::shadows::maps::LAYER_STRIDE as usize,
-                );
-                assert_eq!(&cap.layer_bounds[..want.len()], &want[..], "{technique:?} layer bounds");
-                assert!(want[0][0] > 0.0 && want[0][0] < 1.0);
-            }
             let c = max_exponent(format);
             let m = moments(&cap.depth, w, tile, kind, plan.layers, &cap.layer_bounds, c, c, sh.layer_overlap as f32);
             let m: Vec<[f32; 4]> = m.into_iter().map(round).collect();

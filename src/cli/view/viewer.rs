@@ -55,6 +55,8 @@ fn view_loop(
     renderer.keep_overlay_atlas(&overlay.atlas).map_err(|e| e.to_string())?;
     let atlas = (overlay.atlas.width, 4 * overlay.atlas.words().len() as u64);
     eprintln!("daylit view: {} (drag to turn, scroll to zoom, H for help)", scene.path.display());
+    let mut warned = Vec::new();
+    crate::cli::render::warn_unresolved(scene, &mut warned);
     while args.frames == 0 || presented < args.frames {
         let mut camera_moved = false;
         for input in window.poll() {
@@ -79,6 +81,7 @@ fn view_loop(
                     scene.file.shadows.technique =
                         crate::cli::ar::run::controls::next_technique(scene.file.shadows.technique);
                     message = format!("shadows: {:?}", scene.file.shadows.technique).to_lowercase();
+                    crate::cli::render::warn_unresolved(scene, &mut warned);
                 }
                 Input::ToggleExposure => {
                     ev = if ev >= 2 { -2 } else { ev + 1 };

@@ -105,6 +105,13 @@ fn counted(scene: &Scene, truth: &FrameImages, technique: ShadowTechnique) -> Ve
         .collect()
 }
 
+/// Whether the rasteriser and the ray caster see the same surface in each pixel (their depths
+/// agree to 0.1%): where a bar or wire thinner than a pixel is hit by one and missed by the
+/// other, the two shade different surfaces, and a shadow there says nothing of the technique.
+fn same_surface(raster: &[f32], ray: &[f32]) -> Vec<bool> {
+    raster.iter().zip(ray).map(|(&a, &b)| (a - b).abs() <= 1e-3 * b.abs() + 1e-3).collect()
+}
+
 fn truth(scene: &Scene, sun: SunSampling) -> FrameImages {
     CpuRenderer::new(scene).render_with(
         scene,
@@ -118,6 +125,8 @@ fn run_scene(
     generated: &RandomScene,
     techniques: &[ShadowTechnique],
     renderer: &mut GpuRenderer,
+    warned: &mut Vec<ShadowTechnique>,
+    bar: &indicatif::ProgressBar,
 ) -> Result<Vec<(Outcome, image::RgbImage)>, String> {
     let scene = &generated.scene;
     let point = truth(scene, SunSampling::Point);
@@ -130,8 +139,10 @@ fn run_scene(
     for &t in techniques {
         let mut s = scene.clone();
         s.file.shadows.technique = t;
+        // Once a technique over the sweep, naming the first scene it cannot resolve.
+        bar.suspend(|| crate::cli::render::warn_unresolved(&s, warned));
         let frame = renderer
-            .render(&s, &[Aov::Visibility], 1, &mut Profiler::default())
+            .render(&s, &[Aov::Visibility, Aov::Depth], 1, &mut Profiler::default())
             .map_err(|e| format!("{}, {}: {e}", generated.describe(), t.name()))?;
         if let Some((what, x, y)) = frame.find_non_finite() {
             return Err(format!("{}, {}: non-finite {what} at pixel ({x}, {y})", generated.describe(), t.name()));
@@ -141,9 +152,10 @@ fn run_scene(
         let (v, tv) = (&frame.aovs[&Aov::Visibility], &tr.aovs[&Aov::Visibility]);
         let union = (0..v.len()).filter(|&i| mask[i] && (v[i] < 0.5 || tv[i] < 0.5)).count();
         let edges = shadow_edge_pixels(tv, frame.width, frame.height);
+        let same = same_surface(&frame.aovs[&Aov::Depth], &point.aovs[&Aov::Depth]);
         let counts = union >= min_pixels;
         let iou = counts.then(|| shadow_iou(v, tv, |i| mask[i])).flatten();
-        let iou_off_edges = counts.then(|| shadow_iou(v, tv, |i| mask[i] && !edges[i])).flatten();
+        let iou_off_edges = counts.then(|| shadow_iou(v, tv, |i| mask[i] && !edges[i] && same[i])).flatten();
         let image = comparison_image(v, tv, &mask, frame.width, frame.height);
         out.push((Outcome { seed: generated.seed, technique: t, iou, iou_off_edges, counted_pixels: union }, image));
     }
@@ -197,6 +209,7 @@ pub fn run(args: &BenchShadowsArgs, count: u32, first_seed: u64) -> Result<(), S
     let mut outcomes = Vec::new();
     let mut worst = std::collections::BTreeMap::new();
     let mut described = Vec::new();
+    let mut warned = Vec::new();
     let mut result = Ok(());
     for k in 0..count as u64 {
         if interrupt::requested() {
@@ -212,7 +225,7 @@ pub fn run(args: &BenchShadowsArgs, count: u32, first_seed: u64) -> Result<(), S
                 .map_err(|e| e.to_string())?;
         }
         renderer.reuse_unchanged_frames = false;
-        match run_scene(&generated, &techniques, &mut renderer) {
+        match run_scene(&generated, &techniques, &mut renderer, &mut warned, &bar) {
             Ok(o) => {
                 for (outcome, image) in o {
                     // Each technique's worst scene so far, to look at.

@@ -325,11 +325,15 @@ pub fn run(args: BenchShadowsArgs) -> Result<(), String> {
         device_name = renderer.device.info.name.clone();
         let bar = progress(configs.len() as u64, name);
         let mut result = Ok(());
+        let mut warned = Vec::new();
         for config in &configs {
             if interrupt::requested() {
                 result = Err(interrupt::MESSAGE.to_string());
                 break;
             }
+            let mut s = scene.clone();
+            s.file.shadows = config.shadows.clone();
+            bar.suspend(|| crate::cli::render::warn_unresolved(&s, &mut warned));
             match measure(&mut renderer, &scene, name, config, &truths, &path, args.frames) {
                 Ok(row) => rows.push(row),
                 Err(e) => {

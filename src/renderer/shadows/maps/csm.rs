@@ -4,7 +4,7 @@
 //! (`csm_filter`).
 
 use crate::renderer::shadows::maps::twin::filter::MomentKind;
-use crate::renderer::shadows::maps::{LayerBounds, Lookup, Plan};
+use crate::renderer::shadows::maps::{Lookup, Plan};
 use crate::scene::shadow_settings::{CsmFilter, ShadowsDesc};
 use crate::scene::ShadowTechnique;
 
@@ -15,7 +15,6 @@ pub fn plan(s: &ShadowsDesc) -> Plan {
         cascades: s.cascades,
         layers: 1,
         moments: vsm.then_some(MomentKind::Vsm),
-        layer_bounds: LayerBounds::Uniform,
         blur_radius: if vsm { s.blur_radius_texels } else { 0 },
         lookup: if vsm { Lookup::Vsm } else { Lookup::Pcf },
     }

@@ -23,6 +23,7 @@ pub mod msm;
 pub mod pcf;
 pub mod pcss;
 pub mod reach;
+pub mod resolution;
 pub mod ssm;
 pub mod twin;
 pub mod vsm;
@@ -63,15 +64,6 @@ pub enum Lookup {
     Msm,
 }
 
-/// How layer bounds are found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LayerBounds {
-    /// Evenly over the cascade's depth range (LVSM's basic placement).
-    Uniform,
-    /// At the quantiles of the caster depths: the median for two layers (HSM's "medium bounding").
-    Quantiles,
-}
-
 /// A technique as the passes see it.
 #[derive(Debug, Clone, Copy)]
 pub struct Plan {
@@ -79,7 +71,6 @@ pub struct Plan {
     pub cascades: u32,
     pub layers: u32,
     pub moments: Option<MomentKind>,
-    pub layer_bounds: LayerBounds,
     pub blur_radius: u32,
     pub lookup: Lookup,
 }
@@ -108,7 +99,7 @@ impl Plan {
         let texels = resolution as u64 * resolution as u64 * self.cascades as u64;
         let depth = texels * 8;
         let moments = match self.moments {
-            _ if self.lookup == Lookup::Hsm => hsm::memory_bytes(resolution, self.cascades, self.layers, format),
+            _ if self.lookup == Lookup::Hsm => hsm::memory_bytes(resolution, self.cascades),
             None => 0,
             Some(kind) => {
                 let per = if format == MomentFormat::Fp16 { 8 } else { 16 };
@@ -151,20 +142,6 @@ pub struct BlurConstants {
     pub direction: [f32; 4],
 }
 
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct LayerBoundsConstants {
-    /// Tile size, layers, mode (0 uniform, 1 quantiles), stride.
-    pub size: [u32; 4],
-}
-
-/// Texels between histogram samples in `layer-bounds` (each way): 256 x 256 samples a
-/// cascade whatever its resolution, plenty for quantiles of 256 bins (a stride of 4 at 2048
-/// texels took 19 ms of lavapipe's time a frame, a third of what HSM adds to CSM).
-pub fn layer_stride(resolution: u32) -> u32 {
-    (resolution / 256).max(1)
-}
-
 /// The lookup pass's shader, in the moments' storage format.
 fn lookup_shader(lookup: Lookup, format: MomentFormat) -> (&'static str, Shader) {
     use shaders as s;
@@ -179,7 +156,7 @@ fn lookup_shader(lookup: Lookup, format: MomentFormat) -> (&'static str, Shader)
             ("shadow-layered-vsm", pick(s::SHADOWS_MAPS_LAYERED_VSM_COMP, s::SHADOWS_MAPS_LAYERED_VSM_FP16_COMP))
         }
         // `hsm::add` declares HSM's two lookup passes itself; this is the first of them.
-        Lookup::Hsm => ("shadow-hsm", pick(s::SHADOWS_MAPS_HSM_CLASSIFY_COMP, s::SHADOWS_MAPS_HSM_CLASSIFY_FP16_COMP)),
+        Lookup::Hsm => ("shadow-hsm", s::SHADOWS_MAPS_HSM_CLASSIFY_COMP),
         Lookup::Evsm => ("shadow-evsm", pick(s::SHADOWS_MAPS_EVSM_COMP, s::SHADOWS_MAPS_EVSM_FP16_COMP)),
         Lookup::Msm => ("shadow-msm", pick(s::SHADOWS_MAPS_MSM_COMP, s::SHADOWS_MAPS_MSM_FP16_COMP)),
     }
@@ -234,7 +211,7 @@ pub fn add(
     let fitted = frame::fitted(scene, &plan);
     let params = frame::params(scene, &plan, &fitted);
     let res = s.resolution;
-    let (atlas_w, cascades) = (res * plan.cascades, plan.cascades);
+    let atlas_w = res * plan.cascades;
     let fp16 = s.moment_format == MomentFormat::Fp16;
     let format = s.moment_format;
     let mut uploads = Vec::new();
@@ -245,21 +222,8 @@ pub fn add(
     let depth_buffer = g.image("shadow-depth-buffer", atlas_w, res, DEPTH_BUFFER_FORMAT);
     add_depth_pass(g, scene, pipes, geometry, atlas, depth_buffer, &plan, &fitted);
 
-    // Layer bounds: computed from the histogram, or uniform ones from the host.
-    let bounds = if plan.moments == Some(MomentKind::Layered) && plan.layer_bounds == LayerBounds::Quantiles {
-        let b = g.buffer("layer-bounds", 64);
-        let c = LayerBoundsConstants { size: [res, plan.layers, 1, layer_stride(res)] };
-        compute_pass::add(
-            g,
-            "layer-bounds",
-            Effect::Shadows,
-            pipes.and_then(|p| p.compute("layer-bounds", shaders::SHADOWS_MAPS_LAYER_BOUNDS_COMP)),
-            &[(atlas, Access::ComputeRead), (b, Access::ComputeWrite)],
-            c,
-            Dispatch::Linear(cascades as u64 * 256),
-        );
-        b
-    } else {
+    // Layer bounds: even over each cascade's depth range, from the host.
+    let bounds = {
         let b = g.import_buffer("layer-bounds-uniform", 64);
         let edges: Vec<[f32; 4]> = (0..4)
             .map(|_| {
@@ -277,7 +241,7 @@ pub fn add(
     };
 
     if plan.lookup == Lookup::Hsm {
-        let inputs = hsm::HsmInputs { gbuffer: gb, frame: frame_buf, atlas, bounds, visibility };
+        let inputs = hsm::HsmInputs { gbuffer: gb, frame: frame_buf, atlas, visibility };
         let mut readbacks = hsm::add(g, scene, pipes, inputs, &plan, captures);
         if captures.shadow_maps {
             readbacks.extend(capture_readbacks(g, atlas, None, bounds));
@@ -400,9 +364,10 @@ fn capture_readbacks(
 fn note_lookup(g: &mut GraphBuilder<RecordCtx>, plan: &Plan, fitted: &twin::frusta::Fitted, res: u32, format: MomentFormat) {
     if let Some(last) = g.passes.last_mut() {
         last.notes.push(format!(
-            "{} cascade(s) of {res}x{res}{}, {} of {} casters culled by the light frusta, {:.1} MiB of shadow resources",
+            "{} cascade(s) of {res}x{res}{}, {}, {} of {} casters culled by the light frusta, {:.1} MiB of shadow resources",
             plan.cascades,
             if plan.moments == Some(MomentKind::Layered) { format!(", {} layers", plan.layers) } else { String::new() },
+            resolution::describe_texels(&resolution::texels_of(fitted, res)),
             fitted.culled(),
             fitted.casters_in.first().map_or(0, |c| c.len()),
             plan.memory_bytes(res, format) as f64 / (1u64 << 20) as f64

@@ -5,7 +5,7 @@
 
 #[allow(unused_imports)]
 use crate::renderer::shadows::maps::twin::filter::MomentKind;
-use crate::renderer::shadows::maps::{LayerBounds, Lookup, Plan};
+use crate::renderer::shadows::maps::{Lookup, Plan};
 use crate::scene::shadow_settings::ShadowsDesc;
 use crate::scene::ShadowTechnique;
 
@@ -16,7 +16,6 @@ pub fn plan(s: &ShadowsDesc) -> Plan {
         cascades: 1,
         layers: 1,
         moments: None,
-        layer_bounds: LayerBounds::Uniform,
         blur_radius: 0,
         lookup: Lookup::Pcss,
     }

@@ -4,7 +4,7 @@
 
 #[allow(unused_imports)]
 use crate::renderer::shadows::maps::twin::filter::MomentKind;
-use crate::renderer::shadows::maps::{LayerBounds, Lookup, Plan};
+use crate::renderer::shadows::maps::{Lookup, Plan};
 use crate::scene::shadow_settings::ShadowsDesc;
 use crate::scene::ShadowTechnique;
 
@@ -15,7 +15,6 @@ pub fn plan(s: &ShadowsDesc) -> Plan {
         cascades: 1,
         layers: 1,
         moments: Some(MomentKind::Vsm),
-        layer_bounds: LayerBounds::Uniform,
         blur_radius: s.blur_radius_texels,
         lookup: Lookup::Vsm,
     }

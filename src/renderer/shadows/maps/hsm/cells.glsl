@@ -1,9 +1,10 @@
-// HSM's cells: the cascades' depth maps in blocks of HSM_CELL x HSM_CELL texels, each holding,
-// per layer, the mean and variance of that layer's warp of its texels' depths (`cells.comp`).
-// The lookup (`lookup.comp`) tests the cells under PCF's kernel instead of running it: where
-// the bound those two moments give proves that no texel under the kernel lies in front of the
-// receiver (or none behind it), PCF would count every tap lit (or none), and the lookup says so
-// exactly. Needs `frame` declared (map_types.glsl). Mirrors `shadows::maps::hsm::twin`.
+// HSM's cells: the cascades' depth maps in blocks of HSM_CELL x HSM_CELL texels, each holding
+// the moments of its texels' depths that a receiver plane needs (`cells.comp`): the mean, the
+// variance about it, and the covariances of depth with the texel's offset from the cell's
+// centre along u and v. From those, the mean and variance of the depths' heights over any
+// plane follow exactly (the offsets' own moments are the grid's), so a lookup tests its own
+// receiver plane, not a flat depth: a sloped ground clear of casters settles as readily as a
+// flat one. Needs `frame` declared (map_types.glsl). Mirrors `shadows::maps::hsm::twin`.
 #ifndef DAYLIT_HSM_CELLS_GLSL
 #define DAYLIT_HSM_CELLS_GLSL
 
@@ -13,18 +14,14 @@
 #define HSM_MAX_CELLS 4
 
 // What rounding can move the moments by, so that the bound stays a proof (`twin::Slack`): the
-// mean of 16 warps summed in f32 (15 roundings of values up to 1, and the warps themselves
-// computed in two shaders), the variance relative to itself, and the smallest variance a store
-// keeps. Half floats round both moments to 11 significant bits when stored.
-#ifdef HSM_CELLS_FP16
-const float HSM_MEAN_SLACK = 6e-4;
-const float HSM_VARIANCE_SLACK = 2e-3;
-const float HSM_VARIANCE_FLOOR = 1e-7;
-#else
+// heights' mean (16 depths up to 1 summed in f32, the plane evaluated here and PCF's taps'
+// depths along it in another order), the variance relative to the terms it is summed from,
+// and an absolute floor.
 const float HSM_MEAN_SLACK = 4e-6;
 const float HSM_VARIANCE_SLACK = 1e-5;
-const float HSM_VARIANCE_FLOOR = 1e-30;
-#endif
+const float HSM_VARIANCE_FLOOR = 1e-12;
+// The variance of a texel's offset from its cell's centre along one axis: offsets -1.5..1.5.
+const float HSM_OFFSET_VARIANCE = 1.25;
 
 int hsm_cells_side(uint c) {
     return (int(frame.cascades[c].tile.z) + HSM_CELL - 1) / HSM_CELL;
@@ -43,11 +40,12 @@ ivec2 hsm_cell_texel(uint c, ivec2 cell) {
 #define HSM_COUNT_SETTLED_LIT 3u
 #define HSM_COUNT_BAND 4u
 
-// An entry of the lookup list: the pixel (x | y << 15 | cascade << 30), its map position and
-// the depths PCF's taps would compare at.
+// An entry of the lookup list: the pixel (x | y << 15 | cascade << 30), its map position, the
+// depth PCF's central tap compares at, and the receiver plane's depth gradient per unit of u
+// and v (PCF's taps compare along it).
 struct HsmLookup {
     uint pixel;
-    float u, v, near, far;
+    float u, v, depth, grad_u, grad_v;
 };
 
 uint hsm_pack_pixel(ivec2 p, uint c) {
@@ -72,7 +70,7 @@ uint hsm_cell_index(uint c, ivec2 cell) {
 // The cells holding every depth texel PCF's kernel (radius frame.filtering.x texels) reads
 // around map position uv of cascade c, first..last inclusive. False where no cells can stand
 // for the kernel: a tap would leave the map (PCF counts it lit whatever the depths), or the
-// kernel needs more than HSM_MAX_CELLS cells a side.
+// kernel needs more than HSM_MAX_CELLS cells a side, or a cell overhangs the tile.
 bool hsm_block(uint c, vec2 uv, out ivec2 first, out ivec2 last) {
     float size = frame.cascades[c].tile.z;
     // Taps lie within the radius on each axis (a Poisson disc of unit radius turned, or a grid
@@ -87,32 +85,35 @@ bool hsm_block(uint c, vec2 uv, out ivec2 first, out ivec2 last) {
     ivec2 hi = clamp(ivec2(floor(uv * size - 0.5 + reach)) + 1, ivec2(0), top);
     first = lo / HSM_CELL;
     last = hi / HSM_CELL;
+    // A cell overhanging the tile's edge (a size no multiple of 4) holds clamped texels.
+    if (any(greaterThanEqual(last * HSM_CELL + (HSM_CELL - 1), ivec2(int(size))))) return false;
     return all(lessThanEqual(last - first, ivec2(HSM_MAX_CELLS - 1)));
 }
 
-// The nearest and farthest depths PCF's taps compare at (`hsm_depth_range`): the taps' depths
-// move along the receiver plane, at most this far, plus rounding.
-vec2 hsm_depth_range(uint c, vec3 q, float bias, vec2 grad) {
-    float spread = (abs(grad.x) + abs(grad.y)) * frame.filtering.x * frame.cascades[c].tile.w;
-    float reach = spread * (1.0 + 1e-5) + 1e-6;
-    float z = q.z - bias;
-    return vec2(z - reach, z + reach);
+// A cell's moments (mean, variance, covariance with u and v offsets) seen from a receiver
+// plane: the mean and variance of its texels' heights above the plane, the plane's depth
+// taken `at` (its depth at the cell's centre) and `grad` (its gradient per texel).
+vec2 hsm_heights(vec4 m, float at, vec2 grad) {
+    float mean = m.x - at;
+    float cross = 2.0 * dot(grad, m.zw);
+    float along = HSM_OFFSET_VARIANCE * dot(grad, grad);
+    float variance = max(m.y - cross + along, 0.0);
+    float slack = HSM_VARIANCE_SLACK * (m.y + abs(cross) + along) + HSM_VARIANCE_FLOOR;
+    return vec2(mean, variance + slack);
 }
 
-// Whether no texel of a cell warps to w or below, from its warps' mean and variance (mv):
-// Cantelli's inequality bounds the share at or below w by v / (v + (m - w)^2), and a share
-// below one texel's is no texel.
-bool hsm_none_at_or_below(vec2 mv, float w) {
-    float d = mv.x - w - HSM_MEAN_SLACK;
-    float v = mv.y * (1.0 + HSM_VARIANCE_SLACK) + HSM_VARIANCE_FLOOR;
-    return d > 0.0 && (HSM_CELL_TEXELS - 1.0) * v < d * d;
+// Whether every height (mean, variance as `hsm_heights` gives) exceeds `margin`: Cantelli's
+// inequality bounds the share at or below by v / (v + (m - margin)^2), and a share below one
+// texel's (1/16) is no texel.
+bool hsm_all_above(vec2 h, float margin) {
+    float d = h.x - margin - HSM_MEAN_SLACK;
+    return d > 0.0 && (HSM_CELL_TEXELS - 1.0) * h.y < d * d;
 }
 
-// Whether no texel of a cell warps to w or above (the other tail).
-bool hsm_none_at_or_above(vec2 mv, float w) {
-    float d = w - mv.x - HSM_MEAN_SLACK;
-    float v = mv.y * (1.0 + HSM_VARIANCE_SLACK) + HSM_VARIANCE_FLOOR;
-    return d > 0.0 && (HSM_CELL_TEXELS - 1.0) * v < d * d;
+// Whether every height lies below -margin (the other tail).
+bool hsm_all_below(vec2 h, float margin) {
+    float d = -margin - h.x - HSM_MEAN_SLACK;
+    return d > 0.0 && (HSM_CELL_TEXELS - 1.0) * h.y < d * d;
 }
 
 #endif

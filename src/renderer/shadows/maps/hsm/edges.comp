@@ -1,30 +1,24 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// variant fp16: MOMENT_FORMAT=rgba16f HSM_CELLS_FP16
 // HSM's lookup, second pass: the pixels the cells could not settle and those in a cascade's
 // blend band (listed by `classify.comp` and `receivers.comp`), one invocation each, with
 // CSM's PCF over the cascade's depths where the cells still cannot tell.
-#ifndef MOMENT_FORMAT
-#define MOMENT_FORMAT rgba32f
-#endif
 // One invocation a listed pixel.
 #define MAP_OWN_WORK_GROUP
 layout(local_size_x = 64) in;
 #include "../map_bindings.glsl"
-#include "../moments.glsl"
 #include "dispatch.glsl"
-layout(binding = 4, MOMENT_FORMAT) uniform readonly image2D cells;
-layout(binding = 5, std430) readonly buffer LayerBounds { vec4 bounds[4]; };  // per cascade: interior bounds
+layout(binding = 4, rgba32f) uniform readonly image2D cells;
 // Counts (HSM_COUNT_*), then a bit a cell.
-layout(binding = 6, std430) readonly buffer CellMarks { uint marks[]; };
-layout(binding = 7, std430) readonly buffer EdgeList { uint edge_pixels[]; };
-layout(binding = 8, r32f) uniform readonly image2D depth_map;
+layout(binding = 5, std430) readonly buffer CellMarks { uint marks[]; };
+layout(binding = 6, std430) readonly buffer EdgeList { uint edge_pixels[]; };
+layout(binding = 7, r32f) uniform readonly image2D depth_map;
 #include "../map_pcf.glsl"
 #include "cells.glsl"
 #include "settle.glsl"
 
 float technique(uint c, vec3 q, float bias, vec2 grad, ivec2 p) {
-    float settled = hsm_settled(c, q.xy, hsm_depth_range(c, q, bias, grad));
+    float settled = hsm_settled(c, q.xy, q.z - bias, grad);
     if (settled >= 0.0) return settled;
     float angle = 6.28318530718 * map_noise(c, q.xy);
     return pcf_kernel(c, q, bias, grad, frame.filtering.x, frame.taps.x, frame.taps.y, angle);

@@ -1,27 +1,31 @@
 //! `hsm`: hybrid shadow maps, the seed research's method: cascades (practical split, stable)
-//! whose slices are each a layered variance map, with layer bounds from the slice's own
-//! caster-depth distribution, at its median for two layers ("medium bounding", computed from
-//! a histogram in compute).
-//!
-//! Its moments decide where they can prove the answer and PCF decides everywhere else:
+//! where moments decide wherever they can, and PCF wherever they cannot.
 //!
 //! 1. `hsm-receivers`: every receiver pixel marks the cells (4 x 4 depth texels) its lookup
 //!    will read; the first to mark a cell puts it on a list. Moments are made only where a
-//!    receiver reads them, at a sixteenth of the atlas's texels.
-//! 2. `hsm-cell-args`, `hsm-cells`: per listed cell and layer, the mean and variance of the
-//!    layer's warp of its texels' depths, summed about the mean (no cancellation).
-//! 3. `shadow-hsm`: over the cells under PCF's kernel, Cantelli's one-sided bound on those two
-//!    moments says whether any texel lies in front of the receiver, or any behind it. Where
-//!    none does, every PCF tap would be lit (or shadowed), and the lookup answers 1 (or 0)
-//!    with a few reads; elsewhere it runs CSM's PCF. The bound allows for rounding
-//!    (`twin::Slack`), so a settled pixel is exactly what PCF gives: HSM's visibility is CSM's,
-//!    pixel for pixel, and it pays for PCF only at shadow edges and on receivers whose own
-//!    surface spreads in depth under the kernel.
+//!    receiver reads them, at a sixteenth of the atlas's texels. Pixels with a lookup go on
+//!    the lookup list (their map position, depth and receiver plane), those in a cascade's
+//!    blend band on the edge list.
+//! 2. `hsm-cell-args`, `hsm-cells`: per listed cell, the mean and variance of its texels'
+//!    depths and their covariances with the texel offsets, summed about the mean.
+//! 3. `shadow-hsm`: over the cells under PCF's kernel, the heights of their texels above the
+//!    lookup's own receiver plane have a mean and variance that follow from those four
+//!    moments, and Cantelli's one-sided bound on them says whether any texel lies in front of
+//!    the plane, or any behind it. Where none does, every PCF tap would be lit (or shadowed),
+//!    and the lookup answers 1 (or 0) with a few reads; the others go on the edge list.
+//! 4. `hsm-edge-args`, `shadow-hsm-edges`: CSM's PCF over the edge list.
 //!
-//! The old design (moments for every texel of four cascades, Gaussian-blurred in full, and a
-//! Chebyshev answer where the moments "settled") cost 11-29x CSM and lost the shadows of thin
-//! casters: where a caster stood closer to its receiver than the variance floor's spread, the
-//! floored bound called the receiver lit although the moments had settled it as shadowed.
+//! The bound allows for rounding (`twin::Slack`), so a settled pixel is exactly what PCF
+//! gives: HSM's visibility is CSM's, pixel for pixel, and it pays for PCF only at shadow edges
+//! and where a receiver's cells hold other surfaces.
+//!
+//! The old design (layered variance maps for every texel of four cascades, Gaussian-blurred in
+//! full, and a Chebyshev answer where the moments "settled") cost 11-29x CSM and lost the
+//! shadows of thin casters: where a caster stood closer to its receiver than the variance
+//! floor's spread, the floored bound called the receiver lit although the moments had settled
+//! it as shadowed. Layers only ever served that Chebyshev answer (they keep light from bleeding
+//! between depth ranges); a proof against the receiver's own plane needs none, so HSM keeps
+//! `layers` and `layer_bounds` for LVSM alone.
 
 pub mod twin;
 
@@ -37,9 +41,8 @@ use crate::renderer::frame::context::RecordCtx;
 use crate::renderer::frame::pipeline_cache::PipelineCache;
 use crate::renderer::frame::readback::{self, Readback};
 use crate::renderer::gbuffer::Gbuffer;
-use crate::renderer::shadows::maps::twin::filter::{layer_blocks, MomentKind};
 use crate::renderer::shadows::maps::twin::moments::MomentFormat;
-use crate::renderer::shadows::maps::{moment_format, LayerBounds, Lookup, MapLookupConstants, Plan};
+use crate::renderer::shadows::maps::{moment_format, Lookup, MapLookupConstants, Plan};
 use crate::scene::shadow_settings::ShadowsDesc;
 use crate::scene::{Scene, ShadowTechnique};
 use twin::CellLayout;
@@ -48,10 +51,9 @@ pub fn plan(s: &ShadowsDesc) -> Plan {
     Plan {
         technique: ShadowTechnique::Hsm,
         cascades: s.cascades,
-        layers: s.layers,
-        moments: Some(MomentKind::Layered),
-        layer_bounds: LayerBounds::Quantiles,
-        // The cells are the filter: no blur.
+        // HSM makes its own moments, in cells (`hsm-cells`): no moment map, no layers.
+        moments: None,
+        layers: 1,
         blur_radius: 0,
         lookup: Lookup::Hsm,
     }
@@ -85,10 +87,8 @@ pub struct HsmClassifyConstants {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct HsmCellsConstants {
-    /// Tile size, cells a side per cascade, cells across the atlas, layers.
+    /// Tile size, cells a side per cascade, cells across the atlas.
     pub size: [u32; 4],
-    /// Layer overlap.
-    pub params: [f32; 4],
 }
 
 /// What HSM counted (read back for `Captures::shadow_statistics`): the lookups its moments
@@ -116,16 +116,14 @@ pub struct HsmInputs<'a> {
     pub gbuffer: &'a Gbuffer,
     pub frame: ResourceId,
     pub atlas: ResourceId,
-    pub bounds: ResourceId,
     pub visibility: ResourceId,
 }
 
-/// Bytes of HSM's own resources at `resolution`: the cells (and their marks and list); the
-/// lists of pixels add 24 bytes a pixel of the view.
-pub fn memory_bytes(resolution: u32, cascades: u32, layers: u32, format: MomentFormat) -> u64 {
+/// Bytes of HSM's own resources at `resolution`: the cells (four f32 moments each, and their
+/// marks and list); the lists of pixels add 28 bytes a pixel of the view.
+pub fn memory_bytes(resolution: u32, cascades: u32) -> u64 {
     let layout = CellLayout::new(resolution, cascades);
-    let per = if format == MomentFormat::Fp16 { 8 } else { 16 };
-    layout.cells() * (layer_blocks(layers) as u64 * per + 4) + (COUNT_WORDS + layout.mark_words()) * 4
+    layout.cells() * (16 + 4) + (COUNT_WORDS + layout.mark_words()) * 4
 }
 
 /// Words of the counts ahead of the marks (`HSM_MARKS_HEADER`), and which is which.
@@ -133,8 +131,8 @@ pub const COUNT_WORDS: u64 = 8;
 const COUNT_CELLS: u32 = 0;
 const COUNT_LOOKUPS: u32 = 1;
 const COUNT_EDGES: u32 = 2;
-/// Bytes of an entry of the lookup list (`HsmLookup`: the pixel and four floats).
-const LOOKUP_BYTES: u64 = 20;
+/// Bytes of an entry of the lookup list (`HsmLookup`: the pixel and five floats).
+const LOOKUP_BYTES: u64 = 24;
 
 /// Declares the receivers' marks and lists, the cells' moments, and the two lookup passes
 /// writing `visibility`.
@@ -146,10 +144,9 @@ pub fn add(
     plan: &Plan,
     captures: renderer::Captures,
 ) -> Vec<Readback> {
-    let HsmInputs { gbuffer: gb, frame, atlas, bounds, visibility } = inputs;
+    let HsmInputs { gbuffer: gb, frame, atlas, visibility } = inputs;
     let s = &scene.file.shadows;
     let layout = CellLayout::new(s.resolution, plan.cascades);
-    let fp16 = s.moment_format == MomentFormat::Fp16;
     let (w, h) = (scene.camera.width, scene.camera.height);
     let pixels = w as u64 * h as u64;
     // The counts (`HSM_COUNT_*`), then the marks.
@@ -181,44 +178,36 @@ pub fn add(
     );
     let cell_args = g.buffer("hsm-cell-args", 16);
     add_list_args(g, pipes, "hsm-cell-args", (marks, COUNT_CELLS), cell_args);
-    let rows = layout.side * layer_blocks(plan.layers);
-    let cells = g.image("hsm-cells", layout.width, rows, moment_format(s.moment_format));
-    use shaders as sh;
-    let cells_shader = if fp16 { sh::SHADOWS_MAPS_HSM_CELLS_FP16_COMP } else { sh::SHADOWS_MAPS_HSM_CELLS_COMP };
+    // Always f32: half floats would round the moments past what the proof can allow for.
+    let cells = g.image("hsm-cells", layout.width, layout.side, moment_format(MomentFormat::Fp32));
     compute_pass::add(
         g,
         "hsm-cells",
         Effect::Shadows,
-        pipeline("hsm-cells", cells_shader),
+        pipeline("hsm-cells", shaders::SHADOWS_MAPS_HSM_CELLS_COMP),
         &[
             (atlas, Access::ComputeRead),
             // Only the listed cells are written; the lookups read no other (their marks say so).
             (cells, Access::ComputeWrite),
-            (bounds, Access::ComputeRead),
             (marks, Access::ComputeRead),
             (cell_list, Access::ComputeRead),
         ],
-        HsmCellsConstants {
-            size: [s.resolution, layout.side, layout.width, plan.layers],
-            params: [s.layer_overlap as f32, 0.0, 0.0, 0.0],
-        },
+        HsmCellsConstants { size: [s.resolution, layout.side, layout.width, 0] },
         Dispatch::Indirect(cell_args),
     );
 
     let lookup_args = g.buffer("hsm-lookup-args", 16);
     add_list_args(g, pipes, "hsm-lookup-args", (marks, COUNT_LOOKUPS), lookup_args);
-    let classify = if fp16 { sh::SHADOWS_MAPS_HSM_CLASSIFY_FP16_COMP } else { sh::SHADOWS_MAPS_HSM_CLASSIFY_COMP };
     compute_pass::add(
         g,
         "shadow-hsm",
         Effect::Shadows,
-        pipeline("shadow-hsm", classify),
+        pipeline("shadow-hsm", shaders::SHADOWS_MAPS_HSM_CLASSIFY_COMP),
         &[
             (frame, Access::ComputeUniform),
             // The settled lookups' pixels; the receivers wrote others, PCF's pass writes the rest.
             (visibility, Access::ComputeReadWrite),
             (cells, Access::ComputeRead),
-            (bounds, Access::ComputeRead),
             (marks, Access::ComputeReadWrite),
             (lookups, Access::ComputeRead),
             (edges, Access::ComputeReadWrite),
@@ -228,12 +217,11 @@ pub fn add(
     );
     let edge_args = g.buffer("hsm-edge-args", 16);
     add_list_args(g, pipes, "hsm-edge-args", (marks, COUNT_EDGES), edge_args);
-    let pcf = if fp16 { sh::SHADOWS_MAPS_HSM_EDGES_FP16_COMP } else { sh::SHADOWS_MAPS_HSM_EDGES_COMP };
     compute_pass::add(
         g,
         "shadow-hsm-edges",
         Effect::Shadows,
-        pipeline("shadow-hsm-edges", pcf),
+        pipeline("shadow-hsm-edges", shaders::SHADOWS_MAPS_HSM_EDGES_COMP),
         &[
             (frame, Access::ComputeUniform),
             (gb.geometric_normal, Access::ComputeRead),
@@ -241,7 +229,6 @@ pub fn add(
             // Only the listed pixels.
             (visibility, Access::ComputeReadWrite),
             (cells, Access::ComputeRead),
-            (bounds, Access::ComputeRead),
             (marks, Access::ComputeRead),
             (edges, Access::ComputeRead),
             (atlas, Access::ComputeRead),

@@ -73,8 +73,8 @@ void main() {
             } else if (in_map(q)) {
                 lookup = true;
                 mark(c, q.xy);
-                vec2 depths = hsm_depth_range(c, q, bias, receiver_plane_gradient(c, g.xyz));
-                entry = HsmLookup(hsm_pack_pixel(p, c), q.x, q.y, depths.x, depths.y);
+                vec2 grad = receiver_plane_gradient(c, g.xyz);
+                entry = HsmLookup(hsm_pack_pixel(p, c), q.x, q.y, q.z - bias, grad.x, grad.y);
             } else {
                 v = 1.0;
             }
@@ -91,6 +91,16 @@ void main() {
         if (group_edges > 0u) atomicAdd(marks[HSM_COUNT_BAND], group_edges);
     }
     barrier();
-    if (lookup) lookups[lookup_base + mine] = entry;
+    if (lookup) {
+        // Field by field: a whole-struct store between layouts is an OpCopyLogical, which the
+        // pipeline's reflection does not read.
+        uint k = lookup_base + mine;
+        lookups[k].pixel = entry.pixel;
+        lookups[k].u = entry.u;
+        lookups[k].v = entry.v;
+        lookups[k].depth = entry.depth;
+        lookups[k].grad_u = entry.grad_u;
+        lookups[k].grad_v = entry.grad_v;
+    }
     if (edge) edge_pixels[edge_base + mine] = hsm_pack_pixel(p, 0u);
 }

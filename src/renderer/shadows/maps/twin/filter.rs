@@ -1,5 +1,5 @@
 //! CPU twins of the shadow maps' compute filters (`src/renderer/shadows/maps/moments_gen.comp`,
-//! `blur.glsl`, `src/renderer/shadows/maps/layer_bounds.comp`), on an atlas of `tiles` square tiles
+//! `blur.glsl`), on an atlas of `tiles` square tiles
 //! side by side (cascades in x; layers stacked in y for moments). The operations run in the
 //! shaders' order, so the results agree to f32 rounding.
 
@@ -116,54 +116,6 @@ pub fn blur(
     out
 }
 
-/// Layer bounds per cascade tile from the histogram of its caster depths (every `stride`-th
-/// texel each way; depth 1, no caster, left out): the j/L quantiles, or uniform bounds when
-/// `quantiles` is off or the tile is empty. Unused slots are 1.
-pub fn layer_bounds(
-    depth: &[f32],
-    width: usize,
-    tile: usize,
-    layers: u32,
-    quantiles: bool,
-    stride: usize,
-) -> Vec<[f32; 4]> {
-    const BINS: usize = 256;
-    let cascades = width / tile;
-    let stride = stride.max(1);
-    let n = tile / stride;
-    (0..cascades)
-        .map(|c| {
-            let mut hist = [0u32; BINS];
-            for i in 0..n * n {
-                let (x, y) = (c * tile + (i % n) * stride, (i / n) * stride);
-                let d = depth[y * width + x];
-                if d < 1.0 {
-                    hist[((d * BINS as f32) as usize).min(BINS - 1)] += 1;
-                }
-            }
-            let total: u32 = hist.iter().sum();
-            let mut out = [1.0f32; 4];
-            let layers = layers.max(1);
-            for j in 1..layers {
-                let mut bound = j as f32 / layers as f32;
-                if quantiles && total > 0 {
-                    let target = (total * j).div_ceil(layers);
-                    let mut sum = 0;
-                    for (b, h) in hist.iter().enumerate() {
-                        sum += h;
-                        if sum >= target {
-                            bound = (b + 1) as f32 / BINS as f32;
-                            break;
-                        }
-                    }
-                }
-                out[j as usize - 1] = bound;
-            }
-            out
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use crate::renderer::shadows::maps::twin::filter::*;
@@ -181,17 +133,6 @@ mod tests {
         }
         let w = gaussian_weights(3, 1.5);
         assert!((w.iter().sum::<f32>() - 1.0).abs() < 1e-6 && w[3] > w[2]);
-    }
-
-    #[test]
-    fn median_bound_splits_the_casters_in_two_halves() {
-        // One tile: half the texels at depth 0.2, half at 0.7, none empty.
-        let tile = 16;
-        let depth: Vec<f32> = (0..tile * tile).map(|i| if i % 2 == 0 { 0.2 } else { 0.7 }).collect();
-        let b = layer_bounds(&depth, tile, tile, 2, true, 1);
-        assert!(b[0][0] > 0.2 && b[0][0] < 0.7, "{:?}", b[0]);
-        let u = layer_bounds(&depth, tile, tile, 4, false, 1);
-        assert_eq!(u[0], [0.25, 0.5, 0.75, 1.0]);
     }
 
     #[test]

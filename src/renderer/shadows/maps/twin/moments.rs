@@ -77,26 +77,6 @@ pub fn chebyshev(m1: f32, m2: f32, t: f32, min_variance: f32, bleed: f32) -> f32
     linstep(bleed, 1.0, p)
 }
 
-/// The widest spread of the lit fraction the moments may leave and still settle it.
-pub const SETTLED_SPREAD: f32 = 0.02;
-
-/// Whether moments (E[d], E[d²]) settle the lit fraction at receiver depth `t` on their own,
-/// so that a depth test would add nothing (HSM's choice of where to run one).
-///
-/// Chebyshev's bound is one-sided: behind the mean the lit fraction lies in [0, p], in
-/// front of it the shadowed fraction lies in [0, p] (Cantelli's inequality for the lower
-/// tail), with p = σ² / (σ² + (t − E[d])²) either way, σ² the moments' own variance (no
-/// floor: the floor guards the bound's shape, not its truth). The moments settle the fraction
-/// where that spread is at most `SETTLED_SPREAD`: the receiver lies far in front of or behind
-/// everything the filter saw, measured in the spread of what it saw. A receiver reading its own
-/// surface is settled where that surface's depths under the filter spread less than its bias;
-/// one among several surfaces, where Chebyshev's bound can bleed, is not.
-pub fn moments_settle(m1: f32, m2: f32, t: f32) -> bool {
-    let variance = (m2 - m1 * m1).max(0.0);
-    let d = t - m1;
-    variance <= SETTLED_SPREAD * (variance + d * d)
-}
-
 /// EVSM exponent limits: the second moment e^(2c) must stay finite in the format. fp32 holds
 /// up to 3.4e38 (c < 44.36; 42 is the usual choice), fp16 up to 65504 (c < 5.54).
 pub fn max_exponent(format: MomentFormat) -> f32 {
@@ -224,28 +204,6 @@ mod tests {
         assert!(chebyshev(m1, m2, 0.5, 1e-7, 0.0) < 0.01);
         // Light-bleeding reduction cuts the tail.
         assert_eq!(chebyshev(m1, m2, 0.41, 1e-7, 0.5), linstep(0.5, 1.0, var / (var + 0.01f32.powi(2))));
-    }
-
-    #[test]
-    fn moments_settle_beyond_both_tails_of_what_the_filter_saw_but_not_among_its_surfaces() {
-        // One surface at 0.4 (variance 1e-8, a spread of 1e-4): settled a few spreads in
-        // front or behind, and where the receiver is that surface exactly.
-        let (m1, m2) = (0.4f32, 0.4f32 * 0.4 + 1e-8);
-        for t in [0.1, 0.399, 0.401, 0.9] {
-            assert!(moments_settle(m1, m2, t), "one surface, t = {t}");
-        }
-        assert!(moments_settle(0.4, 0.4 * 0.4, 0.4));
-        // Half the filter at 0.2, half at 0.6 (an edge of a caster over another): between the
-        // two, and just in front of or behind either, a depth test is needed; far behind both,
-        // and far in front, the bound settles the fraction.
-        let (m1, m2) = (0.4f32, 0.5 * (0.2f32 * 0.2 + 0.6 * 0.6));
-        for t in [0.15, 0.25, 0.4, 0.55, 0.65] {
-            assert!(!moments_settle(m1, m2, t), "two surfaces, t = {t}");
-        }
-        let (behind, in_front) = (0.4 + 0.2 * 7.1, 0.4 - 0.2 * 7.1);
-        assert!(moments_settle(m1, m2, behind) && moments_settle(m1, m2, in_front));
-        // Where settled behind the mean, Chebyshev's bound is at most the spread.
-        assert!(chebyshev(m1, m2, behind, 0.0, 0.0) <= SETTLED_SPREAD);
     }
 
     #[test]
