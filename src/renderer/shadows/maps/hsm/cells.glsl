@@ -39,6 +39,30 @@ ivec2 hsm_cell_texel(uint c, ivec2 cell) {
 #define HSM_COUNT_EDGES 2u
 #define HSM_COUNT_SETTLED_LIT 3u
 #define HSM_COUNT_BAND 4u
+// Work groups of `receivers.comp` and of `classify.comp` that have finished: the last of each
+// writes the dispatch over the lists it completed (`hsm_list_groups`).
+#define HSM_COUNT_RECEIVERS_DONE 5u
+#define HSM_COUNT_CLASSIFY_DONE 6u
+
+// The dispatch over a list of `count` entries: groups of 64, spread over y past `most_x`
+// groups in x (as `compute_pass::linear_groups`).
+uvec3 hsm_list_groups(uint count, uint most_x) {
+    uint groups = max((count + 63u) / 64u, 1u);
+    uint x = min(groups, most_x);
+    return uvec3(x, (groups + x - 1u) / x, 1u);
+}
+
+// Whether this work group is the last of its dispatch to finish, counted in marks[done]
+// after every invocation's writes to the marks and lists are made available (call from
+// every invocation, after its last write; true in one invocation of one group).
+#define HSM_LAST_GROUP(done, is_last) \
+    memoryBarrierBuffer(); \
+    barrier(); \
+    if (gl_LocalInvocationIndex == 0u) { \
+        uint groups_ = gl_NumWorkGroups.x * gl_NumWorkGroups.y * gl_NumWorkGroups.z; \
+        is_last = atomicAdd(marks[done], 1u) == groups_ - 1u; \
+        if (is_last) memoryBarrierBuffer(); \
+    }
 
 // An entry of the lookup list: the pixel (x | y << 15 | cascade << 30), its map position, the
 // depth PCF's central tap compares at, and the receiver plane's depth gradient per unit of u
@@ -47,6 +71,9 @@ struct HsmLookup {
     uint pixel;
     float u, v, depth, grad_u, grad_v;
 };
+
+// On the edge list, where the cascade is not kept: a pixel in a cascade's blend band.
+#define HSM_BAND_PIXEL (1u << 30u)
 
 uint hsm_pack_pixel(ivec2 p, uint c) {
     return uint(p.x) | (uint(p.y) << 15u) | (c << 30u);

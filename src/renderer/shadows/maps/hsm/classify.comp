@@ -10,7 +10,7 @@
 #include "dispatch.glsl"
 #include "../map_types.glsl"
 layout(push_constant, std430) uniform HsmClassifyConstants {
-    uvec4 size;  // width, height of the view
+    uvec4 size;  // width, height of the view, the most groups a dispatch puts in x
 } pc;
 layout(local_size_x = 64) in;
 layout(binding = 0, std140) uniform Frame { MapFrame frame; };
@@ -22,6 +22,8 @@ layout(binding = 3, std430) buffer CellMarks { uint marks[]; };
 #include "settle.glsl"
 layout(binding = 4, std430) readonly buffer LookupList { HsmLookup lookups[]; };
 layout(binding = 5, std430) buffer EdgeList { uint edge_pixels[]; };
+// The dispatch over the edge list, written by the last group.
+layout(binding = 6, std430) writeonly buffer EdgeArgs { uint edge_args[]; };
 
 shared uint group_edges, group_lit, edge_base;
 
@@ -53,5 +55,12 @@ void main() {
         if (group_lit > 0u) atomicAdd(marks[HSM_COUNT_SETTLED_LIT], group_lit);
     }
     barrier();
-    if (edge) edge_pixels[edge_base + mine] = packed;
+    // Without the cascade: its bit 30 is the band flag there.
+    if (edge) edge_pixels[edge_base + mine] = packed & ~(3u << 30u);
+    bool last = false;
+    HSM_LAST_GROUP(HSM_COUNT_CLASSIFY_DONE, last)
+    if (last) {
+        uvec3 groups = hsm_list_groups(atomicAdd(marks[HSM_COUNT_EDGES], 0u), pc.size.z);
+        for (int i = 0; i < 3; ++i) edge_args[i] = groups[i];
+    }
 }

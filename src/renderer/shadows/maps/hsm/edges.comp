@@ -17,8 +17,12 @@ layout(binding = 7, r32f) uniform readonly image2D depth_map;
 #include "cells.glsl"
 #include "settle.glsl"
 
+// Whether this pixel's cells are worth a test: a blend band's pixel (listed by the receivers)
+// has not tried them; one the classification listed has, for its only cascade.
+bool try_cells;
+
 float technique(uint c, vec3 q, float bias, vec2 grad, ivec2 p) {
-    float settled = hsm_settled(c, q.xy, q.z - bias, grad);
+    float settled = try_cells ? hsm_settled(c, q.xy, q.z - bias, grad) : -1.0;
     if (settled >= 0.0) return settled;
     float angle = 6.28318530718 * map_noise(c, q.xy);
     return pcf_kernel(c, q, bias, grad, frame.filtering.x, frame.taps.x, frame.taps.y, angle);
@@ -28,6 +32,8 @@ float technique(uint c, vec3 q, float bias, vec2 grad, ivec2 p) {
 void main() {
     uint k = linear_invocation(64u);
     if (k >= marks[HSM_COUNT_EDGES]) return;
-    ivec2 p = hsm_pixel(edge_pixels[k]);
+    uint packed = edge_pixels[k];
+    try_cells = (packed & HSM_BAND_PIXEL) != 0u;
+    ivec2 p = hsm_pixel(packed);
     imageStore(visibility, p, vec4(map_visibility(p)));
 }

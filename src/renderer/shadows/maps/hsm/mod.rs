@@ -6,14 +6,16 @@
 //!    receiver reads them, at a sixteenth of the atlas's texels. Pixels with a lookup go on
 //!    the lookup list (their map position, depth and receiver plane), those in a cascade's
 //!    blend band on the edge list.
-//! 2. `hsm-cell-args`, `hsm-cells`: per listed cell, the mean and variance of its texels'
+//!    The last work group to finish writes the dispatches over the two lists.
+//! 2. `hsm-cells`: per listed cell, the mean and variance of its texels'
 //!    depths and their covariances with the texel offsets, summed about the mean.
 //! 3. `shadow-hsm`: over the cells under PCF's kernel, the heights of their texels above the
 //!    lookup's own receiver plane have a mean and variance that follow from those four
 //!    moments, and Cantelli's one-sided bound on them says whether any texel lies in front of
 //!    the plane, or any behind it. Where none does, every PCF tap would be lit (or shadowed),
 //!    and the lookup answers 1 (or 0) with a few reads; the others go on the edge list.
-//! 4. `hsm-edge-args`, `shadow-hsm-edges`: CSM's PCF over the edge list.
+//!    Its last work group writes the dispatch over the edge list.
+//! 4. `shadow-hsm-edges`: CSM's PCF over the edge list.
 //!
 //! The bound allows for rounding (`twin::Slack`), so a settled pixel is exactly what PCF
 //! gives: HSM's visibility is CSM's, pixel for pixel, and it pays for PCF only at shadow edges
@@ -63,23 +65,15 @@ pub fn plan(s: &ShadowsDesc) -> Plan {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct HsmReceiversConstants {
-    /// View width, height.
+    /// View width, height, the most groups a dispatch puts in x.
     pub size: [u32; 4],
-}
-
-/// Push constants of `hsm/list_args.comp`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable)]
-pub struct HsmListArgsConstants {
-    /// The most groups a dispatch puts in x.
-    pub limits: [u32; 4],
 }
 
 /// Push constants of `hsm/classify.comp`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct HsmClassifyConstants {
-    /// View width, height.
+    /// View width, height, the most groups a dispatch puts in x.
     pub size: [u32; 4],
 }
 
@@ -128,9 +122,6 @@ pub fn memory_bytes(resolution: u32, cascades: u32) -> u64 {
 
 /// Words of the counts ahead of the marks (`HSM_MARKS_HEADER`), and which is which.
 pub const COUNT_WORDS: u64 = 8;
-const COUNT_CELLS: u32 = 0;
-const COUNT_LOOKUPS: u32 = 1;
-const COUNT_EDGES: u32 = 2;
 /// Bytes of an entry of the lookup list (`HsmLookup`: the pixel and five floats).
 const LOOKUP_BYTES: u64 = 24;
 
@@ -155,6 +146,8 @@ pub fn add(
     let cell_list = g.buffer("hsm-cell-list", layout.cells() * 4);
     let lookups = g.buffer("hsm-lookups", pixels * LOOKUP_BYTES);
     let edges = g.buffer("hsm-edge-pixels", pixels * 4);
+    let (cell_args, lookup_args) = (g.buffer("hsm-cell-args", 16), g.buffer("hsm-lookup-args", 16));
+    let edge_args = g.buffer("hsm-edge-args", 16);
     let pipeline = |name: &str, shader| pipes.and_then(|p| p.compute(name, shader));
     compute_pass::add(
         g,
@@ -172,12 +165,13 @@ pub fn add(
             (cell_list, Access::ComputeWrite),
             (lookups, Access::ComputeWrite),
             (edges, Access::ComputeWrite),
+            // The last group writes the dispatches over the two lists it completed.
+            (cell_args, Access::ComputeWrite),
+            (lookup_args, Access::ComputeWrite),
         ],
-        HsmReceiversConstants { size: [w, h, 0, 0] },
+        HsmReceiversConstants { size: [w, h, compute_pass::max_groups_x(), 0] },
         Dispatch::Grid(w, h),
     );
-    let cell_args = g.buffer("hsm-cell-args", 16);
-    add_list_args(g, pipes, "hsm-cell-args", (marks, COUNT_CELLS), cell_args);
     // Always f32: half floats would round the moments past what the proof can allow for.
     let cells = g.image("hsm-cells", layout.width, layout.side, moment_format(MomentFormat::Fp32));
     compute_pass::add(
@@ -196,8 +190,6 @@ pub fn add(
         Dispatch::Indirect(cell_args),
     );
 
-    let lookup_args = g.buffer("hsm-lookup-args", 16);
-    add_list_args(g, pipes, "hsm-lookup-args", (marks, COUNT_LOOKUPS), lookup_args);
     compute_pass::add(
         g,
         "shadow-hsm",
@@ -211,12 +203,11 @@ pub fn add(
             (marks, Access::ComputeReadWrite),
             (lookups, Access::ComputeRead),
             (edges, Access::ComputeReadWrite),
+            (edge_args, Access::ComputeWrite),
         ],
-        HsmClassifyConstants { size: [w, h, 0, 0] },
+        HsmClassifyConstants { size: [w, h, compute_pass::max_groups_x(), 0] },
         Dispatch::Indirect(lookup_args),
     );
-    let edge_args = g.buffer("hsm-edge-args", 16);
-    add_list_args(g, pipes, "hsm-edge-args", (marks, COUNT_EDGES), edge_args);
     compute_pass::add(
         g,
         "shadow-hsm-edges",
@@ -247,25 +238,6 @@ pub fn add(
         readbacks.push(readback::add_buffer(g, "hsm-cell-list", cell_list, layout.cells() * 4, read_cell_list()));
     }
     readbacks
-}
-
-/// The dispatch over a list whose count is word `counted.1` of buffer `counted.0`.
-fn add_list_args(
-    g: &mut GraphBuilder<RecordCtx>,
-    pipes: Option<&Arc<PipelineCache>>,
-    name: &str,
-    counted: (ResourceId, u32),
-    args: ResourceId,
-) {
-    compute_pass::add(
-        g,
-        name,
-        Effect::Shadows,
-        pipes.and_then(|p| p.compute("hsm-list-args", shaders::SHADOWS_MAPS_HSM_LIST_ARGS_COMP)),
-        &[(counted.0, Access::ComputeRead), (args, Access::ComputeWrite)],
-        HsmListArgsConstants { limits: [compute_pass::max_groups_x(), counted.1, 0, 0] },
-        Dispatch::Linear(1),
-    );
 }
 
 /// The counts as `HsmStatistics` (and the cell list cut to its count).

@@ -8,7 +8,7 @@
 // every map) get their visibility here. So the per-pixel set-up (position, cascade, map
 // position, bias) runs once, and the later passes run over lists of the pixels they serve.
 layout(push_constant, std430) uniform HsmReceiversConstants {
-    uvec4 size;  // width, height of the view
+    uvec4 size;  // width, height of the view, the most groups a dispatch puts in x
 } pc;
 #include "pixel.glsl"
 #include "../../facing.glsl"
@@ -25,6 +25,9 @@ layout(binding = 5, std430) writeonly buffer CellList { uint cell_list[]; };
 #include "cells.glsl"
 layout(binding = 6, std430) writeonly buffer LookupList { HsmLookup lookups[]; };
 layout(binding = 7, std430) writeonly buffer EdgeList { uint edge_pixels[]; };
+// The dispatches over the cell list and the lookup list, written by the last group.
+layout(binding = 8, std430) writeonly buffer CellArgs { uint cell_args[]; };
+layout(binding = 9, std430) writeonly buffer LookupArgs { uint lookup_args[]; };
 
 void mark(uint c, vec2 uv) {
     ivec2 first, last;
@@ -102,5 +105,16 @@ void main() {
         lookups[k].grad_u = entry.grad_u;
         lookups[k].grad_v = entry.grad_v;
     }
-    if (edge) edge_pixels[edge_base + mine] = hsm_pack_pixel(p, 0u);
+    if (edge) edge_pixels[edge_base + mine] = hsm_pack_pixel(p, 0u) | HSM_BAND_PIXEL;
+    bool last = false;
+    HSM_LAST_GROUP(HSM_COUNT_RECEIVERS_DONE, last)
+    if (last) {
+        // An atomic read: the other groups' counts, not a stale copy.
+        uvec3 cells = hsm_list_groups(atomicAdd(marks[HSM_COUNT_CELLS], 0u), pc.size.z);
+        uvec3 looks = hsm_list_groups(atomicAdd(marks[HSM_COUNT_LOOKUPS], 0u), pc.size.z);
+        for (int i = 0; i < 3; ++i) {
+            cell_args[i] = cells[i];
+            lookup_args[i] = looks[i];
+        }
+    }
 }
