@@ -41,7 +41,10 @@ use crate::scene::{Aov, Scene, ShadowTechnique};
 pub fn floor(family: Family, t: ShadowTechnique) -> Option<f64> {
     use ShadowTechnique::*;
     match (family, t) {
-        (_, Volumes) => Some(0.99),
+        (Family::General, Volumes) => Some(0.99),
+        // A line of pixels along a parapet's top seen edge-on splits between its top and its
+        // face differently in raster and ray (`tests/shadows/sweep.rs`).
+        (Family::Deck, Volumes) => Some(0.97),
         (_, Csm | Hsm) => Some(0.85),
         (Family::General, Pcf) => Some(0.85),
         (Family::General, Ssm | Vsm | Lvsm | Evsm | Msm | Pcss) => Some(0.7),
