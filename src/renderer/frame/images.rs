@@ -25,7 +25,7 @@ pub struct FrameImages {
     /// The shadow maps' intermediate images, when the renderer was asked to capture them.
     pub shadow_maps: Option<ShadowMapCapture>,
     /// What HSM's lookup counted, when the renderer was asked (`Captures::shadow_statistics`).
-    pub hsm_statistics: Option<crate::renderer::shadows::maps::hsm::HsmStatistics>,
+    pub hsm_statistics: Option<crate::renderer::shadows::maps::hsm::twin::HsmStatistics>,
     /// Sky occlusion's visibility words (which rays of each element side see the sky, front
     /// sides then back sides), when the renderer was asked to capture them.
     pub sky_transfer: Option<Vec<u32>>,

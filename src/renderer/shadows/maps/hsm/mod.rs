@@ -47,7 +47,7 @@ use crate::renderer::shadows::maps::twin::moments::MomentFormat;
 use crate::renderer::shadows::maps::{moment_format, Lookup, MapLookupConstants, Plan};
 use crate::scene::shadow_settings::ShadowsDesc;
 use crate::scene::{Scene, ShadowTechnique};
-use twin::CellLayout;
+use twin::{CellLayout, HsmStatistics};
 
 pub fn plan(s: &ShadowsDesc) -> Plan {
     Plan {
@@ -83,26 +83,6 @@ pub struct HsmClassifyConstants {
 pub struct HsmCellsConstants {
     /// Tile size, cells a side per cascade, cells across the atlas.
     pub size: [u32; 4],
-}
-
-/// What HSM counted (read back for `Captures::shadow_statistics`): the lookups its moments
-/// settled lit and settled shadowed, the pixels left to PCF's pass (those the cells could not
-/// settle, and those in a cascade's blend band, which takes two lookups), and the cells made.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct HsmStatistics {
-    pub settled_lit: u64,
-    pub settled_shadowed: u64,
-    pub by_pcf: u64,
-    /// Cells the receivers marked (moments made).
-    pub cells: u64,
-}
-
-impl HsmStatistics {
-    /// The share of the pixels with a lookup that the moments answered.
-    pub fn settled_share(&self) -> f64 {
-        let all = self.settled_lit + self.settled_shadowed + self.by_pcf;
-        (self.settled_lit + self.settled_shadowed) as f64 / all.max(1) as f64
-    }
 }
 
 /// What HSM's passes read from the rest of the shadow maps.

@@ -3,6 +3,26 @@
 //! operations, which cells PCF's kernel reads, and Cantelli's bound on the heights above a
 //! receiver plane, with the rounding slack that makes it a proof.
 
+/// What HSM counted (read back for `Captures::shadow_statistics`): the lookups its moments
+/// settled lit and settled shadowed, the pixels left to PCF's pass (those the cells could not
+/// settle, and those in a cascade's blend band, which takes two lookups), and the cells made.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct HsmStatistics {
+    pub settled_lit: u64,
+    pub settled_shadowed: u64,
+    pub by_pcf: u64,
+    /// Cells the receivers marked (moments made).
+    pub cells: u64,
+}
+
+impl HsmStatistics {
+    /// The share of the pixels with a lookup that the moments answered.
+    pub fn settled_share(&self) -> f64 {
+        let all = self.settled_lit + self.settled_shadowed + self.by_pcf;
+        (self.settled_lit + self.settled_shadowed) as f64 / all.max(1) as f64
+    }
+}
+
 /// Depth texels a cell side.
 pub const CELL: u32 = 4;
 /// Depth texels a cell.
