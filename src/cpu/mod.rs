@@ -103,7 +103,7 @@ impl CpuRenderer {
         let indirect: Vec<Vec3> = profiler.cpu("cpu indirect", |_| match (&self.sky_light, &sky_frame) {
             (Some(sky), Some(f)) if f.bounce.is_some() => {
                 let g = &f.bounce.as_ref().expect("checked").g;
-                samples.par_iter().map(|s| if s.hit { s.albedo * sky.at(g, scene, s) } else { Vec3::ZERO }).collect()
+                samples.par_iter().map(|s| if s.hit { s.albedo * sky.at(g, s) } else { Vec3::ZERO }).collect()
             }
             _ => vec![Vec3::ZERO; samples.len()],
         });
@@ -120,7 +120,7 @@ impl CpuRenderer {
                     }
                     let (e, bounce) = match (&self.sky_light, &sky_frame) {
                         (Some(sky), Some(f)) => {
-                            (sky.at(&f.sky, scene, s), f.bounce.as_ref().map_or(Vec3::ZERO, |b| sky.at(&b.g, scene, s)))
+                            (sky.at(&f.sky, s), f.bounce.as_ref().map_or(Vec3::ZERO, |b| sky.at(&b.g, s)))
                         }
                         _ => (sh::irradiance(&l.sky_sh, l.scene_to_enu(s.normal)).as_vec3(), Vec3::ZERO),
                     };

@@ -4,17 +4,14 @@
 //! with the sun. Per surface group (floor, walls, ceiling) radiosity is to be within 2% of the
 //! path tracer, on the CPU twin and on the GPU.
 //!
-//! Not met yet, so ignored (run it with `--ignored`). Measured (64x48, 512 spp, a 20 m ground):
-//! the GPU equals the twin to 0.01% in every case, and 29 of the 32 groups are within 2%, but
-//! under the sky alone the cube's floor is +4.45%, its walls +2.42% and the long box's ceiling
-//! +2.10% (albedo 0.5). The bias is the elements' discretisation, not their rays: 1024 rays
-//! leave the floor at +4.37%, and patches of 0.125 m instead of 0.25 m bring it to +1.34% (walls
-//! +0.90%). The cause is where a wall stands on the ground: the ground's grid has a vertex on
-//! the wall's line, its element's rays leave from the wall's own plane and see the open sky
-//! outside as much as the box inside, and the floor's pixels within a patch of the wall
-//! interpolate that brighter value. Fixing it needs elements that know which side of a contact
-//! they serve (a second value for a vertex that a caster's surface passes through, chosen by the
-//! pixel's side), or a grid graded finer along contact lines.
+//! Measured (64x48, 512 spp, a 20 m ground): every group within 2% on both backends (the GPU
+//! equals the twin to 0.01%); the worst are the long box's ceiling and walls with the sun,
+//! -1.82% and -1.48% (albedo 0.5 and 0.9), and under the sky alone every group is within 0.9%.
+//! Before the elements were split at contacts (`sky_light::twin::contacts`), the cube's floor
+//! was +4.45%, its walls +2.42% and the long box's ceiling +2.10% under the sky alone (albedo
+//! 0.5). The ground's element on a wall's foot sent its rays from the wall's own plane and saw
+//! the open sky outside as much as the box inside. More rays did not help (1024: +4.37%);
+//! patches half as large did (+1.34%).
 
 #[path = "../common/mod.rs"]
 mod common;
@@ -114,7 +111,6 @@ fn mean(f: &FrameImages, pixels: &[usize]) -> f64 {
 }
 
 #[test]
-#[ignore = "not met yet: +4.45% on the cube's floor under the sky alone (a ground element on a wall's contact line sees outside)"]
 fn radiosity_within_two_percent_of_the_path_tracer_in_enclosures() {
     let (instance, device) = common::gpu();
     let mut failures = Vec::new();

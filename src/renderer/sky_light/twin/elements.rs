@@ -21,6 +21,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Vec2, Vec3};
 
+use crate::renderer::sky_light::twin::contacts;
 use crate::scene::material::sampling::MaterialTables;
 use crate::scene::SceneGeometry;
 
@@ -56,6 +57,10 @@ pub struct SkyElements {
     /// Per element: albedo (rgb) and, in w, 1 if its object receives shadows.
     pub materials: Vec<[f32; 4]>,
     pub grids: Vec<TriangleGrid>,
+    /// Per triangle, three: the elements of its corners. The mesh's vertex indices, except
+    /// where another surface passes through a vertex and its triangles on either side have
+    /// elements of their own (`contacts`).
+    pub corners: Vec<u32>,
     /// Per element: the index of its object (radiosity caster culling's receiver bounds).
     pub objects: Vec<u32>,
     /// The patch size asked for.
@@ -280,7 +285,33 @@ impl SkyElements {
             }
             grids.push(grid);
         }
-        SkyElements { elements, materials, grids, objects, patch_size: patch, max_steps }
+        // A vertex another surface passes through: an element per side (`contacts`).
+        let mut corners = g.indices.clone();
+        for (v, groups) in contacts::vertex_splits(g, patch) {
+            let vi = v as usize;
+            let p = Vec3::from(g.vertices[vi].position);
+            let normal = Vec3::from(g.vertices[vi].normal);
+            for (k, (triangles, centroid)) in groups.iter().enumerate() {
+                let e = element(p + (*centroid - p) * contacts::SPLIT_PULL, normal, faces[vi]);
+                let index = if k == 0 {
+                    elements[vi] = e;
+                    v
+                } else {
+                    elements.push(e);
+                    materials.push(materials[vi]);
+                    objects.push(objects[vi]);
+                    (elements.len() - 1) as u32
+                };
+                for &t in triangles {
+                    for c in &mut corners[3 * t..3 * t + 3] {
+                        if *c == v {
+                            *c = index;
+                        }
+                    }
+                }
+            }
+        }
+        SkyElements { elements, materials, grids, corners, objects, patch_size: patch, max_steps }
     }
 
     /// Elements of one side; element k of the back side is `count() + k`.

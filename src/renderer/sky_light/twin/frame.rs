@@ -44,7 +44,8 @@ impl CpuSkyLight {
             settings.mode.radiosity().then(|| radiosity::links(tracer, &geometry.elements, settings.bounce_rays));
         let (elements, frame) = (&geometry.elements.elements, twin::enu_frame(scene));
         let visibility = occlusion::visibilities(occluder, elements, settings.rays, frame, links.is_some());
-        CpuSkyLight { geometry, visibility, links, corners: scene.geometry.indices.clone() }
+        let corners = geometry.elements.corners.clone();
+        CpuSkyLight { geometry, visibility, links, corners }
     }
 
     /// This frame's sky irradiance per element and, with radiosity, the bounce solved to the
@@ -115,9 +116,9 @@ impl CpuSkyLight {
     }
 
     /// A per-element quantity at a surface sample, interpolated over its element cell.
-    pub fn at(&self, per_element: &[Vec3], scene: &Scene, s: &SurfaceSample) -> Vec3 {
+    pub fn at(&self, per_element: &[Vec3], s: &SurfaceSample) -> Vec3 {
         let t = s.triangle as usize;
-        let idx = &scene.geometry.indices[t * 3..t * 3 + 3];
+        let idx = &self.corners[t * 3..t * 3 + 3];
         let (cell, weights) = elements::cell(
             s.barycentric[0],
             s.barycentric[1],

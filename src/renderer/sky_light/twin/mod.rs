@@ -5,6 +5,7 @@
 
 pub mod bvh;
 pub mod bvh_alpha;
+pub mod contacts;
 pub mod elements;
 pub mod frame;
 
@@ -52,7 +53,7 @@ pub struct SkyTriangle {
     pub v0: [f32; 4],
     pub v1: [f32; 4],
     pub v2: [f32; 4],
-    /// x, y, z: the corners' vertex indices (their elements); w: the triangle's object.
+    /// x, y, z: the corners' elements (`SkyElements::corners`); w: the triangle's object.
     pub corners: [u32; 4],
     /// x: where the triangle's own elements start, y: its grid steps.
     pub grid: [u32; 4],
@@ -61,9 +62,10 @@ pub struct SkyTriangle {
 pub fn sky_triangles(g: &SceneGeometry, elements: &SkyElements) -> Vec<SkyTriangle> {
     g.indices
         .chunks_exact(3)
+        .zip(elements.corners.chunks_exact(3))
         .zip(&elements.grids)
         .zip(&g.triangle_object)
-        .map(|((t, grid), &object)| {
+        .map(|(((t, c), grid), &object)| {
             let corner = |i: u32| {
                 let p = g.vertices[i as usize].position;
                 [p[0], p[1], p[2], 0.0]
@@ -72,7 +74,7 @@ pub fn sky_triangles(g: &SceneGeometry, elements: &SkyElements) -> Vec<SkyTriang
                 v0: corner(t[0]),
                 v1: corner(t[1]),
                 v2: corner(t[2]),
-                corners: [t[0], t[1], t[2], object],
+                corners: [c[0], c[1], c[2], object],
                 grid: [grid.offset, grid.steps, 0, 0],
             }
         })

@@ -82,8 +82,8 @@ fn mark_triangle(flags: &mut [u32], e: &SkyElements, corners: [u32; 3], t: usize
     }
 }
 
-fn triangle_corners(g: &SceneGeometry, t: usize) -> [u32; 3] {
-    [g.indices[3 * t], g.indices[3 * t + 1], g.indices[3 * t + 2]]
+fn triangle_corners(e: &SkyElements, t: usize) -> [u32; 3] {
+    [e.corners[3 * t], e.corners[3 * t + 1], e.corners[3 * t + 2]]
 }
 
 /// The `bv` mask's receivers: every element of every object whose bounds meet the frustum.
@@ -98,7 +98,7 @@ pub fn receivers_bv(
     for t in 0..g.indices.len() / 3 {
         let (lo, hi) = object_bounds[g.triangle_object[t] as usize];
         if view.intersects_box(lo, hi) {
-            mark_triangle(&mut flags, e, triangle_corners(g, t), t, [true, true]);
+            mark_triangle(&mut flags, e, triangle_corners(e, t), t, [true, true]);
         }
     }
     flags
@@ -118,7 +118,7 @@ pub fn facing_sides(face_normal: Vec3, v0: Vec3, eye: Vec3) -> [bool; 2] {
 pub fn receivers_geometry(g: &SceneGeometry, e: &SkyElements, view: &CullingView) -> Vec<u32> {
     let mut flags = vec![0; 2 * e.count()];
     for t in 0..g.indices.len() / 3 {
-        let c = triangle_corners(g, t);
+        let c = triangle_corners(e, t);
         let p = c.map(|i| Vec3::from(g.vertices[i as usize].position));
         let (lo, hi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
         if view.intersects_box(lo, hi) {
@@ -139,11 +139,11 @@ pub struct SeenSurface {
 }
 
 /// The `fragment` mask's receivers: the elements of the cell each pixel sees, on its side.
-pub fn receivers_fragment(g: &SceneGeometry, e: &SkyElements, pixels: &[SeenSurface]) -> Vec<u32> {
+pub fn receivers_fragment(e: &SkyElements, pixels: &[SeenSurface]) -> Vec<u32> {
     let mut flags = vec![0; 2 * e.count()];
     for s in pixels {
         let t = s.triangle as usize;
-        let (cell, _) = elements::cell(s.u, s.v, e.grids[t], triangle_corners(g, t));
+        let (cell, _) = elements::cell(s.u, s.v, e.grids[t], triangle_corners(e, t));
         let side = if s.back { e.count() } else { 0 };
         for i in cell {
             flags[side + i as usize] |= RECEIVER;
@@ -247,7 +247,7 @@ pub fn mask(e: &SkyElements, mask: CullingMask, inputs: &CullingInputs) -> Vec<u
     let mut flags = match mask {
         CullingMask::Bv => receivers_bv(g, e, &inputs.view, &inputs.object_bounds),
         CullingMask::Geometry => receivers_geometry(g, e, &inputs.view),
-        CullingMask::Fragment | CullingMask::Cafrag => receivers_fragment(g, e, inputs.pixels),
+        CullingMask::Fragment | CullingMask::Cafrag => receivers_fragment(e, inputs.pixels),
     };
     if mask == CullingMask::Cafrag {
         senders_by_links(e, &g.indices, &mut flags, inputs.links, inputs.rays);
