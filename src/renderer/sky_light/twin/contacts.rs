@@ -29,8 +29,13 @@ const MOST_CELLS: i32 = 64;
 
 /// Per vertex that other surfaces pass through: its triangles grouped by side, each group
 /// (its triangles, the centroid they pull towards). The first group keeps the vertex's own
-/// element; each other group gets a new one.
-pub fn vertex_splits(g: &SceneGeometry, patch: f32) -> Vec<(u32, Vec<(Vec<usize>, Vec3)>)> {
+/// element; each other group gets a new one. A surface passes through a vertex where it comes
+/// within `tolerance(position)` of it (the rays' own offset from their surface).
+pub fn vertex_splits(
+    g: &SceneGeometry,
+    patch: f32,
+    tolerance: impl Fn(Vec3) -> f32,
+) -> Vec<(u32, Vec<(Vec<usize>, Vec3)>)> {
     let p = |i: u32| Vec3::from(g.vertices[i as usize].position);
     let tris: Vec<[u32; 3]> = g.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
     // Triangles hashed by the cells of their bounds.
@@ -64,7 +69,7 @@ pub fn vertex_splits(g: &SceneGeometry, patch: f32) -> Vec<(u32, Vec<(Vec<usize>
             continue;
         }
         let at = p(v as u32);
-        let tolerance = crate::renderer::sky_light::twin::elements::origin_offset(at);
+        let tolerance = tolerance(at);
         let Some(near) = hash.get(&key(at)) else { continue };
         let planes: Vec<Vec3> = near
             .iter()
@@ -147,7 +152,7 @@ mod tests {
             ..MeshData::default()
         };
         g.push_object("wall", &wall, Mat4::IDENTITY, true, true);
-        let splits = vertex_splits(&g, 0.25);
+        let splits = vertex_splits(&g, 0.25, |_| 1e-4);
         assert!(!splits.is_empty());
         for (v, groups) in &splits {
             let at = Vec3::from(g.vertices[*v as usize].position);

@@ -287,7 +287,7 @@ impl SkyElements {
         }
         // A vertex another surface passes through: an element per side (`contacts`).
         let mut corners = g.indices.clone();
-        for (v, groups) in contacts::vertex_splits(g, patch) {
+        for (v, groups) in contacts::vertex_splits(g, patch, origin_offset) {
             let vi = v as usize;
             let p = Vec3::from(g.vertices[vi].position);
             let normal = Vec3::from(g.vertices[vi].normal);
