@@ -170,9 +170,12 @@ fn the_path_tracer_gives_the_box_without_normals_the_sky_s_radiance() {
 
 /// Radiosity in the furnace: sky and bounce from the same link rays (`sky_light::occlusion::twin`
 /// says why), so every element side's radiance is the mean of what its rays see, 1 here.
-/// Measured on the CPU twin: radiosity |L - 1| median 1.2%, 95th percentile 1.5%;
-/// radiosity-culled 1.7% and 2.1% (what is left: the solve stops at its 24 iterations inside the
-/// white box, where light goes round many times), and no pixel brighter than the sky. Before:
+/// Measured on the CPU twin: radiosity |L - 1| median 1.6%, 95th percentile 1.9%;
+/// radiosity-culled 1.9% and 2.3% (what is left: the solve stops at its 24 iterations inside the
+/// white box, where light goes round many times), and no pixel brighter than the sky. Before
+/// the elements on the box's foot were split by side (`sky_light::twin::contacts`) it was 1.2%
+/// and 1.5%, 1.7% and 2.1%: the floor inside by the walls shared elements with the ground
+/// outside, whose light converges at once under the open sky. Before:
 /// 61% and 71%. The element budget had coarsened the whole scene until the 2 m box kept its
 /// corners alone (now the 20 km ground's largest triangles give up steps first), and the solve
 /// stopped after two gathers (its test summed the change over the ground's two million

@@ -119,7 +119,7 @@ pub fn receivers_geometry(g: &SceneGeometry, e: &SkyElements, view: &CullingView
     let mut flags = vec![0; 2 * e.count()];
     for t in 0..g.indices.len() / 3 {
         let c = triangle_corners(e, t);
-        let p = c.map(|i| Vec3::from(g.vertices[i as usize].position));
+        let p = [0, 1, 2].map(|k| Vec3::from(g.vertices[g.indices[3 * t + k] as usize].position));
         let (lo, hi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
         if view.intersects_box(lo, hi) {
             let n = Vec3::from_slice(&g.face_normals[t][..3]);
@@ -250,7 +250,7 @@ pub fn mask(e: &SkyElements, mask: CullingMask, inputs: &CullingInputs) -> Vec<u
         CullingMask::Fragment | CullingMask::Cafrag => receivers_fragment(e, inputs.pixels),
     };
     if mask == CullingMask::Cafrag {
-        senders_by_links(e, &g.indices, &mut flags, inputs.links, inputs.rays);
+        senders_by_links(e, &e.corners, &mut flags, inputs.links, inputs.rays);
     } else {
         let bounds = receiver_bounds(e, &flags);
         senders_by_bounds(e, &mut flags, &bounds);
