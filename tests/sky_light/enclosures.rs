@@ -79,7 +79,8 @@ fn scene(shape: Shape, albedo: f32, sun: bool, ground_m: f32) -> Scene {
 fn groups(truth: &FrameImages, scene: &Scene, shape: Shape) -> Vec<(&'static str, Vec<usize>)> {
     let (depth, normal) = (&truth.aovs[&Aov::Depth], &truth.aovs[&Aov::Normal]);
     let (c, h) = (&scene.camera, 0.5 * size(shape));
-    let mut out: Vec<(&'static str, Vec<usize>)> = ["floor", "walls", "ceiling"].iter().map(|n| (*n, Vec::new())).collect();
+    let mut out: Vec<(&'static str, Vec<usize>)> =
+        ["floor", "walls", "ceiling"].iter().map(|n| (*n, Vec::new())).collect();
     for i in 0..depth.len() {
         if depth[i] <= 0.0 {
             continue;
@@ -120,7 +121,8 @@ fn radiosity_within_two_percent_of_the_path_tracer_in_enclosures() {
         for albedo in [0.5f32, 0.9] {
             for sun in [false, true] {
                 let s = scene(shape, albedo, sun, 20.0);
-                let settings = PathSettings { samples_per_pixel: 512, max_bounces: None, seed: 3, sun: SunSampling::Point };
+                let settings =
+                    PathSettings { samples_per_pixel: 512, max_bounces: None, seed: 3, sun: SunSampling::Point };
                 let (truth, noise) = CpuRenderer::new(&s)
                     .path_trace(&s, &[Aov::Depth, Aov::Normal], settings, &|| {}, &mut Profiler::default())
                     .expect("not interrupted");

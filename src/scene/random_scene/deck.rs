@@ -69,7 +69,8 @@ impl Frame {
 fn oriented_box(mesh: &mut MeshData, frame: &Frame, centre: Vec3, size: Vec3) {
     let mut local = MeshData::default();
     append_box(&mut local, -0.5 * size, size, Vec3::splat(0.6));
-    let turn = Mat4::from_cols(frame.forward.extend(0.0), Vec3::Y.extend(0.0), frame.right.extend(0.0), centre.extend(1.0));
+    let turn =
+        Mat4::from_cols(frame.forward.extend(0.0), Vec3::Y.extend(0.0), frame.right.extend(0.0), centre.extend(1.0));
     let base = mesh.positions.len() as u32;
     mesh.positions.extend(local.positions.iter().map(|p| turn.transform_point3(*p)));
     mesh.normals.extend(local.normals.iter().map(|n| turn.transform_vector3(*n).normalize()));
@@ -185,16 +186,7 @@ pub(super) fn deck_scene(seed: u64, width: u32, height: u32) -> Result<RandomSce
     let level = forward * turn.cos() + right * turn.sin();
     let to_sun = level * elevation.cos() + Vec3::Y * elevation.sin();
 
-    let view = View {
-        eye,
-        target,
-        vfov_deg,
-        near: 0.1,
-        ground: 12_000.0,
-        width,
-        height,
-        max_distance_m: Some(6000.0),
-    };
+    let view = View { eye, target, vfov_deg, near: 0.1, ground: 12_000.0, width, height, max_distance_m: Some(6000.0) };
     let edge_kind = if on_roof { EdgeKind::Parapet } else { EdgeKind::Railing };
     let objects = vec![
         ("building".to_string(), building, Mat4::IDENTITY),

@@ -361,7 +361,13 @@ fn capture_readbacks(
 
 /// `--explain`'s note on the lookup pass (the last declared): cascades, layers, casters culled
 /// and the memory of the shadow resources.
-fn note_lookup(g: &mut GraphBuilder<RecordCtx>, plan: &Plan, fitted: &twin::frusta::Fitted, res: u32, format: MomentFormat) {
+fn note_lookup(
+    g: &mut GraphBuilder<RecordCtx>,
+    plan: &Plan,
+    fitted: &twin::frusta::Fitted,
+    res: u32,
+    format: MomentFormat,
+) {
     if let Some(last) = g.passes.last_mut() {
         last.notes.push(format!(
             "{} cascade(s) of {res}x{res}{}, {}, {} of {} casters culled by the light frusta, {:.1} MiB of shadow resources",

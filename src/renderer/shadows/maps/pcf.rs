@@ -10,12 +10,5 @@ use crate::scene::ShadowTechnique;
 
 pub fn plan(s: &ShadowsDesc) -> Plan {
     let _ = s;
-    Plan {
-        technique: ShadowTechnique::Pcf,
-        cascades: 1,
-        layers: 1,
-        moments: None,
-        blur_radius: 0,
-        lookup: Lookup::Pcf,
-    }
+    Plan { technique: ShadowTechnique::Pcf, cascades: 1, layers: 1, moments: None, blur_radius: 0, lookup: Lookup::Pcf }
 }

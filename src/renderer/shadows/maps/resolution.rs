@@ -90,8 +90,11 @@ pub fn caster_parts(scene: &Scene) -> Vec<CasterPart> {
             parts.entry(r).or_default().push(t);
         }
         for triangles in parts.values() {
-            let points: Vec<DVec3> =
-                triangles.iter().flat_map(|&t| (0..3).map(move |k| tris[3 * t + k])).map(|i| position(i).as_dvec3()).collect();
+            let points: Vec<DVec3> = triangles
+                .iter()
+                .flat_map(|&t| (0..3).map(move |k| tris[3 * t + k]))
+                .map(|i| position(i).as_dvec3())
+                .collect();
             let (lo, hi) = points.iter().fold((DVec3::MAX, DVec3::MIN), |(l, h), p| (l.min(*p), h.max(*p)));
             let nearest = cam.position.clamp(lo, hi);
             let distance = (nearest - cam.position).length();
@@ -157,8 +160,13 @@ impl Unresolved {
     /// The warning, naming what would resolve it.
     pub fn message(&self) -> String {
         let what = match &self.caster {
-            Some(c) => format!("'{}' has parts {:.3} m across {:.0} m from the camera", c.object, self.size_m, c.distance_m),
-            None => format!("shadows.resolve_m asks for {:.3} m at the nearest shadowed receivers, {:.0} m away", self.size_m, self.distance_m),
+            Some(c) => {
+                format!("'{}' has parts {:.3} m across {:.0} m from the camera", c.object, self.size_m, c.distance_m)
+            }
+            None => format!(
+                "shadows.resolve_m asks for {:.3} m at the nearest shadowed receivers, {:.0} m away",
+                self.size_m, self.distance_m
+            ),
         };
         let instead = match self.technique {
             ShadowTechnique::Csm | ShadowTechnique::Hsm => "raise shadows.resolution, or use volumes",
@@ -191,14 +199,26 @@ pub fn check(scene: &Scene) -> Option<Unresolved> {
     if let Some(size) = scene.file.shadows.resolve_m {
         let nearest = crate::renderer::shadows::maps::frame::fit_input(scene).view_depths.map_or(0.0, |d| d.0.max(0.0));
         let texel = texel_at(&texels, nearest)?;
-        return (texel > size).then_some(Unresolved { technique, texel_m: texel, distance_m: nearest, caster: None, size_m: size });
+        return (texel > size).then_some(Unresolved {
+            technique,
+            texel_m: texel,
+            distance_m: nearest,
+            caster: None,
+            size_m: size,
+        });
     }
     caster_parts(scene)
         .into_iter()
         .filter_map(|p| texel_at(&texels, p.distance_m).map(|t| (t / p.width_m.max(1e-9), t, p)))
         .filter(|(ratio, ..)| *ratio > 1.0)
         .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, texel, p)| Unresolved { technique, texel_m: texel, distance_m: p.distance_m, size_m: p.width_m, caster: Some(p) })
+        .map(|(_, texel, p)| Unresolved {
+            technique,
+            texel_m: texel,
+            distance_m: p.distance_m,
+            size_m: p.width_m,
+            caster: Some(p),
+        })
 }
 
 /// `--explain`'s words: each map's or cascade's texel in metres and the view distances it

@@ -106,7 +106,13 @@ pub fn cell_moments(depths: &[f32; CELL_TEXELS]) -> [f32; 4] {
 
 /// The 16 depths of a cell from a depth atlas (`atlas_width` wide, row-major), clamped to its
 /// cascade's tile as `cells.comp` clamps.
-pub fn cell_depths(atlas: &[f32], atlas_width: usize, layout: &CellLayout, cascade: u32, cell: (u32, u32)) -> [f32; 16] {
+pub fn cell_depths(
+    atlas: &[f32],
+    atlas_width: usize,
+    layout: &CellLayout,
+    cascade: u32,
+    cell: (u32, u32),
+) -> [f32; 16] {
     let top = layout.tile as i64 - 1;
     std::array::from_fn(|i| {
         let x = (cell.0 as i64 * CELL as i64 + (i % 4) as i64).min(top);
@@ -180,7 +186,13 @@ mod tests {
                     1 => plane + if i % 3 == 0 { gap } else { 0.0 },
                     2 => plane + if i == 7 { -gap } else { 0.0 },
                     3 => plane + if i % 4 >= 2 { gap } else { 0.0 },
-                    _ => if i < 5 { plane } else { 1.0 },
+                    _ => {
+                        if i < 5 {
+                            plane
+                        } else {
+                            1.0
+                        }
+                    }
                 }
             });
             out.push((depths, slope));
@@ -197,7 +209,8 @@ mod tests {
             for _ in 0..8 {
                 // Receiver planes through and around the cell's own depths, where rounding
                 // decides: the cell's slope or another, shifted by a little or a lot.
-                let grad = if rng.below(2) == 0 { slope } else { [rng.range_f32(-1e-3, 1e-3), rng.range_f32(-1e-3, 1e-3)] };
+                let grad =
+                    if rng.below(2) == 0 { slope } else { [rng.range_f32(-1e-3, 1e-3), rng.range_f32(-1e-3, 1e-3)] };
                 let shift = 10f32.powf(rng.range_f32(-8.0, -1.0)) * if rng.below(2) == 0 { 1.0 } else { -1.0 };
                 let at = depths[rng.below(16)] + shift;
                 let margin = grad[0].abs() + grad[1].abs();
