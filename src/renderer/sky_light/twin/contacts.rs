@@ -15,6 +15,7 @@
 use std::collections::HashMap;
 
 use glam::{IVec3, Vec3};
+use rayon::prelude::*;
 
 use crate::scene::SceneGeometry;
 
@@ -23,9 +24,9 @@ use crate::scene::SceneGeometry;
 pub const SPLIT_PULL: f32 = 0.01;
 /// The most planes through one vertex that split it (a box's corner on the ground has two).
 const MOST_PLANES: usize = 4;
-/// Triangles longer than this many hash cells a side are not looked up (a kilometre of
-/// ground under a city): a vertex they pass through keeps one element.
-const MOST_CELLS: i32 = 64;
+/// Levels of the triangle hash: cells up to a sixteenth of a patch times 2^30 (16 000 km at
+/// 0.25 m).
+const MOST_LEVELS: u32 = 30;
 
 /// Per vertex that other surfaces pass through: its triangles grouped by side, each group
 /// (its triangles, the centroid they pull towards). The first group keeps the vertex's own
@@ -34,28 +35,46 @@ const MOST_CELLS: i32 = 64;
 pub fn vertex_splits(
     g: &SceneGeometry,
     patch: f32,
-    tolerance: impl Fn(Vec3) -> f32,
+    tolerance: impl Fn(Vec3) -> f32 + Sync,
 ) -> Vec<(u32, Vec<(Vec<usize>, Vec3)>)> {
     let p = |i: u32| Vec3::from(g.vertices[i as usize].position);
     let tris: Vec<[u32; 3]> = g.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
-    // Triangles hashed by the cells of their bounds.
-    let cell = 4.0 * patch.max(1e-3);
-    let key = |v: Vec3| (v / cell).floor().as_ivec3();
-    let mut hash: HashMap<IVec3, Vec<usize>> = HashMap::new();
+    // Triangles hashed in a grid of levels: each in the level whose cells are at least its
+    // size (so in at most 2 x 2 x 2 cells), a vertex looking in its cell at every level. Cells
+    // of level k are a sixteenth of a patch times 2^k, so that a vertex meets only triangles
+    // about its own size or larger (a dense mesh's cell of small triangles is small).
+    let base = patch.max(1e-3) / 16.0;
+    let key = |v: Vec3, level: u32| (level, (v / (base * (1u64 << level) as f32)).floor().as_ivec3());
+    let mut hash: HashMap<(u32, IVec3), Vec<usize>> = HashMap::new();
+    let mut levels = 0;
     for (t, tri) in tris.iter().enumerate() {
         let (lo, hi) = tri.iter().fold((Vec3::MAX, Vec3::MIN), |(l, h), &i| (l.min(p(i)), h.max(p(i))));
-        let (a, b) = (key(lo), key(hi));
-        if (b - a).max_element() > MOST_CELLS {
+        // Grown by the tolerance, so that a vertex just across a cell's edge still finds it.
+        let grow = Vec3::splat(tolerance(lo.abs().max(hi.abs())));
+        let (lo, hi) = (lo - grow, hi + grow);
+        let size = (hi - lo).max_element();
+        if !size.is_finite() {
             continue;
         }
+        let level = (size / base).max(1.0).log2().ceil().min(MOST_LEVELS as f32) as u32;
+        levels = levels.max(level + 1);
+        let (a, b) = (key(lo, level).1, key(hi, level).1);
         for x in a.x..=b.x {
             for y in a.y..=b.y {
                 for z in a.z..=b.z {
-                    hash.entry(IVec3::new(x, y, z)).or_default().push(t);
+                    hash.entry((level, IVec3::new(x, y, z))).or_default().push(t);
                 }
             }
         }
     }
+    // Each triangle's plane (unit normal, offset), for a cheap first test.
+    let triangle_planes: Vec<Option<(Vec3, f32)>> = tris
+        .iter()
+        .map(|t| {
+            let n = (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0])).try_normalize()?;
+            Some((n, n.dot(p(t[0]))))
+        })
+        .collect();
     let mut around: Vec<Vec<usize>> = vec![Vec::new(); g.vertices.len()];
     for (t, tri) in tris.iter().enumerate() {
         for &i in tri {
@@ -63,16 +82,16 @@ pub fn vertex_splits(
         }
     }
     let centroid = |t: usize| tris[t].iter().map(|&i| p(i)).sum::<Vec3>() / 3.0;
-    let mut out = Vec::new();
-    for (v, own) in around.iter().enumerate() {
+    let split = |v: usize| -> Option<(u32, Vec<(Vec<usize>, Vec3)>)> {
+        let own = &around[v];
         if own.len() < 2 {
-            continue;
+            return None;
         }
         let at = p(v as u32);
         let tolerance = tolerance(at);
-        let Some(near) = hash.get(&key(at)) else { continue };
+        let near = (0..levels).filter_map(|level| hash.get(&key(at, level))).flatten();
         let planes: Vec<Vec3> = near
-            .iter()
+            .filter(|&&t| triangle_planes[t].is_some_and(|(n, d)| (n.dot(at) - d).abs() <= tolerance))
             .filter(|&&t| !tris[t].contains(&(v as u32)))
             .filter_map(|&t| passes_through(tris[t].map(p), at, tolerance))
             .fold(Vec::new(), |mut planes, n| {
@@ -82,7 +101,7 @@ pub fn vertex_splits(
                 planes
             });
         if planes.is_empty() {
-            continue;
+            return None;
         }
         // Group the vertex's triangles by the side of each plane their centroid lies on.
         let mut groups: Vec<(u32, Vec<usize>)> = Vec::new();
@@ -95,7 +114,7 @@ pub fn vertex_splits(
             }
         }
         if groups.len() < 2 {
-            continue;
+            return None;
         }
         let groups = groups
             .into_iter()
@@ -104,9 +123,9 @@ pub fn vertex_splits(
                 (ts, c)
             })
             .collect();
-        out.push((v as u32, groups));
-    }
-    out
+        Some((v as u32, groups))
+    };
+    (0..g.vertices.len()).into_par_iter().filter_map(split).collect()
 }
 
 /// The unit normal of triangle `t`'s plane where it passes within `tolerance` of `at` (inside
