@@ -251,7 +251,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
                 false => None,
             };
             let (instance, mut renderer) = open_gpu(&args.device, &scene)?;
-            // What a technique counts of its own work (HSM: its lookups an atomic each).
+            // What a technique counts of its own work (HSM: the lookups its moments settled).
             renderer.captures.shadow_statistics = args.stats;
             let frame = match &mut capture {
                 None => renderer.render(&scene, &aovs, args.frames, &mut profiler),
@@ -284,15 +284,7 @@ pub fn run(args: RenderArgs) -> Result<(), String> {
     if args.stats {
         println!("{}", report::statistics_table(&profiler));
         if let Some(h) = frame.hsm_statistics {
-            println!(
-                "hsm: the cells' moments settled {:.1}% of {} receiver pixels ({} lit, {} shadowed), PCF the other {} (shadow edges, cascade blend bands); moments in {} cells",
-                100.0 * h.settled_share(),
-                h.settled_lit + h.settled_shadowed + h.by_pcf,
-                h.settled_lit,
-                h.settled_shadowed,
-                h.by_pcf,
-                h.cells
-            );
+            println!("hsm: {}", h.describe());
         }
     }
     if let Some(trace) = &args.trace {

@@ -403,14 +403,7 @@ fn hsm_is_csm_pixel_for_pixel_and_its_cells_agree_with_their_twin() {
                     }
                 }
             }
-            eprintln!(
-                "{name}: identical to CSM; {:.1}% of {} lookups settled ({} lit, {} shadowed), {} cells, worst cell {worst:.2} of the tolerance",
-                100.0 * stats.settled_share(),
-                stats.settled_lit + stats.settled_shadowed + stats.by_pcf,
-                stats.settled_lit,
-                stats.settled_shadowed,
-                stats.cells
-            );
+            eprintln!("{name}: identical to CSM; {}; worst cell {worst:.2} of the tolerance", stats.describe());
             assert!(worst <= 1.0, "{name}: cells differ from their twin by {worst} tolerances ({worst_at})");
             assert!(stats.cells > 0 && stats.settled_lit > 0, "{name}: {stats:?}");
             shadowed += stats.settled_shadowed;

@@ -2,18 +2,21 @@
 //! technique against the ray-traced truth (`daylit bench shadows --sweep N --seed S`, and the
 //! fixed seed set of `tests/shadows/sweep.rs`).
 //!
-//! Two families (`Family`). The general one: each scene is a ground plane (200 m, or 10 km when the camera looks to the horizon) and one
-//! to three casters drawn from closed boxes, open boxes, thin single-sided sheets, triangle
-//! soups and spheres, standing on the ground, floating above it, tilted, or overlapping one
-//! another; a sun from grazing (3°) to the zenith; and a camera close to the casters (4-9 m), far
-//! from them (15-35 m), inside a caster's shadow, or at eye height looking to the horizon. The camera aims
-//! between the casters and their shadow, so the shadow is in view. The deck family (`deck`):
-//! a camera 10-50 m up on a deck behind a railing of thin bars, or on a roof behind a parapet
-//! with posts and wires (casters 1-10 cm across), a bracket a hand's width from the lens, and
-//! a city of blocks from 40 m out to 5 km: thin shadows near an elevated camera over
-//! kilometres, which one map cannot resolve. The same seed gives the
-//! same scene on every machine: the generator is SplitMix64 (`crate::rng`), and every number is
-//! drawn in a fixed order.
+//! Two families (`Family`):
+//! - general: a ground plane (200 m, or 10 km when the camera looks to the horizon) and one to
+//!   three casters drawn from closed boxes, open boxes, thin single-sided sheets, triangle soups
+//!   and spheres, standing on the ground, floating above it, tilted, or overlapping one
+//!   another; a sun from grazing (3°) to the zenith; and a camera close to the casters
+//!   (4-9 m), far from them (15-35 m), inside a caster's shadow, or at eye height looking to
+//!   the horizon. The camera aims between the casters and their shadow, so the shadow is in
+//!   view.
+//! - deck (`deck`): a camera 10-50 m up on a deck behind a railing of thin bars, or on a roof
+//!   behind a parapet with posts and wires (casters 1-10 cm across), a bracket a hand's width
+//!   from the lens, and a city of blocks from 40 m out to 5 km: thin shadows near an elevated
+//!   camera over kilometres, which one map cannot resolve.
+//!
+//! The same seed gives the same scene on every machine: the generator is SplitMix64
+//! (`crate::rng`), and every number is drawn in a fixed order.
 
 use std::path::Path;
 
@@ -110,13 +113,12 @@ impl RandomScene {
                 self.scene.camera.position.y
             );
         }
-        let camera = format!("{:?}", self.camera);
-        let family = "";
         format!(
-            "{family}seed {}: {} under a sun {:.1}° up, camera {camera}",
+            "seed {}: {} under a sun {:.1}° up, camera {:?}",
             self.seed,
             casters.join(" + "),
             self.sun_elevation_deg,
+            self.camera
         )
     }
 }

@@ -57,8 +57,8 @@ pub enum Lookup {
     Pcss,
     Vsm,
     Layered,
-    /// HSM's cells of layered moments, and PCF over the depth map where they do not prove
-    /// the answer.
+    /// HSM's cells of depth moments, and PCF over the depth map where they do not prove the
+    /// answer (`hsm::add` declares its passes).
     Hsm,
     Evsm,
     Msm,
@@ -155,8 +155,8 @@ fn lookup_shader(lookup: Lookup, format: MomentFormat) -> (&'static str, Shader)
         Lookup::Layered => {
             ("shadow-layered-vsm", pick(s::SHADOWS_MAPS_LAYERED_VSM_COMP, s::SHADOWS_MAPS_LAYERED_VSM_FP16_COMP))
         }
-        // `hsm::add` declares HSM's two lookup passes itself; this is the first of them.
-        Lookup::Hsm => ("shadow-hsm", s::SHADOWS_MAPS_HSM_CLASSIFY_COMP),
+        // `add` hands HSM to `hsm::add` before any lookup pass is declared here.
+        Lookup::Hsm => unreachable!("HSM declares its own lookup passes"),
         Lookup::Evsm => ("shadow-evsm", pick(s::SHADOWS_MAPS_EVSM_COMP, s::SHADOWS_MAPS_EVSM_FP16_COMP)),
         Lookup::Msm => ("shadow-msm", pick(s::SHADOWS_MAPS_MSM_COMP, s::SHADOWS_MAPS_MSM_FP16_COMP)),
     }
@@ -317,7 +317,7 @@ pub fn add(
         (visibility, Access::ComputeWrite),
         (technique_input, Access::ComputeRead),
     ];
-    if matches!(plan.lookup, Lookup::Layered | Lookup::Hsm) {
+    if plan.lookup == Lookup::Layered {
         bindings.push((bounds, Access::ComputeRead));
     }
     let mut readbacks = Vec::new();

@@ -32,7 +32,8 @@ ivec2 hsm_cell_texel(uint c, ivec2 cell) {
     return ivec2(int(c) * hsm_cells_side(c) + cell.x, cell.y);
 }
 
-// The marks buffer: counts (`hsm::Counts`), then the marks (a bit a cell).
+// The marks buffer: the counts (HSM_MARKS_HEADER words, `hsm::COUNT_WORDS`), then the marks
+// (a bit a cell).
 #define HSM_MARKS_HEADER 8u
 #define HSM_COUNT_CELLS 0u
 #define HSM_COUNT_LOOKUPS 1u

@@ -26,8 +26,8 @@
 //! shadows of thin casters: where a caster stood closer to its receiver than the variance
 //! floor's spread, the floored bound called the receiver lit although the moments had settled
 //! it as shadowed. Layers only ever served that Chebyshev answer (they keep light from bleeding
-//! between depth ranges); a proof against the receiver's own plane needs none, so HSM keeps
-//! `layers` and `layer_bounds` for LVSM alone.
+//! between depth ranges); a proof against the receiver's own plane needs none, so `layers`
+//! is LVSM's alone.
 
 pub mod twin;
 
@@ -100,7 +100,8 @@ pub fn memory_bytes(resolution: u32, cascades: u32) -> u64 {
     layout.cells() * (16 + 4) + (COUNT_WORDS + layout.mark_words()) * 4
 }
 
-/// Words of the counts ahead of the marks (`HSM_MARKS_HEADER`), and which is which.
+/// Words of the counts ahead of the marks (`HSM_MARKS_HEADER`; which is which: `HSM_COUNT_*`
+/// in `cells.glsl`).
 pub const COUNT_WORDS: u64 = 8;
 /// Bytes of an entry of the lookup list (`HsmLookup`: the pixel and five floats).
 const LOOKUP_BYTES: u64 = 24;

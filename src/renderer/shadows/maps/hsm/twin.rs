@@ -21,6 +21,19 @@ impl HsmStatistics {
         let all = self.settled_lit + self.settled_shadowed + self.by_pcf;
         (self.settled_lit + self.settled_shadowed) as f64 / all.max(1) as f64
     }
+
+    /// One line: what the moments settled, what PCF decided, the cells made.
+    pub fn describe(&self) -> String {
+        format!(
+            "the cells' moments settled {:.1}% of {} receiver pixels ({} lit, {} shadowed), PCF the other {} (shadow edges, cascade blend bands); moments in {} cells",
+            100.0 * self.settled_share(),
+            self.settled_lit + self.settled_shadowed + self.by_pcf,
+            self.settled_lit,
+            self.settled_shadowed,
+            self.by_pcf,
+            self.cells
+        )
+    }
 }
 
 /// Depth texels a cell side.
